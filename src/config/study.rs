@@ -1,0 +1,175 @@
+//! The resolved study: every value validated, in config units inside its [`Param`]s (each
+//! knows its factor to SI). This is what the engine runs and what the manifest records.
+
+use crate::earth::Earth;
+use crate::sampling::Param;
+use serde::Serialize;
+use std::path::PathBuf;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Study {
+    /// The config file it came from (for messages and the manifest).
+    pub source: PathBuf,
+    pub name: String,
+    pub runs: usize,
+    pub seed: u64,
+    pub duration_s: f64,
+    pub step_s: f64,
+    pub output_interval_s: f64,
+    pub settling_window_s: f64,
+    /// Fraction of runs allowed to fail before the exit code becomes 1.
+    pub max_failed_fraction: f64,
+    pub earth: Earth,
+    pub compass: CompassConfig,
+    pub vessel: VesselConfig,
+    pub log: LogConfig,
+    pub current: CurrentConfig,
+    /// Every numeric parameter, in the order the config was read; `Param::id` indexes it.
+    #[serde(skip)]
+    pub params: Vec<Param>,
+}
+
+impl Study {
+    /// Output times t = 0, Δ, 2Δ, …, duration.
+    pub fn output_times_s(&self) -> Vec<f64> {
+        let n = self.output_count();
+        (0..n).map(|i| i as f64 * self.output_interval_s).collect()
+    }
+
+    pub fn output_count(&self) -> usize {
+        (self.duration_s / self.output_interval_s).round() as usize + 1
+    }
+
+    pub fn steps_per_output(&self) -> usize {
+        (self.output_interval_s / self.step_s).round() as usize
+    }
+
+    pub fn total_steps(&self) -> usize {
+        (self.duration_s / self.step_s).round() as usize
+    }
+
+    /// Parameters that vary between runs: one `runs.parquet` column each.
+    pub fn sampled_params(&self) -> Vec<&Param> {
+        self.params.iter().filter(|p| p.is_random()).collect()
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CompassVariant {
+    Undamped,
+    HorizontalDamping,
+    VerticalDamping,
+    Electric,
+}
+
+impl CompassVariant {
+    pub const NAMES: [&'static str; 4] = ["undamped", "horizontal_damping", "vertical_damping", "electric"];
+    pub const ALL: [CompassVariant; 4] = [
+        CompassVariant::Undamped,
+        CompassVariant::HorizontalDamping,
+        CompassVariant::VerticalDamping,
+        CompassVariant::Electric,
+    ];
+}
+
+/// How α₀, β₀ are meant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialState {
+    /// α₀, β₀ are the spin axis's azimuth and tilt at switch-on.
+    Absolute,
+    /// α₀, β₀ are offsets from the compass's own equilibrium for the initial vessel state
+    /// (its drift biases included): a compass that was running before t = 0.
+    Settled,
+}
+
+/// A gyro drift rate: bias plus an optional random walk and first-order Gauss–Markov part.
+#[derive(Debug, Clone, Serialize)]
+pub struct DriftConfig {
+    pub bias_deg_h: Param,
+    pub random_walk_deg_h_sqrt_h: Param,
+    pub markov_std_deg_h: Param,
+    pub markov_tau_h: Param,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct CompassConfig {
+    pub variant: CompassVariant,
+    /// H.
+    pub spin_momentum_n_m_s: Param,
+    /// K = m g l (not used by the electric variant).
+    pub pendulosity_n_m: Option<Param>,
+    /// C of M_E = −K s − C ṡ (horizontal_damping).
+    pub horizontal_damping_n_m_s: Option<Param>,
+    /// Oil-vessel lag τ through which the damper sees the tilt (horizontal_damping).
+    pub damping_lag_s: Option<Param>,
+    /// D of M_U = −D s (vertical_damping).
+    pub vertical_damping_n_m: Option<Param>,
+    /// K_h (electric); None: Schuler-tuned from the latitude input at every step.
+    pub horizontal_gain_n_m: Option<Param>,
+    /// K_v (electric).
+    pub vertical_gain_n_m: Option<Param>,
+    pub drift_azimuth: DriftConfig,
+    pub drift_tilt: DriftConfig,
+    pub initial_state: InitialState,
+    pub alpha0_deg: Param,
+    pub beta0_arcmin: Param,
+    /// Subtract the speed error computed from the log and latitude inputs.
+    pub speed_error_correction: bool,
+    /// Error of the latitude set on the compass (speed-error corrector, electric torquers).
+    pub latitude_input_error_deg: Param,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TurnDirection {
+    Shortest,
+    Starboard,
+    Port,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct LegConfig {
+    /// Course steered (ship's head), true, degrees.
+    pub course_deg: Param,
+    /// Speed through the water.
+    pub speed_kn: Param,
+    pub duration_h: Param,
+    pub turn: TurnDirection,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct RandomVoyageConfig {
+    pub mean_leg_h: f64,
+    pub max_course_change_deg: f64,
+    pub speed_min_kn: f64,
+    pub speed_max_kn: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct VesselConfig {
+    pub start_latitude_deg: Param,
+    pub start_longitude_deg: Param,
+    pub turn_rate_deg_s: Param,
+    pub acceleration_m_s2: Param,
+    pub legs: Vec<LegConfig>,
+    pub random_voyage: Option<RandomVoyageConfig>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct LogConfig {
+    /// Speed-log reading = (1 + k) V_water + bias + noise, k in percent.
+    pub scale_factor_pct: Param,
+    pub bias_kn: Param,
+    pub noise_std_kn: Param,
+    pub noise_tau_s: Param,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct CurrentConfig {
+    /// Direction the current sets towards, true.
+    pub set_deg: Param,
+    /// Current speed.
+    pub drift_kn: Param,
+}

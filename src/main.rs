@@ -1,0 +1,176 @@
+//! The `gyromc` command line: parse, call the library, map errors to exit codes
+//! (0 success, 1 failed runs beyond the allowance or an I/O error, 2 bad command line or config).
+
+use clap::{Parser, Subcommand};
+use gyromc::config::{load_study, Overrides, Study};
+use gyromc::{bench, output, runner};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "gyromc", version, about = "Monte Carlo error analysis of gyrocompass and dead-reckoning navigation")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args)]
+struct StudyArgs {
+    /// Study file (TOML); see configs/reference.toml for every key.
+    config: PathBuf,
+    /// Number of runs (overrides study.runs).
+    #[arg(long)]
+    runs: Option<usize>,
+    /// Study seed (overrides study.seed).
+    #[arg(long)]
+    seed: Option<u64>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a study and write runs.parquet, stats.parquet and manifest.json.
+    Run {
+        #[command(flatten)]
+        study: StudyArgs,
+        /// Results directory (default: results/<study name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Validate a study file and print what it resolves to; runs nothing, writes nothing.
+    Check {
+        #[command(flatten)]
+        study: StudyArgs,
+    },
+    /// Measure throughput (runs/s, integration steps/s) on 1 and 2 threads.
+    Bench {
+        #[command(flatten)]
+        study: StudyArgs,
+        /// Thread counts to measure.
+        #[arg(long, value_delimiter = ',', default_value = "1,2")]
+        threads: Vec<usize>,
+    },
+}
+
+fn load(args: &StudyArgs) -> Result<Study, ExitCode> {
+    load_study(&args.config, &Overrides { runs: args.runs, seed: args.seed }).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    })
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Check { study } => match load(&study) {
+            Ok(s) => {
+                println!(
+                    "{}: study `{}` is valid: {} runs, {} h, {} steps per run, {} sampled parameters",
+                    s.source.display(),
+                    s.name,
+                    s.runs,
+                    s.duration_s / 3600.0,
+                    s.total_steps(),
+                    s.sampled_params().len()
+                );
+                for p in s.sampled_params() {
+                    println!("  {} ~ {:?}", p.path, p.dist);
+                }
+                ExitCode::SUCCESS
+            }
+            Err(code) => code,
+        },
+        Command::Bench { study, threads } => {
+            let s = match load(&study) {
+                Ok(s) => s,
+                Err(code) => return code,
+            };
+            let runs = study.runs.unwrap_or(s.runs);
+            match bench::bench_study(&s, runs, &threads) {
+                Ok(results) => {
+                    print!("{}", bench::format_results(&s, &results));
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: cannot start threads: {e}");
+                    ExitCode::from(1)
+                }
+            }
+        }
+        Command::Run { study, out, threads, quiet } => {
+            let s = match load(&study) {
+                Ok(s) => s,
+                Err(code) => return code,
+            };
+            run(&s, out.unwrap_or_else(|| PathBuf::from("results").join(&s.name)), threads, quiet)
+        }
+    }
+}
+
+fn run(study: &Study, out: PathBuf, threads: usize, quiet: bool) -> ExitCode {
+    let bar = ProgressBar::new(study.runs as u64);
+    if quiet || !std::io::stderr().is_terminal() {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {pos}/{len} runs  {per_sec}  ETA {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(study.name.clone());
+    let result = runner::run_study(study, 0..study.runs, threads, &|| bar.inc(1));
+    bar.finish_and_clear();
+    let result = match result {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: cannot start {threads} threads: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    if let Err(e) = output::write_study(&out, study, &result) {
+        eprintln!("error: writing results: {e}");
+        return ExitCode::from(1);
+    }
+    let failed = result.failed();
+    println!(
+        "{}: {} runs ({} failed) in {:.1} s on {} threads -> {}",
+        study.name,
+        study.runs,
+        failed,
+        result.wall_s,
+        result.threads,
+        out.display()
+    );
+    print_headline(&result);
+    for r in result.records.iter().filter_map(|r| r.outcome.as_ref().err().map(|e| (r.run, e))).take(5) {
+        eprintln!("  run {} failed: {}", r.0, r.1);
+    }
+    let allowed = (study.max_failed_fraction * study.runs as f64).floor() as usize;
+    if failed > allowed {
+        eprintln!(
+            "error: {failed} of {} runs failed; study.max_failed_fraction = {} allows {allowed}",
+            study.runs, study.max_failed_fraction
+        );
+        return ExitCode::from(1);
+    }
+    ExitCode::SUCCESS
+}
+
+/// Headline numbers of the per-run summaries: what a user looks at first.
+fn print_headline(result: &runner::StudyRun) {
+    use gyromc::simulate::SUMMARY_COLUMNS;
+    use gyromc::stats::SampleStats;
+    for name in ["heading_error_max_abs_deg", "position_error_final_nmi"] {
+        let j = SUMMARY_COLUMNS.iter().position(|c| *c == name).expect("known column");
+        let mut v: Vec<f64> = result.records.iter().filter_map(|r| r.outcome.as_ref().ok().map(|s| s.summary[j])).collect();
+        let s = SampleStats::of(&mut v);
+        println!("  {name}: mean {:.4}  p50 {:.4}  p95 {:.4}  max {:.4}", s.mean, s.p50, s.p95, s.max);
+    }
+}

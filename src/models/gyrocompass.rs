@@ -1,0 +1,141 @@
+//! Marine pendulous gyrocompass, precession model (PHYSICS.md; seed 001 ch. 6; the structure of
+//! seed 000 eqs. (2.6)/(3.1)).
+//!
+//! α is the azimuth of the north end of the spin axis from the meridian, positive east; β its
+//! tilt above the horizon, positive up. With the spin axis ŝ = (sin α cos β, cos α cos β, sin β)
+//! in East-North-Up and the frame rate u = (u_E, u_N, u_U), the gyro keeps its direction in
+//! inertial space except for the torque, so in the local frame H ṡ = M⊥ − H u × ŝ. Resolved on
+//! e_α = (cos α, −sin α, 0) and e_β = ∂ŝ/∂β this is, before any small-angle step (as seed 000
+//! writes its precession equations before linearising):
+//!
+//! ```text
+//!   α̇ = u_U − tan β (u_E sin α + u_N cos α) + M_E / (H cos β) + d_α
+//!   β̇ = u_N sin α − u_E cos α + M_U / H + d_β
+//! ```
+//!
+//! M_E is the torque about e_α (the east axis when α = 0), M_U about e_β (the vertical). For
+//! small angles this is PHYSICS.md's α̇ = u_U − u_N β + M_E/H + d_α, β̇ = u_N α − u_E + M_U/H + d_β.
+//! The pendulum (or level) sees s = sin β + (f_N cos α + f_E sin α)/g, i.e. β + f_N/g.
+
+use crate::config::CompassVariant;
+use crate::earth::{Earth, FrameMotion};
+
+/// Compass parameters of one run, SI.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CompassParams {
+    pub variant: CompassVariant,
+    /// H (N·m·s).
+    pub spin_momentum_n_m_s: f64,
+    /// K (N·m).
+    pub pendulosity_n_m: f64,
+    /// C (N·m·s), horizontal damping.
+    pub horizontal_damping_n_m_s: f64,
+    /// τ (s) of the oil-vessel lag, horizontal damping.
+    pub damping_lag_s: f64,
+    /// D (N·m), vertical damping.
+    pub vertical_damping_n_m: f64,
+    /// K_h (N·m), electric; None = Schuler-tuned from the latitude input.
+    pub horizontal_gain_n_m: Option<f64>,
+    /// K_v (N·m), electric.
+    pub vertical_gain_n_m: f64,
+    pub speed_error_correction: bool,
+}
+
+/// The sensitive element's state: α, β and the oil-vessel's filtered level s_f.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CompassState {
+    pub alpha_rad: f64,
+    pub beta_rad: f64,
+    pub level_filtered_rad: f64,
+}
+
+/// What the compass senses and is told at one instant.
+#[derive(Debug, Clone, Copy)]
+pub struct CompassInputs {
+    pub frame: FrameMotion,
+    /// True ship's head ψ.
+    pub heading_rad: f64,
+    /// Speed-log reading (through the water).
+    pub log_speed_m_s: f64,
+    /// sin and cos of the latitude set on the compass.
+    pub sin_lat_input: f64,
+    pub cos_lat_input: f64,
+    /// Drift rates d_α, d_β.
+    pub drift_alpha_rad_s: f64,
+    pub drift_beta_rad_s: f64,
+}
+
+/// Rates of the state and the heading the compass shows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CompassRates {
+    pub alpha_dot: f64,
+    pub beta_dot: f64,
+    pub level_filtered_dot: f64,
+    /// Level s seen along the spin axis.
+    pub level_rad: f64,
+    /// Indicated heading ψ − α, less the estimated speed error when correction is on.
+    pub indicated_heading_rad: f64,
+}
+
+impl CompassParams {
+    /// Undamped natural period 2π/√(u_N(u_N + K/H)) at rest at latitude φ (PHYSICS.md).
+    pub fn undamped_period_s(&self, earth: &Earth, latitude_rad: f64) -> f64 {
+        let u_n = earth.rate_rad_s * latitude_rad.cos();
+        2.0 * std::f64::consts::PI / (u_n * (u_n + self.pendulosity_n_m / self.spin_momentum_n_m_s)).sqrt()
+    }
+}
+
+/// Speed error the corrector computes from its inputs: tan δ̂ = V̂ cos ψ̂ / (RΩ cos φ̂ + V̂ sin ψ̂),
+/// with the uncorrected indicated heading ψ̂ (PHYSICS.md, speed error).
+#[inline]
+pub fn estimated_speed_error_rad(earth: &Earth, log_speed_m_s: f64, heading_raw_rad: f64, cos_lat_input: f64) -> f64 {
+    let (s, c) = heading_raw_rad.sin_cos();
+    (log_speed_m_s * c).atan2(earth.radius_m * earth.rate_rad_s * cos_lat_input + log_speed_m_s * s)
+}
+
+/// Right-hand side of the precession equations with the variant's control torques
+/// (PHYSICS.md table; seed 001 ch. 6).
+#[inline]
+pub fn compass_rates(p: &CompassParams, earth: &Earth, x: &CompassState, inp: &CompassInputs) -> CompassRates {
+    let h = p.spin_momentum_n_m_s;
+    let fm = &inp.frame;
+    let (sa, ca) = x.alpha_rad.sin_cos();
+    let (sb, cb) = x.beta_rad.sin_cos();
+    let level = sb + (fm.f_north_m_s2 * ca + fm.f_east_m_s2 * sa) / earth.gravity_m_s2;
+    let heading_raw = inp.heading_rad - x.alpha_rad;
+    let mut level_filtered_dot = 0.0;
+    let (m_e, m_u) = match p.variant {
+        // M_E = −K s
+        CompassVariant::Undamped => (-p.pendulosity_n_m * level, 0.0),
+        // M_E = −K s − C ṡ, ṡ seen through the oil vessel's first-order lag: ṡ_f = (s − s_f)/τ.
+        CompassVariant::HorizontalDamping => {
+            level_filtered_dot = (level - x.level_filtered_rad) / p.damping_lag_s;
+            (-p.pendulosity_n_m * level - p.horizontal_damping_n_m_s * level_filtered_dot, 0.0)
+        }
+        // M_E = −K s, M_U = −D s
+        CompassVariant::VerticalDamping => (-p.pendulosity_n_m * level, -p.vertical_damping_n_m * level),
+        // M_E = −K_h s − H û_U, M_U = −K_v s − H V̂_N/R with û_U, V̂_N from the log and latitude inputs.
+        CompassVariant::Electric => {
+            let (sh, ch) = heading_raw.sin_cos();
+            let v_north_hat = inp.log_speed_m_s * ch;
+            let v_east_hat = inp.log_speed_m_s * sh;
+            let tan_lat_hat = inp.sin_lat_input / inp.cos_lat_input;
+            let u_up_hat = earth.rate_rad_s * inp.sin_lat_input + v_east_hat * tan_lat_hat / earth.radius_m;
+            let k_h = p.horizontal_gain_n_m.unwrap_or_else(|| {
+                // K_h = H g / (R Ω cos φ̂): Schuler tuning at the set latitude.
+                h * earth.gravity_m_s2 / (earth.radius_m * earth.rate_rad_s * inp.cos_lat_input)
+            });
+            (-k_h * level - h * u_up_hat, -p.vertical_gain_n_m * level - h * v_north_hat / earth.radius_m)
+        }
+    };
+    let alpha_dot = fm.u_up_rad_s - (sb / cb) * (fm.u_east_rad_s * sa + fm.u_north_rad_s * ca)
+        + m_e / (h * cb)
+        + inp.drift_alpha_rad_s;
+    let beta_dot = fm.u_north_rad_s * sa - fm.u_east_rad_s * ca + m_u / h + inp.drift_beta_rad_s;
+    let indicated_heading_rad = if p.speed_error_correction {
+        heading_raw - estimated_speed_error_rad(earth, inp.log_speed_m_s, heading_raw, inp.cos_lat_input)
+    } else {
+        heading_raw
+    };
+    CompassRates { alpha_dot, beta_dot, level_filtered_dot, level_rad: level, indicated_heading_rad }
+}

@@ -1,0 +1,5 @@
+//! Instrument models. Each exposes its parameters, state and right-hand side; none knows about
+//! threads, files or progress.
+pub mod dead_reckoning;
+pub mod gyrocompass;
+pub mod sensors;

@@ -1,0 +1,63 @@
+//! The study's tables as polars DataFrames: `runs` (one row per run) and `stats` (long format,
+//! one row per output time and metric). Undefined numbers (a failed run's summaries, a
+//! parameter never drawn, the std of one value) are nulls, not NaNs.
+
+use crate::config::Study;
+use crate::simulate::{RunRecord, SUMMARY_COLUMNS};
+use crate::stats::{StatsRow, STAT_COLUMNS};
+use polars::prelude::*;
+
+fn nullable(values: impl Iterator<Item = f64>) -> Vec<Option<f64>> {
+    values.map(|v| if v.is_finite() { Some(v) } else { None }).collect()
+}
+
+/// `runs.parquet`: run, status, error, every sampled parameter (column = config path with
+/// unit), the initial conditions, and the per-run summaries.
+pub fn runs_frame(study: &Study, records: &[RunRecord]) -> PolarsResult<DataFrame> {
+    let mut cols: Vec<Column> = vec![
+        Column::new("run".into(), records.iter().map(|r| r.run as u32).collect::<Vec<_>>()),
+        Column::new("status".into(), records.iter().map(|r| if r.outcome.is_ok() { "ok" } else { "failed" }).collect::<Vec<_>>()),
+        Column::new("error".into(), records.iter().map(|r| r.outcome.as_ref().err().map(String::as_str)).collect::<Vec<_>>()),
+    ];
+    let c = &study.compass;
+    let mut param_ids: Vec<usize> = study.sampled_params().iter().map(|p| p.id).collect();
+    // Initial conditions are always columns, sampled or not.
+    for p in [&c.alpha0_deg, &c.beta0_arcmin, &study.vessel.start_latitude_deg, &study.vessel.start_longitude_deg] {
+        if !param_ids.contains(&p.id) {
+            param_ids.push(p.id);
+        }
+    }
+    param_ids.sort_unstable();
+    for id in param_ids {
+        let name = study.params[id].path.as_str();
+        cols.push(Column::new(name.into(), nullable(records.iter().map(|r| r.drawn[id]))));
+    }
+    for (j, name) in SUMMARY_COLUMNS.iter().enumerate() {
+        let values = records.iter().map(|r| r.outcome.as_ref().map(|s| s.summary[j]).unwrap_or(f64::NAN));
+        cols.push(Column::new((*name).into(), nullable(values)));
+    }
+    DataFrame::new(records.len(), cols)
+}
+
+/// `stats.parquet`: t_s, metric, n, mean, std, rms, min, max, p05, p50, p95, p99.
+pub fn stats_frame(rows: &[StatsRow]) -> PolarsResult<DataFrame> {
+    let mut cols: Vec<Column> = vec![
+        Column::new("t_s".into(), rows.iter().map(|r| r.t_s).collect::<Vec<_>>()),
+        Column::new("metric".into(), rows.iter().map(|r| r.metric).collect::<Vec<_>>()),
+        Column::new("n".into(), rows.iter().map(|r| r.stats.n as u32).collect::<Vec<_>>()),
+    ];
+    for (j, name) in STAT_COLUMNS[1..].iter().enumerate() {
+        cols.push(Column::new((*name).into(), nullable(rows.iter().map(|r| r.stats.values()[j]))));
+    }
+    DataFrame::new(rows.len(), cols)
+}
+
+/// Column names and types, for the manifest.
+pub fn schema_json(df: &DataFrame) -> serde_json::Value {
+    let cols: Vec<serde_json::Value> = df
+        .schema()
+        .iter()
+        .map(|(name, dtype)| serde_json::json!({ "name": name.as_str(), "dtype": dtype.to_string() }))
+        .collect();
+    serde_json::json!({ "rows": df.height(), "columns": cols })
+}

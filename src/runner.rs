@@ -1,0 +1,48 @@
+//! Runs a study's Monte Carlo samples in parallel with rayon. Each run is independent and
+//! seeded from (study seed, run index), and records are returned in run order, so the result
+//! does not depend on the thread count or on how rayon splits the work. Progress is reported
+//! through a callback: the runner knows nothing of terminals.
+
+use crate::config::Study;
+use crate::simulate::{simulate_run, RunRecord};
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Runs handed to a thread at a time: large enough to amortise scheduling, small enough to
+/// balance 2 cores on a short smoke study.
+pub const CHUNK_RUNS: usize = 8;
+
+pub struct StudyRun {
+    pub records: Vec<RunRecord>,
+    pub threads: usize,
+    pub wall_s: f64,
+}
+
+impl StudyRun {
+    pub fn failed(&self) -> usize {
+        self.records.iter().filter(|r| r.outcome.is_err()).count()
+    }
+}
+
+/// Runs `runs` (a sub-range of the study's run indices; the whole study is `0..study.runs`)
+/// on `threads` threads (0 = all cores), calling `on_run_done` once per finished run.
+pub fn run_study(
+    study: &Study,
+    runs: std::ops::Range<usize>,
+    threads: usize,
+    on_run_done: &(dyn Fn() + Sync),
+) -> Result<StudyRun, rayon::ThreadPoolBuildError> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    let start = Instant::now();
+    let records = pool.install(|| {
+        runs.into_par_iter()
+            .with_min_len(CHUNK_RUNS)
+            .map(|i| {
+                let r = simulate_run(study, i);
+                on_run_done();
+                r
+            })
+            .collect::<Vec<_>>()
+    });
+    Ok(StudyRun { records, threads: pool.current_num_threads(), wall_s: start.elapsed().as_secs_f64() })
+}

@@ -1,0 +1,8 @@
+//! Sampling: distributions, parameters with their identity, and per-run random streams.
+pub mod dist;
+pub mod param;
+pub mod streams;
+
+pub use dist::Dist;
+pub use param::{Domain, Param, Sampler};
+pub use streams::stream_rng;

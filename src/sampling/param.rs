@@ -1,0 +1,118 @@
+//! A parameter's identity (its config path, which is also its column name in `runs.parquet`),
+//! its distribution in config units, the factor to SI, and the domain a drawn value must lie in.
+
+use super::dist::Dist;
+use super::streams::stream_rng;
+use serde::Serialize;
+
+/// The values a parameter may physically take. A fixed value or a distribution's nominal
+/// value outside it is a config error; a draw outside it fails that run with a reason.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Domain {
+    pub low: f64,
+    pub high: f64,
+    pub low_open: bool,
+    pub high_open: bool,
+}
+
+impl Domain {
+    pub const ANY: Domain = Domain { low: f64::NEG_INFINITY, high: f64::INFINITY, low_open: true, high_open: true };
+    pub const POSITIVE: Domain = Domain { low: 0.0, high: f64::INFINITY, low_open: true, high_open: true };
+    pub const NON_NEGATIVE: Domain = Domain { low: 0.0, high: f64::INFINITY, low_open: false, high_open: true };
+
+    pub const fn open(low: f64, high: f64) -> Domain {
+        Domain { low, high, low_open: true, high_open: true }
+    }
+    pub const fn closed(low: f64, high: f64) -> Domain {
+        Domain { low, high, low_open: false, high_open: false }
+    }
+
+    pub fn contains(&self, x: f64) -> bool {
+        let above = if self.low_open { x > self.low } else { x >= self.low };
+        let below = if self.high_open { x < self.high } else { x <= self.high };
+        x.is_finite() && above && below
+    }
+
+    /// Human-readable form, e.g. "> 0" or "in (-90, 90)".
+    pub fn describe(&self) -> String {
+        match (self.low.is_finite(), self.high.is_finite()) {
+            (false, false) => "finite".to_string(),
+            (true, false) => format!("{} {}", if self.low_open { ">" } else { "≥" }, self.low),
+            (false, true) => format!("{} {}", if self.high_open { "<" } else { "≤" }, self.high),
+            (true, true) => format!(
+                "in {}{}, {}{}",
+                if self.low_open { "(" } else { "[" },
+                self.low,
+                self.high,
+                if self.high_open { ")" } else { "]" }
+            ),
+        }
+    }
+}
+
+/// One numeric input of a study.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Param {
+    /// Index in the study's parameter registry.
+    #[serde(skip)]
+    pub id: usize,
+    /// Config path with unit, e.g. `compass.pendulosity_n_m`; also the output column name.
+    pub path: String,
+    #[serde(flatten)]
+    pub dist: Dist,
+    /// Multiply a config-unit value by this to get SI.
+    #[serde(skip)]
+    pub to_si: f64,
+    #[serde(skip)]
+    pub domain: Domain,
+}
+
+impl Param {
+    pub fn is_random(&self) -> bool {
+        self.dist.is_random()
+    }
+
+    /// Nominal value in SI.
+    pub fn nominal_si(&self) -> f64 {
+        self.dist.nominal() * self.to_si
+    }
+}
+
+/// Draws the parameters of one run and remembers each drawn value (config units) for the
+/// run's row. Each parameter has its own stream, keyed by its path.
+pub struct Sampler<'a> {
+    study_seed: u64,
+    run: u64,
+    drawn: &'a mut [f64],
+}
+
+impl<'a> Sampler<'a> {
+    /// `drawn` has one slot per registry parameter; slots of parameters never drawn stay NaN.
+    pub fn new(study_seed: u64, run: u64, drawn: &'a mut [f64]) -> Self {
+        drawn.fill(f64::NAN);
+        Sampler { study_seed, run, drawn }
+    }
+
+    /// The parameter's value for this run, in SI. A draw outside the domain is an error
+    /// whose text becomes the run's failure reason.
+    pub fn draw(&mut self, p: &Param) -> Result<f64, String> {
+        let x = if p.is_random() {
+            let mut rng = stream_rng(self.study_seed, &p.path, self.run);
+            p.dist.sample(&mut rng)
+        } else {
+            p.dist.nominal()
+        };
+        self.drawn[p.id] = x;
+        if !p.domain.contains(x) {
+            return Err(format!("sampled `{}` = {x} is outside its domain ({})", p.path, p.domain.describe()));
+        }
+        Ok(x * p.to_si)
+    }
+
+    pub fn study_seed(&self) -> u64 {
+        self.study_seed
+    }
+    pub fn run(&self) -> u64 {
+        self.run
+    }
+}

@@ -1,0 +1,101 @@
+//! Statistics over runs at each output time: exact percentiles over the values held in memory.
+//! Percentiles interpolate linearly between order statistics (Hyndman–Fan type 7, the default
+//! of NumPy and of polars' `quantile(…, "linear")`).
+
+use crate::simulate::{RunRecord, METRICS};
+
+/// Statistic columns of `stats.parquet`, in order.
+pub const STAT_COLUMNS: [&str; 10] = ["n", "mean", "std", "rms", "min", "max", "p05", "p50", "p95", "p99"];
+
+/// Summary of one sample. `std` is the sample standard deviation (n − 1); NaN where undefined.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleStats {
+    pub n: usize,
+    pub mean: f64,
+    pub std: f64,
+    pub rms: f64,
+    pub min: f64,
+    pub max: f64,
+    pub p05: f64,
+    pub p50: f64,
+    pub p95: f64,
+    pub p99: f64,
+}
+
+impl SampleStats {
+    /// Sorts `values` in place and summarises them.
+    pub fn of(values: &mut [f64]) -> SampleStats {
+        values.sort_unstable_by(f64::total_cmp);
+        let n = values.len();
+        if n == 0 {
+            let nan = f64::NAN;
+            return SampleStats { n, mean: nan, std: nan, rms: nan, min: nan, max: nan, p05: nan, p50: nan, p95: nan, p99: nan };
+        }
+        let nf = n as f64;
+        let mean = values.iter().sum::<f64>() / nf;
+        let ss = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>();
+        SampleStats {
+            n,
+            mean,
+            std: if n > 1 { (ss / (nf - 1.0)).sqrt() } else { f64::NAN },
+            rms: (values.iter().map(|v| v * v).sum::<f64>() / nf).sqrt(),
+            min: values[0],
+            max: values[n - 1],
+            p05: percentile_sorted(values, 0.05),
+            p50: percentile_sorted(values, 0.50),
+            p95: percentile_sorted(values, 0.95),
+            p99: percentile_sorted(values, 0.99),
+        }
+    }
+
+    pub fn values(&self) -> [f64; 9] {
+        [self.mean, self.std, self.rms, self.min, self.max, self.p05, self.p50, self.p95, self.p99]
+    }
+}
+
+/// Type-7 percentile of sorted data: position p (n − 1), linear between neighbours.
+pub fn percentile_sorted(sorted: &[f64], p: f64) -> f64 {
+    let pos = p * (sorted.len() - 1) as f64;
+    let lo = pos.floor() as usize;
+    let hi = (lo + 1).min(sorted.len() - 1);
+    let frac = pos - lo as f64;
+    sorted[lo] + frac * (sorted[hi] - sorted[lo])
+}
+
+/// One row of the long statistics table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StatsRow {
+    pub t_s: f64,
+    pub metric: &'static str,
+    pub stats: SampleStats,
+}
+
+/// Statistics of every metric at every output time, over the runs that succeeded.
+pub fn stats_over_runs(records: &[RunRecord], times_s: &[f64]) -> Vec<StatsRow> {
+    let ok: Vec<_> = records.iter().filter_map(|r| r.outcome.as_ref().ok()).collect();
+    let mut buf = Vec::with_capacity(ok.len());
+    let mut rows = Vec::with_capacity(times_s.len() * METRICS.len());
+    for (k, &t_s) in times_s.iter().enumerate() {
+        for (m, &metric) in METRICS.iter().enumerate() {
+            buf.clear();
+            buf.extend(ok.iter().map(|s| s.metrics[m][k]));
+            rows.push(StatsRow { t_s, metric, stats: SampleStats::of(&mut buf) });
+        }
+    }
+    rows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentiles_interpolate_like_numpy_linear() {
+        let v = [1.0, 2.0, 3.0, 4.0, 10.0];
+        // numpy.percentile([1,2,3,4,10], [5, 50, 95, 99]) = [1.2, 3.0, 8.8, 9.76]
+        assert!((percentile_sorted(&v, 0.05) - 1.2).abs() < 1e-12);
+        assert!((percentile_sorted(&v, 0.50) - 3.0).abs() < 1e-12);
+        assert!((percentile_sorted(&v, 0.95) - 8.8).abs() < 1e-12);
+        assert!((percentile_sorted(&v, 0.99) - 9.76).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,145 @@
+//! A voyage as legs (course steered, speed through the water, duration) joined by finite-rate
+//! manoeuvres: at each leg start the ship turns at the turn-rate limit and changes speed at the
+//! acceleration limit, both starting together. The heading and speed are piecewise linear in
+//! time, so their rates (which drive the ballistic deflection) are piecewise constant.
+
+use crate::config::TurnDirection;
+use crate::units::wrap_rad_pi;
+use std::f64::consts::TAU;
+
+/// One commanded leg, in SI.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Leg {
+    pub start_s: f64,
+    pub course_rad: f64,
+    pub speed_m_s: f64,
+    pub turn: TurnDirection,
+}
+
+/// Ship's head and speed through the water at one instant, with their rates.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct HullMotion {
+    pub heading_rad: f64,
+    pub heading_rate_rad_s: f64,
+    pub speed_m_s: f64,
+    pub accel_m_s2: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Segment {
+    start_s: f64,
+    heading0_rad: f64,
+    heading_rate_rad_s: f64,
+    turn_end_s: f64,
+    speed0_m_s: f64,
+    accel_m_s2: f64,
+    accel_end_s: f64,
+}
+
+impl Segment {
+    fn at(&self, t_s: f64) -> HullMotion {
+        let tau = t_s - self.start_s;
+        let turn_t = tau.min(self.turn_end_s - self.start_s);
+        let accel_t = tau.min(self.accel_end_s - self.start_s);
+        HullMotion {
+            heading_rad: self.heading0_rad + self.heading_rate_rad_s * turn_t,
+            heading_rate_rad_s: if tau < self.turn_end_s - self.start_s { self.heading_rate_rad_s } else { 0.0 },
+            speed_m_s: self.speed0_m_s + self.accel_m_s2 * accel_t,
+            accel_m_s2: if tau < self.accel_end_s - self.start_s { self.accel_m_s2 } else { 0.0 },
+        }
+    }
+}
+
+/// The hull's motion as a function of time.
+#[derive(Debug, Clone)]
+pub struct VoyageProfile {
+    segments: Vec<Segment>,
+}
+
+/// Signed turn from `from` to `to` in the requested direction (starboard = clockwise = +).
+fn turn_angle(from_rad: f64, to_rad: f64, dir: TurnDirection) -> f64 {
+    match dir {
+        TurnDirection::Shortest => wrap_rad_pi(to_rad - from_rad),
+        TurnDirection::Starboard => (to_rad - from_rad).rem_euclid(TAU),
+        TurnDirection::Port => -(from_rad - to_rad).rem_euclid(TAU),
+    }
+}
+
+impl VoyageProfile {
+    /// Legs must be sorted by start time, the first starting at 0; the ship starts already on
+    /// the first leg's course and speed. The last leg lasts until the end of the study.
+    pub fn new(legs: &[Leg], turn_rate_rad_s: f64, accel_m_s2: f64) -> Self {
+        assert!(!legs.is_empty(), "a voyage needs a leg");
+        let first = legs[0];
+        let mut segments = vec![Segment {
+            start_s: first.start_s,
+            heading0_rad: first.course_rad,
+            heading_rate_rad_s: 0.0,
+            turn_end_s: first.start_s,
+            speed0_m_s: first.speed_m_s,
+            accel_m_s2: 0.0,
+            accel_end_s: first.start_s,
+        }];
+        for leg in &legs[1..] {
+            let now = segments.last().expect("non-empty").at(leg.start_s);
+            let dpsi = turn_angle(now.heading_rad, leg.course_rad, leg.turn);
+            let dv = leg.speed_m_s - now.speed_m_s;
+            segments.push(Segment {
+                start_s: leg.start_s,
+                heading0_rad: now.heading_rad,
+                heading_rate_rad_s: turn_rate_rad_s.copysign(dpsi),
+                turn_end_s: leg.start_s + dpsi.abs() / turn_rate_rad_s,
+                speed0_m_s: now.speed_m_s,
+                accel_m_s2: accel_m_s2.copysign(dv),
+                accel_end_s: leg.start_s + dv.abs() / accel_m_s2,
+            });
+        }
+        VoyageProfile { segments }
+    }
+
+    /// Motion at `t_s`. `cursor` remembers the segment between calls; times must not decrease
+    /// between calls that share a cursor (start a new cursor at 0 to go back).
+    #[inline]
+    pub fn at(&self, t_s: f64, cursor: &mut usize) -> HullMotion {
+        while *cursor + 1 < self.segments.len() && self.segments[*cursor + 1].start_s <= t_s {
+            *cursor += 1;
+        }
+        self.segments[*cursor].at(t_s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::units::RAD_PER_DEG;
+
+    fn leg(start_s: f64, course_deg: f64, speed_m_s: f64, turn: TurnDirection) -> Leg {
+        Leg { start_s, course_rad: course_deg * RAD_PER_DEG, speed_m_s, turn }
+    }
+
+    #[test]
+    fn turn_and_speed_change_respect_their_rate_limits() {
+        let legs = [leg(0.0, 350.0, 5.0, TurnDirection::Shortest), leg(100.0, 10.0, 10.0, TurnDirection::Shortest)];
+        let p = VoyageProfile::new(&legs, 1.0 * RAD_PER_DEG, 0.5);
+        let mut c = 0;
+        let m = p.at(105.0, &mut c);
+        assert!((m.heading_rate_rad_s - RAD_PER_DEG).abs() < 1e-15);
+        assert!((m.accel_m_s2 - 0.5).abs() < 1e-15);
+        let m = p.at(200.0, &mut c);
+        // 20° shortest turn through north takes 20 s; 5 m/s at 0.5 m/s² takes 10 s.
+        assert!((wrap_rad_pi(m.heading_rad - 10.0 * RAD_PER_DEG)).abs() < 1e-12);
+        assert_eq!(m.heading_rate_rad_s, 0.0);
+        assert!((m.speed_m_s - 10.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn port_and_starboard_turns_go_the_way_asked() {
+        for (dir, sign) in [(TurnDirection::Starboard, 1.0), (TurnDirection::Port, -1.0)] {
+            let legs = [leg(0.0, 0.0, 5.0, dir), leg(10.0, 180.0, 5.0, dir)];
+            let p = VoyageProfile::new(&legs, 20.0 * RAD_PER_DEG, 0.1);
+            let mut c = 0;
+            assert_eq!(p.at(11.0, &mut c).heading_rate_rad_s.signum(), sign);
+            assert!((p.at(19.0, &mut c).heading_rad - sign * 180.0 * RAD_PER_DEG).abs() < 1e-12);
+        }
+    }
+}
