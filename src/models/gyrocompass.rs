@@ -85,12 +85,19 @@ impl CompassParams {
     }
 }
 
-/// Speed error the corrector computes from its inputs: tan δ̂ = V̂ cos ψ̂ / (RΩ cos φ̂ + V̂ sin ψ̂),
-/// with the uncorrected indicated heading ψ̂ (PHYSICS.md, speed error).
+/// Speed error the corrector computes from its inputs: tan δ̂ = V̂ cos ψ̂ / (RΩ cos φ̂ + V̂ sin ψ̂)
+/// (PHYSICS.md, speed error), where ψ̂ should be the true heading. The compass only knows its
+/// own reading ψ_raw = ψ + δ, so the corrector solves ψ̂ = ψ_raw − δ̂(ψ̂) by fixed-point
+/// iteration; two passes leave an error of order δ·(V/RΩ)² (≈ 10⁻⁴ ° at 20 kn).
 #[inline]
 pub fn estimated_speed_error_rad(earth: &Earth, log_speed_m_s: f64, heading_raw_rad: f64, cos_lat_input: f64) -> f64 {
-    let (s, c) = heading_raw_rad.sin_cos();
-    (log_speed_m_s * c).atan2(earth.radius_m * earth.rate_rad_s * cos_lat_input + log_speed_m_s * s)
+    let r_omega_cos = earth.radius_m * earth.rate_rad_s * cos_lat_input;
+    let delta_for = |heading_rad: f64| {
+        let (s, c) = heading_rad.sin_cos();
+        (log_speed_m_s * c).atan2(r_omega_cos + log_speed_m_s * s)
+    };
+    let first = delta_for(heading_raw_rad);
+    delta_for(heading_raw_rad - first)
 }
 
 /// Right-hand side of the precession equations with the variant's control torques

@@ -1,0 +1,82 @@
+//! Helpers shared by the integration tests: build a study from TOML text and run one sample.
+#![allow(dead_code)]
+
+use gyromc::config::{parse_study, Overrides, Study};
+use gyromc::earth::Earth;
+use gyromc::simulate::{simulate_run, RunSeries};
+use std::path::Path;
+
+pub const H: f64 = 5.0;
+
+pub fn earth() -> Earth {
+    Earth::default()
+}
+
+/// Parses a study; panics with the config error if it does not parse.
+pub fn study(text: &str) -> Study {
+    parse_study(text, Path::new("test.toml"), &Overrides::default()).unwrap_or_else(|e| panic!("{e}\n{text}"))
+}
+
+/// Runs sample 0 of a study and returns its series (panics if the run failed).
+pub fn run0(study: &Study) -> RunSeries {
+    simulate_run(study, 0).outcome.unwrap_or_else(|e| panic!("run failed: {e}"))
+}
+
+/// `[study]` section of a one-run study.
+pub fn study_section(duration_h: f64, step_s: f64, output_interval_s: f64) -> String {
+    format!(
+        "[study]\nname = \"t\"\nruns = 1\nseed = 1\nduration_h = {duration_h}\nstep_s = {step_s}\noutput_interval_s = {output_interval_s}\n"
+    )
+}
+
+/// A `[vessel]` on one leg.
+pub fn vessel_one_leg(lat_deg: f64, course_deg: f64, speed_kn: f64) -> String {
+    format!(
+        "[vessel]\nstart_latitude_deg = {lat_deg}\n[[vessel.legs]]\ncourse_deg = {course_deg}\nspeed_kn = {speed_kn}\nduration_h = 1000.0\n"
+    )
+}
+
+/// Earth rate component u_N = Ω cos φ at rest.
+pub fn u_north(lat_deg: f64) -> f64 {
+    earth().rate_rad_s * lat_deg.to_radians().cos()
+}
+
+/// Undamped natural frequency √(u_N(u_N + K/H)) at rest.
+pub fn omega_n(lat_deg: f64, k: f64) -> f64 {
+    let u = u_north(lat_deg);
+    (u * (u + k / H)).sqrt()
+}
+
+/// Pendulosity that Schuler-tunes the compass at `lat_deg`: K = H g/(R Ω cos φ).
+pub fn schuler_k(lat_deg: f64) -> f64 {
+    earth().schuler_pendulosity_n_m(H, lat_deg.to_radians())
+}
+
+/// Heading error series → azimuth of the spin axis α = −error (valid without speed correction).
+pub fn alpha_deg(s: &RunSeries) -> Vec<f64> {
+    s.metrics[0].iter().map(|e| -e).collect()
+}
+
+/// Times of the upward zero crossings of `y` sampled every `dt_s`, linearly interpolated.
+pub fn upward_crossings_s(y: &[f64], dt_s: f64) -> Vec<f64> {
+    y.windows(2)
+        .enumerate()
+        .filter(|(_, w)| w[0] < 0.0 && w[1] >= 0.0)
+        .map(|(i, w)| (i as f64 + w[0] / (w[0] - w[1])) * dt_s)
+        .collect()
+}
+
+/// Local extremes of `y` (index-refined by a parabola through the three samples): (t, value).
+pub fn extremes(y: &[f64], dt_s: f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    for i in 1..y.len() - 1 {
+        let (a, b, c) = (y[i - 1], y[i], y[i + 1]);
+        if (b > a && b >= c) || (b < a && b <= c) {
+            let denom = a - 2.0 * b + c;
+            let off = if denom != 0.0 { 0.5 * (a - c) / denom } else { 0.0 };
+            let value = b - 0.25 * (a - c) * off;
+            out.push(((i as f64 + off) * dt_s, value));
+        }
+    }
+    out
+}
