@@ -50,16 +50,19 @@ fn read_study(ctx: &ReadContext, root: &Section, overrides: &Overrides) -> Resul
     if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c)) || name.starts_with('.') {
         return Err(s.error("name", format!("expected a directory-safe name (letters, digits, - _ .), got \"{name}\"")));
     }
+    // File values are always read (and validated), then the command line overrides them.
+    let file_runs = s.opt_u64("runs")?;
     let runs = match overrides.runs {
         Some(r) => r as u64,
-        None => s.opt_u64("runs")?.ok_or_else(|| s.error("runs", "missing; expected a whole number ≥ 1"))?,
+        None => file_runs.ok_or_else(|| s.error("runs", "missing; expected a whole number ≥ 1"))?,
     };
     if runs == 0 {
         return Err(s.error("runs", "expected a whole number ≥ 1, got 0"));
     }
+    let file_seed = s.opt_u64("seed")?;
     let seed = match overrides.seed {
         Some(x) => x,
-        None => s.opt_u64("seed")?.ok_or_else(|| s.error("seed", "missing; expected a non-negative integer"))?,
+        None => file_seed.ok_or_else(|| s.error("seed", "missing; expected a non-negative integer"))?,
     };
     let duration_s = s.f64_in("duration_h", None, Domain::POSITIVE)? * S_PER_H;
     let step_s = s.f64_in("step_s", Some(5.0), Domain::POSITIVE)?;
