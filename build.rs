@@ -2,7 +2,10 @@
 fn main() {
     println!("cargo:rerun-if-changed=.git/HEAD");
     println!("cargo:rerun-if-changed=.git/refs/heads");
-    if let Ok(out) = std::process::Command::new("git").args(["rev-parse", "HEAD"]).output() {
+    if let Ok(out) = std::process::Command::new("git")
+        .args(["rev-parse", "HEAD"])
+        .output()
+    {
         if out.status.success() {
             let commit = String::from_utf8_lossy(&out.stdout).trim().to_string();
             if !commit.is_empty() {

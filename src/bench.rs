@@ -14,7 +14,11 @@ pub struct BenchResult {
 }
 
 /// Runs the first `runs` runs of `study` once per thread count (after one warm-up run).
-pub fn bench_study(study: &Study, runs: usize, thread_counts: &[usize]) -> Result<Vec<BenchResult>, rayon::ThreadPoolBuildError> {
+pub fn bench_study(
+    study: &Study,
+    runs: usize,
+    thread_counts: &[usize],
+) -> Result<Vec<BenchResult>, rayon::ThreadPoolBuildError> {
     let runs = runs.min(study.runs).max(1);
     run_study(study, 0..1, 1, &|| {})?;
     let steps_per_run = study.total_steps() as f64;
@@ -43,7 +47,10 @@ pub fn format_results(study: &Study, results: &[BenchResult]) -> String {
         study.duration_s / 3600.0
     );
     for r in results {
-        s += &format!("| {} | {} | {:.2} | {:.1} | {:.3e} |\n", r.threads, r.runs, r.wall_s, r.runs_per_s, r.steps_per_s);
+        s += &format!(
+            "| {} | {} | {:.2} | {:.1} | {:.3e} |\n",
+            r.threads, r.runs, r.wall_s, r.runs_per_s, r.steps_per_s
+        );
     }
     s
 }

@@ -2,7 +2,12 @@
 
 /// Advances `x` from `t` by `h` with x' = f(t, x).
 #[inline]
-pub fn rk4_step<const N: usize>(x: &mut [f64; N], t: f64, h: f64, f: &mut impl FnMut(f64, &[f64; N]) -> [f64; N]) {
+pub fn rk4_step<const N: usize>(
+    x: &mut [f64; N],
+    t: f64,
+    h: f64,
+    f: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+) {
     let k1 = f(t, x);
     let mut y = *x;
     for i in 0..N {

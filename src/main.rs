@@ -10,7 +10,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "gyromc", version, about = "Monte Carlo error analysis of gyrocompass and dead-reckoning navigation")]
+#[command(
+    name = "gyromc",
+    version,
+    about = "Monte Carlo error analysis of gyrocompass and dead-reckoning navigation"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -60,7 +64,14 @@ enum Command {
 }
 
 fn load(args: &StudyArgs) -> Result<Study, ExitCode> {
-    load_study(&args.config, &Overrides { runs: args.runs, seed: args.seed }).map_err(|e| {
+    load_study(
+        &args.config,
+        &Overrides {
+            runs: args.runs,
+            seed: args.seed,
+        },
+    )
+    .map_err(|e| {
         eprintln!("error: {e}");
         ExitCode::from(2)
     })
@@ -104,12 +115,22 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Command::Run { study, out, threads, quiet } => {
+        Command::Run {
+            study,
+            out,
+            threads,
+            quiet,
+        } => {
             let s = match load(&study) {
                 Ok(s) => s,
                 Err(code) => return code,
             };
-            run(&s, out.unwrap_or_else(|| PathBuf::from("results").join(&s.name)), threads, quiet)
+            run(
+                &s,
+                out.unwrap_or_else(|| PathBuf::from("results").join(&s.name)),
+                threads,
+                quiet,
+            )
         }
     }
 }
@@ -120,9 +141,11 @@ fn run(study: &Study, out: PathBuf, threads: usize, quiet: bool) -> ExitCode {
         bar.set_draw_target(ProgressDrawTarget::hidden());
     }
     bar.set_style(
-        ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {pos}/{len} runs  {per_sec}  ETA {eta}")
-            .expect("valid template")
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{spinner} {msg} [{bar:40}] {pos}/{len} runs  {per_sec}  ETA {eta}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
     );
     bar.set_message(study.name.clone());
     let result = runner::run_study(study, 0..study.runs, threads, &|| bar.inc(1));
@@ -149,7 +172,12 @@ fn run(study: &Study, out: PathBuf, threads: usize, quiet: bool) -> ExitCode {
         out.display()
     );
     print_headline(&result);
-    for r in result.records.iter().filter_map(|r| r.outcome.as_ref().err().map(|e| (r.run, e))).take(5) {
+    for r in result
+        .records
+        .iter()
+        .filter_map(|r| r.outcome.as_ref().err().map(|e| (r.run, e)))
+        .take(5)
+    {
         eprintln!("  run {} failed: {}", r.0, r.1);
     }
     let allowed = (study.max_failed_fraction * study.runs as f64).floor() as usize;
@@ -168,9 +196,19 @@ fn print_headline(result: &runner::StudyRun) {
     use gyromc::simulate::SUMMARY_COLUMNS;
     use gyromc::stats::SampleStats;
     for name in ["heading_error_max_abs_deg", "position_error_final_nmi"] {
-        let j = SUMMARY_COLUMNS.iter().position(|c| *c == name).expect("known column");
-        let mut v: Vec<f64> = result.records.iter().filter_map(|r| r.outcome.as_ref().ok().map(|s| s.summary[j])).collect();
+        let j = SUMMARY_COLUMNS
+            .iter()
+            .position(|c| *c == name)
+            .expect("known column");
+        let mut v: Vec<f64> = result
+            .records
+            .iter()
+            .filter_map(|r| r.outcome.as_ref().ok().map(|s| s.summary[j]))
+            .collect();
         let s = SampleStats::of(&mut v);
-        println!("  {name}: mean {:.4}  p50 {:.4}  p95 {:.4}  max {:.4}", s.mean, s.p50, s.p95, s.max);
+        println!(
+            "  {name}: mean {:.4}  p50 {:.4}  p95 {:.4}  max {:.4}",
+            s.mean, s.p50, s.p95, s.max
+        );
     }
 }

@@ -32,7 +32,9 @@ pub fn run_study(
     threads: usize,
     on_run_done: &(dyn Fn() + Sync),
 ) -> Result<StudyRun, rayon::ThreadPoolBuildError> {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
     let start = Instant::now();
     let records = pool.install(|| {
         runs.into_par_iter()
@@ -44,5 +46,9 @@ pub fn run_study(
             })
             .collect::<Vec<_>>()
     });
-    Ok(StudyRun { records, threads: pool.current_num_threads(), wall_s: start.elapsed().as_secs_f64() })
+    Ok(StudyRun {
+        records,
+        threads: pool.current_num_threads(),
+        wall_s: start.elapsed().as_secs_f64(),
+    })
 }

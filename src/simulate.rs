@@ -5,7 +5,9 @@ use crate::config::{CompassVariant, InitialState, Study};
 use crate::earth::{frame_motion, Earth};
 use crate::integrate::rk4_step;
 use crate::models::dead_reckoning::dr_rates;
-use crate::models::gyrocompass::{compass_rates, CompassInputs, CompassParams, CompassRates, CompassState};
+use crate::models::gyrocompass::{
+    compass_rates, CompassInputs, CompassParams, CompassRates, CompassState,
+};
 use crate::models::sensors::{DriftProcess, SpeedLog};
 use crate::sampling::{stream_rng, Sampler};
 use crate::trajectory::random_voyage::extend_with_random_legs;
@@ -13,7 +15,12 @@ use crate::trajectory::{ground_motion, Leg, VoyageProfile};
 use crate::units::*;
 
 /// Per-output-time metrics, in this order in every table.
-pub const METRICS: [&str; 4] = ["heading_error_deg", "position_error_north_nmi", "position_error_east_nmi", "position_error_nmi"];
+pub const METRICS: [&str; 4] = [
+    "heading_error_deg",
+    "position_error_north_nmi",
+    "position_error_east_nmi",
+    "position_error_nmi",
+];
 
 /// Per-run summary columns of `runs.parquet`, in this order.
 pub const SUMMARY_COLUMNS: [&str; 8] = [
@@ -80,7 +87,15 @@ impl RunSystem {
         let g = ground_motion(&hull, self.current_north_m_s, self.current_east_m_s);
         let lat = x[3];
         let (sin_lat, cos_lat) = lat.sin_cos();
-        let frame = frame_motion(&self.earth, sin_lat, cos_lat, g.v_north_m_s, g.v_east_m_s, g.a_north_m_s2, g.a_east_m_s2);
+        let frame = frame_motion(
+            &self.earth,
+            sin_lat,
+            cos_lat,
+            g.v_north_m_s,
+            g.v_east_m_s,
+            g.a_north_m_s2,
+            g.a_east_m_s2,
+        );
         let (sin_lat_in, cos_lat_in) = (lat + self.latitude_input_error_rad).sin_cos();
         let log_speed_m_s = inputs.log.reading_m_s(hull.speed_m_s);
         let cin = CompassInputs {
@@ -92,10 +107,15 @@ impl RunSystem {
             drift_alpha_rad_s: inputs.drift_alpha_rad_s,
             drift_beta_rad_s: inputs.drift_beta_rad_s,
         };
-        let cs = CompassState { alpha_rad: x[0], beta_rad: x[1], level_filtered_rad: x[2] };
+        let cs = CompassState {
+            alpha_rad: x[0],
+            beta_rad: x[1],
+            level_filtered_rad: x[2],
+        };
         let rates = compass_rates(&self.compass, &self.earth, &cs, &cin);
         let r = self.earth.radius_m;
-        let (dr_lat_dot, dr_lon_dot) = dr_rates(r, log_speed_m_s, rates.indicated_heading_rad, x[5]);
+        let (dr_lat_dot, dr_lon_dot) =
+            dr_rates(r, log_speed_m_s, rates.indicated_heading_rad, x[5]);
         let dx = [
             rates.alpha_dot,
             rates.beta_dot,
@@ -106,7 +126,11 @@ impl RunSystem {
             dr_lon_dot,
             g.v_north_m_s.hypot(g.v_east_m_s),
         ];
-        Eval { dx, rates, true_heading_rad: hull.heading_rad }
+        Eval {
+            dx,
+            rates,
+            true_heading_rad: hull.heading_rad,
+        }
     }
 
     /// Settle point of the compass for the vessel state at t = 0: Newton on
@@ -116,7 +140,11 @@ impl RunSystem {
             let mut x = *x0;
             x[..3].copy_from_slice(c);
             let e = self.eval(0.0, &x, &mut 0, inputs);
-            nalgebra::Vector3::new(e.rates.alpha_dot, e.rates.beta_dot, e.rates.level_rad - c[2])
+            nalgebra::Vector3::new(
+                e.rates.alpha_dot,
+                e.rates.beta_dot,
+                e.rates.level_rad - c[2],
+            )
         };
         let mut c = [0.0; 3];
         for _ in 0..50 {
@@ -129,7 +157,10 @@ impl RunSystem {
                 cm[j] -= h;
                 jac.set_column(j, &((residual(&cp) - residual(&cm)) / (2.0 * h)));
             }
-            let step = jac.lu().solve(&r).ok_or("settle point: singular Jacobian")?;
+            let step = jac
+                .lu()
+                .solve(&r)
+                .ok_or("settle point: singular Jacobian")?;
             for j in 0..3 {
                 c[j] -= step[j];
             }
@@ -156,7 +187,10 @@ struct RunSetup {
 fn draw_setup(study: &Study, sampler: &mut Sampler) -> Result<RunSetup, String> {
     let c = &study.compass;
     let opt = |p: &Option<crate::sampling::Param>, s: &mut Sampler| -> Result<f64, String> {
-        p.as_ref().map(|p| s.draw(p)).transpose().map(|v| v.unwrap_or(0.0))
+        p.as_ref()
+            .map(|p| s.draw(p))
+            .transpose()
+            .map(|v| v.unwrap_or(0.0))
     };
     let compass = CompassParams {
         variant: c.variant,
@@ -165,12 +199,19 @@ fn draw_setup(study: &Study, sampler: &mut Sampler) -> Result<RunSetup, String> 
         horizontal_damping_n_m_s: opt(&c.horizontal_damping_n_m_s, sampler)?,
         damping_lag_s: opt(&c.damping_lag_s, sampler)?,
         vertical_damping_n_m: opt(&c.vertical_damping_n_m, sampler)?,
-        horizontal_gain_n_m: c.horizontal_gain_n_m.as_ref().map(|p| sampler.draw(p)).transpose()?,
+        horizontal_gain_n_m: c
+            .horizontal_gain_n_m
+            .as_ref()
+            .map(|p| sampler.draw(p))
+            .transpose()?,
         vertical_gain_n_m: opt(&c.vertical_gain_n_m, sampler)?,
         speed_error_correction: c.speed_error_correction,
     };
     let (seed, run) = (sampler.study_seed(), sampler.run());
-    let drift = |d: &crate::config::DriftConfig, key: &str, s: &mut Sampler| -> Result<DriftProcess, String> {
+    let drift = |d: &crate::config::DriftConfig,
+                 key: &str,
+                 s: &mut Sampler|
+     -> Result<DriftProcess, String> {
         Ok(DriftProcess::new(
             s.draw(&d.bias_deg_h)?,
             s.draw(&d.random_walk_deg_h_sqrt_h)?,
@@ -209,12 +250,24 @@ fn draw_setup(study: &Study, sampler: &mut Sampler) -> Result<RunSetup, String> 
         let course_rad = sampler.draw(&leg.course_deg)?;
         let speed_m_s = sampler.draw(&leg.speed_kn)?;
         let duration_s = sampler.draw(&leg.duration_h)?;
-        legs.push(Leg { start_s, course_rad, speed_m_s, turn: leg.turn });
+        legs.push(Leg {
+            start_s,
+            course_rad,
+            speed_m_s,
+            turn: leg.turn,
+        });
         start_s += duration_s;
     }
     if let Some(rv) = &v.random_voyage {
-        extend_with_random_legs(&mut legs, start_s, rv, study.duration_s, &mut stream_rng(seed, "vessel.random_voyage", run));
+        extend_with_random_legs(
+            &mut legs,
+            start_s,
+            rv,
+            study.duration_s,
+            &mut stream_rng(seed, "vessel.random_voyage", run),
+        );
     }
+    check_step_resolves_period(&compass, &study.earth, lat0, study.step_s)?;
     let system = RunSystem {
         earth: study.earth,
         compass,
@@ -242,14 +295,31 @@ pub fn simulate_run(study: &Study, run: usize) -> RunRecord {
     let mut drawn = vec![f64::NAN; study.params.len()];
     let mut sampler = Sampler::new(study.seed, run as u64, &mut drawn);
     let outcome = draw_setup(study, &mut sampler).and_then(|setup| integrate_run(study, setup));
-    RunRecord { run, drawn, outcome }
+    RunRecord {
+        run,
+        drawn,
+        outcome,
+    }
 }
 
 fn integrate_run(study: &Study, setup: RunSetup) -> Result<RunSeries, String> {
-    let RunSetup { system, mut x0, mut drift_alpha, mut drift_beta, mut log, settled, alpha0_rad, beta0_rad } = setup;
+    let RunSetup {
+        system,
+        mut x0,
+        mut drift_alpha,
+        mut drift_beta,
+        mut log,
+        settled,
+        alpha0_rad,
+        beta0_rad,
+    } = setup;
     // The settle point at t = 0 with the drift biases a running compass would have (its
     // random parts are not known to have been anywhere in particular, so they are left out).
-    let bias_inputs = StepInputs { drift_alpha_rad_s: drift_alpha.bias_rad_s(), drift_beta_rad_s: drift_beta.bias_rad_s(), log: &log };
+    let bias_inputs = StepInputs {
+        drift_alpha_rad_s: drift_alpha.bias_rad_s(),
+        drift_beta_rad_s: drift_beta.bias_rad_s(),
+        log: &log,
+    };
     let settle0 = system.settle_point(&x0, bias_inputs);
     // Heading error the compass would show at its t = 0 settle point: the design number of a
     // settle-point spec for the start condition.
@@ -280,54 +350,127 @@ fn integrate_run(study: &Study, setup: RunSetup) -> Result<RunSeries, String> {
     let r_nmi = system.earth.radius_m / M_PER_NMI;
     let mut x = x0;
     let mut cursor = 0usize;
-    let record = |x: &State, t_s: f64, cursor: &mut usize, si: StepInputs, metrics: &mut [Vec<f64>; 4]| {
-        let e = system.eval(t_s, x, cursor, si);
-        let heading_error_deg = wrap_deg_180((e.rates.indicated_heading_rad - e.true_heading_rad) / RAD_PER_DEG);
-        let north_nmi = (x[5] - x[3]) * r_nmi;
-        let east_nmi = wrap_rad_pi(x[6] - x[4]) * r_nmi * x[3].cos();
-        metrics[0].push(heading_error_deg);
-        metrics[1].push(north_nmi);
-        metrics[2].push(east_nmi);
-        metrics[3].push(north_nmi.hypot(east_nmi));
+    let record =
+        |x: &State, t_s: f64, cursor: &mut usize, si: StepInputs, metrics: &mut [Vec<f64>; 4]| {
+            let e = system.eval(t_s, x, cursor, si);
+            let heading_error_deg =
+                wrap_deg_180((e.rates.indicated_heading_rad - e.true_heading_rad) / RAD_PER_DEG);
+            let north_nmi = (x[5] - x[3]) * r_nmi;
+            let east_nmi = wrap_rad_pi(x[6] - x[4]) * r_nmi * x[3].cos();
+            metrics[0].push(heading_error_deg);
+            metrics[1].push(north_nmi);
+            metrics[2].push(east_nmi);
+            metrics[3].push(north_nmi.hypot(east_nmi));
+        };
+    let si = StepInputs {
+        drift_alpha_rad_s: drift_alpha.value_rad_s(),
+        drift_beta_rad_s: drift_beta.value_rad_s(),
+        log: &log,
     };
-    let si = StepInputs { drift_alpha_rad_s: drift_alpha.value_rad_s(), drift_beta_rad_s: drift_beta.value_rad_s(), log: &log };
     record(&x, 0.0, &mut cursor, si, &mut metrics);
     let mut step = 0usize;
     for _ in 1..n_out {
         for _ in 0..steps_per_out {
             let t = step as f64 * h;
-            let si = StepInputs { drift_alpha_rad_s: drift_alpha.value_rad_s(), drift_beta_rad_s: drift_beta.value_rad_s(), log: &log };
-            rk4_step(&mut x, t, h, &mut |tt, xx| system.eval(tt, xx, &mut cursor, si).dx);
+            let si = StepInputs {
+                drift_alpha_rad_s: drift_alpha.value_rad_s(),
+                drift_beta_rad_s: drift_beta.value_rad_s(),
+                log: &log,
+            };
+            rk4_step(&mut x, t, h, &mut |tt, xx| {
+                system.eval(tt, xx, &mut cursor, si).dx
+            });
             step += 1;
             drift_alpha.step();
             drift_beta.step();
             log.step();
             check_state(&x, step as f64 * h)?;
         }
-        let si = StepInputs { drift_alpha_rad_s: drift_alpha.value_rad_s(), drift_beta_rad_s: drift_beta.value_rad_s(), log: &log };
+        let si = StepInputs {
+            drift_alpha_rad_s: drift_alpha.value_rad_s(),
+            drift_beta_rad_s: drift_beta.value_rad_s(),
+            log: &log,
+        };
         record(&x, step as f64 * h, &mut cursor, si, &mut metrics);
     }
 
-    let summary = summarise(study, &metrics, x[7] / M_PER_NMI, settle_point_heading_error_t0_deg);
+    let summary = summarise(
+        study,
+        &metrics,
+        x[7] / M_PER_NMI,
+        settle_point_heading_error_t0_deg,
+    );
     Ok(RunSeries { metrics, summary })
+}
+
+/// RK4 needs ω_n Δt ≪ 1 to be accurate (and < 2.8 to be stable). A run whose sampled H, K make
+/// the step too coarse for its natural period fails with that reason instead of giving
+/// numbers that look like a compass but are integration error.
+fn check_step_resolves_period(
+    p: &CompassParams,
+    earth: &Earth,
+    lat_rad: f64,
+    step_s: f64,
+) -> Result<(), String> {
+    const STEPS_PER_PERIOD_MIN: f64 = 50.0;
+    let k = match p.variant {
+        CompassVariant::Electric => p
+            .horizontal_gain_n_m
+            .unwrap_or_else(|| earth.schuler_pendulosity_n_m(p.spin_momentum_n_m_s, lat_rad)),
+        _ => p.pendulosity_n_m,
+    };
+    let probe = CompassParams {
+        pendulosity_n_m: k,
+        ..*p
+    };
+    let period_s = probe.undamped_period_s(earth, lat_rad);
+    if step_s * STEPS_PER_PERIOD_MIN > period_s {
+        return Err(format!(
+            "natural period {period_s:.1} s (from the sampled H and K) needs study.step_s ≤ {:.2} s, got {step_s} s",
+            period_s / STEPS_PER_PERIOD_MIN
+        ));
+    }
+    Ok(())
 }
 
 /// Rejects states that are not finite or have left the model's domain.
 fn check_state(x: &State, t_s: f64) -> Result<(), String> {
     if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-        const NAMES: [&str; N_STATE] = ["alpha", "beta", "level_filtered", "latitude", "longitude", "dr_latitude", "dr_longitude", "distance"];
-        return Err(format!("state `{}` became non-finite at t = {t_s} s", NAMES[i]));
+        const NAMES: [&str; N_STATE] = [
+            "alpha",
+            "beta",
+            "level_filtered",
+            "latitude",
+            "longitude",
+            "dr_latitude",
+            "dr_longitude",
+            "distance",
+        ];
+        return Err(format!(
+            "state `{}` became non-finite at t = {t_s} s",
+            NAMES[i]
+        ));
     }
     if x[1].abs() > 80.0 * RAD_PER_DEG {
-        return Err(format!("spin-axis tilt beta = {:.1}° exceeds 80° at t = {t_s} s (compass toppled)", x[1] / RAD_PER_DEG));
+        return Err(format!(
+            "spin-axis tilt beta = {:.1}° exceeds 80° at t = {t_s} s (compass toppled)",
+            x[1] / RAD_PER_DEG
+        ));
     }
     if x[3].abs() > 88.0 * RAD_PER_DEG || x[5].abs() > 88.0 * RAD_PER_DEG {
-        return Err(format!("vessel or DR position within 2° of a pole at t = {t_s} s"));
+        return Err(format!(
+            "vessel or DR position within 2° of a pole at t = {t_s} s"
+        ));
     }
     Ok(())
 }
 
-fn summarise(study: &Study, metrics: &[Vec<f64>; 4], distance_nmi: f64, settle_point_heading_error_t0_deg: f64) -> [f64; 8] {
+fn summarise(
+    study: &Study,
+    metrics: &[Vec<f64>; 4],
+    distance_nmi: f64,
+    settle_point_heading_error_t0_deg: f64,
+) -> [f64; 8] {
     let first = (study.settling_window_s / study.output_interval_s).ceil() as usize;
     let settled = &metrics[0][first.min(metrics[0].len() - 1)..];
     let n = settled.len() as f64;
@@ -345,4 +488,26 @@ fn summarise(study: &Study, metrics: &[Vec<f64>; 4], distance_nmi: f64, settle_p
         distance_nmi,
         settle_point_heading_error_t0_deg,
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_finite_and_runaway_states_are_rejected_with_their_reason() {
+        let good = [0.0, 0.01, 0.0, 0.7, 0.1, 0.7, 0.1, 0.0];
+        assert!(check_state(&good, 1.0).is_ok());
+        let mut nan = good;
+        nan[0] = f64::NAN;
+        assert!(check_state(&nan, 5.0)
+            .unwrap_err()
+            .contains("`alpha` became non-finite at t = 5 s"));
+        let mut toppled = good;
+        toppled[1] = 1.5;
+        assert!(check_state(&toppled, 5.0).unwrap_err().contains("toppled"));
+        let mut pole = good;
+        pole[3] = 1.56;
+        assert!(check_state(&pole, 5.0).unwrap_err().contains("pole"));
+    }
 }

@@ -24,19 +24,31 @@ fn constant_heading_error_gives_cross_track_error_distance_times_sin_delta() {
     let text = format!(
         "{}{}{}",
         study_section(24.0, 5.0, 60.0),
-        compass_settled(lat, &format!("[compass.drift_tilt]\nbias_deg_h = {drift_deg_h}")),
+        compass_settled(
+            lat,
+            &format!("[compass.drift_tilt]\nbias_deg_h = {drift_deg_h}")
+        ),
         vessel_one_leg(lat, 90.0, speed_kn)
     );
     let s = run0(&study(&text));
     let u_n = e.rate_rad_s * lat.to_radians().cos() + speed_kn * 1852.0 / 3600.0 / e.radius_m;
     let delta = (drift_deg_h.to_radians() / 3600.0 / u_n).asin();
-    assert!((s.metrics[0].last().unwrap() - delta.to_degrees()).abs() < 1e-3, "heading error not constant");
+    assert!(
+        (s.metrics[0].last().unwrap() - delta.to_degrees()).abs() < 1e-3,
+        "heading error not constant"
+    );
     let distance_nmi = s.summary[6];
-    assert!((distance_nmi - speed_kn * 24.0).abs() < 1e-6, "distance run {distance_nmi}");
+    assert!(
+        (distance_nmi - speed_kn * 24.0).abs() < 1e-6,
+        "distance run {distance_nmi}"
+    );
     // Indicated heading east of true east: the DR track lies to starboard, i.e. south.
     let cross_track_nmi = -s.metrics[1].last().unwrap();
     let closed = distance_nmi * delta.sin();
-    assert!((cross_track_nmi / closed - 1.0).abs() < 0.01, "cross-track {cross_track_nmi:.4} nmi vs D sin δ = {closed:.4} nmi");
+    assert!(
+        (cross_track_nmi / closed - 1.0).abs() < 0.01,
+        "cross-track {cross_track_nmi:.4} nmi vs D sin δ = {closed:.4} nmi"
+    );
 }
 
 #[test]
@@ -53,8 +65,14 @@ fn log_scale_factor_k_gives_along_track_error_k_times_distance() {
         let distance_nmi = s.summary[6];
         let along_nmi = s.metrics[2].last().unwrap() * f64::sin(f64::to_radians(course));
         let closed = k_pct / 100.0 * distance_nmi;
-        assert!((along_nmi / closed - 1.0).abs() < 0.01, "course {course}: along-track {along_nmi:.4} vs k·D = {closed:.4} nmi");
-        assert!(s.metrics[1].last().unwrap().abs() < 0.01 * closed.abs(), "no cross-track error expected");
+        assert!(
+            (along_nmi / closed - 1.0).abs() < 0.01,
+            "course {course}: along-track {along_nmi:.4} vs k·D = {closed:.4} nmi"
+        );
+        assert!(
+            s.metrics[1].last().unwrap().abs() < 0.01 * closed.abs(),
+            "no cross-track error expected"
+        );
     }
 }
 
@@ -71,5 +89,8 @@ fn unknown_current_gives_dr_error_drift_times_time() {
     let s = run0(&study(&text));
     // DR − truth: the truth went 8 nmi south that the DR does not know of.
     let north = *s.metrics[1].last().unwrap();
-    assert!((north - 8.0).abs() < 0.02 * 8.0, "north DR error {north} nmi vs 8 nmi");
+    assert!(
+        (north - 8.0).abs() < 0.02 * 8.0,
+        "north DR error {north} nmi vs 8 nmi"
+    );
 }

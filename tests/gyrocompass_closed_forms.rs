@@ -21,10 +21,15 @@ fn undamped_period_matches_two_pi_over_sqrt_un_un_plus_k_over_h_at_three_latitud
         let s = run0(&study(&text));
         let crossings = upward_crossings_s(&alpha_deg(&s), 10.0);
         assert!(crossings.len() >= 3, "{lat}°: too few swings");
-        let measured = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+        let measured =
+            (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
         let closed = 2.0 * PI / omega_n(lat, k);
         let rel = (measured / closed - 1.0).abs();
-        assert!(rel < 0.005, "lat {lat}°: period {measured:.1} s vs closed form {closed:.1} s ({:.3} %)", rel * 100.0);
+        assert!(
+            rel < 0.005,
+            "lat {lat}°: period {measured:.1} s vs closed form {closed:.1} s ({:.3} %)",
+            rel * 100.0
+        );
     }
 }
 
@@ -59,10 +64,15 @@ fn settled_speed_error_matches_tan_delta_v_cos_c_over_r_omega_cos_phi_plus_v_sin
                 );
                 let s = run0(&study(&text));
                 let v = speed_kn * 1852.0 / 3600.0;
-                let (vn, ve) = (v * f64::cos(course * PI / 180.0), v * f64::sin(course * PI / 180.0));
+                let (vn, ve) = (
+                    v * f64::cos(course * PI / 180.0),
+                    v * f64::sin(course * PI / 180.0),
+                );
                 let lat_end = lat.to_radians() + vn * duration_h * 3600.0 / e.radius_m;
                 // heading error = indicated − true = δ, tan δ = V cos C / (RΩ cos φ + V sin C)
-                let closed_deg = vn.atan2(e.radius_m * e.rate_rad_s * lat_end.cos() + ve).to_degrees();
+                let closed_deg = vn
+                    .atan2(e.radius_m * e.rate_rad_s * lat_end.cos() + ve)
+                    .to_degrees();
                 let got = *s.metrics[0].last().unwrap();
                 assert!(
                     (got - closed_deg).abs() < 0.02,
@@ -77,14 +87,22 @@ fn settled_speed_error_matches_tan_delta_v_cos_c_over_r_omega_cos_phi_plus_v_sin
 fn vertical_damping_latitude_error_matches_d_over_k_tan_phi() {
     let k = 0.1493;
     for lat in [30.0, 45.0, 60.0] {
-        let text = format!("{}{}{}", study_section(14.0, 5.0, 60.0), compass_vertical(lat, k, 0.5, ""), vessel_one_leg(lat, 0.0, 0.0));
+        let text = format!(
+            "{}{}{}",
+            study_section(14.0, 5.0, 60.0),
+            compass_vertical(lat, k, 0.5, ""),
+            vessel_one_leg(lat, 0.0, 0.0)
+        );
         let s = run0(&study(&text));
         let alpha_final = -s.metrics[0].last().unwrap();
         let d = 2.0 * 0.5 * omega_n(lat, k) * H;
         let closed = (d / k * f64::tan(lat.to_radians())).to_degrees();
         let rel = (alpha_final / closed - 1.0).abs();
         // Easterly (α > 0) in north latitudes, within 2 %.
-        assert!(alpha_final > 0.0 && rel < 0.02, "lat {lat}°: α* = {alpha_final:.4}° vs (D/K) tan φ = {closed:.4}°");
+        assert!(
+            alpha_final > 0.0 && rel < 0.02,
+            "lat {lat}°: α* = {alpha_final:.4}° vs (D/K) tan φ = {closed:.4}°"
+        );
     }
 }
 
@@ -110,7 +128,10 @@ fn decrements(alpha: &[f64], dt_s: f64, swings: usize) -> Vec<f64> {
     let settle = tail.iter().sum::<f64>() / tail.len() as f64;
     let dev: Vec<f64> = alpha.iter().map(|a| a - settle).collect();
     let ext = extremes(&dev, dt_s);
-    ext.windows(2).take(swings).map(|w| (w[0].1 / w[1].1).abs()).collect()
+    ext.windows(2)
+        .take(swings)
+        .map(|w| (w[0].1 / w[1].1).abs())
+        .collect()
 }
 
 #[test]
@@ -118,17 +139,33 @@ fn damping_decrement_matches_exp_pi_zeta_over_sqrt_one_minus_zeta_squared() {
     let (lat, k, zeta) = (45.0, 0.1493, 0.15);
     let closed = f64::exp(PI * zeta / (1.0 - zeta * zeta).sqrt());
     let cases = [
-        ("vertical", compass_vertical(lat, k, zeta, "alpha0_deg = 1.0"), 5.0),
+        (
+            "vertical",
+            compass_vertical(lat, k, zeta, "alpha0_deg = 1.0"),
+            5.0,
+        ),
         // A short oil-vessel lag (5 s ≪ period) so that the damper sees ṡ itself.
-        ("horizontal", compass_horizontal(lat, k, zeta, 5.0, "alpha0_deg = 1.0"), 1.0),
+        (
+            "horizontal",
+            compass_horizontal(lat, k, zeta, 5.0, "alpha0_deg = 1.0"),
+            1.0,
+        ),
     ];
     for (name, compass, step) in cases {
-        let text = format!("{}{}{}", study_section(40.0, step, 5.0), compass, vessel_one_leg(lat, 0.0, 0.0));
+        let text = format!(
+            "{}{}{}",
+            study_section(40.0, step, 5.0),
+            compass,
+            vessel_one_leg(lat, 0.0, 0.0)
+        );
         let s = run0(&study(&text));
         let ratios = decrements(&alpha_deg(&s), 5.0, 4);
         assert_eq!(ratios.len(), 4, "{name}: too few swings");
         for r in ratios {
-            assert!((r / closed - 1.0).abs() < 0.01, "{name}: decrement {r:.4} vs closed form {closed:.4}");
+            assert!(
+                (r / closed - 1.0).abs() < 0.01,
+                "{name}: decrement {r:.4} vs closed form {closed:.4}"
+            );
         }
     }
 }
@@ -175,7 +212,10 @@ fn sixty_minute_compass_is_not_schuler_tuned_and_swings_after_a_speed_change() {
     let k = H * w * w / u_north(45.0);
     let transient = speed_change_transient_deg(k);
     // The ballistic deflection is (84.4/60)² ≈ 2 times the change of speed error (1.8°).
-    assert!(transient > 1.0, "60-min compass transient only {transient:.4}°");
+    assert!(
+        transient > 1.0,
+        "60-min compass transient only {transient:.4}°"
+    );
 }
 
 #[test]
@@ -191,7 +231,8 @@ fn tilt_drift_leaves_azimuth_error_minus_d_beta_over_omega_cos_phi() {
         );
         let s = run0(&study(&text));
         let d_beta = drift_deg_h.to_radians() / 3600.0;
-        let alpha_closed_arcmin = (-d_beta / (e.rate_rad_s * f64::cos(lat.to_radians()))).to_degrees() * 60.0;
+        let alpha_closed_arcmin =
+            (-d_beta / (e.rate_rad_s * f64::cos(lat.to_radians()))).to_degrees() * 60.0;
         let alpha_arcmin = -s.metrics[0].last().unwrap() * 60.0;
         assert!(
             (alpha_arcmin / alpha_closed_arcmin - 1.0).abs() < 0.01,
@@ -199,7 +240,8 @@ fn tilt_drift_leaves_azimuth_error_minus_d_beta_over_omega_cos_phi() {
         );
     }
     // 0.01°/h at 45° is 3.2′ (PHYSICS.md).
-    let check = (0.01_f64.to_radians() / 3600.0 / (e.rate_rad_s * 0.5_f64.sqrt())).to_degrees() * 60.0;
+    let check =
+        (0.01_f64.to_radians() / 3600.0 / (e.rate_rad_s * 0.5_f64.sqrt())).to_degrees() * 60.0;
     assert!((check - 3.24).abs() < 0.01);
 }
 
@@ -233,9 +275,14 @@ fn electric_compass_log_bias_leaves_minus_b_over_r_omega_cos_phi() {
         let s = run0(&study(&electric(lat, &format!("bias_kn = {bias_kn}"))));
         let b = bias_kn * 1852.0 / 3600.0;
         let lat_end = lat.to_radians() + 15.0 * 1852.0 / 3600.0 * 16.0 * 3600.0 / e.radius_m;
-        let closed_deg = -(b / (e.radius_m * e.rate_rad_s * lat_end.cos())).asin().to_degrees();
+        let closed_deg = -(b / (e.radius_m * e.rate_rad_s * lat_end.cos()))
+            .asin()
+            .to_degrees();
         let got = *s.metrics[0].last().unwrap();
-        assert!((got / closed_deg - 1.0).abs() < 0.02, "lat {lat}°: {got:.5}° vs closed form {closed_deg:.5}°");
+        assert!(
+            (got / closed_deg - 1.0).abs() < 0.02,
+            "lat {lat}°: {got:.5}° vs closed form {closed_deg:.5}°"
+        );
     }
 }
 
@@ -245,7 +292,13 @@ fn speed_error_correction_removes_the_speed_error_with_exact_inputs() {
     let text = format!(
         "{}{}{}",
         study_section(8.0, 5.0, 60.0),
-        compass_horizontal(lat, 0.1493, 0.6, 30.0, "initial_state = \"settled\"\nspeed_error_correction = true"),
+        compass_horizontal(
+            lat,
+            0.1493,
+            0.6,
+            30.0,
+            "initial_state = \"settled\"\nspeed_error_correction = true"
+        ),
         vessel_one_leg(lat, 30.0, 20.0)
     );
     let s = run0(&study(&text));

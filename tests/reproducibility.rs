@@ -7,7 +7,14 @@ use gyromc::stats::stats_over_runs;
 use std::path::Path;
 
 fn smoke_study() -> gyromc::config::Study {
-    load_study(Path::new("configs/smoke.toml"), &Overrides { runs: Some(24), seed: None }).unwrap()
+    load_study(
+        Path::new("configs/smoke.toml"),
+        &Overrides {
+            runs: Some(24),
+            seed: None,
+        },
+    )
+    .unwrap()
 }
 
 #[test]
@@ -16,9 +23,16 @@ fn tables_are_identical_for_one_and_two_threads() {
     let one = run_study(&study, 0..study.runs, 1, &|| {}).unwrap();
     let two = run_study(&study, 0..study.runs, 2, &|| {}).unwrap();
     let times = study.output_times_s();
-    assert!(runs_frame(&study, &one.records).unwrap().equals_missing(&runs_frame(&study, &two.records).unwrap()));
-    let (s1, s2) = (stats_over_runs(&one.records, &times), stats_over_runs(&two.records, &times));
-    assert!(stats_frame(&s1).unwrap().equals_missing(&stats_frame(&s2).unwrap()));
+    assert!(runs_frame(&study, &one.records)
+        .unwrap()
+        .equals_missing(&runs_frame(&study, &two.records).unwrap()));
+    let (s1, s2) = (
+        stats_over_runs(&one.records, &times),
+        stats_over_runs(&two.records, &times),
+    );
+    assert!(stats_frame(&s1)
+        .unwrap()
+        .equals_missing(&stats_frame(&s2).unwrap()));
     // The runs really differ from each other (the test would pass trivially otherwise).
     let r = runs_frame(&study, &one.records).unwrap();
     let k = r.column("compass.pendulosity_n_m").unwrap().f64().unwrap();
@@ -31,13 +45,22 @@ fn shards_concatenated_equal_the_whole_study() {
     let whole = run_study(&study, 0..24, 2, &|| {}).unwrap();
     let mut sharded = run_study(&study, 0..7, 1, &|| {}).unwrap().records;
     sharded.extend(run_study(&study, 7..24, 2, &|| {}).unwrap().records);
-    assert!(runs_frame(&study, &whole.records).unwrap().equals_missing(&runs_frame(&study, &sharded).unwrap()));
+    assert!(runs_frame(&study, &whole.records)
+        .unwrap()
+        .equals_missing(&runs_frame(&study, &sharded).unwrap()));
 }
 
 #[test]
 fn a_different_seed_gives_different_draws() {
     let a = smoke_study();
-    let b = load_study(Path::new("configs/smoke.toml"), &Overrides { runs: Some(4), seed: Some(1) }).unwrap();
+    let b = load_study(
+        Path::new("configs/smoke.toml"),
+        &Overrides {
+            runs: Some(4),
+            seed: Some(1),
+        },
+    )
+    .unwrap();
     let ra = run_study(&a, 0..4, 1, &|| {}).unwrap();
     let rb = run_study(&b, 0..4, 1, &|| {}).unwrap();
     assert_ne!(ra.records[0].drawn, rb.records[0].drawn);

@@ -9,15 +9,31 @@ fn record(run: usize, heading: [f64; 2]) -> RunRecord {
     RunRecord {
         run,
         drawn: vec![],
-        outcome: Ok(RunSeries { metrics: [heading.to_vec(), vec![0.0; 2], vec![0.0; 2], vec![run as f64; 2]], summary: [0.0; 8] }),
+        outcome: Ok(RunSeries {
+            metrics: [
+                heading.to_vec(),
+                vec![0.0; 2],
+                vec![0.0; 2],
+                vec![run as f64; 2],
+            ],
+            summary: [0.0; 8],
+        }),
     }
 }
 
 #[test]
 fn stats_match_hand_computed_mean_std_rms_and_type7_percentiles() {
     // Heading error at t = 0 over five good runs: 1, 2, 3, 4, 10; a failed run is left out.
-    let mut records: Vec<RunRecord> = [1.0, 2.0, 3.0, 4.0, 10.0].iter().enumerate().map(|(i, &h)| record(i, [h, -h])).collect();
-    records.push(RunRecord { run: 5, drawn: vec![], outcome: Err("diverged".into()) });
+    let mut records: Vec<RunRecord> = [1.0, 2.0, 3.0, 4.0, 10.0]
+        .iter()
+        .enumerate()
+        .map(|(i, &h)| record(i, [h, -h]))
+        .collect();
+    records.push(RunRecord {
+        run: 5,
+        drawn: vec![],
+        outcome: Err("diverged".into()),
+    });
     let rows = stats_over_runs(&records, &[0.0, 60.0]);
     assert_eq!(rows.len(), 8);
     let r = &rows[0];
@@ -34,13 +50,19 @@ fn stats_match_hand_computed_mean_std_rms_and_type7_percentiles() {
     // Second time: the negated values mirror the percentiles.
     let s60 = rows[4].stats;
     assert_eq!(rows[4].t_s, 60.0);
-    assert!((s60.mean + 4.0).abs() < 1e-12 && (s60.p05 + 8.8).abs() < 1e-12 && (s60.p95 + 1.2).abs() < 1e-12);
+    assert!(
+        (s60.mean + 4.0).abs() < 1e-12
+            && (s60.p05 + 8.8).abs() < 1e-12
+            && (s60.p95 + 1.2).abs() < 1e-12
+    );
 
     // Round trip through Parquet: the table holds the same numbers.
     let mut df = stats_frame(&rows).unwrap();
     let mut buf = Vec::new();
     ParquetWriter::new(&mut buf).finish(&mut df).unwrap();
-    let back = ParquetReader::new(std::io::Cursor::new(buf)).finish().unwrap();
+    let back = ParquetReader::new(std::io::Cursor::new(buf))
+        .finish()
+        .unwrap();
     assert!(back.equals_missing(&df));
     let p95 = back.column("p95").unwrap().f64().unwrap().get(0).unwrap();
     assert!((p95 - 8.8).abs() < 1e-12);
@@ -48,7 +70,11 @@ fn stats_match_hand_computed_mean_std_rms_and_type7_percentiles() {
 
 #[test]
 fn stats_of_no_good_runs_are_nulls_not_numbers() {
-    let records = vec![RunRecord { run: 0, drawn: vec![], outcome: Err("x".into()) }];
+    let records = vec![RunRecord {
+        run: 0,
+        drawn: vec![],
+        outcome: Err("x".into()),
+    }];
     let rows = stats_over_runs(&records, &[0.0]);
     let df = stats_frame(&rows).unwrap();
     assert_eq!(df.column("n").unwrap().u32().unwrap().get(0), Some(0));

@@ -16,11 +16,18 @@ pub struct ReadContext {
 
 impl ReadContext {
     pub fn new(file: &Path) -> Self {
-        ReadContext { file: file.to_path_buf(), params: RefCell::new(Vec::new()) }
+        ReadContext {
+            file: file.to_path_buf(),
+            params: RefCell::new(Vec::new()),
+        }
     }
 
     pub fn error(&self, key: &str, reason: impl Into<String>) -> ConfigError {
-        ConfigError::Invalid { file: self.file.clone(), key: key.to_string(), reason: reason.into() }
+        ConfigError::Invalid {
+            file: self.file.clone(),
+            key: key.to_string(),
+            reason: reason.into(),
+        }
     }
 }
 
@@ -54,7 +61,12 @@ fn as_number(v: &Value) -> Option<f64> {
 
 impl<'a> Section<'a> {
     pub fn root(ctx: &'a ReadContext, table: &'a Table) -> Self {
-        Section { ctx, path: String::new(), table, read: RefCell::new(BTreeSet::new()) }
+        Section {
+            ctx,
+            path: String::new(),
+            table,
+            read: RefCell::new(BTreeSet::new()),
+        }
     }
 
     /// The dotted path of `key` in this section.
@@ -91,14 +103,22 @@ impl<'a> Section<'a> {
     }
 
     /// A fixed number that must lie in `domain`, with a default when absent.
-    pub fn f64_in(&self, key: &str, default: Option<f64>, domain: Domain) -> Result<f64, ConfigError> {
+    pub fn f64_in(
+        &self,
+        key: &str,
+        default: Option<f64>,
+        domain: Domain,
+    ) -> Result<f64, ConfigError> {
         let x = match (self.opt_f64(key)?, default) {
             (Some(x), _) => x,
             (None, Some(d)) => d,
             (None, None) => return Err(self.error(key, "missing; expected a number")),
         };
         if !domain.contains(x) {
-            return Err(self.error(key, format!("expected a value {}, got {x}", domain.describe())));
+            return Err(self.error(
+                key,
+                format!("expected a value {}, got {x}", domain.describe()),
+            ));
         }
         Ok(x)
     }
@@ -115,7 +135,9 @@ impl<'a> Section<'a> {
         match self.get(key) {
             None => Ok(None),
             Some(Value::Boolean(b)) => Ok(Some(*b)),
-            Some(v) => Err(self.error(key, format!("expected true or false, got {}", type_name(v)))),
+            Some(v) => {
+                Err(self.error(key, format!("expected true or false, got {}", type_name(v))))
+            }
         }
     }
 
@@ -128,13 +150,24 @@ impl<'a> Section<'a> {
     }
 
     /// A string that must be one of `choices`; returns its index.
-    pub fn choice(&self, key: &str, choices: &[&str], default: Option<usize>) -> Result<usize, ConfigError> {
+    pub fn choice(
+        &self,
+        key: &str,
+        choices: &[&str],
+        default: Option<usize>,
+    ) -> Result<usize, ConfigError> {
         match (self.opt_str(key)?, default) {
             (Some(s), _) => choices.iter().position(|c| *c == s).ok_or_else(|| {
-                self.error(key, format!("expected one of {}, got \"{s}\"", quoted_list(choices)))
+                self.error(
+                    key,
+                    format!("expected one of {}, got \"{s}\"", quoted_list(choices)),
+                )
             }),
             (None, Some(d)) => Ok(d),
-            (None, None) => Err(self.error(key, format!("missing; expected one of {}", quoted_list(choices)))),
+            (None, None) => Err(self.error(
+                key,
+                format!("missing; expected one of {}", quoted_list(choices)),
+            )),
         }
     }
 
@@ -153,13 +186,22 @@ impl<'a> Section<'a> {
 
     /// The sub-table `key`, or (when absent) `empty` at the same path, so that defaults
     /// still get their parameter paths.
-    pub fn section_or_empty<'b>(&self, key: &str, empty: &'b Table) -> Result<Section<'b>, ConfigError>
+    pub fn section_or_empty<'b>(
+        &self,
+        key: &str,
+        empty: &'b Table,
+    ) -> Result<Section<'b>, ConfigError>
     where
         'a: 'b,
     {
         Ok(match self.opt_section(key)? {
             Some(s) => s,
-            None => Section { ctx: self.ctx, path: self.key_path(key), table: empty, read: RefCell::new(BTreeSet::new()) },
+            None => Section {
+                ctx: self.ctx,
+                path: self.key_path(key),
+                table: empty,
+                read: RefCell::new(BTreeSet::new()),
+            },
         })
     }
 
@@ -177,10 +219,16 @@ impl<'a> Section<'a> {
                         table: t,
                         read: RefCell::new(BTreeSet::new()),
                     }),
-                    v => Err(self.error(&format!("{key}[{i}]"), format!("expected a table, got {}", type_name(v)))),
+                    v => Err(self.error(
+                        &format!("{key}[{i}]"),
+                        format!("expected a table, got {}", type_name(v)),
+                    )),
                 })
                 .collect(),
-            Some(v) => Err(self.error(key, format!("expected an array of tables, got {}", type_name(v)))),
+            Some(v) => Err(self.error(
+                key,
+                format!("expected an array of tables, got {}", type_name(v)),
+            )),
         }
     }
 
@@ -189,7 +237,13 @@ impl<'a> Section<'a> {
     /// `{ dist = "truncated_normal", mean, std, low, high }`, `{ dist = "lognormal", median, sigma_ln }`,
     /// or the tolerance form `{ nominal, tol_pct | tol_abs }` (uniform over ±tol, or with
     /// `dist = "normal"` a normal with σ = tol/3 truncated at ±tol).
-    pub fn param(&self, key: &str, default: Option<f64>, to_si: f64, domain: Domain) -> Result<Param, ConfigError> {
+    pub fn param(
+        &self,
+        key: &str,
+        default: Option<f64>,
+        to_si: f64,
+        domain: Domain,
+    ) -> Result<Param, ConfigError> {
         let path = self.key_path(key);
         let dist = match self.get(key) {
             None => match default {
@@ -215,50 +269,98 @@ impl<'a> Section<'a> {
         dist.validate().map_err(|r| self.ctx.error(&path, r))?;
         let nominal = dist.nominal();
         if !domain.contains(nominal) {
-            return Err(self.ctx.error(&path, format!("expected a value {}, got {nominal}", domain.describe())));
+            return Err(self.ctx.error(
+                &path,
+                format!("expected a value {}, got {nominal}", domain.describe()),
+            ));
         }
         // A bounded distribution must stay inside the domain; unbounded tails are checked per draw.
         let (lo, hi) = dist.support();
         if lo.is_finite() && hi.is_finite() && !(domain.contains(lo) && domain.contains(hi)) {
             return Err(self.ctx.error(
                 &path,
-                format!("distribution reaches [{lo}, {hi}], outside the allowed values ({})", domain.describe()),
+                format!(
+                    "distribution reaches [{lo}, {hi}], outside the allowed values ({})",
+                    domain.describe()
+                ),
             ));
         }
         let mut params = self.ctx.params.borrow_mut();
-        let p = Param { id: params.len(), path, dist, to_si, domain };
+        let p = Param {
+            id: params.len(),
+            path,
+            dist,
+            to_si,
+            domain,
+        };
         params.push(p.clone());
         Ok(p)
     }
 
     fn dist_table(&self) -> Result<Dist, ConfigError> {
         let req = |k: &str| -> Result<f64, ConfigError> {
-            self.opt_f64(k)?.ok_or_else(|| self.error(k, "missing; required by this distribution"))
+            self.opt_f64(k)?
+                .ok_or_else(|| self.error(k, "missing; required by this distribution"))
         };
         if self.has("nominal") {
             let nominal = req("nominal")?;
             let tol = match (self.opt_f64("tol_pct")?, self.opt_f64("tol_abs")?) {
                 (Some(p), None) => (p / 100.0 * nominal).abs(),
                 (None, Some(a)) => a,
-                _ => return Err(self.error("tol_pct", "the tolerance form needs exactly one of `tol_pct` or `tol_abs`")),
+                _ => {
+                    return Err(self.error(
+                        "tol_pct",
+                        "the tolerance form needs exactly one of `tol_pct` or `tol_abs`",
+                    ))
+                }
             };
             if tol < 0.0 {
                 return Err(self.error("tol_abs", format!("expected a tolerance ≥ 0, got {tol}")));
             }
             let shape = self.choice("dist", &["uniform", "normal"], Some(0))?;
             return Ok(if shape == 0 {
-                Dist::Uniform { low: nominal - tol, high: nominal + tol }
+                Dist::Uniform {
+                    low: nominal - tol,
+                    high: nominal + tol,
+                }
             } else {
-                Dist::TruncatedNormal { mean: nominal, std: tol / 3.0, low: nominal - tol, high: nominal + tol }
+                Dist::TruncatedNormal {
+                    mean: nominal,
+                    std: tol / 3.0,
+                    low: nominal - tol,
+                    high: nominal + tol,
+                }
             });
         }
-        let kinds = ["normal", "uniform", "truncated_normal", "lognormal", "fixed"];
+        let kinds = [
+            "normal",
+            "uniform",
+            "truncated_normal",
+            "lognormal",
+            "fixed",
+        ];
         Ok(match self.choice("dist", &kinds, None)? {
-            0 => Dist::Normal { mean: req("mean")?, std: req("std")? },
-            1 => Dist::Uniform { low: req("low")?, high: req("high")? },
-            2 => Dist::TruncatedNormal { mean: req("mean")?, std: req("std")?, low: req("low")?, high: req("high")? },
-            3 => Dist::Lognormal { median: req("median")?, sigma_ln: req("sigma_ln")? },
-            _ => Dist::Fixed { value: req("value")? },
+            0 => Dist::Normal {
+                mean: req("mean")?,
+                std: req("std")?,
+            },
+            1 => Dist::Uniform {
+                low: req("low")?,
+                high: req("high")?,
+            },
+            2 => Dist::TruncatedNormal {
+                mean: req("mean")?,
+                std: req("std")?,
+                low: req("low")?,
+                high: req("high")?,
+            },
+            3 => Dist::Lognormal {
+                median: req("median")?,
+                sigma_ln: req("sigma_ln")?,
+            },
+            _ => Dist::Fixed {
+                value: req("value")?,
+            },
         })
     }
 
@@ -268,7 +370,10 @@ impl<'a> Section<'a> {
         for key in self.table.keys() {
             if !read.contains(key) {
                 let known: Vec<&str> = read.iter().map(String::as_str).collect();
-                return Err(self.error(key, format!("unknown key; expected one of {}", quoted_list(&known))));
+                return Err(self.error(
+                    key,
+                    format!("unknown key; expected one of {}", quoted_list(&known)),
+                ));
             }
         }
         Ok(())
@@ -276,5 +381,9 @@ impl<'a> Section<'a> {
 }
 
 fn quoted_list(items: &[&str]) -> String {
-    items.iter().map(|s| format!("\"{s}\"")).collect::<Vec<_>>().join(", ")
+    items
+        .iter()
+        .map(|s| format!("\"{s}\""))
+        .collect::<Vec<_>>()
+        .join(", ")
 }

@@ -64,7 +64,12 @@ pub enum CompassVariant {
 }
 
 impl CompassVariant {
-    pub const NAMES: [&'static str; 4] = ["undamped", "horizontal_damping", "vertical_damping", "electric"];
+    pub const NAMES: [&'static str; 4] = [
+        "undamped",
+        "horizontal_damping",
+        "vertical_damping",
+        "electric",
+    ];
     pub const ALL: [CompassVariant; 4] = [
         CompassVariant::Undamped,
         CompassVariant::HorizontalDamping,

@@ -81,7 +81,8 @@ impl CompassParams {
     /// Undamped natural period 2π/√(u_N(u_N + K/H)) at rest at latitude φ (PHYSICS.md).
     pub fn undamped_period_s(&self, earth: &Earth, latitude_rad: f64) -> f64 {
         let u_n = earth.rate_rad_s * latitude_rad.cos();
-        2.0 * std::f64::consts::PI / (u_n * (u_n + self.pendulosity_n_m / self.spin_momentum_n_m_s)).sqrt()
+        2.0 * std::f64::consts::PI
+            / (u_n * (u_n + self.pendulosity_n_m / self.spin_momentum_n_m_s)).sqrt()
     }
 }
 
@@ -90,7 +91,12 @@ impl CompassParams {
 /// own reading ψ_raw = ψ + δ, so the corrector solves ψ̂ = ψ_raw − δ̂(ψ̂) by fixed-point
 /// iteration; two passes leave an error of order δ·(V/RΩ)² (≈ 10⁻⁴ ° at 20 kn).
 #[inline]
-pub fn estimated_speed_error_rad(earth: &Earth, log_speed_m_s: f64, heading_raw_rad: f64, cos_lat_input: f64) -> f64 {
+pub fn estimated_speed_error_rad(
+    earth: &Earth,
+    log_speed_m_s: f64,
+    heading_raw_rad: f64,
+    cos_lat_input: f64,
+) -> f64 {
     let r_omega_cos = earth.radius_m * earth.rate_rad_s * cos_lat_input;
     let delta_for = |heading_rad: f64| {
         let (s, c) = heading_rad.sin_cos();
@@ -103,7 +109,12 @@ pub fn estimated_speed_error_rad(earth: &Earth, log_speed_m_s: f64, heading_raw_
 /// Right-hand side of the precession equations with the variant's control torques
 /// (PHYSICS.md table; seed 001 ch. 6).
 #[inline]
-pub fn compass_rates(p: &CompassParams, earth: &Earth, x: &CompassState, inp: &CompassInputs) -> CompassRates {
+pub fn compass_rates(
+    p: &CompassParams,
+    earth: &Earth,
+    x: &CompassState,
+    inp: &CompassInputs,
+) -> CompassRates {
     let h = p.spin_momentum_n_m_s;
     let fm = &inp.frame;
     let (sa, ca) = x.alpha_rad.sin_cos();
@@ -117,22 +128,31 @@ pub fn compass_rates(p: &CompassParams, earth: &Earth, x: &CompassState, inp: &C
         // M_E = −K s − C ṡ, ṡ seen through the oil vessel's first-order lag: ṡ_f = (s − s_f)/τ.
         CompassVariant::HorizontalDamping => {
             level_filtered_dot = (level - x.level_filtered_rad) / p.damping_lag_s;
-            (-p.pendulosity_n_m * level - p.horizontal_damping_n_m_s * level_filtered_dot, 0.0)
+            (
+                -p.pendulosity_n_m * level - p.horizontal_damping_n_m_s * level_filtered_dot,
+                0.0,
+            )
         }
         // M_E = −K s, M_U = −D s
-        CompassVariant::VerticalDamping => (-p.pendulosity_n_m * level, -p.vertical_damping_n_m * level),
+        CompassVariant::VerticalDamping => {
+            (-p.pendulosity_n_m * level, -p.vertical_damping_n_m * level)
+        }
         // M_E = −K_h s − H û_U, M_U = −K_v s − H V̂_N/R with û_U, V̂_N from the log and latitude inputs.
         CompassVariant::Electric => {
             let (sh, ch) = heading_raw.sin_cos();
             let v_north_hat = inp.log_speed_m_s * ch;
             let v_east_hat = inp.log_speed_m_s * sh;
             let tan_lat_hat = inp.sin_lat_input / inp.cos_lat_input;
-            let u_up_hat = earth.rate_rad_s * inp.sin_lat_input + v_east_hat * tan_lat_hat / earth.radius_m;
+            let u_up_hat =
+                earth.rate_rad_s * inp.sin_lat_input + v_east_hat * tan_lat_hat / earth.radius_m;
             let k_h = p.horizontal_gain_n_m.unwrap_or_else(|| {
                 // K_h = H g / (R Ω cos φ̂): Schuler tuning at the set latitude.
                 h * earth.gravity_m_s2 / (earth.radius_m * earth.rate_rad_s * inp.cos_lat_input)
             });
-            (-k_h * level - h * u_up_hat, -p.vertical_gain_n_m * level - h * v_north_hat / earth.radius_m)
+            (
+                -k_h * level - h * u_up_hat,
+                -p.vertical_gain_n_m * level - h * v_north_hat / earth.radius_m,
+            )
         }
     };
     let alpha_dot = fm.u_up_rad_s - (sb / cb) * (fm.u_east_rad_s * sa + fm.u_north_rad_s * ca)
@@ -140,9 +160,16 @@ pub fn compass_rates(p: &CompassParams, earth: &Earth, x: &CompassState, inp: &C
         + inp.drift_alpha_rad_s;
     let beta_dot = fm.u_north_rad_s * sa - fm.u_east_rad_s * ca + m_u / h + inp.drift_beta_rad_s;
     let indicated_heading_rad = if p.speed_error_correction {
-        heading_raw - estimated_speed_error_rad(earth, inp.log_speed_m_s, heading_raw, inp.cos_lat_input)
+        heading_raw
+            - estimated_speed_error_rad(earth, inp.log_speed_m_s, heading_raw, inp.cos_lat_input)
     } else {
         heading_raw
     };
-    CompassRates { alpha_dot, beta_dot, level_filtered_dot, level_rad: level, indicated_heading_rad }
+    CompassRates {
+        alpha_dot,
+        beta_dot,
+        level_filtered_dot,
+        level_rad: level,
+        indicated_heading_rad,
+    }
 }

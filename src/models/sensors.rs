@@ -19,14 +19,23 @@ impl GaussMarkov {
     pub fn new(std: f64, tau_s: f64, step_s: f64, rng: &mut ChaCha8Rng) -> Self {
         let decay = (-step_s / tau_s).exp();
         let drive = std * (1.0 - decay * decay).sqrt();
-        let value = if std > 0.0 { std * rng.sample::<f64, _>(StandardNormal) } else { 0.0 };
-        GaussMarkov { value, decay, drive }
+        let value = if std > 0.0 {
+            std * rng.sample::<f64, _>(StandardNormal)
+        } else {
+            0.0
+        };
+        GaussMarkov {
+            value,
+            decay,
+            drive,
+        }
     }
 
     #[inline]
     pub fn step(&mut self, rng: &mut ChaCha8Rng) {
         if self.drive > 0.0 {
-            self.value = self.decay * self.value + self.drive * rng.sample::<f64, _>(StandardNormal);
+            self.value =
+                self.decay * self.value + self.drive * rng.sample::<f64, _>(StandardNormal);
         }
     }
 }
@@ -43,9 +52,22 @@ pub struct DriftProcess {
 
 impl DriftProcess {
     /// `walk_intensity` in rad/s/√s: after time t the walk's std is intensity·√t.
-    pub fn new(bias_rad_s: f64, walk_intensity: f64, markov_std_rad_s: f64, markov_tau_s: f64, step_s: f64, mut rng: ChaCha8Rng) -> Self {
+    pub fn new(
+        bias_rad_s: f64,
+        walk_intensity: f64,
+        markov_std_rad_s: f64,
+        markov_tau_s: f64,
+        step_s: f64,
+        mut rng: ChaCha8Rng,
+    ) -> Self {
         let markov = GaussMarkov::new(markov_std_rad_s, markov_tau_s, step_s, &mut rng);
-        DriftProcess { bias_rad_s, walk_rad_s: 0.0, walk_step_rad_s: walk_intensity * step_s.sqrt(), markov, rng }
+        DriftProcess {
+            bias_rad_s,
+            walk_rad_s: 0.0,
+            walk_step_rad_s: walk_intensity * step_s.sqrt(),
+            markov,
+            rng,
+        }
     }
 
     #[inline]
@@ -76,9 +98,21 @@ pub struct SpeedLog {
 }
 
 impl SpeedLog {
-    pub fn new(scale_factor: f64, bias_m_s: f64, noise_std_m_s: f64, noise_tau_s: f64, step_s: f64, mut rng: ChaCha8Rng) -> Self {
+    pub fn new(
+        scale_factor: f64,
+        bias_m_s: f64,
+        noise_std_m_s: f64,
+        noise_tau_s: f64,
+        step_s: f64,
+        mut rng: ChaCha8Rng,
+    ) -> Self {
         let noise = GaussMarkov::new(noise_std_m_s, noise_tau_s, step_s, &mut rng);
-        SpeedLog { scale_factor, bias_m_s, noise, rng }
+        SpeedLog {
+            scale_factor,
+            bias_m_s,
+            noise,
+            rng,
+        }
     }
 
     #[inline]
@@ -130,6 +164,9 @@ mod tests {
         }
         let std = (s2 / runs as f64).sqrt();
         let expected = q * (dt * steps as f64).sqrt();
-        assert!((std - expected).abs() < 0.05 * expected, "{std} vs {expected}");
+        assert!(
+            (std - expected).abs() < 0.05 * expected,
+            "{std} vs {expected}"
+        );
     }
 }

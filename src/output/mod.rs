@@ -12,7 +12,11 @@ pub use write::OutputError;
 pub const GIT_COMMIT: Option<&str> = option_env!("GYROMC_GIT_COMMIT");
 
 /// Writes the three files of a finished study into `dir`; returns the manifest written.
-pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> Result<serde_json::Value, OutputError> {
+pub fn write_study(
+    dir: &Path,
+    study: &Study,
+    run: &StudyRun,
+) -> Result<serde_json::Value, OutputError> {
     let polars_err = |path: &Path| {
         let path = path.to_path_buf();
         move |source| OutputError::Polars { path, source }

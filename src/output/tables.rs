@@ -8,21 +8,43 @@ use crate::stats::{StatsRow, STAT_COLUMNS};
 use polars::prelude::*;
 
 fn nullable(values: impl Iterator<Item = f64>) -> Vec<Option<f64>> {
-    values.map(|v| if v.is_finite() { Some(v) } else { None }).collect()
+    values
+        .map(|v| if v.is_finite() { Some(v) } else { None })
+        .collect()
 }
 
 /// `runs.parquet`: run, status, error, every sampled parameter (column = config path with
 /// unit), the initial conditions, and the per-run summaries.
 pub fn runs_frame(study: &Study, records: &[RunRecord]) -> PolarsResult<DataFrame> {
     let mut cols: Vec<Column> = vec![
-        Column::new("run".into(), records.iter().map(|r| r.run as u32).collect::<Vec<_>>()),
-        Column::new("status".into(), records.iter().map(|r| if r.outcome.is_ok() { "ok" } else { "failed" }).collect::<Vec<_>>()),
-        Column::new("error".into(), records.iter().map(|r| r.outcome.as_ref().err().map(String::as_str)).collect::<Vec<_>>()),
+        Column::new(
+            "run".into(),
+            records.iter().map(|r| r.run as u32).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "status".into(),
+            records
+                .iter()
+                .map(|r| if r.outcome.is_ok() { "ok" } else { "failed" })
+                .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "error".into(),
+            records
+                .iter()
+                .map(|r| r.outcome.as_ref().err().map(String::as_str))
+                .collect::<Vec<_>>(),
+        ),
     ];
     let c = &study.compass;
     let mut param_ids: Vec<usize> = study.sampled_params().iter().map(|p| p.id).collect();
     // Initial conditions are always columns, sampled or not.
-    for p in [&c.alpha0_deg, &c.beta0_arcmin, &study.vessel.start_latitude_deg, &study.vessel.start_longitude_deg] {
+    for p in [
+        &c.alpha0_deg,
+        &c.beta0_arcmin,
+        &study.vessel.start_latitude_deg,
+        &study.vessel.start_longitude_deg,
+    ] {
         if !param_ids.contains(&p.id) {
             param_ids.push(p.id);
         }
@@ -30,10 +52,15 @@ pub fn runs_frame(study: &Study, records: &[RunRecord]) -> PolarsResult<DataFram
     param_ids.sort_unstable();
     for id in param_ids {
         let name = study.params[id].path.as_str();
-        cols.push(Column::new(name.into(), nullable(records.iter().map(|r| r.drawn[id]))));
+        cols.push(Column::new(
+            name.into(),
+            nullable(records.iter().map(|r| r.drawn[id])),
+        ));
     }
     for (j, name) in SUMMARY_COLUMNS.iter().enumerate() {
-        let values = records.iter().map(|r| r.outcome.as_ref().map(|s| s.summary[j]).unwrap_or(f64::NAN));
+        let values = records
+            .iter()
+            .map(|r| r.outcome.as_ref().map(|s| s.summary[j]).unwrap_or(f64::NAN));
         cols.push(Column::new((*name).into(), nullable(values)));
     }
     DataFrame::new(records.len(), cols)
@@ -43,11 +70,20 @@ pub fn runs_frame(study: &Study, records: &[RunRecord]) -> PolarsResult<DataFram
 pub fn stats_frame(rows: &[StatsRow]) -> PolarsResult<DataFrame> {
     let mut cols: Vec<Column> = vec![
         Column::new("t_s".into(), rows.iter().map(|r| r.t_s).collect::<Vec<_>>()),
-        Column::new("metric".into(), rows.iter().map(|r| r.metric).collect::<Vec<_>>()),
-        Column::new("n".into(), rows.iter().map(|r| r.stats.n as u32).collect::<Vec<_>>()),
+        Column::new(
+            "metric".into(),
+            rows.iter().map(|r| r.metric).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "n".into(),
+            rows.iter().map(|r| r.stats.n as u32).collect::<Vec<_>>(),
+        ),
     ];
     for (j, name) in STAT_COLUMNS[1..].iter().enumerate() {
-        cols.push(Column::new((*name).into(), nullable(rows.iter().map(|r| r.stats.values()[j]))));
+        cols.push(Column::new(
+            (*name).into(),
+            nullable(rows.iter().map(|r| r.stats.values()[j])),
+        ));
     }
     DataFrame::new(rows.len(), cols)
 }

@@ -25,16 +25,25 @@ pub enum OutputError {
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
-    move |source| OutputError::Io { path: path.to_path_buf(), source }
+    move |source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
 fn temp_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     path.with_file_name(format!(".{name}.partial"))
 }
 
 /// Writes through `write` into a temporary file, syncs it, then renames it to `path`.
-fn write_atomic(path: &Path, write: impl FnOnce(&mut File) -> Result<(), OutputError>) -> Result<(), OutputError> {
+fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&mut File) -> Result<(), OutputError>,
+) -> Result<(), OutputError> {
     let tmp = temp_path(path);
     let result = (|| {
         let mut file = File::create(&tmp).map_err(io_err(&tmp))?;
@@ -54,14 +63,19 @@ pub fn write_parquet(path: &Path, df: &mut DataFrame) -> Result<(), OutputError>
             .with_compression(ParquetCompression::Zstd(None))
             .finish(df)
             .map(|_| ())
-            .map_err(|source| OutputError::Polars { path: path.to_path_buf(), source })
+            .map_err(|source| OutputError::Polars {
+                path: path.to_path_buf(),
+                source,
+            })
     })
 }
 
 pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), OutputError> {
     write_atomic(path, |file| {
         let text = serde_json::to_string_pretty(value).expect("JSON values serialise");
-        file.write_all(text.as_bytes()).and_then(|_| file.write_all(b"\n")).map_err(io_err(path))
+        file.write_all(text.as_bytes())
+            .and_then(|_| file.write_all(b"\n"))
+            .map_err(io_err(path))
     })
 }
 

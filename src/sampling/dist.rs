@@ -8,13 +8,29 @@ use serde::Serialize;
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "dist", rename_all = "snake_case")]
 pub enum Dist {
-    Fixed { value: f64 },
-    Normal { mean: f64, std: f64 },
-    Uniform { low: f64, high: f64 },
+    Fixed {
+        value: f64,
+    },
+    Normal {
+        mean: f64,
+        std: f64,
+    },
+    Uniform {
+        low: f64,
+        high: f64,
+    },
     /// Normal restricted to [low, high] (low ≤ mean ≤ high).
-    TruncatedNormal { mean: f64, std: f64, low: f64, high: f64 },
+    TruncatedNormal {
+        mean: f64,
+        std: f64,
+        low: f64,
+        high: f64,
+    },
     /// exp(N(ln median, sigma_ln²)): positive, right-skewed.
-    Lognormal { median: f64, sigma_ln: f64 },
+    Lognormal {
+        median: f64,
+        sigma_ln: f64,
+    },
 }
 
 impl Dist {
@@ -76,11 +92,18 @@ impl Dist {
                 }
                 Ok(())
             }
-            Dist::TruncatedNormal { mean, std, low, high } => {
+            Dist::TruncatedNormal {
+                mean,
+                std,
+                low,
+                high,
+            } => {
                 Dist::Normal { mean, std }.validate()?;
                 Dist::Uniform { low, high }.validate()?;
                 if !(low <= mean && mean <= high) {
-                    return Err(format!("`mean` ({mean}) must lie within [low, high] = [{low}, {high}]"));
+                    return Err(format!(
+                        "`mean` ({mean}) must lie within [low, high] = [{low}, {high}]"
+                    ));
                 }
                 Ok(())
             }
@@ -104,9 +127,12 @@ impl Dist {
             Dist::Fixed { value } => value,
             Dist::Normal { mean, std } => Normal::new(mean, std).expect("validated").sample(rng),
             Dist::Uniform { low, high } => low + (high - low) * rng.random::<f64>(),
-            Dist::TruncatedNormal { mean, std, low, high } => {
-                sample_truncated_normal(rng, mean, std, low, high)
-            }
+            Dist::TruncatedNormal {
+                mean,
+                std,
+                low,
+                high,
+            } => sample_truncated_normal(rng, mean, std, low, high),
             Dist::Lognormal { median, sigma_ln } => {
                 let z: f64 = StandardNormal.sample(rng);
                 median * (sigma_ln * z).exp()
@@ -118,7 +144,13 @@ impl Dist {
 /// Rejection sampling of a normal truncated to [low, high] with low ≤ mean ≤ high.
 /// Wide intervals (≥ σ) propose from the normal: acceptance ≥ P(0 < Z < 1) ≈ 0.34.
 /// Narrow ones propose uniformly on the interval: acceptance ≥ exp(−½) ≈ 0.61.
-fn sample_truncated_normal<R: Rng + ?Sized>(rng: &mut R, mean: f64, std: f64, low: f64, high: f64) -> f64 {
+fn sample_truncated_normal<R: Rng + ?Sized>(
+    rng: &mut R,
+    mean: f64,
+    std: f64,
+    low: f64,
+    high: f64,
+) -> f64 {
     if std == 0.0 || low == high {
         return mean.clamp(low, high);
     }
@@ -158,9 +190,21 @@ mod tests {
 
     #[test]
     fn normal_and_uniform_moments_match_their_definitions() {
-        let (m, s, _, _) = moments(&Dist::Normal { mean: 2.0, std: 0.5 }, 200_000);
+        let (m, s, _, _) = moments(
+            &Dist::Normal {
+                mean: 2.0,
+                std: 0.5,
+            },
+            200_000,
+        );
         assert!((m - 2.0).abs() < 0.005 && (s - 0.5).abs() < 0.005);
-        let (m, s, lo, hi) = moments(&Dist::Uniform { low: -1.0, high: 3.0 }, 200_000);
+        let (m, s, lo, hi) = moments(
+            &Dist::Uniform {
+                low: -1.0,
+                high: 3.0,
+            },
+            200_000,
+        );
         assert!((m - 1.0).abs() < 0.01 && (s - 4.0 / 12f64.sqrt()).abs() < 0.01);
         assert!(lo >= -1.0 && hi <= 3.0);
     }
@@ -168,18 +212,37 @@ mod tests {
     #[test]
     fn truncated_normal_stays_in_bounds_and_symmetric_truncation_keeps_mean() {
         for (low, high) in [(-1.0, 1.0), (-0.1, 0.1)] {
-            let (m, _, lo, hi) = moments(&Dist::TruncatedNormal { mean: 0.0, std: 1.0, low, high }, 100_000);
+            let (m, _, lo, hi) = moments(
+                &Dist::TruncatedNormal {
+                    mean: 0.0,
+                    std: 1.0,
+                    low,
+                    high,
+                },
+                100_000,
+            );
             assert!(lo >= low && hi <= high);
             assert!(m.abs() < 0.01 * (high - low));
         }
         // ±1σ truncation: std of a standard normal truncated at ±1 is 0.5377.
-        let (_, s, _, _) = moments(&Dist::TruncatedNormal { mean: 0.0, std: 1.0, low: -1.0, high: 1.0 }, 200_000);
+        let (_, s, _, _) = moments(
+            &Dist::TruncatedNormal {
+                mean: 0.0,
+                std: 1.0,
+                low: -1.0,
+                high: 1.0,
+            },
+            200_000,
+        );
         assert!((s - 0.5377).abs() < 0.005, "{s}");
     }
 
     #[test]
     fn lognormal_median_is_its_median() {
-        let d = Dist::Lognormal { median: 3.0, sigma_ln: 0.2 };
+        let d = Dist::Lognormal {
+            median: 3.0,
+            sigma_ln: 0.2,
+        };
         let mut rng = stream_rng(1, "ln", 0);
         let mut xs: Vec<f64> = (0..100_001).map(|_| d.sample(&mut rng)).collect();
         xs.sort_by(f64::total_cmp);
@@ -188,8 +251,26 @@ mod tests {
 
     #[test]
     fn invalid_parameters_are_rejected_with_their_name() {
-        assert!(Dist::Normal { mean: 0.0, std: -1.0 }.validate().unwrap_err().contains("std"));
-        assert!(Dist::Uniform { low: 2.0, high: 1.0 }.validate().unwrap_err().contains("low"));
-        assert!(Dist::Lognormal { median: -1.0, sigma_ln: 0.1 }.validate().unwrap_err().contains("median"));
+        assert!(Dist::Normal {
+            mean: 0.0,
+            std: -1.0
+        }
+        .validate()
+        .unwrap_err()
+        .contains("std"));
+        assert!(Dist::Uniform {
+            low: 2.0,
+            high: 1.0
+        }
+        .validate()
+        .unwrap_err()
+        .contains("low"));
+        assert!(Dist::Lognormal {
+            median: -1.0,
+            sigma_ln: 0.1
+        }
+        .validate()
+        .unwrap_err()
+        .contains("median"));
     }
 }

@@ -16,20 +16,53 @@ pub struct Domain {
 }
 
 impl Domain {
-    pub const ANY: Domain = Domain { low: f64::NEG_INFINITY, high: f64::INFINITY, low_open: true, high_open: true };
-    pub const POSITIVE: Domain = Domain { low: 0.0, high: f64::INFINITY, low_open: true, high_open: true };
-    pub const NON_NEGATIVE: Domain = Domain { low: 0.0, high: f64::INFINITY, low_open: false, high_open: true };
+    pub const ANY: Domain = Domain {
+        low: f64::NEG_INFINITY,
+        high: f64::INFINITY,
+        low_open: true,
+        high_open: true,
+    };
+    pub const POSITIVE: Domain = Domain {
+        low: 0.0,
+        high: f64::INFINITY,
+        low_open: true,
+        high_open: true,
+    };
+    pub const NON_NEGATIVE: Domain = Domain {
+        low: 0.0,
+        high: f64::INFINITY,
+        low_open: false,
+        high_open: true,
+    };
 
     pub const fn open(low: f64, high: f64) -> Domain {
-        Domain { low, high, low_open: true, high_open: true }
+        Domain {
+            low,
+            high,
+            low_open: true,
+            high_open: true,
+        }
     }
     pub const fn closed(low: f64, high: f64) -> Domain {
-        Domain { low, high, low_open: false, high_open: false }
+        Domain {
+            low,
+            high,
+            low_open: false,
+            high_open: false,
+        }
     }
 
     pub fn contains(&self, x: f64) -> bool {
-        let above = if self.low_open { x > self.low } else { x >= self.low };
-        let below = if self.high_open { x < self.high } else { x <= self.high };
+        let above = if self.low_open {
+            x > self.low
+        } else {
+            x >= self.low
+        };
+        let below = if self.high_open {
+            x < self.high
+        } else {
+            x <= self.high
+        };
         x.is_finite() && above && below
     }
 
@@ -90,7 +123,11 @@ impl<'a> Sampler<'a> {
     /// `drawn` has one slot per registry parameter; slots of parameters never drawn stay NaN.
     pub fn new(study_seed: u64, run: u64, drawn: &'a mut [f64]) -> Self {
         drawn.fill(f64::NAN);
-        Sampler { study_seed, run, drawn }
+        Sampler {
+            study_seed,
+            run,
+            drawn,
+        }
     }
 
     /// The parameter's value for this run, in SI. A draw outside the domain is an error
@@ -104,7 +141,11 @@ impl<'a> Sampler<'a> {
         };
         self.drawn[p.id] = x;
         if !p.domain.contains(x) {
-            return Err(format!("sampled `{}` = {x} is outside its domain ({})", p.path, p.domain.describe()));
+            return Err(format!(
+                "sampled `{}` = {x} is outside its domain ({})",
+                p.path,
+                p.domain.describe()
+            ));
         }
         Ok(x * p.to_si)
     }

@@ -5,7 +5,9 @@
 use crate::simulate::{RunRecord, METRICS};
 
 /// Statistic columns of `stats.parquet`, in order.
-pub const STAT_COLUMNS: [&str; 10] = ["n", "mean", "std", "rms", "min", "max", "p05", "p50", "p95", "p99"];
+pub const STAT_COLUMNS: [&str; 10] = [
+    "n", "mean", "std", "rms", "min", "max", "p05", "p50", "p95", "p99",
+];
 
 /// Summary of one sample. `std` is the sample standard deviation (n − 1); NaN where undefined.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -29,7 +31,18 @@ impl SampleStats {
         let n = values.len();
         if n == 0 {
             let nan = f64::NAN;
-            return SampleStats { n, mean: nan, std: nan, rms: nan, min: nan, max: nan, p05: nan, p50: nan, p95: nan, p99: nan };
+            return SampleStats {
+                n,
+                mean: nan,
+                std: nan,
+                rms: nan,
+                min: nan,
+                max: nan,
+                p05: nan,
+                p50: nan,
+                p95: nan,
+                p99: nan,
+            };
         }
         let nf = n as f64;
         let mean = values.iter().sum::<f64>() / nf;
@@ -37,7 +50,11 @@ impl SampleStats {
         SampleStats {
             n,
             mean,
-            std: if n > 1 { (ss / (nf - 1.0)).sqrt() } else { f64::NAN },
+            std: if n > 1 {
+                (ss / (nf - 1.0)).sqrt()
+            } else {
+                f64::NAN
+            },
             rms: (values.iter().map(|v| v * v).sum::<f64>() / nf).sqrt(),
             min: values[0],
             max: values[n - 1],
@@ -49,7 +66,10 @@ impl SampleStats {
     }
 
     pub fn values(&self) -> [f64; 9] {
-        [self.mean, self.std, self.rms, self.min, self.max, self.p05, self.p50, self.p95, self.p99]
+        [
+            self.mean, self.std, self.rms, self.min, self.max, self.p05, self.p50, self.p95,
+            self.p99,
+        ]
     }
 }
 
@@ -72,14 +92,21 @@ pub struct StatsRow {
 
 /// Statistics of every metric at every output time, over the runs that succeeded.
 pub fn stats_over_runs(records: &[RunRecord], times_s: &[f64]) -> Vec<StatsRow> {
-    let ok: Vec<_> = records.iter().filter_map(|r| r.outcome.as_ref().ok()).collect();
+    let ok: Vec<_> = records
+        .iter()
+        .filter_map(|r| r.outcome.as_ref().ok())
+        .collect();
     let mut buf = Vec::with_capacity(ok.len());
     let mut rows = Vec::with_capacity(times_s.len() * METRICS.len());
     for (k, &t_s) in times_s.iter().enumerate() {
         for (m, &metric) in METRICS.iter().enumerate() {
             buf.clear();
             buf.extend(ok.iter().map(|s| s.metrics[m][k]));
-            rows.push(StatsRow { t_s, metric, stats: SampleStats::of(&mut buf) });
+            rows.push(StatsRow {
+                t_s,
+                metric,
+                stats: SampleStats::of(&mut buf),
+            });
         }
     }
     rows

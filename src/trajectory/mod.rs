@@ -15,7 +15,11 @@ pub struct GroundMotion {
 }
 
 #[inline]
-pub fn ground_motion(hull: &HullMotion, current_north_m_s: f64, current_east_m_s: f64) -> GroundMotion {
+pub fn ground_motion(
+    hull: &HullMotion,
+    current_north_m_s: f64,
+    current_east_m_s: f64,
+) -> GroundMotion {
     let (s, c) = hull.heading_rad.sin_cos();
     let v = hull.speed_m_s;
     GroundMotion {

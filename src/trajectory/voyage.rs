@@ -43,9 +43,17 @@ impl Segment {
         let accel_t = tau.min(self.accel_end_s - self.start_s);
         HullMotion {
             heading_rad: self.heading0_rad + self.heading_rate_rad_s * turn_t,
-            heading_rate_rad_s: if tau < self.turn_end_s - self.start_s { self.heading_rate_rad_s } else { 0.0 },
+            heading_rate_rad_s: if tau < self.turn_end_s - self.start_s {
+                self.heading_rate_rad_s
+            } else {
+                0.0
+            },
             speed_m_s: self.speed0_m_s + self.accel_m_s2 * accel_t,
-            accel_m_s2: if tau < self.accel_end_s - self.start_s { self.accel_m_s2 } else { 0.0 },
+            accel_m_s2: if tau < self.accel_end_s - self.start_s {
+                self.accel_m_s2
+            } else {
+                0.0
+            },
         }
     }
 }
@@ -114,12 +122,20 @@ mod tests {
     use crate::units::RAD_PER_DEG;
 
     fn leg(start_s: f64, course_deg: f64, speed_m_s: f64, turn: TurnDirection) -> Leg {
-        Leg { start_s, course_rad: course_deg * RAD_PER_DEG, speed_m_s, turn }
+        Leg {
+            start_s,
+            course_rad: course_deg * RAD_PER_DEG,
+            speed_m_s,
+            turn,
+        }
     }
 
     #[test]
     fn turn_and_speed_change_respect_their_rate_limits() {
-        let legs = [leg(0.0, 350.0, 5.0, TurnDirection::Shortest), leg(100.0, 10.0, 10.0, TurnDirection::Shortest)];
+        let legs = [
+            leg(0.0, 350.0, 5.0, TurnDirection::Shortest),
+            leg(100.0, 10.0, 10.0, TurnDirection::Shortest),
+        ];
         let p = VoyageProfile::new(&legs, 1.0 * RAD_PER_DEG, 0.5);
         let mut c = 0;
         let m = p.at(105.0, &mut c);

@@ -14,12 +14,15 @@ pub fn earth() -> Earth {
 
 /// Parses a study; panics with the config error if it does not parse.
 pub fn study(text: &str) -> Study {
-    parse_study(text, Path::new("test.toml"), &Overrides::default()).unwrap_or_else(|e| panic!("{e}\n{text}"))
+    parse_study(text, Path::new("test.toml"), &Overrides::default())
+        .unwrap_or_else(|e| panic!("{e}\n{text}"))
 }
 
 /// Runs sample 0 of a study and returns its series (panics if the run failed).
 pub fn run0(study: &Study) -> RunSeries {
-    simulate_run(study, 0).outcome.unwrap_or_else(|e| panic!("run failed: {e}"))
+    simulate_run(study, 0)
+        .outcome
+        .unwrap_or_else(|e| panic!("run failed: {e}"))
 }
 
 /// `[study]` section of a one-run study.
@@ -73,7 +76,11 @@ pub fn extremes(y: &[f64], dt_s: f64) -> Vec<(f64, f64)> {
         let (a, b, c) = (y[i - 1], y[i], y[i + 1]);
         if (b > a && b >= c) || (b < a && b <= c) {
             let denom = a - 2.0 * b + c;
-            let off = if denom != 0.0 { 0.5 * (a - c) / denom } else { 0.0 };
+            let off = if denom != 0.0 {
+                0.5 * (a - c) / denom
+            } else {
+                0.0
+            };
             let value = b - 0.25 * (a - c) * off;
             out.push(((i as f64 + off) * dt_s, value));
         }
