@@ -6,8 +6,15 @@ use gyromc::config::{load_study, Overrides};
 use std::path::Path;
 
 fn main() {
-    let runs = std::env::var("GYROMC_BENCH_RUNS").ok().and_then(|s| s.parse().ok()).unwrap_or(400);
-    let study = load_study(Path::new("configs/tolerance_study.toml"), &Overrides::default()).expect("tolerance study parses");
+    let runs = std::env::var("GYROMC_BENCH_RUNS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(400);
+    let study = load_study(
+        Path::new("configs/tolerance_study.toml"),
+        &Overrides::default(),
+    )
+    .expect("tolerance study parses");
     let results = bench_study(&study, runs, &[1, 2]).expect("thread pool");
     print!("{}", format_results(&study, &results));
 }

@@ -66,18 +66,64 @@ struct RunSystem {
 const N_STATE: usize = 8;
 type State = [f64; N_STATE];
 
-/// Sensor values held over one step.
+/// Sensor values held over one step, and the latitudes' sin/cos at the step's start (the
+/// stages expand about them with [`sin_cos_near`], exact to rounding).
 #[derive(Clone, Copy)]
 struct StepInputs<'a> {
     drift_alpha_rad_s: f64,
     drift_beta_rad_s: f64,
     log: &'a SpeedLog,
+    lat0_rad: f64,
+    lat0: Dir,
+    lat_input0: Dir,
+    dr_lat0_rad: f64,
+    dr_lat0: Dir,
+    alpha0_rad: f64,
+    alpha0: Dir,
+    beta0_rad: f64,
+    beta0: Dir,
+}
+
+impl<'a> StepInputs<'a> {
+    fn new(
+        x: &State,
+        drift_alpha_rad_s: f64,
+        drift_beta_rad_s: f64,
+        log: &'a SpeedLog,
+        latitude_input_error_rad: f64,
+    ) -> Self {
+        StepInputs {
+            drift_alpha_rad_s,
+            drift_beta_rad_s,
+            log,
+            lat0_rad: x[3],
+            lat0: Dir::of(x[3]),
+            lat_input0: Dir::of(x[3] + latitude_input_error_rad),
+            dr_lat0_rad: x[5],
+            dr_lat0: Dir::of(x[5]),
+            alpha0_rad: x[0],
+            alpha0: Dir::of(x[0]),
+            beta0_rad: x[1],
+            beta0: Dir::of(x[1]),
+        }
+    }
 }
 
 struct Eval {
     dx: State,
     rates: CompassRates,
-    true_heading_rad: f64,
+    true_heading: Dir,
+}
+
+impl Eval {
+    /// Indicated − true heading, wrapped to (−180°, 180°].
+    fn heading_error_deg(&self) -> f64 {
+        self.rates
+            .indicated_heading
+            .minus(self.true_heading)
+            .angle_rad()
+            / RAD_PER_DEG
+    }
 }
 
 impl RunSystem {
@@ -85,8 +131,8 @@ impl RunSystem {
     fn eval(&self, t_s: f64, x: &State, cursor: &mut usize, inputs: StepInputs) -> Eval {
         let hull = self.profile.at(t_s, cursor);
         let g = ground_motion(&hull, self.current_north_m_s, self.current_east_m_s);
-        let lat = x[3];
-        let (sin_lat, cos_lat) = lat.sin_cos();
+        let d_lat = x[3] - inputs.lat0_rad;
+        let (sin_lat, cos_lat) = sin_cos_near(inputs.lat0.sin, inputs.lat0.cos, d_lat);
         let frame = frame_motion(
             &self.earth,
             sin_lat,
@@ -96,11 +142,17 @@ impl RunSystem {
             g.a_north_m_s2,
             g.a_east_m_s2,
         );
-        let (sin_lat_in, cos_lat_in) = (lat + self.latitude_input_error_rad).sin_cos();
+        let (sin_lat_in, cos_lat_in) =
+            sin_cos_near(inputs.lat_input0.sin, inputs.lat_input0.cos, d_lat);
+        let (_, cos_dr_lat) = sin_cos_near(
+            inputs.dr_lat0.sin,
+            inputs.dr_lat0.cos,
+            x[5] - inputs.dr_lat0_rad,
+        );
         let log_speed_m_s = inputs.log.reading_m_s(hull.speed_m_s);
         let cin = CompassInputs {
             frame,
-            heading_rad: hull.heading_rad,
+            heading: hull.heading,
             log_speed_m_s,
             sin_lat_input: sin_lat_in,
             cos_lat_input: cos_lat_in,
@@ -112,10 +164,12 @@ impl RunSystem {
             beta_rad: x[1],
             level_filtered_rad: x[2],
         };
-        let rates = compass_rates(&self.compass, &self.earth, &cs, &cin);
+        let alpha = dir_near(inputs.alpha0_rad, inputs.alpha0, x[0]);
+        let beta = dir_near(inputs.beta0_rad, inputs.beta0, x[1]);
+        let rates = compass_rates(&self.compass, &self.earth, &cs, alpha, beta, &cin);
         let r = self.earth.radius_m;
         let (dr_lat_dot, dr_lon_dot) =
-            dr_rates(r, log_speed_m_s, rates.indicated_heading_rad, x[5]);
+            dr_rates(r, log_speed_m_s, rates.indicated_heading, cos_dr_lat);
         let dx = [
             rates.alpha_dot,
             rates.beta_dot,
@@ -124,12 +178,12 @@ impl RunSystem {
             g.v_east_m_s / (r * cos_lat),
             dr_lat_dot,
             dr_lon_dot,
-            g.v_north_m_s.hypot(g.v_east_m_s),
+            (g.v_north_m_s * g.v_north_m_s + g.v_east_m_s * g.v_east_m_s).sqrt(),
         ];
         Eval {
             dx,
             rates,
-            true_heading_rad: hull.heading_rad,
+            true_heading: hull.heading,
         }
     }
 
@@ -315,11 +369,14 @@ fn integrate_run(study: &Study, setup: RunSetup) -> Result<RunSeries, String> {
     } = setup;
     // The settle point at t = 0 with the drift biases a running compass would have (its
     // random parts are not known to have been anywhere in particular, so they are left out).
-    let bias_inputs = StepInputs {
-        drift_alpha_rad_s: drift_alpha.bias_rad_s(),
-        drift_beta_rad_s: drift_beta.bias_rad_s(),
-        log: &log,
-    };
+    let lat_err = system.latitude_input_error_rad;
+    let bias_inputs = StepInputs::new(
+        &x0,
+        drift_alpha.bias_rad_s(),
+        drift_beta.bias_rad_s(),
+        &log,
+        lat_err,
+    );
     let settle0 = system.settle_point(&x0, bias_inputs);
     // Heading error the compass would show at its t = 0 settle point: the design number of a
     // settle-point spec for the start condition.
@@ -327,8 +384,9 @@ fn integrate_run(study: &Study, setup: RunSetup) -> Result<RunSeries, String> {
         Ok(c) => {
             let mut xs = x0;
             xs[..3].copy_from_slice(c);
-            let e = system.eval(0.0, &xs, &mut 0, bias_inputs);
-            wrap_deg_180((e.rates.indicated_heading_rad - e.true_heading_rad) / RAD_PER_DEG)
+            system
+                .eval(0.0, &xs, &mut 0, bias_inputs)
+                .heading_error_deg()
         }
         Err(_) => f64::NAN,
     };
@@ -352,9 +410,7 @@ fn integrate_run(study: &Study, setup: RunSetup) -> Result<RunSeries, String> {
     let mut cursor = 0usize;
     let record =
         |x: &State, t_s: f64, cursor: &mut usize, si: StepInputs, metrics: &mut [Vec<f64>; 4]| {
-            let e = system.eval(t_s, x, cursor, si);
-            let heading_error_deg =
-                wrap_deg_180((e.rates.indicated_heading_rad - e.true_heading_rad) / RAD_PER_DEG);
+            let heading_error_deg = system.eval(t_s, x, cursor, si).heading_error_deg();
             let north_nmi = (x[5] - x[3]) * r_nmi;
             let east_nmi = wrap_rad_pi(x[6] - x[4]) * r_nmi * x[3].cos();
             metrics[0].push(heading_error_deg);
@@ -362,21 +418,25 @@ fn integrate_run(study: &Study, setup: RunSetup) -> Result<RunSeries, String> {
             metrics[2].push(east_nmi);
             metrics[3].push(north_nmi.hypot(east_nmi));
         };
-    let si = StepInputs {
-        drift_alpha_rad_s: drift_alpha.value_rad_s(),
-        drift_beta_rad_s: drift_beta.value_rad_s(),
-        log: &log,
-    };
+    let si = StepInputs::new(
+        &x,
+        drift_alpha.value_rad_s(),
+        drift_beta.value_rad_s(),
+        &log,
+        lat_err,
+    );
     record(&x, 0.0, &mut cursor, si, &mut metrics);
     let mut step = 0usize;
     for _ in 1..n_out {
         for _ in 0..steps_per_out {
             let t = step as f64 * h;
-            let si = StepInputs {
-                drift_alpha_rad_s: drift_alpha.value_rad_s(),
-                drift_beta_rad_s: drift_beta.value_rad_s(),
-                log: &log,
-            };
+            let si = StepInputs::new(
+                &x,
+                drift_alpha.value_rad_s(),
+                drift_beta.value_rad_s(),
+                &log,
+                lat_err,
+            );
             rk4_step(&mut x, t, h, &mut |tt, xx| {
                 system.eval(tt, xx, &mut cursor, si).dx
             });
@@ -386,11 +446,13 @@ fn integrate_run(study: &Study, setup: RunSetup) -> Result<RunSeries, String> {
             log.step();
             check_state(&x, step as f64 * h)?;
         }
-        let si = StepInputs {
-            drift_alpha_rad_s: drift_alpha.value_rad_s(),
-            drift_beta_rad_s: drift_beta.value_rad_s(),
-            log: &log,
-        };
+        let si = StepInputs::new(
+            &x,
+            drift_alpha.value_rad_s(),
+            drift_beta.value_rad_s(),
+            &log,
+            lat_err,
+        );
         record(&x, step as f64 * h, &mut cursor, si, &mut metrics);
     }
 

@@ -17,16 +17,28 @@ fn every_shipped_config_is_valid() {
 
 #[test]
 fn smoke_study_is_at_least_200_runs_of_12_hours_with_course_and_speed_changes() {
-    let s = load_study(std::path::Path::new("configs/smoke.toml"), &Overrides::default()).unwrap();
+    let s = load_study(
+        std::path::Path::new("configs/smoke.toml"),
+        &Overrides::default(),
+    )
+    .unwrap();
     assert!(s.runs >= 200 && s.duration_s >= 12.0 * 3600.0);
     let legs = &s.vessel.legs;
-    assert!(legs.windows(2).any(|w| w[0].course_deg.dist != w[1].course_deg.dist));
-    assert!(legs.windows(2).any(|w| w[0].speed_kn.dist != w[1].speed_kn.dist));
+    assert!(legs
+        .windows(2)
+        .any(|w| w[0].course_deg.dist != w[1].course_deg.dist));
+    assert!(legs
+        .windows(2)
+        .any(|w| w[0].speed_kn.dist != w[1].speed_kn.dist));
 }
 
 #[test]
 fn tolerance_study_is_2000_runs_of_24_hours_at_60_north() {
-    let s = load_study(std::path::Path::new("configs/tolerance_study.toml"), &Overrides::default()).unwrap();
+    let s = load_study(
+        std::path::Path::new("configs/tolerance_study.toml"),
+        &Overrides::default(),
+    )
+    .unwrap();
     assert_eq!((s.runs, s.duration_s), (2000, 24.0 * 3600.0));
     assert_eq!(s.vessel.start_latitude_deg.dist.nominal(), 60.0);
 }

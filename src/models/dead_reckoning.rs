@@ -2,15 +2,19 @@
 //! knowledge of the current (PHYSICS.md, dead reckoning):
 //! φ̇_dr = V_log cos ψ_ind / R, λ̇_dr = V_log sin ψ_ind / (R cos φ_dr).
 
-/// (φ̇_dr, λ̇_dr) in rad/s.
+use crate::units::Dir;
+
+/// (φ̇_dr, λ̇_dr) in rad/s, from the indicated heading (as sin/cos) and cos φ_dr.
 #[inline]
 pub fn dr_rates(
     radius_m: f64,
     log_speed_m_s: f64,
-    indicated_heading_rad: f64,
-    dr_latitude_rad: f64,
+    indicated_heading: Dir,
+    cos_dr_latitude: f64,
 ) -> (f64, f64) {
-    let (s, c) = indicated_heading_rad.sin_cos();
     let v_over_r = log_speed_m_s / radius_m;
-    (v_over_r * c, v_over_r * s / dr_latitude_rad.cos())
+    (
+        v_over_r * indicated_heading.cos,
+        v_over_r * indicated_heading.sin / cos_dr_latitude,
+    )
 }

@@ -19,6 +19,7 @@
 
 use crate::config::CompassVariant;
 use crate::earth::{Earth, FrameMotion};
+use crate::units::Dir;
 
 /// Compass parameters of one run, SI.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,8 +54,8 @@ pub struct CompassState {
 #[derive(Debug, Clone, Copy)]
 pub struct CompassInputs {
     pub frame: FrameMotion,
-    /// True ship's head ψ.
-    pub heading_rad: f64,
+    /// True ship's head ψ (sin/cos).
+    pub heading: Dir,
     /// Speed-log reading (through the water).
     pub log_speed_m_s: f64,
     /// sin and cos of the latitude set on the compass.
@@ -74,7 +75,7 @@ pub struct CompassRates {
     /// Level s seen along the spin axis.
     pub level_rad: f64,
     /// Indicated heading ψ − α, less the estimated speed error when correction is on.
-    pub indicated_heading_rad: f64,
+    pub indicated_heading: Dir,
 }
 
 impl CompassParams {
@@ -86,41 +87,48 @@ impl CompassParams {
     }
 }
 
-/// Speed error the corrector computes from its inputs: tan δ̂ = V̂ cos ψ̂ / (RΩ cos φ̂ + V̂ sin ψ̂)
-/// (PHYSICS.md, speed error), where ψ̂ should be the true heading. The compass only knows its
-/// own reading ψ_raw = ψ + δ, so the corrector solves ψ̂ = ψ_raw − δ̂(ψ̂) by fixed-point
-/// iteration; two passes leave an error of order δ·(V/RΩ)² (≈ 10⁻⁴ ° at 20 kn).
+/// Heading after the automatic speed-error correction: ψ_raw − δ̂ with
+/// tan δ̂ = V̂ cos ψ̂ / (RΩ cos φ̂ + V̂ sin ψ̂) (PHYSICS.md, speed error), where ψ̂ should be the
+/// true heading. The compass only knows its own reading ψ_raw = ψ + δ, so the corrector solves
+/// ψ̂ = ψ_raw − δ̂(ψ̂) by fixed-point iteration; two passes leave an error of order δ·(V/RΩ)²
+/// (≈ 10⁻⁴ ° at 20 kn). Angles are kept as sin/cos: no trigonometric call.
 #[inline]
-pub fn estimated_speed_error_rad(
+pub fn speed_corrected_heading(
     earth: &Earth,
     log_speed_m_s: f64,
-    heading_raw_rad: f64,
+    heading_raw: Dir,
     cos_lat_input: f64,
-) -> f64 {
+) -> Dir {
     let r_omega_cos = earth.radius_m * earth.rate_rad_s * cos_lat_input;
-    let delta_for = |heading_rad: f64| {
-        let (s, c) = heading_rad.sin_cos();
-        (log_speed_m_s * c).atan2(r_omega_cos + log_speed_m_s * s)
+    let speed_error = |heading: Dir| {
+        Dir::from_xy(
+            r_omega_cos + log_speed_m_s * heading.sin,
+            log_speed_m_s * heading.cos,
+        )
     };
-    let first = delta_for(heading_raw_rad);
-    delta_for(heading_raw_rad - first)
+    let first_pass = heading_raw.minus(speed_error(heading_raw));
+    heading_raw.minus(speed_error(first_pass))
 }
 
 /// Right-hand side of the precession equations with the variant's control torques
-/// (PHYSICS.md table; seed 001 ch. 6).
+/// (PHYSICS.md table; seed 001 ch. 6). `alpha` and `beta` are the sin/cos of `x.alpha_rad` and
+/// `x.beta_rad` (the caller may have them cheaper than a trigonometric call).
 #[inline]
 pub fn compass_rates(
     p: &CompassParams,
     earth: &Earth,
     x: &CompassState,
+    alpha: Dir,
+    beta: Dir,
     inp: &CompassInputs,
 ) -> CompassRates {
     let h = p.spin_momentum_n_m_s;
     let fm = &inp.frame;
-    let (sa, ca) = x.alpha_rad.sin_cos();
-    let (sb, cb) = x.beta_rad.sin_cos();
+    let (sa, ca) = (alpha.sin, alpha.cos);
+    let (sb, cb) = (beta.sin, beta.cos);
     let level = sb + (fm.f_north_m_s2 * ca + fm.f_east_m_s2 * sa) / earth.gravity_m_s2;
-    let heading_raw = inp.heading_rad - x.alpha_rad;
+    // ψ − α from the sin/cos already at hand.
+    let heading_raw = inp.heading.minus(alpha);
     let mut level_filtered_dot = 0.0;
     let (m_e, m_u) = match p.variant {
         // M_E = −K s
@@ -139,9 +147,8 @@ pub fn compass_rates(
         }
         // M_E = −K_h s − H û_U, M_U = −K_v s − H V̂_N/R with û_U, V̂_N from the log and latitude inputs.
         CompassVariant::Electric => {
-            let (sh, ch) = heading_raw.sin_cos();
-            let v_north_hat = inp.log_speed_m_s * ch;
-            let v_east_hat = inp.log_speed_m_s * sh;
+            let v_north_hat = inp.log_speed_m_s * heading_raw.cos;
+            let v_east_hat = inp.log_speed_m_s * heading_raw.sin;
             let tan_lat_hat = inp.sin_lat_input / inp.cos_lat_input;
             let u_up_hat =
                 earth.rate_rad_s * inp.sin_lat_input + v_east_hat * tan_lat_hat / earth.radius_m;
@@ -159,9 +166,8 @@ pub fn compass_rates(
         + m_e / (h * cb)
         + inp.drift_alpha_rad_s;
     let beta_dot = fm.u_north_rad_s * sa - fm.u_east_rad_s * ca + m_u / h + inp.drift_beta_rad_s;
-    let indicated_heading_rad = if p.speed_error_correction {
-        heading_raw
-            - estimated_speed_error_rad(earth, inp.log_speed_m_s, heading_raw, inp.cos_lat_input)
+    let indicated_heading = if p.speed_error_correction {
+        speed_corrected_heading(earth, inp.log_speed_m_s, heading_raw, inp.cos_lat_input)
     } else {
         heading_raw
     };
@@ -170,6 +176,6 @@ pub fn compass_rates(
         beta_dot,
         level_filtered_dot,
         level_rad: level,
-        indicated_heading_rad,
+        indicated_heading,
     }
 }

@@ -20,7 +20,7 @@ pub fn ground_motion(
     current_north_m_s: f64,
     current_east_m_s: f64,
 ) -> GroundMotion {
-    let (s, c) = hull.heading_rad.sin_cos();
+    let (s, c) = (hull.heading.sin, hull.heading.cos);
     let v = hull.speed_m_s;
     GroundMotion {
         v_north_m_s: v * c + current_north_m_s,

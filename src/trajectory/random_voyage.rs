@@ -64,16 +64,30 @@ mod tests {
 
     #[test]
     fn random_legs_fill_the_voyage_within_their_limits() {
-        let cfg = RandomVoyageConfig { mean_leg_h: 2.0, max_course_change_deg: 40.0, speed_min_kn: 8.0, speed_max_kn: 16.0 };
+        let cfg = RandomVoyageConfig {
+            mean_leg_h: 2.0,
+            max_course_change_deg: 40.0,
+            speed_min_kn: 8.0,
+            speed_max_kn: 16.0,
+        };
         let duration_s = 48.0 * S_PER_H;
         let mut total_legs = 0;
         for run in 0..50 {
             let mut legs = Vec::new();
-            extend_with_random_legs(&mut legs, 0.0, &cfg, duration_s, &mut stream_rng(9, "rv", run));
+            extend_with_random_legs(
+                &mut legs,
+                0.0,
+                &cfg,
+                duration_s,
+                &mut stream_rng(9, "rv", run),
+            );
             assert_eq!(legs[0].start_s, 0.0);
             for w in legs.windows(2) {
                 assert!(w[1].start_s - w[0].start_s >= 0.1 * cfg.mean_leg_h * S_PER_H - 1e-9);
-                assert!(wrap_rad_pi(w[1].course_rad - w[0].course_rad).abs() <= 40.0 * RAD_PER_DEG + 1e-12);
+                assert!(
+                    wrap_rad_pi(w[1].course_rad - w[0].course_rad).abs()
+                        <= 40.0 * RAD_PER_DEG + 1e-12
+                );
             }
             assert!(legs.last().unwrap().start_s < duration_s);
             for l in &legs {
@@ -88,10 +102,26 @@ mod tests {
 
     #[test]
     fn random_legs_start_after_the_configured_ones() {
-        let cfg = RandomVoyageConfig { mean_leg_h: 1.0, max_course_change_deg: 10.0, speed_min_kn: 5.0, speed_max_kn: 5.0 };
-        let first = Leg { start_s: 0.0, course_rad: 1.0, speed_m_s: 3.0, turn: TurnDirection::Shortest };
+        let cfg = RandomVoyageConfig {
+            mean_leg_h: 1.0,
+            max_course_change_deg: 10.0,
+            speed_min_kn: 5.0,
+            speed_max_kn: 5.0,
+        };
+        let first = Leg {
+            start_s: 0.0,
+            course_rad: 1.0,
+            speed_m_s: 3.0,
+            turn: TurnDirection::Shortest,
+        };
         let mut legs = vec![first];
-        extend_with_random_legs(&mut legs, 7200.0, &cfg, 36_000.0, &mut stream_rng(1, "rv", 0));
+        extend_with_random_legs(
+            &mut legs,
+            7200.0,
+            &cfg,
+            36_000.0,
+            &mut stream_rng(1, "rv", 0),
+        );
         assert_eq!(legs[0], first);
         assert_eq!(legs[1].start_s, 7200.0);
     }

@@ -4,7 +4,7 @@
 //! time, so their rates (which drive the ballistic deflection) are piecewise constant.
 
 use crate::config::TurnDirection;
-use crate::units::wrap_rad_pi;
+use crate::units::{wrap_rad_pi, Dir};
 use std::f64::consts::TAU;
 
 /// One commanded leg, in SI.
@@ -17,9 +17,11 @@ pub struct Leg {
 }
 
 /// Ship's head and speed through the water at one instant, with their rates.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HullMotion {
     pub heading_rad: f64,
+    /// sin and cos of `heading_rad`.
+    pub heading: Dir,
     pub heading_rate_rad_s: f64,
     pub speed_m_s: f64,
     pub accel_m_s2: f64,
@@ -34,16 +36,47 @@ struct Segment {
     speed0_m_s: f64,
     accel_m_s2: f64,
     accel_end_s: f64,
+    /// Heading once the turn is over, as sin/cos: no trigonometry on straight legs.
+    end_heading: Dir,
 }
 
 impl Segment {
+    fn new(
+        start_s: f64,
+        heading0_rad: f64,
+        heading_rate_rad_s: f64,
+        turn_end_s: f64,
+        speed0_m_s: f64,
+        accel_m_s2: f64,
+        accel_end_s: f64,
+    ) -> Self {
+        let end_heading = Dir::of(heading0_rad + heading_rate_rad_s * (turn_end_s - start_s));
+        Segment {
+            start_s,
+            heading0_rad,
+            heading_rate_rad_s,
+            turn_end_s,
+            speed0_m_s,
+            accel_m_s2,
+            accel_end_s,
+            end_heading,
+        }
+    }
+
     fn at(&self, t_s: f64) -> HullMotion {
         let tau = t_s - self.start_s;
+        let turning = tau < self.turn_end_s - self.start_s;
         let turn_t = tau.min(self.turn_end_s - self.start_s);
         let accel_t = tau.min(self.accel_end_s - self.start_s);
+        let heading_rad = self.heading0_rad + self.heading_rate_rad_s * turn_t;
         HullMotion {
-            heading_rad: self.heading0_rad + self.heading_rate_rad_s * turn_t,
-            heading_rate_rad_s: if tau < self.turn_end_s - self.start_s {
+            heading_rad,
+            heading: if turning {
+                Dir::of(heading_rad)
+            } else {
+                self.end_heading
+            },
+            heading_rate_rad_s: if turning {
                 self.heading_rate_rad_s
             } else {
                 0.0
@@ -79,28 +112,28 @@ impl VoyageProfile {
     pub fn new(legs: &[Leg], turn_rate_rad_s: f64, accel_m_s2: f64) -> Self {
         assert!(!legs.is_empty(), "a voyage needs a leg");
         let first = legs[0];
-        let mut segments = vec![Segment {
-            start_s: first.start_s,
-            heading0_rad: first.course_rad,
-            heading_rate_rad_s: 0.0,
-            turn_end_s: first.start_s,
-            speed0_m_s: first.speed_m_s,
-            accel_m_s2: 0.0,
-            accel_end_s: first.start_s,
-        }];
+        let mut segments = vec![Segment::new(
+            first.start_s,
+            first.course_rad,
+            0.0,
+            first.start_s,
+            first.speed_m_s,
+            0.0,
+            first.start_s,
+        )];
         for leg in &legs[1..] {
             let now = segments.last().expect("non-empty").at(leg.start_s);
             let dpsi = turn_angle(now.heading_rad, leg.course_rad, leg.turn);
             let dv = leg.speed_m_s - now.speed_m_s;
-            segments.push(Segment {
-                start_s: leg.start_s,
-                heading0_rad: now.heading_rad,
-                heading_rate_rad_s: turn_rate_rad_s.copysign(dpsi),
-                turn_end_s: leg.start_s + dpsi.abs() / turn_rate_rad_s,
-                speed0_m_s: now.speed_m_s,
-                accel_m_s2: accel_m_s2.copysign(dv),
-                accel_end_s: leg.start_s + dv.abs() / accel_m_s2,
-            });
+            segments.push(Segment::new(
+                leg.start_s,
+                now.heading_rad,
+                turn_rate_rad_s.copysign(dpsi),
+                leg.start_s + dpsi.abs() / turn_rate_rad_s,
+                now.speed_m_s,
+                accel_m_s2.copysign(dv),
+                leg.start_s + dv.abs() / accel_m_s2,
+            ));
         }
         VoyageProfile { segments }
     }
@@ -144,6 +177,10 @@ mod tests {
         let m = p.at(200.0, &mut c);
         // 20° shortest turn through north takes 20 s; 5 m/s at 0.5 m/s² takes 10 s.
         assert!((wrap_rad_pi(m.heading_rad - 10.0 * RAD_PER_DEG)).abs() < 1e-12);
+        assert!(
+            (m.heading.sin - m.heading_rad.sin()).abs() < 1e-12
+                && (m.heading.cos - m.heading_rad.cos()).abs() < 1e-12
+        );
         assert_eq!(m.heading_rate_rad_s, 0.0);
         assert!((m.speed_m_s - 10.0).abs() < 1e-12);
     }
