@@ -21,7 +21,7 @@ pub fn bench_study(
 ) -> Result<Vec<BenchResult>, rayon::ThreadPoolBuildError> {
     let runs = runs.min(study.runs).max(1);
     run_study(study, 0..1, 1, &|| {})?;
-    let steps_per_run = study.total_steps() as f64;
+    let steps_per_run = study.system.steps_per_run(study) as f64;
     thread_counts
         .iter()
         .map(|&threads| {

@@ -25,5 +25,6 @@ pub mod runner;
 pub mod sampling;
 pub mod simulate;
 pub mod stats;
+pub mod systems;
 pub mod trajectory;
 pub mod units;

@@ -171,7 +171,7 @@ fn run(study: &Study, out: PathBuf, threads: usize, quiet: bool) -> ExitCode {
         result.threads,
         out.display()
     );
-    print_headline(&result);
+    print_headline(study, &result);
     for r in result
         .records
         .iter()
@@ -192,18 +192,20 @@ fn run(study: &Study, out: PathBuf, threads: usize, quiet: bool) -> ExitCode {
 }
 
 /// Headline numbers of the per-run summaries: what a user looks at first.
-fn print_headline(result: &runner::StudyRun) {
-    use gyromc::simulate::SUMMARY_COLUMNS;
+fn print_headline(study: &Study, result: &runner::StudyRun) {
     use gyromc::stats::SampleStats;
-    for name in ["heading_error_max_abs_deg", "position_error_final_nmi"] {
-        let j = SUMMARY_COLUMNS
-            .iter()
-            .position(|c| *c == name)
-            .expect("known column");
+    for (j, name) in study
+        .system
+        .summary_names()
+        .iter()
+        .enumerate()
+        .take(HEADLINE_SUMMARIES)
+    {
         let mut v: Vec<f64> = result
             .records
             .iter()
             .filter_map(|r| r.outcome.as_ref().ok().map(|s| s.summary[j]))
+            .filter(|v| v.is_finite())
             .collect();
         let s = SampleStats::of(&mut v);
         println!(
@@ -212,3 +214,6 @@ fn print_headline(result: &runner::StudyRun) {
         );
     }
 }
+
+/// How many per-run summaries the end-of-run report prints.
+const HEADLINE_SUMMARIES: usize = 6;

@@ -80,7 +80,9 @@ fn smoke_config_writes_runs_stats_and_manifest() {
     assert_eq!(manifest["seed"], 20261212);
     assert_eq!(manifest["threads"], 2);
     assert_eq!(manifest["tables"]["runs.parquet"]["rows"], 16);
-    assert!(manifest["resolved_config"]["compass"]["pendulosity_n_m"]["dist"] == "uniform");
+    assert!(
+        manifest["resolved_config"]["system"]["compass"]["pendulosity_n_m"]["dist"] == "uniform"
+    );
     assert!(manifest["wall_time_s"].as_f64().unwrap() > 0.0);
     // No temporary file is left behind.
     for entry in std::fs::read_dir(&out).unwrap() {

@@ -23,7 +23,7 @@ fn smoke_study_is_at_least_200_runs_of_12_hours_with_course_and_speed_changes() 
     )
     .unwrap();
     assert!(s.runs >= 200 && s.duration_s >= 12.0 * 3600.0);
-    let legs = &s.vessel.legs;
+    let legs = &s.system.marine().unwrap().vessel.legs;
     assert!(legs
         .windows(2)
         .any(|w| w[0].course_deg.dist != w[1].course_deg.dist));
@@ -40,5 +40,14 @@ fn tolerance_study_is_2000_runs_of_24_hours_at_60_north() {
     )
     .unwrap();
     assert_eq!((s.runs, s.duration_s), (2000, 24.0 * 3600.0));
-    assert_eq!(s.vessel.start_latitude_deg.dist.nominal(), 60.0);
+    assert_eq!(
+        s.system
+            .marine()
+            .unwrap()
+            .vessel
+            .start_latitude_deg
+            .dist
+            .nominal(),
+        60.0
+    );
 }

@@ -26,9 +26,10 @@ fn tables_are_identical_for_one_and_two_threads() {
     assert!(runs_frame(&study, &one.records)
         .unwrap()
         .equals_missing(&runs_frame(&study, &two.records).unwrap()));
+    let names = study.system.metric_names();
     let (s1, s2) = (
-        stats_over_runs(&one.records, &times),
-        stats_over_runs(&two.records, &times),
+        stats_over_runs(&one.records, &times, &names),
+        stats_over_runs(&two.records, &times, &names),
     );
     assert!(stats_frame(&s1)
         .unwrap()

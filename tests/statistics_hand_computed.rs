@@ -3,6 +3,7 @@
 use gyromc::output::tables::stats_frame;
 use gyromc::simulate::{RunRecord, RunSeries};
 use gyromc::stats::stats_over_runs;
+use gyromc::systems::marine::METRICS;
 use polars::prelude::*;
 
 fn record(run: usize, heading: [f64; 2]) -> RunRecord {
@@ -10,13 +11,13 @@ fn record(run: usize, heading: [f64; 2]) -> RunRecord {
         run,
         drawn: vec![],
         outcome: Ok(RunSeries {
-            metrics: [
+            metrics: vec![
                 heading.to_vec(),
                 vec![0.0; 2],
                 vec![0.0; 2],
                 vec![run as f64; 2],
             ],
-            summary: [0.0; 8],
+            summary: vec![0.0; 8],
         }),
     }
 }
@@ -34,7 +35,7 @@ fn stats_match_hand_computed_mean_std_rms_and_type7_percentiles() {
         drawn: vec![],
         outcome: Err("diverged".into()),
     });
-    let rows = stats_over_runs(&records, &[0.0, 60.0]);
+    let rows = stats_over_runs(&records, &[0.0, 60.0], &METRICS);
     assert_eq!(rows.len(), 8);
     let r = &rows[0];
     assert_eq!((r.t_s, r.metric, r.stats.n), (0.0, "heading_error_deg", 5));
@@ -75,7 +76,7 @@ fn stats_of_no_good_runs_are_nulls_not_numbers() {
         drawn: vec![],
         outcome: Err("x".into()),
     }];
-    let rows = stats_over_runs(&records, &[0.0]);
+    let rows = stats_over_runs(&records, &[0.0], &METRICS);
     let df = stats_frame(&rows).unwrap();
     assert_eq!(df.column("n").unwrap().u32().unwrap().get(0), Some(0));
     assert_eq!(df.column("mean").unwrap().null_count(), 4);

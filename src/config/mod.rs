@@ -2,7 +2,7 @@
 //! name the file, the key path and what was expected; see `configs/reference.toml`.
 
 mod error;
-mod reader;
+pub(crate) mod reader;
 pub mod study;
 
 pub use error::ConfigError;
@@ -93,6 +93,7 @@ fn read_study(
         s.f64_in("settling_window_h", Some(0.0), Domain::NON_NEGATIVE)? * S_PER_H;
     let max_failed_fraction =
         s.f64_in("max_failed_fraction", Some(0.0), Domain::closed(0.0, 1.0))?;
+    let system_kind = s.choice("system", &SystemConfig::NAMES, Some(0))?;
     let ratio = output_interval_s / step_s;
     if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) || ratio.round() < 1.0 {
         return Err(s.error(
@@ -128,10 +129,14 @@ fn read_study(
             out
         }
     };
-    let compass = read_compass(&required(root, "compass")?, step_s)?;
-    let vessel = read_vessel(&required(root, "vessel")?)?;
-    let log = read_log(root)?;
-    let current = read_current(root)?;
+    let system = match system_kind {
+        _ => SystemConfig::MarineGyrocompass(crate::systems::marine::MarineConfig {
+            compass: read_compass(&required(root, "compass")?, step_s)?,
+            vessel: read_vessel(&required(root, "vessel")?)?,
+            log: read_log(root)?,
+            current: read_current(root)?,
+        }),
+    };
     Ok(Study {
         source: ctx.file.clone(),
         name: name.to_string(),
@@ -143,10 +148,7 @@ fn read_study(
         settling_window_s,
         max_failed_fraction,
         earth,
-        compass,
-        vessel,
-        log,
-        current,
+        system,
         params: Vec::new(),
     })
 }

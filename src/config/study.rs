@@ -3,6 +3,7 @@
 
 use crate::earth::Earth;
 use crate::sampling::Param;
+pub use crate::systems::SystemConfig;
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -20,10 +21,8 @@ pub struct Study {
     /// Fraction of runs allowed to fail before the exit code becomes 1.
     pub max_failed_fraction: f64,
     pub earth: Earth,
-    pub compass: CompassConfig,
-    pub vessel: VesselConfig,
-    pub log: LogConfig,
-    pub current: CurrentConfig,
+    /// The system under test and its own sections.
+    pub system: SystemConfig,
     /// Every numeric parameter, in the order the config was read; `Param::id` indexes it.
     #[serde(skip)]
     pub params: Vec<Param>,

@@ -26,7 +26,11 @@ pub fn write_study(
     let mut runs = tables::runs_frame(study, &run.records).map_err(polars_err(&runs_path))?;
     write::write_parquet(&runs_path, &mut runs)?;
     let stats_path = dir.join("stats.parquet");
-    let rows = stats_over_runs(&run.records, &study.output_times_s());
+    let rows = stats_over_runs(
+        &run.records,
+        &study.output_times_s(),
+        &study.system.metric_names(),
+    );
     let mut stats = tables::stats_frame(&rows).map_err(polars_err(&stats_path))?;
     write::write_parquet(&stats_path, &mut stats)?;
 

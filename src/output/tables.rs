@@ -3,7 +3,7 @@
 //! parameter never drawn, the std of one value) are nulls, not NaNs.
 
 use crate::config::Study;
-use crate::simulate::{RunRecord, SUMMARY_COLUMNS};
+use crate::simulate::RunRecord;
 use crate::stats::{StatsRow, STAT_COLUMNS};
 use polars::prelude::*;
 
@@ -36,15 +36,9 @@ pub fn runs_frame(study: &Study, records: &[RunRecord]) -> PolarsResult<DataFram
                 .collect::<Vec<_>>(),
         ),
     ];
-    let c = &study.compass;
     let mut param_ids: Vec<usize> = study.sampled_params().iter().map(|p| p.id).collect();
     // Initial conditions are always columns, sampled or not.
-    for p in [
-        &c.alpha0_deg,
-        &c.beta0_arcmin,
-        &study.vessel.start_latitude_deg,
-        &study.vessel.start_longitude_deg,
-    ] {
+    for p in study.system.initial_conditions() {
         if !param_ids.contains(&p.id) {
             param_ids.push(p.id);
         }
@@ -57,11 +51,11 @@ pub fn runs_frame(study: &Study, records: &[RunRecord]) -> PolarsResult<DataFram
             nullable(records.iter().map(|r| r.drawn[id])),
         ));
     }
-    for (j, name) in SUMMARY_COLUMNS.iter().enumerate() {
+    for (j, name) in study.system.summary_names().iter().enumerate() {
         let values = records
             .iter()
             .map(|r| r.outcome.as_ref().map(|s| s.summary[j]).unwrap_or(f64::NAN));
-        cols.push(Column::new((*name).into(), nullable(values)));
+        cols.push(Column::new(name.as_str().into(), nullable(values)));
     }
     DataFrame::new(records.len(), cols)
 }

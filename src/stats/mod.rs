@@ -2,7 +2,7 @@
 //! Percentiles interpolate linearly between order statistics (Hyndman–Fan type 7, the default
 //! of NumPy and of polars' `quantile(…, "linear")`).
 
-use crate::simulate::{RunRecord, METRICS};
+use crate::simulate::RunRecord;
 
 /// Statistic columns of `stats.parquet`, in order.
 pub const STAT_COLUMNS: [&str; 10] = [
@@ -91,15 +91,19 @@ pub struct StatsRow {
 }
 
 /// Statistics of every metric at every output time, over the runs that succeeded.
-pub fn stats_over_runs(records: &[RunRecord], times_s: &[f64]) -> Vec<StatsRow> {
+pub fn stats_over_runs(
+    records: &[RunRecord],
+    times_s: &[f64],
+    metric_names: &[&'static str],
+) -> Vec<StatsRow> {
     let ok: Vec<_> = records
         .iter()
         .filter_map(|r| r.outcome.as_ref().ok())
         .collect();
     let mut buf = Vec::with_capacity(ok.len());
-    let mut rows = Vec::with_capacity(times_s.len() * METRICS.len());
+    let mut rows = Vec::with_capacity(times_s.len() * metric_names.len());
     for (k, &t_s) in times_s.iter().enumerate() {
-        for (m, &metric) in METRICS.iter().enumerate() {
+        for (m, &metric) in metric_names.iter().enumerate() {
             buf.clear();
             buf.extend(ok.iter().map(|s| s.metrics[m][k]));
             rows.push(StatsRow {

@@ -1,0 +1,580 @@
+//! One Monte Carlo run of the marine gyrocompass + dead-reckoning system: draw the run's inputs,
+//! integrate truth, compass and DR together with RK4, and record the errors on the output grid.
+
+use crate::config::{
+    CompassConfig, CompassVariant, CurrentConfig, InitialState, LogConfig, Study, VesselConfig,
+};
+use crate::earth::{frame_motion, Earth};
+use crate::integrate::rk4_step;
+use crate::models::dead_reckoning::dr_rates;
+use crate::models::gyrocompass::{
+    compass_rates, CompassInputs, CompassParams, CompassRates, CompassState,
+};
+use crate::models::sensors::{DriftProcess, SpeedLog};
+use crate::sampling::{stream_rng, Param, Sampler};
+use crate::simulate::RunSeries;
+use crate::trajectory::random_voyage::extend_with_random_legs;
+use crate::trajectory::{ground_motion, Leg, VoyageProfile};
+use crate::units::*;
+use serde::Serialize;
+
+/// Per-output-time metrics, in this order in every table.
+pub const METRICS: [&str; 4] = [
+    "heading_error_deg",
+    "position_error_north_nmi",
+    "position_error_east_nmi",
+    "position_error_nmi",
+];
+
+/// Per-run summary columns of `runs.parquet`, in this order.
+pub const SUMMARY_COLUMNS: [&str; 8] = [
+    "heading_error_final_deg",
+    "heading_error_max_abs_deg",
+    "heading_error_mean_deg",
+    "heading_error_rms_deg",
+    "position_error_final_nmi",
+    "position_error_max_nmi",
+    "distance_run_nmi",
+    "settle_point_heading_error_t0_deg",
+];
+
+/// The marine system's config: the compass, the vessel, its speed log and the current.
+#[derive(Debug, Clone, Serialize)]
+pub struct MarineConfig {
+    pub compass: CompassConfig,
+    pub vessel: VesselConfig,
+    pub log: LogConfig,
+    pub current: CurrentConfig,
+}
+
+impl MarineConfig {
+    pub fn initial_conditions(&self) -> Vec<&Param> {
+        vec![
+            &self.compass.alpha0_deg,
+            &self.compass.beta0_arcmin,
+            &self.vessel.start_latitude_deg,
+            &self.vessel.start_longitude_deg,
+        ]
+    }
+}
+
+/// Everything fixed for one run, SI.
+struct RunSystem {
+    earth: Earth,
+    compass: CompassParams,
+    profile: VoyageProfile,
+    current_north_m_s: f64,
+    current_east_m_s: f64,
+    latitude_input_error_rad: f64,
+}
+
+/// State vector: α, β, s_f, φ, λ, φ_dr, λ_dr, distance over ground.
+const N_STATE: usize = 8;
+type State = [f64; N_STATE];
+
+/// Sensor values held over one step, and the latitudes' sin/cos at the step's start (the
+/// stages expand about them with [`sin_cos_near`], exact to rounding).
+#[derive(Clone, Copy)]
+struct StepInputs<'a> {
+    drift_alpha_rad_s: f64,
+    drift_beta_rad_s: f64,
+    log: &'a SpeedLog,
+    lat0_rad: f64,
+    lat0: Dir,
+    lat_input0: Dir,
+    dr_lat0_rad: f64,
+    dr_lat0: Dir,
+    alpha0_rad: f64,
+    alpha0: Dir,
+    beta0_rad: f64,
+    beta0: Dir,
+}
+
+impl<'a> StepInputs<'a> {
+    fn new(
+        x: &State,
+        drift_alpha_rad_s: f64,
+        drift_beta_rad_s: f64,
+        log: &'a SpeedLog,
+        latitude_input_error_rad: f64,
+    ) -> Self {
+        StepInputs {
+            drift_alpha_rad_s,
+            drift_beta_rad_s,
+            log,
+            lat0_rad: x[3],
+            lat0: Dir::of(x[3]),
+            lat_input0: Dir::of(x[3] + latitude_input_error_rad),
+            dr_lat0_rad: x[5],
+            dr_lat0: Dir::of(x[5]),
+            alpha0_rad: x[0],
+            alpha0: Dir::of(x[0]),
+            beta0_rad: x[1],
+            beta0: Dir::of(x[1]),
+        }
+    }
+}
+
+struct Eval {
+    dx: State,
+    rates: CompassRates,
+    true_heading: Dir,
+}
+
+impl Eval {
+    /// Indicated − true heading, wrapped to (−180°, 180°].
+    fn heading_error_deg(&self) -> f64 {
+        self.rates
+            .indicated_heading
+            .minus(self.true_heading)
+            .angle_rad()
+            / RAD_PER_DEG
+    }
+}
+
+impl RunSystem {
+    #[inline]
+    fn eval(&self, t_s: f64, x: &State, cursor: &mut usize, inputs: StepInputs) -> Eval {
+        let hull = self.profile.at(t_s, cursor);
+        let g = ground_motion(&hull, self.current_north_m_s, self.current_east_m_s);
+        let d_lat = x[3] - inputs.lat0_rad;
+        let (sin_lat, cos_lat) = sin_cos_near(inputs.lat0.sin, inputs.lat0.cos, d_lat);
+        let frame = frame_motion(
+            &self.earth,
+            sin_lat,
+            cos_lat,
+            g.v_north_m_s,
+            g.v_east_m_s,
+            g.a_north_m_s2,
+            g.a_east_m_s2,
+        );
+        let (sin_lat_in, cos_lat_in) =
+            sin_cos_near(inputs.lat_input0.sin, inputs.lat_input0.cos, d_lat);
+        let (_, cos_dr_lat) = sin_cos_near(
+            inputs.dr_lat0.sin,
+            inputs.dr_lat0.cos,
+            x[5] - inputs.dr_lat0_rad,
+        );
+        let log_speed_m_s = inputs.log.reading_m_s(hull.speed_m_s);
+        let cin = CompassInputs {
+            frame,
+            heading: hull.heading,
+            log_speed_m_s,
+            sin_lat_input: sin_lat_in,
+            cos_lat_input: cos_lat_in,
+            drift_alpha_rad_s: inputs.drift_alpha_rad_s,
+            drift_beta_rad_s: inputs.drift_beta_rad_s,
+        };
+        let cs = CompassState {
+            alpha_rad: x[0],
+            beta_rad: x[1],
+            level_filtered_rad: x[2],
+        };
+        let alpha = dir_near(inputs.alpha0_rad, inputs.alpha0, x[0]);
+        let beta = dir_near(inputs.beta0_rad, inputs.beta0, x[1]);
+        let rates = compass_rates(&self.compass, &self.earth, &cs, alpha, beta, &cin);
+        let r = self.earth.radius_m;
+        let (dr_lat_dot, dr_lon_dot) =
+            dr_rates(r, log_speed_m_s, rates.indicated_heading, cos_dr_lat);
+        let dx = [
+            rates.alpha_dot,
+            rates.beta_dot,
+            rates.level_filtered_dot,
+            g.v_north_m_s / r,
+            g.v_east_m_s / (r * cos_lat),
+            dr_lat_dot,
+            dr_lon_dot,
+            (g.v_north_m_s * g.v_north_m_s + g.v_east_m_s * g.v_east_m_s).sqrt(),
+        ];
+        Eval {
+            dx,
+            rates,
+            true_heading: hull.heading,
+        }
+    }
+
+    /// Settle point of the compass for the vessel state at t = 0: Newton on
+    /// (α̇, β̇, s − s_f) = 0 with a central-difference Jacobian (nalgebra LU).
+    fn settle_point(&self, x0: &State, inputs: StepInputs) -> Result<[f64; 3], String> {
+        let residual = |c: &[f64; 3]| -> nalgebra::Vector3<f64> {
+            let mut x = *x0;
+            x[..3].copy_from_slice(c);
+            let e = self.eval(0.0, &x, &mut 0, inputs);
+            nalgebra::Vector3::new(
+                e.rates.alpha_dot,
+                e.rates.beta_dot,
+                e.rates.level_rad - c[2],
+            )
+        };
+        let mut c = [0.0; 3];
+        for _ in 0..50 {
+            let r = residual(&c);
+            let mut jac = nalgebra::Matrix3::zeros();
+            for j in 0..3 {
+                let h = 1e-7;
+                let (mut cp, mut cm) = (c, c);
+                cp[j] += h;
+                cm[j] -= h;
+                jac.set_column(j, &((residual(&cp) - residual(&cm)) / (2.0 * h)));
+            }
+            let step = jac
+                .lu()
+                .solve(&r)
+                .ok_or("settle point: singular Jacobian")?;
+            for j in 0..3 {
+                c[j] -= step[j];
+            }
+            if step.amax() < 1e-14 {
+                return Ok(c);
+            }
+        }
+        Err("settle point: Newton iteration did not converge".into())
+    }
+}
+
+/// Draws everything a run needs; the error text becomes the run's failure reason.
+struct RunSetup {
+    system: RunSystem,
+    x0: State,
+    drift_alpha: DriftProcess,
+    drift_beta: DriftProcess,
+    log: SpeedLog,
+    settled: bool,
+    alpha0_rad: f64,
+    beta0_rad: f64,
+}
+
+fn draw_setup(study: &Study, m: &MarineConfig, sampler: &mut Sampler) -> Result<RunSetup, String> {
+    let c = &m.compass;
+    let opt = |p: &Option<crate::sampling::Param>, s: &mut Sampler| -> Result<f64, String> {
+        p.as_ref()
+            .map(|p| s.draw(p))
+            .transpose()
+            .map(|v| v.unwrap_or(0.0))
+    };
+    let compass = CompassParams {
+        variant: c.variant,
+        spin_momentum_n_m_s: sampler.draw(&c.spin_momentum_n_m_s)?,
+        pendulosity_n_m: opt(&c.pendulosity_n_m, sampler)?,
+        horizontal_damping_n_m_s: opt(&c.horizontal_damping_n_m_s, sampler)?,
+        damping_lag_s: opt(&c.damping_lag_s, sampler)?,
+        vertical_damping_n_m: opt(&c.vertical_damping_n_m, sampler)?,
+        horizontal_gain_n_m: c
+            .horizontal_gain_n_m
+            .as_ref()
+            .map(|p| sampler.draw(p))
+            .transpose()?,
+        vertical_gain_n_m: opt(&c.vertical_gain_n_m, sampler)?,
+        speed_error_correction: c.speed_error_correction,
+    };
+    let (seed, run) = (sampler.study_seed(), sampler.run());
+    let drift = |d: &crate::config::DriftConfig,
+                 key: &str,
+                 s: &mut Sampler|
+     -> Result<DriftProcess, String> {
+        Ok(DriftProcess::new(
+            s.draw(&d.bias_deg_h)?,
+            s.draw(&d.random_walk_deg_h_sqrt_h)?,
+            s.draw(&d.markov_std_deg_h)?,
+            s.draw(&d.markov_tau_h)?,
+            study.step_s,
+            stream_rng(seed, key, run),
+        ))
+    };
+    let drift_alpha = drift(&c.drift_azimuth, "process.drift_azimuth", sampler)?;
+    let drift_beta = drift(&c.drift_tilt, "process.drift_tilt", sampler)?;
+    let alpha0_rad = sampler.draw(&c.alpha0_deg)?;
+    let beta0_rad = sampler.draw(&c.beta0_arcmin)?;
+    let latitude_input_error_rad = sampler.draw(&c.latitude_input_error_deg)?;
+
+    let l = &m.log;
+    let log = SpeedLog::new(
+        sampler.draw(&l.scale_factor_pct)?,
+        sampler.draw(&l.bias_kn)?,
+        sampler.draw(&l.noise_std_kn)?,
+        sampler.draw(&l.noise_tau_s)?,
+        study.step_s,
+        stream_rng(seed, "process.log_noise", run),
+    );
+    let set_rad = sampler.draw(&m.current.set_deg)?;
+    let drift_m_s = sampler.draw(&m.current.drift_kn)?;
+
+    let v = &m.vessel;
+    let lat0 = sampler.draw(&v.start_latitude_deg)?;
+    let lon0 = sampler.draw(&v.start_longitude_deg)?;
+    let turn_rate = sampler.draw(&v.turn_rate_deg_s)?;
+    let accel = sampler.draw(&v.acceleration_m_s2)?;
+    let mut legs = Vec::with_capacity(v.legs.len() + 8);
+    let mut start_s = 0.0;
+    for leg in &v.legs {
+        let course_rad = sampler.draw(&leg.course_deg)?;
+        let speed_m_s = sampler.draw(&leg.speed_kn)?;
+        let duration_s = sampler.draw(&leg.duration_h)?;
+        legs.push(Leg {
+            start_s,
+            course_rad,
+            speed_m_s,
+            turn: leg.turn,
+        });
+        start_s += duration_s;
+    }
+    if let Some(rv) = &v.random_voyage {
+        extend_with_random_legs(
+            &mut legs,
+            start_s,
+            rv,
+            study.duration_s,
+            &mut stream_rng(seed, "vessel.random_voyage", run),
+        );
+    }
+    check_step_resolves_period(&compass, &study.earth, lat0, study.step_s)?;
+    let system = RunSystem {
+        earth: study.earth,
+        compass,
+        profile: VoyageProfile::new(&legs, turn_rate, accel),
+        current_north_m_s: drift_m_s * set_rad.cos(),
+        current_east_m_s: drift_m_s * set_rad.sin(),
+        latitude_input_error_rad,
+    };
+    let x0 = [alpha0_rad, beta0_rad, 0.0, lat0, lon0, lat0, lon0, 0.0];
+    Ok(RunSetup {
+        system,
+        x0,
+        drift_alpha,
+        drift_beta,
+        log,
+        settled: c.initial_state == InitialState::Settled,
+        alpha0_rad,
+        beta0_rad,
+    })
+}
+
+/// One run of the marine system: draw, integrate, record.
+pub fn simulate(
+    study: &Study,
+    m: &MarineConfig,
+    sampler: &mut Sampler,
+) -> Result<RunSeries, String> {
+    let setup = draw_setup(study, m, sampler)?;
+    integrate_run(study, m, setup)
+}
+
+fn integrate_run(study: &Study, m: &MarineConfig, setup: RunSetup) -> Result<RunSeries, String> {
+    let RunSetup {
+        system,
+        mut x0,
+        mut drift_alpha,
+        mut drift_beta,
+        mut log,
+        settled,
+        alpha0_rad,
+        beta0_rad,
+    } = setup;
+    // The settle point at t = 0 with the drift biases a running compass would have (its
+    // random parts are not known to have been anywhere in particular, so they are left out).
+    let lat_err = system.latitude_input_error_rad;
+    let bias_inputs = StepInputs::new(
+        &x0,
+        drift_alpha.bias_rad_s(),
+        drift_beta.bias_rad_s(),
+        &log,
+        lat_err,
+    );
+    let settle0 = system.settle_point(&x0, bias_inputs);
+    // Heading error the compass would show at its t = 0 settle point: the design number of a
+    // settle-point spec for the start condition.
+    let settle_point_heading_error_t0_deg = match &settle0 {
+        Ok(c) => {
+            let mut xs = x0;
+            xs[..3].copy_from_slice(c);
+            system
+                .eval(0.0, &xs, &mut 0, bias_inputs)
+                .heading_error_deg()
+        }
+        Err(_) => f64::NAN,
+    };
+    if settled {
+        let c = settle0?;
+        x0[0] = c[0] + alpha0_rad;
+        x0[1] = c[1] + beta0_rad;
+        x0[2] = c[2];
+    } else if m.compass.variant == CompassVariant::HorizontalDamping {
+        // The damper starts at rest with the element.
+        let e = system.eval(0.0, &x0, &mut 0, bias_inputs);
+        x0[2] = e.rates.level_rad;
+    }
+
+    let n_out = study.output_count();
+    let steps_per_out = study.steps_per_output();
+    let h = study.step_s;
+    let mut metrics: Vec<Vec<f64>> = (0..METRICS.len())
+        .map(|_| Vec::with_capacity(n_out))
+        .collect();
+    let r_nmi = system.earth.radius_m / M_PER_NMI;
+    let mut x = x0;
+    let mut cursor = 0usize;
+    let record =
+        |x: &State, t_s: f64, cursor: &mut usize, si: StepInputs, metrics: &mut [Vec<f64>]| {
+            let heading_error_deg = system.eval(t_s, x, cursor, si).heading_error_deg();
+            let north_nmi = (x[5] - x[3]) * r_nmi;
+            let east_nmi = wrap_rad_pi(x[6] - x[4]) * r_nmi * x[3].cos();
+            metrics[0].push(heading_error_deg);
+            metrics[1].push(north_nmi);
+            metrics[2].push(east_nmi);
+            metrics[3].push(north_nmi.hypot(east_nmi));
+        };
+    let si = StepInputs::new(
+        &x,
+        drift_alpha.value_rad_s(),
+        drift_beta.value_rad_s(),
+        &log,
+        lat_err,
+    );
+    record(&x, 0.0, &mut cursor, si, &mut metrics);
+    let mut step = 0usize;
+    for _ in 1..n_out {
+        for _ in 0..steps_per_out {
+            let t = step as f64 * h;
+            let si = StepInputs::new(
+                &x,
+                drift_alpha.value_rad_s(),
+                drift_beta.value_rad_s(),
+                &log,
+                lat_err,
+            );
+            rk4_step(&mut x, t, h, &mut |tt, xx| {
+                system.eval(tt, xx, &mut cursor, si).dx
+            });
+            step += 1;
+            drift_alpha.step();
+            drift_beta.step();
+            log.step();
+            check_state(&x, step as f64 * h)?;
+        }
+        let si = StepInputs::new(
+            &x,
+            drift_alpha.value_rad_s(),
+            drift_beta.value_rad_s(),
+            &log,
+            lat_err,
+        );
+        record(&x, step as f64 * h, &mut cursor, si, &mut metrics);
+    }
+
+    let summary = summarise(
+        study,
+        &metrics,
+        x[7] / M_PER_NMI,
+        settle_point_heading_error_t0_deg,
+    );
+    Ok(RunSeries { metrics, summary })
+}
+
+/// RK4 needs ω_n Δt ≪ 1 to be accurate (and < 2.8 to be stable). A run whose sampled H, K make
+/// the step too coarse for its natural period fails with that reason instead of giving
+/// numbers that look like a compass but are integration error.
+fn check_step_resolves_period(
+    p: &CompassParams,
+    earth: &Earth,
+    lat_rad: f64,
+    step_s: f64,
+) -> Result<(), String> {
+    const STEPS_PER_PERIOD_MIN: f64 = 50.0;
+    let k = match p.variant {
+        CompassVariant::Electric => p
+            .horizontal_gain_n_m
+            .unwrap_or_else(|| earth.schuler_pendulosity_n_m(p.spin_momentum_n_m_s, lat_rad)),
+        _ => p.pendulosity_n_m,
+    };
+    let probe = CompassParams {
+        pendulosity_n_m: k,
+        ..*p
+    };
+    let period_s = probe.undamped_period_s(earth, lat_rad);
+    if step_s * STEPS_PER_PERIOD_MIN > period_s {
+        return Err(format!(
+            "natural period {period_s:.1} s (from the sampled H and K) needs study.step_s ≤ {:.2} s, got {step_s} s",
+            period_s / STEPS_PER_PERIOD_MIN
+        ));
+    }
+    Ok(())
+}
+
+/// Rejects states that are not finite or have left the model's domain.
+fn check_state(x: &State, t_s: f64) -> Result<(), String> {
+    if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+        const NAMES: [&str; N_STATE] = [
+            "alpha",
+            "beta",
+            "level_filtered",
+            "latitude",
+            "longitude",
+            "dr_latitude",
+            "dr_longitude",
+            "distance",
+        ];
+        return Err(format!(
+            "state `{}` became non-finite at t = {t_s} s",
+            NAMES[i]
+        ));
+    }
+    if x[1].abs() > 80.0 * RAD_PER_DEG {
+        return Err(format!(
+            "spin-axis tilt beta = {:.1}° exceeds 80° at t = {t_s} s (compass toppled)",
+            x[1] / RAD_PER_DEG
+        ));
+    }
+    if x[3].abs() > 88.0 * RAD_PER_DEG || x[5].abs() > 88.0 * RAD_PER_DEG {
+        return Err(format!(
+            "vessel or DR position within 2° of a pole at t = {t_s} s"
+        ));
+    }
+    Ok(())
+}
+
+fn summarise(
+    study: &Study,
+    metrics: &[Vec<f64>],
+    distance_nmi: f64,
+    settle_point_heading_error_t0_deg: f64,
+) -> Vec<f64> {
+    let first = (study.settling_window_s / study.output_interval_s).ceil() as usize;
+    let settled = &metrics[0][first.min(metrics[0].len() - 1)..];
+    let n = settled.len() as f64;
+    let mean = settled.iter().sum::<f64>() / n;
+    let rms = (settled.iter().map(|v| v * v).sum::<f64>() / n).sqrt();
+    let max_abs = settled.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let pos_max = metrics[3].iter().cloned().fold(0.0_f64, f64::max);
+    vec![
+        *metrics[0].last().expect("at least one output"),
+        max_abs,
+        mean,
+        rms,
+        *metrics[3].last().expect("at least one output"),
+        pos_max,
+        distance_nmi,
+        settle_point_heading_error_t0_deg,
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_finite_and_runaway_states_are_rejected_with_their_reason() {
+        let good = [0.0, 0.01, 0.0, 0.7, 0.1, 0.7, 0.1, 0.0];
+        assert!(check_state(&good, 1.0).is_ok());
+        let mut nan = good;
+        nan[0] = f64::NAN;
+        assert!(check_state(&nan, 5.0)
+            .unwrap_err()
+            .contains("`alpha` became non-finite at t = 5 s"));
+        let mut toppled = good;
+        toppled[1] = 1.5;
+        assert!(check_state(&toppled, 5.0).unwrap_err().contains("toppled"));
+        let mut pole = good;
+        pole[3] = 1.56;
+        assert!(check_state(&pole, 5.0).unwrap_err().contains("pole"));
+    }
+}

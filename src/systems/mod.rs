@@ -1,0 +1,64 @@
+//! Systems under test. Each one reads its own config sections, names its per-time metrics and
+//! per-run summaries, and simulates one run from a [`Sampler`]. The runner, statistics and
+//! output only see this interface.
+
+pub mod marine;
+
+use crate::config::Study;
+use crate::sampling::{Param, Sampler};
+use crate::simulate::RunSeries;
+use serde::Serialize;
+
+/// The system a study simulates, chosen by `study.system`.
+#[derive(Debug, Clone, Serialize)]
+#[serde(tag = "system", rename_all = "snake_case")]
+pub enum SystemConfig {
+    /// Marine pendulous gyrocompass + dead reckoning on a voyage (seed 001 ch. 6).
+    MarineGyrocompass(marine::MarineConfig),
+}
+
+impl SystemConfig {
+    /// Names accepted by `study.system`, in the order of [`SystemConfig`]'s variants.
+    pub const NAMES: [&'static str; 1] = ["marine_gyrocompass"];
+
+    /// Per-output-time metrics, in table order.
+    pub fn metric_names(&self) -> Vec<&'static str> {
+        match self {
+            SystemConfig::MarineGyrocompass(_) => marine::METRICS.to_vec(),
+        }
+    }
+
+    /// Per-run summary columns of `runs.parquet`, in order.
+    pub fn summary_names(&self) -> Vec<String> {
+        match self {
+            SystemConfig::MarineGyrocompass(_) => marine::SUMMARY_COLUMNS
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+        }
+    }
+
+    /// Parameters that are always `runs.parquet` columns, sampled or not.
+    pub fn initial_conditions(&self) -> Vec<&Param> {
+        match self {
+            SystemConfig::MarineGyrocompass(m) => m.initial_conditions(),
+        }
+    }
+
+    /// Integrations steps of one run (for throughput figures).
+    pub fn steps_per_run(&self, study: &Study) -> usize {
+        study.total_steps()
+    }
+
+    pub fn simulate(&self, study: &Study, sampler: &mut Sampler) -> Result<RunSeries, String> {
+        match self {
+            SystemConfig::MarineGyrocompass(m) => marine::simulate(study, m, sampler),
+        }
+    }
+
+    pub fn marine(&self) -> Option<&marine::MarineConfig> {
+        match self {
+            SystemConfig::MarineGyrocompass(m) => Some(m),
+        }
+    }
+}
