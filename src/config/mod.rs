@@ -129,7 +129,14 @@ fn read_study(
             out
         }
     };
+    let grid = StudyGrid {
+        duration_s,
+        step_s,
+        output_interval_s,
+        settling_window_s,
+    };
     let system = match system_kind {
+        1 => SystemConfig::GyroTheodolite(crate::systems::theodolite::read_config(root, &grid)?),
         _ => SystemConfig::MarineGyrocompass(crate::systems::marine::MarineConfig {
             compass: read_compass(&required(root, "compass")?, step_s)?,
             vessel: read_vessel(&required(root, "vessel")?)?,

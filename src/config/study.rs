@@ -53,6 +53,15 @@ impl Study {
     }
 }
 
+/// The study's time grid, validated, for the system readers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StudyGrid {
+    pub duration_s: f64,
+    pub step_s: f64,
+    pub output_interval_s: f64,
+    pub settling_window_s: f64,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CompassVariant {

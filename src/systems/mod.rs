@@ -3,6 +3,7 @@
 //! output only see this interface.
 
 pub mod marine;
+pub mod theodolite;
 
 use crate::config::Study;
 use crate::sampling::{Param, Sampler};
@@ -15,16 +16,19 @@ use serde::Serialize;
 pub enum SystemConfig {
     /// Marine pendulous gyrocompass + dead reckoning on a voyage (seed 001 ch. 6).
     MarineGyrocompass(marine::MarineConfig),
+    /// Tape-suspended gyro-theodolite north finding (seed 000).
+    GyroTheodolite(theodolite::TheodoliteConfig),
 }
 
 impl SystemConfig {
     /// Names accepted by `study.system`, in the order of [`SystemConfig`]'s variants.
-    pub const NAMES: [&'static str; 1] = ["marine_gyrocompass"];
+    pub const NAMES: [&'static str; 2] = ["marine_gyrocompass", "gyro_theodolite"];
 
     /// Per-output-time metrics, in table order.
     pub fn metric_names(&self) -> Vec<&'static str> {
         match self {
             SystemConfig::MarineGyrocompass(_) => marine::METRICS.to_vec(),
+            SystemConfig::GyroTheodolite(t) => t.metric_names(),
         }
     }
 
@@ -35,6 +39,7 @@ impl SystemConfig {
                 .iter()
                 .map(|s| s.to_string())
                 .collect(),
+            SystemConfig::GyroTheodolite(t) => t.summary_names(),
         }
     }
 
@@ -42,23 +47,29 @@ impl SystemConfig {
     pub fn initial_conditions(&self) -> Vec<&Param> {
         match self {
             SystemConfig::MarineGyrocompass(m) => m.initial_conditions(),
+            SystemConfig::GyroTheodolite(t) => t.initial_conditions(),
         }
     }
 
     /// Integrations steps of one run (for throughput figures).
     pub fn steps_per_run(&self, study: &Study) -> usize {
-        study.total_steps()
+        match self {
+            SystemConfig::MarineGyrocompass(_) => study.total_steps(),
+            SystemConfig::GyroTheodolite(t) => t.steps_per_run(study),
+        }
     }
 
     pub fn simulate(&self, study: &Study, sampler: &mut Sampler) -> Result<RunSeries, String> {
         match self {
             SystemConfig::MarineGyrocompass(m) => marine::simulate(study, m, sampler),
+            SystemConfig::GyroTheodolite(t) => theodolite::simulate(study, t, sampler),
         }
     }
 
     pub fn marine(&self) -> Option<&marine::MarineConfig> {
         match self {
             SystemConfig::MarineGyrocompass(m) => Some(m),
+            _ => None,
         }
     }
 }
