@@ -13,8 +13,7 @@ use crate::models::gyrocompass::{
 use crate::models::sensors::{DriftProcess, SpeedLog};
 use crate::sampling::{stream_rng, Param, Sampler};
 use crate::simulate::RunSeries;
-use crate::trajectory::random_voyage::extend_with_random_legs;
-use crate::trajectory::{ground_motion, Leg, VoyageProfile};
+use crate::trajectory::{draw_voyage, ground_motion, VoyageProfile};
 use crate::units::*;
 use serde::Serialize;
 
@@ -296,44 +295,15 @@ fn draw_setup(study: &Study, m: &MarineConfig, sampler: &mut Sampler) -> Result<
         study.step_s,
         stream_rng(seed, "process.log_noise", run),
     );
-    let set_rad = sampler.draw(&m.current.set_deg)?;
-    let drift_m_s = sampler.draw(&m.current.drift_kn)?;
-
-    let v = &m.vessel;
-    let lat0 = sampler.draw(&v.start_latitude_deg)?;
-    let lon0 = sampler.draw(&v.start_longitude_deg)?;
-    let turn_rate = sampler.draw(&v.turn_rate_deg_s)?;
-    let accel = sampler.draw(&v.acceleration_m_s2)?;
-    let mut legs = Vec::with_capacity(v.legs.len() + 8);
-    let mut start_s = 0.0;
-    for leg in &v.legs {
-        let course_rad = sampler.draw(&leg.course_deg)?;
-        let speed_m_s = sampler.draw(&leg.speed_kn)?;
-        let duration_s = sampler.draw(&leg.duration_h)?;
-        legs.push(Leg {
-            start_s,
-            course_rad,
-            speed_m_s,
-            turn: leg.turn,
-        });
-        start_s += duration_s;
-    }
-    if let Some(rv) = &v.random_voyage {
-        extend_with_random_legs(
-            &mut legs,
-            start_s,
-            rv,
-            study.duration_s,
-            &mut stream_rng(seed, "vessel.random_voyage", run),
-        );
-    }
+    let voyage = draw_voyage(&m.vessel, &m.current, study.duration_s, sampler)?;
+    let (lat0, lon0) = (voyage.start_latitude_rad, voyage.start_longitude_rad);
     check_step_resolves_period(&compass, &study.earth, lat0, study.step_s)?;
     let system = RunSystem {
         earth: study.earth,
         compass,
-        profile: VoyageProfile::new(&legs, turn_rate, accel),
-        current_north_m_s: drift_m_s * set_rad.cos(),
-        current_east_m_s: drift_m_s * set_rad.sin(),
+        profile: voyage.profile,
+        current_north_m_s: voyage.current_north_m_s,
+        current_east_m_s: voyage.current_east_m_s,
         latitude_input_error_rad,
     };
     let x0 = [alpha0_rad, beta0_rad, 0.0, lat0, lon0, lat0, lon0, 0.0];

@@ -1,8 +1,10 @@
 //! Vessel trajectories: commanded legs, finite-rate manoeuvres, random voyages, and the
 //! current that the dead reckoning does not know.
+pub mod draw;
 pub mod random_voyage;
 pub mod voyage;
 
+pub use draw::{draw_voyage, Voyage};
 pub use voyage::{HullMotion, Leg, VoyageProfile};
 
 /// Ground velocity and its rate from the hull motion and a constant current (north, east).

@@ -1,0 +1,57 @@
+//! One run's voyage from the config: sampled start, manoeuvre limits, legs, random legs and
+//! current. Every system that sails the vessel draws it here, so all of them see the same
+//! voyage in the same run (the draws are keyed by parameter path, not by order).
+
+use super::random_voyage::extend_with_random_legs;
+use super::{Leg, VoyageProfile};
+use crate::config::{CurrentConfig, VesselConfig};
+use crate::sampling::{stream_rng, Sampler};
+
+/// A run's voyage in SI.
+#[derive(Debug, Clone)]
+pub struct Voyage {
+    pub profile: VoyageProfile,
+    pub start_latitude_rad: f64,
+    pub start_longitude_rad: f64,
+    pub current_north_m_s: f64,
+    pub current_east_m_s: f64,
+}
+
+pub fn draw_voyage(
+    vessel: &VesselConfig,
+    current: &CurrentConfig,
+    duration_s: f64,
+    sampler: &mut Sampler,
+) -> Result<Voyage, String> {
+    let set_rad = sampler.draw(&current.set_deg)?;
+    let drift_m_s = sampler.draw(&current.drift_kn)?;
+    let start_latitude_rad = sampler.draw(&vessel.start_latitude_deg)?;
+    let start_longitude_rad = sampler.draw(&vessel.start_longitude_deg)?;
+    let turn_rate = sampler.draw(&vessel.turn_rate_deg_s)?;
+    let accel = sampler.draw(&vessel.acceleration_m_s2)?;
+    let mut legs = Vec::with_capacity(vessel.legs.len() + 8);
+    let mut start_s = 0.0;
+    for leg in &vessel.legs {
+        let course_rad = sampler.draw(&leg.course_deg)?;
+        let speed_m_s = sampler.draw(&leg.speed_kn)?;
+        let duration_s = sampler.draw(&leg.duration_h)?;
+        legs.push(Leg {
+            start_s,
+            course_rad,
+            speed_m_s,
+            turn: leg.turn,
+        });
+        start_s += duration_s;
+    }
+    if let Some(rv) = &vessel.random_voyage {
+        let mut rng = stream_rng(sampler.study_seed(), "vessel.random_voyage", sampler.run());
+        extend_with_random_legs(&mut legs, start_s, rv, duration_s, &mut rng);
+    }
+    Ok(Voyage {
+        profile: VoyageProfile::new(&legs, turn_rate, accel),
+        start_latitude_rad,
+        start_longitude_rad,
+        current_north_m_s: drift_m_s * set_rad.cos(),
+        current_east_m_s: drift_m_s * set_rad.sin(),
+    })
+}
