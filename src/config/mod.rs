@@ -44,7 +44,7 @@ pub fn parse_study(text: &str, file: &Path, overrides: &Overrides) -> Result<Stu
     Ok(study)
 }
 
-fn required<'a>(parent: &Section<'a>, key: &str) -> Result<Section<'a>, ConfigError> {
+pub(crate) fn required<'a>(parent: &Section<'a>, key: &str) -> Result<Section<'a>, ConfigError> {
     parent
         .opt_section(key)?
         .ok_or_else(|| parent.error(key, "missing section"))
@@ -137,12 +137,8 @@ fn read_study(
     };
     let system = match system_kind {
         1 => SystemConfig::GyroTheodolite(crate::systems::theodolite::read_config(root, &grid)?),
-        _ => SystemConfig::MarineGyrocompass(crate::systems::marine::MarineConfig {
-            compass: read_compass(&required(root, "compass")?, step_s)?,
-            vessel: read_vessel(&required(root, "vessel")?)?,
-            log: read_log(root)?,
-            current: read_current(root)?,
-        }),
+        2 => SystemConfig::Ishlinsky(crate::systems::ishlinsky::read_config(root, &grid)?),
+        _ => SystemConfig::MarineGyrocompass(read_marine(root, step_s)?),
     };
     Ok(Study {
         source: ctx.file.clone(),
@@ -160,7 +156,21 @@ fn read_study(
     })
 }
 
-fn read_drift(parent: &Section, key: &str) -> Result<DriftConfig, ConfigError> {
+/// The marine system's sections: `[compass]`, `[vessel]`, `[log]`, `[current]`.
+pub(crate) fn read_marine(
+    root: &Section,
+    step_s: f64,
+) -> Result<crate::systems::marine::MarineConfig, ConfigError> {
+    Ok(crate::systems::marine::MarineConfig {
+        compass: read_compass(&required(root, "compass")?, step_s)?,
+        vessel: read_vessel(&required(root, "vessel")?)?,
+        log: read_log(root)?,
+        current: read_current(root)?,
+    })
+}
+
+/// A gyro drift section (bias, random walk, Gauss–Markov); absent means a perfect gyro.
+pub(crate) fn read_drift(parent: &Section, key: &str) -> Result<DriftConfig, ConfigError> {
     // Absent: a perfect gyro. An empty table still gives the parameters their paths.
     let empty = toml::Table::new();
     let sec = &parent.section_or_empty(key, &empty)?;

@@ -3,3 +3,4 @@
 pub mod dead_reckoning;
 pub mod gyrocompass;
 pub mod sensors;
+pub mod spatial_gyrocompass;

@@ -2,6 +2,7 @@
 //! per-run summaries, and simulates one run from a [`Sampler`]. The runner, statistics and
 //! output only see this interface.
 
+pub mod ishlinsky;
 pub mod marine;
 pub mod theodolite;
 
@@ -18,17 +19,21 @@ pub enum SystemConfig {
     MarineGyrocompass(marine::MarineConfig),
     /// Tape-suspended gyro-theodolite north finding (seed 000).
     GyroTheodolite(theodolite::TheodoliteConfig),
+    /// Ishlinsky's autonomous navigator (spatial gyrocompass, directional gyro, integrator;
+    /// seed 002) beside the gyrocompass dead reckoning on the same voyage.
+    Ishlinsky(ishlinsky::IshlinskyConfig),
 }
 
 impl SystemConfig {
     /// Names accepted by `study.system`, in the order of [`SystemConfig`]'s variants.
-    pub const NAMES: [&'static str; 2] = ["marine_gyrocompass", "gyro_theodolite"];
+    pub const NAMES: [&'static str; 3] = ["marine_gyrocompass", "gyro_theodolite", "ishlinsky"];
 
     /// Per-output-time metrics, in table order.
     pub fn metric_names(&self) -> Vec<&'static str> {
         match self {
             SystemConfig::MarineGyrocompass(_) => marine::METRICS.to_vec(),
             SystemConfig::GyroTheodolite(t) => t.metric_names(),
+            SystemConfig::Ishlinsky(_) => ishlinsky::metric_names(),
         }
     }
 
@@ -40,6 +45,7 @@ impl SystemConfig {
                 .map(|s| s.to_string())
                 .collect(),
             SystemConfig::GyroTheodolite(t) => t.summary_names(),
+            SystemConfig::Ishlinsky(_) => ishlinsky::summary_names(),
         }
     }
 
@@ -48,6 +54,7 @@ impl SystemConfig {
         match self {
             SystemConfig::MarineGyrocompass(m) => m.initial_conditions(),
             SystemConfig::GyroTheodolite(t) => t.initial_conditions(),
+            SystemConfig::Ishlinsky(i) => i.initial_conditions(),
         }
     }
 
@@ -56,6 +63,8 @@ impl SystemConfig {
         match self {
             SystemConfig::MarineGyrocompass(_) => study.total_steps(),
             SystemConfig::GyroTheodolite(t) => t.steps_per_run(study),
+            // Both navigators integrate the whole voyage.
+            SystemConfig::Ishlinsky(_) => 2 * study.total_steps(),
         }
     }
 
@@ -63,12 +72,14 @@ impl SystemConfig {
         match self {
             SystemConfig::MarineGyrocompass(m) => marine::simulate(study, m, sampler),
             SystemConfig::GyroTheodolite(t) => theodolite::simulate(study, t, sampler),
+            SystemConfig::Ishlinsky(i) => ishlinsky::simulate(study, i, sampler),
         }
     }
 
     pub fn marine(&self) -> Option<&marine::MarineConfig> {
         match self {
             SystemConfig::MarineGyrocompass(m) => Some(m),
+            SystemConfig::Ishlinsky(i) => Some(&i.marine),
             _ => None,
         }
     }
