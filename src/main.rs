@@ -194,13 +194,7 @@ fn run(study: &Study, out: PathBuf, threads: usize, quiet: bool) -> ExitCode {
 /// Headline numbers of the per-run summaries: what a user looks at first.
 fn print_headline(study: &Study, result: &runner::StudyRun) {
     use gyromc::stats::SampleStats;
-    for (j, name) in study
-        .system
-        .summary_names()
-        .iter()
-        .enumerate()
-        .take(HEADLINE_SUMMARIES)
-    {
+    for (j, name) in study.system.summary_names().iter().enumerate() {
         let mut v: Vec<f64> = result
             .records
             .iter()
@@ -214,6 +208,3 @@ fn print_headline(study: &Study, result: &runner::StudyRun) {
         );
     }
 }
-
-/// How many per-run summaries the end-of-run report prints.
-const HEADLINE_SUMMARIES: usize = 6;
