@@ -1,37 +1,95 @@
-//! Tape-suspended gyro-theodolite north finding (seed 000). PLACEHOLDER: being implemented.
+//! Tape-suspended gyro-theodolite north finding (seed 000, Wang Hong-lan 1986), the second
+//! system under test.
+//!
+//! A pendulous gyro hangs from a thin metal tape inside a theodolite at rest at latitude φ.
+//! Earth rotation and the pendulous moment make its spin axis swing about the meridian with a
+//! period of minutes; the observer reads the swing and computes north. Each run draws the
+//! instrument (H, P·a, tape torsion D_B, air damping n, tape zero A₀), the site latitude, the
+//! release and the observer's errors, integrates the seed's precession equations with RK4,
+//! lets the observer reduce what they read, and reports the azimuth error of the computed
+//! north (true north is 0 in the engine frame; azimuth is positive **east**, the seed's α is
+//! positive west: see [`dynamics`] for the sign mapping and the equations).
+//!
+//! | file | one job |
+//! |---|---|
+//! | [`config`] | `[theodolite]`, `[observation]` → validated config; nominal grid checks |
+//! | [`dynamics`] | seed eqs. (4.3) full / (4.4) linear in the engine frame; closed forms |
+//! | [`events`] | turning points and scale-zero transits inside a step (Hermite cubic) |
+//! | [`observation`] | Schuler mean, transit formula, set layouts, torsion correction |
+//! | `run` | one run: draw, integrate, record α(t), β(t), reduce, summarise |
 
-use crate::config::reader::Section;
-use crate::config::{ConfigError, Study, StudyGrid};
-use crate::sampling::{Param, Sampler};
-use crate::simulate::RunSeries;
+pub mod config;
+pub mod dynamics;
+pub mod events;
+pub mod observation;
+mod run;
+
+pub use config::{read_config, InstrumentConfig, Model, ObservationConfig};
+pub use run::simulate;
+
+use crate::config::Study;
+use crate::sampling::Param;
+use observation::Method;
 use serde::Serialize;
 
+/// Per-output-time metrics: the spin axis's azimuth α (east of north) and tilt β (up).
+pub const METRICS: [&str; 2] = ["alpha_arcmin", "beta_arcsec"];
+
+/// The summaries every gyro-theodolite run has, first in `runs.parquet` (the readings follow).
+pub const LEADING_SUMMARIES: [&str; 7] = [
+    // computed north + calibration error − true north (0)
+    "azimuth_error_arcsec",
+    // N = N′ + λ(N′ − A₀) from the readings, before the calibration constant
+    "north_computed_arcsec",
+    // N′: mean centre of swing from the readings (Schuler means or transit formula)
+    "swing_centre_arcsec",
+    // λ(N′ − A₀) as the observer applied it
+    "torsion_correction_arcsec",
+    // true centre of swing of this run's instrument (α*, exact for the equations integrated)
+    "equilibrium_arcsec",
+    // swing period from the event times (reversal: exact turning-point times; transit: as timed)
+    "period_measured_s",
+    // half the first peak-to-peak of the true turning points
+    "swing_amplitude_arcmin",
+];
+
+/// The gyro-theodolite system's config: the instrument (`[theodolite]`) and the observation
+/// procedure (`[observation]`).
 #[derive(Debug, Clone, Serialize)]
-pub struct TheodoliteConfig {}
+pub struct TheodoliteConfig {
+    pub theodolite: InstrumentConfig,
+    pub observation: ObservationConfig,
+}
 
 impl TheodoliteConfig {
     pub fn metric_names(&self) -> Vec<&'static str> {
-        vec![]
+        METRICS.to_vec()
     }
+
+    /// [`LEADING_SUMMARIES`], then each turning point read (`reversal_<i>_arcmin`, with its reading error) and, for
+    /// the transit method, each timed transit (`transit_<i>_s`, with its timing error).
     pub fn summary_names(&self) -> Vec<String> {
-        vec![]
+        let o = &self.observation;
+        let mut names: Vec<String> = LEADING_SUMMARIES.iter().map(|s| s.to_string()).collect();
+        names.extend((1..=o.readings()).map(|i| format!("reversal_{i}_arcmin")));
+        if o.method == Method::Transit {
+            names.extend((1..=o.events()).map(|i| format!("transit_{i}_s")));
+        }
+        names
     }
+
+    /// The release and the site: always `runs.parquet` columns.
     pub fn initial_conditions(&self) -> Vec<&Param> {
-        vec![]
+        let t = &self.theodolite;
+        vec![
+            &t.release_offset_deg,
+            &t.release_tilt_arcsec,
+            &t.latitude_deg,
+        ]
     }
+
+    /// RK4 steps of one run: the whole study duration (α(t) is recorded throughout).
     pub fn steps_per_run(&self, study: &Study) -> usize {
         study.total_steps()
     }
-}
-
-pub fn read_config(root: &Section, _grid: &StudyGrid) -> Result<TheodoliteConfig, ConfigError> {
-    Err(root.error("study.system", "gyro_theodolite is not available yet"))
-}
-
-pub fn simulate(
-    _study: &Study,
-    _cfg: &TheodoliteConfig,
-    _sampler: &mut Sampler,
-) -> Result<RunSeries, String> {
-    Err("gyro_theodolite is not available yet".into())
 }
