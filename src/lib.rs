@@ -21,6 +21,7 @@ pub mod earth;
 pub mod integrate;
 pub mod models;
 pub mod output;
+pub mod report;
 pub mod runner;
 pub mod sampling;
 pub mod simulate;

@@ -129,6 +129,7 @@ fn read_study(
             out
         }
     };
+    let checks = crate::report::checks::read_checks(root)?;
     let grid = StudyGrid {
         duration_s,
         step_s,
@@ -152,6 +153,7 @@ fn read_study(
         max_failed_fraction,
         earth,
         system,
+        checks,
         params: Vec::new(),
     })
 }

@@ -23,6 +23,8 @@ pub struct Study {
     pub earth: Earth,
     /// The system under test and its own sections.
     pub system: SystemConfig,
+    /// `[[check]]` gates evaluated after the run.
+    pub checks: Vec<crate::report::checks::Check>,
     /// Every numeric parameter, in the order the config was read; `Param::id` indexes it.
     #[serde(skip)]
     pub params: Vec<Param>,

@@ -2,6 +2,8 @@
 //! Percentiles interpolate linearly between order statistics (Hyndman–Fan type 7, the default
 //! of NumPy and of polars' `quantile(…, "linear")`).
 
+pub mod binomial;
+
 use crate::simulate::RunRecord;
 
 /// Statistic columns of `stats.parquet`, in order.
