@@ -16,6 +16,7 @@
 //! The models never see threads, files or progress; the runner never sees the physics.
 
 pub mod bench;
+pub mod compliance;
 pub mod config;
 pub mod earth;
 pub mod integrate;

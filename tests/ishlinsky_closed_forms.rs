@@ -137,17 +137,20 @@ fn constant_gyro_drift_gives_meridian_error_eps_t_and_latitude_error_v_over_r_ep
 fn sigma_bias_speed_error_gives_the_first_order_latitude_and_longitude_errors_of_eq_13() {
     let lat = 45.0_f64.to_radians();
     let bias_arcsec = 10.0_f64;
-    let s = run0(&study(&study_text(
+    let st = study(&study_text(
         12.0,
         600.0,
         AT_REST_45,
         &format!("sigma_bias_arcsec = {bias_arcsec}"),
-    )));
+    ));
+    let s = run0(&st);
     // v ∝ cos σ (eq. (1)): k = δv/v = −tan σ δσ.
     let v = earth().radius_m * u() * lat.cos();
     let sigma = (M * A * v / (2.0 * B)).acos();
     let k = -sigma.tan() * (bias_arcsec / 3600.0).to_radians();
-    let mean_ppm = s.summary[gyromc::systems::ishlinsky::summary_names()
+    let mean_ppm = s.summary[st
+        .system
+        .summary_names()
         .iter()
         .position(|n| n == "ishlinsky_speed_error_mean_ppm")
         .unwrap()];

@@ -3,6 +3,8 @@
 
 mod error;
 pub(crate) mod reader;
+mod sea;
+pub use sea::STEPS_PER_SHORTEST_PERIOD;
 pub mod study;
 
 pub use error::ConfigError;
@@ -139,7 +141,7 @@ fn read_study(
     let system = match system_kind {
         1 => SystemConfig::GyroTheodolite(crate::systems::theodolite::read_config(root, &grid)?),
         2 => SystemConfig::Ishlinsky(crate::systems::ishlinsky::read_config(root, &grid)?),
-        _ => SystemConfig::MarineGyrocompass(read_marine(root, step_s)?),
+        _ => SystemConfig::MarineGyrocompass(read_marine(root, &grid)?),
     };
     Ok(Study {
         source: ctx.file.clone(),
@@ -161,13 +163,15 @@ fn read_study(
 /// The marine system's sections: `[compass]`, `[vessel]`, `[log]`, `[current]`.
 pub(crate) fn read_marine(
     root: &Section,
-    step_s: f64,
+    grid: &StudyGrid,
 ) -> Result<crate::systems::marine::MarineConfig, ConfigError> {
     Ok(crate::systems::marine::MarineConfig {
-        compass: read_compass(&required(root, "compass")?, step_s)?,
+        compass: read_compass(&required(root, "compass")?, grid.step_s)?,
         vessel: read_vessel(&required(root, "vessel")?)?,
         log: read_log(root)?,
         current: read_current(root)?,
+        sea: sea::read_sea(root, grid.step_s)?,
+        compliance: sea::read_compliance(root, grid.output_interval_s)?,
     })
 }
 
@@ -294,6 +298,14 @@ fn read_compass(c: &Section, step_s: f64) -> Result<CompassConfig, ConfigError> 
         RAD_PER_DEG,
         Domain::open(-10.0, 10.0),
     )?;
+    let element_swing = sea::read_swing(c, step_s)?;
+    let twin_gyro = c.opt_bool("twin_gyro")?.unwrap_or(false);
+    if variant == Electric && element_swing.is_some() {
+        return Err(c.error(
+            "element_swing",
+            "not for variant \"electric\": its level sensor has no pendulum to swing",
+        ));
+    }
     c.finish()?;
     Ok(CompassConfig {
         variant,
@@ -311,6 +323,8 @@ fn read_compass(c: &Section, step_s: f64) -> Result<CompassConfig, ConfigError> 
         beta0_arcmin,
         speed_error_correction,
         latitude_input_error_deg,
+        element_swing,
+        twin_gyro,
     })
 }
 

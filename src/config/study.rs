@@ -134,6 +134,69 @@ pub struct CompassConfig {
     pub speed_error_correction: bool,
     /// Error of the latitude set on the compass (speed-error corrector, electric torquers).
     pub latitude_input_error_deg: Param,
+    /// The element's pendulous swing about its spin axis (the degree of freedom that gives the
+    /// rolling error); None: the element does not swing (the linear precession model).
+    pub element_swing: Option<SwingConfig>,
+    /// Twin-gyro (Anschütz) element: gyroscopically stiff about the spin axis, so it cannot
+    /// swing there and has no rolling error.
+    pub twin_gyro: bool,
+}
+
+/// Pendulous swing of a single-gyro element about its spin axis: γ̈ + 2ζ ω_p γ̇ +
+/// (ω_p²/g)(f_U sin γ + f_⊥ cos γ) = 0, ω_p = 2π/period.
+#[derive(Debug, Clone, Serialize)]
+pub struct SwingConfig {
+    pub period_s: Param,
+    pub damping_ratio: Param,
+}
+
+/// One harmonic of roll, pitch or yaw.
+#[derive(Debug, Clone, Serialize)]
+pub struct HarmonicConfig {
+    pub amplitude_deg: Param,
+    pub period_s: Param,
+    pub phase_deg: Param,
+}
+
+/// An irregular sea: random phases over a Pierson–Moskowitz-shaped spectrum.
+#[derive(Debug, Clone, Serialize)]
+pub struct IrregularSeaConfig {
+    pub roll_significant_amplitude_deg: Param,
+    pub pitch_significant_amplitude_deg: Param,
+    pub peak_period_s: Param,
+    pub components: usize,
+}
+
+/// Ship motion in a seaway (`[sea]`).
+#[derive(Debug, Clone, Serialize)]
+pub struct SeaConfig {
+    pub lever_arm_forward_m: Param,
+    pub lever_arm_starboard_m: Param,
+    pub lever_arm_up_m: Param,
+    pub roll: Vec<HarmonicConfig>,
+    pub pitch: Vec<HarmonicConfig>,
+    pub yaw: Vec<HarmonicConfig>,
+    pub irregular: Option<IrregularSeaConfig>,
+}
+
+/// Type-approval criteria evaluated on each run's heading-error series (`[compliance]`; IMO
+/// A.424(XI)/ISO 8728, IMO A.821(19), ISO 22090-1 as listed in PHYSICS.md). Each limit that is
+/// given becomes a `pass_*` column; limits "sec_lat" are multiplied by sec φ of the start.
+#[derive(Debug, Clone, Serialize)]
+pub struct ComplianceConfig {
+    /// Settled = three readings `settle_reading_interval_min` apart within `settle_band_deg`.
+    pub settle_band_deg: f64,
+    pub settle_reading_interval_min: f64,
+    /// Settle-point heading = mean of `settle_point_readings` readings `settle_point_interval_min` apart.
+    pub settle_point_readings: usize,
+    pub settle_point_interval_min: f64,
+    pub settle_time_max_h: Option<f64>,
+    pub settle_point_error_max_deg_sec_lat: Option<f64>,
+    pub settle_point_rms_max_deg_sec_lat: Option<f64>,
+    /// Dynamic error: max |heading error| from `dynamic_window_start_h` to the end.
+    pub dynamic_window_start_h: f64,
+    pub dynamic_error_max_deg: Option<f64>,
+    pub dynamic_error_max_deg_sec_lat: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -40,6 +40,16 @@ pub struct CompassParams {
     /// K_v (N·m), electric.
     pub vertical_gain_n_m: f64,
     pub speed_error_correction: bool,
+    /// The element's pendulous swing about its spin axis; None: it does not swing (a twin-gyro
+    /// element, or the linear precession model).
+    pub swing: Option<SwingParams>,
+}
+
+/// Swing of the element about its spin axis: natural frequency ω_p and damping ratio ζ_p.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SwingParams {
+    pub omega_rad_s: f64,
+    pub damping_ratio: f64,
 }
 
 /// The sensitive element's state: α, β and the oil-vessel's filtered level s_f.
@@ -48,6 +58,9 @@ pub struct CompassState {
     pub alpha_rad: f64,
     pub beta_rad: f64,
     pub level_filtered_rad: f64,
+    /// Swing angle γ about the spin axis (mass displaced towards e_α, east for α = 0) and its rate.
+    pub swing_rad: f64,
+    pub swing_rate_rad_s: f64,
 }
 
 /// What the compass senses and is told at one instant.
@@ -64,6 +77,8 @@ pub struct CompassInputs {
     /// Drift rates d_α, d_β.
     pub drift_alpha_rad_s: f64,
     pub drift_beta_rad_s: f64,
+    /// Vertical specific force f_U (g in calm water; g − a_down in a seaway).
+    pub f_up_m_s2: f64,
 }
 
 /// Rates of the state and the heading the compass shows.
@@ -76,6 +91,9 @@ pub struct CompassRates {
     pub level_rad: f64,
     /// Indicated heading ψ − α, less the estimated speed error when correction is on.
     pub indicated_heading: Dir,
+    /// γ̇ and γ̈ of the element's swing (zero when it does not swing).
+    pub swing_dot: f64,
+    pub swing_rate_dot: f64,
 }
 
 impl CompassParams {
@@ -126,25 +144,49 @@ pub fn compass_rates(
     let fm = &inp.frame;
     let (sa, ca) = (alpha.sin, alpha.cos);
     let (sb, cb) = (beta.sin, beta.cos);
-    let level = sb + (fm.f_north_m_s2 * ca + fm.f_east_m_s2 * sa) / earth.gravity_m_s2;
+    let g = earth.gravity_m_s2;
+    // Specific force along the spin axis's horizontal direction and along e_α (across it).
+    let f_along = fm.f_north_m_s2 * ca + fm.f_east_m_s2 * sa;
+    let f_across = fm.f_east_m_s2 * ca - fm.f_north_m_s2 * sa;
+    // The pendulum d = l (sin γ e_α − cos γ e_up) under the specific force f feels the torque
+    // −m d × f; with K = m g l its components are −K (f_U sin β/g + f_∥ cos γ/g) about e_α (the
+    // level s), −K f_∥ sin γ/g about the vertical, and −(K/g)(f_U sin γ + f_⊥ cos γ) about the
+    // spin axis, which swings the element. With γ = 0 and f_U = g this is s = sin β + f_∥/g.
+    let (swing_sin, swing_cos) = match p.swing {
+        Some(_) => x.swing_rad.sin_cos(),
+        None => (0.0, 1.0),
+    };
+    let level = sb * inp.f_up_m_s2 / g + swing_cos * f_along / g;
+    let swing_torque_up = -p.pendulosity_n_m * swing_sin * f_along / g;
+    let (swing_dot, swing_rate_dot) = match p.swing {
+        // γ̈ = −(ω_p²/g)(f_U sin γ + f_⊥ cos γ) − 2ζ_p ω_p γ̇ (I = K/ω_p²).
+        Some(sw) => (
+            x.swing_rate_rad_s,
+            -sw.omega_rad_s * sw.omega_rad_s / g
+                * (inp.f_up_m_s2 * swing_sin + f_across * swing_cos)
+                - 2.0 * sw.damping_ratio * sw.omega_rad_s * x.swing_rate_rad_s,
+        ),
+        None => (0.0, 0.0),
+    };
     // ψ − α from the sin/cos already at hand.
     let heading_raw = inp.heading.minus(alpha);
     let mut level_filtered_dot = 0.0;
     let (m_e, m_u) = match p.variant {
         // M_E = −K s
-        CompassVariant::Undamped => (-p.pendulosity_n_m * level, 0.0),
+        CompassVariant::Undamped => (-p.pendulosity_n_m * level, swing_torque_up),
         // M_E = −K s − C ṡ, ṡ seen through the oil vessel's first-order lag: ṡ_f = (s − s_f)/τ.
         CompassVariant::HorizontalDamping => {
             level_filtered_dot = (level - x.level_filtered_rad) / p.damping_lag_s;
             (
                 -p.pendulosity_n_m * level - p.horizontal_damping_n_m_s * level_filtered_dot,
-                0.0,
+                swing_torque_up,
             )
         }
         // M_E = −K s, M_U = −D s
-        CompassVariant::VerticalDamping => {
-            (-p.pendulosity_n_m * level, -p.vertical_damping_n_m * level)
-        }
+        CompassVariant::VerticalDamping => (
+            -p.pendulosity_n_m * level,
+            -p.vertical_damping_n_m * level + swing_torque_up,
+        ),
         // M_E = −K_h s − H û_U, M_U = −K_v s − H V̂_N/R with û_U, V̂_N from the log and latitude inputs.
         CompassVariant::Electric => {
             let v_north_hat = inp.log_speed_m_s * heading_raw.cos;
@@ -177,5 +219,7 @@ pub fn compass_rates(
         level_filtered_dot,
         level_rad: level,
         indicated_heading,
+        swing_dot,
+        swing_rate_dot,
     }
 }

@@ -2,18 +2,20 @@
 //! integrate truth, compass and DR together with RK4, and record the errors on the output grid.
 
 use crate::config::{
-    CompassConfig, CompassVariant, CurrentConfig, InitialState, LogConfig, Study, VesselConfig,
+    CompassConfig, CompassVariant, ComplianceConfig, CurrentConfig, InitialState, LogConfig,
+    SeaConfig, Study, VesselConfig,
 };
 use crate::earth::{frame_motion, Earth};
 use crate::integrate::rk4_step;
 use crate::models::dead_reckoning::dr_rates;
 use crate::models::gyrocompass::{
-    compass_rates, CompassInputs, CompassParams, CompassRates, CompassState,
+    compass_rates, CompassInputs, CompassParams, CompassRates, CompassState, SwingParams,
 };
 use crate::models::sensors::{DriftProcess, SpeedLog};
 use crate::sampling::{stream_rng, Param, Sampler};
 use crate::simulate::RunSeries;
-use crate::trajectory::{draw_voyage, ground_motion, VoyageProfile};
+use crate::trajectory::sea_state::SeaState;
+use crate::trajectory::{draw_sea, draw_voyage, ground_motion, VoyageProfile};
 use crate::units::*;
 use serde::Serialize;
 
@@ -44,9 +46,23 @@ pub struct MarineConfig {
     pub vessel: VesselConfig,
     pub log: LogConfig,
     pub current: CurrentConfig,
+    /// Ship motion in a seaway; None: calm water.
+    pub sea: Option<SeaConfig>,
+    /// Type-approval criteria evaluated per run; None: none.
+    pub compliance: Option<ComplianceConfig>,
 }
 
 impl MarineConfig {
+    /// Per-run summary columns: the heading and position summaries, then the compliance
+    /// quantities and verdicts when `[compliance]` is given.
+    pub fn summary_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = SUMMARY_COLUMNS.iter().map(|s| s.to_string()).collect();
+        if let Some(c) = &self.compliance {
+            v.extend(crate::compliance::column_names(c));
+        }
+        v
+    }
+
     pub fn initial_conditions(&self) -> Vec<&Param> {
         vec![
             &self.compass.alpha0_deg,
@@ -65,10 +81,12 @@ struct RunSystem {
     current_north_m_s: f64,
     current_east_m_s: f64,
     latitude_input_error_rad: f64,
+    /// Ship motion in a seaway (None: calm water).
+    sea: Option<SeaState>,
 }
 
-/// State vector: α, β, s_f, φ, λ, φ_dr, λ_dr, distance over ground.
-const N_STATE: usize = 8;
+/// State vector: α, β, s_f, φ, λ, φ_dr, λ_dr, distance over ground, γ, γ̇ (element swing).
+const N_STATE: usize = 10;
 type State = [f64; N_STATE];
 
 /// Sensor values held over one step, and the latitudes' sin/cos at the step's start (the
@@ -136,6 +154,22 @@ impl RunSystem {
     fn eval(&self, t_s: f64, x: &State, cursor: &mut usize, inputs: StepInputs) -> Eval {
         let hull = self.profile.at(t_s, cursor);
         let g = ground_motion(&hull, self.current_north_m_s, self.current_east_m_s);
+        // A seaway adds the lever-arm acceleration (resolved from the course frame into north
+        // and east through the course) and yaws the hull about its course.
+        let (mut a_north, mut a_east, mut f_up, mut true_heading) = (
+            g.a_north_m_s2,
+            g.a_east_m_s2,
+            self.earth.gravity_m_s2,
+            hull.heading,
+        );
+        if let Some(sea) = &self.sea {
+            let m = sea.at(t_s);
+            let c = hull.heading;
+            a_north += m.accel_forward_m_s2 * c.cos - m.accel_starboard_m_s2 * c.sin;
+            a_east += m.accel_forward_m_s2 * c.sin + m.accel_starboard_m_s2 * c.cos;
+            f_up -= m.accel_down_m_s2;
+            true_heading = Dir::of(hull.heading_rad + m.yaw_rad);
+        }
         let d_lat = x[3] - inputs.lat0_rad;
         let (sin_lat, cos_lat) = sin_cos_near(inputs.lat0.sin, inputs.lat0.cos, d_lat);
         let frame = frame_motion(
@@ -144,8 +178,8 @@ impl RunSystem {
             cos_lat,
             g.v_north_m_s,
             g.v_east_m_s,
-            g.a_north_m_s2,
-            g.a_east_m_s2,
+            a_north,
+            a_east,
         );
         let (sin_lat_in, cos_lat_in) =
             sin_cos_near(inputs.lat_input0.sin, inputs.lat_input0.cos, d_lat);
@@ -157,17 +191,20 @@ impl RunSystem {
         let log_speed_m_s = inputs.log.reading_m_s(hull.speed_m_s);
         let cin = CompassInputs {
             frame,
-            heading: hull.heading,
+            heading: true_heading,
             log_speed_m_s,
             sin_lat_input: sin_lat_in,
             cos_lat_input: cos_lat_in,
             drift_alpha_rad_s: inputs.drift_alpha_rad_s,
             drift_beta_rad_s: inputs.drift_beta_rad_s,
+            f_up_m_s2: f_up,
         };
         let cs = CompassState {
             alpha_rad: x[0],
             beta_rad: x[1],
             level_filtered_rad: x[2],
+            swing_rad: x[8],
+            swing_rate_rad_s: x[9],
         };
         let alpha = dir_near(inputs.alpha0_rad, inputs.alpha0, x[0]);
         let beta = dir_near(inputs.beta0_rad, inputs.beta0, x[1]);
@@ -184,11 +221,13 @@ impl RunSystem {
             dr_lat_dot,
             dr_lon_dot,
             (g.v_north_m_s * g.v_north_m_s + g.v_east_m_s * g.v_east_m_s).sqrt(),
+            rates.swing_dot,
+            rates.swing_rate_dot,
         ];
         Eval {
             dx,
             rates,
-            true_heading: hull.heading,
+            true_heading,
         }
     }
 
@@ -265,6 +304,23 @@ fn draw_setup(study: &Study, m: &MarineConfig, sampler: &mut Sampler) -> Result<
             .transpose()?,
         vertical_gain_n_m: opt(&c.vertical_gain_n_m, sampler)?,
         speed_error_correction: c.speed_error_correction,
+        swing: match (&c.element_swing, c.twin_gyro) {
+            // A twin-gyro element is gyroscopically stiff about its spin axis: it cannot swing.
+            (Some(_), true) | (None, _) => None,
+            (Some(sw), false) => {
+                let period_s = sampler.draw(&sw.period_s)?;
+                if period_s < crate::config::STEPS_PER_SHORTEST_PERIOD * study.step_s {
+                    return Err(format!(
+                        "sampled compass.element_swing.period_s = {period_s} s needs study.step_s ≤ {} s",
+                        period_s / crate::config::STEPS_PER_SHORTEST_PERIOD
+                    ));
+                }
+                Some(SwingParams {
+                    omega_rad_s: std::f64::consts::TAU / period_s,
+                    damping_ratio: sampler.draw(&sw.damping_ratio)?,
+                })
+            }
+        },
     };
     let (seed, run) = (sampler.study_seed(), sampler.run());
     let drift = |d: &crate::config::DriftConfig,
@@ -297,6 +353,19 @@ fn draw_setup(study: &Study, m: &MarineConfig, sampler: &mut Sampler) -> Result<
     );
     let voyage = draw_voyage(&m.vessel, &m.current, study.duration_s, sampler)?;
     let (lat0, lon0) = (voyage.start_latitude_rad, voyage.start_longitude_rad);
+    let sea = m
+        .sea
+        .as_ref()
+        .map(|cfg| draw_sea(cfg, sampler))
+        .transpose()?;
+    if let Some(shortest) = sea.as_ref().and_then(|s| s.shortest_period_s()) {
+        if shortest < crate::config::STEPS_PER_SHORTEST_PERIOD * study.step_s {
+            return Err(format!(
+                "sampled sea motion has a {shortest:.2} s period; study.step_s must be ≤ {:.4} s",
+                shortest / crate::config::STEPS_PER_SHORTEST_PERIOD
+            ));
+        }
+    }
     check_step_resolves_period(&compass, &study.earth, lat0, study.step_s)?;
     let system = RunSystem {
         earth: study.earth,
@@ -305,8 +374,11 @@ fn draw_setup(study: &Study, m: &MarineConfig, sampler: &mut Sampler) -> Result<
         current_north_m_s: voyage.current_north_m_s,
         current_east_m_s: voyage.current_east_m_s,
         latitude_input_error_rad,
+        sea,
     };
-    let x0 = [alpha0_rad, beta0_rad, 0.0, lat0, lon0, lat0, lon0, 0.0];
+    let x0 = [
+        alpha0_rad, beta0_rad, 0.0, lat0, lon0, lat0, lon0, 0.0, 0.0, 0.0,
+    ];
     Ok(RunSetup {
         system,
         x0,
@@ -431,12 +503,20 @@ fn integrate_run(study: &Study, m: &MarineConfig, setup: RunSetup) -> Result<Run
         record(&x, step as f64 * h, &mut cursor, si, &mut metrics);
     }
 
-    let summary = summarise(
+    let mut summary = summarise(
         study,
         &metrics,
         x[7] / M_PER_NMI,
         settle_point_heading_error_t0_deg,
     );
+    if let Some(c) = &m.compliance {
+        summary.extend(crate::compliance::evaluate(
+            c,
+            &metrics[0],
+            study.output_interval_s,
+            x0[3],
+        ));
+    }
     Ok(RunSeries { metrics, summary })
 }
 
@@ -482,10 +562,18 @@ fn check_state(x: &State, t_s: f64) -> Result<(), String> {
             "dr_latitude",
             "dr_longitude",
             "distance",
+            "swing",
+            "swing_rate",
         ];
         return Err(format!(
             "state `{}` became non-finite at t = {t_s} s",
             NAMES[i]
+        ));
+    }
+    if x[8].abs() > 60.0 * RAD_PER_DEG {
+        return Err(format!(
+            "element swing γ = {:.1}° exceeds 60° at t = {t_s} s",
+            x[8] / RAD_PER_DEG
         ));
     }
     if x[1].abs() > 80.0 * RAD_PER_DEG {
@@ -533,7 +621,7 @@ mod tests {
 
     #[test]
     fn non_finite_and_runaway_states_are_rejected_with_their_reason() {
-        let good = [0.0, 0.01, 0.0, 0.7, 0.1, 0.7, 0.1, 0.0];
+        let good = [0.0, 0.01, 0.0, 0.7, 0.1, 0.7, 0.1, 0.0, 0.0, 0.0];
         assert!(check_state(&good, 1.0).is_ok());
         let mut nan = good;
         nan[0] = f64::NAN;

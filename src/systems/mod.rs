@@ -40,12 +40,9 @@ impl SystemConfig {
     /// Per-run summary columns of `runs.parquet`, in order.
     pub fn summary_names(&self) -> Vec<String> {
         match self {
-            SystemConfig::MarineGyrocompass(_) => marine::SUMMARY_COLUMNS
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
+            SystemConfig::MarineGyrocompass(m) => m.summary_names(),
             SystemConfig::GyroTheodolite(t) => t.summary_names(),
-            SystemConfig::Ishlinsky(_) => ishlinsky::summary_names(),
+            SystemConfig::Ishlinsky(i) => i.summary_names(),
         }
     }
 

@@ -55,3 +55,59 @@ pub fn draw_voyage(
         current_east_m_s: drift_m_s * set_rad.sin(),
     })
 }
+
+/// One run's seaway from the config: each harmonic's amplitude, period and phase, the irregular
+/// sea's components with phases from the run's stream `sea.irregular`, and the lever arm.
+pub fn draw_sea(
+    cfg: &crate::config::SeaConfig,
+    sampler: &mut Sampler,
+) -> Result<super::sea_state::SeaState, String> {
+    use super::sea_state::{irregular_axis, AxisMotion, Harmonic};
+    use rand::Rng;
+    let axis = |harmonics: &[crate::config::HarmonicConfig],
+                s: &mut Sampler|
+     -> Result<AxisMotion, String> {
+        let mut out = Vec::with_capacity(harmonics.len());
+        for h in harmonics {
+            let period_s = s.draw(&h.period_s)?;
+            out.push(Harmonic {
+                amplitude_rad: s.draw(&h.amplitude_deg)?,
+                omega_rad_s: std::f64::consts::TAU / period_s,
+                phase_rad: s.draw(&h.phase_deg)?,
+            });
+        }
+        Ok(AxisMotion { harmonics: out })
+    };
+    let mut roll = axis(&cfg.roll, sampler)?;
+    let mut pitch = axis(&cfg.pitch, sampler)?;
+    let yaw = axis(&cfg.yaw, sampler)?;
+    if let Some(irr) = &cfg.irregular {
+        let mut rng = stream_rng(sampler.study_seed(), "sea.irregular", sampler.run());
+        let mut phases = |n: usize| -> Vec<f64> {
+            (0..n)
+                .map(|_| rng.random::<f64>() * std::f64::consts::TAU)
+                .collect()
+        };
+        let (roll_phases, pitch_phases) = (phases(irr.components), phases(irr.components));
+        let peak_period_s = sampler.draw(&irr.peak_period_s)?;
+        let roll_sig = sampler.draw(&irr.roll_significant_amplitude_deg)?;
+        let pitch_sig = sampler.draw(&irr.pitch_significant_amplitude_deg)?;
+        roll.harmonics
+            .extend(irregular_axis(roll_sig, peak_period_s, &roll_phases).harmonics);
+        pitch
+            .harmonics
+            .extend(irregular_axis(pitch_sig, peak_period_s, &pitch_phases).harmonics);
+    }
+    // FRD: up is −z.
+    let lever_arm_frd_m = nalgebra::Vector3::new(
+        sampler.draw(&cfg.lever_arm_forward_m)?,
+        sampler.draw(&cfg.lever_arm_starboard_m)?,
+        -sampler.draw(&cfg.lever_arm_up_m)?,
+    );
+    Ok(super::sea_state::SeaState {
+        roll,
+        pitch,
+        yaw,
+        lever_arm_frd_m,
+    })
+}

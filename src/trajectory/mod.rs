@@ -4,7 +4,7 @@ pub mod draw;
 pub mod random_voyage;
 pub mod voyage;
 
-pub use draw::{draw_voyage, Voyage};
+pub use draw::{draw_sea, draw_voyage, Voyage};
 pub use voyage::{HullMotion, Leg, VoyageProfile};
 
 /// Ground velocity and its rate from the hull motion and a constant current (north, east).
@@ -31,3 +31,4 @@ pub fn ground_motion(
         a_east_m_s2: hull.accel_m_s2 * s + v * c * hull.heading_rate_rad_s,
     }
 }
+pub mod sea_state;

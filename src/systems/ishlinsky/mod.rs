@@ -74,6 +74,13 @@ pub struct IshlinskyConfig {
 }
 
 impl IshlinskyConfig {
+    /// The DR's summaries (with compliance columns if any), then the navigator's.
+    pub fn summary_names(&self) -> Vec<String> {
+        let mut v = self.marine.summary_names();
+        v.extend(NAVIGATOR_SUMMARIES.iter().map(|s| s.to_string()));
+        v
+    }
+
     pub fn initial_conditions(&self) -> Vec<&Param> {
         let n = &self.navigator;
         let mut v = self.marine.initial_conditions();
@@ -98,20 +105,12 @@ pub fn metric_names() -> Vec<&'static str> {
         .collect()
 }
 
-pub fn summary_names() -> Vec<String> {
-    marine::SUMMARY_COLUMNS
-        .iter()
-        .chain(NAVIGATOR_SUMMARIES.iter())
-        .map(|s| s.to_string())
-        .collect()
-}
-
 /// Speed relative to the non-rotating sphere that the element must cover: a vessel at up to
 /// 40 kn east on the equator.
 const MAX_SPEED_M_S: f64 = 6_371_000.0 * 7.292115e-5 + 40.0 * M_S_PER_KN;
 
 pub fn read_config(root: &Section, grid: &StudyGrid) -> Result<IshlinskyConfig, ConfigError> {
-    let marine = read_marine(root, grid.step_s)?;
+    let marine = read_marine(root, grid)?;
     let empty = toml::Table::new();
     let s = &root.section_or_empty("ishlinsky", &empty)?;
     let angle = Domain::open(-600.0, 600.0);

@@ -1,0 +1,149 @@
+//! Type-approval quantities of a gyrocompass computed from its heading-error readings
+//! (PHYSICS.md "Performance standards": IMO A.424(XI)/ISO 8728, IMO A.821(19), ISO 22090-1).
+//! Readings are the heading error sampled every `dt_s` from t = 0.
+
+use crate::config::ComplianceConfig;
+
+/// Time (s) of the third of three readings `interval_s` apart that lie within `band_deg`
+/// (max − min): the first moment an observer can call the compass settled.
+pub fn settled_time_s(
+    errors_deg: &[f64],
+    dt_s: f64,
+    interval_s: f64,
+    band_deg: f64,
+) -> Option<f64> {
+    let lag = (interval_s / dt_s).round() as usize;
+    (2 * lag..errors_deg.len()).find_map(|k| {
+        let r = [errors_deg[k - 2 * lag], errors_deg[k - lag], errors_deg[k]];
+        let (lo, hi) = r
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(*v), hi.max(*v))
+            });
+        (hi - lo <= band_deg).then_some(k as f64 * dt_s)
+    })
+}
+
+/// Settle-point error and RMS about it: the mean of `readings` readings `interval_s` apart
+/// starting at `from_s`, and the RMS of those readings about their mean. None when the run ends
+/// before the last reading.
+pub fn settle_point(
+    errors_deg: &[f64],
+    dt_s: f64,
+    from_s: f64,
+    readings: usize,
+    interval_s: f64,
+) -> Option<(f64, f64)> {
+    let first = (from_s / dt_s).round() as usize;
+    let lag = (interval_s / dt_s).round() as usize;
+    let idx: Vec<usize> = (0..readings).map(|i| first + i * lag).collect();
+    if *idx.last()? >= errors_deg.len() {
+        return None;
+    }
+    let n = readings as f64;
+    let mean = idx.iter().map(|&i| errors_deg[i]).sum::<f64>() / n;
+    let rms = (idx
+        .iter()
+        .map(|&i| (errors_deg[i] - mean).powi(2))
+        .sum::<f64>()
+        / n)
+        .sqrt();
+    Some((mean, rms))
+}
+
+/// Largest |error| from `from_s` to the end.
+pub fn dynamic_error_max_deg(errors_deg: &[f64], dt_s: f64, from_s: f64) -> f64 {
+    let first = ((from_s / dt_s).ceil() as usize).min(errors_deg.len().saturating_sub(1));
+    errors_deg[first..]
+        .iter()
+        .fold(0.0, |m: f64, v| m.max(v.abs()))
+}
+
+/// Per-run columns: the four quantities, then one `pass_*` per configured limit and `pass_all`.
+pub fn column_names(cfg: &ComplianceConfig) -> Vec<String> {
+    let mut v: Vec<String> = [
+        "settled_time_h",
+        "settle_point_error_deg",
+        "settle_point_rms_deg",
+        "dynamic_error_max_deg",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for (name, on) in criteria(cfg) {
+        if on {
+            v.push(format!("pass_{name}"));
+        }
+    }
+    v.push("pass_all".to_string());
+    v
+}
+
+fn criteria(cfg: &ComplianceConfig) -> [(&'static str, bool); 4] {
+    [
+        ("settle_time", cfg.settle_time_max_h.is_some()),
+        (
+            "settle_point_error",
+            cfg.settle_point_error_max_deg_sec_lat.is_some(),
+        ),
+        (
+            "settle_point_rms",
+            cfg.settle_point_rms_max_deg_sec_lat.is_some(),
+        ),
+        (
+            "dynamic_error",
+            cfg.dynamic_error_max_deg.is_some() || cfg.dynamic_error_max_deg_sec_lat.is_some(),
+        ),
+    ]
+}
+
+/// The values of [`column_names`] for one run; passes are 1.0 or 0.0. A quantity the run is too
+/// short to show (no settling, too few settle-point readings) is NaN and fails its criterion.
+pub fn evaluate(
+    cfg: &ComplianceConfig,
+    errors_deg: &[f64],
+    dt_s: f64,
+    start_latitude_rad: f64,
+) -> Vec<f64> {
+    let sec_lat = 1.0 / start_latitude_rad.cos();
+    let settled = settled_time_s(
+        errors_deg,
+        dt_s,
+        cfg.settle_reading_interval_min * 60.0,
+        cfg.settle_band_deg,
+    );
+    let point = settled.and_then(|t| {
+        settle_point(
+            errors_deg,
+            dt_s,
+            t,
+            cfg.settle_point_readings,
+            cfg.settle_point_interval_min * 60.0,
+        )
+    });
+    let dynamic = dynamic_error_max_deg(errors_deg, dt_s, cfg.dynamic_window_start_h * 3600.0);
+    let (sp_err, sp_rms) = point.unwrap_or((f64::NAN, f64::NAN));
+    let settled_h = settled.map(|t| t / 3600.0).unwrap_or(f64::NAN);
+    let dynamic_limit = cfg
+        .dynamic_error_max_deg
+        .into_iter()
+        .chain(cfg.dynamic_error_max_deg_sec_lat.map(|l| l * sec_lat))
+        .fold(f64::INFINITY, f64::min);
+    // NaN compares false: an unshown quantity fails.
+    let checks = [
+        cfg.settle_time_max_h.map(|l| settled_h <= l),
+        cfg.settle_point_error_max_deg_sec_lat
+            .map(|l| sp_err.abs() <= l * sec_lat),
+        cfg.settle_point_rms_max_deg_sec_lat
+            .map(|l| sp_rms < l * sec_lat),
+        criteria(cfg)[3].1.then_some(dynamic <= dynamic_limit),
+    ];
+    let mut v = vec![settled_h, sp_err, sp_rms, dynamic];
+    let mut all = true;
+    for pass in checks.into_iter().flatten() {
+        v.push(if pass { 1.0 } else { 0.0 });
+        all &= pass;
+    }
+    v.push(if all { 1.0 } else { 0.0 });
+    v
+}
