@@ -3,6 +3,13 @@
 //! of NumPy and of polars' `quantile(…, "linear")`).
 
 pub mod binomial;
+pub mod circular;
+pub mod ks;
+pub mod normal;
+pub mod order;
+pub mod position;
+pub mod sensitivity;
+pub mod sobol;
 
 use crate::simulate::RunRecord;
 

@@ -1,0 +1,101 @@
+//! Wrap-aware statistics of angles (heading and azimuth errors). A heading error of +179° and
+//! one of −179° are 2° apart, not 358°: means and spreads are taken on the unit circle.
+//!
+//! With C̄ = mean cos θ, S̄ = mean sin θ and R̄ = √(C̄² + S̄²) (mean resultant length):
+//! circular mean θ̄ = atan2(S̄, C̄); circular standard deviation √(−2 ln R̄) (Mardia & Jupp
+//! 2000, eq. 2.3.11; it tends to the ordinary σ for concentrated data); standard error of θ̄
+//! √(δ̂/n) with circular dispersion δ̂ = (1 − mean cos 2(θ − θ̄))/(2 R̄²) (Fisher 1993, §4.3).
+
+use std::f64::consts::PI;
+
+/// Wraps an angle in radians to (−π, π].
+pub fn wrap_pi(x: f64) -> f64 {
+    let y = x.rem_euclid(2.0 * PI);
+    if y > PI {
+        y - 2.0 * PI
+    } else {
+        y
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CircularStats {
+    pub n: usize,
+    /// Radians, in (−π, π].
+    pub mean_rad: f64,
+    /// √(−2 ln R̄), radians.
+    pub std_rad: f64,
+    /// Standard error of the circular mean, radians.
+    pub mean_se_rad: f64,
+    pub resultant_length: f64,
+}
+
+/// Circular statistics of angles in radians (NaN fields when empty).
+pub fn circular_stats(angles_rad: &[f64]) -> CircularStats {
+    let n = angles_rad.len();
+    if n == 0 {
+        return CircularStats {
+            n,
+            mean_rad: f64::NAN,
+            std_rad: f64::NAN,
+            mean_se_rad: f64::NAN,
+            resultant_length: f64::NAN,
+        };
+    }
+    let nf = n as f64;
+    let (s, c) = angles_rad.iter().fold((0.0, 0.0), |(s, c), a| {
+        let (sa, ca) = a.sin_cos();
+        (s + sa, c + ca)
+    });
+    let (s, c) = (s / nf, c / nf);
+    let r = (s * s + c * c).sqrt().min(1.0);
+    let mean = s.atan2(c);
+    let c2 = angles_rad
+        .iter()
+        .map(|a| (2.0 * (a - mean)).cos())
+        .sum::<f64>()
+        / nf;
+    let delta = (1.0 - c2) / (2.0 * r * r);
+    CircularStats {
+        n,
+        mean_rad: mean,
+        std_rad: if r > 0.0 {
+            (-2.0 * r.ln()).max(0.0).sqrt()
+        } else {
+            f64::INFINITY
+        },
+        mean_se_rad: if n > 1 {
+            (delta.max(0.0) / nf).sqrt()
+        } else {
+            f64::NAN
+        },
+        resultant_length: r,
+    }
+}
+
+/// |wrapped angle| of each value, radians, sorted ascending: the sample whose percentiles
+/// answer "95 % of compasses are within X of true".
+pub fn sorted_abs_wrapped(angles_rad: &[f64]) -> Vec<f64> {
+    let mut v: Vec<f64> = angles_rad.iter().map(|a| wrap_pi(*a).abs()).collect();
+    v.sort_unstable_by(f64::total_cmp);
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_aware_mean_of_angles_either_side_of_180() {
+        let a: Vec<f64> = [179.0_f64, -179.0, 178.0, -178.0]
+            .iter()
+            .map(|d| d.to_radians())
+            .collect();
+        let s = circular_stats(&a);
+        assert!((wrap_pi(s.mean_rad - PI)).abs() < 1e-12, "{}", s.mean_rad);
+        // Spread about 180°: offsets ±1°, ±2° → std close to √2.5 ° ≈ 1.58°.
+        assert!((s.std_rad.to_degrees() - 2.5_f64.sqrt()).abs() < 0.01);
+        let abs = sorted_abs_wrapped(&a);
+        assert!((abs[0].to_degrees() - 178.0).abs() < 1e-9);
+    }
+}

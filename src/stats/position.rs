@@ -1,0 +1,269 @@
+//! Horizontal position-error statistics from north and east errors: the empirical radial
+//! distribution and the fitted bivariate normal, which differ when errors are not circular
+//! (a long, thin cloud along the track) or carry a bias.
+//!
+//! Definitions (e.g. Kaplan & Hegarty, *Understanding GPS*, §7.2): CEP is the radius of the
+//! circle about the true position holding 50 % of the fixes, R95 the one holding 95 %,
+//! DRMS = √(mean r²), 2DRMS = 2 DRMS. For a circular normal with σ per axis and no bias,
+//! CEP = σ√(2 ln 2) = 1.1774σ, R95 = σ√(−2 ln 0.05) = 2.4477σ, DRMS = √2 σ.
+
+use super::normal;
+use super::order::{mean_ci, percentile_ci_sorted};
+use super::percentile_sorted;
+
+/// Error ellipse of the fitted normal: 1σ semi-axes and the azimuth of the major axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ellipse {
+    pub major_1sigma: f64,
+    pub minor_1sigma: f64,
+    /// Azimuth of the major axis from north towards east, degrees in [0, 180).
+    pub orientation_deg: f64,
+}
+
+/// Scale of the 1σ ellipse that holds probability p of a bivariate normal: √(−2 ln(1 − p))
+/// (the χ² quantile with 2 degrees of freedom); 2.4477 for 95 %.
+pub fn ellipse_scale(p: f64) -> f64 {
+    (-2.0 * (1.0 - p).ln()).sqrt()
+}
+
+/// A bivariate normal N(μ, Σ) in north/east coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BivariateNormal {
+    pub mean_north: f64,
+    pub mean_east: f64,
+    pub var_north: f64,
+    pub var_east: f64,
+    pub cov_north_east: f64,
+}
+
+impl BivariateNormal {
+    /// Sample mean and (n − 1) covariance.
+    pub fn fit(north: &[f64], east: &[f64]) -> BivariateNormal {
+        let n = north.len() as f64;
+        let mn = north.iter().sum::<f64>() / n;
+        let me = east.iter().sum::<f64>() / n;
+        let d = (n - 1.0).max(1.0);
+        let (mut vn, mut ve, mut c) = (0.0, 0.0, 0.0);
+        for (x, y) in north.iter().zip(east) {
+            vn += (x - mn) * (x - mn);
+            ve += (y - me) * (y - me);
+            c += (x - mn) * (y - me);
+        }
+        BivariateNormal {
+            mean_north: mn,
+            mean_east: me,
+            var_north: vn / d,
+            var_east: ve / d,
+            cov_north_east: c / d,
+        }
+    }
+
+    /// Eigen-decomposition of the 2×2 covariance in closed form.
+    pub fn ellipse(&self) -> Ellipse {
+        let (a, b, c) = (self.var_north, self.var_east, self.cov_north_east);
+        let mid = 0.5 * (a + b);
+        let half = (0.25 * (a - b) * (a - b) + c * c).sqrt();
+        // Major axis angle from the north axis towards east: tan 2θ = 2c/(a − b).
+        let theta = 0.5 * (2.0 * c).atan2(a - b);
+        Ellipse {
+            major_1sigma: (mid + half).max(0.0).sqrt(),
+            minor_1sigma: (mid - half).max(0.0).sqrt(),
+            orientation_deg: theta.to_degrees().rem_euclid(180.0),
+        }
+    }
+
+    /// DRMS of the fitted distribution about the truth: √(σ_N² + σ_E² + |μ|²).
+    pub fn drms(&self) -> f64 {
+        (self.var_north + self.var_east + self.mean_north.powi(2) + self.mean_east.powi(2)).sqrt()
+    }
+
+    /// P(|x| ≤ r): in principal axes (u, v) ~ independent N(a, σ₁²), N(b, σ₂²),
+    /// P = ∫ over u of φ_u(u) [Φ((√(r² − u²) − b)/σ₂) − Φ((−√(r² − u²) − b)/σ₂)] du, with
+    /// u = r sin t to remove the square-root end points; composite Simpson in t.
+    pub fn radial_cdf(&self, r: f64) -> f64 {
+        if r <= 0.0 {
+            return 0.0;
+        }
+        let e = self.ellipse();
+        let th = e.orientation_deg.to_radians();
+        let (s, c) = th.sin_cos();
+        // Unit vectors: major axis (c, s) in (north, east), minor (−s, c).
+        let a = self.mean_north * c + self.mean_east * s;
+        let b = -self.mean_north * s + self.mean_east * c;
+        let (s1, s2) = (e.major_1sigma, e.minor_1sigma);
+        if s1 <= 0.0 {
+            return if a.hypot(b) <= r { 1.0 } else { 0.0 };
+        }
+        let s2 = s2.max(1e-12 * s1);
+        const M: usize = 256; // even
+        let h = std::f64::consts::PI / M as f64;
+        let f = |t: f64| {
+            let (st, ct) = t.sin_cos();
+            let u = r * st;
+            let w = r * ct.max(0.0);
+            let pu = normal::pdf((u - a) / s1) / s1;
+            pu * (normal::cdf((w - b) / s2) - normal::cdf((-w - b) / s2)) * w
+        };
+        let t0 = -0.5 * std::f64::consts::PI;
+        let mut sum = f(t0) + f(-t0);
+        for i in 1..M {
+            let w = if i % 2 == 1 { 4.0 } else { 2.0 };
+            sum += w * f(t0 + i as f64 * h);
+        }
+        (sum * h / 3.0).clamp(0.0, 1.0)
+    }
+
+    /// Radius holding probability p, by the Illinois variant of regula falsi on radial_cdf.
+    pub fn radial_quantile(&self, p: f64) -> f64 {
+        let e = self.ellipse();
+        let (mut lo, mut hi) = (
+            0.0,
+            self.mean_north.hypot(self.mean_east) + 12.0 * e.major_1sigma,
+        );
+        if hi <= 0.0 {
+            return 0.0;
+        }
+        let (mut flo, mut fhi) = (-p, self.radial_cdf(hi) - p);
+        let mut side = 0;
+        for _ in 0..100 {
+            let x = (lo * fhi - hi * flo) / (fhi - flo);
+            let fx = self.radial_cdf(x) - p;
+            if fx.abs() < 1e-10 || (hi - lo) < 1e-12 * hi {
+                return x;
+            }
+            if fx * fhi > 0.0 {
+                hi = x;
+                fhi = fx;
+                if side == -1 {
+                    flo *= 0.5;
+                }
+                side = -1;
+            } else {
+                lo = x;
+                flo = fx;
+                if side == 1 {
+                    fhi *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+}
+
+/// A value with its 95 % interval (NaN where not defined).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Interval {
+    pub value: f64,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// Every position statistic of one sample of (north, east) errors.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionStats {
+    pub n: usize,
+    /// Empirical (type-7 percentiles of r = √(N² + E²); intervals from order statistics).
+    pub cep: Interval,
+    pub r95: Interval,
+    /// √(mean r²); interval by the delta method on mean r².
+    pub drms: Interval,
+    /// From the fitted bivariate normal.
+    pub fit: BivariateNormal,
+    pub cep_normal: f64,
+    pub r95_normal: f64,
+    pub drms_normal: f64,
+    pub ellipse: Ellipse,
+}
+
+pub fn position_stats(north: &[f64], east: &[f64], level: f64) -> Option<PositionStats> {
+    let n = north.len();
+    if n < 2 {
+        return None;
+    }
+    let mut r: Vec<f64> = north.iter().zip(east).map(|(x, y)| x.hypot(*y)).collect();
+    r.sort_unstable_by(f64::total_cmp);
+    let pct = |p: f64| {
+        let (lo, hi) = percentile_ci_sorted(&r, p, level);
+        Interval {
+            value: percentile_sorted(&r, p),
+            lo,
+            hi,
+        }
+    };
+    let r2: Vec<f64> = r.iter().map(|x| x * x).collect();
+    let (m2, se2, _, _) = mean_ci(&r2, level);
+    let drms = m2.sqrt();
+    // d√m/dm = 1/(2√m).
+    let z = normal::two_sided_z(level);
+    let se = if drms > 0.0 { se2 / (2.0 * drms) } else { 0.0 };
+    let fit = BivariateNormal::fit(north, east);
+    Some(PositionStats {
+        n,
+        cep: pct(0.5),
+        r95: pct(0.95),
+        drms: Interval {
+            value: drms,
+            lo: drms - z * se,
+            hi: drms + z * se,
+        },
+        fit,
+        cep_normal: fit.radial_quantile(0.5),
+        r95_normal: fit.radial_quantile(0.95),
+        drms_normal: fit.drms(),
+        ellipse: fit.ellipse(),
+    })
+}
+
+/// Least-squares slope of y against t (per unit of t), e.g. a run's radial error in nmi
+/// against hours: its error growth rate in nmi/h.
+pub fn growth_rate(t: &[f64], y: &[f64]) -> f64 {
+    let n = t.len() as f64;
+    if t.len() < 2 {
+        return f64::NAN;
+    }
+    let mt = t.iter().sum::<f64>() / n;
+    let my = y.iter().sum::<f64>() / n;
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (a, b) in t.iter().zip(y) {
+        sxy += (a - mt) * (b - my);
+        sxx += (a - mt) * (a - mt);
+    }
+    sxy / sxx
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fitted_circular_normal_has_the_textbook_radii() {
+        let f = BivariateNormal {
+            mean_north: 0.0,
+            mean_east: 0.0,
+            var_north: 4.0,
+            var_east: 4.0,
+            cov_north_east: 0.0,
+        };
+        assert!((f.radial_quantile(0.5) / 2.0 - 1.177_41).abs() < 1e-4);
+        assert!((f.radial_quantile(0.95) / 2.0 - 2.447_75).abs() < 1e-4);
+        assert!((f.drms() / 2.0 - 2.0_f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn ellipse_of_a_rotated_covariance() {
+        // σ₁ = 2 along azimuth 30°, σ₂ = 1: Σ = R diag(4, 1) Rᵀ with (north, east) axes.
+        let th = 30f64.to_radians();
+        let (s, c) = th.sin_cos();
+        let f = BivariateNormal {
+            mean_north: 0.0,
+            mean_east: 0.0,
+            var_north: 4.0 * c * c + s * s,
+            var_east: 4.0 * s * s + c * c,
+            cov_north_east: 3.0 * s * c,
+        };
+        let e = f.ellipse();
+        assert!((e.major_1sigma - 2.0).abs() < 1e-12 && (e.minor_1sigma - 1.0).abs() < 1e-12);
+        assert!((e.orientation_deg - 30.0).abs() < 1e-9);
+    }
+}
