@@ -81,13 +81,13 @@ fn successive_amplitude_ratio_matches_exp_mu_t_with_the_exact_mu_not_the_seeds()
                 // Same side, one period apart: exp(μT) (seed: f = exp(μT)).
                 let ln_same = (w[0] / w[2]).ln();
                 assert!(
-                    (ln_same / (mu * period) - 1.0).abs() < 0.005,
+                    (ln_same / (mu * period) - 1.0).abs() < 1e-3,
                     "{eq} f={f_opposite}: ln(u1/u3) = {ln_same:.6} vs μT = {:.6}",
                     mu * period
                 );
                 // Opposite sides, half a period apart: exp(μT/2).
                 let ln_opp = (-w[0] / w[1]).ln();
-                assert!((ln_opp / (0.5 * mu * period) - 1.0).abs() < 0.005);
+                assert!((ln_opp / (0.5 * mu * period) - 1.0).abs() < 1e-3);
                 // The seed's μ = (n/H) ωc of (4.9) would predict a decay 10⁴ times weaker.
                 assert!(ln_same > 1e4 * seed_mu(lat, n) * period);
             }

@@ -227,6 +227,33 @@ mod tests {
     }
 
     #[test]
+    fn engine_rates_are_the_seeds_with_alpha_mirrored() {
+        // Seed (4.3) in the seed's own frame (α west +), solved for its rates:
+        //   H β̇ + n α̇ = −D_B(α − A₀) − H ωc sin α
+        //   H cos β α̇ − n β̇ = (H ωc cos α + P·a) sin β − H ωs cos β
+        let g = gyro(4e-7, 2e-5, 0.01);
+        let (h, n) = (g.h_n_m_s, g.n_n_m_s_rad);
+        let seed = |al: f64, be: f64, a0: f64| {
+            let q1 = -g.d_n_m_rad * (al - a0) - h * g.wc_rad_s * al.sin();
+            let q2 = (h * g.wc_rad_s * al.cos() + g.pa_n_m) * be.sin() - h * g.ws_rad_s * be.cos();
+            let det = n * n + h * h * be.cos();
+            [(n * q1 + h * q2) / det, (h * be.cos() * q1 - n * q2) / det]
+        };
+        for (al, be) in [(0.3, 0.002), (-0.05, -1e-4), (1.2, 0.01)] {
+            let e = g.rates(Equations::Full, al, be);
+            let s = seed(-al, be, -g.tape_zero_rad);
+            assert!(
+                (e[0] + s[0]).abs() < 1e-15 && (e[1] - s[1]).abs() < 1e-15,
+                "{e:?} {s:?}"
+            );
+        }
+        // East + : an axis east of north rises (β̇ = ωc α), a raised one precesses west.
+        let up = g.rates(Equations::Full, 0.01, g.linear_swing().beta_star_rad);
+        let west = g.rates(Equations::Full, 0.0, 1e-4);
+        assert!(up[1] > 0.0 && west[0] < 0.0);
+    }
+
+    #[test]
     fn rates_solve_both_seed_equations() {
         // Put the solved rates back into (4.3), engine frame.
         let g = gyro(4e-7, 2e-5, 0.01);
