@@ -16,6 +16,24 @@
 //! M_E is the torque about e_α (the east axis when α = 0), M_U about e_β (the vertical). For
 //! small angles this is PHYSICS.md's α̇ = u_U − u_N β + M_E/H + d_α, β̇ = u_N α − u_E + M_U/H + d_β.
 //! The pendulum (or level) sees s = sin β + (f_N cos α + f_E sin α)/g, i.e. β + f_N/g.
+//!
+//! **Rolling error** (seed 001 §6-9; PHYSICS.md): a single-gyro element can also swing as a
+//! pendulum about its own spin axis, where the rotor gives no gyroscopic stiffness. With the
+//! swing angle γ (mass displaced towards e_α), the pendulum vector d = l (sin γ e_α − cos γ e_up)
+//! and the specific force f = (f_∥ along the spin axis's horizontal, f_⊥ along e_α, f_U up), the
+//! torque −m d × f on the element has, with K = m g l, the components
+//!
+//! ```text
+//!   about e_α (east):     M_E = −K (f_U sin β / g + f_∥ cos γ / g)         (the level s)
+//!   about the vertical:   M_U = −K f_∥ sin γ / g                           (the rolling torque)
+//!   about the spin axis:  I γ̈ = −(K/g)(f_U sin γ + f_⊥ cos γ) − c γ̇,  I = K/ω_p²
+//! ```
+//!
+//! On an intercardinal heading a roll makes f_⊥ and f_∥ oscillate together: γ follows −f_⊥/g
+//! (quasi-statically, for roll periods longer than the swing period), so M_U ∝ f_⊥ f_∥ has a
+//! mean ∝ (roll acceleration)² sin 2ψ, zero on cardinal headings, steeply smaller for longer
+//! roll periods (∝ T⁻⁴). A twin-gyro element is stiff about the spin axis (γ ≡ 0) and has none.
+//! With γ = 0 and f_U = g the level is the linear model's s, so on a calm sea the two agree.
 
 use crate::config::CompassVariant;
 use crate::earth::{Earth, FrameMotion};
