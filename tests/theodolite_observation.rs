@@ -297,3 +297,41 @@ fn transit_timing_error_spread_matches_a_pi_sqrt6_sigma_over_2t() {
         "std {got:.3}″ vs propagated {expected:.3}″"
     );
 }
+
+#[test]
+fn the_release_is_not_read_the_first_reversal_is_half_a_period_later_on_the_other_side() {
+    // Released at rest (tilt = β*): α̇(0) is zero to rounding, on either side.
+    for (model, eq) in [
+        ("gravity", "full"),
+        ("gravity", "linear"),
+        ("torsion", "full"),
+    ] {
+        for release in [-2.0, 2.0] {
+            let text = format!(
+                "{}{}",
+                study_section(1, 1.0, 0.5, 1.0),
+                theodolite(
+                    model,
+                    eq,
+                    LAT,
+                    &format!("{}release_offset_deg = {release}", model_keys(model, LAT))
+                )
+            );
+            let st = study(&text);
+            let s = run0(&st);
+            let u = reversals_arcmin(&st, &s);
+            assert!(
+                (u[0] + release * 60.0).abs() < 0.1,
+                "{model} {eq} release {release}°: first reversal {:.4}′",
+                u[0]
+            );
+            let period = summary(&st, &s, "period_measured_s");
+            let k = if model == "gravity" {
+                k_gravity(LAT)
+            } else {
+                k1_torsion(LAT, torsion_for_lambda(0.025, LAT))
+            };
+            assert!((period * k / (2.0 * PI) - 1.0).abs() < 1e-3, "{period} s");
+        }
+    }
+}

@@ -123,10 +123,19 @@ impl EventLog {
         }
     }
 
-    /// Looks at one integration step.
+    /// Looks at one integration step. A swing released at rest starts at a turning point
+    /// whose α̇(0) is zero to rounding (its sign is noise), and the observer cannot read the
+    /// mark while the element is being unclamped: turning points in the first step after the
+    /// release (t0 = 0) are not read.
     #[inline]
     pub fn observe(&mut self, span: &StepSpan) {
         if self.complete() {
+            return;
+        }
+        if span.t0_s == 0.0 {
+            if let Some(zero) = self.scale_zero_rad {
+                self.push_transit(span.crossing(zero));
+            }
             return;
         }
         match self.scale_zero_rad {
