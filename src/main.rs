@@ -1,5 +1,6 @@
 //! The `gyromc` command line: parse, call the library, map errors to exit codes
-//! (0 success, 1 failed runs beyond the allowance or an I/O error, 2 bad command line or config).
+//! (0 success, 1 failed runs beyond the allowance or an I/O error, 2 bad command line or config,
+//! 3 a `[[check]]` of the study violated).
 
 use clap::{Parser, Subcommand};
 use gyromc::config::{load_study, Overrides, Study};
@@ -71,6 +72,7 @@ fn load(args: &StudyArgs) -> Result<Study, ExitCode> {
             seed: args.seed,
         },
     )
+    .and_then(|s| gyromc::report::checks::validate_checks(&s).map(|_| s))
     .map_err(|e| {
         eprintln!("error: {e}");
         ExitCode::from(2)
@@ -157,10 +159,13 @@ fn run(study: &Study, out: PathBuf, threads: usize, quiet: bool) -> ExitCode {
             return ExitCode::from(1);
         }
     };
-    if let Err(e) = output::write_study(&out, study, &result) {
-        eprintln!("error: writing results: {e}");
-        return ExitCode::from(1);
-    }
+    let written = match output::write_study(&out, study, &result) {
+        Ok(w) => w,
+        Err(e) => {
+            eprintln!("error: writing results: {e}");
+            return ExitCode::from(1);
+        }
+    };
     let failed = result.failed();
     println!(
         "{}: {} runs ({} failed) in {:.1} s on {} threads -> {}",
@@ -172,6 +177,8 @@ fn run(study: &Study, out: PathBuf, threads: usize, quiet: bool) -> ExitCode {
         out.display()
     );
     print_headline(study, &result);
+    print_pass_probabilities(&written.summary);
+    let violated = print_checks(&written.checks);
     for r in result
         .records
         .iter()
@@ -188,7 +195,41 @@ fn run(study: &Study, out: PathBuf, threads: usize, quiet: bool) -> ExitCode {
         );
         return ExitCode::from(1);
     }
+    if violated > 0 {
+        eprintln!(
+            "error: {violated} of {} checks violated",
+            written.checks.len()
+        );
+        return ExitCode::from(3);
+    }
     ExitCode::SUCCESS
+}
+
+/// Pass probability of every `pass_*` column with its 95 % Clopper–Pearson interval.
+fn print_pass_probabilities(summary: &[gyromc::stats::analysis::SummaryRow]) {
+    for r in summary.iter().filter(|r| r.statistic == "pass_probability") {
+        let e = &r.estimate;
+        println!(
+            "  {}: pass probability {:.4} (95 % CI {:.4} … {:.4}, {} of {} runs)",
+            r.quantity,
+            e.value,
+            e.lo,
+            e.hi,
+            (e.value * e.n as f64).round() as usize,
+            e.n
+        );
+    }
+}
+
+/// Prints every check's value, interval and verdict; returns how many were violated.
+fn print_checks(results: &[gyromc::report::checks::CheckResult]) -> usize {
+    if !results.is_empty() {
+        println!("checks:");
+    }
+    for r in results {
+        println!("  {}", r.line());
+    }
+    results.iter().filter(|r| !r.passed).count()
 }
 
 /// Headline numbers of the per-run summaries: what a user looks at first.

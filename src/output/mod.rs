@@ -1,38 +1,129 @@
-//! Study output: `runs.parquet`, `stats.parquet` and `manifest.json` in the results directory.
+//! Study output in the results directory: `runs.parquet`, `stats.parquet`, the analysis
+//! tables (`stats_ci`, `position_stats`, `heading_stats`, `summary`, `convergence`,
+//! `sensitivity`, and `checks` when the study has checks) and, last, `manifest.json`.
+pub mod csv;
+pub mod frames;
 pub mod tables;
 pub mod write;
 
 use crate::config::Study;
+use crate::report::checks::{evaluate_checks, CheckResult};
 use crate::runner::StudyRun;
+use crate::stats::analysis::{self, SummaryRow, View};
 use crate::stats::stats_over_runs;
+use polars::prelude::*;
 use std::path::Path;
 pub use write::OutputError;
 
 /// Git commit of the build when known (captured by build.rs).
 pub const GIT_COMMIT: Option<&str> = option_env!("GYROMC_GIT_COMMIT");
 
-/// Writes the three files of a finished study into `dir`; returns the manifest written.
-pub fn write_study(
-    dir: &Path,
-    study: &Study,
-    run: &StudyRun,
-) -> Result<serde_json::Value, OutputError> {
+/// What a finished study wrote, for the command line to print.
+pub struct Written {
+    pub manifest: serde_json::Value,
+    pub summary: Vec<SummaryRow>,
+    pub checks: Vec<CheckResult>,
+}
+
+/// `checks.parquet`: key, name, metric, statistic, t_s, limit_kind, limit, n, value, lo, hi,
+/// verdict (pass/FAIL), conclusive.
+pub fn checks_frame(results: &[CheckResult]) -> PolarsResult<DataFrame> {
+    let f = |g: &dyn Fn(&CheckResult) -> f64| -> Vec<Option<f64>> {
+        results
+            .iter()
+            .map(|r| Some(g(r)).filter(|v| v.is_finite()))
+            .collect()
+    };
+    let s = |g: &dyn Fn(&CheckResult) -> String| -> Vec<String> { results.iter().map(g).collect() };
+    DataFrame::new(
+        results.len(),
+        vec![
+            Column::new("key".into(), s(&|r| r.check.key.clone())),
+            Column::new("name".into(), s(&|r| r.check.label())),
+            Column::new("metric".into(), s(&|r| r.check.metric.clone())),
+            Column::new("statistic".into(), s(&|r| r.check.statistic.clone())),
+            Column::new(
+                "t_s".into(),
+                results.iter().map(|r| r.check.time_s).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "limit_kind".into(),
+                s(&|r| r.check.limit.kind().to_string()),
+            ),
+            Column::new("limit".into(), f(&|r| r.check.limit.value())),
+            Column::new(
+                "n".into(),
+                results
+                    .iter()
+                    .map(|r| r.estimate.n as u32)
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new("value".into(), f(&|r| r.estimate.value)),
+            Column::new("lo".into(), f(&|r| r.estimate.lo)),
+            Column::new("hi".into(), f(&|r| r.estimate.hi)),
+            Column::new("verdict".into(), s(&|r| r.verdict().to_string())),
+            Column::new(
+                "conclusive".into(),
+                results.iter().map(|r| r.conclusive).collect::<Vec<_>>(),
+            ),
+        ],
+    )
+}
+
+/// Writes every table of a finished study into `dir`, the manifest last.
+pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written, OutputError> {
     let polars_err = |path: &Path| {
         let path = path.to_path_buf();
         move |source| OutputError::Polars { path, source }
     };
     write::prepare_dir(dir)?;
-    let runs_path = dir.join("runs.parquet");
-    let mut runs = tables::runs_frame(study, &run.records).map_err(polars_err(&runs_path))?;
-    write::write_parquet(&runs_path, &mut runs)?;
-    let stats_path = dir.join("stats.parquet");
+    let mut schemas = serde_json::Map::new();
+    let mut put = |name: &str, df: PolarsResult<DataFrame>| -> Result<(), OutputError> {
+        let path = dir.join(name);
+        let mut df = df.map_err(polars_err(&path))?;
+        write::write_parquet(&path, &mut df)?;
+        schemas.insert(name.to_string(), tables::schema_json(&df));
+        Ok(())
+    };
+    put("runs.parquet", tables::runs_frame(study, &run.records))?;
     let rows = stats_over_runs(
         &run.records,
         &study.output_times_s(),
         &study.system.metric_names(),
     );
-    let mut stats = tables::stats_frame(&rows).map_err(polars_err(&stats_path))?;
-    write::write_parquet(&stats_path, &mut stats)?;
+    put("stats.parquet", tables::stats_frame(&rows))?;
+
+    let view = View::of(study);
+    let records = &run.records;
+    put(
+        "stats_ci.parquet",
+        frames::ci_frame(&analysis::ci_over_runs(&view, records)),
+    )?;
+    put(
+        "position_stats.parquet",
+        frames::position_frame(&analysis::position_over_runs(&view, records)),
+    )?;
+    put(
+        "heading_stats.parquet",
+        frames::heading_frame(&analysis::heading_over_runs(&view, records)),
+    )?;
+    let summary = analysis::study_summary(&view, records);
+    put("summary.parquet", frames::summary_frame(&summary))?;
+    put(
+        "convergence.parquet",
+        frames::summary_frame(&analysis::convergence(&view, records)),
+    )?;
+    put(
+        "sensitivity.parquet",
+        frames::sensitivity_frame(&analysis::sensitivity_table(&view, records)),
+    )?;
+    let checks = evaluate_checks(&view, &study.checks, records);
+    if !checks.is_empty() {
+        put("checks.parquet", checks_frame(&checks))?;
+    } else {
+        // A stale table from an earlier run of a study that had checks would mislead.
+        let _ = std::fs::remove_file(dir.join("checks.parquet"));
+    }
 
     let created_unix_s = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
@@ -51,11 +142,12 @@ pub fn write_study(
         "wall_time_s": run.wall_s,
         "created_unix_s": created_unix_s,
         "resolved_config": serde_json::to_value(study).expect("study serialises"),
-        "tables": {
-            "runs.parquet": tables::schema_json(&runs),
-            "stats.parquet": tables::schema_json(&stats),
-        },
+        "tables": schemas,
     });
     write::write_json(&dir.join("manifest.json"), &manifest)?;
-    Ok(manifest)
+    Ok(Written {
+        manifest,
+        summary,
+        checks,
+    })
 }

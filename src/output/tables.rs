@@ -14,7 +14,8 @@ fn nullable(values: impl Iterator<Item = f64>) -> Vec<Option<f64>> {
 }
 
 /// `runs.parquet`: run, status, error, every sampled parameter (column = config path with
-/// unit), the initial conditions, and the per-run summaries.
+/// unit), the initial conditions, the per-run summaries, and the quantities derived from the
+/// series (`stats::analysis::derived_per_run`).
 pub fn runs_frame(study: &Study, records: &[RunRecord]) -> PolarsResult<DataFrame> {
     let mut cols: Vec<Column> = vec![
         Column::new(
@@ -56,6 +57,14 @@ pub fn runs_frame(study: &Study, records: &[RunRecord]) -> PolarsResult<DataFram
             .iter()
             .map(|r| r.outcome.as_ref().map(|s| s.summary[j]).unwrap_or(f64::NAN));
         cols.push(Column::new(name.as_str().into(), nullable(values)));
+    }
+    // Per-run quantities derived from the series (final north/east errors, growth rates).
+    let view = crate::stats::analysis::View::of(study);
+    for (name, values) in crate::stats::analysis::derived_per_run(&view, records) {
+        cols.push(Column::new(
+            name.as_str().into(),
+            nullable(values.into_iter()),
+        ));
     }
     DataFrame::new(records.len(), cols)
 }

@@ -90,3 +90,13 @@ pub fn prepare_dir(dir: &Path) -> Result<(), OutputError> {
         Err(e) => Err(io_err(&manifest)(e)),
     }
 }
+
+/// Writes a text file (Markdown, HTML, SVG, CSV) atomically.
+pub fn write_text(path: &Path, text: &str) -> Result<(), OutputError> {
+    write_bytes(path, text.as_bytes())
+}
+
+/// Writes bytes (a PNG) atomically.
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    write_atomic(path, |file| file.write_all(bytes).map_err(io_err(path)))
+}

@@ -2,8 +2,10 @@
 //! Percentiles interpolate linearly between order statistics (Hyndman–Fan type 7, the default
 //! of NumPy and of polars' `quantile(…, "linear")`).
 
+pub mod analysis;
 pub mod binomial;
 pub mod circular;
+pub mod estimate;
 pub mod ks;
 pub mod normal;
 pub mod order;

@@ -6,6 +6,8 @@
 //! statistic X₍ₖ₎ (1-based) lies above ξ_p with probability P(Bin(n, p) < k) = B(k − 1; n, p).
 
 use super::normal::two_sided_z;
+use std::collections::HashMap;
+use std::sync::{Mutex, OnceLock};
 
 /// `cdf[k] = P(X ≤ k)` for X ~ Binomial(n, p), k = 0…n, through the log pmf
 /// (ln C(n, k) + k ln p + (n − k) ln(1 − p)) so that n in the millions does not underflow.
@@ -44,7 +46,37 @@ pub struct RankInterval {
     pub coverage: f64,
 }
 
+/// Memo of rank computations keyed by (n, p, level): a study asks for the same few at every
+/// output time, and each costs O(n) logarithms.
+type RankMemo = Mutex<HashMap<(usize, u64, u64, bool), (Option<usize>, Option<usize>, f64)>>;
+static MEMO: OnceLock<RankMemo> = OnceLock::new();
+
+fn memo(
+    key: (usize, u64, u64, bool),
+    f: impl FnOnce() -> (Option<usize>, Option<usize>, f64),
+) -> (Option<usize>, Option<usize>, f64) {
+    let m = MEMO.get_or_init(|| Mutex::new(HashMap::new()));
+    if let Some(v) = m.lock().expect("memo").get(&key) {
+        return *v;
+    }
+    let v = f();
+    m.lock().expect("memo").insert(key, v);
+    v
+}
+
 pub fn percentile_ranks(n: usize, p: f64, level: f64) -> RankInterval {
+    let (lower, upper, coverage) = memo((n, p.to_bits(), level.to_bits(), false), || {
+        let r = percentile_ranks_uncached(n, p, level);
+        (r.lower, r.upper, r.coverage)
+    });
+    RankInterval {
+        lower,
+        upper,
+        coverage,
+    }
+}
+
+fn percentile_ranks_uncached(n: usize, p: f64, level: f64) -> RankInterval {
     if n == 0 {
         return RankInterval {
             lower: None,
@@ -84,8 +116,11 @@ pub fn interval_values(sorted: &[f64], r: RankInterval) -> (f64, f64) {
 /// Beta(k, n − k + 1), so P(F(X₍ₖ₎) ≥ γ) = P(Bin(n, γ) ≤ k − 1); k is the smallest rank with
 /// that ≥ β. `None`: n is below [`wilks_min_runs`].
 pub fn upper_tolerance_rank(n: usize, gamma: f64, beta: f64) -> Option<usize> {
-    let cdf = binomial_cdf_table(n, gamma);
-    (1..=n).find(|&k| cdf[k - 1] >= beta)
+    memo((n, gamma.to_bits(), beta.to_bits(), true), || {
+        let cdf = binomial_cdf_table(n, gamma);
+        ((1..=n).find(|&k| cdf[k - 1] >= beta), None, 0.0)
+    })
+    .0
 }
 
 /// The Wilks upper tolerance bound from sorted data (NaN when n is too small).

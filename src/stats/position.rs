@@ -10,6 +10,7 @@
 use super::normal;
 use super::order::{mean_ci, percentile_ci_sorted};
 use super::percentile_sorted;
+use std::sync::OnceLock;
 
 /// Error ellipse of the fitted normal: 1σ semi-axes and the azimuth of the major axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -95,8 +96,6 @@ impl BivariateNormal {
             return if a.hypot(b) <= r { 1.0 } else { 0.0 };
         }
         let s2 = s2.max(1e-12 * s1);
-        const M: usize = 256; // even
-        let h = std::f64::consts::PI / M as f64;
         let f = |t: f64| {
             let (st, ct) = t.sin_cos();
             let u = r * st;
@@ -104,51 +103,91 @@ impl BivariateNormal {
             let pu = normal::pdf((u - a) / s1) / s1;
             pu * (normal::cdf((w - b) / s2) - normal::cdf((-w - b) / s2)) * w
         };
-        let t0 = -0.5 * std::f64::consts::PI;
-        let mut sum = f(t0) + f(-t0);
-        for i in 1..M {
-            let w = if i % 2 == 1 { 4.0 } else { 2.0 };
-            sum += w * f(t0 + i as f64 * h);
-        }
-        (sum * h / 3.0).clamp(0.0, 1.0)
+        // Gauss–Legendre on t ∈ [−π/2, π/2]; the nodes crowd towards the ends, where a
+        // large bias puts the integrand's peak.
+        let half = 0.5 * std::f64::consts::PI;
+        let sum: f64 = gauss_legendre().iter().map(|(x, w)| w * f(half * x)).sum();
+        (sum * half).clamp(0.0, 1.0)
     }
 
-    /// Radius holding probability p, by the Illinois variant of regula falsi on radial_cdf.
-    pub fn radial_quantile(&self, p: f64) -> f64 {
+    /// Radius holding probability p: secant iterations from `guess` (e.g. the empirical
+    /// percentile; ≤ 0 for none), falling back to bisection on [0, |μ| + 12σ₁].
+    pub fn radial_quantile_near(&self, p: f64, guess: f64) -> f64 {
         let e = self.ellipse();
-        let (mut lo, mut hi) = (
-            0.0,
-            self.mean_north.hypot(self.mean_east) + 12.0 * e.major_1sigma,
-        );
-        if hi <= 0.0 {
+        let top = self.mean_north.hypot(self.mean_east) + 12.0 * e.major_1sigma;
+        if top <= 0.0 {
             return 0.0;
         }
-        let (mut flo, mut fhi) = (-p, self.radial_cdf(hi) - p);
-        let mut side = 0;
-        for _ in 0..100 {
-            let x = (lo * fhi - hi * flo) / (fhi - flo);
-            let fx = self.radial_cdf(x) - p;
-            if fx.abs() < 1e-10 || (hi - lo) < 1e-12 * hi {
-                return x;
+        let g = |r: f64| self.radial_cdf(r) - p;
+        let tol = 1e-9 * top;
+        let mut x0 = if guess > 0.0 && guess < top {
+            guess
+        } else {
+            0.5 * top
+        };
+        let mut x1 = 1.02 * x0;
+        let (mut g0, mut g1) = (g(x0), g(x1));
+        for _ in 0..20 {
+            if g1 == g0 {
+                break;
             }
-            if fx * fhi > 0.0 {
-                hi = x;
-                fhi = fx;
-                if side == -1 {
-                    flo *= 0.5;
-                }
-                side = -1;
+            let x2 = x1 - g1 * (x1 - x0) / (g1 - g0);
+            if !(x2 > 0.0 && x2 < top) {
+                break;
+            }
+            (x0, g0) = (x1, g1);
+            x1 = x2;
+            g1 = g(x1);
+            if (x1 - x0).abs() < tol || g1.abs() < 1e-12 {
+                return x1;
+            }
+        }
+        let (mut lo, mut hi) = (0.0, top);
+        while hi - lo > tol {
+            let mid = 0.5 * (lo + hi);
+            if g(mid) < 0.0 {
+                lo = mid;
             } else {
-                lo = x;
-                flo = fx;
-                if side == 1 {
-                    fhi *= 0.5;
-                }
-                side = 1;
+                hi = mid;
             }
         }
         0.5 * (lo + hi)
     }
+
+    pub fn radial_quantile(&self, p: f64) -> f64 {
+        self.radial_quantile_near(p, 0.0)
+    }
+}
+
+/// 64-point Gauss–Legendre nodes and weights on [−1, 1]: Newton on P₆₄ from the Chebyshev
+/// estimate cos(π(i − ¼)/(n + ½)) (Press et al., *Numerical Recipes*, §4.5 `gauleg`).
+fn gauss_legendre() -> &'static [(f64, f64)] {
+    static NODES: OnceLock<Vec<(f64, f64)>> = OnceLock::new();
+    NODES.get_or_init(|| {
+        const N: usize = 64;
+        let mut out = Vec::with_capacity(N);
+        for i in 1..=N {
+            let mut x = (std::f64::consts::PI * (i as f64 - 0.25) / (N as f64 + 0.5)).cos();
+            let mut dp = 0.0;
+            for _ in 0..100 {
+                let (mut p0, mut p1) = (1.0, x);
+                for k in 2..=N {
+                    let kf = k as f64;
+                    let p2 = ((2.0 * kf - 1.0) * x * p1 - (kf - 1.0) * p0) / kf;
+                    p0 = p1;
+                    p1 = p2;
+                }
+                dp = N as f64 * (x * p1 - p0) / (x * x - 1.0);
+                let dx = p1 / dp;
+                x -= dx;
+                if dx.abs() < 1e-15 {
+                    break;
+                }
+            }
+            out.push((x, 2.0 / ((1.0 - x * x) * dp * dp)));
+        }
+        out
+    })
 }
 
 /// A value with its 95 % interval (NaN where not defined).
@@ -208,8 +247,8 @@ pub fn position_stats(north: &[f64], east: &[f64], level: f64) -> Option<Positio
             hi: drms + z * se,
         },
         fit,
-        cep_normal: fit.radial_quantile(0.5),
-        r95_normal: fit.radial_quantile(0.95),
+        cep_normal: fit.radial_quantile_near(0.5, percentile_sorted(&r, 0.5)),
+        r95_normal: fit.radial_quantile_near(0.95, percentile_sorted(&r, 0.95)),
         drms_normal: fit.drms(),
         ellipse: fit.ellipse(),
     })
@@ -248,6 +287,51 @@ mod tests {
         assert!((f.radial_quantile(0.5) / 2.0 - 1.177_41).abs() < 1e-4);
         assert!((f.radial_quantile(0.95) / 2.0 - 2.447_75).abs() < 1e-4);
         assert!((f.drms() / 2.0 - 2.0_f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn gauss_legendre_cdf_matches_fine_simpson_for_biased_and_thin_clouds() {
+        for (mn, me, vn, ve, c) in [
+            (0.0, 0.0, 1.0, 1.0, 0.0),
+            (3.0, -1.0, 1.0, 0.25, 0.2),
+            (20.0, 5.0, 1.0, 4.0, -1.0),
+            (0.0, 0.0, 1.0, 0.0004, 0.0),
+        ] {
+            let f = BivariateNormal {
+                mean_north: mn,
+                mean_east: me,
+                var_north: vn,
+                var_east: ve,
+                cov_north_east: c,
+            };
+            let r = f.radial_quantile(0.5);
+            // Reference: composite Simpson with 20 000 panels in the same substitution.
+            let e = f.ellipse();
+            let th = e.orientation_deg.to_radians();
+            let (s, co) = th.sin_cos();
+            let a = mn * co + me * s;
+            let b = -mn * s + me * co;
+            let (s1, s2) = (e.major_1sigma, e.minor_1sigma.max(1e-12));
+            let g = |t: f64| {
+                let (st, ct) = t.sin_cos();
+                let w = r * ct.max(0.0);
+                normal::pdf((r * st - a) / s1) / s1
+                    * (normal::cdf((w - b) / s2) - normal::cdf((-w - b) / s2))
+                    * w
+            };
+            let m = 20_000;
+            let h = std::f64::consts::PI / m as f64;
+            let t0 = -0.5 * std::f64::consts::PI;
+            let mut sum = g(t0) + g(-t0);
+            for i in 1..m {
+                sum += if i % 2 == 1 { 4.0 } else { 2.0 } * g(t0 + i as f64 * h);
+            }
+            let reference = sum * h / 3.0;
+            assert!(
+                (reference - 0.5).abs() < 2e-4,
+                "{mn} {me} {vn} {ve}: {reference}"
+            );
+        }
     }
 
     #[test]
