@@ -270,6 +270,23 @@ impl RunSystem {
     }
 }
 
+/// A gyro drift process with this run's parameters, its noise from the stream `stream_key`.
+pub(crate) fn draw_drift(
+    d: &crate::config::DriftConfig,
+    stream_key: &str,
+    step_s: f64,
+    sampler: &mut Sampler,
+) -> Result<DriftProcess, String> {
+    Ok(DriftProcess::new(
+        sampler.draw(&d.bias_deg_h)?,
+        sampler.draw(&d.random_walk_deg_h_sqrt_h)?,
+        sampler.draw(&d.markov_std_deg_h)?,
+        sampler.draw(&d.markov_tau_h)?,
+        step_s,
+        stream_rng(sampler.study_seed(), stream_key, sampler.run()),
+    ))
+}
+
 /// Draws everything a run needs; the error text becomes the run's failure reason.
 struct RunSetup {
     system: RunSystem,
@@ -323,21 +340,13 @@ fn draw_setup(study: &Study, m: &MarineConfig, sampler: &mut Sampler) -> Result<
         },
     };
     let (seed, run) = (sampler.study_seed(), sampler.run());
-    let drift = |d: &crate::config::DriftConfig,
-                 key: &str,
-                 s: &mut Sampler|
-     -> Result<DriftProcess, String> {
-        Ok(DriftProcess::new(
-            s.draw(&d.bias_deg_h)?,
-            s.draw(&d.random_walk_deg_h_sqrt_h)?,
-            s.draw(&d.markov_std_deg_h)?,
-            s.draw(&d.markov_tau_h)?,
-            study.step_s,
-            stream_rng(seed, key, run),
-        ))
-    };
-    let drift_alpha = drift(&c.drift_azimuth, "process.drift_azimuth", sampler)?;
-    let drift_beta = drift(&c.drift_tilt, "process.drift_tilt", sampler)?;
+    let drift_alpha = draw_drift(
+        &c.drift_azimuth,
+        "process.drift_azimuth",
+        study.step_s,
+        sampler,
+    )?;
+    let drift_beta = draw_drift(&c.drift_tilt, "process.drift_tilt", study.step_s, sampler)?;
     let alpha0_rad = sampler.draw(&c.alpha0_deg)?;
     let beta0_rad = sampler.draw(&c.beta0_arcmin)?;
     let latitude_input_error_rad = sampler.draw(&c.latitude_input_error_deg)?;
@@ -465,25 +474,23 @@ fn integrate_run(study: &Study, m: &MarineConfig, setup: RunSetup) -> Result<Run
             metrics[2].push(east_nmi);
             metrics[3].push(north_nmi.hypot(east_nmi));
         };
-    let si = StepInputs::new(
-        &x,
-        drift_alpha.value_rad_s(),
-        drift_beta.value_rad_s(),
-        &log,
-        lat_err,
-    );
+    // Sensor values and trig anchors held over the next step.
+    fn inputs_now<'a>(
+        x: &State,
+        da: &DriftProcess,
+        db: &DriftProcess,
+        log: &'a SpeedLog,
+        lat_err: f64,
+    ) -> StepInputs<'a> {
+        StepInputs::new(x, da.value_rad_s(), db.value_rad_s(), log, lat_err)
+    }
+    let si = inputs_now(&x, &drift_alpha, &drift_beta, &log, lat_err);
     record(&x, 0.0, &mut cursor, si, &mut metrics);
     let mut step = 0usize;
     for _ in 1..n_out {
         for _ in 0..steps_per_out {
             let t = step as f64 * h;
-            let si = StepInputs::new(
-                &x,
-                drift_alpha.value_rad_s(),
-                drift_beta.value_rad_s(),
-                &log,
-                lat_err,
-            );
+            let si = inputs_now(&x, &drift_alpha, &drift_beta, &log, lat_err);
             rk4_step(&mut x, t, h, &mut |tt, xx| {
                 system.eval(tt, xx, &mut cursor, si).dx
             });
@@ -493,13 +500,7 @@ fn integrate_run(study: &Study, m: &MarineConfig, setup: RunSetup) -> Result<Run
             log.step();
             check_state(&x, step as f64 * h)?;
         }
-        let si = StepInputs::new(
-            &x,
-            drift_alpha.value_rad_s(),
-            drift_beta.value_rad_s(),
-            &log,
-            lat_err,
-        );
+        let si = inputs_now(&x, &drift_alpha, &drift_beta, &log, lat_err);
         record(&x, step as f64 * h, &mut cursor, si, &mut metrics);
     }
 

@@ -22,6 +22,7 @@ use crate::models::sensors::{DriftProcess, GaussMarkov};
 use crate::models::spatial_gyrocompass::{oscillation_rates, SensingElement};
 use crate::sampling::{stream_rng, Sampler};
 use crate::simulate::RunSeries;
+use crate::systems::marine::draw_drift;
 use crate::trajectory::{draw_voyage, ground_motion, Voyage};
 use crate::units::*;
 
@@ -179,15 +180,12 @@ pub fn simulate(
         n.pendulum_arm_m.nominal_si(),
     );
     let (seed, run) = (sampler.study_seed(), sampler.run());
-    let d = &n.directional_gyro;
-    let mut drift = DriftProcess::new(
-        sampler.draw(&d.bias_deg_h)?,
-        sampler.draw(&d.random_walk_deg_h_sqrt_h)?,
-        sampler.draw(&d.markov_std_deg_h)?,
-        sampler.draw(&d.markov_tau_h)?,
+    let mut drift = draw_drift(
+        &n.directional_gyro,
+        "process.ishlinsky.directional_gyro",
         study.step_s,
-        stream_rng(seed, "process.ishlinsky.directional_gyro", run),
-    );
+        sampler,
+    )?;
     let mut sigma_rng = stream_rng(seed, "process.ishlinsky.sigma_noise", run);
     let mut sigma_noise = GaussMarkov::new(
         sampler.draw(&n.sigma_noise_arcsec)?,
