@@ -137,6 +137,7 @@ fn read_study(
         step_s,
         output_interval_s,
         settling_window_s,
+        earth,
     };
     let system = match system_kind {
         1 => SystemConfig::GyroTheodolite(crate::systems::theodolite::read_config(root, &grid)?),

@@ -55,13 +55,14 @@ impl Study {
     }
 }
 
-/// The study's time grid, validated, for the system readers.
+/// The study's time grid and Earth, validated, for the system readers.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StudyGrid {
     pub duration_s: f64,
     pub step_s: f64,
     pub output_interval_s: f64,
     pub settling_window_s: f64,
+    pub earth: Earth,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -8,7 +8,6 @@ use super::dynamics::{Equations, Gyro};
 use super::observation::{Method, SetLayout, TransitFormula};
 use crate::config::reader::Section;
 use crate::config::{ConfigError, StudyGrid};
-use crate::earth::Earth;
 use crate::sampling::{Domain, Param};
 use crate::units::{RAD_PER_ARCMIN, RAD_PER_DEG};
 use serde::Serialize;
@@ -348,13 +347,7 @@ pub fn read_config(
     let empty = toml::Table::new();
     let o = root.section_or_empty("observation", &empty)?;
     let observation = read_observation(&o, theodolite.model)?;
-    // Ω for the nominal checks: `[earth]` has been validated already; the study keeps its own copy.
-    let earth_rate_rad_s = match root.opt_section("earth")? {
-        Some(e) => e.opt_f64("rate_rad_s")?,
-        None => None,
-    }
-    .unwrap_or(Earth::default().rate_rad_s);
-    check_nominal(root, &theodolite, &observation, grid, earth_rate_rad_s)?;
+    check_nominal(root, &theodolite, &observation, grid, grid.earth.rate_rad_s)?;
     Ok(super::TheodoliteConfig {
         theodolite,
         observation,
