@@ -54,6 +54,28 @@ enum Command {
         #[command(flatten)]
         study: StudyArgs,
     },
+    /// Write report.md, report.html and plots/ (PNG + SVG) into a results directory.
+    Report {
+        /// Results directory written by `gyromc run` (e.g. results/smoke).
+        results: PathBuf,
+        /// Also write every table as CSV next to its Parquet file.
+        #[arg(long, value_enum)]
+        format: Option<TableFormat>,
+        /// Target half-width of the p95 interval relative to p95, for the "runs needed" column.
+        #[arg(long, default_value_t = 0.05)]
+        rel_half_width: f64,
+        /// Target half-width of a pass-probability interval, for the "runs needed" column.
+        #[arg(long, default_value_t = 0.01)]
+        pass_half_width: f64,
+    },
+    /// Compare two results directories: differences of means and p95 with intervals, KS test.
+    Compare {
+        a: PathBuf,
+        b: PathBuf,
+        /// Also write compare.md and compare.parquet into this directory.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Measure throughput (runs/s, integration steps/s) on 1 and 2 threads.
     Bench {
         #[command(flatten)]
@@ -62,6 +84,11 @@ enum Command {
         #[arg(long, value_delimiter = ',', default_value = "1,2")]
         threads: Vec<usize>,
     },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum TableFormat {
+    Csv,
 }
 
 fn load(args: &StudyArgs) -> Result<Study, ExitCode> {
@@ -99,6 +126,50 @@ fn main() -> ExitCode {
                 ExitCode::SUCCESS
             }
             Err(code) => code,
+        },
+        Command::Report {
+            results,
+            format,
+            rel_half_width,
+            pass_half_width,
+        } => {
+            let start = std::time::Instant::now();
+            let opts = gyromc::report::ReportOptions {
+                rel_half_width,
+                pass_half_width,
+            };
+            match gyromc::report::write_report(&results, &opts, format.is_some()) {
+                Ok(files) => {
+                    println!(
+                        "{}: report.md, report.html and {} other files in {:.1} s",
+                        results.display(),
+                        files.len() - 2,
+                        start.elapsed().as_secs_f64()
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(1)
+                }
+            }
+        }
+        Command::Compare { a, b, out } => match gyromc::report::compare::compare_dirs(&a, &b) {
+            Ok(c) => {
+                let md = c.markdown();
+                print!("{md}");
+                if let Some(dir) = out {
+                    if let Err(e) = c.write(&dir) {
+                        eprintln!("error: {e}");
+                        return ExitCode::from(1);
+                    }
+                }
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(1)
+            }
         },
         Command::Bench { study, threads } => {
             let s = match load(&study) {

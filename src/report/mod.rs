@@ -1,3 +1,57 @@
 //! Reports, study checks and comparisons of results (issue 6): `[[check]]` gates, `gyromc
 //! report` (Markdown, HTML, plots, CSV) and `gyromc compare`.
 pub mod checks;
+pub mod compare;
+pub mod content;
+pub mod doc;
+pub mod load;
+pub mod plots;
+
+pub use content::ReportOptions;
+pub use load::{ReportError, Results};
+use std::path::{Path, PathBuf};
+
+/// Writes `report.md`, `report.html`, `plots/*.{png,svg}` and (with `csv`) every table as
+/// CSV into the results directory `dir`; returns the files written.
+pub fn write_report(
+    dir: &Path,
+    opts: &ReportOptions,
+    csv: bool,
+) -> Result<Vec<PathBuf>, ReportError> {
+    let results = Results::load(dir)?;
+    let plots_dir = dir.join("plots");
+    std::fs::create_dir_all(&plots_dir).map_err(|e| ReportError::Bad {
+        path: plots_dir.clone(),
+        message: e.to_string(),
+    })?;
+    let blocks =
+        content::build(&results, opts, &plots_dir).map_err(|message| ReportError::Bad {
+            path: plots_dir.clone(),
+            message,
+        })?;
+    let mut written = Vec::new();
+    for b in &blocks {
+        if let doc::Block::Figure { png, svg, .. } = b {
+            written.push(dir.join(png));
+            written.push(dir.join(svg));
+        }
+    }
+    let title = format!(
+        "gyromc report: {}",
+        results.manifest["study"].as_str().unwrap_or("")
+    );
+    let md = dir.join("report.md");
+    crate::output::write::write_text(&md, &doc::to_markdown(&blocks))?;
+    let html = dir.join("report.html");
+    crate::output::write::write_text(&html, &doc::to_html(&title, &blocks, dir))?;
+    written.push(md);
+    written.push(html);
+    if csv {
+        for (name, df) in results.tables() {
+            let path = dir.join(name.replace(".parquet", ".csv"));
+            crate::output::write::write_text(&path, &crate::output::csv::to_csv(df))?;
+            written.push(path);
+        }
+    }
+    Ok(written)
+}

@@ -1,0 +1,215 @@
+//! A small document model rendered twice: as Markdown (`report.md`) and as one standalone
+//! HTML page (`report.html`, images inlined as data URIs, no external files).
+
+use std::path::Path;
+
+#[derive(Debug, Clone)]
+pub enum Block {
+    Heading(usize, String),
+    Paragraph(String),
+    List(Vec<String>),
+    Table {
+        header: Vec<String>,
+        rows: Vec<Vec<String>>,
+    },
+    /// A PNG (path relative to the report) with its SVG twin and a caption.
+    Figure {
+        png: String,
+        svg: String,
+        caption: String,
+    },
+}
+
+/// Four significant figures, plain notation in the usual range: what the report prints for
+/// every number (the tests compare with the Parquet values to that precision).
+pub fn num(x: f64) -> String {
+    if !x.is_finite() {
+        return "—".to_string();
+    }
+    if x == 0.0 {
+        return "0".to_string();
+    }
+    let mag = x.abs().log10().floor() as i32;
+    if !(-4..6).contains(&mag) {
+        return format!("{x:.3e}");
+    }
+    let decimals = (3 - mag).max(0) as usize;
+    format!("{x:.decimals$}")
+}
+
+pub fn opt(x: Option<f64>) -> String {
+    x.map_or("—".to_string(), num)
+}
+
+/// "[lo, hi]" or "—".
+pub fn interval(lo: Option<f64>, hi: Option<f64>) -> String {
+    match (lo, hi) {
+        (None, None) => "—".to_string(),
+        _ => format!("[{}, {}]", opt(lo), opt(hi)),
+    }
+}
+
+fn md_cell(s: &str) -> String {
+    s.replace('|', "\\|")
+}
+
+pub fn to_markdown(blocks: &[Block]) -> String {
+    let mut out = String::new();
+    for b in blocks {
+        match b {
+            Block::Heading(level, t) => out.push_str(&format!("{} {t}\n\n", "#".repeat(*level))),
+            Block::Paragraph(t) => out.push_str(&format!("{t}\n\n")),
+            Block::List(items) => {
+                for i in items {
+                    out.push_str(&format!("- {i}\n"));
+                }
+                out.push('\n');
+            }
+            Block::Table { header, rows } => {
+                out.push_str(&format!(
+                    "| {} |\n",
+                    header
+                        .iter()
+                        .map(|h| md_cell(h))
+                        .collect::<Vec<_>>()
+                        .join(" | ")
+                ));
+                out.push_str(&format!("|{}\n", "---|".repeat(header.len())));
+                for r in rows {
+                    out.push_str(&format!(
+                        "| {} |\n",
+                        r.iter().map(|c| md_cell(c)).collect::<Vec<_>>().join(" | ")
+                    ));
+                }
+                out.push('\n');
+            }
+            Block::Figure { png, svg, caption } => {
+                out.push_str(&format!(
+                    "![{caption}]({png})\n\n*{caption}* ([SVG]({svg}))\n\n"
+                ));
+            }
+        }
+    }
+    out
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// Inline `code` and **bold** of the Markdown text, in HTML.
+fn inline(s: &str) -> String {
+    let mut out = String::new();
+    for (i, part) in esc(s).split('`').enumerate() {
+        if i % 2 == 1 {
+            out.push_str(&format!("<code>{part}</code>"));
+        } else {
+            for (j, p) in part.split("**").enumerate() {
+                if j % 2 == 1 {
+                    out.push_str(&format!("<b>{p}</b>"));
+                } else {
+                    out.push_str(p);
+                }
+            }
+        }
+    }
+    out
+}
+
+const STYLE: &str = "body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}\
+table{border-collapse:collapse;margin:0.5em 0 1.5em;font-size:0.9em}th,td{border:1px solid #bbb;padding:3px 8px;text-align:right}\
+th{background:#eee}td:first-child,th:first-child{text-align:left}figure{margin:1em 0}img{max-width:100%}\
+figcaption{font-style:italic;color:#555}code{background:#f3f3f3;padding:0 3px}";
+
+/// The page, with each figure's PNG (read from `base`) inlined.
+pub fn to_html(title: &str, blocks: &[Block], base: &Path) -> String {
+    let mut out = format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>\n",
+        esc(title)
+    );
+    for b in blocks {
+        match b {
+            Block::Heading(level, t) => {
+                out.push_str(&format!("<h{level}>{}</h{level}>\n", inline(t)))
+            }
+            Block::Paragraph(t) => out.push_str(&format!("<p>{}</p>\n", inline(t))),
+            Block::List(items) => {
+                out.push_str("<ul>\n");
+                for i in items {
+                    out.push_str(&format!("<li>{}</li>\n", inline(i)));
+                }
+                out.push_str("</ul>\n");
+            }
+            Block::Table { header, rows } => {
+                out.push_str("<table><thead><tr>");
+                for h in header {
+                    out.push_str(&format!("<th>{}</th>", inline(h)));
+                }
+                out.push_str("</tr></thead><tbody>\n");
+                for r in rows {
+                    out.push_str("<tr>");
+                    for c in r {
+                        out.push_str(&format!("<td>{}</td>", inline(c)));
+                    }
+                    out.push_str("</tr>\n");
+                }
+                out.push_str("</tbody></table>\n");
+            }
+            Block::Figure { png, caption, .. } => {
+                let src = match std::fs::read(base.join(png)) {
+                    Ok(bytes) => format!("data:image/png;base64,{}", base64(&bytes)),
+                    Err(_) => png.clone(),
+                };
+                out.push_str(&format!(
+                    "<figure><img src=\"{src}\" alt=\"{}\"><figcaption>{}</figcaption></figure>\n",
+                    esc(caption),
+                    inline(caption)
+                ));
+            }
+        }
+    }
+    out.push_str("</body></html>\n");
+    out
+}
+
+/// Standard base64 (RFC 4648 §4) with padding.
+pub fn base64(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for chunk in bytes.chunks(3) {
+        let b = [
+            chunk[0],
+            *chunk.get(1).unwrap_or(&0),
+            *chunk.get(2).unwrap_or(&0),
+        ];
+        let v = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
+        for i in 0..4 {
+            if i <= chunk.len() {
+                out.push(A[(v >> (18 - 6 * i) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_and_number_formats() {
+        assert_eq!(base64(b"Man"), "TWFu");
+        assert_eq!(base64(b"Ma"), "TWE=");
+        assert_eq!(base64(b"M"), "TQ==");
+        assert_eq!(num(0.093_527), "0.09353");
+        assert_eq!(num(5.03921), "5.039");
+        assert_eq!(num(194.8004), "194.8");
+        assert_eq!(num(123456.0), "123456");
+        assert_eq!(num(-0.0028), "-0.002800");
+        assert_eq!(num(1.5e-7), "1.500e-7");
+    }
+}

@@ -1,0 +1,164 @@
+//! Reads a results directory back: the manifest and the tables `gyromc run` wrote.
+
+use polars::prelude::*;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error("{0}: no such results directory")]
+    NoDir(PathBuf),
+    #[error("{0}: missing; expected a results directory written by `gyromc run` (rerun the study to get the analysis tables)")]
+    Missing(PathBuf),
+    #[error("{path}: {message}")]
+    Bad { path: PathBuf, message: String },
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
+}
+
+/// A results directory's manifest and tables.
+pub struct Results {
+    pub dir: PathBuf,
+    pub manifest: serde_json::Value,
+    pub runs: DataFrame,
+    pub stats: DataFrame,
+    pub stats_ci: DataFrame,
+    pub position: DataFrame,
+    pub heading: DataFrame,
+    pub summary: DataFrame,
+    pub convergence: DataFrame,
+    pub sensitivity: DataFrame,
+    pub checks: Option<DataFrame>,
+}
+
+/// The table files of a results directory, in the order the report lists them.
+pub const TABLES: [&str; 9] = [
+    "runs.parquet",
+    "stats.parquet",
+    "stats_ci.parquet",
+    "position_stats.parquet",
+    "heading_stats.parquet",
+    "summary.parquet",
+    "convergence.parquet",
+    "sensitivity.parquet",
+    "checks.parquet",
+];
+
+pub fn read_parquet(path: &Path) -> Result<DataFrame, ReportError> {
+    let file = std::fs::File::open(path).map_err(|_| ReportError::Missing(path.to_path_buf()))?;
+    ParquetReader::new(file)
+        .finish()
+        .map_err(|e| ReportError::Bad {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })
+}
+
+impl Results {
+    pub fn load(dir: &Path) -> Result<Results, ReportError> {
+        if !dir.is_dir() {
+            return Err(ReportError::NoDir(dir.to_path_buf()));
+        }
+        let mpath = dir.join("manifest.json");
+        let text =
+            std::fs::read_to_string(&mpath).map_err(|_| ReportError::Missing(mpath.clone()))?;
+        let manifest = serde_json::from_str(&text).map_err(|e| ReportError::Bad {
+            path: mpath.clone(),
+            message: format!("not valid JSON: {e}"),
+        })?;
+        let t = |name: &str| read_parquet(&dir.join(name));
+        let checks_path = dir.join("checks.parquet");
+        Ok(Results {
+            dir: dir.to_path_buf(),
+            manifest,
+            runs: t("runs.parquet")?,
+            stats: t("stats.parquet")?,
+            stats_ci: t("stats_ci.parquet")?,
+            position: t("position_stats.parquet")?,
+            heading: t("heading_stats.parquet")?,
+            summary: t("summary.parquet")?,
+            convergence: t("convergence.parquet")?,
+            sensitivity: t("sensitivity.parquet")?,
+            checks: if checks_path.exists() {
+                Some(read_parquet(&checks_path)?)
+            } else {
+                None
+            },
+        })
+    }
+
+    /// (file name, frame) of every table present.
+    pub fn tables(&self) -> Vec<(&'static str, &DataFrame)> {
+        let mut v = vec![
+            (TABLES[0], &self.runs),
+            (TABLES[1], &self.stats),
+            (TABLES[2], &self.stats_ci),
+            (TABLES[3], &self.position),
+            (TABLES[4], &self.heading),
+            (TABLES[5], &self.summary),
+            (TABLES[6], &self.convergence),
+            (TABLES[7], &self.sensitivity),
+        ];
+        if let Some(c) = &self.checks {
+            v.push((TABLES[8], c));
+        }
+        v
+    }
+}
+
+/// A float column as options (nulls and non-float columns give None).
+pub fn f64s(df: &DataFrame, name: &str) -> Vec<Option<f64>> {
+    match df
+        .column(name)
+        .ok()
+        .and_then(|c| c.cast(&DataType::Float64).ok())
+    {
+        Some(c) => c
+            .f64()
+            .map(|ca| (0..ca.len()).map(|i| ca.get(i)).collect())
+            .unwrap_or_default(),
+        None => vec![None; df.height()],
+    }
+}
+
+/// A string column (nulls as "").
+pub fn strs(df: &DataFrame, name: &str) -> Vec<String> {
+    match df.column(name).ok().and_then(|c| c.str().ok().cloned()) {
+        Some(ca) => (0..ca.len())
+            .map(|i| ca.get(i).unwrap_or("").to_string())
+            .collect(),
+        None => vec![String::new(); df.height()],
+    }
+}
+
+/// A summary-style table (`quantity, t_s, statistic, n, value, lo, hi`) as rows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    pub quantity: String,
+    pub t_s: Option<f64>,
+    pub statistic: String,
+    pub n: usize,
+    pub value: Option<f64>,
+    pub lo: Option<f64>,
+    pub hi: Option<f64>,
+}
+
+pub fn summary_rows(df: &DataFrame) -> Vec<Row> {
+    let (q, t, s, n) = (
+        strs(df, "quantity"),
+        f64s(df, "t_s"),
+        strs(df, "statistic"),
+        f64s(df, "n"),
+    );
+    let (v, lo, hi) = (f64s(df, "value"), f64s(df, "lo"), f64s(df, "hi"));
+    (0..df.height())
+        .map(|i| Row {
+            quantity: q[i].clone(),
+            t_s: t[i],
+            statistic: s[i].clone(),
+            n: n[i].unwrap_or(0.0) as usize,
+            value: v[i],
+            lo: lo[i],
+            hi: hi[i],
+        })
+        .collect()
+}

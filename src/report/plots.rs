@@ -1,0 +1,526 @@
+//! The report's figures with plotters, each as PNG and SVG: error envelope over time,
+//! histogram and empirical CDF of final errors, position-error scatter with the CEP and R95
+//! circles and the 95 % error ellipse, and tornado charts of the sensitivities.
+//!
+//! Text is drawn with DejaVu Sans, bundled in `assets/` and registered at first use, so no
+//! system font library is needed.
+
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
+use std::error::Error;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+const FAMILY: &str = "sans-serif";
+const SIZE: (u32, u32) = (1000, 600);
+const BAND: RGBColor = RGBColor(66, 133, 244);
+const MEAN: RGBColor = RGBColor(200, 40, 40);
+const MEDIAN: RGBColor = RGBColor(20, 20, 20);
+const P99: RGBColor = RGBColor(120, 120, 120);
+
+type Res = Result<(), Box<dyn Error>>;
+
+fn register_font() {
+    static DONE: OnceLock<()> = OnceLock::new();
+    DONE.get_or_init(|| {
+        // The bundled file is a valid TrueType font; failing here is a build defect.
+        let _ = plotters::style::register_font(FAMILY, FontStyle::Normal, FONT);
+    });
+}
+
+fn text(size: u32) -> TextStyle<'static> {
+    (FAMILY, size).into_font().into()
+}
+
+fn finish(png_tmp: &Path, png: &Path, svg: &Path, svg_text: &str) -> Result<(), String> {
+    std::fs::rename(png_tmp, png).map_err(|e| format!("{}: {e}", png.display()))?;
+    crate::output::write::write_text(svg, svg_text).map_err(|e| e.to_string())
+}
+
+/// Runs a chart function on both backends.
+macro_rules! both {
+    ($dir:expr, $stem:expr, $size:expr, $f:expr) => {{
+        register_font();
+        let png = $dir.join(format!("{}.png", $stem));
+        let svg = $dir.join(format!("{}.svg", $stem));
+        let tmp: PathBuf = $dir.join(format!(".{}.partial.png", $stem));
+        let r: Result<(), String> = (|| {
+            {
+                let root = BitMapBackend::new(&tmp, $size).into_drawing_area();
+                $f(&root).map_err(|e| format!("{}: {e}", png.display()))?;
+                root.present()
+                    .map_err(|e| format!("{}: {e}", png.display()))?;
+            }
+            let mut s = String::new();
+            {
+                let root = SVGBackend::with_string(&mut s, $size).into_drawing_area();
+                $f(&root).map_err(|e| format!("{}: {e}", svg.display()))?;
+                root.present()
+                    .map_err(|e| format!("{}: {e}", svg.display()))?;
+            }
+            finish(&tmp, &png, &svg, &s)
+        })();
+        if r.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        r.map(|_| (format!("{}.png", $stem), format!("{}.svg", $stem)))
+    }};
+}
+
+fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = if hi > lo {
+        0.05 * (hi - lo)
+    } else {
+        lo.abs().max(1.0) * 0.05
+    };
+    (lo - pad, hi + pad)
+}
+
+/// Per-time statistics of one metric for the envelope plot.
+pub struct Envelope<'a> {
+    pub t_h: &'a [f64],
+    pub mean: &'a [f64],
+    pub p05: &'a [f64],
+    pub p50: &'a [f64],
+    pub p95: &'a [f64],
+    pub p99: &'a [f64],
+}
+
+fn band<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    t: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    color: RGBAColor,
+    label: &str,
+) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    let mut pts: Vec<(f64, f64)> = t.iter().zip(hi).map(|(a, b)| (*a, *b)).collect();
+    pts.extend(t.iter().zip(lo).rev().map(|(a, b)| (*a, *b)));
+    chart
+        .draw_series(std::iter::once(Polygon::new(pts, color.filled())))?
+        .label(label)
+        .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 24, y + 6)], color.filled()));
+    Ok(())
+}
+
+fn line<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    pts: Vec<(f64, f64)>,
+    style: ShapeStyle,
+    label: &str,
+) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .draw_series(LineSeries::new(pts, style))?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+    Ok(())
+}
+
+fn legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    pos: SeriesLabelPosition,
+) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_series_labels()
+        .position(pos)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(text(17))
+        .draw()?;
+    Ok(())
+}
+
+fn envelope_chart<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    y_desc: &str,
+    e: &Envelope,
+) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let (y0, y1) = span(e.p05.iter().chain(e.p99).chain(e.mean).copied());
+    let (x0, x1) = (
+        e.t_h.first().copied().unwrap_or(0.0),
+        e.t_h.last().copied().unwrap_or(1.0).max(1e-9),
+    );
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, text(24))
+        .margin(16)
+        .x_label_area_size(56)
+        .y_label_area_size(90)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc("time since start (h)")
+        .y_desc(y_desc)
+        .label_style(text(17))
+        .axis_desc_style(text(19))
+        .light_line_style(WHITE.mix(0.0))
+        .draw()?;
+    band(
+        &mut chart,
+        e.t_h,
+        e.p05,
+        e.p95,
+        BAND.mix(0.30),
+        "p05–p95 of runs",
+    )?;
+    let pts = |v: &[f64]| {
+        e.t_h
+            .iter()
+            .zip(v)
+            .filter(|(_, y)| y.is_finite())
+            .map(|(a, b)| (*a, *b))
+            .collect::<Vec<_>>()
+    };
+    line(&mut chart, pts(e.p99), P99.stroke_width(2), "p99")?;
+    line(
+        &mut chart,
+        pts(e.p50),
+        MEDIAN.stroke_width(2),
+        "median (p50)",
+    )?;
+    line(&mut chart, pts(e.mean), MEAN.stroke_width(2), "mean")?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)
+}
+
+/// Error envelope over time: p05–p95 band, median, mean and p99 lines.
+pub fn envelope(
+    dir: &Path,
+    stem: &str,
+    title: &str,
+    y_desc: &str,
+    e: &Envelope,
+) -> Result<(String, String), String> {
+    both!(dir, stem, SIZE, |root: &DrawingArea<_, _>| envelope_chart(
+        root, title, y_desc, e
+    ))
+}
+
+fn hist_cdf_chart<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    x_desc: &str,
+    sorted: &[f64],
+) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let root = root.titled(title, text(24))?;
+    let panels = root.split_evenly((1, 2));
+    let (x0, x1) = span(sorted.iter().copied());
+    let n = sorted.len().max(1);
+    // Sturges-like bin count, at least 10, at most 40.
+    let bins = ((n as f64).log2().ceil() as usize + 1).clamp(10, 40);
+    let w = (x1 - x0) / bins as f64;
+    let mut counts = vec![0usize; bins];
+    for v in sorted {
+        let i = (((v - x0) / w) as usize).min(bins - 1);
+        counts[i] += 1;
+    }
+    let top = *counts.iter().max().unwrap_or(&1) as f64 * 1.1;
+    let mut h = ChartBuilder::on(&panels[0])
+        .margin(14)
+        .x_label_area_size(56)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, 0.0..top.max(1.0))?;
+    h.configure_mesh()
+        .x_desc(x_desc)
+        .y_desc("runs per bin")
+        .label_style(text(16))
+        .axis_desc_style(text(18))
+        .x_labels(6)
+        .light_line_style(WHITE.mix(0.0))
+        .draw()?;
+    h.draw_series(counts.iter().enumerate().map(|(i, c)| {
+        let a = x0 + i as f64 * w;
+        Rectangle::new([(a, 0.0), (a + w, *c as f64)], BAND.mix(0.6).filled())
+    }))?
+    .label(format!("histogram, {n} runs"))
+    .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 24, y + 6)], BAND.mix(0.6).filled()));
+    legend(&mut h, SeriesLabelPosition::UpperRight)?;
+
+    let mut c = ChartBuilder::on(&panels[1])
+        .margin(14)
+        .x_label_area_size(56)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, 0.0..1.0)?;
+    c.configure_mesh()
+        .x_desc(x_desc)
+        .y_desc("fraction of runs ≤ x")
+        .label_style(text(16))
+        .axis_desc_style(text(18))
+        .x_labels(6)
+        .draw()?;
+    let mut steps = vec![(x0, 0.0)];
+    for (i, v) in sorted.iter().enumerate() {
+        steps.push((*v, i as f64 / n as f64));
+        steps.push((*v, (i + 1) as f64 / n as f64));
+    }
+    steps.push((x1, 1.0));
+    line(&mut c, steps, BAND.stroke_width(2), "empirical CDF")?;
+    for (p, color, label) in [(0.5, MEDIAN, "p50"), (0.95, MEAN, "p95")] {
+        let q = crate::stats::percentile_sorted(sorted, p);
+        line(
+            &mut c,
+            vec![(q, 0.0), (q, p), (x0, p)],
+            color.stroke_width(1),
+            &format!("{label} = {}", super::doc::num(q)),
+        )?;
+    }
+    legend(&mut c, SeriesLabelPosition::LowerRight)
+}
+
+/// Histogram and empirical CDF side by side of one per-run quantity (sorted, finite).
+pub fn hist_cdf(
+    dir: &Path,
+    stem: &str,
+    title: &str,
+    x_desc: &str,
+    sorted: &[f64],
+) -> Result<(String, String), String> {
+    both!(dir, stem, (1200, 560), |root: &DrawingArea<_, _>| {
+        hist_cdf_chart(root, title, x_desc, sorted)
+    })
+}
+
+/// What the scatter plot overlays.
+pub struct ScatterOverlay {
+    pub cep: f64,
+    pub r95: f64,
+    pub mean_north: f64,
+    pub mean_east: f64,
+    pub major_1sigma: f64,
+    pub minor_1sigma: f64,
+    pub orientation_deg: f64,
+}
+
+fn scatter_chart<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    unit: &str,
+    north: &[f64],
+    east: &[f64],
+    o: &ScatterOverlay,
+) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let k95 = crate::stats::position::ellipse_scale(0.95);
+    let reach = north
+        .iter()
+        .chain(east)
+        .map(|v| v.abs())
+        .chain([
+            o.r95,
+            o.mean_north.abs() + k95 * o.major_1sigma,
+            o.mean_east.abs() + k95 * o.major_1sigma,
+        ])
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max)
+        * 1.08;
+    let reach = if reach > 0.0 { reach } else { 1.0 };
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, text(24))
+        .margin(16)
+        .x_label_area_size(56)
+        .y_label_area_size(80)
+        .build_cartesian_2d(-reach..reach, -reach..reach)?;
+    chart
+        .configure_mesh()
+        .x_desc(format!("east error ({unit})"))
+        .y_desc(format!("north error ({unit})"))
+        .label_style(text(17))
+        .axis_desc_style(text(19))
+        .light_line_style(WHITE.mix(0.0))
+        .draw()?;
+    chart
+        .draw_series(
+            east.iter()
+                .zip(north)
+                .map(|(x, y)| Circle::new((*x, *y), 3, BAND.mix(0.7).filled())),
+        )?
+        .label(format!("final error of each run ({})", north.len()))
+        .legend(|(x, y)| Circle::new((x + 12, y), 4, BAND.mix(0.7).filled()));
+    let circle = |r: f64| {
+        (0..=180)
+            .map(move |i| {
+                let a = i as f64 * std::f64::consts::TAU / 180.0;
+                (r * a.sin(), r * a.cos())
+            })
+            .collect::<Vec<_>>()
+    };
+    line(
+        &mut chart,
+        circle(o.cep),
+        MEDIAN.stroke_width(2),
+        &format!("CEP {} {unit} (50 %)", super::doc::num(o.cep)),
+    )?;
+    line(
+        &mut chart,
+        circle(o.r95),
+        MEAN.stroke_width(2),
+        &format!("R95 {} {unit}", super::doc::num(o.r95)),
+    )?;
+    let th = o.orientation_deg.to_radians();
+    let (st, ct) = th.sin_cos();
+    let ellipse: Vec<(f64, f64)> = (0..=180)
+        .map(|i| {
+            let a = i as f64 * std::f64::consts::TAU / 180.0;
+            let (u, v) = (
+                k95 * o.major_1sigma * a.cos(),
+                k95 * o.minor_1sigma * a.sin(),
+            );
+            // Major axis along azimuth θ: north = u cos θ − v sin θ, east = u sin θ + v cos θ.
+            (
+                o.mean_east + u * st + v * ct,
+                o.mean_north + u * ct - v * st,
+            )
+        })
+        .collect();
+    line(
+        &mut chart,
+        ellipse,
+        RGBColor(0, 140, 60).stroke_width(2),
+        "95 % error ellipse (fitted normal)",
+    )?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)
+}
+
+/// North/east scatter of final errors with CEP and R95 circles and the 95 % ellipse.
+pub fn scatter(
+    dir: &Path,
+    stem: &str,
+    title: &str,
+    unit: &str,
+    north: &[f64],
+    east: &[f64],
+    o: &ScatterOverlay,
+) -> Result<(String, String), String> {
+    both!(dir, stem, (800, 800), |root: &DrawingArea<_, _>| {
+        scatter_chart(root, title, unit, north, east, o)
+    })
+}
+
+fn tornado_chart<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    names: &[String],
+    src: &[f64],
+    rho: &[f64],
+) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let k = names.len().max(1) as i32;
+    let m = src
+        .iter()
+        .chain(rho)
+        .filter(|v| v.is_finite())
+        .map(|v| v.abs())
+        .fold(0.0, f64::max)
+        .max(0.05)
+        * 1.1;
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, text(22))
+        .margin(16)
+        .x_label_area_size(56)
+        .y_label_area_size(330)
+        .build_cartesian_2d(-m..m, (0..k).into_segmented())?;
+    chart
+        .configure_mesh()
+        .x_desc("standardised regression coefficient / Spearman ρ (−)")
+        .label_style(text(16))
+        .axis_desc_style(text(18))
+        .y_labels(k as usize)
+        .y_label_formatter(&|v| match v {
+            SegmentValue::CenterOf(i) => {
+                names.get((k - 1 - i) as usize).cloned().unwrap_or_default()
+            }
+            _ => String::new(),
+        })
+        .light_line_style(WHITE.mix(0.0))
+        .draw()?;
+    // Largest effect at the top: rank 1 goes to segment k − 1.
+    chart
+        .draw_series(
+            src.iter()
+                .enumerate()
+                .filter(|(_, v)| v.is_finite())
+                .map(|(i, v)| {
+                    let seg = k - 1 - i as i32;
+                    let mut r = Rectangle::new(
+                        [
+                            (0.0, SegmentValue::Exact(seg)),
+                            (*v, SegmentValue::Exact(seg + 1)),
+                        ],
+                        BAND.mix(0.75).filled(),
+                    );
+                    r.set_margin(6, 6, 0, 0);
+                    r
+                }),
+        )?
+        .label("SRC")
+        .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 24, y + 6)], BAND.mix(0.75).filled()));
+    chart
+        .draw_series(
+            rho.iter()
+                .enumerate()
+                .filter(|(_, v)| v.is_finite())
+                .map(|(i, v)| {
+                    Circle::new(
+                        (*v, SegmentValue::CenterOf(k - 1 - i as i32)),
+                        6,
+                        MEAN.filled(),
+                    )
+                }),
+        )?
+        .label("Spearman ρ")
+        .legend(|(x, y)| Circle::new((x + 12, y), 6, MEAN.filled()));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(text(17))
+        .draw()?;
+    Ok(())
+}
+
+/// Tornado chart: inputs in rank order (largest first, at the top), SRC bars, ρ dots.
+pub fn tornado(
+    dir: &Path,
+    stem: &str,
+    title: &str,
+    names: &[String],
+    src: &[f64],
+    rho: &[f64],
+) -> Result<(String, String), String> {
+    let h = (140 + 44 * names.len() as u32).max(320);
+    both!(dir, stem, (1100, h), |root: &DrawingArea<_, _>| {
+        tornado_chart(root, title, names, src, rho)
+    })
+}
