@@ -26,7 +26,13 @@ fn settled_time_is_the_third_of_three_readings_30_min_apart_within_a_0_7_deg_ban
         Some(11.0 * DT)
     );
     assert_eq!(
-        settled_time_s(&[3.0, -3.0, 3.0, -3.0, 3.0, -3.0, 3.0], DT, 1800.0, 0.7),
+        settled_time_s(
+            &[3.0, -3.0, 3.0, -3.0, 3.0, -3.0, 3.0],
+            DT,
+            0.0,
+            1800.0,
+            0.7
+        ),
         None
     );
 }
@@ -55,6 +61,7 @@ fn dynamic_error_is_the_largest_absolute_error_in_the_window() {
 
 fn a424() -> ComplianceConfig {
     ComplianceConfig {
+        settle_search_start_h: 0.0,
         settle_band_deg: 0.7,
         settle_reading_interval_min: 30.0,
         settle_point_readings: 10,

@@ -158,6 +158,11 @@ pub(crate) fn read_compliance(
         }
     };
     let cfg = ComplianceConfig {
+        settle_search_start_h: c.f64_in(
+            "settle_search_start_h",
+            Some(0.0),
+            Domain::NON_NEGATIVE,
+        )?,
         settle_band_deg: c.f64_in("settle_band_deg", Some(0.7), Domain::POSITIVE)?,
         settle_reading_interval_min: c.f64_in(
             "settle_reading_interval_min",

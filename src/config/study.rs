@@ -185,6 +185,8 @@ pub struct SeaConfig {
 /// given becomes a `pass_*` column; limits "sec_lat" are multiplied by sec φ of the start.
 #[derive(Debug, Clone, Serialize)]
 pub struct ComplianceConfig {
+    /// Settling is looked for from this time on (after a change of condition; default 0).
+    pub settle_search_start_h: f64,
     /// Settled = three readings `settle_reading_interval_min` apart within `settle_band_deg`.
     pub settle_band_deg: f64,
     pub settle_reading_interval_min: f64,
