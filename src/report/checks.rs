@@ -272,8 +272,15 @@ impl CheckResult {
     /// One line for the terminal and the report.
     pub fn line(&self) -> String {
         let e = &self.estimate;
-        let ci = if e.lo.is_finite() && e.hi.is_finite() {
-            format!(" (95 % CI {:.4} … {:.4})", e.lo, e.hi)
+        let side = |x: f64, open: &str| {
+            if x.is_finite() {
+                format!("{x:.4}")
+            } else {
+                open.to_string()
+            }
+        };
+        let ci = if e.lo.is_finite() || e.hi.is_finite() {
+            format!(" (95 % CI {} … {})", side(e.lo, "−∞"), side(e.hi, "+∞"))
         } else {
             String::new()
         };
@@ -348,8 +355,20 @@ pub fn evaluate_checks(view: &View, checks: &[Check], records: &[RunRecord]) -> 
                 },
             };
             let passed = estimate.value.is_finite() && c.limit.passes(estimate.value);
-            let conclusive = if estimate.lo.is_finite() && estimate.hi.is_finite() {
-                c.limit.passes(estimate.lo) == passed && c.limit.passes(estimate.hi) == passed
+            // An interval open on one side (too few runs for that order statistic) reaches
+            // ±∞ there; a statistic without an interval is taken at its value.
+            let conclusive = if estimate.lo.is_finite() || estimate.hi.is_finite() {
+                let lo = if estimate.lo.is_finite() {
+                    estimate.lo
+                } else {
+                    f64::NEG_INFINITY
+                };
+                let hi = if estimate.hi.is_finite() {
+                    estimate.hi
+                } else {
+                    f64::INFINITY
+                };
+                c.limit.passes(lo) == passed && c.limit.passes(hi) == passed
             } else {
                 true
             };

@@ -414,7 +414,7 @@ fn compliance_section(r: &Results, rows: &[Row], opts: &ReportOptions, blocks: &
             .and_then(|x| x.bool().ok().cloned());
         let table = (0..c.height())
             .map(|i| {
-                let when = t[i].map_or("per run".into(), |t| format!("{} h", num(t / 3600.0)));
+                let when = t[i].map_or("(per run)".into(), |t| format!("at {} h", num(t / 3600.0)));
                 let sym = if kind[i] == "below" { "≤" } else { "≥" };
                 let sure = conclusive.as_ref().and_then(|b| b.get(i)).unwrap_or(true);
                 vec![

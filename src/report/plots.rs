@@ -231,8 +231,8 @@ where
     let panels = root.split_evenly((1, 2));
     let (x0, x1) = span(sorted.iter().copied());
     let n = sorted.len().max(1);
-    // Sturges-like bin count, at least 10, at most 40.
-    let bins = ((n as f64).log2().ceil() as usize + 1).clamp(10, 40);
+    // √n bins, at least 10, at most 50.
+    let bins = ((n as f64).sqrt().round() as usize).clamp(10, 50);
     let w = (x1 - x0) / bins as f64;
     let mut counts = vec![0usize; bins];
     for v in sorted {
@@ -449,7 +449,8 @@ where
         .margin(16)
         .x_label_area_size(56)
         .y_label_area_size(330)
-        .build_cartesian_2d(-m..m, (0..k).into_segmented())?;
+        // An integer range a..b has b − a + 1 segments: k rows need 0..k − 1.
+        .build_cartesian_2d(-m..m, (0..(k - 1).max(0)).into_segmented())?;
     chart
         .configure_mesh()
         .x_desc("standardised regression coefficient / Spearman ρ (−)")
