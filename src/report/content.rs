@@ -358,7 +358,7 @@ fn compliance_section(r: &Results, rows: &[Row], opts: &ReportOptions, blocks: &
     if !pass.is_empty() {
         blocks.push(Block::Paragraph(format!(
             "Pass probability of every per-run verdict with its exact (Clopper–Pearson) 95 % interval; the last column is how many runs would make the interval ±{} wide.",
-            num(opts.pass_half_width)
+            opts.pass_half_width
         )));
         let table = pass
             .iter()
@@ -384,10 +384,10 @@ fn compliance_section(r: &Results, rows: &[Row], opts: &ReportOptions, blocks: &
                 "pass probability",
                 "95 % CI (Clopper–Pearson)",
                 "passes",
-                "runs for ±",
             ]
             .iter()
             .map(|s| s.to_string())
+            .chain([format!("runs for ±{}", opts.pass_half_width)])
             .collect(),
             rows: table,
         });
