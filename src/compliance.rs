@@ -5,15 +5,18 @@
 use crate::config::ComplianceConfig;
 
 /// Time (s) of the third of three readings `interval_s` apart that lie within `band_deg`
-/// (max − min): the first moment an observer can call the compass settled.
+/// (max − min), the first of them at or after `from_s`: the first moment an observer can call
+/// the compass settled.
 pub fn settled_time_s(
     errors_deg: &[f64],
     dt_s: f64,
+    from_s: f64,
     interval_s: f64,
     band_deg: f64,
 ) -> Option<f64> {
     let lag = (interval_s / dt_s).round() as usize;
-    (2 * lag..errors_deg.len()).find_map(|k| {
+    let first = (from_s / dt_s).ceil() as usize;
+    (first + 2 * lag..errors_deg.len()).find_map(|k| {
         let r = [errors_deg[k - 2 * lag], errors_deg[k - lag], errors_deg[k]];
         let (lo, hi) = r
             .iter()
@@ -109,6 +112,7 @@ pub fn evaluate(
     let settled = settled_time_s(
         errors_deg,
         dt_s,
+        cfg.settle_search_start_h * 3600.0,
         cfg.settle_reading_interval_min * 60.0,
         cfg.settle_band_deg,
     );

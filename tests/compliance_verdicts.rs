@@ -22,8 +22,13 @@ fn decaying() -> Vec<f64> {
 #[test]
 fn settled_time_is_the_third_of_three_readings_30_min_apart_within_a_0_7_deg_band() {
     assert_eq!(
-        settled_time_s(&decaying(), DT, 1800.0, 0.7),
+        settled_time_s(&decaying(), DT, 0.0, 1800.0, 0.7),
         Some(11.0 * DT)
+    );
+    // Looking only from sample 20 on: the third reading of the first fitting triple is sample 26.
+    assert_eq!(
+        settled_time_s(&decaying(), DT, 20.0 * DT, 1800.0, 0.7),
+        Some(26.0 * DT)
     );
     assert_eq!(
         settled_time_s(
