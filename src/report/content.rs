@@ -189,10 +189,7 @@ fn key_statistics(rows: &[Row], opts: &ReportOptions, blocks: &mut Vec<Block>) {
     ]
     .iter()
     .map(|s| s.to_string())
-    .chain([format!(
-        "runs for p95 ±{} %",
-        num(100.0 * opts.rel_half_width)
-    )])
+    .chain([format!("runs for p95 ±{} %", 100.0 * opts.rel_half_width)])
     .collect();
     let table = quantities
         .iter()

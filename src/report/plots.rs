@@ -159,6 +159,8 @@ where
 {
     root.fill(&WHITE)?;
     let (y0, y1) = span(e.p05.iter().chain(e.p99).chain(e.mean).copied());
+    // Headroom for the legend above the curves.
+    let y1 = y1 + 0.3 * (y1 - y0);
     let (x0, x1) = (
         e.t_h.first().copied().unwrap_or(0.0),
         e.t_h.last().copied().unwrap_or(1.0).max(1e-9),
