@@ -123,6 +123,9 @@ fn main() -> ExitCode {
                 for p in s.sampled_params() {
                     println!("  {} ~ {:?}", p.path, p.dist);
                 }
+                for c in &s.checks {
+                    println!("  {}: {}", c.label(), c.describe());
+                }
                 ExitCode::SUCCESS
             }
             Err(code) => code,

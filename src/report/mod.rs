@@ -2,10 +2,13 @@
 //! report` (Markdown, HTML, plots, CSV) and `gyromc compare`.
 pub mod checks;
 pub mod compare;
+pub mod compliance;
 pub mod content;
 pub mod doc;
+pub mod figures;
 pub mod load;
 pub mod plots;
+pub mod ranking;
 
 pub use content::ReportOptions;
 pub use load::{ReportError, Results};

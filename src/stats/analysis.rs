@@ -1,17 +1,17 @@
 //! The study-level analysis behind the new tables, computed from the run records: interval
-//! columns of every per-time statistic, position and heading statistics over time, the
-//! per-study summary, convergence in N, and sensitivities. It sees names and numbers only
+//! columns of every per-time statistic and position and heading statistics over time (here),
+//! the per-study summary, convergence in N and sensitivities (`stats::summary`). It sees names and numbers only
 //! (a [`View`]), so tests can feed it synthetic records.
 
 use super::circular::{circular_stats, sorted_abs_wrapped};
-use super::estimate::{heading_unit, Estimate, Sample, Statistic, LEVEL};
+use super::estimate::{heading_unit, Estimate, LEVEL};
 use super::normal::two_sided_z;
-use super::order::{interval_values, percentile_ranks, upper_tolerance_bound_sorted, RankInterval};
+use super::order::{interval_values, percentile_ranks, upper_tolerance_bound_sorted};
 use super::percentile_sorted;
 use super::position::{growth_rate, position_stats, PositionStats};
-use super::sensitivity;
+// The per-study tables live in `summary`; re-exported so callers see one analysis API.
+pub use super::summary::*;
 use crate::simulate::RunRecord;
-use std::collections::HashMap;
 
 /// What the analysis needs to know of a study.
 #[derive(Debug, Clone)]
@@ -82,11 +82,57 @@ pub fn position_pairs(metric_names: &[String]) -> Vec<PositionPair> {
     out
 }
 
-fn ok_series(records: &[RunRecord]) -> Vec<&crate::simulate::RunSeries> {
+pub(crate) fn ok_series(records: &[RunRecord]) -> Vec<&crate::simulate::RunSeries> {
     records
         .iter()
         .filter_map(|r| r.outcome.as_ref().ok())
         .collect()
+}
+
+/// One metric over the good runs, stored time-major (`at(k)` is the runs' values at output
+/// time k, contiguous): the per-time statistics read each time's values once, and reading
+/// them from the run-major series would miss the cache at every run.
+pub(crate) struct ByTime {
+    runs: usize,
+    data: Vec<f64>,
+}
+
+impl ByTime {
+    pub(crate) fn new(ok: &[&crate::simulate::RunSeries], m: usize, times: usize) -> ByTime {
+        let runs = ok.len();
+        let mut data = vec![0.0; runs * times];
+        // Blocks of runs keep both the reads and the strided writes in cache.
+        for (b, block) in ok.chunks(64).enumerate() {
+            for k in 0..times {
+                for (j, s) in block.iter().enumerate() {
+                    data[k * runs + b * 64 + j] = s.metrics[m][k];
+                }
+            }
+        }
+        ByTime { runs, data }
+    }
+
+    pub(crate) fn at(&self, k: usize) -> &[f64] {
+        &self.data[k * self.runs..(k + 1) * self.runs]
+    }
+}
+
+/// |x| sorted, from x sorted: the negative part reversed merged with the rest, O(n).
+fn sorted_abs(sorted: &[f64]) -> Vec<f64> {
+    let split = sorted.partition_point(|x| *x < 0.0);
+    let (mut i, mut j) = (split, split);
+    let mut out = Vec::with_capacity(sorted.len());
+    while i > 0 || j < sorted.len() {
+        let take_neg = j == sorted.len() || (i > 0 && -sorted[i - 1] <= sorted[j]);
+        if take_neg {
+            i -= 1;
+            out.push(-sorted[i]);
+        } else {
+            out.push(sorted[j]);
+            j += 1;
+        }
+    }
+    out
 }
 
 /// Per-run quantities derived from the series, appended to `runs.parquet`: for each position
@@ -172,53 +218,53 @@ pub const CI_PERCENTILES: [f64; 4] = [0.05, 0.50, 0.95, 0.99];
 /// Intervals for every (time, metric) of `stats.parquet`. The order-statistic ranks depend only
 /// on n, so they are computed once per n.
 pub fn ci_over_runs(view: &View, records: &[RunRecord]) -> Vec<CiRow> {
+    use rayon::prelude::*;
     let ok = ok_series(records);
     let z = two_sided_z(LEVEL);
-    let mut ranks: HashMap<usize, [RankInterval; 4]> = HashMap::new();
-    let mut rows = Vec::with_capacity(view.times_s.len() * view.metric_names.len());
-    let mut v = Vec::with_capacity(ok.len());
-    let mut a = Vec::with_capacity(ok.len());
-    for (k, &t_s) in view.times_s.iter().enumerate() {
-        for (m, metric) in view.metric_names.iter().enumerate() {
-            v.clear();
-            v.extend(ok.iter().map(|s| s.metrics[m][k]).filter(|x| x.is_finite()));
-            v.sort_unstable_by(f64::total_cmp);
-            a.clear();
-            a.extend(v.iter().map(|x| x.abs()));
-            a.sort_unstable_by(f64::total_cmp);
-            let n = v.len();
-            let r = ranks
-                .entry(n)
-                .or_insert_with(|| CI_PERCENTILES.map(|p| percentile_ranks(n, p, LEVEL)));
-            let (mut pct_lo, mut pct_hi) = ([f64::NAN; 4], [f64::NAN; 4]);
-            for i in 0..4 {
-                if n > 0 {
-                    (pct_lo[i], pct_hi[i]) = interval_values(&v, r[i]);
-                }
+    let cols: Vec<ByTime> = (0..view.metric_names.len())
+        .map(|m| ByTime::new(&ok, m, view.times_s.len()))
+        .collect();
+    let row = |k: usize, m: usize| {
+        let mut v: Vec<f64> = cols[m]
+            .at(k)
+            .iter()
+            .copied()
+            .filter(|x| x.is_finite())
+            .collect();
+        v.sort_unstable_by(f64::total_cmp);
+        let a = sorted_abs(&v);
+        let n = v.len();
+        let (mut pct_lo, mut pct_hi) = ([f64::NAN; 4], [f64::NAN; 4]);
+        if n > 0 {
+            for (i, p) in CI_PERCENTILES.iter().enumerate() {
+                (pct_lo[i], pct_hi[i]) = interval_values(&v, percentile_ranks(n, *p, LEVEL));
             }
-            let (mean, se) = if n > 1 {
-                let nf = n as f64;
-                let mean = v.iter().sum::<f64>() / nf;
-                let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (nf - 1.0);
-                (mean, (var / nf).sqrt())
-            } else {
-                (f64::NAN, f64::NAN)
-            };
-            rows.push(CiRow {
-                t_s,
-                metric: metric.clone(),
-                n,
-                mean_se: se,
-                mean_lo: mean - z * se,
-                mean_hi: mean + z * se,
-                pct_lo,
-                pct_hi,
-                tol95_95: upper_tolerance_bound_sorted(&v, 0.95, 0.95),
-                abs_tol95_95: upper_tolerance_bound_sorted(&a, 0.95, 0.95),
-            });
         }
-    }
-    rows
+        let (mean, se) = if n > 1 {
+            let nf = n as f64;
+            let mean = v.iter().sum::<f64>() / nf;
+            let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (nf - 1.0);
+            (mean, (var / nf).sqrt())
+        } else {
+            (f64::NAN, f64::NAN)
+        };
+        CiRow {
+            t_s: view.times_s[k],
+            metric: view.metric_names[m].clone(),
+            n,
+            mean_se: se,
+            mean_lo: mean - z * se,
+            mean_hi: mean + z * se,
+            pct_lo,
+            pct_hi,
+            tol95_95: upper_tolerance_bound_sorted(&v, 0.95, 0.95),
+            abs_tol95_95: upper_tolerance_bound_sorted(&a, 0.95, 0.95),
+        }
+    };
+    (0..view.times_s.len())
+        .into_par_iter()
+        .flat_map_iter(|k| (0..view.metric_names.len()).map(move |m| row(k, m)))
+        .collect()
 }
 
 /// One (time, position pair) row of `position_stats.parquet`.
@@ -245,17 +291,33 @@ pub fn position_at(
 }
 
 pub fn position_over_runs(view: &View, records: &[RunRecord]) -> Vec<PositionRow> {
-    let ok = ok_series(records);
-    let pairs = position_pairs(&view.metric_names);
     // The fitted-normal radii need root finding at every time: spread the times over the
     // thread pool (rows stay in time order).
     use rayon::prelude::*;
-    (0..view.times_s.len())
+    let ok = ok_series(records);
+    let times = view.times_s.len();
+    let cols: Vec<(PositionPair, ByTime, ByTime)> = position_pairs(&view.metric_names)
+        .into_iter()
+        .map(|p| {
+            let (n, e) = (
+                ByTime::new(&ok, p.north, times),
+                ByTime::new(&ok, p.east, times),
+            );
+            (p, n, e)
+        })
+        .collect();
+    (0..times)
         .into_par_iter()
         .flat_map_iter(|k| {
-            let ok = &ok;
-            pairs.iter().map(move |pair| {
-                let stats = position_at(ok, pair, k);
+            cols.iter().map(move |(pair, n, e)| {
+                let (north, east): (Vec<f64>, Vec<f64>) = n
+                    .at(k)
+                    .iter()
+                    .zip(e.at(k))
+                    .filter(|(a, b)| a.is_finite() && b.is_finite())
+                    .map(|(a, b)| (*a, *b))
+                    .unzip();
+                let stats = position_stats(&north, &east, LEVEL);
                 PositionRow {
                     t_s: view.times_s[k],
                     label: pair.label.clone(),
@@ -291,12 +353,18 @@ pub fn heading_over_runs(view: &View, records: &[RunRecord]) -> Vec<HeadingRow> 
         .filter_map(|(i, m)| heading_unit(m).map(|(_, f)| (i, f)))
         .collect();
     let z = two_sided_z(LEVEL);
-    let mut rows = Vec::new();
-    for (k, &t_s) in view.times_s.iter().enumerate() {
-        for &(m, to_rad) in &metrics {
-            let rad: Vec<f64> = ok
+    let cols: Vec<ByTime> = metrics
+        .iter()
+        .map(|(m, _)| ByTime::new(&ok, *m, view.times_s.len()))
+        .collect();
+    let row = |k: usize, c: usize| {
+        let (m, to_rad) = metrics[c];
+        let t_s = view.times_s[k];
+        {
+            let rad: Vec<f64> = cols[c]
+                .at(k)
                 .iter()
-                .map(|s| s.metrics[m][k] * to_rad)
+                .map(|x| x * to_rad)
                 .filter(|x| x.is_finite())
                 .collect();
             let n = rad.len();
@@ -315,7 +383,7 @@ pub fn heading_over_runs(view: &View, records: &[RunRecord]) -> Vec<HeadingRow> 
             } else {
                 (f64::NAN, f64::NAN)
             };
-            rows.push(HeadingRow {
+            HeadingRow {
                 t_s,
                 metric: view.metric_names[m].clone(),
                 n,
@@ -335,269 +403,69 @@ pub fn heading_over_runs(view: &View, records: &[RunRecord]) -> Vec<HeadingRow> 
                 },
                 abs_p99_deg: pct(0.99),
                 abs_tol95_95_deg: upper_tolerance_bound_sorted(&abs, 0.95, 0.95) * d,
-            });
+            }
         }
-    }
-    rows
-}
-
-/// Position statistics by name, as `summary.parquet` and the checks call them.
-pub const POSITION_STATISTICS: [&str; 13] = [
-    "cep",
-    "cep_normal",
-    "r95",
-    "r95_normal",
-    "drms",
-    "drms_normal",
-    "two_drms",
-    "two_drms_normal",
-    "ellipse_major_1sigma",
-    "ellipse_minor_1sigma",
-    "ellipse_orientation_deg",
-    "mean_north",
-    "mean_east",
-];
-
-pub fn position_value(s: &PositionStats, name: &str) -> Option<Estimate> {
-    let n = s.n;
-    let point = |value| Estimate {
-        n,
-        value,
-        lo: f64::NAN,
-        hi: f64::NAN,
     };
-    let iv = |i: super::position::Interval, k: f64| Estimate {
-        n,
-        value: k * i.value,
-        lo: k * i.lo,
-        hi: k * i.hi,
-    };
-    Some(match name {
-        "cep" => iv(s.cep, 1.0),
-        "r95" => iv(s.r95, 1.0),
-        "drms" => iv(s.drms, 1.0),
-        "two_drms" => iv(s.drms, 2.0),
-        "cep_normal" => point(s.cep_normal),
-        "r95_normal" => point(s.r95_normal),
-        "drms_normal" => point(s.drms_normal),
-        "two_drms_normal" => point(2.0 * s.drms_normal),
-        "ellipse_major_1sigma" => point(s.ellipse.major_1sigma),
-        "ellipse_minor_1sigma" => point(s.ellipse.minor_1sigma),
-        "ellipse_orientation_deg" => point(s.ellipse.orientation_deg),
-        "mean_north" => point(s.fit.mean_north),
-        "mean_east" => point(s.fit.mean_east),
-        _ => return None,
-    })
+    use rayon::prelude::*;
+    (0..view.times_s.len())
+        .into_par_iter()
+        .flat_map_iter(|k| (0..metrics.len()).map(move |c| row(k, c)))
+        .collect()
 }
 
-/// One row of `summary.parquet` / `convergence.parquet`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SummaryRow {
-    pub quantity: String,
-    /// Output time for statistics of a per-time metric; None for per-run quantities.
-    pub t_s: Option<f64>,
-    pub statistic: String,
-    pub estimate: Estimate,
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-/// Statistics `summary.parquet` gives a per-run quantity.
-pub fn summary_statistics(name: &str) -> Vec<String> {
-    if name.starts_with("pass_") {
-        return vec!["pass_probability".into()];
+    #[test]
+    fn sorted_abs_merges_both_signs() {
+        let v = [-3.0, -1.0, -0.5, 0.0, 0.7, 2.0];
+        assert_eq!(sorted_abs(&v), vec![0.0, 0.5, 0.7, 1.0, 2.0, 3.0]);
+        assert_eq!(sorted_abs(&[-2.0, -1.0]), vec![1.0, 2.0]);
+        assert!(sorted_abs(&[]).is_empty());
     }
-    let mut s: Vec<String> = [
-        "mean", "mean_se", "std", "rms", "min", "max", "p05", "p50", "p95", "p99", "tol95_95",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    if let Some((unit, _)) = heading_unit(name) {
-        s.extend(
-            [
-                "circular_mean",
-                "circular_std",
-                "abs_p50",
-                "abs_p95",
-                "abs_p99",
-                "abs_tol95_95",
-            ]
-            .map(String::from),
-        );
-        if unit == "deg" {
-            s.extend(["circular_std_arcmin", "abs_p95_arcmin"].map(String::from));
-        }
-    }
-    s
-}
 
-fn sample_of(name: &str, values: &[f64]) -> Sample {
-    Sample::new(values.iter().copied(), heading_unit(name).map(|(_, f)| f))
-}
-
-/// The per-study summary: every per-run quantity's statistics (pass columns as probabilities
-/// with Clopper–Pearson intervals), then the position statistics at the final time.
-pub fn study_summary(view: &View, records: &[RunRecord]) -> Vec<SummaryRow> {
-    let mut rows = Vec::new();
-    for (name, values) in per_run_columns(view, records) {
-        let sample = sample_of(&name, &values);
-        for stat in summary_statistics(&name) {
-            let parsed = Statistic::parse(&stat).expect("summary statistics parse");
-            if let Some(estimate) = sample.estimate(&parsed) {
-                rows.push(SummaryRow {
-                    quantity: name.clone(),
-                    t_s: None,
-                    statistic: stat,
-                    estimate,
-                });
-            }
-        }
-    }
-    if let Some(k) = view.times_s.len().checked_sub(1) {
-        let ok = ok_series(records);
-        for pair in position_pairs(&view.metric_names) {
-            if let Some(s) = position_at(&ok, &pair, k) {
-                for stat in POSITION_STATISTICS {
-                    rows.push(SummaryRow {
-                        quantity: pair.label.clone(),
-                        t_s: Some(view.times_s[k]),
-                        statistic: stat.to_string(),
-                        estimate: position_value(&s, stat).expect("known statistic"),
-                    });
-                }
-            }
-        }
-    }
-    rows
-}
-
-/// Run counts of the convergence table: 100, 200, 500, 1000, … below `n`, then `n`.
-pub fn convergence_counts(n: usize) -> Vec<usize> {
-    let mut out = Vec::new();
-    let mut decade = 100;
-    'outer: loop {
-        for m in [1, 2, 5] {
-            let c = m * decade;
-            if c >= n {
-                break 'outer;
-            }
-            out.push(c);
-        }
-        decade *= 10;
-    }
-    if n > 0 {
-        out.push(n);
-    }
-    out
-}
-
-/// Key statistics over the first N good runs (run order is random order) for growing N: the
-/// mean and p95 of every per-run quantity, pass probabilities, and final-time CEP and R95.
-pub fn convergence(view: &View, records: &[RunRecord]) -> Vec<SummaryRow> {
-    let ok_idx: Vec<usize> = (0..records.len())
-        .filter(|&i| records[i].outcome.is_ok())
-        .collect();
-    let cols = per_run_columns(view, records);
-    let mut rows = Vec::new();
-    let last = view.times_s.len().checked_sub(1);
-    let pairs = position_pairs(&view.metric_names);
-    for n in convergence_counts(ok_idx.len()) {
-        let take = &ok_idx[..n];
-        for (name, values) in &cols {
-            let v: Vec<f64> = take.iter().map(|&i| values[i]).collect();
-            let sample = sample_of(name, &v);
-            let stats: &[&str] = if name.starts_with("pass_") {
-                &["pass_probability"]
-            } else {
-                &["mean", "p95"]
-            };
-            for stat in stats {
-                let estimate = sample.estimate(&Statistic::parse(stat).unwrap()).unwrap();
-                rows.push(SummaryRow {
-                    quantity: name.clone(),
-                    t_s: None,
-                    statistic: stat.to_string(),
-                    estimate,
-                });
-            }
-        }
-        if let Some(k) = last {
-            for pair in &pairs {
-                let r: Vec<f64> = take
-                    .iter()
-                    .filter_map(|&i| records[i].outcome.as_ref().ok())
-                    .map(|s| s.metrics[pair.north][k].hypot(s.metrics[pair.east][k]))
-                    .collect();
-                let sample = Sample::new(r.into_iter(), None);
-                for (stat, p) in [("cep", "p50"), ("r95", "p95")] {
-                    let mut estimate = sample.estimate(&Statistic::parse(p).unwrap()).unwrap();
-                    estimate.n = n;
-                    rows.push(SummaryRow {
-                        quantity: pair.label.clone(),
-                        t_s: Some(view.times_s[k]),
-                        statistic: stat.to_string(),
-                        estimate,
-                    });
-                }
-            }
-        }
-    }
-    rows
-}
-
-/// One (output, input) row of `sensitivity.parquet`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SensitivityRow {
-    pub output: String,
-    pub input: String,
-    pub n: usize,
-    pub spearman: f64,
-    pub src: f64,
-    pub r2: f64,
-    pub rank: usize,
-}
-
-/// Spearman ρ, SRC and R² of every per-run quantity (pass verdicts excepted) on every sampled
-/// input, over the good runs where the output is finite; rows in tornado order per output.
-pub fn sensitivity_table(view: &View, records: &[RunRecord]) -> Vec<SensitivityRow> {
-    let mut rows = Vec::new();
-    if view.inputs.is_empty() {
-        return rows;
-    }
-    let names: Vec<String> = view.inputs.iter().map(|(p, _)| p.clone()).collect();
-    for (output, values) in per_run_columns(view, records) {
-        if output.starts_with("pass_") {
-            continue;
-        }
-        let keep: Vec<usize> = (0..records.len())
-            .filter(|&i| {
-                values[i].is_finite()
-                    && view
-                        .inputs
-                        .iter()
-                        .all(|(_, id)| records[i].drawn.get(*id).is_some_and(|x| x.is_finite()))
+    #[test]
+    fn by_time_transposes_across_blocks() {
+        let series: Vec<crate::simulate::RunSeries> = (0..130)
+            .map(|i| crate::simulate::RunSeries {
+                metrics: vec![(0..3).map(|k| (i * 10 + k) as f64).collect()],
+                summary: vec![],
             })
             .collect();
-        if keep.len() < 3 {
-            continue;
-        }
-        let y: Vec<f64> = keep.iter().map(|&i| values[i]).collect();
-        let x: Vec<Vec<f64>> = view
-            .inputs
-            .iter()
-            .map(|(_, id)| keep.iter().map(|&i| records[i].drawn[*id]).collect())
-            .collect();
-        let (sens, r2) = sensitivity::analyse(&names, &x, &y);
-        for s in sens {
-            rows.push(SensitivityRow {
-                output: output.clone(),
-                input: s.input,
-                n: keep.len(),
-                spearman: s.spearman,
-                src: s.src,
-                r2,
-                rank: s.rank,
-            });
-        }
+        let ok: Vec<&crate::simulate::RunSeries> = series.iter().collect();
+        let t = ByTime::new(&ok, 0, 3);
+        assert_eq!(t.at(2)[129], 1292.0);
+        assert_eq!(t.at(1)[64], 641.0);
     }
-    rows
+
+    #[test]
+    fn position_pairs_by_name() {
+        let names: Vec<String> = [
+            "position_error_north_nmi",
+            "position_error_east_nmi",
+            "ishlinsky_latitude_error_nmi",
+            "ishlinsky_longitude_error_nmi",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let p = position_pairs(&names);
+        assert_eq!(
+            p[0],
+            PositionPair {
+                label: "position_error_nmi".into(),
+                north: 0,
+                east: 1
+            }
+        );
+        assert_eq!(
+            p[1],
+            PositionPair {
+                label: "ishlinsky_position_error_nmi".into(),
+                north: 2,
+                east: 3
+            }
+        );
+    }
 }

@@ -12,6 +12,7 @@ pub mod order;
 pub mod position;
 pub mod sensitivity;
 pub mod sobol;
+pub mod summary;
 
 use crate::simulate::RunRecord;
 

@@ -1,0 +1,118 @@
+//! The report's sensitivity ranking (sensitivity.parquet) and convergence table
+//! (convergence.parquet).
+
+use super::doc::{interval, num, opt, Block};
+use super::load::{f64s, strs, summary_rows, Results};
+
+/// (output, R², [(input, SRC, ρ)] in rank order) from sensitivity.parquet.
+pub fn sensitivity_by_output(r: &Results) -> Vec<(String, f64, Vec<(String, f64, f64)>)> {
+    let df = &r.sensitivity;
+    let (out, inp, src, rho, r2) = (
+        strs(df, "output"),
+        strs(df, "input"),
+        f64s(df, "src"),
+        f64s(df, "spearman"),
+        f64s(df, "r2"),
+    );
+    let mut res: Vec<(String, f64, Vec<(String, f64, f64)>)> = Vec::new();
+    for i in 0..df.height() {
+        if res.last().is_none_or(|l| l.0 != out[i]) {
+            res.push((out[i].clone(), r2[i].unwrap_or(f64::NAN), Vec::new()));
+        }
+        res.last_mut().unwrap().2.push((
+            inp[i].clone(),
+            src[i].unwrap_or(f64::NAN),
+            rho[i].unwrap_or(f64::NAN),
+        ));
+    }
+    res
+}
+
+pub fn sensitivity_section(
+    r: &Results,
+    blocks: &mut Vec<Block>,
+) -> Vec<(String, f64, Vec<(String, f64, f64)>)> {
+    let by = sensitivity_by_output(r);
+    blocks.push(Block::Heading(2, "Sensitivity ranking".into()));
+    if by.is_empty() {
+        blocks.push(Block::Paragraph(
+            "No sampled inputs: nothing to rank.".into(),
+        ));
+        return by;
+    }
+    blocks.push(Block::Paragraph(
+        "Inputs in tornado order (largest |SRC| first) for each per-run output: standardised regression coefficient SRC (least squares on z-scores; SRC² is the input's linear share of the variance when R² is near 1) and Spearman rank correlation ρ (monotone effects). A low R² says the output is not linear in the inputs: read ρ then. The full table is `sensitivity.parquet`.".into(),
+    ));
+    let cell = |x: Option<&(String, f64, f64)>| {
+        x.map_or("—".into(), |(n, s, rho)| {
+            format!("`{n}` ({}, ρ {})", num(*s), num(*rho))
+        })
+    };
+    let table = by
+        .iter()
+        .map(|(o, r2, v)| {
+            vec![
+                format!("`{o}`"),
+                num(*r2),
+                cell(v.first()),
+                cell(v.get(1)),
+                cell(v.get(2)),
+            ]
+        })
+        .collect();
+    blocks.push(Block::Table {
+        header: ["output", "R²", "1st (SRC, ρ)", "2nd", "3rd"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+        rows: table,
+    });
+    by
+}
+
+pub fn convergence_section(r: &Results, blocks: &mut Vec<Block>) {
+    let rows = summary_rows(&r.convergence);
+    let mut ns: Vec<usize> = rows.iter().map(|r| r.n).collect();
+    ns.sort_unstable();
+    ns.dedup();
+    if ns.is_empty() {
+        return;
+    }
+    blocks.push(Block::Heading(2, "Convergence".into()));
+    blocks.push(Block::Paragraph("Key statistics over the first N runs; the last column is every run, with its 95 % interval.".into()));
+    let mut keys: Vec<(String, String)> = Vec::new();
+    for r in &rows {
+        let k = (r.quantity.clone(), r.statistic.clone());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    let last = *ns.last().unwrap();
+    let header = ["quantity".to_string(), "statistic".to_string()]
+        .into_iter()
+        .chain(ns.iter().map(|n| format!("N = {n}")))
+        .chain(["95 % CI at N = ".to_string() + &last.to_string()])
+        .collect();
+    let table = keys
+        .iter()
+        .map(|(q, s)| {
+            let mut row = vec![format!("`{q}`"), s.clone()];
+            for n in &ns {
+                row.push(opt(rows
+                    .iter()
+                    .find(|r| &r.quantity == q && &r.statistic == s && r.n == *n)
+                    .and_then(|r| r.value)));
+            }
+            row.push(
+                rows.iter()
+                    .find(|r| &r.quantity == q && &r.statistic == s && r.n == last)
+                    .map_or("—".into(), |r| interval(r.lo, r.hi)),
+            );
+            row
+        })
+        .collect();
+    blocks.push(Block::Table {
+        header,
+        rows: table,
+    });
+}

@@ -1,0 +1,270 @@
+//! The per-study tables from the run records: `summary.parquet` (every per-run quantity's
+//! statistics with intervals, pass probabilities, final-time position statistics),
+//! `convergence.parquet` (key statistics over the first N runs) and `sensitivity.parquet`.
+
+use super::analysis::{ok_series, per_run_columns, position_at, position_pairs, View};
+use super::estimate::{heading_unit, Estimate, Sample, Statistic};
+use super::position::PositionStats;
+use super::sensitivity;
+use crate::simulate::RunRecord;
+
+/// Position statistics by name, as `summary.parquet` and the checks call them.
+pub const POSITION_STATISTICS: [&str; 13] = [
+    "cep",
+    "cep_normal",
+    "r95",
+    "r95_normal",
+    "drms",
+    "drms_normal",
+    "two_drms",
+    "two_drms_normal",
+    "ellipse_major_1sigma",
+    "ellipse_minor_1sigma",
+    "ellipse_orientation_deg",
+    "mean_north",
+    "mean_east",
+];
+
+pub fn position_value(s: &PositionStats, name: &str) -> Option<Estimate> {
+    let n = s.n;
+    let point = |value| Estimate {
+        n,
+        value,
+        lo: f64::NAN,
+        hi: f64::NAN,
+    };
+    let iv = |i: super::position::Interval, k: f64| Estimate {
+        n,
+        value: k * i.value,
+        lo: k * i.lo,
+        hi: k * i.hi,
+    };
+    Some(match name {
+        "cep" => iv(s.cep, 1.0),
+        "r95" => iv(s.r95, 1.0),
+        "drms" => iv(s.drms, 1.0),
+        "two_drms" => iv(s.drms, 2.0),
+        "cep_normal" => point(s.cep_normal),
+        "r95_normal" => point(s.r95_normal),
+        "drms_normal" => point(s.drms_normal),
+        "two_drms_normal" => point(2.0 * s.drms_normal),
+        "ellipse_major_1sigma" => point(s.ellipse.major_1sigma),
+        "ellipse_minor_1sigma" => point(s.ellipse.minor_1sigma),
+        "ellipse_orientation_deg" => point(s.ellipse.orientation_deg),
+        "mean_north" => point(s.fit.mean_north),
+        "mean_east" => point(s.fit.mean_east),
+        _ => return None,
+    })
+}
+
+/// One row of `summary.parquet` / `convergence.parquet`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SummaryRow {
+    pub quantity: String,
+    /// Output time for statistics of a per-time metric; None for per-run quantities.
+    pub t_s: Option<f64>,
+    pub statistic: String,
+    pub estimate: Estimate,
+}
+
+/// Statistics `summary.parquet` gives a per-run quantity.
+pub fn summary_statistics(name: &str) -> Vec<String> {
+    if name.starts_with("pass_") {
+        return vec!["pass_probability".into()];
+    }
+    let mut s: Vec<String> = [
+        "mean", "mean_se", "std", "rms", "min", "max", "p05", "p50", "p95", "p99", "tol95_95",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    if let Some((unit, _)) = heading_unit(name) {
+        s.extend(
+            [
+                "circular_mean",
+                "circular_std",
+                "abs_p50",
+                "abs_p95",
+                "abs_p99",
+                "abs_tol95_95",
+            ]
+            .map(String::from),
+        );
+        if unit == "deg" {
+            s.extend(["circular_std_arcmin", "abs_p95_arcmin"].map(String::from));
+        }
+    }
+    s
+}
+
+fn sample_of(name: &str, values: &[f64]) -> Sample {
+    Sample::new(values.iter().copied(), heading_unit(name).map(|(_, f)| f))
+}
+
+/// The per-study summary: every per-run quantity's statistics (pass columns as probabilities
+/// with Clopper–Pearson intervals), then the position statistics at the final time.
+pub fn study_summary(view: &View, records: &[RunRecord]) -> Vec<SummaryRow> {
+    let mut rows = Vec::new();
+    for (name, values) in per_run_columns(view, records) {
+        let sample = sample_of(&name, &values);
+        for stat in summary_statistics(&name) {
+            let parsed = Statistic::parse(&stat).expect("summary statistics parse");
+            if let Some(estimate) = sample.estimate(&parsed) {
+                rows.push(SummaryRow {
+                    quantity: name.clone(),
+                    t_s: None,
+                    statistic: stat,
+                    estimate,
+                });
+            }
+        }
+    }
+    if let Some(k) = view.times_s.len().checked_sub(1) {
+        let ok = ok_series(records);
+        for pair in position_pairs(&view.metric_names) {
+            if let Some(s) = position_at(&ok, &pair, k) {
+                for stat in POSITION_STATISTICS {
+                    rows.push(SummaryRow {
+                        quantity: pair.label.clone(),
+                        t_s: Some(view.times_s[k]),
+                        statistic: stat.to_string(),
+                        estimate: position_value(&s, stat).expect("known statistic"),
+                    });
+                }
+            }
+        }
+    }
+    rows
+}
+
+/// Run counts of the convergence table: 100, 200, 500, 1000, … below `n`, then `n`.
+pub fn convergence_counts(n: usize) -> Vec<usize> {
+    let mut out = Vec::new();
+    let mut decade = 100;
+    'outer: loop {
+        for m in [1, 2, 5] {
+            let c = m * decade;
+            if c >= n {
+                break 'outer;
+            }
+            out.push(c);
+        }
+        decade *= 10;
+    }
+    if n > 0 {
+        out.push(n);
+    }
+    out
+}
+
+/// Key statistics over the first N good runs (run order is random order) for growing N: the
+/// mean and p95 of every per-run quantity, pass probabilities, and final-time CEP and R95.
+pub fn convergence(view: &View, records: &[RunRecord]) -> Vec<SummaryRow> {
+    let ok_idx: Vec<usize> = (0..records.len())
+        .filter(|&i| records[i].outcome.is_ok())
+        .collect();
+    let cols = per_run_columns(view, records);
+    let mut rows = Vec::new();
+    let last = view.times_s.len().checked_sub(1);
+    let pairs = position_pairs(&view.metric_names);
+    for n in convergence_counts(ok_idx.len()) {
+        let take = &ok_idx[..n];
+        for (name, values) in &cols {
+            let v: Vec<f64> = take.iter().map(|&i| values[i]).collect();
+            let sample = sample_of(name, &v);
+            let stats: &[&str] = if name.starts_with("pass_") {
+                &["pass_probability"]
+            } else {
+                &["mean", "p95"]
+            };
+            for stat in stats {
+                let estimate = sample.estimate(&Statistic::parse(stat).unwrap()).unwrap();
+                rows.push(SummaryRow {
+                    quantity: name.clone(),
+                    t_s: None,
+                    statistic: stat.to_string(),
+                    estimate,
+                });
+            }
+        }
+        if let Some(k) = last {
+            for pair in &pairs {
+                let r: Vec<f64> = take
+                    .iter()
+                    .filter_map(|&i| records[i].outcome.as_ref().ok())
+                    .map(|s| s.metrics[pair.north][k].hypot(s.metrics[pair.east][k]))
+                    .collect();
+                let sample = Sample::new(r.into_iter(), None);
+                for (stat, p) in [("cep", "p50"), ("r95", "p95")] {
+                    let mut estimate = sample.estimate(&Statistic::parse(p).unwrap()).unwrap();
+                    estimate.n = n;
+                    rows.push(SummaryRow {
+                        quantity: pair.label.clone(),
+                        t_s: Some(view.times_s[k]),
+                        statistic: stat.to_string(),
+                        estimate,
+                    });
+                }
+            }
+        }
+    }
+    rows
+}
+
+/// One (output, input) row of `sensitivity.parquet`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensitivityRow {
+    pub output: String,
+    pub input: String,
+    pub n: usize,
+    pub spearman: f64,
+    pub src: f64,
+    pub r2: f64,
+    pub rank: usize,
+}
+
+/// Spearman ρ, SRC and R² of every per-run quantity (pass verdicts excepted) on every sampled
+/// input, over the good runs where the output is finite; rows in tornado order per output.
+pub fn sensitivity_table(view: &View, records: &[RunRecord]) -> Vec<SensitivityRow> {
+    let mut rows = Vec::new();
+    if view.inputs.is_empty() {
+        return rows;
+    }
+    let names: Vec<String> = view.inputs.iter().map(|(p, _)| p.clone()).collect();
+    for (output, values) in per_run_columns(view, records) {
+        if output.starts_with("pass_") {
+            continue;
+        }
+        let keep: Vec<usize> = (0..records.len())
+            .filter(|&i| {
+                values[i].is_finite()
+                    && view
+                        .inputs
+                        .iter()
+                        .all(|(_, id)| records[i].drawn.get(*id).is_some_and(|x| x.is_finite()))
+            })
+            .collect();
+        if keep.len() < 3 {
+            continue;
+        }
+        let y: Vec<f64> = keep.iter().map(|&i| values[i]).collect();
+        let x: Vec<Vec<f64>> = view
+            .inputs
+            .iter()
+            .map(|(_, id)| keep.iter().map(|&i| records[i].drawn[*id]).collect())
+            .collect();
+        let (sens, r2) = sensitivity::analyse(&names, &x, &y);
+        for s in sens {
+            rows.push(SensitivityRow {
+                output: output.clone(),
+                input: s.input,
+                n: keep.len(),
+                spearman: s.spearman,
+                src: s.src,
+                r2,
+                rank: s.rank,
+            });
+        }
+    }
+    rows
+}
