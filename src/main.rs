@@ -70,7 +70,9 @@ enum Command {
     },
     /// Compare two results directories: differences of means and p95 with intervals, KS test.
     Compare {
+        /// Results directory A (the baseline).
         a: PathBuf,
+        /// Results directory B; differences are B − A.
         b: PathBuf,
         /// Also write compare.md and compare.parquet into this directory.
         #[arg(long)]
