@@ -3,28 +3,16 @@
 //! (exit 2, naming file and key), and `pass_*` columns on synthetic records against
 //! Clopper–Pearson.
 
+mod common;
+use common::{gyromc, tmp};
+
 use gyromc::config::{parse_study, Overrides};
 use gyromc::report::checks::{evaluate_checks, validate_checks};
 use gyromc::simulate::{RunRecord, RunSeries};
 use gyromc::stats::analysis::{convergence, study_summary, View};
 use gyromc::stats::binomial::clopper_pearson;
 use polars::prelude::*;
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn tmp(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn gyromc(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_gyromc"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use std::path::Path;
 
 #[test]
 fn smoke_checks_print_value_interval_verdict_and_a_violated_one_exits_3() {

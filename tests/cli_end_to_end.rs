@@ -1,28 +1,7 @@
 //! The real binary on real configs: files, schemas, failed-run rows and exit codes.
 
-use polars::prelude::*;
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn tmp(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn gyromc(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_gyromc"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn read(path: &Path) -> DataFrame {
-    ParquetReader::new(std::fs::File::open(path).unwrap())
-        .finish()
-        .unwrap()
-}
+mod common;
+use common::{gyromc, read_parquet as read, tmp};
 
 #[test]
 fn smoke_config_writes_runs_stats_and_manifest() {

@@ -2,28 +2,15 @@
 //! a known shift, and the binary on two smoke results (same study, other seed: no difference
 //! detected; a stronger current: a larger position error detected).
 
+mod common;
+use common::{gyromc, tmp};
+
 use gyromc::report::compare::compare_samples;
 use gyromc::stats::ks::ks_two_sample;
 use polars::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn tmp(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn gyromc(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_gyromc"))
-        .args(args)
-        .output()
-        .unwrap()
-}
 
 fn normal(n: usize, mean: f64, seed: u64) -> Vec<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);

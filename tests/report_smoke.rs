@@ -3,29 +3,10 @@
 //! printed, pass probabilities appear in the run output and the report, and a missing results
 //! directory is named.
 
+mod common;
+use common::{gyromc, read_parquet as read, tmp};
+
 use polars::prelude::*;
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn tmp(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn gyromc(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_gyromc"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn read(path: &Path) -> DataFrame {
-    ParquetReader::new(std::fs::File::open(path).unwrap())
-        .finish()
-        .unwrap()
-}
 
 /// (quantity, t_s?, statistic) → value of summary.parquet.
 fn summary_value(df: &DataFrame, quantity: &str, statistic: &str) -> f64 {

@@ -4,7 +4,9 @@
 use gyromc::config::{parse_study, Overrides, Study};
 use gyromc::earth::Earth;
 use gyromc::simulate::{simulate_run, RunSeries};
-use std::path::Path;
+use polars::prelude::{DataFrame, ParquetReader, SerReader};
+use std::path::{Path, PathBuf};
+use std::process::Command;
 
 pub const H: f64 = 5.0;
 
@@ -86,4 +88,27 @@ pub fn extremes(y: &[f64], dt_s: f64) -> Vec<(f64, f64)> {
         }
     }
     out
+}
+
+/// A fresh, empty directory under the test target's tmp dir.
+pub fn tmp(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs the real `gyromc` binary.
+pub fn gyromc(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_gyromc"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// Reads a Parquet table the binary wrote.
+pub fn read_parquet(path: &Path) -> DataFrame {
+    ParquetReader::new(std::fs::File::open(path).unwrap())
+        .finish()
+        .unwrap()
 }
