@@ -2,10 +2,15 @@
 //! out independently of the engine (seed 000; PHYSICS.md "Gyro-theodolite").
 #![allow(dead_code)]
 
-use gyromc::config::{parse_study, Overrides, Study};
-use gyromc::simulate::{simulate_run, RunRecord, RunSeries};
+// The shared helpers (study parsing, single runs) live in tests/common.
+#[path = "../common/mod.rs"]
+mod common;
+#[allow(unused_imports)] // each test binary uses a different subset
+pub use common::{run0, study};
+
+use gyromc::config::Study;
+use gyromc::simulate::{RunRecord, RunSeries};
 use std::f64::consts::PI;
-use std::path::Path;
 
 /// Earth rate Ω (the engine's default).
 pub const OMEGA: f64 = 7.292115e-5;
@@ -92,17 +97,6 @@ pub fn model_keys(model: &str, lat_deg: f64) -> String {
             damping_for_ratio(1.02, lat_deg, d)
         ),
     }
-}
-
-pub fn study(text: &str) -> Study {
-    parse_study(text, Path::new("test.toml"), &Overrides::default())
-        .unwrap_or_else(|e| panic!("{e}\n{text}"))
-}
-
-pub fn run0(study: &Study) -> RunSeries {
-    simulate_run(study, 0)
-        .outcome
-        .unwrap_or_else(|e| panic!("run failed: {e}"))
 }
 
 /// Every run of a study (all threads), panicking on a failed one.
