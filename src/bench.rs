@@ -1,7 +1,7 @@
 //! Throughput benchmark: runs/s and integration steps/s of a study on given thread counts.
 //! Used by `gyromc bench` and `cargo bench`.
 
-use crate::config::Study;
+use crate::study::Study;
 use crate::runner::run_study;
 
 #[derive(Debug, Clone, Copy)]
@@ -21,7 +21,7 @@ pub fn bench_study(
 ) -> Result<Vec<BenchResult>, rayon::ThreadPoolBuildError> {
     let runs = runs.min(study.runs).max(1);
     run_study(study, 0..1, 1, &|| {})?;
-    let steps_per_run = study.system.steps_per_run(study) as f64;
+    let steps_per_run = study.system.steps_per_run(&study.grid) as f64;
     thread_counts
         .iter()
         .map(|&threads| {
@@ -43,8 +43,8 @@ pub fn format_results(study: &Study, results: &[BenchResult]) -> String {
         "study `{}`: {} steps of {} s per run ({} h)\n\n| threads | runs | wall (s) | runs/s | steps/s |\n|---|---|---|---|---|\n",
         study.name,
         study.total_steps(),
-        study.step_s,
-        study.duration_s / 3600.0
+        study.grid.step_s,
+        study.grid.duration_s / 3600.0
     );
     for r in results {
         s += &format!(

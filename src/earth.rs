@@ -2,7 +2,7 @@
 //! feels on a moving vessel (PHYSICS.md "Vessel kinematics", seed 002 eqs. (4)–(6)).
 
 /// Spherical-Earth constants (Ishlinsky's central field). All SI.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Earth {
     /// Earth rotation rate Ω (rad/s).
     pub rate_rad_s: f64,

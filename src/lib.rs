@@ -1,35 +1,54 @@
 //! gyromc: a Monte Carlo error-analysis batch engine for navigation instruments.
 //!
+//! # Layers
+//!
+//! Modules import only from their own layer or below; `tests/suite/layering.rs` fails the
+//! build's tests when an import points upward or two top-level modules import each other.
+//!
+//! | layer | modules | what they hold |
+//! |---|---|---|
+//! | low | `units`, `earth`, `integrate`, `config`, `sampling`, `stats`, `grid`, `record` | units and conversions, the Earth model, RK4, the path-aware TOML reader, distributions and per-run streams, pure numerics, the time grid, a run's quantities/series/failures |
+//! | middle | `models`, `trajectory`, `systems` | instrument models, vessel motion and sea state (each with its config schema and reader), the systems under test behind `systems::System` |
+//! | high | `study`, `runner`, `analysis`, `checks`, `output`, `report`, `app`, `bench` | a study from its file, the parallel runner, statistics over runs, `[[check]]` gates, tables and manifest, report and compare, what a command does and its exit code |
+//!
 //! ```text
-//! configs/*.toml ──config::load_study──▶ Study (validated; Params know their path and unit)
+//! configs/*.toml ──study::load_study──▶ Study (validated; checks resolved; Params know path and unit)
 //!     │
-//!     ├─ runner::run_study: rayon over run indices, in chunks, results in run order
-//!     │     simulate::simulate_run(study, i) ──▶ study.system.simulate (systems::marine,
-//!     │       systems::theodolite, systems::ishlinsky)
+//!     ├─ runner::run_study: rayon over run indices, in chunks, records in run order
+//!     │     runner::simulate_run(study, i) ──▶ study.system.simulate(grid, sampler)
+//!     │       (systems::marine, systems::theodolite, systems::ishlinsky)
 //!     │       Sampler (stream of (seed, parameter path, i)) ──▶ instruments, voyage, sea state
 //!     │       trajectory ──▶ hull motion; earth ──▶ frame rates, specific force
 //!     │       models::* right-hand sides, integrate::rk4_step
-//!     │       ──▶ RunRecord (drawn values, metric series on the output grid, summary | reason)
-//!     ├─ stats::stats_over_runs: n, mean, std, rms, min, max, p05…p99 per time and metric;
-//!     │  stats::{analysis, summary}: intervals, CEP/R95, circular stats, sensitivity, convergence
+//!     │       ──▶ record::RunRecord (drawn values, series + summaries | RunFailure)
+//!     ├─ analysis: per-time statistics, intervals, CEP/R95, circular statistics, summary,
+//!     │  convergence, sensitivity — chosen by each quantity's record::Role
+//!     ├─ checks: [[check]] gates evaluated on the records
 //!     ├─ output::write_study: runs, stats and analysis tables, manifest.json (atomic renames)
-//!     └─ report: [[check]] gates, `gyromc report` (Markdown, HTML, plots), `gyromc compare`
+//!     └─ report: `gyromc report` (Markdown, HTML, plots), `gyromc compare`
 //! ```
 //!
 //! The models never see threads, files or progress; the runner never sees the physics.
 
-pub mod bench;
-pub mod compliance;
+// low
 pub mod config;
 pub mod earth;
+pub mod grid;
 pub mod integrate;
+pub mod record;
+pub mod sampling;
+pub mod stats;
+pub mod units;
+// middle
 pub mod models;
+pub mod systems;
+pub mod trajectory;
+// high
+pub mod analysis;
+pub mod app;
+pub mod bench;
+pub mod checks;
 pub mod output;
 pub mod report;
 pub mod runner;
-pub mod sampling;
-pub mod simulate;
-pub mod stats;
-pub mod systems;
-pub mod trajectory;
-pub mod units;
+pub mod study;

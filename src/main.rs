@@ -1,12 +1,12 @@
-//! The `gyromc` command line: parse, call the library, map errors to exit codes
-//! (0 success, 1 failed runs beyond the allowance or an I/O error, 2 bad command line or config,
-//! 3 a `[[check]]` of the study violated).
+//! The `gyromc` command line: parse arguments, call the library (`gyromc::app`), print what it
+//! returns, map its one outcome to one exit code (0 success, 1 failed runs beyond the allowance
+//! or an I/O error, 2 bad command line or config, 3 a `[[check]]` of the study violated).
 
 use clap::{Parser, Subcommand};
-use gyromc::config::{load_study, Overrides, Study};
-use gyromc::{bench, output, runner};
+use gyromc::app::{self, Outcome, Printed};
+use gyromc::study::Overrides;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -93,44 +93,34 @@ enum TableFormat {
     Csv,
 }
 
-fn load(args: &StudyArgs) -> Result<Study, ExitCode> {
-    load_study(
-        &args.config,
-        &Overrides {
-            runs: args.runs,
-            seed: args.seed,
-        },
-    )
-    .and_then(|s| gyromc::report::checks::validate_checks(&s).map(|_| s))
-    .map_err(|e| {
-        eprintln!("error: {e}");
-        ExitCode::from(2)
-    })
+impl StudyArgs {
+    fn overrides(&self) -> Overrides {
+        Overrides {
+            runs: self.runs,
+            seed: self.seed,
+        }
+    }
+}
+
+/// Writes what a command printed. A closed stdout or stderr (`gyromc run … | head -1`) ends
+/// the output quietly, like other Unix tools; the exit code still tells the outcome.
+fn emit(printed: &Printed) {
+    let _ = std::io::stdout().lock().write_all(printed.stdout.as_bytes());
+    let _ = std::io::stderr().lock().write_all(printed.stderr.as_bytes());
+}
+
+fn finish((outcome, printed): (Outcome, Printed)) -> ExitCode {
+    emit(&printed);
+    ExitCode::from(outcome.exit_code())
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let loaded = |args: &StudyArgs| app::load(&args.config, &args.overrides());
     match cli.command {
-        Command::Check { study } => match load(&study) {
-            Ok(s) => {
-                println!(
-                    "{}: study `{}` is valid: {} runs, {} h, {} steps per run, {} sampled parameters",
-                    s.source.display(),
-                    s.name,
-                    s.runs,
-                    s.duration_s / 3600.0,
-                    s.total_steps(),
-                    s.sampled_params().len()
-                );
-                for p in s.sampled_params() {
-                    println!("  {} ~ {:?}", p.path, p.dist);
-                }
-                for c in &s.checks {
-                    println!("  {}: {}", c.label(), c.describe());
-                }
-                ExitCode::SUCCESS
-            }
-            Err(code) => code,
+        Command::Check { study } => match loaded(&study) {
+            Ok(s) => finish((Outcome::Success, app::describe(&s))),
+            Err(e) => finish(e),
         },
         Command::Report {
             results,
@@ -138,82 +128,40 @@ fn main() -> ExitCode {
             rel_half_width,
             pass_half_width,
         } => {
-            let start = std::time::Instant::now();
             let opts = gyromc::report::ReportOptions {
                 rel_half_width,
                 pass_half_width,
             };
-            match gyromc::report::write_report(&results, &opts, format.is_some()) {
-                Ok(files) => {
-                    println!(
-                        "{}: report.md, report.html and {} other files in {:.1} s",
-                        results.display(),
-                        files.len() - 2,
-                        start.elapsed().as_secs_f64()
-                    );
-                    ExitCode::SUCCESS
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::from(1)
-                }
-            }
+            finish(app::report(&results, &opts, format.is_some()))
         }
-        Command::Compare { a, b, out } => match gyromc::report::compare::compare_dirs(&a, &b) {
-            Ok(c) => {
-                let md = c.markdown();
-                print!("{md}");
-                if let Some(dir) = out {
-                    if let Err(e) = c.write(&dir) {
-                        eprintln!("error: {e}");
-                        return ExitCode::from(1);
-                    }
-                }
-                ExitCode::SUCCESS
+        Command::Compare { a, b, out } => finish(app::compare(&a, &b, out.as_ref())),
+        Command::Bench { study, threads } => match loaded(&study) {
+            Ok(s) => {
+                let runs = study.runs.unwrap_or(s.runs);
+                finish(app::bench(&s, runs, &threads))
             }
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::from(1)
-            }
+            Err(e) => finish(e),
         },
-        Command::Bench { study, threads } => {
-            let s = match load(&study) {
-                Ok(s) => s,
-                Err(code) => return code,
-            };
-            let runs = study.runs.unwrap_or(s.runs);
-            match bench::bench_study(&s, runs, &threads) {
-                Ok(results) => {
-                    print!("{}", bench::format_results(&s, &results));
-                    ExitCode::SUCCESS
-                }
-                Err(e) => {
-                    eprintln!("error: cannot start threads: {e}");
-                    ExitCode::from(1)
-                }
-            }
-        }
         Command::Run {
             study,
             out,
             threads,
             quiet,
-        } => {
-            let s = match load(&study) {
-                Ok(s) => s,
-                Err(code) => return code,
-            };
-            run(
-                &s,
-                out.unwrap_or_else(|| PathBuf::from("results").join(&s.name)),
-                threads,
-                quiet,
-            )
-        }
+        } => match loaded(&study) {
+            Ok(s) => {
+                let out = out.unwrap_or_else(|| PathBuf::from("results").join(&s.name));
+                let bar = progress_bar(&s, quiet);
+                let result = app::run(&s, &out, threads, &|| bar.inc(1));
+                bar.finish_and_clear();
+                finish(result)
+            }
+            Err(e) => finish(e),
+        },
     }
 }
 
-fn run(study: &Study, out: PathBuf, threads: usize, quiet: bool) -> ExitCode {
+/// A progress bar on stderr when it is a terminal (hidden otherwise or with --quiet).
+fn progress_bar(study: &gyromc::study::Study, quiet: bool) -> ProgressBar {
     let bar = ProgressBar::new(study.runs as u64);
     if quiet || !std::io::stderr().is_terminal() {
         bar.set_draw_target(ProgressDrawTarget::hidden());
@@ -226,102 +174,5 @@ fn run(study: &Study, out: PathBuf, threads: usize, quiet: bool) -> ExitCode {
         .progress_chars("=> "),
     );
     bar.set_message(study.name.clone());
-    let result = runner::run_study(study, 0..study.runs, threads, &|| bar.inc(1));
-    bar.finish_and_clear();
-    let result = match result {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: cannot start {threads} threads: {e}");
-            return ExitCode::from(1);
-        }
-    };
-    let written = match output::write_study(&out, study, &result) {
-        Ok(w) => w,
-        Err(e) => {
-            eprintln!("error: writing results: {e}");
-            return ExitCode::from(1);
-        }
-    };
-    let failed = result.failed();
-    println!(
-        "{}: {} runs ({} failed) in {:.1} s on {} threads -> {}",
-        study.name,
-        study.runs,
-        failed,
-        result.wall_s,
-        result.threads,
-        out.display()
-    );
-    print_headline(study, &result);
-    print_pass_probabilities(&written.summary);
-    let violated = print_checks(&written.checks);
-    for r in result
-        .records
-        .iter()
-        .filter_map(|r| r.outcome.as_ref().err().map(|e| (r.run, e)))
-        .take(5)
-    {
-        eprintln!("  run {} failed: {}", r.0, r.1);
-    }
-    let allowed = (study.max_failed_fraction * study.runs as f64).floor() as usize;
-    if failed > allowed {
-        eprintln!(
-            "error: {failed} of {} runs failed; study.max_failed_fraction = {} allows {allowed}",
-            study.runs, study.max_failed_fraction
-        );
-        return ExitCode::from(1);
-    }
-    if violated > 0 {
-        eprintln!(
-            "error: {violated} of {} checks violated",
-            written.checks.len()
-        );
-        return ExitCode::from(3);
-    }
-    ExitCode::SUCCESS
-}
-
-/// Pass probability of every `pass_*` column with its 95 % Clopper–Pearson interval.
-fn print_pass_probabilities(summary: &[gyromc::stats::analysis::SummaryRow]) {
-    for r in summary.iter().filter(|r| r.statistic == "pass_probability") {
-        let e = &r.estimate;
-        println!(
-            "  {}: pass probability {:.4} (95 % CI {:.4} … {:.4}, {} of {} runs)",
-            r.quantity,
-            e.value,
-            e.lo,
-            e.hi,
-            (e.value * e.n as f64).round() as usize,
-            e.n
-        );
-    }
-}
-
-/// Prints every check's value, interval and verdict; returns how many were violated.
-fn print_checks(results: &[gyromc::report::checks::CheckResult]) -> usize {
-    if !results.is_empty() {
-        println!("checks:");
-    }
-    for r in results {
-        println!("  {}", r.line());
-    }
-    results.iter().filter(|r| !r.passed).count()
-}
-
-/// Headline numbers of the per-run summaries: what a user looks at first.
-fn print_headline(study: &Study, result: &runner::StudyRun) {
-    use gyromc::stats::SampleStats;
-    for (j, name) in study.system.summary_names().iter().enumerate() {
-        let mut v: Vec<f64> = result
-            .records
-            .iter()
-            .filter_map(|r| r.outcome.as_ref().ok().map(|s| s.summary[j]))
-            .filter(|v| v.is_finite())
-            .collect();
-        let s = SampleStats::of(&mut v);
-        println!(
-            "  {name}: mean {:.4}  p50 {:.4}  p95 {:.4}  max {:.4}",
-            s.mean, s.p50, s.p95, s.max
-        );
-    }
+    bar
 }

@@ -3,10 +3,25 @@
 //! does not depend on the thread count or on how rayon splits the work. Progress is reported
 //! through a callback: the runner knows nothing of terminals.
 
-use crate::config::Study;
-use crate::simulate::{simulate_run, RunRecord};
+use crate::record::{failures_by_kind, FailureKind, RunRecord};
+use crate::sampling::Sampler;
+use crate::study::Study;
 use rayon::prelude::*;
 use std::time::Instant;
+
+/// Runs one Monte Carlo sample: draw its inputs from the run's streams, let the system
+/// integrate, keep the record (drawn values, series and summaries, or why it failed). Never
+/// panics on bad physics.
+pub fn simulate_run(study: &Study, run: usize) -> RunRecord {
+    let mut drawn = vec![f64::NAN; study.params.len()];
+    let mut sampler = Sampler::new(study.seed, run as u64, &mut drawn);
+    let outcome = study.system.simulate(&study.grid, &mut sampler);
+    RunRecord {
+        run,
+        drawn,
+        outcome,
+    }
+}
 
 /// Runs handed to a thread at a time: large enough to amortise scheduling, small enough to
 /// balance 2 cores on a short smoke study.
@@ -21,6 +36,11 @@ pub struct StudyRun {
 impl StudyRun {
     pub fn failed(&self) -> usize {
         self.records.iter().filter(|r| r.outcome.is_err()).count()
+    }
+
+    /// Failed runs counted by kind (kinds with none left out).
+    pub fn failures_by_kind(&self) -> Vec<(FailureKind, usize)> {
+        failures_by_kind(&self.records)
     }
 }
 

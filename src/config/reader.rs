@@ -184,6 +184,12 @@ impl<'a> Section<'a> {
         }
     }
 
+    /// The sub-table `key`; a "missing section" error when it is absent.
+    pub fn required_section(&self, key: &str) -> Result<Section<'a>, ConfigError> {
+        self.opt_section(key)?
+            .ok_or_else(|| self.error(key, "missing section"))
+    }
+
     /// The sub-table `key`, or (when absent) `empty` at the same path, so that defaults
     /// still get their parameter paths.
     pub fn section_or_empty<'b>(

@@ -35,7 +35,7 @@
 //! roll periods (∝ T⁻⁴). A twin-gyro element is stiff about the spin axis (γ ≡ 0) and has none.
 //! With γ = 0 and f_U = g the level is the linear model's s, so on a calm sea the two agree.
 
-use crate::config::CompassVariant;
+use super::config::CompassVariant;
 use crate::earth::{Earth, FrameMotion};
 use crate::units::Dir;
 

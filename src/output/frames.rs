@@ -2,7 +2,7 @@
 //! `heading_stats`, `summary`, `convergence`, `sensitivity`. NaN becomes null, as in
 //! `tables.rs`.
 
-use crate::stats::analysis::{CiRow, HeadingRow, PositionRow, SensitivityRow, SummaryRow};
+use crate::analysis::{CiRow, HeadingRow, PositionRow, SensitivityRow, SummaryRow};
 use polars::prelude::*;
 
 fn nullable(values: impl Iterator<Item = f64>) -> Vec<Option<f64>> {

@@ -3,15 +3,17 @@
 //! `sensitivity`, and `checks` when the study has checks) and, last, `manifest.json`.
 pub mod csv;
 pub mod frames;
+pub mod manifest;
 pub mod tables;
 pub mod write;
 
-use crate::config::Study;
-use crate::report::checks::{evaluate_checks, CheckResult};
+use crate::analysis::{self, per_run_ids, stats_over_runs, SummaryRow};
+use crate::checks::{evaluate_checks, CheckResult};
 use crate::runner::StudyRun;
-use crate::stats::analysis::{self, SummaryRow, View};
-use crate::stats::stats_over_runs;
+use crate::study::Study;
+use manifest::{Manifest, Quantities};
 use polars::prelude::*;
+use std::collections::BTreeMap;
 use std::path::Path;
 pub use write::OutputError;
 
@@ -20,7 +22,7 @@ pub const GIT_COMMIT: Option<&str> = option_env!("GYROMC_GIT_COMMIT");
 
 /// What a finished study wrote, for the command line to print.
 pub struct Written {
-    pub manifest: serde_json::Value,
+    pub manifest: Manifest,
     pub summary: Vec<SummaryRow>,
     pub checks: Vec<CheckResult>,
 }
@@ -41,7 +43,7 @@ pub fn checks_frame(results: &[CheckResult]) -> PolarsResult<DataFrame> {
             Column::new("key".into(), s(&|r| r.check.key.clone())),
             Column::new("name".into(), s(&|r| r.check.label())),
             Column::new("metric".into(), s(&|r| r.check.metric.clone())),
-            Column::new("statistic".into(), s(&|r| r.check.statistic.clone())),
+            Column::new("statistic".into(), s(&|r| r.check.statistic_name.clone())),
             Column::new(
                 "t_s".into(),
                 results.iter().map(|r| r.check.time_s).collect::<Vec<_>>(),
@@ -70,30 +72,66 @@ pub fn checks_frame(results: &[CheckResult]) -> PolarsResult<DataFrame> {
     )
 }
 
-/// Writes every table of a finished study into `dir`, the manifest last.
+/// Writes every table of a finished study into `dir`, the manifest last. Each Parquet file
+/// carries its provenance (study, seed, gyromc version) and its columns' units as key-value
+/// metadata, so a table copied out of its directory still says what it is.
 pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written, OutputError> {
     let polars_err = |path: &Path| {
         let path = path.to_path_buf();
         move |source| OutputError::Polars { path, source }
     };
     write::prepare_dir(dir)?;
-    let mut schemas = serde_json::Map::new();
+    let view = study.view();
+    let quantities = Quantities {
+        metrics: view.metrics.clone(),
+        per_run: per_run_ids(&view),
+    };
+    let provenance = vec![
+        ("gyromc:study".to_string(), study.name.clone()),
+        ("gyromc:seed".to_string(), study.seed.to_string()),
+        (
+            "gyromc:version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+        (
+            "gyromc:config_file".to_string(),
+            study.source.display().to_string(),
+        ),
+        (
+            "gyromc:metric_units".to_string(),
+            serde_json::to_string(
+                &quantities
+                    .metrics
+                    .iter()
+                    .map(|m| (m.name.clone(), m.unit.symbol()))
+                    .collect::<BTreeMap<_, _>>(),
+            )
+            .expect("units serialise"),
+        ),
+    ];
+    let mut tables = BTreeMap::new();
     let mut put = |name: &str, df: PolarsResult<DataFrame>| -> Result<(), OutputError> {
         let path = dir.join(name);
         let mut df = df.map_err(polars_err(&path))?;
-        write::write_parquet(&path, &mut df)?;
-        schemas.insert(name.to_string(), tables::schema_json(&df));
+        let info = tables::table_info(&df, &quantities);
+        let units: BTreeMap<&str, &str> = info
+            .columns
+            .iter()
+            .filter_map(|c| c.unit.as_deref().map(|u| (c.name.as_str(), u)))
+            .collect();
+        let mut metadata = provenance.clone();
+        metadata.push((
+            "gyromc:column_units".to_string(),
+            serde_json::to_string(&units).expect("units serialise"),
+        ));
+        write::write_parquet(&path, &mut df, metadata)?;
+        tables.insert(name.to_string(), info);
         Ok(())
     };
     put("runs.parquet", tables::runs_frame(study, &run.records))?;
-    let rows = stats_over_runs(
-        &run.records,
-        &study.output_times_s(),
-        &study.system.metric_names(),
-    );
+    let rows = stats_over_runs(&run.records, &view.times_s, &view.metric_names());
     put("stats.parquet", tables::stats_frame(&rows))?;
 
-    let view = View::of(study);
     let records = &run.records;
     put(
         "stats_ci.parquet",
@@ -129,22 +167,29 @@ pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written,
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs())
         .unwrap_or(0);
-    let manifest = serde_json::json!({
-        "tool": "gyromc",
-        "version": env!("CARGO_PKG_VERSION"),
-        "git_commit": GIT_COMMIT,
-        "config_file": study.source.display().to_string(),
-        "study": study.name,
-        "seed": study.seed,
-        "runs": study.runs,
-        "runs_failed": run.failed(),
-        "threads": run.threads,
-        "wall_time_s": run.wall_s,
-        "created_unix_s": created_unix_s,
-        "resolved_config": serde_json::to_value(study).expect("study serialises"),
-        "tables": schemas,
-    });
-    write::write_json(&dir.join("manifest.json"), &manifest)?;
+    let manifest = Manifest {
+        tool: "gyromc".into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        git_commit: GIT_COMMIT.map(String::from),
+        config_file: study.source.display().to_string(),
+        study: study.name.clone(),
+        seed: study.seed,
+        runs: study.runs,
+        runs_failed: run.failed(),
+        failures_by_kind: run
+            .failures_by_kind()
+            .into_iter()
+            .map(|(k, n)| (k.name().to_string(), n))
+            .collect(),
+        threads: run.threads,
+        wall_time_s: run.wall_s,
+        created_unix_s,
+        resolved_config: serde_json::to_value(study).expect("study serialises"),
+        quantities,
+        tables,
+    };
+    let json = serde_json::to_value(&manifest).expect("manifest serialises");
+    write::write_json(&dir.join("manifest.json"), &json)?;
     Ok(Written {
         manifest,
         summary,

@@ -2,9 +2,11 @@
 //! one row per output time and metric). Undefined numbers (a failed run's summaries, a
 //! parameter never drawn, the std of one value) are nulls, not NaNs.
 
-use crate::config::Study;
-use crate::simulate::RunRecord;
-use crate::stats::{StatsRow, STAT_COLUMNS};
+use super::manifest::{ColumnInfo, Quantities, TableInfo};
+use crate::analysis::{derived_per_run, StatsRow};
+use crate::record::RunRecord;
+use crate::stats::STAT_COLUMNS;
+use crate::study::Study;
 use polars::prelude::*;
 
 fn nullable(values: impl Iterator<Item = f64>) -> Vec<Option<f64>> {
@@ -13,9 +15,9 @@ fn nullable(values: impl Iterator<Item = f64>) -> Vec<Option<f64>> {
         .collect()
 }
 
-/// `runs.parquet`: run, status, error, every sampled parameter (column = config path with
-/// unit), the initial conditions, the per-run summaries, and the quantities derived from the
-/// series (`stats::analysis::derived_per_run`).
+/// `runs.parquet`: run, status, error, error_kind, every sampled parameter (column = config
+/// path with unit), the initial conditions, the per-run summaries, and the quantities derived
+/// from the series (`analysis::derived_per_run`).
 pub fn runs_frame(study: &Study, records: &[RunRecord]) -> PolarsResult<DataFrame> {
     let mut cols: Vec<Column> = vec![
         Column::new(
@@ -33,7 +35,14 @@ pub fn runs_frame(study: &Study, records: &[RunRecord]) -> PolarsResult<DataFram
             "error".into(),
             records
                 .iter()
-                .map(|r| r.outcome.as_ref().err().map(String::as_str))
+                .map(|r| r.outcome.as_ref().err().map(|f| f.detail.as_str()))
+                .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "error_kind".into(),
+            records
+                .iter()
+                .map(|r| r.outcome.as_ref().err().map(|f| f.kind.name()))
                 .collect::<Vec<_>>(),
         ),
     ];
@@ -52,17 +61,16 @@ pub fn runs_frame(study: &Study, records: &[RunRecord]) -> PolarsResult<DataFram
             nullable(records.iter().map(|r| r.drawn[id])),
         ));
     }
-    for (j, name) in study.system.summary_names().iter().enumerate() {
+    for (j, id) in study.system.summaries().iter().enumerate() {
         let values = records
             .iter()
             .map(|r| r.outcome.as_ref().map(|s| s.summary[j]).unwrap_or(f64::NAN));
-        cols.push(Column::new(name.as_str().into(), nullable(values)));
+        cols.push(Column::new(id.name.as_str().into(), nullable(values)));
     }
     // Per-run quantities derived from the series (final north/east errors, growth rates).
-    let view = crate::stats::analysis::View::of(study);
-    for (name, values) in crate::stats::analysis::derived_per_run(&view, records) {
+    for (id, values) in derived_per_run(&study.view(), records) {
         cols.push(Column::new(
-            name.as_str().into(),
+            id.name.as_str().into(),
             nullable(values.into_iter()),
         ));
     }
@@ -75,7 +83,7 @@ pub fn stats_frame(rows: &[StatsRow]) -> PolarsResult<DataFrame> {
         Column::new("t_s".into(), rows.iter().map(|r| r.t_s).collect::<Vec<_>>()),
         Column::new(
             "metric".into(),
-            rows.iter().map(|r| r.metric).collect::<Vec<_>>(),
+            rows.iter().map(|r| r.metric.as_str()).collect::<Vec<_>>(),
         ),
         Column::new(
             "n".into(),
@@ -91,12 +99,28 @@ pub fn stats_frame(rows: &[StatsRow]) -> PolarsResult<DataFrame> {
     DataFrame::new(rows.len(), cols)
 }
 
-/// Column names and types, for the manifest.
-pub fn schema_json(df: &DataFrame) -> serde_json::Value {
-    let cols: Vec<serde_json::Value> = df
+/// Column names, types and (where the column is one quantity) units and roles, for the
+/// manifest and the Parquet metadata.
+pub fn table_info(df: &DataFrame, quantities: &Quantities) -> TableInfo {
+    let columns = df
         .schema()
         .iter()
-        .map(|(name, dtype)| serde_json::json!({ "name": name.as_str(), "dtype": dtype.to_string() }))
+        .map(|(name, dtype)| {
+            let id = quantities.find(name.as_str());
+            let unit = match name.as_str() {
+                "t_s" => Some("s".to_string()),
+                _ => id.map(|m| m.unit.symbol().to_string()),
+            };
+            ColumnInfo {
+                name: name.to_string(),
+                dtype: dtype.to_string(),
+                unit,
+                role: id.map(|m| m.role.clone()),
+            }
+        })
         .collect();
-    serde_json::json!({ "rows": df.height(), "columns": cols })
+    TableInfo {
+        rows: df.height(),
+        columns,
+    }
 }

@@ -57,10 +57,16 @@ fn write_atomic(
     result
 }
 
-pub fn write_parquet(path: &Path, df: &mut DataFrame) -> Result<(), OutputError> {
+/// Writes `df` as Parquet with file-level key-value metadata `metadata`.
+pub fn write_parquet(
+    path: &Path,
+    df: &mut DataFrame,
+    metadata: Vec<(String, String)>,
+) -> Result<(), OutputError> {
     write_atomic(path, |file| {
         ParquetWriter::new(file)
             .with_compression(ParquetCompression::Zstd(None))
+            .with_key_value_metadata(Some(KeyValueMetadata::from_static(metadata)))
             .finish(df)
             .map(|_| ())
             .map_err(|source| OutputError::Polars {

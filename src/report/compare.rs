@@ -264,7 +264,7 @@ impl CompareResult {
             path: path.clone(),
             message: e.to_string(),
         })?;
-        crate::output::write::write_parquet(&path, &mut df)?;
+        crate::output::write::write_parquet(&path, &mut df, Vec::new())?;
         crate::output::write::write_text(&dir.join("compare.md"), &self.markdown())?;
         Ok(())
     }

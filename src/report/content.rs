@@ -25,26 +25,6 @@ impl Default for ReportOptions {
     }
 }
 
-/// "heading_error_deg" → ("heading error", "deg").
-pub fn split_name(name: &str) -> (String, String) {
-    match name.rsplit_once('_') {
-        Some((head, unit))
-            if ["deg", "nmi", "arcmin", "arcsec", "ppm", "h", "s"].contains(&unit) =>
-        {
-            (head.replace('_', " "), unit.to_string())
-        }
-        _ => (name.replace('_', " "), String::new()),
-    }
-}
-
-/// The per-run column of a metric's final value: `<name without unit>_final_<unit>`.
-pub fn final_column(metric: &str) -> String {
-    match metric.rsplit_once('_') {
-        Some((head, unit)) => format!("{head}_final_{unit}"),
-        None => format!("{metric}_final"),
-    }
-}
-
 pub(crate) fn get<'a>(rows: &'a [Row], q: &str, stat: &str) -> Option<&'a Row> {
     rows.iter().find(|r| r.quantity == q && r.statistic == stat)
 }
@@ -272,7 +252,7 @@ fn heading_section(rows: &[Row], blocks: &mut Vec<Block>) {
     });
 }
 
-fn position_section(rows: &[Row], blocks: &mut Vec<Block>) {
+fn position_section(results: &Results, rows: &[Row], blocks: &mut Vec<Block>) {
     let mut labels: Vec<(String, f64)> = Vec::new();
     for r in rows.iter().filter(|r| r.statistic == "cep") {
         if let Some(t) = r.t_s {
@@ -290,7 +270,7 @@ fn position_section(rows: &[Row], blocks: &mut Vec<Block>) {
         "Empirical radii from the radial errors r = √(N² + E²) of the runs; fitted radii from the bivariate normal N(μ, Σ) of (N, E) about the true position. They differ when the errors are not circular or carry a bias. A circular normal has CEP = 1.1774σ, R95 = 2.4477σ, DRMS = 1.4142σ.".into(),
     ));
     for (label, t) in labels {
-        let (name, unit) = split_name(&label);
+        let (name, unit) = results.split_name(&label);
         let q = label.as_str();
         blocks.push(Block::Heading(
             3,
@@ -347,7 +327,7 @@ pub fn build(r: &Results, opts: &ReportOptions, plots_dir: &Path) -> Result<Vec<
     )];
     study_section(r, &mut b);
     key_statistics(&rows, opts, &mut b);
-    position_section(&rows, &mut b);
+    position_section(r, &rows, &mut b);
     heading_section(&rows, &mut b);
     super::compliance::compliance_section(r, &rows, opts, &mut b);
     let sens = super::ranking::sensitivity_section(r, &mut b);

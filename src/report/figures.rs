@@ -2,11 +2,11 @@
 //! and CDF of final errors and the position scatter (runs.parquet, summary.parquet), tornado
 //! charts (sensitivity.parquet). Each is drawn by `plots` as PNG and SVG into `plots/`.
 
-use super::content::{final_column, split_name, value};
+use super::content::value;
 use super::doc::{num, Block};
 use super::load::{f64s, strs, Results, Row};
 use super::plots;
-use crate::stats::analysis::position_pairs;
+use crate::record::position_pairs;
 use std::path::Path;
 
 fn figure(files: (String, String), caption: String) -> Block {
@@ -50,7 +50,7 @@ pub fn figures(
             .map(|&i| t[i].unwrap_or(f64::NAN) / 3600.0)
             .collect();
         let v: Vec<Vec<f64>> = cols.iter().map(pick).collect();
-        let (name, unit) = split_name(m);
+        let (name, unit) = r.split_name(m);
         let e = plots::Envelope {
             t_h: &t_h,
             mean: &v[0],
@@ -69,7 +69,9 @@ pub fn figures(
         out.push(figure(files, format!("Error envelope of `{m}`: mean, median, p99 and the p05–p95 band over the runs, at every output time.")));
     }
     for m in &metrics {
-        let col = final_column(m);
+        let Some(col) = r.final_column(m) else {
+            continue;
+        };
         if r.runs.column(&col).is_err() {
             continue;
         }
@@ -82,7 +84,7 @@ pub fn figures(
             continue;
         }
         v.sort_unstable_by(f64::total_cmp);
-        let (name, unit) = split_name(&col);
+        let (name, unit) = r.split_name(&col);
         let files = plots::hist_cdf(
             plots_dir,
             &format!("final_{m}"),
@@ -95,11 +97,14 @@ pub fn figures(
             format!("Histogram and empirical CDF of `{col}` (runs.parquet)."),
         ));
     }
-    for pair in position_pairs(&metrics) {
-        let (ncol, ecol) = (
-            final_column(&metrics[pair.north]),
-            final_column(&metrics[pair.east]),
-        );
+    let ids = &r.quantities.metrics;
+    for pair in position_pairs(ids) {
+        let (Some(ncol), Some(ecol)) = (
+            r.final_column(&ids[pair.north].name),
+            r.final_column(&ids[pair.east].name),
+        ) else {
+            continue;
+        };
         let (n, e) = (f64s(&r.runs, &ncol), f64s(&r.runs, &ecol));
         let (north, east): (Vec<f64>, Vec<f64>) = n
             .iter()
@@ -120,7 +125,7 @@ pub fn figures(
             minor_1sigma: g("ellipse_minor_1sigma"),
             orientation_deg: g("ellipse_orientation_deg"),
         };
-        let (name, unit) = split_name(q);
+        let (name, unit) = r.split_name(q);
         let files = plots::scatter(
             plots_dir,
             &format!("scatter_{q}"),

@@ -1,5 +1,7 @@
 //! Reads a results directory back: the manifest and the tables `gyromc run` wrote.
 
+use crate::output::manifest::{Manifest, Quantities};
+use crate::record::MetricId;
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -19,6 +21,8 @@ pub enum ReportError {
 pub struct Results {
     pub dir: PathBuf,
     pub manifest: serde_json::Value,
+    /// The quantities' identities (unit, role) as the manifest records them.
+    pub quantities: Quantities,
     pub runs: DataFrame,
     pub stats: DataFrame,
     pub stats_ci: DataFrame,
@@ -61,15 +65,22 @@ impl Results {
         let mpath = dir.join("manifest.json");
         let text =
             std::fs::read_to_string(&mpath).map_err(|_| ReportError::Missing(mpath.clone()))?;
-        let manifest = serde_json::from_str(&text).map_err(|e| ReportError::Bad {
-            path: mpath.clone(),
-            message: format!("not valid JSON: {e}"),
-        })?;
+        let manifest: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| ReportError::Bad {
+                path: mpath.clone(),
+                message: format!("not valid JSON: {e}"),
+            })?;
+        let typed: Manifest =
+            serde_json::from_value(manifest.clone()).map_err(|e| ReportError::Bad {
+                path: mpath.clone(),
+                message: format!("not a gyromc manifest: {e}"),
+            })?;
         let t = |name: &str| read_parquet(&dir.join(name));
         let checks_path = dir.join("checks.parquet");
         Ok(Results {
             dir: dir.to_path_buf(),
             manifest,
+            quantities: typed.quantities,
             runs: t("runs.parquet")?,
             stats: t("stats.parquet")?,
             stats_ci: t("stats_ci.parquet")?,
@@ -84,6 +95,36 @@ impl Results {
                 None
             },
         })
+    }
+
+    fn find(&self, name: &str) -> Option<&MetricId> {
+        self.quantities.find(name)
+    }
+
+    /// A quantity's label and unit for captions and axes: "heading_error_deg" → ("heading
+    /// error", "deg"), from the unit the manifest records.
+    pub fn split_name(&self, name: &str) -> (String, String) {
+        match self.find(name) {
+            Some(id) => {
+                let unit = id.unit.symbol();
+                let head = name
+                    .strip_suffix(unit)
+                    .and_then(|h| h.strip_suffix('_'))
+                    .unwrap_or(name);
+                (head.replace('_', " "), unit.to_string())
+            }
+            None => (name.replace('_', " "), String::new()),
+        }
+    }
+
+    /// The per-run column of a metric's final value, `<name without unit>_final_<unit>`, when
+    /// `runs.parquet` has it.
+    pub fn final_column(&self, metric: &str) -> Option<String> {
+        let id = self.find(metric)?;
+        let unit = id.unit.symbol();
+        let head = metric.strip_suffix(unit)?.strip_suffix('_')?;
+        let name = format!("{head}_final_{unit}");
+        self.find(&name).map(|_| name)
     }
 
     /// (file name, frame) of every table present.

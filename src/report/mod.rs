@@ -1,6 +1,5 @@
-//! Reports, study checks and comparisons of results (issue 6): `[[check]]` gates, `gyromc
-//! report` (Markdown, HTML, plots, CSV) and `gyromc compare`.
-pub mod checks;
+//! Reports and comparisons of results directories: `gyromc report` (Markdown, HTML, plots,
+//! CSV) and `gyromc compare`. They read what `output` wrote, never the engine's records.
 pub mod compare;
 pub mod compliance;
 pub mod content;

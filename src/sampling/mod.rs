@@ -4,5 +4,5 @@ pub mod param;
 pub mod streams;
 
 pub use dist::Dist;
-pub use param::{Domain, Param, Sampler};
+pub use param::{Domain, ImpossibleDraw, Param, Sampler};
 pub use streams::stream_rng;

@@ -131,8 +131,8 @@ impl<'a> Sampler<'a> {
     }
 
     /// The parameter's value for this run, in SI. A draw outside the domain is an error
-    /// whose text becomes the run's failure reason.
-    pub fn draw(&mut self, p: &Param) -> Result<f64, String> {
+    /// that becomes the run's failure.
+    pub fn draw(&mut self, p: &Param) -> Result<f64, ImpossibleDraw> {
         let x = if p.is_random() {
             let mut rng = stream_rng(self.study_seed, &p.path, self.run);
             p.dist.sample(&mut rng)
@@ -141,11 +141,11 @@ impl<'a> Sampler<'a> {
         };
         self.drawn[p.id] = x;
         if !p.domain.contains(x) {
-            return Err(format!(
+            return Err(ImpossibleDraw(format!(
                 "sampled `{}` = {x} is outside its domain ({})",
                 p.path,
                 p.domain.describe()
-            ));
+            )));
         }
         Ok(x * p.to_si)
     }
@@ -155,5 +155,15 @@ impl<'a> Sampler<'a> {
     }
     pub fn run(&self) -> u64 {
         self.run
+    }
+}
+
+/// A sampled value outside its parameter's domain (e.g. H ≤ 0), with the message a user reads.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ImpossibleDraw(pub String);
+
+impl std::fmt::Display for ImpossibleDraw {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
     }
 }

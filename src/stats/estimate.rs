@@ -35,24 +35,6 @@ pub fn angle_unit_rad(suffix: &str) -> Option<f64> {
     }
 }
 
-/// The angle unit of a quantity (its name's last `_` part) when it is a heading or azimuth
-/// error (not a magnitude such as `…_max_abs_deg` or `…_rms_deg`): such quantities get
-/// wrap-aware statistics.
-pub fn heading_unit(name: &str) -> Option<(&str, f64)> {
-    if !(name.contains("heading_error") || name.contains("azimuth_error")) {
-        return None;
-    }
-    // Magnitudes and spreads (max |error|, RMS) are not signed angles.
-    if ["abs", "rms", "std"]
-        .iter()
-        .any(|w| name.split('_').any(|p| p == *w))
-    {
-        return None;
-    }
-    let unit = name.rsplit('_').next()?;
-    angle_unit_rad(unit).map(|f| (unit, f))
-}
-
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Statistic {

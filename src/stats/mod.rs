@@ -1,8 +1,8 @@
-//! Statistics over runs at each output time: exact percentiles over the values held in memory.
-//! Percentiles interpolate linearly between order statistics (Hyndman–Fan type 7, the default
+//! Pure numerics on samples (no knowledge of studies or records): summaries, order statistics
+//! and their intervals, circular statistics, bivariate-normal position statistics, KS, SRC and
+//! Spearman sensitivities, Sobol indices. Percentiles interpolate linearly between order statistics (Hyndman–Fan type 7, the default
 //! of NumPy and of polars' `quantile(…, "linear")`).
 
-pub mod analysis;
 pub mod binomial;
 pub mod circular;
 pub mod estimate;
@@ -12,9 +12,6 @@ pub mod order;
 pub mod position;
 pub mod sensitivity;
 pub mod sobol;
-pub mod summary;
-
-use crate::simulate::RunRecord;
 
 /// Statistic columns of `stats.parquet`, in order.
 pub const STAT_COLUMNS: [&str; 10] = [
@@ -92,40 +89,6 @@ pub fn percentile_sorted(sorted: &[f64], p: f64) -> f64 {
     let hi = (lo + 1).min(sorted.len() - 1);
     let frac = pos - lo as f64;
     sorted[lo] + frac * (sorted[hi] - sorted[lo])
-}
-
-/// One row of the long statistics table.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StatsRow {
-    pub t_s: f64,
-    pub metric: &'static str,
-    pub stats: SampleStats,
-}
-
-/// Statistics of every metric at every output time, over the runs that succeeded.
-pub fn stats_over_runs(
-    records: &[RunRecord],
-    times_s: &[f64],
-    metric_names: &[&'static str],
-) -> Vec<StatsRow> {
-    let ok: Vec<_> = records
-        .iter()
-        .filter_map(|r| r.outcome.as_ref().ok())
-        .collect();
-    let mut buf = Vec::with_capacity(ok.len());
-    let mut rows = Vec::with_capacity(times_s.len() * metric_names.len());
-    for (k, &t_s) in times_s.iter().enumerate() {
-        for (m, &metric) in metric_names.iter().enumerate() {
-            buf.clear();
-            buf.extend(ok.iter().map(|s| s.metrics[m][k]));
-            rows.push(StatsRow {
-                t_s,
-                metric,
-                stats: SampleStats::of(&mut buf),
-            });
-        }
-    }
-    rows
 }
 
 #[cfg(test)]

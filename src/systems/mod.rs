@@ -1,83 +1,68 @@
-//! Systems under test. Each one reads its own config sections, names its per-time metrics and
-//! per-run summaries, and simulates one run from a [`Sampler`]. The runner, statistics and
-//! output only see this interface.
+//! Systems under test. A system is one folder that owns its config schema and reader, its run
+//! and its compliance quantities; it implements [`System`] and is listed once in [`REGISTRY`].
+//! The runner, statistics, checks and output only see this interface, and a system sees only
+//! what it needs of the study: the time grid and Earth ([`StudyGrid`]) and the run's
+//! [`Sampler`].
+//!
+//! Adding an instrument: a folder with a `KIND: SystemKind` (name, description, reader) and a
+//! type implementing [`System`], plus one line in [`REGISTRY`]. A study reader can also be
+//! given its own registry (`study::parse_study_with`), which is how the tests add a fourth,
+//! test-only system.
 
 pub mod ishlinsky;
 pub mod marine;
 pub mod theodolite;
 
-use crate::config::Study;
+use crate::config::{ConfigError, Section};
+use crate::grid::StudyGrid;
+use crate::record::{MetricId, RunFailure, RunSeries};
 use crate::sampling::{Param, Sampler};
-use crate::simulate::RunSeries;
-use serde::Serialize;
 
-/// The system a study simulates, chosen by `study.system`.
-#[derive(Debug, Clone, Serialize)]
-#[serde(tag = "system", rename_all = "snake_case")]
-pub enum SystemConfig {
-    /// Marine pendulous gyrocompass + dead reckoning on a voyage (seed 001 ch. 6).
-    MarineGyrocompass(marine::MarineConfig),
-    /// Tape-suspended gyro-theodolite north finding (seed 000).
-    GyroTheodolite(theodolite::TheodoliteConfig),
-    /// Ishlinsky's autonomous navigator (spatial gyrocompass, directional gyro, integrator;
-    /// seed 002) beside the gyrocompass dead reckoning on the same voyage.
-    Ishlinsky(ishlinsky::IshlinskyConfig),
-}
-
-impl SystemConfig {
-    /// Names accepted by `study.system`, in the order of [`SystemConfig`]'s variants.
-    pub const NAMES: [&'static str; 3] = ["marine_gyrocompass", "gyro_theodolite", "ishlinsky"];
+/// A system under test, read and validated from its config sections.
+pub trait System: std::fmt::Debug + Send + Sync {
+    /// Its `study.system` name.
+    fn name(&self) -> &'static str;
 
     /// Per-output-time metrics, in table order.
-    pub fn metric_names(&self) -> Vec<&'static str> {
-        match self {
-            SystemConfig::MarineGyrocompass(_) => marine::METRICS.to_vec(),
-            SystemConfig::GyroTheodolite(t) => t.metric_names(),
-            SystemConfig::Ishlinsky(_) => ishlinsky::metric_names(),
-        }
-    }
+    fn metrics(&self) -> Vec<MetricId>;
 
     /// Per-run summary columns of `runs.parquet`, in order.
-    pub fn summary_names(&self) -> Vec<String> {
-        match self {
-            SystemConfig::MarineGyrocompass(m) => m.summary_names(),
-            SystemConfig::GyroTheodolite(t) => t.summary_names(),
-            SystemConfig::Ishlinsky(i) => i.summary_names(),
-        }
-    }
+    fn summaries(&self) -> Vec<MetricId>;
 
     /// Parameters that are always `runs.parquet` columns, sampled or not.
-    pub fn initial_conditions(&self) -> Vec<&Param> {
-        match self {
-            SystemConfig::MarineGyrocompass(m) => m.initial_conditions(),
-            SystemConfig::GyroTheodolite(t) => t.initial_conditions(),
-            SystemConfig::Ishlinsky(i) => i.initial_conditions(),
-        }
-    }
+    fn initial_conditions(&self) -> Vec<&Param>;
 
-    /// Integrations steps of one run (for throughput figures).
-    pub fn steps_per_run(&self, study: &Study) -> usize {
-        match self {
-            SystemConfig::MarineGyrocompass(_) => study.total_steps(),
-            SystemConfig::GyroTheodolite(t) => t.steps_per_run(study),
-            // Both navigators integrate the whole voyage.
-            SystemConfig::Ishlinsky(_) => 2 * study.total_steps(),
-        }
-    }
+    /// Integration steps of one run (for throughput figures).
+    fn steps_per_run(&self, grid: &StudyGrid) -> usize;
 
-    pub fn simulate(&self, study: &Study, sampler: &mut Sampler) -> Result<RunSeries, String> {
-        match self {
-            SystemConfig::MarineGyrocompass(m) => marine::simulate(study, m, sampler),
-            SystemConfig::GyroTheodolite(t) => theodolite::simulate(study, t, sampler),
-            SystemConfig::Ishlinsky(i) => ishlinsky::simulate(study, i, sampler),
-        }
-    }
+    /// One run: draw its inputs from `sampler`, integrate on `grid`, return the metric series
+    /// on the output grid and the summaries, or why the run failed. Never panics on bad
+    /// physics.
+    fn simulate(&self, grid: &StudyGrid, sampler: &mut Sampler) -> Result<RunSeries, RunFailure>;
 
-    pub fn marine(&self) -> Option<&marine::MarineConfig> {
-        match self {
-            SystemConfig::MarineGyrocompass(m) => Some(m),
-            SystemConfig::Ishlinsky(i) => Some(&i.marine),
-            _ => None,
-        }
+    /// The resolved config of its sections, for the manifest.
+    fn config_json(&self) -> serde_json::Value;
+}
+
+/// Reads a system's sections from the study file's root.
+pub type ReadSystem = fn(&Section, &StudyGrid) -> Result<Box<dyn System>, ConfigError>;
+
+/// One entry of a registry: the `study.system` name, a line for `gyromc check`, the reader.
+#[derive(Clone, Copy)]
+pub struct SystemKind {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub read: ReadSystem,
+}
+
+/// The systems `study.system` can name; the first is the default.
+pub const REGISTRY: &[SystemKind] = &[marine::KIND, theodolite::KIND, ishlinsky::KIND];
+
+/// A system's config as JSON with its name under `"system"` (the manifest's shape).
+pub fn tagged_json(name: &str, config: &impl serde::Serialize) -> serde_json::Value {
+    let mut v = serde_json::to_value(config).expect("configs serialise");
+    if let serde_json::Value::Object(m) = &mut v {
+        m.insert("system".into(), serde_json::Value::String(name.into()));
     }
+    v
 }

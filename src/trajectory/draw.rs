@@ -4,7 +4,8 @@
 
 use super::random_voyage::extend_with_random_legs;
 use super::{Leg, VoyageProfile};
-use crate::config::{CurrentConfig, VesselConfig};
+use super::config::{CurrentConfig, HarmonicConfig, SeaConfig, VesselConfig};
+use crate::sampling::ImpossibleDraw;
 use crate::sampling::{stream_rng, Sampler};
 
 /// A run's voyage in SI.
@@ -22,7 +23,7 @@ pub fn draw_voyage(
     current: &CurrentConfig,
     duration_s: f64,
     sampler: &mut Sampler,
-) -> Result<Voyage, String> {
+) -> Result<Voyage, ImpossibleDraw> {
     let set_rad = sampler.draw(&current.set_deg)?;
     let drift_m_s = sampler.draw(&current.drift_kn)?;
     let start_latitude_rad = sampler.draw(&vessel.start_latitude_deg)?;
@@ -59,14 +60,14 @@ pub fn draw_voyage(
 /// One run's seaway from the config: each harmonic's amplitude, period and phase, the irregular
 /// sea's components with phases from the run's stream `sea.irregular`, and the lever arm.
 pub fn draw_sea(
-    cfg: &crate::config::SeaConfig,
+    cfg: &SeaConfig,
     sampler: &mut Sampler,
-) -> Result<super::sea_state::SeaState, String> {
+) -> Result<super::sea_state::SeaState, ImpossibleDraw> {
     use super::sea_state::{irregular_axis, AxisMotion, Harmonic};
     use rand::Rng;
-    let axis = |harmonics: &[crate::config::HarmonicConfig],
+    let axis = |harmonics: &[HarmonicConfig],
                 s: &mut Sampler|
-     -> Result<AxisMotion, String> {
+     -> Result<AxisMotion, ImpossibleDraw> {
         let mut out = Vec::with_capacity(harmonics.len());
         for h in harmonics {
             let period_s = s.draw(&h.period_s)?;

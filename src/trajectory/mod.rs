@@ -1,5 +1,6 @@
 //! Vessel trajectories: commanded legs, finite-rate manoeuvres, random voyages, and the
 //! current that the dead reckoning does not know.
+pub mod config;
 pub mod draw;
 pub mod random_voyage;
 pub mod voyage;

@@ -2,7 +2,7 @@
 //! a uniform course change and a uniform speed, until the end of the study.
 
 use super::voyage::Leg;
-use crate::config::{RandomVoyageConfig, TurnDirection};
+use super::config::{RandomVoyageConfig, TurnDirection};
 use crate::units::*;
 use rand::Rng;
 use rand_distr::{Distribution, Exp};

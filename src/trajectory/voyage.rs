@@ -3,7 +3,7 @@
 //! acceleration limit, both starting together. The heading and speed are piecewise linear in
 //! time, so their rates (which drive the ballistic deflection) are piecewise constant.
 
-use crate::config::TurnDirection;
+use super::config::TurnDirection;
 use crate::units::{wrap_rad_pi, Dir};
 use std::f64::consts::TAU;
 

@@ -6,13 +6,21 @@
 
 mod navigator;
 
-use crate::config::reader::Section;
-use crate::config::{read_drift, read_marine, ConfigError, DriftConfig, Study, StudyGrid};
+use crate::config::{ConfigError, Section};
+use crate::grid::StudyGrid;
+use crate::models::config::{read_drift, DriftConfig};
+use crate::record::{MetricId, Role, RunFailure, RunSeries, Unit};
 use crate::sampling::{Domain, Param, Sampler};
-use crate::simulate::RunSeries;
-use crate::systems::marine::{self, MarineConfig};
+use crate::systems::marine::{self, read_marine, MarineConfig};
+use crate::systems::{System, SystemKind};
 use crate::units::*;
 use serde::Serialize;
+
+pub const KIND: SystemKind = SystemKind {
+    name: "ishlinsky",
+    description: "Ishlinsky's autonomous navigator beside the gyrocompass dead reckoning",
+    read: |root, grid| Ok(Box::new(read_config(root, grid)?)),
+};
 
 /// Per-output-time metrics of the navigator (after the marine ones).
 pub const NAVIGATOR_METRICS: [&str; 6] = [
@@ -75,9 +83,29 @@ pub struct IshlinskyConfig {
 
 impl IshlinskyConfig {
     /// The DR's summaries (with compliance columns if any), then the navigator's.
-    pub fn summary_names(&self) -> Vec<String> {
-        let mut v = self.marine.summary_names();
-        v.extend(NAVIGATOR_SUMMARIES.iter().map(|s| s.to_string()));
+    pub fn summaries(&self) -> Vec<MetricId> {
+        let mut v = marine::summaries(&self.marine);
+        let pos = |name: &str| MetricId::new(name, Unit::Nmi, Role::Distance);
+        v.extend([
+            pos(NAVIGATOR_SUMMARIES[0]),
+            pos(NAVIGATOR_SUMMARIES[1]),
+            MetricId::new(
+                NAVIGATOR_SUMMARIES[2],
+                Unit::Nmi,
+                Role::PositionNorth {
+                    position: "ishlinsky_position_error_final_nmi".into(),
+                },
+            ),
+            MetricId::new(
+                NAVIGATOR_SUMMARIES[3],
+                Unit::Nmi,
+                Role::PositionEast {
+                    position: "ishlinsky_position_error_final_nmi".into(),
+                },
+            ),
+            MetricId::new(NAVIGATOR_SUMMARIES[4], Unit::Arcmin, Role::Angle),
+            MetricId::new(NAVIGATOR_SUMMARIES[5], Unit::Ppm, Role::Scalar),
+        ]);
         v
     }
 
@@ -97,12 +125,62 @@ impl IshlinskyConfig {
     }
 }
 
-pub fn metric_names() -> Vec<&'static str> {
-    marine::METRICS
-        .iter()
-        .chain(NAVIGATOR_METRICS.iter())
-        .copied()
-        .collect()
+/// The DR's metrics, then the navigator's: its latitude/longitude errors pair as the position
+/// error `ishlinsky_position_error_nmi`. The meridian error ϑ̂ − ϑ is small and gets linear
+/// statistics.
+pub fn metrics() -> Vec<MetricId> {
+    let position = "ishlinsky_position_error_nmi";
+    let mut v = marine::metrics();
+    v.extend([
+        MetricId::new(
+            NAVIGATOR_METRICS[0],
+            Unit::Nmi,
+            Role::PositionNorth {
+                position: position.into(),
+            },
+        ),
+        MetricId::new(
+            NAVIGATOR_METRICS[1],
+            Unit::Nmi,
+            Role::PositionEast {
+                position: position.into(),
+            },
+        ),
+        MetricId::new(NAVIGATOR_METRICS[2], Unit::Nmi, Role::Distance),
+        MetricId::new(NAVIGATOR_METRICS[3], Unit::Arcmin, Role::Angle),
+        MetricId::new(NAVIGATOR_METRICS[4], Unit::Arcmin, Role::Angle),
+        MetricId::new(NAVIGATOR_METRICS[5], Unit::Ppm, Role::Scalar),
+    ]);
+    v
+}
+
+pub fn metric_names() -> Vec<String> {
+    metrics().into_iter().map(|m| m.name).collect()
+}
+
+impl System for IshlinskyConfig {
+    fn name(&self) -> &'static str {
+        KIND.name
+    }
+    fn metrics(&self) -> Vec<MetricId> {
+        metrics()
+    }
+    fn summaries(&self) -> Vec<MetricId> {
+        IshlinskyConfig::summaries(self)
+    }
+    fn initial_conditions(&self) -> Vec<&Param> {
+        IshlinskyConfig::initial_conditions(self)
+    }
+    /// Both navigators integrate the whole voyage.
+    fn steps_per_run(&self, grid: &StudyGrid) -> usize {
+        2 * grid.total_steps()
+    }
+    fn simulate(&self, grid: &StudyGrid, sampler: &mut Sampler) -> Result<RunSeries, RunFailure> {
+        simulate(grid, self, sampler)
+    }
+    fn config_json(&self) -> serde_json::Value {
+        crate::systems::tagged_json(KIND.name, self)
+    }
 }
 
 /// Speed relative to the non-rotating sphere that the element must cover: a vessel at up to
@@ -206,12 +284,12 @@ pub fn read_config(root: &Section, grid: &StudyGrid) -> Result<IshlinskyConfig, 
 
 /// Both navigators on one voyage: the gyrocompass DR's series, then this navigator's.
 pub fn simulate(
-    study: &Study,
+    grid: &StudyGrid,
     cfg: &IshlinskyConfig,
     sampler: &mut Sampler,
-) -> Result<RunSeries, String> {
-    let mut dr = marine::simulate(study, &cfg.marine, sampler)?;
-    let nav = navigator::simulate(study, cfg, sampler)?;
+) -> Result<RunSeries, RunFailure> {
+    let mut dr = marine::simulate(grid, &cfg.marine, sampler)?;
+    let nav = navigator::simulate(grid, cfg, sampler)?;
     dr.metrics.extend(nav.metrics);
     dr.summary.extend(nav.summary);
     Ok(dr)

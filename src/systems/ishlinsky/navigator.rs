@@ -15,13 +15,13 @@
 //! (eqs. (9), (12): ω_z = u_ζ + dϑ/dt = dα/dt).
 
 use super::IshlinskyConfig;
-use crate::config::Study;
+use crate::grid::StudyGrid;
 use crate::earth::Earth;
 use crate::integrate::rk4_step;
 use crate::models::sensors::{DriftProcess, GaussMarkov};
 use crate::models::spatial_gyrocompass::{oscillation_rates, SensingElement};
 use crate::sampling::{stream_rng, Sampler};
-use crate::simulate::RunSeries;
+use crate::record::{RunFailure, RunSeries};
 use crate::systems::marine::draw_drift;
 use crate::trajectory::{draw_voyage, ground_motion, Voyage};
 use crate::units::*;
@@ -153,15 +153,15 @@ impl Navigator {
 
 /// One run of the navigator on the run's voyage.
 pub fn simulate(
-    study: &Study,
+    grid: &StudyGrid,
     cfg: &IshlinskyConfig,
     sampler: &mut Sampler,
-) -> Result<RunSeries, String> {
+) -> Result<RunSeries, RunFailure> {
     let n = &cfg.navigator;
     let voyage = draw_voyage(
         &cfg.marine.vessel,
         &cfg.marine.current,
-        study.duration_s,
+        grid.duration_s,
         sampler,
     )?;
     let element = |b: f64, m: f64, a: f64| SensingElement {
@@ -183,14 +183,14 @@ pub fn simulate(
     let mut drift = draw_drift(
         &n.directional_gyro,
         "process.ishlinsky.directional_gyro",
-        study.step_s,
+        grid.step_s,
         sampler,
     )?;
     let mut sigma_rng = stream_rng(seed, "process.ishlinsky.sigma_noise", run);
     let mut sigma_noise = GaussMarkov::new(
         sampler.draw(&n.sigma_noise_arcsec)?,
         sampler.draw(&n.sigma_noise_tau_s)?,
-        study.step_s,
+        grid.step_s,
         &mut sigma_rng,
     );
     let theta_init = [
@@ -214,7 +214,7 @@ pub fn simulate(
         0.0,
     ];
     let mut nav = Navigator {
-        earth: study.earth,
+        earth: grid.earth,
         voyage,
         real,
         nominal,
@@ -229,7 +229,7 @@ pub fn simulate(
     nav.theta0_rad = nav.truth(0.0, &x0, &mut 0).theta_rad;
     nav.theta_hat0_rad = nav.theta0_rad + meridian0_error;
 
-    let n_out = study.output_count();
+    let n_out = grid.output_count();
     let mut metrics: Vec<Vec<f64>> = (0..super::NAVIGATOR_METRICS.len())
         .map(|_| Vec::with_capacity(n_out))
         .collect();
@@ -239,13 +239,13 @@ pub fn simulate(
                   cursor: &mut usize,
                   noise: StepNoise,
                   metrics: &mut [Vec<f64>]|
-     -> Result<(), String> {
+     -> Result<(), RunFailure> {
         let truth = nav.truth(t_s, x, cursor);
         if nav.real.cos_sigma(truth.v_m_s * (1.0 - x[9])).is_none() {
-            return Err(format!(
+            return Err(RunFailure::domain_left(format!(
                 "sensing element saturated (m a v / 2B ≥ 1) at t = {t_s} s, v = {:.1} m/s",
                 truth.v_m_s
-            ));
+            )));
         }
         let read = nav.reading(&truth, x, noise);
         let lat_err_nmi = (x[3] - x[0]) * r_nmi;
@@ -271,10 +271,10 @@ pub fn simulate(
         noise_now(&drift, &sigma_noise),
         &mut metrics,
     )?;
-    let h = study.step_s;
+    let h = grid.step_s;
     let mut step = 0usize;
     for _ in 1..n_out {
-        for _ in 0..study.steps_per_output() {
+        for _ in 0..grid.steps_per_output() {
             let noise = noise_now(&drift, &sigma_noise);
             rk4_step(&mut x, step as f64 * h, h, &mut |t, s| {
                 nav.rates(t, s, &mut cursor, noise)
@@ -283,16 +283,16 @@ pub fn simulate(
             drift.step();
             sigma_noise.step(&mut sigma_rng);
             if x.iter().any(|v| !v.is_finite()) {
-                return Err(format!(
+                return Err(RunFailure::non_finite(format!(
                     "navigator state became non-finite at t = {} s (sensing element saturated?)",
                     step as f64 * h
-                ));
+                )));
             }
             if x[0].abs() > 88.0 * RAD_PER_DEG || x[3].abs() > 88.0 * RAD_PER_DEG {
-                return Err(format!(
+                return Err(RunFailure::domain_left(format!(
                     "vessel or computed position within 2° of a pole at t = {} s",
                     step as f64 * h
-                ));
+                )));
             }
         }
         record(

@@ -27,10 +27,18 @@ mod run;
 pub use config::{read_config, InstrumentConfig, Model, ObservationConfig};
 pub use run::simulate;
 
-use crate::config::Study;
-use crate::sampling::Param;
+use crate::grid::StudyGrid;
+use crate::record::{MetricId, Role, RunFailure, RunSeries, Unit};
+use crate::sampling::{Param, Sampler};
+use crate::systems::{System, SystemKind};
 use observation::Method;
 use serde::Serialize;
+
+pub const KIND: SystemKind = SystemKind {
+    name: "gyro_theodolite",
+    description: "tape-suspended gyro-theodolite north finding",
+    read: |root, grid| Ok(Box::new(read_config(root, grid)?)),
+};
 
 /// Per-output-time metrics: the spin axis's azimuth α (east of north) and tilt β (up).
 pub const METRICS: [&str; 2] = ["alpha_arcmin", "beta_arcsec"];
@@ -62,8 +70,31 @@ pub struct TheodoliteConfig {
 }
 
 impl TheodoliteConfig {
-    pub fn metric_names(&self) -> Vec<&'static str> {
-        METRICS.to_vec()
+    /// [`METRICS`]: the swing itself, a signed angle about north (linear statistics).
+    pub fn metrics(&self) -> Vec<MetricId> {
+        vec![
+            MetricId::new(METRICS[0], Unit::Arcmin, Role::Angle),
+            MetricId::new(METRICS[1], Unit::Arcsec, Role::Angle),
+        ]
+    }
+
+    /// [`Self::summary_names`] with their units and roles: the azimuth error is the one angle
+    /// error (wrap-aware statistics); readings, centres and corrections are angles.
+    pub fn summaries(&self) -> Vec<MetricId> {
+        self.summary_names()
+            .into_iter()
+            .map(|name| {
+                let (unit, role) = match name.as_str() {
+                    "azimuth_error_arcsec" => (Unit::Arcsec, Role::AngleError),
+                    "period_measured_s" => (Unit::S, Role::Scalar),
+                    "swing_amplitude_arcmin" => (Unit::Arcmin, Role::AngleMagnitude),
+                    n if n.starts_with("transit_") => (Unit::S, Role::Scalar),
+                    n if n.starts_with("reversal_") => (Unit::Arcmin, Role::Angle),
+                    _ => (Unit::Arcsec, Role::Angle),
+                };
+                MetricId::new(name, unit, role)
+            })
+            .collect()
     }
 
     /// [`LEADING_SUMMARIES`], then each turning point read (`reversal_<i>_arcmin`, with its reading error) and, for
@@ -88,8 +119,29 @@ impl TheodoliteConfig {
         ]
     }
 
+}
+
+impl System for TheodoliteConfig {
+    fn name(&self) -> &'static str {
+        KIND.name
+    }
+    fn metrics(&self) -> Vec<MetricId> {
+        TheodoliteConfig::metrics(self)
+    }
+    fn summaries(&self) -> Vec<MetricId> {
+        TheodoliteConfig::summaries(self)
+    }
+    fn initial_conditions(&self) -> Vec<&Param> {
+        TheodoliteConfig::initial_conditions(self)
+    }
     /// RK4 steps of one run: the whole study duration (α(t) is recorded throughout).
-    pub fn steps_per_run(&self, study: &Study) -> usize {
-        study.total_steps()
+    fn steps_per_run(&self, grid: &StudyGrid) -> usize {
+        grid.total_steps()
+    }
+    fn simulate(&self, grid: &StudyGrid, sampler: &mut Sampler) -> Result<RunSeries, RunFailure> {
+        simulate(grid, self, sampler)
+    }
+    fn config_json(&self) -> serde_json::Value {
+        crate::systems::tagged_json(KIND.name, self)
     }
 }

@@ -9,10 +9,10 @@ use super::observation::{
     reversal_centre, torsion_corrected, transit_estimate, Method, TransitReadings,
 };
 use super::TheodoliteConfig;
-use crate::config::Study;
+use crate::grid::StudyGrid;
 use crate::integrate::rk4_step;
-use crate::sampling::{stream_rng, Param, Sampler};
-use crate::simulate::RunSeries;
+use crate::sampling::{stream_rng, ImpossibleDraw, Param, Sampler};
+use crate::record::{RunFailure, RunSeries};
 use crate::units::RAD_PER_ARCMIN;
 use rand_distr::{Distribution, StandardNormal};
 
@@ -31,13 +31,13 @@ struct RunSetup {
 }
 
 fn draw_setup(
-    study: &Study,
+    grid: &StudyGrid,
     cfg: &TheodoliteConfig,
     sampler: &mut Sampler,
-) -> Result<RunSetup, String> {
+) -> Result<RunSetup, RunFailure> {
     let t = &cfg.theodolite;
     let o = &cfg.observation;
-    let opt = |p: &Option<Param>, s: &mut Sampler| -> Result<f64, String> {
+    let opt = |p: &Option<Param>, s: &mut Sampler| -> Result<f64, ImpossibleDraw> {
         p.as_ref().map_or(Ok(0.0), |p| s.draw(p))
     };
     let h = sampler.draw(&t.spin_momentum_n_m_s)?;
@@ -55,18 +55,20 @@ fn draw_setup(
     let tape_zero_error_rad = opt(&o.tape_zero_error_arcsec, sampler)?;
     let calibration_error_rad = sampler.draw(&o.calibration_error_arcsec)?;
 
-    let gyro = Gyro::new(h, pa, d, n, tape_zero_rad, study.earth.rate_rad_s, lat_rad);
+    let gyro = Gyro::new(h, pa, d, n, tape_zero_rad, grid.earth.rate_rad_s, lat_rad);
     let swing = gyro.linear_swing();
     if !swing.damped_rad_s.is_finite() {
-        return Err("the sampled instrument is overdamped: no swing to observe".into());
+        return Err(RunFailure::no_measurement(
+            "the sampled instrument is overdamped: no swing to observe",
+        ));
     }
     let period_s = swing.period_s();
-    if study.step_s * STEPS_PER_PERIOD_MIN > period_s {
-        return Err(format!(
+    if grid.step_s * STEPS_PER_PERIOD_MIN > period_s {
+        return Err(RunFailure::step_too_long(format!(
             "swing period {period_s:.1} s (from the sampled H, P·a, D_B, n and latitude) needs study.step_s ≤ {:.2} s, got {} s",
             period_s / STEPS_PER_PERIOD_MIN,
-            study.step_s
-        ));
+            grid.step_s
+        )));
     }
     let torsion = t.model != Model::Gravity;
     Ok(RunSetup {
@@ -88,18 +90,18 @@ fn draw_setup(
 
 /// One run of the gyro-theodolite: draw, integrate, observe, reduce.
 pub fn simulate(
-    study: &Study,
+    grid: &StudyGrid,
     cfg: &TheodoliteConfig,
     sampler: &mut Sampler,
-) -> Result<RunSeries, String> {
-    let setup = draw_setup(study, cfg, sampler)?;
+) -> Result<RunSeries, RunFailure> {
+    let setup = draw_setup(grid, cfg, sampler)?;
     let o = &cfg.observation;
     let mut log = match o.method {
         Method::Reversal => EventLog::reversal(o.events()),
         Method::Transit => EventLog::transit(setup.scale_zero_rad, o.events()),
     };
-    let metrics = integrate(study, cfg.theodolite.equations, &setup, &mut log)?;
-    let summary = reduce(study, cfg, &setup, &log, sampler)?;
+    let metrics = integrate(grid, cfg.theodolite.equations, &setup, &mut log)?;
+    let summary = reduce(grid, cfg, &setup, &log, sampler)?;
     Ok(RunSeries { metrics, summary })
 }
 
@@ -107,15 +109,15 @@ pub fn simulate(
 const TILT_LIMIT_RAD: f64 = 0.5;
 
 fn integrate(
-    study: &Study,
+    grid: &StudyGrid,
     eq: Equations,
     setup: &RunSetup,
     log: &mut EventLog,
-) -> Result<Vec<Vec<f64>>, String> {
+) -> Result<Vec<Vec<f64>>, RunFailure> {
     let g = setup.gyro;
-    let h = study.step_s;
-    let steps_per_out = study.steps_per_output();
-    let n_out = study.output_count();
+    let h = grid.step_s;
+    let steps_per_out = grid.steps_per_output();
+    let n_out = grid.output_count();
     let mut alpha_out = Vec::with_capacity(n_out);
     let mut beta_out = Vec::with_capacity(n_out);
     let mut record = |x: &[f64; 2]| {
@@ -125,21 +127,24 @@ fn integrate(
     let mut x = [setup.alpha0_rad, setup.beta0_rad];
     let mut rates = g.rates(eq, x[0], x[1]);
     record(&x);
-    for step in 0..study.total_steps() {
+    for step in 0..grid.total_steps() {
         let t0_s = step as f64 * h;
         let (y0, d0) = (x[0], rates[0]);
         rk4_step(&mut x, t0_s, h, &mut |_, s| g.rates(eq, s[0], s[1]));
         rates = g.rates(eq, x[0], x[1]);
         if !(x[0].is_finite() && x[1].is_finite()) {
-            return Err(format!("state became non-finite at t = {} s", t0_s + h));
+            return Err(RunFailure::non_finite(format!(
+                "state became non-finite at t = {} s",
+                t0_s + h
+            )));
         }
         if x[1].abs() > TILT_LIMIT_RAD {
-            return Err(format!(
+            return Err(RunFailure::domain_left(format!(
                 "spin-axis tilt {:.1}° exceeds {:.1}° at t = {} s (element on its stops)",
                 x[1].to_degrees(),
                 TILT_LIMIT_RAD.to_degrees(),
                 t0_s + h
-            ));
+            )));
         }
         log.observe(&StepSpan {
             t0_s,
@@ -168,14 +173,14 @@ fn errors(sampler: &Sampler, key: &str, sigma: f64, count: usize) -> Vec<f64> {
 }
 
 fn reduce(
-    study: &Study,
+    grid: &StudyGrid,
     cfg: &TheodoliteConfig,
     setup: &RunSetup,
     log: &EventLog,
     sampler: &Sampler,
-) -> Result<Vec<f64>, String> {
+) -> Result<Vec<f64>, RunFailure> {
     let o = &cfg.observation;
-    let within = format!("within study.duration_h = {} h", study.duration_s / 3600.0);
+    let within = format!("within study.duration_h = {} h", grid.duration_s / 3600.0);
     let reading_errors = errors(
         sampler,
         "theodolite.reading_error",
@@ -187,11 +192,11 @@ fn reduce(
         Method::Reversal => {
             let tp = &log.turning;
             if tp.len() < o.events() {
-                return Err(format!(
+                return Err(RunFailure::no_measurement(format!(
                     "only {} of the {} reversal points needed {within}",
                     tp.len(),
                     o.events()
-                ));
+                )));
             }
             let readings: Vec<f64> = tp
                 .iter()
@@ -207,17 +212,16 @@ fn reduce(
         }
         Method::Transit => {
             if log.transits.len() < o.events() {
-                return Err(format!(
+                return Err(RunFailure::no_measurement(format!(
                     "only {} of the {} scale-zero transits needed {within} (scale zero outside the swing?)",
                     log.transits.len(),
                     o.events()
-                ));
+                )));
             }
             if log.extra_turns > 0 || log.turning.len() < o.readings() {
-                return Err(
-                    "the swing turned without crossing the scale zero between timed transits"
-                        .into(),
-                );
+                return Err(RunFailure::no_measurement(
+                    "the swing turned without crossing the scale zero between timed transits",
+                ));
             }
             let timing_errors = errors(
                 sampler,

@@ -1,8 +1,98 @@
 //! Type-approval quantities of a gyrocompass computed from its heading-error readings
-//! (PHYSICS.md "Performance standards": IMO A.424(XI)/ISO 8728, IMO A.821(19), ISO 22090-1).
+//! (IMO A.424(XI)/ISO 8728, IMO A.821(19), ISO 22090-1; see the README's
+//! "Performance standards").
 //! Readings are the heading error sampled every `dt_s` from t = 0.
 
-use crate::config::ComplianceConfig;
+use crate::config::{ConfigError, Section};
+use crate::record::{MetricId, Role, Unit};
+use crate::sampling::Domain;
+use serde::Serialize;
+
+/// Type-approval criteria evaluated on each run's heading-error series (`[compliance]`; IMO
+/// A.424(XI)/ISO 8728, IMO A.821(19), ISO 22090-1). Each limit that is
+/// given becomes a `pass_*` column; limits "sec_lat" are multiplied by sec φ of the start.
+#[derive(Debug, Clone, Serialize)]
+pub struct ComplianceConfig {
+    /// Settling is looked for from this time on (after a change of condition; default 0).
+    pub settle_search_start_h: f64,
+    /// Settled = three readings `settle_reading_interval_min` apart within `settle_band_deg`.
+    pub settle_band_deg: f64,
+    pub settle_reading_interval_min: f64,
+    /// Settle-point heading = mean of `settle_point_readings` readings `settle_point_interval_min` apart.
+    pub settle_point_readings: usize,
+    pub settle_point_interval_min: f64,
+    pub settle_time_max_h: Option<f64>,
+    pub settle_point_error_max_deg_sec_lat: Option<f64>,
+    pub settle_point_rms_max_deg_sec_lat: Option<f64>,
+    /// Dynamic error: max |heading error| from `dynamic_window_start_h` to the end.
+    pub dynamic_window_start_h: f64,
+    pub dynamic_error_max_deg: Option<f64>,
+    pub dynamic_error_max_deg_sec_lat: Option<f64>,
+}
+
+
+/// `[compliance]`: which type-approval criteria to evaluate per run.
+pub(crate) fn read_compliance(
+    root: &Section,
+    grid_output_interval_s: f64,
+) -> Result<Option<ComplianceConfig>, ConfigError> {
+    let Some(c) = root.opt_section("compliance")? else {
+        return Ok(None);
+    };
+    let opt = |key: &str| -> Result<Option<f64>, ConfigError> {
+        match c.opt_f64(key)? {
+            Some(v) if v <= 0.0 => Err(c.error(key, format!("expected a limit > 0, got {v}"))),
+            v => Ok(v),
+        }
+    };
+    let cfg = ComplianceConfig {
+        settle_search_start_h: c.f64_in(
+            "settle_search_start_h",
+            Some(0.0),
+            Domain::NON_NEGATIVE,
+        )?,
+        settle_band_deg: c.f64_in("settle_band_deg", Some(0.7), Domain::POSITIVE)?,
+        settle_reading_interval_min: c.f64_in(
+            "settle_reading_interval_min",
+            Some(30.0),
+            Domain::POSITIVE,
+        )?,
+        settle_point_readings: c.opt_u64("settle_point_readings")?.unwrap_or(10) as usize,
+        settle_point_interval_min: c.f64_in(
+            "settle_point_interval_min",
+            Some(20.0),
+            Domain::POSITIVE,
+        )?,
+        settle_time_max_h: opt("settle_time_max_h")?,
+        settle_point_error_max_deg_sec_lat: opt("settle_point_error_max_deg_sec_lat")?,
+        settle_point_rms_max_deg_sec_lat: opt("settle_point_rms_max_deg_sec_lat")?,
+        dynamic_window_start_h: c.f64_in(
+            "dynamic_window_start_h",
+            Some(0.0),
+            Domain::NON_NEGATIVE,
+        )?,
+        dynamic_error_max_deg: opt("dynamic_error_max_deg")?,
+        dynamic_error_max_deg_sec_lat: opt("dynamic_error_max_deg_sec_lat")?,
+    };
+    for (key, minutes) in [
+        (
+            "settle_reading_interval_min",
+            cfg.settle_reading_interval_min,
+        ),
+        ("settle_point_interval_min", cfg.settle_point_interval_min),
+    ] {
+        let ratio = minutes * 60.0 / grid_output_interval_s;
+        if (ratio - ratio.round()).abs() > 1e-9 || ratio.round() < 1.0 {
+            return Err(c.error(key, format!("expected a whole multiple of study.output_interval_s = {grid_output_interval_s} s, got {minutes} min")));
+        }
+    }
+    if cfg.settle_point_readings < 2 {
+        return Err(c.error("settle_point_readings", "expected at least 2 readings"));
+    }
+    c.finish()?;
+    Ok(Some(cfg))
+}
+
 
 /// Time (s) of the third of three readings `interval_s` apart that lie within `band_deg`
 /// (max − min), the first of them at or after `from_s`: the first moment an observer can call
@@ -64,21 +154,25 @@ pub fn dynamic_error_max_deg(errors_deg: &[f64], dt_s: f64, from_s: f64) -> f64 
 
 /// Per-run columns: the four quantities, then one `pass_*` per configured limit and `pass_all`.
 pub fn column_names(cfg: &ComplianceConfig) -> Vec<String> {
-    let mut v: Vec<String> = [
-        "settled_time_h",
-        "settle_point_error_deg",
-        "settle_point_rms_deg",
-        "dynamic_error_max_deg",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
+    columns(cfg).into_iter().map(|m| m.name).collect()
+}
+
+/// The compliance columns of `runs.parquet`: the quantities, then a pass flag per criterion
+/// given and `pass_all`.
+pub fn columns(cfg: &ComplianceConfig) -> Vec<MetricId> {
+    let mut v = vec![
+        MetricId::new("settled_time_h", Unit::H, Role::Scalar),
+        // A settle-point error about the mean of readings: small, linear statistics.
+        MetricId::new("settle_point_error_deg", Unit::Deg, Role::Angle),
+        MetricId::new("settle_point_rms_deg", Unit::Deg, Role::AngleMagnitude),
+        MetricId::new("dynamic_error_max_deg", Unit::Deg, Role::AngleMagnitude),
+    ];
     for (name, on) in criteria(cfg) {
         if on {
-            v.push(format!("pass_{name}"));
+            v.push(MetricId::new(format!("pass_{name}"), Unit::Flag, Role::PassFlag));
         }
     }
-    v.push("pass_all".to_string());
+    v.push(MetricId::new("pass_all", Unit::Flag, Role::PassFlag));
     v
 }
 

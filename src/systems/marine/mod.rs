@@ -1,76 +1,75 @@
 //! One Monte Carlo run of the marine gyrocompass + dead-reckoning system: draw the run's inputs,
 //! integrate truth, compass and DR together with RK4, and record the errors on the output grid.
 
-use crate::config::{
-    CompassConfig, CompassVariant, ComplianceConfig, CurrentConfig, InitialState, LogConfig,
-    SeaConfig, Study, VesselConfig,
-};
 use crate::earth::{frame_motion, Earth};
+use crate::grid::{StudyGrid, STEPS_PER_SHORTEST_PERIOD};
 use crate::integrate::rk4_step;
+use crate::models::config::{CompassVariant, DriftConfig, InitialState};
 use crate::models::dead_reckoning::dr_rates;
 use crate::models::gyrocompass::{
     compass_rates, CompassInputs, CompassParams, CompassRates, CompassState, SwingParams,
 };
 use crate::models::sensors::{DriftProcess, SpeedLog};
-use crate::sampling::{stream_rng, Param, Sampler};
-use crate::simulate::RunSeries;
+use crate::record::{MetricId, Role, RunFailure, RunSeries, Unit};
+use crate::sampling::{stream_rng, ImpossibleDraw, Param, Sampler};
 use crate::trajectory::sea_state::SeaState;
 use crate::trajectory::{draw_sea, draw_voyage, ground_motion, VoyageProfile};
 use crate::units::*;
-use serde::Serialize;
 
-/// Per-output-time metrics, in this order in every table.
-pub const METRICS: [&str; 4] = [
-    "heading_error_deg",
-    "position_error_north_nmi",
-    "position_error_east_nmi",
-    "position_error_nmi",
-];
+pub mod compliance;
+pub mod config;
+mod system;
 
-/// Per-run summary columns of `runs.parquet`, in this order.
-pub const SUMMARY_COLUMNS: [&str; 8] = [
-    "heading_error_final_deg",
-    "heading_error_max_abs_deg",
-    "heading_error_mean_deg",
-    "heading_error_rms_deg",
-    "position_error_final_nmi",
-    "position_error_max_nmi",
-    "distance_run_nmi",
-    "settle_point_heading_error_t0_deg",
-];
+pub use config::{read_marine, MarineConfig};
+pub use system::{MarineGyrocompass, KIND};
 
-/// The marine system's config: the compass, the vessel, its speed log and the current.
-#[derive(Debug, Clone, Serialize)]
-pub struct MarineConfig {
-    pub compass: CompassConfig,
-    pub vessel: VesselConfig,
-    pub log: LogConfig,
-    pub current: CurrentConfig,
-    /// Ship motion in a seaway; None: calm water.
-    pub sea: Option<SeaConfig>,
-    /// Type-approval criteria evaluated per run; None: none.
-    pub compliance: Option<ComplianceConfig>,
+/// How many per-time metrics [`metrics`] names.
+const N_METRICS: usize = 4;
+
+/// Per-output-time metrics, in this order in every table: heading error (indicated − true,
+/// wrapped), and the DR position error north, east and radial.
+pub fn metrics() -> Vec<MetricId> {
+    let position = "position_error_nmi";
+    vec![
+        MetricId::new("heading_error_deg", Unit::Deg, Role::AngleError),
+        MetricId::new(
+            "position_error_north_nmi",
+            Unit::Nmi,
+            Role::PositionNorth {
+                position: position.into(),
+            },
+        ),
+        MetricId::new(
+            "position_error_east_nmi",
+            Unit::Nmi,
+            Role::PositionEast {
+                position: position.into(),
+            },
+        ),
+        MetricId::new(position, Unit::Nmi, Role::Distance),
+    ]
 }
 
-impl MarineConfig {
-    /// Per-run summary columns: the heading and position summaries, then the compliance
-    /// quantities and verdicts when `[compliance]` is given.
-    pub fn summary_names(&self) -> Vec<String> {
-        let mut v: Vec<String> = SUMMARY_COLUMNS.iter().map(|s| s.to_string()).collect();
-        if let Some(c) = &self.compliance {
-            v.extend(crate::compliance::column_names(c));
-        }
-        v
+/// Per-run summary columns of `runs.parquet`, in this order (then the compliance columns).
+pub fn summaries(m: &MarineConfig) -> Vec<MetricId> {
+    let mut v = vec![
+        MetricId::new("heading_error_final_deg", Unit::Deg, Role::AngleError),
+        MetricId::new("heading_error_max_abs_deg", Unit::Deg, Role::AngleMagnitude),
+        MetricId::new("heading_error_mean_deg", Unit::Deg, Role::AngleError),
+        MetricId::new("heading_error_rms_deg", Unit::Deg, Role::AngleMagnitude),
+        MetricId::new("position_error_final_nmi", Unit::Nmi, Role::Distance),
+        MetricId::new("position_error_max_nmi", Unit::Nmi, Role::Distance),
+        MetricId::new("distance_run_nmi", Unit::Nmi, Role::Distance),
+        MetricId::new(
+            "settle_point_heading_error_t0_deg",
+            Unit::Deg,
+            Role::AngleError,
+        ),
+    ];
+    if let Some(c) = &m.compliance {
+        v.extend(compliance::columns(c));
     }
-
-    pub fn initial_conditions(&self) -> Vec<&Param> {
-        vec![
-            &self.compass.alpha0_deg,
-            &self.compass.beta0_arcmin,
-            &self.vessel.start_latitude_deg,
-            &self.vessel.start_longitude_deg,
-        ]
-    }
+    v
 }
 
 /// Everything fixed for one run, SI.
@@ -272,11 +271,11 @@ impl RunSystem {
 
 /// A gyro drift process with this run's parameters, its noise from the stream `stream_key`.
 pub(crate) fn draw_drift(
-    d: &crate::config::DriftConfig,
+    d: &DriftConfig,
     stream_key: &str,
     step_s: f64,
     sampler: &mut Sampler,
-) -> Result<DriftProcess, String> {
+) -> Result<DriftProcess, RunFailure> {
     Ok(DriftProcess::new(
         sampler.draw(&d.bias_deg_h)?,
         sampler.draw(&d.random_walk_deg_h_sqrt_h)?,
@@ -287,7 +286,7 @@ pub(crate) fn draw_drift(
     ))
 }
 
-/// Draws everything a run needs; the error text becomes the run's failure reason.
+/// Everything a run needs, drawn; a draw that fails becomes the run's failure.
 struct RunSetup {
     system: RunSystem,
     x0: State,
@@ -299,9 +298,13 @@ struct RunSetup {
     beta0_rad: f64,
 }
 
-fn draw_setup(study: &Study, m: &MarineConfig, sampler: &mut Sampler) -> Result<RunSetup, String> {
+fn draw_setup(
+    grid: &StudyGrid,
+    m: &MarineConfig,
+    sampler: &mut Sampler,
+) -> Result<RunSetup, RunFailure> {
     let c = &m.compass;
-    let opt = |p: &Option<crate::sampling::Param>, s: &mut Sampler| -> Result<f64, String> {
+    let opt = |p: &Option<Param>, s: &mut Sampler| -> Result<f64, ImpossibleDraw> {
         p.as_ref()
             .map(|p| s.draw(p))
             .transpose()
@@ -326,11 +329,11 @@ fn draw_setup(study: &Study, m: &MarineConfig, sampler: &mut Sampler) -> Result<
             (Some(_), true) | (None, _) => None,
             (Some(sw), false) => {
                 let period_s = sampler.draw(&sw.period_s)?;
-                if period_s < crate::config::STEPS_PER_SHORTEST_PERIOD * study.step_s {
-                    return Err(format!(
+                if period_s < STEPS_PER_SHORTEST_PERIOD * grid.step_s {
+                    return Err(RunFailure::step_too_long(format!(
                         "sampled compass.element_swing.period_s = {period_s} s needs study.step_s ≤ {} s",
-                        period_s / crate::config::STEPS_PER_SHORTEST_PERIOD
-                    ));
+                        period_s / STEPS_PER_SHORTEST_PERIOD
+                    )));
                 }
                 Some(SwingParams {
                     omega_rad_s: std::f64::consts::TAU / period_s,
@@ -343,10 +346,10 @@ fn draw_setup(study: &Study, m: &MarineConfig, sampler: &mut Sampler) -> Result<
     let drift_alpha = draw_drift(
         &c.drift_azimuth,
         "process.drift_azimuth",
-        study.step_s,
+        grid.step_s,
         sampler,
     )?;
-    let drift_beta = draw_drift(&c.drift_tilt, "process.drift_tilt", study.step_s, sampler)?;
+    let drift_beta = draw_drift(&c.drift_tilt, "process.drift_tilt", grid.step_s, sampler)?;
     let alpha0_rad = sampler.draw(&c.alpha0_deg)?;
     let beta0_rad = sampler.draw(&c.beta0_arcmin)?;
     let latitude_input_error_rad = sampler.draw(&c.latitude_input_error_deg)?;
@@ -357,10 +360,10 @@ fn draw_setup(study: &Study, m: &MarineConfig, sampler: &mut Sampler) -> Result<
         sampler.draw(&l.bias_kn)?,
         sampler.draw(&l.noise_std_kn)?,
         sampler.draw(&l.noise_tau_s)?,
-        study.step_s,
+        grid.step_s,
         stream_rng(seed, "process.log_noise", run),
     );
-    let voyage = draw_voyage(&m.vessel, &m.current, study.duration_s, sampler)?;
+    let voyage = draw_voyage(&m.vessel, &m.current, grid.duration_s, sampler)?;
     let (lat0, lon0) = (voyage.start_latitude_rad, voyage.start_longitude_rad);
     let sea = m
         .sea
@@ -368,16 +371,16 @@ fn draw_setup(study: &Study, m: &MarineConfig, sampler: &mut Sampler) -> Result<
         .map(|cfg| draw_sea(cfg, sampler))
         .transpose()?;
     if let Some(shortest) = sea.as_ref().and_then(|s| s.shortest_period_s()) {
-        if shortest < crate::config::STEPS_PER_SHORTEST_PERIOD * study.step_s {
-            return Err(format!(
+        if shortest < STEPS_PER_SHORTEST_PERIOD * grid.step_s {
+            return Err(RunFailure::step_too_long(format!(
                 "sampled sea motion has a {shortest:.2} s period; study.step_s must be ≤ {:.4} s",
-                shortest / crate::config::STEPS_PER_SHORTEST_PERIOD
-            ));
+                shortest / STEPS_PER_SHORTEST_PERIOD
+            )));
         }
     }
-    check_step_resolves_period(&compass, &study.earth, lat0, study.step_s)?;
+    check_step_resolves_period(&compass, &grid.earth, lat0, grid.step_s)?;
     let system = RunSystem {
-        earth: study.earth,
+        earth: grid.earth,
         compass,
         profile: voyage.profile,
         current_north_m_s: voyage.current_north_m_s,
@@ -402,15 +405,19 @@ fn draw_setup(study: &Study, m: &MarineConfig, sampler: &mut Sampler) -> Result<
 
 /// One run of the marine system: draw, integrate, record.
 pub fn simulate(
-    study: &Study,
+    grid: &StudyGrid,
     m: &MarineConfig,
     sampler: &mut Sampler,
-) -> Result<RunSeries, String> {
-    let setup = draw_setup(study, m, sampler)?;
-    integrate_run(study, m, setup)
+) -> Result<RunSeries, RunFailure> {
+    let setup = draw_setup(grid, m, sampler)?;
+    integrate_run(grid, m, setup)
 }
 
-fn integrate_run(study: &Study, m: &MarineConfig, setup: RunSetup) -> Result<RunSeries, String> {
+fn integrate_run(
+    grid: &StudyGrid,
+    m: &MarineConfig,
+    setup: RunSetup,
+) -> Result<RunSeries, RunFailure> {
     let RunSetup {
         system,
         mut x0,
@@ -445,7 +452,7 @@ fn integrate_run(study: &Study, m: &MarineConfig, setup: RunSetup) -> Result<Run
         Err(_) => f64::NAN,
     };
     if settled {
-        let c = settle0?;
+        let c = settle0.map_err(RunFailure::no_measurement)?;
         x0[0] = c[0] + alpha0_rad;
         x0[1] = c[1] + beta0_rad;
         x0[2] = c[2];
@@ -455,10 +462,10 @@ fn integrate_run(study: &Study, m: &MarineConfig, setup: RunSetup) -> Result<Run
         x0[2] = e.rates.level_rad;
     }
 
-    let n_out = study.output_count();
-    let steps_per_out = study.steps_per_output();
-    let h = study.step_s;
-    let mut metrics: Vec<Vec<f64>> = (0..METRICS.len())
+    let n_out = grid.output_count();
+    let steps_per_out = grid.steps_per_output();
+    let h = grid.step_s;
+    let mut metrics: Vec<Vec<f64>> = (0..N_METRICS)
         .map(|_| Vec::with_capacity(n_out))
         .collect();
     let r_nmi = system.earth.radius_m / M_PER_NMI;
@@ -505,16 +512,16 @@ fn integrate_run(study: &Study, m: &MarineConfig, setup: RunSetup) -> Result<Run
     }
 
     let mut summary = summarise(
-        study,
+        grid,
         &metrics,
         x[7] / M_PER_NMI,
         settle_point_heading_error_t0_deg,
     );
     if let Some(c) = &m.compliance {
-        summary.extend(crate::compliance::evaluate(
+        summary.extend(compliance::evaluate(
             c,
             &metrics[0],
-            study.output_interval_s,
+            grid.output_interval_s,
             x0[3],
         ));
     }
@@ -529,7 +536,7 @@ fn check_step_resolves_period(
     earth: &Earth,
     lat_rad: f64,
     step_s: f64,
-) -> Result<(), String> {
+) -> Result<(), RunFailure> {
     const STEPS_PER_PERIOD_MIN: f64 = 50.0;
     let k = match p.variant {
         CompassVariant::Electric => p
@@ -543,16 +550,16 @@ fn check_step_resolves_period(
     };
     let period_s = probe.undamped_period_s(earth, lat_rad);
     if step_s * STEPS_PER_PERIOD_MIN > period_s {
-        return Err(format!(
+        return Err(RunFailure::step_too_long(format!(
             "natural period {period_s:.1} s (from the sampled H and K) needs study.step_s ≤ {:.2} s, got {step_s} s",
             period_s / STEPS_PER_PERIOD_MIN
-        ));
+        )));
     }
     Ok(())
 }
 
 /// Rejects states that are not finite or have left the model's domain.
-fn check_state(x: &State, t_s: f64) -> Result<(), String> {
+fn check_state(x: &State, t_s: f64) -> Result<(), RunFailure> {
     if let Some(i) = x.iter().position(|v| !v.is_finite()) {
         const NAMES: [&str; N_STATE] = [
             "alpha",
@@ -566,38 +573,38 @@ fn check_state(x: &State, t_s: f64) -> Result<(), String> {
             "swing",
             "swing_rate",
         ];
-        return Err(format!(
+        return Err(RunFailure::non_finite(format!(
             "state `{}` became non-finite at t = {t_s} s",
             NAMES[i]
-        ));
+        )));
     }
     if x[8].abs() > 60.0 * RAD_PER_DEG {
-        return Err(format!(
+        return Err(RunFailure::domain_left(format!(
             "element swing γ = {:.1}° exceeds 60° at t = {t_s} s",
             x[8] / RAD_PER_DEG
-        ));
+        )));
     }
     if x[1].abs() > 80.0 * RAD_PER_DEG {
-        return Err(format!(
+        return Err(RunFailure::domain_left(format!(
             "spin-axis tilt beta = {:.1}° exceeds 80° at t = {t_s} s (compass toppled)",
             x[1] / RAD_PER_DEG
-        ));
+        )));
     }
     if x[3].abs() > 88.0 * RAD_PER_DEG || x[5].abs() > 88.0 * RAD_PER_DEG {
-        return Err(format!(
+        return Err(RunFailure::domain_left(format!(
             "vessel or DR position within 2° of a pole at t = {t_s} s"
-        ));
+        )));
     }
     Ok(())
 }
 
 fn summarise(
-    study: &Study,
+    grid: &StudyGrid,
     metrics: &[Vec<f64>],
     distance_nmi: f64,
     settle_point_heading_error_t0_deg: f64,
 ) -> Vec<f64> {
-    let first = (study.settling_window_s / study.output_interval_s).ceil() as usize;
+    let first = (grid.settling_window_s / grid.output_interval_s).ceil() as usize;
     let settled = &metrics[0][first.min(metrics[0].len() - 1)..];
     let n = settled.len() as f64;
     let mean = settled.iter().sum::<f64>() / n;
@@ -628,12 +635,14 @@ mod tests {
         nan[0] = f64::NAN;
         assert!(check_state(&nan, 5.0)
             .unwrap_err()
+            .detail
             .contains("`alpha` became non-finite at t = 5 s"));
         let mut toppled = good;
         toppled[1] = 1.5;
-        assert!(check_state(&toppled, 5.0).unwrap_err().contains("toppled"));
+        let e = check_state(&toppled, 5.0).unwrap_err();
+        assert!(e.detail.contains("toppled") && e.kind == crate::record::FailureKind::DomainLeft);
         let mut pole = good;
         pole[3] = 1.56;
-        assert!(check_state(&pole, 5.0).unwrap_err().contains("pole"));
+        assert!(check_state(&pole, 5.0).unwrap_err().detail.contains("pole"));
     }
 }

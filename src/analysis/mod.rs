@@ -1,24 +1,30 @@
-//! The study-level analysis behind the new tables, computed from the run records: interval
-//! columns of every per-time statistic and position and heading statistics over time (here),
-//! the per-study summary, convergence in N and sensitivities (`stats::summary`). It sees names and numbers only
-//! (a [`View`]), so tests can feed it synthetic records.
+//! The study-level analysis of the run records: `stats.parquet` ([`over_runs`]), interval
+//! columns of every per-time statistic, position and heading statistics over time (here), the
+//! per-study summary, convergence in N and sensitivities ([`summary`]). It sees quantities'
+//! identities and numbers only (a [`View`]), so tests can feed it synthetic records; what it
+//! computes for a quantity follows from the quantity's [`Role`].
 
-use super::circular::{circular_stats, sorted_abs_wrapped};
-use super::estimate::{heading_unit, Estimate, LEVEL};
-use super::normal::two_sided_z;
-use super::order::{interval_values, percentile_ranks, upper_tolerance_bound_sorted};
-use super::percentile_sorted;
-use super::position::{growth_rate, position_stats, PositionStats};
+pub mod over_runs;
+pub mod summary;
+
+use crate::record::{position_pairs, MetricId, PositionPair, Role, RunRecord, RunSeries, Unit};
+use crate::stats::circular::{circular_stats, sorted_abs_wrapped};
+use crate::stats::estimate::{Estimate, LEVEL};
+use crate::stats::normal::two_sided_z;
+use crate::stats::order::{interval_values, percentile_ranks, upper_tolerance_bound_sorted};
+use crate::stats::percentile_sorted;
+use crate::stats::position::{growth_rate, position_stats, PositionStats};
+pub use over_runs::{stats_over_runs, StatsRow};
 // The per-study tables live in `summary`; re-exported so callers see one analysis API.
-pub use super::summary::*;
-use crate::simulate::RunRecord;
+pub use summary::*;
 
 /// What the analysis needs to know of a study.
 #[derive(Debug, Clone)]
 pub struct View {
-    pub metric_names: Vec<String>,
+    /// The system's per-time metrics, in table order.
+    pub metrics: Vec<MetricId>,
     /// The system's per-run summary columns (`runs.parquet`), in order.
-    pub summary_names: Vec<String>,
+    pub summaries: Vec<MetricId>,
     pub times_s: Vec<f64>,
     pub settling_window_s: f64,
     /// Sampled inputs: (config path with unit, index into `RunRecord::drawn`).
@@ -26,63 +32,17 @@ pub struct View {
 }
 
 impl View {
-    pub fn of(study: &crate::config::Study) -> View {
-        View {
-            metric_names: study
-                .system
-                .metric_names()
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
-            summary_names: study.system.summary_names(),
-            times_s: study.output_times_s(),
-            settling_window_s: study.settling_window_s,
-            inputs: study
-                .sampled_params()
-                .iter()
-                .map(|p| (p.path.clone(), p.id))
-                .collect(),
-        }
+    pub fn metric_names(&self) -> Vec<String> {
+        self.metrics.iter().map(|m| m.name.clone()).collect()
+    }
+
+    /// The horizontal position errors among the metrics.
+    pub fn position_pairs(&self) -> Vec<PositionPair> {
+        position_pairs(&self.metrics)
     }
 }
 
-/// North/east metrics of one horizontal position error. `label` is the radial metric's
-/// name (`position_error_nmi`, `ishlinsky_position_error_nmi`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct PositionPair {
-    pub label: String,
-    pub north: usize,
-    pub east: usize,
-}
-
-/// Pairs `…north…_nmi`/`…east…_nmi` and `…latitude…_nmi`/`…longitude…_nmi` metrics.
-pub fn position_pairs(metric_names: &[String]) -> Vec<PositionPair> {
-    let mut out = Vec::new();
-    for (i, name) in metric_names.iter().enumerate() {
-        if !name.ends_with("_nmi") {
-            continue;
-        }
-        for (n, e, radial) in [
-            ("_north", "_east", ""),
-            ("_latitude", "_longitude", "_position"),
-        ] {
-            if let Some(pos) = name.find(n) {
-                let east = format!("{}{e}{}", &name[..pos], &name[pos + n.len()..]);
-                if let Some(j) = metric_names.iter().position(|m| *m == east) {
-                    let label = format!("{}{radial}{}", &name[..pos], &name[pos + n.len()..]);
-                    out.push(PositionPair {
-                        label,
-                        north: i,
-                        east: j,
-                    });
-                }
-            }
-        }
-    }
-    out
-}
-
-pub(crate) fn ok_series(records: &[RunRecord]) -> Vec<&crate::simulate::RunSeries> {
+pub(crate) fn ok_series(records: &[RunRecord]) -> Vec<&RunSeries> {
     records
         .iter()
         .filter_map(|r| r.outcome.as_ref().ok())
@@ -98,7 +58,7 @@ pub(crate) struct ByTime {
 }
 
 impl ByTime {
-    pub(crate) fn new(ok: &[&crate::simulate::RunSeries], m: usize, times: usize) -> ByTime {
+    pub(crate) fn new(ok: &[&RunSeries], m: usize, times: usize) -> ByTime {
         let runs = ok.len();
         let mut data = vec![0.0; runs * times];
         // Blocks of runs keep both the reads and the strided writes in cache.
@@ -138,58 +98,119 @@ fn sorted_abs(sorted: &[f64]) -> Vec<f64> {
 /// Per-run quantities derived from the series, appended to `runs.parquet`: for each position
 /// pair the final north and east errors (`…_final_nmi`, unless the system already has that
 /// column) and the least-squares growth rate of the radial error after the settling window
-/// (`<label without _nmi>_growth_nmi_h`). Values per record, NaN for failed runs.
-pub fn derived_per_run(view: &View, records: &[RunRecord]) -> Vec<(String, Vec<f64>)> {
-    let mut cols = Vec::new();
-    let last = view.times_s.len().saturating_sub(1);
-    let first = view
-        .times_s
+/// (`<position without unit>_growth_nmi_h`). Identities only; [`derived_per_run`] has the values.
+pub fn derived_ids(view: &View) -> Vec<(MetricId, DerivedKind)> {
+    let mut out = Vec::new();
+    let summary_names: Vec<&str> = view.summaries.iter().map(|m| m.name.as_str()).collect();
+    for pair in view.position_pairs() {
+        let final_label = format!("{}_final_{}", without_unit(&pair.label, Unit::Nmi), Unit::Nmi.symbol());
+        for (m, north) in [(pair.north, true), (pair.east, false)] {
+            let metric = &view.metrics[m];
+            let name = format!(
+                "{}_final_{}",
+                without_unit(&metric.name, metric.unit),
+                metric.unit.symbol()
+            );
+            if !summary_names.contains(&name.as_str()) && !view.times_s.is_empty() {
+                let position = final_label.clone();
+                let role = if north {
+                    Role::PositionNorth { position }
+                } else {
+                    Role::PositionEast { position }
+                };
+                out.push((MetricId::new(name, metric.unit, role), DerivedKind::Final(m)));
+            }
+        }
+        if growth_times(view) >= 2 {
+            let name = format!(
+                "{}_growth_{}",
+                without_unit(&pair.label, Unit::Nmi),
+                Unit::NmiPerH.symbol()
+            );
+            out.push((
+                MetricId::new(name, Unit::NmiPerH, Role::Scalar),
+                DerivedKind::Growth(pair),
+            ));
+        }
+    }
+    out
+}
+
+/// How a derived per-run quantity comes from the series.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DerivedKind {
+    /// The final value of metric m.
+    Final(usize),
+    /// The growth rate of the pair's radial error after the settling window.
+    Growth(PositionPair),
+}
+
+/// `name` without its `_<unit>` suffix (the name itself when it has none).
+fn without_unit(name: &str, unit: Unit) -> &str {
+    name.strip_suffix(unit.symbol())
+        .and_then(|h| h.strip_suffix('_'))
+        .unwrap_or(name)
+}
+
+fn first_settled(view: &View) -> usize {
+    view.times_s
         .iter()
         .position(|t| *t >= view.settling_window_s)
-        .unwrap_or(0);
+        .unwrap_or(0)
+}
+
+fn growth_times(view: &View) -> usize {
+    view.times_s.len() - first_settled(view)
+}
+
+/// Values of [`derived_ids`] per record, NaN for failed runs.
+pub fn derived_per_run(view: &View, records: &[RunRecord]) -> Vec<(MetricId, Vec<f64>)> {
+    let last = view.times_s.len().saturating_sub(1);
+    let first = first_settled(view);
     let t_h: Vec<f64> = view.times_s[first..].iter().map(|t| t / 3600.0).collect();
-    let value = |f: &dyn Fn(&crate::simulate::RunSeries) -> f64| -> Vec<f64> {
+    let value = |f: &dyn Fn(&RunSeries) -> f64| -> Vec<f64> {
         records
             .iter()
             .map(|r| r.outcome.as_ref().map(|s| f(s)).unwrap_or(f64::NAN))
             .collect()
     };
-    for pair in position_pairs(&view.metric_names) {
-        for m in [pair.north, pair.east] {
-            let base = &view.metric_names[m];
-            let name = format!("{}_final_nmi", base.trim_end_matches("_nmi"));
-            if !view.summary_names.contains(&name) && !view.times_s.is_empty() {
-                cols.push((name, value(&|s| s.metrics[m][last])));
-            }
-        }
-        if t_h.len() >= 2 {
-            let name = format!("{}_growth_nmi_h", pair.label.trim_end_matches("_nmi"));
-            cols.push((
-                name,
-                value(&|s| {
+    derived_ids(view)
+        .into_iter()
+        .map(|(id, kind)| {
+            let v = match kind {
+                DerivedKind::Final(m) => value(&|s| s.metrics[m][last]),
+                DerivedKind::Growth(pair) => value(&|s| {
                     let r: Vec<f64> = (first..view.times_s.len())
                         .map(|k| s.metrics[pair.north][k].hypot(s.metrics[pair.east][k]))
                         .collect();
                     growth_rate(&t_h, &r)
                 }),
-            ));
-        }
-    }
-    cols
+            };
+            (id, v)
+        })
+        .collect()
 }
 
-/// Every per-run quantity: the system's summaries, then the derived ones.
-pub fn per_run_columns(view: &View, records: &[RunRecord]) -> Vec<(String, Vec<f64>)> {
-    let mut cols: Vec<(String, Vec<f64>)> = view
-        .summary_names
+/// Every per-run quantity's identity: the system's summaries, then the derived ones.
+pub fn per_run_ids(view: &View) -> Vec<MetricId> {
+    let mut ids = view.summaries.clone();
+    ids.extend(derived_ids(view).into_iter().map(|(id, _)| id));
+    ids
+}
+
+/// Every per-run quantity with its values per record: the system's summaries, then the
+/// derived ones (the order of [`per_run_ids`]).
+pub fn per_run_columns(view: &View, records: &[RunRecord]) -> Vec<(MetricId, Vec<f64>)> {
+    let mut cols: Vec<(MetricId, Vec<f64>)> = view
+        .summaries
         .iter()
         .enumerate()
-        .map(|(j, name)| {
+        .map(|(j, id)| {
             let v = records
                 .iter()
                 .map(|r| r.outcome.as_ref().map(|s| s.summary[j]).unwrap_or(f64::NAN))
                 .collect();
-            (name.clone(), v)
+            (id.clone(), v)
         })
         .collect();
     cols.extend(derived_per_run(view, records));
@@ -221,7 +242,7 @@ pub fn ci_over_runs(view: &View, records: &[RunRecord]) -> Vec<CiRow> {
     use rayon::prelude::*;
     let ok = ok_series(records);
     let z = two_sided_z(LEVEL);
-    let cols: Vec<ByTime> = (0..view.metric_names.len())
+    let cols: Vec<ByTime> = (0..view.metrics.len())
         .map(|m| ByTime::new(&ok, m, view.times_s.len()))
         .collect();
     let row = |k: usize, m: usize| {
@@ -250,7 +271,7 @@ pub fn ci_over_runs(view: &View, records: &[RunRecord]) -> Vec<CiRow> {
         };
         CiRow {
             t_s: view.times_s[k],
-            metric: view.metric_names[m].clone(),
+            metric: view.metrics[m].name.clone(),
             n,
             mean_se: se,
             mean_lo: mean - z * se,
@@ -263,7 +284,7 @@ pub fn ci_over_runs(view: &View, records: &[RunRecord]) -> Vec<CiRow> {
     };
     (0..view.times_s.len())
         .into_par_iter()
-        .flat_map_iter(|k| (0..view.metric_names.len()).map(move |m| row(k, m)))
+        .flat_map_iter(|k| (0..view.metrics.len()).map(move |m| row(k, m)))
         .collect()
 }
 
@@ -278,7 +299,7 @@ pub struct PositionRow {
 
 /// Position statistics of (north, east) over the good runs at time index `k`.
 pub fn position_at(
-    ok: &[&crate::simulate::RunSeries],
+    ok: &[&RunSeries],
     pair: &PositionPair,
     k: usize,
 ) -> Option<PositionStats> {
@@ -296,7 +317,8 @@ pub fn position_over_runs(view: &View, records: &[RunRecord]) -> Vec<PositionRow
     use rayon::prelude::*;
     let ok = ok_series(records);
     let times = view.times_s.len();
-    let cols: Vec<(PositionPair, ByTime, ByTime)> = position_pairs(&view.metric_names)
+    let cols: Vec<(PositionPair, ByTime, ByTime)> = view
+        .position_pairs()
         .into_iter()
         .map(|p| {
             let (n, e) = (
@@ -347,10 +369,10 @@ pub struct HeadingRow {
 pub fn heading_over_runs(view: &View, records: &[RunRecord]) -> Vec<HeadingRow> {
     let ok = ok_series(records);
     let metrics: Vec<(usize, f64)> = view
-        .metric_names
+        .metrics
         .iter()
         .enumerate()
-        .filter_map(|(i, m)| heading_unit(m).map(|(_, f)| (i, f)))
+        .filter_map(|(i, m)| m.angle_error_rad_per_unit().map(|f| (i, f)))
         .collect();
     let z = two_sided_z(LEVEL);
     let cols: Vec<ByTime> = metrics
@@ -385,7 +407,7 @@ pub fn heading_over_runs(view: &View, records: &[RunRecord]) -> Vec<HeadingRow> 
             };
             HeadingRow {
                 t_s,
-                metric: view.metric_names[m].clone(),
+                metric: view.metrics[m].name.clone(),
                 n,
                 circular_mean_deg: Estimate {
                     n,
@@ -427,45 +449,15 @@ mod tests {
 
     #[test]
     fn by_time_transposes_across_blocks() {
-        let series: Vec<crate::simulate::RunSeries> = (0..130)
-            .map(|i| crate::simulate::RunSeries {
+        let series: Vec<RunSeries> = (0..130)
+            .map(|i| RunSeries {
                 metrics: vec![(0..3).map(|k| (i * 10 + k) as f64).collect()],
                 summary: vec![],
             })
             .collect();
-        let ok: Vec<&crate::simulate::RunSeries> = series.iter().collect();
+        let ok: Vec<&RunSeries> = series.iter().collect();
         let t = ByTime::new(&ok, 0, 3);
         assert_eq!(t.at(2)[129], 1292.0);
         assert_eq!(t.at(1)[64], 641.0);
-    }
-
-    #[test]
-    fn position_pairs_by_name() {
-        let names: Vec<String> = [
-            "position_error_north_nmi",
-            "position_error_east_nmi",
-            "ishlinsky_latitude_error_nmi",
-            "ishlinsky_longitude_error_nmi",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        let p = position_pairs(&names);
-        assert_eq!(
-            p[0],
-            PositionPair {
-                label: "position_error_nmi".into(),
-                north: 0,
-                east: 1
-            }
-        );
-        assert_eq!(
-            p[1],
-            PositionPair {
-                label: "ishlinsky_position_error_nmi".into(),
-                north: 2,
-                east: 3
-            }
-        );
     }
 }

@@ -10,14 +10,16 @@
 //! below = 0.5                       # passes when value ≤ 0.5 (or `above = x`: value ≥ x)
 //! ```
 
-use crate::config::reader::Section;
-use crate::config::{ConfigError, Study};
-use crate::simulate::RunRecord;
-use crate::stats::analysis::{
-    per_run_columns, position_at, position_pairs, position_value, View, POSITION_STATISTICS,
+use crate::analysis::{
+    ok_series, per_run_columns, per_run_ids, position_at, position_value, View,
+    POSITION_STATISTICS,
 };
-use crate::stats::estimate::{heading_unit, Estimate, Sample, Statistic};
+use crate::config::{ConfigError, Section};
+use crate::grid::StudyGrid;
+use crate::record::{PositionPair, Role, RunRecord};
+use crate::stats::estimate::{Estimate, Sample, Statistic};
 use serde::Serialize;
+use std::path::Path;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -54,16 +56,69 @@ impl Limit {
     }
 }
 
+/// The statistic of a check, parsed once.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CheckStatistic {
+    /// A statistic of one sample (`stats::estimate`'s vocabulary).
+    Sample(Statistic),
+    /// A position statistic of a north/east pair (one of [`POSITION_STATISTICS`]).
+    Position(&'static str),
+}
+
+impl CheckStatistic {
+    /// Parses a statistic name; None when it is not one.
+    pub fn parse(name: &str) -> Option<CheckStatistic> {
+        if let Some(p) = POSITION_STATISTICS.iter().find(|p| **p == name) {
+            return Some(CheckStatistic::Position(p));
+        }
+        Statistic::parse(name).map(CheckStatistic::Sample)
+    }
+}
+
+/// What a check's statistic is taken of, resolved against the study's quantities at load time.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CheckTarget {
+    /// Per-time metric `metric` (index into the system's metrics) at output index `time`.
+    Metric { metric: usize, time: usize },
+    /// Position pair at output index `time`.
+    Position { pair: PositionPair, time: usize },
+    /// Per-run quantity `column` (index into `analysis::per_run_ids`).
+    PerRun { column: usize },
+}
+
+/// A `[[check]]` as written (before it is resolved against the study's system).
+#[derive(Debug, Clone)]
+pub struct CheckSpec {
+    /// Its key path in the file, `check[i]`, for messages.
+    pub key: String,
+    pub name: Option<String>,
+    pub metric: String,
+    pub statistic_name: String,
+    pub statistic: CheckStatistic,
+    /// Output time for a per-time metric; None for a per-run quantity.
+    pub time_s: Option<f64>,
+    pub limit: Limit,
+}
+
+/// A validated check: its statistic parsed, its quantity found, its time on the grid.
 #[derive(Debug, Clone, Serialize)]
 pub struct Check {
     /// Its key path in the file, `check[i]`, for messages.
     pub key: String,
     pub name: Option<String>,
     pub metric: String,
-    pub statistic: String,
+    #[serde(rename = "statistic")]
+    pub statistic_name: String,
+    #[serde(skip)]
+    pub statistic: CheckStatistic,
     /// Output time for a per-time metric; None for a per-run quantity.
     pub time_s: Option<f64>,
     pub limit: Limit,
+    #[serde(skip)]
+    pub target: CheckTarget,
+    /// Radians per unit when the quantity is an angle error (wrap-aware statistics).
+    #[serde(skip)]
+    pub angle_rad_per_unit: Option<f64>,
 }
 
 impl Check {
@@ -75,7 +130,7 @@ impl Check {
         };
         format!(
             "{} of {}{when} {} {}",
-            self.statistic,
+            self.statistic_name,
             self.metric,
             self.limit.symbol(),
             self.limit.value()
@@ -87,13 +142,9 @@ impl Check {
     }
 }
 
-fn known_statistic(s: &str) -> bool {
-    Statistic::parse(s).is_some() || POSITION_STATISTICS.contains(&s)
-}
-
-/// Reads the study's `[[check]]` array. Names are checked against the system's metrics later
-/// ([`validate_checks`]): the system is read after the checks.
-pub fn read_checks(root: &Section) -> Result<Vec<Check>, ConfigError> {
+/// Reads the study's `[[check]]` array. Names are resolved against the system's quantities by
+/// [`resolve_checks`] once the system is read.
+pub fn read_checks(root: &Section) -> Result<Vec<CheckSpec>, ConfigError> {
     let mut out = Vec::new();
     for (i, c) in root.array_of_sections("check")?.iter().enumerate() {
         let name = c.opt_str("name")?.map(str::to_string);
@@ -115,7 +166,7 @@ pub fn read_checks(root: &Section) -> Result<Vec<Check>, ConfigError> {
                 )
             })?
             .to_string();
-        if !known_statistic(&statistic) {
+        let Some(parsed) = CheckStatistic::parse(&statistic) else {
             return Err(c.error(
                 "statistic",
                 format!(
@@ -123,7 +174,7 @@ pub fn read_checks(root: &Section) -> Result<Vec<Check>, ConfigError> {
                     POSITION_STATISTICS.join(", ")
                 ),
             ));
-        }
+        };
         let time_s = match c.opt_f64("time_h")? {
             Some(t) if t < 0.0 => {
                 return Err(c.error("time_h", format!("expected a time ≥ 0 h, got {t}")))
@@ -145,11 +196,12 @@ pub fn read_checks(root: &Section) -> Result<Vec<Check>, ConfigError> {
             }
         };
         c.finish()?;
-        out.push(Check {
+        out.push(CheckSpec {
             key: format!("check[{i}]"),
             name,
             metric,
-            statistic,
+            statistic_name: statistic,
+            statistic: parsed,
             time_s,
             limit,
         });
@@ -157,79 +209,98 @@ pub fn read_checks(root: &Section) -> Result<Vec<Check>, ConfigError> {
     Ok(out)
 }
 
-fn invalid(study: &Study, key: String, reason: String) -> ConfigError {
+fn invalid(file: &Path, key: String, reason: String) -> ConfigError {
     ConfigError::Invalid {
-        file: study.source.clone(),
+        file: file.to_path_buf(),
         key,
         reason,
     }
 }
 
-/// Checks the names and times of every check against the study's system and grid.
-pub fn validate_checks(study: &Study) -> Result<(), ConfigError> {
-    let view = View::of(study);
-    let per_run: Vec<String> = per_run_columns(&view, &[])
-        .into_iter()
-        .map(|(n, _)| n)
-        .collect();
-    let positions: Vec<String> = position_pairs(&view.metric_names)
-        .into_iter()
-        .map(|p| p.label)
-        .collect();
-    for c in &study.checks {
-        let is_position_stat = POSITION_STATISTICS.contains(&c.statistic.as_str());
-        match c.time_s {
+/// Resolves every check against the study's quantities and grid: the metric must exist with
+/// the right kind (per-time with `time_h`, per-run without, a position pair for a position
+/// statistic), the time must be an output time, and the statistic must suit the quantity's
+/// role. `file` is the name errors give.
+pub fn resolve_checks(
+    specs: Vec<CheckSpec>,
+    view: &View,
+    grid: &StudyGrid,
+    file: &Path,
+) -> Result<Vec<Check>, ConfigError> {
+    let per_run = per_run_ids(view);
+    let per_run_names: Vec<String> = per_run.iter().map(|m| m.name.clone()).collect();
+    let pairs = view.position_pairs();
+    let positions: Vec<String> = pairs.iter().map(|p| p.label.clone()).collect();
+    let metric_names = view.metric_names();
+    let mut out = Vec::with_capacity(specs.len());
+    for c in specs {
+        let is_position_stat = matches!(c.statistic, CheckStatistic::Position(_));
+        let (target, id) = match c.time_s {
             Some(t) => {
-                if is_position_stat && !positions.contains(&c.metric) {
-                    return Err(invalid(
-                        study,
-                        format!("{}.metric", c.key),
-                        format!(
-                            "statistic \"{}\" needs a position; expected one of {}, got \"{}\"",
-                            c.statistic,
-                            quoted(&positions),
-                            c.metric
-                        ),
-                    ));
-                }
-                if !is_position_stat && !view.metric_names.contains(&c.metric) {
-                    return Err(invalid(study, format!("{}.metric", c.key), format!(
-                        "expected a per-time metric of this system ({}) with time_h, got \"{}\"; per-run quantities take no time_h",
-                        quoted(&view.metric_names), c.metric)));
-                }
-                let steps = t / study.output_interval_s;
-                if t > study.duration_s * (1.0 + 1e-12) || (steps - steps.round()).abs() > 1e-6 {
-                    return Err(invalid(study, format!("{}.time_h", c.key), format!(
+                let steps = t / grid.output_interval_s;
+                if t > grid.duration_s * (1.0 + 1e-12) || (steps - steps.round()).abs() > 1e-6 {
+                    return Err(invalid(file, format!("{}.time_h", c.key), format!(
                         "expected an output time: a multiple of output_interval_s = {} s up to duration_h = {} h, got {} h",
-                        study.output_interval_s, study.duration_s / 3600.0, t / 3600.0)));
+                        grid.output_interval_s, grid.duration_s / 3600.0, t / 3600.0)));
+                }
+                let time = steps.round() as usize;
+                if is_position_stat {
+                    let Some(pair) = pairs.iter().find(|p| p.label == c.metric) else {
+                        return Err(invalid(
+                            file,
+                            format!("{}.metric", c.key),
+                            format!(
+                                "statistic \"{}\" needs a position; expected one of {}, got \"{}\"",
+                                c.statistic_name,
+                                quoted(&positions),
+                                c.metric
+                            ),
+                        ));
+                    };
+                    (
+                        CheckTarget::Position {
+                            pair: pair.clone(),
+                            time,
+                        },
+                        None,
+                    )
+                } else {
+                    let Some(m) = metric_names.iter().position(|m| *m == c.metric) else {
+                        return Err(invalid(file, format!("{}.metric", c.key), format!(
+                            "expected a per-time metric of this system ({}) with time_h, got \"{}\"; per-run quantities take no time_h",
+                            quoted(&metric_names), c.metric)));
+                    };
+                    (CheckTarget::Metric { metric: m, time }, Some(&view.metrics[m]))
                 }
             }
             None => {
                 if is_position_stat {
                     return Err(invalid(
-                        study,
+                        file,
                         format!("{}.time_h", c.key),
                         format!(
                             "missing; position statistic \"{}\" is taken at an output time",
-                            c.statistic
+                            c.statistic_name
                         ),
                     ));
                 }
-                if !per_run.contains(&c.metric) {
-                    return Err(invalid(study, format!("{}.metric", c.key), format!(
+                let Some(column) = per_run_names.iter().position(|n| *n == c.metric) else {
+                    return Err(invalid(file, format!("{}.metric", c.key), format!(
                         "expected a per-run quantity ({}), or a per-time metric with time_h; got \"{}\"",
-                        quoted(&per_run), c.metric)));
-                }
+                        quoted(&per_run_names), c.metric)));
+                };
+                (CheckTarget::PerRun { column }, Some(&per_run[column]))
             }
-        }
-        if let Some(s) = Statistic::parse(&c.statistic) {
-            if s.needs_angle() && heading_unit(&c.metric).is_none() {
-                return Err(invalid(study, format!("{}.statistic", c.key), format!(
-                    "\"{}\" needs a heading or azimuth error in deg, arcmin or arcsec; \"{}\" is not one", c.statistic, c.metric)));
+        };
+        let angle_rad_per_unit = id.and_then(|m| m.angle_error_rad_per_unit());
+        if let (CheckStatistic::Sample(s), Some(id)) = (&c.statistic, id) {
+            if s.needs_angle() && angle_rad_per_unit.is_none() {
+                return Err(invalid(file, format!("{}.statistic", c.key), format!(
+                    "\"{}\" needs a heading or azimuth error in deg, arcmin or arcsec; \"{}\" is not one", c.statistic_name, c.metric)));
             }
-            if s == Statistic::PassProbability && !c.metric.starts_with("pass_") {
+            if *s == Statistic::PassProbability && id.role != Role::PassFlag {
                 return Err(invalid(
-                    study,
+                    file,
                     format!("{}.statistic", c.key),
                     format!(
                         "\"pass_probability\" needs a pass_* column, got \"{}\"",
@@ -238,8 +309,19 @@ pub fn validate_checks(study: &Study) -> Result<(), ConfigError> {
                 ));
             }
         }
+        out.push(Check {
+            key: c.key,
+            name: c.name,
+            metric: c.metric,
+            statistic_name: c.statistic_name,
+            statistic: c.statistic,
+            time_s: c.time_s,
+            limit: c.limit,
+            target,
+            angle_rad_per_unit,
+        });
     }
-    Ok(())
+    Ok(out)
 }
 
 fn quoted(v: &[String]) -> String {
@@ -300,13 +382,13 @@ impl CheckResult {
     }
 }
 
-/// Evaluates every check on the records (checks already validated).
+/// Evaluates every check on the records (checks are resolved against `view`'s study).
 pub fn evaluate_checks(view: &View, checks: &[Check], records: &[RunRecord]) -> Vec<CheckResult> {
-    let ok: Vec<_> = records
+    let ok = ok_series(records);
+    let per_run = if checks
         .iter()
-        .filter_map(|r| r.outcome.as_ref().ok())
-        .collect();
-    let per_run = if checks.iter().any(|c| c.time_s.is_none()) {
+        .any(|c| matches!(c.target, CheckTarget::PerRun { .. }))
+    {
         per_run_columns(view, records)
     } else {
         Vec::new()
@@ -320,40 +402,25 @@ pub fn evaluate_checks(view: &View, checks: &[Check], records: &[RunRecord]) -> 
                 lo: f64::NAN,
                 hi: f64::NAN,
             };
-            let angle = heading_unit(&c.metric).map(|(_, f)| f);
-            let estimate = match c.time_s {
-                Some(t) => {
-                    let k = view.times_s.iter().position(|x| {
-                        (x - t).abs() < 1e-6 * view.times_s.last().copied().unwrap_or(1.0).max(1.0)
-                    });
-                    match k {
-                        None => nan,
-                        Some(k) if POSITION_STATISTICS.contains(&c.statistic.as_str()) => {
-                            position_pairs(&view.metric_names)
-                                .into_iter()
-                                .find(|p| p.label == c.metric)
-                                .and_then(|p| position_at(&ok, &p, k))
-                                .and_then(|s| position_value(&s, &c.statistic))
-                                .unwrap_or(nan)
-                        }
-                        Some(k) => match view.metric_names.iter().position(|m| *m == c.metric) {
-                            Some(m) => Statistic::parse(&c.statistic)
-                                .and_then(|s| {
-                                    Sample::new(ok.iter().map(|r| r.metrics[m][k]), angle)
-                                        .estimate(&s)
-                                })
-                                .unwrap_or(nan),
-                            None => nan,
-                        },
-                    }
+            let sample = |values: &mut dyn Iterator<Item = f64>| match &c.statistic {
+                CheckStatistic::Sample(s) => {
+                    Sample::new(values, c.angle_rad_per_unit).estimate(s)
                 }
-                None => match per_run.iter().find(|(n, _)| *n == c.metric) {
-                    Some((_, v)) => Statistic::parse(&c.statistic)
-                        .and_then(|s| Sample::new(v.iter().copied(), angle).estimate(&s))
-                        .unwrap_or(nan),
-                    None => nan,
-                },
+                CheckStatistic::Position(_) => None,
             };
+            let estimate = match (&c.target, &c.statistic) {
+                (CheckTarget::Position { pair, time }, CheckStatistic::Position(stat)) => {
+                    position_at(&ok, pair, *time).and_then(|s| position_value(&s, stat))
+                }
+                (CheckTarget::Metric { metric, time }, _) => {
+                    sample(&mut ok.iter().map(|r| r.metrics[*metric][*time]))
+                }
+                (CheckTarget::PerRun { column }, _) => per_run
+                    .get(*column)
+                    .and_then(|(_, v)| sample(&mut v.iter().copied())),
+                _ => None,
+            }
+            .unwrap_or(nan);
             let passed = estimate.value.is_finite() && c.limit.passes(estimate.value);
             // An interval open on one side (too few runs for that order statistic) reaches
             // ±∞ there; a statistic without an interval is taken at its value.

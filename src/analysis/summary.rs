@@ -2,11 +2,11 @@
 //! statistics with intervals, pass probabilities, final-time position statistics),
 //! `convergence.parquet` (key statistics over the first N runs) and `sensitivity.parquet`.
 
-use super::analysis::{ok_series, per_run_columns, position_at, position_pairs, View};
-use super::estimate::{heading_unit, Estimate, Sample, Statistic};
-use super::position::PositionStats;
-use super::sensitivity;
-use crate::simulate::RunRecord;
+use super::{ok_series, per_run_columns, position_at, View};
+use crate::record::{MetricId, Role, RunRecord, Unit};
+use crate::stats::estimate::{Estimate, Sample, Statistic};
+use crate::stats::position::{self, PositionStats};
+use crate::stats::sensitivity;
 
 /// Position statistics by name, as `summary.parquet` and the checks call them.
 pub const POSITION_STATISTICS: [&str; 13] = [
@@ -33,7 +33,7 @@ pub fn position_value(s: &PositionStats, name: &str) -> Option<Estimate> {
         lo: f64::NAN,
         hi: f64::NAN,
     };
-    let iv = |i: super::position::Interval, k: f64| Estimate {
+    let iv = |i: position::Interval, k: f64| Estimate {
         n,
         value: k * i.value,
         lo: k * i.lo,
@@ -68,8 +68,8 @@ pub struct SummaryRow {
 }
 
 /// Statistics `summary.parquet` gives a per-run quantity.
-pub fn summary_statistics(name: &str) -> Vec<String> {
-    if name.starts_with("pass_") {
+pub fn summary_statistics(id: &MetricId) -> Vec<String> {
+    if id.role == Role::PassFlag {
         return vec!["pass_probability".into()];
     }
     let mut s: Vec<String> = [
@@ -78,7 +78,7 @@ pub fn summary_statistics(name: &str) -> Vec<String> {
     .iter()
     .map(|s| s.to_string())
     .collect();
-    if let Some((unit, _)) = heading_unit(name) {
+    if id.role == Role::AngleError && id.unit.rad_per_unit().is_some() {
         s.extend(
             [
                 "circular_mean",
@@ -90,28 +90,28 @@ pub fn summary_statistics(name: &str) -> Vec<String> {
             ]
             .map(String::from),
         );
-        if unit == "deg" {
+        if id.unit == Unit::Deg {
             s.extend(["circular_std_arcmin", "abs_p95_arcmin"].map(String::from));
         }
     }
     s
 }
 
-fn sample_of(name: &str, values: &[f64]) -> Sample {
-    Sample::new(values.iter().copied(), heading_unit(name).map(|(_, f)| f))
+fn sample_of(id: &MetricId, values: &[f64]) -> Sample {
+    Sample::new(values.iter().copied(), id.angle_error_rad_per_unit())
 }
 
 /// The per-study summary: every per-run quantity's statistics (pass columns as probabilities
 /// with Clopper–Pearson intervals), then the position statistics at the final time.
 pub fn study_summary(view: &View, records: &[RunRecord]) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
-    for (name, values) in per_run_columns(view, records) {
-        let sample = sample_of(&name, &values);
-        for stat in summary_statistics(&name) {
+    for (id, values) in per_run_columns(view, records) {
+        let sample = sample_of(&id, &values);
+        for stat in summary_statistics(&id) {
             let parsed = Statistic::parse(&stat).expect("summary statistics parse");
             if let Some(estimate) = sample.estimate(&parsed) {
                 rows.push(SummaryRow {
-                    quantity: name.clone(),
+                    quantity: id.name.clone(),
                     t_s: None,
                     statistic: stat,
                     estimate,
@@ -121,7 +121,7 @@ pub fn study_summary(view: &View, records: &[RunRecord]) -> Vec<SummaryRow> {
     }
     if let Some(k) = view.times_s.len().checked_sub(1) {
         let ok = ok_series(records);
-        for pair in position_pairs(&view.metric_names) {
+        for pair in view.position_pairs() {
             if let Some(s) = position_at(&ok, &pair, k) {
                 for stat in POSITION_STATISTICS {
                     rows.push(SummaryRow {
@@ -166,13 +166,13 @@ pub fn convergence(view: &View, records: &[RunRecord]) -> Vec<SummaryRow> {
     let cols = per_run_columns(view, records);
     let mut rows = Vec::new();
     let last = view.times_s.len().checked_sub(1);
-    let pairs = position_pairs(&view.metric_names);
+    let pairs = view.position_pairs();
     for n in convergence_counts(ok_idx.len()) {
         let take = &ok_idx[..n];
-        for (name, values) in &cols {
+        for (id, values) in &cols {
             let v: Vec<f64> = take.iter().map(|&i| values[i]).collect();
-            let sample = sample_of(name, &v);
-            let stats: &[&str] = if name.starts_with("pass_") {
+            let sample = sample_of(id, &v);
+            let stats: &[&str] = if id.role == Role::PassFlag {
                 &["pass_probability"]
             } else {
                 &["mean", "p95"]
@@ -180,7 +180,7 @@ pub fn convergence(view: &View, records: &[RunRecord]) -> Vec<SummaryRow> {
             for stat in stats {
                 let estimate = sample.estimate(&Statistic::parse(stat).unwrap()).unwrap();
                 rows.push(SummaryRow {
-                    quantity: name.clone(),
+                    quantity: id.name.clone(),
                     t_s: None,
                     statistic: stat.to_string(),
                     estimate,
@@ -232,7 +232,7 @@ pub fn sensitivity_table(view: &View, records: &[RunRecord]) -> Vec<SensitivityR
     }
     let names: Vec<String> = view.inputs.iter().map(|(p, _)| p.clone()).collect();
     for (output, values) in per_run_columns(view, records) {
-        if output.starts_with("pass_") {
+        if output.role == Role::PassFlag {
             continue;
         }
         let keep: Vec<usize> = (0..records.len())
@@ -256,7 +256,7 @@ pub fn sensitivity_table(view: &View, records: &[RunRecord]) -> Vec<SensitivityR
         let (sens, r2) = sensitivity::analyse(&names, &x, &y);
         for s in sens {
             rows.push(SensitivityRow {
-                output: output.clone(),
+                output: output.name.clone(),
                 input: s.input,
                 n: keep.len(),
                 spearman: s.spearman,

@@ -1,0 +1,281 @@
+//! What each command does, as library calls that return text and an [`Outcome`]: the binary
+//! only parses arguments, prints what it is given and maps the outcome to its exit code.
+
+use crate::analysis::SummaryRow;
+use crate::bench;
+use crate::checks::CheckResult;
+use crate::config::ConfigError;
+use crate::output::{self, Written};
+use crate::record::RunRecord;
+use crate::runner::{self, StudyRun};
+use crate::stats::SampleStats;
+use crate::study::{load_study, Overrides, Study};
+use std::path::{Path, PathBuf};
+
+/// How a command ended; one exit code each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    Success,
+    /// More runs failed than `study.max_failed_fraction` allows, or an I/O error.
+    Failed,
+    /// A bad command line or config: nothing was run or written.
+    BadInput,
+    /// A `[[check]]` of the study was violated.
+    CheckViolated,
+}
+
+impl Outcome {
+    /// 0 success, 1 failed runs beyond the allowance or an I/O error, 2 bad command line or
+    /// config, 3 a `[[check]]` violated.
+    pub fn exit_code(self) -> u8 {
+        match self {
+            Outcome::Success => 0,
+            Outcome::Failed => 1,
+            Outcome::BadInput => 2,
+            Outcome::CheckViolated => 3,
+        }
+    }
+}
+
+/// What a command prints: `stdout` for results, `stderr` for errors and warnings.
+#[derive(Debug, Default, Clone)]
+pub struct Printed {
+    pub stdout: String,
+    pub stderr: String,
+}
+
+impl Printed {
+    fn out(&mut self, line: impl AsRef<str>) {
+        self.stdout.push_str(line.as_ref());
+        self.stdout.push('\n');
+    }
+    fn err(&mut self, line: impl AsRef<str>) {
+        self.stderr.push_str(line.as_ref());
+        self.stderr.push('\n');
+    }
+    fn error(e: impl std::fmt::Display) -> Printed {
+        let mut p = Printed::default();
+        p.err(format!("error: {e}"));
+        p
+    }
+}
+
+/// Loads a study with command-line overrides; a config error is [`Outcome::BadInput`].
+pub fn load(config: &Path, overrides: &Overrides) -> Result<Study, (Outcome, Printed)> {
+    load_study(config, overrides).map_err(|e: ConfigError| (Outcome::BadInput, Printed::error(e)))
+}
+
+/// `gyromc check`: what a valid study resolves to.
+pub fn describe(s: &Study) -> Printed {
+    let mut p = Printed::default();
+    p.out(format!(
+        "{}: study `{}` is valid: {} system, {} runs, {} h, {} steps per run, {} sampled parameters",
+        s.source.display(),
+        s.name,
+        s.system.name(),
+        s.runs,
+        s.grid.duration_s / 3600.0,
+        s.total_steps(),
+        s.sampled_params().len()
+    ));
+    for par in s.sampled_params() {
+        p.out(format!("  {} ~ {:?}", par.path, par.dist));
+    }
+    for c in &s.checks {
+        p.out(format!("  {}: {}", c.label(), c.describe()));
+    }
+    p
+}
+
+/// `gyromc run`: runs the study on `threads` threads (0 = all cores), writes its tables into
+/// `out`, and says what happened. `on_run_done` is called once per finished run (progress).
+pub fn run(
+    study: &Study,
+    out: &Path,
+    threads: usize,
+    on_run_done: &(dyn Fn() + Sync),
+) -> (Outcome, Printed) {
+    let result = match runner::run_study(study, 0..study.runs, threads, on_run_done) {
+        Ok(r) => r,
+        Err(e) => {
+            return (
+                Outcome::Failed,
+                Printed::error(format!("cannot start {threads} threads: {e}")),
+            )
+        }
+    };
+    let written = match output::write_study(out, study, &result) {
+        Ok(w) => w,
+        Err(e) => return (Outcome::Failed, Printed::error(format!("writing results: {e}"))),
+    };
+    run_summary(study, out, &result, &written)
+}
+
+/// The run's summary lines and its outcome (failures beyond the allowance, then checks).
+pub fn run_summary(
+    study: &Study,
+    out: &Path,
+    result: &StudyRun,
+    written: &Written,
+) -> (Outcome, Printed) {
+    let mut p = Printed::default();
+    let failed = result.failed();
+    let by_kind: Vec<String> = result
+        .failures_by_kind()
+        .iter()
+        .map(|(k, n)| format!("{n} {}", k.name()))
+        .collect();
+    let kinds = if by_kind.is_empty() {
+        String::new()
+    } else {
+        format!(": {}", by_kind.join(", "))
+    };
+    p.out(format!(
+        "{}: {} runs ({} failed{kinds}) in {:.1} s on {} threads -> {}",
+        study.name,
+        study.runs,
+        failed,
+        result.wall_s,
+        result.threads,
+        out.display()
+    ));
+    for line in headline(study, &result.records) {
+        p.out(line);
+    }
+    for line in pass_probabilities(&written.summary) {
+        p.out(line);
+    }
+    if !written.checks.is_empty() {
+        p.out("checks:");
+    }
+    for r in &written.checks {
+        p.out(format!("  {}", r.line()));
+    }
+    for (run, e) in result
+        .records
+        .iter()
+        .filter_map(|r| r.outcome.as_ref().err().map(|e| (r.run, e)))
+        .take(5)
+    {
+        p.err(format!("  run {run} failed ({}): {e}", e.kind.name()));
+    }
+    let allowed = (study.max_failed_fraction * study.runs as f64).floor() as usize;
+    if failed > allowed {
+        p.err(format!(
+            "error: {failed} of {} runs failed; study.max_failed_fraction = {} allows {allowed}",
+            study.runs, study.max_failed_fraction
+        ));
+        return (Outcome::Failed, p);
+    }
+    let violated = violated(&written.checks);
+    if violated > 0 {
+        p.err(format!(
+            "error: {violated} of {} checks violated",
+            written.checks.len()
+        ));
+        return (Outcome::CheckViolated, p);
+    }
+    (Outcome::Success, p)
+}
+
+/// How many checks failed.
+pub fn violated(results: &[CheckResult]) -> usize {
+    results.iter().filter(|r| !r.passed).count()
+}
+
+/// Headline numbers of the per-run summaries: what a user looks at first.
+pub fn headline(study: &Study, records: &[RunRecord]) -> Vec<String> {
+    study
+        .system
+        .summaries()
+        .iter()
+        .enumerate()
+        .map(|(j, id)| {
+            let mut v: Vec<f64> = records
+                .iter()
+                .filter_map(|r| r.outcome.as_ref().ok().map(|s| s.summary[j]))
+                .filter(|v| v.is_finite())
+                .collect();
+            let s = SampleStats::of(&mut v);
+            format!(
+                "  {}: mean {:.4}  p50 {:.4}  p95 {:.4}  max {:.4}",
+                id.name, s.mean, s.p50, s.p95, s.max
+            )
+        })
+        .collect()
+}
+
+/// Pass probability of every `pass_*` column with its 95 % Clopper–Pearson interval.
+pub fn pass_probabilities(summary: &[SummaryRow]) -> Vec<String> {
+    summary
+        .iter()
+        .filter(|r| r.statistic == "pass_probability")
+        .map(|r| {
+            let e = &r.estimate;
+            format!(
+                "  {}: pass probability {:.4} (95 % CI {:.4} … {:.4}, {} of {} runs)",
+                r.quantity,
+                e.value,
+                e.lo,
+                e.hi,
+                (e.value * e.n as f64).round() as usize,
+                e.n
+            )
+        })
+        .collect()
+}
+
+/// `gyromc report`.
+pub fn report(
+    results: &Path,
+    opts: &crate::report::ReportOptions,
+    csv: bool,
+) -> (Outcome, Printed) {
+    let start = std::time::Instant::now();
+    match crate::report::write_report(results, opts, csv) {
+        Ok(files) => {
+            let mut p = Printed::default();
+            p.out(format!(
+                "{}: report.md, report.html and {} other files in {:.1} s",
+                results.display(),
+                files.len() - 2,
+                start.elapsed().as_secs_f64()
+            ));
+            (Outcome::Success, p)
+        }
+        Err(e) => (Outcome::Failed, Printed::error(e)),
+    }
+}
+
+/// `gyromc compare A B [--out DIR]`.
+pub fn compare(a: &Path, b: &Path, out: Option<&PathBuf>) -> (Outcome, Printed) {
+    match crate::report::compare::compare_dirs(a, b) {
+        Ok(c) => {
+            let mut p = Printed::default();
+            p.stdout.push_str(&c.markdown());
+            if let Some(dir) = out {
+                if let Err(e) = c.write(dir) {
+                    p.err(format!("error: {e}"));
+                    return (Outcome::Failed, p);
+                }
+            }
+            (Outcome::Success, p)
+        }
+        Err(e) => (Outcome::Failed, Printed::error(e)),
+    }
+}
+
+/// `gyromc bench`: throughput of the first `runs` runs on each thread count.
+pub fn bench(study: &Study, runs: usize, threads: &[usize]) -> (Outcome, Printed) {
+    match bench::bench_study(study, runs, threads) {
+        Ok(results) => {
+            let mut p = Printed::default();
+            p.stdout.push_str(&bench::format_results(study, &results));
+            (Outcome::Success, p)
+        }
+        Err(e) => (
+            Outcome::Failed,
+            Printed::error(format!("cannot start threads: {e}")),
+        ),
+    }
+}

@@ -1,0 +1,223 @@
+//! A study from its file: `[study]`, `[earth]`, the system's sections (read by the system
+//! named in `study.system`, from a registry) and `[[check]]` gates, all validated. A [`Study`]
+//! that exists is valid: its checks are resolved against its system's quantities.
+
+use crate::analysis::View;
+use crate::checks::{read_checks, resolve_checks, Check, CheckSpec};
+use crate::config::{ConfigError, ReadContext, Section};
+use crate::earth::Earth;
+use crate::grid::StudyGrid;
+use crate::sampling::{Domain, Param};
+use crate::systems::{System, SystemKind, REGISTRY};
+use crate::units::*;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// The resolved study: every value validated, in config units inside its [`Param`]s (each
+/// knows its factor to SI). This is what the engine runs and what the manifest records.
+#[derive(Debug, Serialize)]
+pub struct Study {
+    /// The config file it came from (for messages and the manifest).
+    pub source: PathBuf,
+    pub name: String,
+    pub runs: usize,
+    pub seed: u64,
+    /// Time grid and Earth (flattened into the manifest's resolved config).
+    #[serde(flatten)]
+    pub grid: StudyGrid,
+    /// Fraction of runs allowed to fail before the exit code becomes 1.
+    pub max_failed_fraction: f64,
+    /// The system under test and its own sections.
+    #[serde(serialize_with = "serialize_system")]
+    pub system: Box<dyn System>,
+    /// `[[check]]` gates evaluated after the run, resolved against the system.
+    pub checks: Vec<Check>,
+    /// Every numeric parameter, in the order the config was read; `Param::id` indexes it.
+    #[serde(skip)]
+    pub params: Vec<Param>,
+}
+
+fn serialize_system<S: serde::Serializer>(
+    system: &Box<dyn System>,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    system.config_json().serialize(s)
+}
+
+impl Study {
+    /// Output times t = 0, Δ, 2Δ, …, duration.
+    pub fn output_times_s(&self) -> Vec<f64> {
+        self.grid.output_times_s()
+    }
+
+    pub fn total_steps(&self) -> usize {
+        self.grid.total_steps()
+    }
+
+    /// Parameters that vary between runs: one `runs.parquet` column each.
+    pub fn sampled_params(&self) -> Vec<&Param> {
+        self.params.iter().filter(|p| p.is_random()).collect()
+    }
+
+    /// What the analysis needs to know of this study.
+    pub fn view(&self) -> View {
+        View {
+            metrics: self.system.metrics(),
+            summaries: self.system.summaries(),
+            times_s: self.output_times_s(),
+            settling_window_s: self.grid.settling_window_s,
+            inputs: self
+                .sampled_params()
+                .iter()
+                .map(|p| (p.path.clone(), p.id))
+                .collect(),
+        }
+    }
+}
+
+/// Command-line overrides applied on top of the file (validated like file values).
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    pub runs: Option<usize>,
+    pub seed: Option<u64>,
+}
+
+/// Reads and validates a study file.
+pub fn load_study(path: &Path, overrides: &Overrides) -> Result<Study, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    parse_study(&text, path, overrides)
+}
+
+/// Parses and validates study text; `file` is the name errors give.
+pub fn parse_study(text: &str, file: &Path, overrides: &Overrides) -> Result<Study, ConfigError> {
+    parse_study_with(text, file, overrides, REGISTRY)
+}
+
+/// [`parse_study`] with the systems of `registry` (e.g. the built-in ones plus a test system).
+pub fn parse_study_with(
+    text: &str,
+    file: &Path,
+    overrides: &Overrides,
+    registry: &[SystemKind],
+) -> Result<Study, ConfigError> {
+    let table: toml::Table = toml::from_str(text).map_err(|e| ConfigError::Syntax {
+        file: file.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let ctx = ReadContext::new(file);
+    let root = Section::root(&ctx, &table);
+    let (mut study, check_specs) = read_study(&ctx, &root, overrides, registry)?;
+    root.finish()?;
+    study.params = ctx.params.into_inner();
+    study.checks = resolve_checks(check_specs, &study.view(), &study.grid, file)?;
+    Ok(study)
+}
+
+fn read_study(
+    ctx: &ReadContext,
+    root: &Section,
+    overrides: &Overrides,
+    registry: &[SystemKind],
+) -> Result<(Study, Vec<CheckSpec>), ConfigError> {
+    let s = root.required_section("study")?;
+    let name = s
+        .opt_str("name")?
+        .ok_or_else(|| s.error("name", "missing; expected a study name"))?;
+    if name.is_empty()
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+        || name.starts_with('.')
+    {
+        return Err(s.error(
+            "name",
+            format!("expected a directory-safe name (letters, digits, - _ .), got \"{name}\""),
+        ));
+    }
+    // File values are always read (and validated), then the command line overrides them.
+    let file_runs = s.opt_u64("runs")?;
+    let runs = match overrides.runs {
+        Some(r) => r as u64,
+        None => file_runs.ok_or_else(|| s.error("runs", "missing; expected a whole number ≥ 1"))?,
+    };
+    if runs == 0 {
+        return Err(s.error("runs", "expected a whole number ≥ 1, got 0"));
+    }
+    let file_seed = s.opt_u64("seed")?;
+    let seed = match overrides.seed {
+        Some(x) => x,
+        None => {
+            file_seed.ok_or_else(|| s.error("seed", "missing; expected a non-negative integer"))?
+        }
+    };
+    let duration_s = s.f64_in("duration_h", None, Domain::POSITIVE)? * S_PER_H;
+    let step_s = s.f64_in("step_s", Some(5.0), Domain::POSITIVE)?;
+    let output_interval_s = s.f64_in("output_interval_s", Some(60.0), Domain::POSITIVE)?;
+    let settling_window_s =
+        s.f64_in("settling_window_h", Some(0.0), Domain::NON_NEGATIVE)? * S_PER_H;
+    let max_failed_fraction =
+        s.f64_in("max_failed_fraction", Some(0.0), Domain::closed(0.0, 1.0))?;
+    let names: Vec<&str> = registry.iter().map(|k| k.name).collect();
+    let system_kind = s.choice("system", &names, Some(0))?;
+    let ratio = output_interval_s / step_s;
+    if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) || ratio.round() < 1.0 {
+        return Err(s.error(
+            "output_interval_s",
+            format!("expected a whole multiple of step_s = {step_s} s, got {output_interval_s} s"),
+        ));
+    }
+    let outputs = duration_s / output_interval_s;
+    if (outputs - outputs.round()).abs() > 1e-9 * outputs.max(1.0) {
+        return Err(s.error(
+            "duration_h",
+            format!("expected a whole multiple of output_interval_s = {output_interval_s} s, got {duration_s} s"),
+        ));
+    }
+    if settling_window_s >= duration_s {
+        return Err(s.error(
+            "settling_window_h",
+            format!("expected less than duration_h = {} h", duration_s / S_PER_H),
+        ));
+    }
+    s.finish()?;
+
+    let earth = match root.opt_section("earth")? {
+        None => Earth::default(),
+        Some(e) => {
+            let d = Earth::default();
+            let out = Earth {
+                rate_rad_s: e.f64_in("rate_rad_s", Some(d.rate_rad_s), Domain::NON_NEGATIVE)?,
+                radius_m: e.f64_in("radius_m", Some(d.radius_m), Domain::POSITIVE)?,
+                gravity_m_s2: e.f64_in("gravity_m_s2", Some(d.gravity_m_s2), Domain::POSITIVE)?,
+            };
+            e.finish()?;
+            out
+        }
+    };
+    let check_specs = read_checks(root)?;
+    let grid = StudyGrid {
+        duration_s,
+        step_s,
+        output_interval_s,
+        settling_window_s,
+        earth,
+    };
+    let system = (registry[system_kind].read)(root, &grid)?;
+    Ok((
+        Study {
+            source: ctx.file.clone(),
+            name: name.to_string(),
+            runs: runs as usize,
+            seed,
+            grid,
+            max_failed_fraction,
+            system,
+            checks: Vec::new(),
+            params: Vec::new(),
+        },
+        check_specs,
+    ))
+}
