@@ -3,35 +3,10 @@
 //! convergence and the figures.
 
 use super::doc::{interval, num, opt, Block};
-use super::load::{summary_rows, Results, Row};
+use super::load::{get, summary_rows, value, Results, Row};
+use super::options::ReportOptions;
 use crate::stats::order::runs_for_half_width;
 use std::path::Path;
-
-/// Options of `gyromc report`.
-#[derive(Debug, Clone)]
-pub struct ReportOptions {
-    /// Target half-width of the p95 interval, relative to p95, for the "runs needed" column.
-    pub rel_half_width: f64,
-    /// Target half-width of a pass-probability interval (absolute).
-    pub pass_half_width: f64,
-}
-
-impl Default for ReportOptions {
-    fn default() -> Self {
-        ReportOptions {
-            rel_half_width: 0.05,
-            pass_half_width: 0.01,
-        }
-    }
-}
-
-pub(crate) fn get<'a>(rows: &'a [Row], q: &str, stat: &str) -> Option<&'a Row> {
-    rows.iter().find(|r| r.quantity == q && r.statistic == stat)
-}
-
-pub(crate) fn value(rows: &[Row], q: &str, stat: &str) -> Option<f64> {
-    get(rows, q, stat).and_then(|r| r.value)
-}
 
 fn ci(rows: &[Row], q: &str, stat: &str) -> String {
     get(rows, q, stat).map_or("—".into(), |r| interval(r.lo, r.hi))

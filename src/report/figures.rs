@@ -2,9 +2,8 @@
 //! and CDF of final errors and the position scatter (runs.parquet, summary.parquet), tornado
 //! charts (sensitivity.parquet). Each is drawn by `plots` as PNG and SVG into `plots/`.
 
-use super::content::value;
 use super::doc::{num, Block};
-use super::load::{f64s, strs, Results, Row};
+use super::load::{f64s, strs, value, Results, Row};
 use super::plots;
 use crate::record::position_pairs;
 use std::path::Path;

@@ -203,3 +203,12 @@ pub fn summary_rows(df: &DataFrame) -> Vec<Row> {
         })
         .collect()
 }
+
+/// The row of quantity `q` and statistic `stat`.
+pub fn get<'a>(rows: &'a [Row], q: &str, stat: &str) -> Option<&'a Row> {
+    rows.iter().find(|r| r.quantity == q && r.statistic == stat)
+}
+
+pub fn value(rows: &[Row], q: &str, stat: &str) -> Option<f64> {
+    get(rows, q, stat).and_then(|r| r.value)
+}

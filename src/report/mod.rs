@@ -6,10 +6,11 @@ pub mod content;
 pub mod doc;
 pub mod figures;
 pub mod load;
+pub mod options;
 pub mod plots;
 pub mod ranking;
 
-pub use content::ReportOptions;
+pub use options::ReportOptions;
 pub use load::{ReportError, Results};
 use std::path::{Path, PathBuf};
 

@@ -42,6 +42,20 @@ pub trait System: std::fmt::Debug + Send + Sync {
 
     /// The resolved config of its sections, for the manifest.
     fn config_json(&self) -> serde_json::Value;
+
+    /// The system as `Any`, so callers that know the concrete system (tests, a system that
+    /// wraps another) can reach its config.
+    fn as_any(&self) -> &dyn std::any::Any;
+
+    /// Names of [`System::metrics`], in order.
+    fn metric_names(&self) -> Vec<String> {
+        self.metrics().into_iter().map(|m| m.name).collect()
+    }
+
+    /// Names of [`System::summaries`], in order.
+    fn summary_names(&self) -> Vec<String> {
+        self.summaries().into_iter().map(|m| m.name).collect()
+    }
 }
 
 /// Reads a system's sections from the study file's root.

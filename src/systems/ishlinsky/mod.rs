@@ -178,6 +178,9 @@ impl System for IshlinskyConfig {
     fn simulate(&self, grid: &StudyGrid, sampler: &mut Sampler) -> Result<RunSeries, RunFailure> {
         simulate(grid, self, sampler)
     }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
     fn config_json(&self) -> serde_json::Value {
         crate::systems::tagged_json(KIND.name, self)
     }

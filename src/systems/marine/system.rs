@@ -36,6 +36,9 @@ impl System for MarineGyrocompass {
     fn simulate(&self, grid: &StudyGrid, sampler: &mut Sampler) -> Result<RunSeries, RunFailure> {
         simulate(grid, &self.0, sampler)
     }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
     fn config_json(&self) -> serde_json::Value {
         crate::systems::tagged_json(self.name(), &self.0)
     }
