@@ -1,5 +1,5 @@
-//! Marine pendulous gyrocompass, precession model (PHYSICS.md; seed 001 ch. 6; the structure of
-//! seed 000 eqs. (2.6)/(3.1)).
+//! Marine pendulous gyrocompass, precession model (README "Models and closed forms"; seed 001
+//! ch. 6; the structure of seed 000 eqs. (2.6)/(3.1)).
 //!
 //! α is the azimuth of the north end of the spin axis from the meridian, positive east; β its
 //! tilt above the horizon, positive up. With the spin axis ŝ = (sin α cos β, cos α cos β, sin β)
@@ -14,14 +14,16 @@
 //! ```
 //!
 //! M_E is the torque about e_α (the east axis when α = 0), M_U about e_β (the vertical). For
-//! small angles this is PHYSICS.md's α̇ = u_U − u_N β + M_E/H + d_α, β̇ = u_N α − u_E + M_U/H + d_β.
+//! small angles this is the linear model of README "Models and closed forms",
+//! α̇ = u_U − u_N β + M_E/H + d_α, β̇ = u_N α − u_E + M_U/H + d_β.
 //! The pendulum (or level) sees s = sin β + (f_N cos α + f_E sin α)/g, i.e. β + f_N/g.
 //!
-//! **Rolling error** (seed 001 §6-9; PHYSICS.md): a single-gyro element can also swing as a
-//! pendulum about its own spin axis, where the rotor gives no gyroscopic stiffness. With the
-//! swing angle γ (mass displaced towards e_α), the pendulum vector d = l (sin γ e_α − cos γ e_up)
-//! and the specific force f = (f_∥ along the spin axis's horizontal, f_⊥ along e_α, f_U up), the
-//! torque −m d × f on the element has, with K = m g l, the components
+//! **Rolling error** (seed 001 §6-9; README "Models and closed forms"): a single-gyro element
+//! can also swing as a pendulum about its own spin axis, where the rotor gives no gyroscopic
+//! stiffness. With the swing angle γ (mass displaced towards e_α), the pendulum vector
+//! d = l (sin γ e_α − cos γ e_up) and the specific force f = (f_∥ along the spin axis's
+//! horizontal, f_⊥ along e_α, f_U up), the torque −m d × f on the element has, with K = m g l,
+//! the components
 //!
 //! ```text
 //!   about e_α (east):     M_E = −K (f_U sin β / g + f_∥ cos γ / g)         (the level s)
@@ -115,7 +117,8 @@ pub struct CompassRates {
 }
 
 impl CompassParams {
-    /// Undamped natural period 2π/√(u_N(u_N + K/H)) at rest at latitude φ (PHYSICS.md).
+    /// Undamped natural period 2π/√(u_N(u_N + K/H)) at rest at latitude φ (README "Models and
+    /// closed forms").
     pub fn undamped_period_s(&self, earth: &Earth, latitude_rad: f64) -> f64 {
         let u_n = earth.rate_rad_s * latitude_rad.cos();
         2.0 * std::f64::consts::PI
@@ -124,10 +127,10 @@ impl CompassParams {
 }
 
 /// Heading after the automatic speed-error correction: ψ_raw − δ̂ with
-/// tan δ̂ = V̂ cos ψ̂ / (RΩ cos φ̂ + V̂ sin ψ̂) (PHYSICS.md, speed error), where ψ̂ should be the
-/// true heading. The compass only knows its own reading ψ_raw = ψ + δ, so the corrector solves
-/// ψ̂ = ψ_raw − δ̂(ψ̂) by fixed-point iteration; two passes leave an error of order δ·(V/RΩ)²
-/// (≈ 10⁻⁴ ° at 20 kn). Angles are kept as sin/cos: no trigonometric call.
+/// tan δ̂ = V̂ cos ψ̂ / (RΩ cos φ̂ + V̂ sin ψ̂) (README "Models and closed forms", speed error),
+/// where ψ̂ should be the true heading. The compass only knows its own reading ψ_raw = ψ + δ, so
+/// the corrector solves ψ̂ = ψ_raw − δ̂(ψ̂) by fixed-point iteration; two passes leave an error of
+/// order δ·(V/RΩ)² (≈ 10⁻⁴ ° at 20 kn). Angles are kept as sin/cos: no trigonometric call.
 #[inline]
 pub fn speed_corrected_heading(
     earth: &Earth,
@@ -147,8 +150,9 @@ pub fn speed_corrected_heading(
 }
 
 /// Right-hand side of the precession equations with the variant's control torques
-/// (PHYSICS.md table; seed 001 ch. 6). `alpha` and `beta` are the sin/cos of `x.alpha_rad` and
-/// `x.beta_rad` (the caller may have them cheaper than a trigonometric call).
+/// (README "Models and closed forms", the variants table; seed 001 ch. 6). `alpha` and `beta`
+/// are the sin/cos of `x.alpha_rad` and `x.beta_rad` (the caller may have them cheaper than a
+/// trigonometric call).
 #[inline]
 pub fn compass_rates(
     p: &CompassParams,
