@@ -2,9 +2,8 @@
 //! damping, biased by (A/4)(1 − 1/f)² with it), the torsion correction N = N′ + λ(N′ − A₀),
 //! the propagated spread of reading and timing errors, and the transit formula.
 
-mod theodolite_common;
+use crate::theodolite_common::*;
 use std::f64::consts::PI;
-use theodolite_common::*;
 
 const LAT: f64 = 40.0;
 

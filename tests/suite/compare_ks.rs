@@ -2,8 +2,7 @@
 //! a known shift, and the binary on two smoke results (same study, other seed: no difference
 //! detected; a stronger current: a larger position error detected).
 
-mod common;
-use common::{gyromc, tmp};
+use crate::common::{gyromc, tmp};
 
 use gyromc::report::compare::compare_samples;
 use gyromc::stats::ks::ks_two_sample;

@@ -1,7 +1,6 @@
 //! The marine pendulous gyrocompass against the closed forms of PHYSICS.md, dispersions off.
 
-mod common;
-use common::*;
+use crate::common::*;
 use std::f64::consts::PI;
 
 fn compass_undamped(k: f64, extra: &str) -> String {

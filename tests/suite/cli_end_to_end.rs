@@ -1,7 +1,6 @@
 //! The real binary on real configs: files, schemas, failed-run rows and exit codes.
 
-mod common;
-use common::{gyromc, read_parquet as read, tmp};
+use crate::common::{gyromc, read_parquet as read, tmp};
 
 #[test]
 fn smoke_config_writes_runs_stats_and_manifest() {

@@ -2,11 +2,9 @@
 //! out independently of the engine (seed 000; PHYSICS.md "Gyro-theodolite").
 #![allow(dead_code)]
 
-// The shared helpers (study parsing, single runs) live in tests/common.
-#[path = "../common/mod.rs"]
-mod common;
-#[allow(unused_imports)] // each test binary uses a different subset
-pub use common::{run0, study};
+// The shared helpers (study parsing, single runs) live in the suite's `common` module.
+#[allow(unused_imports)] // the theodolite modules use a different subset
+pub use crate::common::{run0, study};
 
 use gyromc::config::Study;
 use gyromc::simulate::{RunRecord, RunSeries};

@@ -2,9 +2,8 @@
 //! (4.11) with their exact frequencies, the decrement exp(μT) with the exact μ, the
 //! equilibrium tilt β* of (2.9), the ellipse ratio, and full vs linearised equations.
 
-mod theodolite_common;
+use crate::theodolite_common::*;
 use std::f64::consts::PI;
-use theodolite_common::*;
 
 /// α(t) (arcmin, every 1 s) and β(t) (arcsec) of one release, 1 h, step 0.5 s.
 fn swing(model: &str, equations: &str, lat: f64, extra: &str) -> (Vec<f64>, Vec<f64>) {

@@ -4,8 +4,7 @@
 //! of PHYSICS.md are their first terms (valid while U t ≪ 1: within 1 % up to 50 min, the
 //! horizon these tests use; sin(Ut)/(Ut) is 1.1 % off at 1 h).
 
-mod common;
-use common::*;
+use crate::common::*;
 
 const B: f64 = 7.0;
 const M: f64 = 5.0;

@@ -3,8 +3,7 @@
 //! (exit 2, naming file and key), and `pass_*` columns on synthetic records against
 //! Clopper–Pearson.
 
-mod common;
-use common::{gyromc, tmp};
+use crate::common::{gyromc, tmp};
 
 use gyromc::config::{parse_study, Overrides};
 use gyromc::report::checks::{evaluate_checks, validate_checks};

@@ -4,8 +4,7 @@
 //! 0.11 m/s²); its swing period about the spin axis is 4 s. The rolling error is the mean
 //! heading error over hours 7–10 (the compass starts at its calm-water settle point).
 
-mod common;
-use common::*;
+use crate::common::*;
 
 fn rolling_study(
     heading_deg: f64,

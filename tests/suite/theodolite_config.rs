@@ -1,12 +1,11 @@
 //! Gyro-theodolite config: every documented error names the file, the key and the reason;
 //! sampled runs the grid cannot resolve fail with a reason; the shipped study is what it says.
 
-mod theodolite_common;
+use crate::theodolite_common::*;
 use gyromc::config::{load_study, parse_study, Overrides};
 use gyromc::systems::SystemConfig;
 use std::f64::consts::PI;
 use std::path::Path;
-use theodolite_common::*;
 
 const BASE: &str = r#"
 [study]

@@ -3,8 +3,7 @@
 //! printed, pass probabilities appear in the run output and the report, and a missing results
 //! directory is named.
 
-mod common;
-use common::{gyromc, read_parquet as read, tmp};
+use crate::common::{gyromc, read_parquet as read, tmp};
 
 use polars::prelude::*;
 

@@ -1,8 +1,7 @@
 //! Dead reckoning against PHYSICS.md: a constant heading error δ gives a cross-track error of
 //! distance × sin δ; a log scale-factor error k gives an along-track error of k × distance.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 fn compass_settled(lat: f64, extra_sections: &str) -> String {
     let k = 0.1493;

@@ -1,0 +1,26 @@
+//! The integration tests, one module per area, linked into a single test binary (one link of
+//! polars instead of one per file). Shared helpers: `common` (study parsing, single runs, the
+//! real binary, tmp dirs) and `theodolite_common` (gyro-theodolite studies and closed forms).
+
+mod common;
+mod theodolite_common;
+
+mod checks_gates;
+mod cli_end_to_end;
+mod compare_ks;
+mod compliance_verdicts;
+mod config_errors;
+mod configs_parse;
+mod dead_reckoning_closed_forms;
+mod gyrocompass_closed_forms;
+mod ishlinsky_closed_forms;
+mod navstats_intervals;
+mod navstats_position;
+mod navstats_sensitivity;
+mod report_smoke;
+mod reproducibility;
+mod rolling_error;
+mod statistics_hand_computed;
+mod theodolite_closed_forms;
+mod theodolite_config;
+mod theodolite_observation;
