@@ -3,7 +3,6 @@
 #![allow(dead_code)]
 
 // The shared helpers (study parsing, single runs) live in the suite's `common` module.
-#[allow(unused_imports)] // the theodolite modules use a different subset
 pub use crate::common::{run0, study};
 
 use gyromc::config::Study;
