@@ -106,7 +106,12 @@ pub fn run(
     };
     let written = match output::write_study(out, study, &result) {
         Ok(w) => w,
-        Err(e) => return (Outcome::Failed, Printed::error(format!("writing results: {e}"))),
+        Err(e) => {
+            return (
+                Outcome::Failed,
+                Printed::error(format!("writing results: {e}")),
+            )
+        }
     };
     run_summary(study, out, &result, &written)
 }

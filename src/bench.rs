@@ -1,8 +1,8 @@
 //! Throughput benchmark: runs/s and integration steps/s of a study on given thread counts.
 //! Used by `gyromc bench` and `cargo bench`.
 
-use crate::study::Study;
 use crate::runner::run_study;
+use crate::study::Study;
 
 #[derive(Debug, Clone, Copy)]
 pub struct BenchResult {

@@ -105,8 +105,12 @@ impl StudyArgs {
 /// Writes what a command printed. A closed stdout or stderr (`gyromc run … | head -1`) ends
 /// the output quietly, like other Unix tools; the exit code still tells the outcome.
 fn emit(printed: &Printed) {
-    let _ = std::io::stdout().lock().write_all(printed.stdout.as_bytes());
-    let _ = std::io::stderr().lock().write_all(printed.stderr.as_bytes());
+    let _ = std::io::stdout()
+        .lock()
+        .write_all(printed.stdout.as_bytes());
+    let _ = std::io::stderr()
+        .lock()
+        .write_all(printed.stderr.as_bytes());
 }
 
 fn finish((outcome, printed): (Outcome, Printed)) -> ExitCode {

@@ -267,22 +267,10 @@ mod tests {
     #[test]
     fn position_pairs_by_role() {
         let north = |n: &str, p: &str| {
-            MetricId::new(
-                n,
-                Unit::Nmi,
-                Role::PositionNorth {
-                    position: p.into(),
-                },
-            )
+            MetricId::new(n, Unit::Nmi, Role::PositionNorth { position: p.into() })
         };
         let east = |n: &str, p: &str| {
-            MetricId::new(
-                n,
-                Unit::Nmi,
-                Role::PositionEast {
-                    position: p.into(),
-                },
-            )
+            MetricId::new(n, Unit::Nmi, Role::PositionEast { position: p.into() })
         };
         let m = vec![
             MetricId::new("heading_error_deg", Unit::Deg, Role::AngleError),
@@ -293,7 +281,13 @@ mod tests {
         ];
         let p = position_pairs(&m);
         assert_eq!(p.len(), 2);
-        assert_eq!((p[0].label.as_str(), p[0].north, p[0].east), ("a_nmi", 1, 3));
-        assert_eq!((p[1].label.as_str(), p[1].north, p[1].east), ("b_nmi", 4, 2));
+        assert_eq!(
+            (p[0].label.as_str(), p[0].north, p[0].east),
+            ("a_nmi", 1, 3)
+        );
+        assert_eq!(
+            (p[1].label.as_str(), p[1].north, p[1].east),
+            ("b_nmi", 4, 2)
+        );
     }
 }

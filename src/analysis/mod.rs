@@ -103,7 +103,11 @@ pub fn derived_ids(view: &View) -> Vec<(MetricId, DerivedKind)> {
     let mut out = Vec::new();
     let summary_names: Vec<&str> = view.summaries.iter().map(|m| m.name.as_str()).collect();
     for pair in view.position_pairs() {
-        let final_label = format!("{}_final_{}", without_unit(&pair.label, Unit::Nmi), Unit::Nmi.symbol());
+        let final_label = format!(
+            "{}_final_{}",
+            without_unit(&pair.label, Unit::Nmi),
+            Unit::Nmi.symbol()
+        );
         for (m, north) in [(pair.north, true), (pair.east, false)] {
             let metric = &view.metrics[m];
             let name = format!(
@@ -118,7 +122,10 @@ pub fn derived_ids(view: &View) -> Vec<(MetricId, DerivedKind)> {
                 } else {
                     Role::PositionEast { position }
                 };
-                out.push((MetricId::new(name, metric.unit, role), DerivedKind::Final(m)));
+                out.push((
+                    MetricId::new(name, metric.unit, role),
+                    DerivedKind::Final(m),
+                ));
             }
         }
         if growth_times(view) >= 2 {
@@ -298,11 +305,7 @@ pub struct PositionRow {
 }
 
 /// Position statistics of (north, east) over the good runs at time index `k`.
-pub fn position_at(
-    ok: &[&RunSeries],
-    pair: &PositionPair,
-    k: usize,
-) -> Option<PositionStats> {
+pub fn position_at(ok: &[&RunSeries], pair: &PositionPair, k: usize) -> Option<PositionStats> {
     let (north, east): (Vec<f64>, Vec<f64>) = ok
         .iter()
         .map(|s| (s.metrics[pair.north][k], s.metrics[pair.east][k]))

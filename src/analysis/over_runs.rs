@@ -37,4 +37,3 @@ pub fn stats_over_runs(
     }
     rows
 }
-

@@ -11,8 +11,7 @@
 //! ```
 
 use crate::analysis::{
-    ok_series, per_run_columns, per_run_ids, position_at, position_value, View,
-    POSITION_STATISTICS,
+    ok_series, per_run_columns, per_run_ids, position_at, position_value, View, POSITION_STATISTICS,
 };
 use crate::config::{ConfigError, Section};
 use crate::grid::StudyGrid;
@@ -270,7 +269,10 @@ pub fn resolve_checks(
                             "expected a per-time metric of this system ({}) with time_h, got \"{}\"; per-run quantities take no time_h",
                             quoted(&metric_names), c.metric)));
                     };
-                    (CheckTarget::Metric { metric: m, time }, Some(&view.metrics[m]))
+                    (
+                        CheckTarget::Metric { metric: m, time },
+                        Some(&view.metrics[m]),
+                    )
                 }
             }
             None => {
@@ -403,9 +405,7 @@ pub fn evaluate_checks(view: &View, checks: &[Check], records: &[RunRecord]) -> 
                 hi: f64::NAN,
             };
             let sample = |values: &mut dyn Iterator<Item = f64>| match &c.statistic {
-                CheckStatistic::Sample(s) => {
-                    Sample::new(values, c.angle_rad_per_unit).estimate(s)
-                }
+                CheckStatistic::Sample(s) => Sample::new(values, c.angle_rad_per_unit).estimate(s),
                 CheckStatistic::Position(_) => None,
             };
             let estimate = match (&c.target, &c.statistic) {

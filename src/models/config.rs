@@ -129,25 +129,22 @@ pub(crate) fn read_drift(parent: &Section, key: &str) -> Result<DriftConfig, Con
 
 pub(crate) fn read_compass(c: &Section, step_s: f64) -> Result<CompassConfig, ConfigError> {
     let variant = CompassVariant::ALL[c.choice("variant", &CompassVariant::NAMES, None)?];
-    let need = |key: &str,
-                want: bool,
-                to_si: f64,
-                domain: Domain|
-     -> Result<Option<Param>, ConfigError> {
-        if want {
-            Ok(Some(c.param(key, None, to_si, domain)?))
-        } else if c.has(key) {
-            Err(c.error(
-                key,
-                format!(
-                    "not used by variant \"{}\"; remove it",
-                    CompassVariant::NAMES[variant as usize]
-                ),
-            ))
-        } else {
-            Ok(None)
-        }
-    };
+    let need =
+        |key: &str, want: bool, to_si: f64, domain: Domain| -> Result<Option<Param>, ConfigError> {
+            if want {
+                Ok(Some(c.param(key, None, to_si, domain)?))
+            } else if c.has(key) {
+                Err(c.error(
+                    key,
+                    format!(
+                        "not used by variant \"{}\"; remove it",
+                        CompassVariant::NAMES[variant as usize]
+                    ),
+                ))
+            } else {
+                Ok(None)
+            }
+        };
     use CompassVariant::*;
     let spin_momentum_n_m_s = c.param("spin_momentum_n_m_s", None, 1.0, Domain::POSITIVE)?;
     let pendulosity_n_m = need(

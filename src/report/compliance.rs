@@ -1,9 +1,9 @@
 //! The report's compliance section: pass probabilities of the `pass_*` verdict columns with
 //! Clopper–Pearson intervals (summary.parquet) and the `[[check]]` outcomes (checks.parquet).
 
-use super::options::ReportOptions;
 use super::doc::{interval, num, opt, Block};
 use super::load::{f64s, strs, Results, Row};
+use super::options::ReportOptions;
 use crate::stats::order::runs_for_half_width;
 
 pub fn compliance_section(

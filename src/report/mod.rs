@@ -10,8 +10,8 @@ pub mod options;
 pub mod plots;
 pub mod ranking;
 
-pub use options::ReportOptions;
 pub use load::{ReportError, Results};
+pub use options::ReportOptions;
 use std::path::{Path, PathBuf};
 
 /// Writes `report.md`, `report.html`, `plots/*.{png,svg}` and (with `csv`) every table as

@@ -80,3 +80,15 @@ pub fn tagged_json(name: &str, config: &impl serde::Serialize) -> serde_json::Va
     }
     v
 }
+
+/// The marine gyrocompass config of a study's system: its own for `marine_gyrocompass`, the
+/// DR navigator's for `ishlinsky`; None for the others.
+pub fn marine_config(system: &dyn System) -> Option<&marine::MarineConfig> {
+    let any = system.as_any();
+    any.downcast_ref::<marine::MarineGyrocompass>()
+        .map(|m| &m.0)
+        .or_else(|| {
+            any.downcast_ref::<ishlinsky::IshlinskyConfig>()
+                .map(|i| &i.marine)
+        })
+}

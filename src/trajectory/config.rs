@@ -271,4 +271,3 @@ pub(crate) fn read_sea(root: &Section, step_s: f64) -> Result<Option<SeaConfig>,
     s.finish()?;
     Ok(Some(cfg))
 }
-

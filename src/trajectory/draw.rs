@@ -2,9 +2,9 @@
 //! current. Every system that sails the vessel draws it here, so all of them see the same
 //! voyage in the same run (the draws are keyed by parameter path, not by order).
 
+use super::config::{CurrentConfig, HarmonicConfig, SeaConfig, VesselConfig};
 use super::random_voyage::extend_with_random_legs;
 use super::{Leg, VoyageProfile};
-use super::config::{CurrentConfig, HarmonicConfig, SeaConfig, VesselConfig};
 use crate::sampling::ImpossibleDraw;
 use crate::sampling::{stream_rng, Sampler};
 
@@ -65,20 +65,19 @@ pub fn draw_sea(
 ) -> Result<super::sea_state::SeaState, ImpossibleDraw> {
     use super::sea_state::{irregular_axis, AxisMotion, Harmonic};
     use rand::Rng;
-    let axis = |harmonics: &[HarmonicConfig],
-                s: &mut Sampler|
-     -> Result<AxisMotion, ImpossibleDraw> {
-        let mut out = Vec::with_capacity(harmonics.len());
-        for h in harmonics {
-            let period_s = s.draw(&h.period_s)?;
-            out.push(Harmonic {
-                amplitude_rad: s.draw(&h.amplitude_deg)?,
-                omega_rad_s: std::f64::consts::TAU / period_s,
-                phase_rad: s.draw(&h.phase_deg)?,
-            });
-        }
-        Ok(AxisMotion { harmonics: out })
-    };
+    let axis =
+        |harmonics: &[HarmonicConfig], s: &mut Sampler| -> Result<AxisMotion, ImpossibleDraw> {
+            let mut out = Vec::with_capacity(harmonics.len());
+            for h in harmonics {
+                let period_s = s.draw(&h.period_s)?;
+                out.push(Harmonic {
+                    amplitude_rad: s.draw(&h.amplitude_deg)?,
+                    omega_rad_s: std::f64::consts::TAU / period_s,
+                    phase_rad: s.draw(&h.phase_deg)?,
+                });
+            }
+            Ok(AxisMotion { harmonics: out })
+        };
     let mut roll = axis(&cfg.roll, sampler)?;
     let mut pitch = axis(&cfg.pitch, sampler)?;
     let yaw = axis(&cfg.yaw, sampler)?;

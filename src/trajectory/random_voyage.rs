@@ -1,8 +1,8 @@
 //! Random voyages: after the configured legs, legs of exponentially distributed duration with
 //! a uniform course change and a uniform speed, until the end of the study.
 
-use super::voyage::Leg;
 use super::config::{RandomVoyageConfig, TurnDirection};
+use super::voyage::Leg;
 use crate::units::*;
 use rand::Rng;
 use rand_distr::{Distribution, Exp};

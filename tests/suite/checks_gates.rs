@@ -5,11 +5,11 @@
 
 use crate::common::{gyromc, tmp};
 
-use gyromc::config::{parse_study, Overrides};
-use gyromc::report::checks::{evaluate_checks, validate_checks};
-use gyromc::simulate::{RunRecord, RunSeries};
-use gyromc::stats::analysis::{convergence, study_summary, View};
+use gyromc::analysis::{convergence, study_summary, View};
+use gyromc::checks::{evaluate_checks, resolve_checks, CheckSpec, CheckStatistic, Limit};
+use gyromc::record::{MetricId, Role, RunFailure, RunRecord, RunSeries, Unit};
 use gyromc::stats::binomial::clopper_pearson;
+use gyromc::study::{parse_study, Overrides};
 use polars::prelude::*;
 use std::path::Path;
 
@@ -115,10 +115,10 @@ duration_h = 1.0
 
 fn check_error(check: &str) -> String {
     let text = format!("{STUDY}\n[[check]]\n{check}\n");
-    match parse_study(&text, Path::new("bad.toml"), &Overrides::default()) {
-        Err(e) => e.to_string(),
-        Ok(s) => validate_checks(&s).expect_err(check).to_string(),
-    }
+    // A study that exists is valid: checks are resolved against the system at load time.
+    parse_study(&text, Path::new("bad.toml"), &Overrides::default())
+        .expect_err(check)
+        .to_string()
 }
 
 #[test]
@@ -170,15 +170,22 @@ fn synthetic_records() -> Vec<RunRecord> {
     r.push(RunRecord {
         run: 50,
         drawn: vec![f64::NAN],
-        outcome: Err("diverged".into()),
+        outcome: Err(RunFailure::non_finite("diverged")),
     });
     r
 }
 
 fn synthetic_view() -> View {
     View {
-        metric_names: vec!["heading_error_deg".into()],
-        summary_names: vec!["heading_error_final_deg".into(), "pass_heading".into()],
+        metrics: vec![MetricId::new(
+            "heading_error_deg",
+            Unit::Deg,
+            Role::AngleError,
+        )],
+        summaries: vec![
+            MetricId::new("heading_error_final_deg", Unit::Deg, Role::AngleError),
+            MetricId::new("pass_heading", Unit::Flag, Role::PassFlag),
+        ],
         times_s: vec![0.0, 60.0],
         settling_window_s: 0.0,
         inputs: vec![("compass.x".into(), 0)],
@@ -213,14 +220,21 @@ fn pass_columns_give_probabilities_with_clopper_pearson_intervals() {
         .any(|r| r.quantity == "pass_heading"
             && r.statistic == "pass_probability"
             && r.estimate.n == 50));
-    // A gate on it.
-    let study = parse_study(
-        &format!("{STUDY}\n[[check]]\nmetric = \"pass_heading\"\nstatistic = \"pass_probability\"\nabove = 0.95\n"),
-        Path::new("t.toml"),
-        &Overrides::default(),
-    )
-    .unwrap();
-    let res = evaluate_checks(&view, &study.checks, &records);
+    // A gate on it, resolved against the synthetic view (whose system has that column).
+    let grid = parse_study(STUDY, Path::new("t.toml"), &Overrides::default())
+        .unwrap()
+        .grid;
+    let spec = CheckSpec {
+        key: "check[0]".into(),
+        name: None,
+        metric: "pass_heading".into(),
+        statistic_name: "pass_probability".into(),
+        statistic: CheckStatistic::parse("pass_probability").unwrap(),
+        time_s: None,
+        limit: Limit::Above(0.95),
+    };
+    let checks = resolve_checks(vec![spec], &view, &grid, Path::new("t.toml")).unwrap();
+    let res = evaluate_checks(&view, &checks, &records);
     assert!(!res[0].passed && !res[0].conclusive, "{}", res[0].line());
     assert!(
         res[0]

@@ -1,9 +1,10 @@
 //! Helpers shared by the integration tests: build a study from TOML text and run one sample.
 #![allow(dead_code)]
 
-use gyromc::config::{parse_study, Overrides, Study};
 use gyromc::earth::Earth;
-use gyromc::simulate::{simulate_run, RunSeries};
+use gyromc::record::RunSeries;
+use gyromc::runner::simulate_run;
+use gyromc::study::{parse_study, Overrides, Study};
 use polars::prelude::{DataFrame, ParquetReader, SerReader};
 use std::path::{Path, PathBuf};
 use std::process::Command;

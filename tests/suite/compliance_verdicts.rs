@@ -1,9 +1,11 @@
 //! Type-approval quantities against hand-built heading-error series (PHYSICS.md, performance
 //! standards), and the pass-probability interval against known binomial cases.
 
-use gyromc::compliance::{dynamic_error_max_deg, evaluate, settle_point, settled_time_s};
-use gyromc::config::ComplianceConfig;
 use gyromc::stats::binomial::clopper_pearson;
+use gyromc::systems::marine::compliance::ComplianceConfig;
+use gyromc::systems::marine::compliance::{
+    dynamic_error_max_deg, evaluate, settle_point, settled_time_s,
+};
 
 /// Readings every 10 min.
 const DT: f64 = 600.0;
@@ -84,7 +86,7 @@ fn a424() -> ComplianceConfig {
 fn sec_phi_limits_pass_at_high_latitude_what_they_fail_at_the_equator() {
     // Settled at once with readings of 1.2°: settle-point error 1.2° against 0.75° sec φ.
     let e = vec![1.2; 40];
-    let names = gyromc::compliance::column_names(&a424());
+    let names = gyromc::systems::marine::compliance::column_names(&a424());
     assert_eq!(
         names,
         [

@@ -1,7 +1,7 @@
 //! Every documented config error names the file, the key and the reason; the binary exits
 //! with code 2 and writes nothing.
 
-use gyromc::config::{parse_study, Overrides};
+use gyromc::study::{parse_study, Overrides};
 use std::path::Path;
 use std::process::Command;
 

@@ -1,6 +1,6 @@
 //! Every shipped config under configs/ is a valid study, and the smoke study is sized for CI.
 
-use gyromc::config::{load_study, Overrides};
+use gyromc::study::{load_study, Overrides};
 
 #[test]
 fn every_shipped_config_is_valid() {
@@ -22,8 +22,11 @@ fn smoke_study_is_at_least_200_runs_of_12_hours_with_course_and_speed_changes() 
         &Overrides::default(),
     )
     .unwrap();
-    assert!(s.runs >= 200 && s.duration_s >= 12.0 * 3600.0);
-    let legs = &s.system.marine().unwrap().vessel.legs;
+    assert!(s.runs >= 200 && s.grid.duration_s >= 12.0 * 3600.0);
+    let legs = &gyromc::systems::marine_config(s.system.as_ref())
+        .unwrap()
+        .vessel
+        .legs;
     assert!(legs
         .windows(2)
         .any(|w| w[0].course_deg.dist != w[1].course_deg.dist));
@@ -39,10 +42,9 @@ fn tolerance_study_is_2000_runs_of_24_hours_at_60_north() {
         &Overrides::default(),
     )
     .unwrap();
-    assert_eq!((s.runs, s.duration_s), (2000, 24.0 * 3600.0));
+    assert_eq!((s.runs, s.grid.duration_s), (2000, 24.0 * 3600.0));
     assert_eq!(
-        s.system
-            .marine()
+        gyromc::systems::marine_config(s.system.as_ref())
             .unwrap()
             .vessel
             .start_latitude_deg

@@ -260,7 +260,7 @@ fn a_saturating_sensing_element_is_a_config_error_naming_the_key() {
         "gyro_momentum_n_m_s = 1.0",
     );
     let err =
-        gyromc::config::parse_study(&text, std::path::Path::new("i.toml"), &Default::default())
+        gyromc::study::parse_study(&text, std::path::Path::new("i.toml"), &Default::default())
             .unwrap_err();
     assert_eq!(err.key(), Some("ishlinsky.gyro_momentum_n_m_s"), "{err}");
     assert!(err.to_string().contains("saturates"));

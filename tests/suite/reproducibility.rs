@@ -1,12 +1,12 @@
 //! Same config and seed → same tables, for any thread count and any sharding of the runs.
 
-use gyromc::config::{load_study, Overrides};
+use gyromc::analysis::stats_over_runs;
 use gyromc::output::tables::{runs_frame, stats_frame};
 use gyromc::runner::run_study;
-use gyromc::stats::stats_over_runs;
+use gyromc::study::{load_study, Overrides};
 use std::path::Path;
 
-fn smoke_study() -> gyromc::config::Study {
+fn smoke_study() -> gyromc::study::Study {
     load_study(
         Path::new("configs/smoke.toml"),
         &Overrides {

@@ -108,7 +108,7 @@ fn calm_swinging(
     compass: &str,
     duration_h: f64,
     output_s: f64,
-) -> gyromc::simulate::RunSeries {
+) -> gyromc::record::RunSeries {
     let text = format!(
         "{}{compass}\n[compass.element_swing]\nperiod_s = 4.0\ndamping_ratio = 0.2\n{}",
         study_section(duration_h, 0.1, output_s),

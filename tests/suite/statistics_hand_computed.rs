@@ -1,9 +1,16 @@
 //! Statistics over runs against a small hand-computed case, and their Parquet round trip.
 
+use gyromc::analysis::stats_over_runs;
 use gyromc::output::tables::stats_frame;
-use gyromc::simulate::{RunRecord, RunSeries};
-use gyromc::stats::stats_over_runs;
-use gyromc::systems::marine::METRICS;
+use gyromc::record::RunFailure;
+use gyromc::record::{RunRecord, RunSeries};
+
+fn metric_names() -> Vec<String> {
+    gyromc::systems::marine::metrics()
+        .into_iter()
+        .map(|m| m.name)
+        .collect()
+}
 use polars::prelude::*;
 
 fn record(run: usize, heading: [f64; 2]) -> RunRecord {
@@ -33,12 +40,15 @@ fn stats_match_hand_computed_mean_std_rms_and_type7_percentiles() {
     records.push(RunRecord {
         run: 5,
         drawn: vec![],
-        outcome: Err("diverged".into()),
+        outcome: Err(RunFailure::non_finite("diverged")),
     });
-    let rows = stats_over_runs(&records, &[0.0, 60.0], &METRICS);
+    let rows = stats_over_runs(&records, &[0.0, 60.0], &metric_names());
     assert_eq!(rows.len(), 8);
     let r = &rows[0];
-    assert_eq!((r.t_s, r.metric, r.stats.n), (0.0, "heading_error_deg", 5));
+    assert_eq!(
+        (r.t_s, r.metric.as_str(), r.stats.n),
+        (0.0, "heading_error_deg", 5)
+    );
     let s = r.stats;
     // mean 20/5 = 4; sample variance (9+4+1+0+36)/4 = 12.5; rms √(130/5) = √26
     assert!((s.mean - 4.0).abs() < 1e-12);
@@ -74,9 +84,9 @@ fn stats_of_no_good_runs_are_nulls_not_numbers() {
     let records = vec![RunRecord {
         run: 0,
         drawn: vec![],
-        outcome: Err("x".into()),
+        outcome: Err(RunFailure::non_finite("x")),
     }];
-    let rows = stats_over_runs(&records, &[0.0], &METRICS);
+    let rows = stats_over_runs(&records, &[0.0], &metric_names());
     let df = stats_frame(&rows).unwrap();
     assert_eq!(df.column("n").unwrap().u32().unwrap().get(0), Some(0));
     assert_eq!(df.column("mean").unwrap().null_count(), 4);

@@ -5,8 +5,8 @@
 // The shared helpers (study parsing, single runs) live in the suite's `common` module.
 pub use crate::common::{run0, study};
 
-use gyromc::config::Study;
-use gyromc::simulate::{RunRecord, RunSeries};
+use gyromc::record::{RunRecord, RunSeries};
+use gyromc::study::Study;
 use std::f64::consts::PI;
 
 /// Earth rate Ω (the engine's default).

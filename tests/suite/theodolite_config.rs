@@ -2,8 +2,8 @@
 //! sampled runs the grid cannot resolve fail with a reason; the shipped study is what it says.
 
 use crate::theodolite_common::*;
-use gyromc::config::{load_study, parse_study, Overrides};
-use gyromc::systems::SystemConfig;
+use gyromc::study::{load_study, parse_study, Overrides};
+use gyromc::systems::theodolite::TheodoliteConfig;
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -260,7 +260,7 @@ fn the_base_config_is_valid_and_its_tables_have_the_documented_columns() {
     );
     let s = run0(&st);
     assert_eq!(s.summary.len(), names.len());
-    assert_eq!(s.metrics[0].len(), st.output_count());
+    assert_eq!(s.metrics[0].len(), st.grid.output_count());
     let ic: Vec<&str> = st
         .system
         .initial_conditions()
@@ -308,7 +308,7 @@ fn sampled_runs_the_grid_cannot_resolve_fail_with_their_reason() {
     let records = gyromc::runner::run_study(&st, 0..st.runs, 1, &|| {})
         .unwrap()
         .records;
-    let reasons: Vec<&String> = records
+    let reasons: Vec<&gyromc::record::RunFailure> = records
         .iter()
         .filter_map(|r| r.outcome.as_ref().err())
         .collect();
@@ -316,7 +316,7 @@ fn sampled_runs_the_grid_cannot_resolve_fail_with_their_reason() {
     assert!(reasons.len() < records.len(), "every run failed");
     for r in reasons {
         assert!(
-            r.contains("needs study.step_s") || r.contains("reversal points needed"),
+            r.detail.contains("needs study.step_s") || r.detail.contains("reversal points needed"),
             "{r}"
         );
     }
@@ -330,7 +330,7 @@ fn shipped_study_is_10000_runs_at_40_north_with_an_7_to_10_min_swing_and_toleran
     )
     .unwrap();
     assert_eq!(st.runs, 10_000);
-    let SystemConfig::GyroTheodolite(t) = &st.system else {
+    let Some(t) = st.system.as_any().downcast_ref::<TheodoliteConfig>() else {
         panic!("not a gyro-theodolite study")
     };
     let i = &t.theodolite;

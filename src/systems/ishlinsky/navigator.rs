@@ -15,13 +15,13 @@
 //! (eqs. (9), (12): ω_z = u_ζ + dϑ/dt = dα/dt).
 
 use super::IshlinskyConfig;
-use crate::grid::StudyGrid;
 use crate::earth::Earth;
+use crate::grid::StudyGrid;
 use crate::integrate::rk4_step;
 use crate::models::sensors::{DriftProcess, GaussMarkov};
 use crate::models::spatial_gyrocompass::{oscillation_rates, SensingElement};
-use crate::sampling::{stream_rng, Sampler};
 use crate::record::{RunFailure, RunSeries};
+use crate::sampling::{stream_rng, Sampler};
 use crate::systems::marine::draw_drift;
 use crate::trajectory::{draw_voyage, ground_motion, Voyage};
 use crate::units::*;

@@ -30,7 +30,6 @@ pub struct ComplianceConfig {
     pub dynamic_error_max_deg_sec_lat: Option<f64>,
 }
 
-
 /// `[compliance]`: which type-approval criteria to evaluate per run.
 pub(crate) fn read_compliance(
     root: &Section,
@@ -92,7 +91,6 @@ pub(crate) fn read_compliance(
     c.finish()?;
     Ok(Some(cfg))
 }
-
 
 /// Time (s) of the third of three readings `interval_s` apart that lie within `band_deg`
 /// (max − min), the first of them at or after `from_s`: the first moment an observer can call
@@ -169,7 +167,11 @@ pub fn columns(cfg: &ComplianceConfig) -> Vec<MetricId> {
     ];
     for (name, on) in criteria(cfg) {
         if on {
-            v.push(MetricId::new(format!("pass_{name}"), Unit::Flag, Role::PassFlag));
+            v.push(MetricId::new(
+                format!("pass_{name}"),
+                Unit::Flag,
+                Role::PassFlag,
+            ));
         }
     }
     v.push(MetricId::new("pass_all", Unit::Flag, Role::PassFlag));

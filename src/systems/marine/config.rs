@@ -6,7 +6,9 @@ use crate::config::{ConfigError, Section};
 use crate::grid::StudyGrid;
 use crate::models::config::{read_compass, read_log, CompassConfig, LogConfig};
 use crate::sampling::Param;
-use crate::trajectory::config::{read_current, read_sea, read_vessel, CurrentConfig, SeaConfig, VesselConfig};
+use crate::trajectory::config::{
+    read_current, read_sea, read_vessel, CurrentConfig, SeaConfig, VesselConfig,
+};
 use serde::Serialize;
 
 /// The marine system's config: the compass, the vessel, its speed log and the current.

@@ -465,9 +465,7 @@ fn integrate_run(
     let n_out = grid.output_count();
     let steps_per_out = grid.steps_per_output();
     let h = grid.step_s;
-    let mut metrics: Vec<Vec<f64>> = (0..N_METRICS)
-        .map(|_| Vec::with_capacity(n_out))
-        .collect();
+    let mut metrics: Vec<Vec<f64>> = (0..N_METRICS).map(|_| Vec::with_capacity(n_out)).collect();
     let r_nmi = system.earth.radius_m / M_PER_NMI;
     let mut x = x0;
     let mut cursor = 0usize;

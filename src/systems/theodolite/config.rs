@@ -6,8 +6,8 @@
 
 use super::dynamics::{Equations, Gyro};
 use super::observation::{Method, SetLayout, TransitFormula};
-use crate::config::Section;
 use crate::config::ConfigError;
+use crate::config::Section;
 use crate::grid::StudyGrid;
 use crate::sampling::{Domain, Param};
 use crate::units::{RAD_PER_ARCMIN, RAD_PER_DEG};

@@ -118,7 +118,6 @@ impl TheodoliteConfig {
             &t.latitude_deg,
         ]
     }
-
 }
 
 impl System for TheodoliteConfig {

@@ -11,8 +11,8 @@ use super::observation::{
 use super::TheodoliteConfig;
 use crate::grid::StudyGrid;
 use crate::integrate::rk4_step;
-use crate::sampling::{stream_rng, ImpossibleDraw, Param, Sampler};
 use crate::record::{RunFailure, RunSeries};
+use crate::sampling::{stream_rng, ImpossibleDraw, Param, Sampler};
 use crate::units::RAD_PER_ARCMIN;
 use rand_distr::{Distribution, StandardNormal};
 
