@@ -5,7 +5,7 @@
 //!
 //! A study's runs draw every input independently per run, which is not this design, so the
 //! study tables carry Spearman and SRC only; this estimator is here for models that can be
-//! evaluated on a design (validated on the Ishigami function, `tests/navstats_sensitivity.rs`).
+//! evaluated on a design (validated on the Ishigami function, `tests/suite/navstats_sensitivity.rs`).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
