@@ -5,6 +5,7 @@ use crate::analysis::SummaryRow;
 use crate::bench;
 use crate::checks::CheckResult;
 use crate::config::ConfigError;
+use crate::design::{self, Design, Loaded};
 use crate::output::{self, Written};
 use crate::record::RunRecord;
 use crate::runner::{self, StudyRun};
@@ -63,6 +64,106 @@ impl Printed {
 /// Loads a study with command-line overrides; a config error is [`Outcome::BadInput`].
 pub fn load(config: &Path, overrides: &Overrides) -> Result<Study, (Outcome, Printed)> {
     load_study(config, overrides).map_err(|e: ConfigError| (Outcome::BadInput, Printed::error(e)))
+}
+
+/// Loads a study file that may be a sweep (`[sweep]`); a config error is [`Outcome::BadInput`].
+pub fn load_any(config: &Path, overrides: &Overrides) -> Result<Loaded, (Outcome, Printed)> {
+    design::load(config, overrides).map_err(|e| (Outcome::BadInput, Printed::error(e)))
+}
+
+/// `gyromc check` on a sweep: its cells.
+pub fn describe_design(d: &Design) -> Printed {
+    let mut p = describe(&d.studies[0]);
+    p.out(format!(
+        "  sweep ({:?}): {} cells × {} runs = {} runs",
+        d.sweep.design,
+        d.cells.len(),
+        d.studies[0].runs,
+        d.total_runs()
+    ));
+    for c in &d.cells {
+        p.out(format!("    cell {}: {}", c.cell, d.describe_cell(c)));
+    }
+    if let Some(s) = &d.specification {
+        p.out(format!(
+            "  specification: {} {}, required pass probability {}",
+            s.quantity, s.limit, s.required_probability
+        ));
+    }
+    p
+}
+
+/// `gyromc run` on a sweep: every cell's runs as one job, the tables with their cells.
+pub fn run_design(
+    d: &Design,
+    out: &Path,
+    threads: usize,
+    on_run_done: &(dyn Fn() + Sync),
+) -> (Outcome, Printed) {
+    let studies: Vec<&Study> = d.studies.iter().collect();
+    let runs = match runner::run_cells(&studies, threads, on_run_done) {
+        Ok(r) => r,
+        Err(e) => {
+            return (
+                Outcome::Failed,
+                Printed::error(format!("cannot start {threads} threads: {e}")),
+            )
+        }
+    };
+    let written = match design::write_design(out, d, &runs) {
+        Ok(w) => w,
+        Err(e) => return (Outcome::Failed, Printed::error(format!("writing results: {e}"))),
+    };
+    let mut p = Printed::default();
+    let base = &d.studies[0];
+    p.out(format!(
+        "{}: {} cells × {} runs ({} failed) in {:.1} s on {} threads -> {}",
+        base.name,
+        d.cells.len(),
+        base.runs,
+        written.failed,
+        runs.first().map_or(0.0, |r| r.wall_s),
+        runs.first().map_or(0, |r| r.threads),
+        out.display()
+    ));
+    if let Some(spec) = &d.specification {
+        p.out(format!(
+            "  specification: {} {} with P ≥ {} (95 % lower bound)",
+            spec.quantity, spec.limit, spec.required_probability
+        ));
+        for (c, v) in d.cells.iter().zip(&written.verdicts) {
+            if let Some(v) = v {
+                p.out(format!(
+                    "    cell {} ({}): P = {:.4} (95 % CI {:.4} … {:.4}){}",
+                    c.cell,
+                    d.describe_cell(c),
+                    v.probability,
+                    v.lo,
+                    v.hi,
+                    if v.lo >= spec.required_probability { "  meets" } else { "" }
+                ));
+            }
+        }
+        p.out("  allocation:");
+        for a in &written.allocation {
+            let on = if a.fixed.is_empty() { String::new() } else { format!(" at {}", a.fixed) };
+            p.out(format!("    {}{on}: {} — {}", a.variable, a.status, a.explanation));
+        }
+    }
+    let allowed: usize = d
+        .studies
+        .iter()
+        .map(|s| (s.max_failed_fraction * s.runs as f64).floor() as usize)
+        .sum();
+    if written.failed > allowed {
+        p.err(format!(
+            "error: {} of {} runs failed; study.max_failed_fraction allows {allowed}",
+            written.failed,
+            d.total_runs()
+        ));
+        return (Outcome::Failed, p);
+    }
+    (Outcome::Success, p)
 }
 
 /// `gyromc check`: what a valid study resolves to.

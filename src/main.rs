@@ -4,6 +4,7 @@
 
 use clap::{Parser, Subcommand};
 use gyromc::app::{self, Outcome, Printed};
+use gyromc::design::Loaded;
 use gyromc::study::Overrides;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::{IsTerminal, Write};
@@ -25,7 +26,7 @@ struct Cli {
 struct StudyArgs {
     /// Study file (TOML); see configs/reference.toml for every key.
     config: PathBuf,
-    /// Number of runs (overrides study.runs).
+    /// Number of runs (overrides study.runs; per cell for a sweep).
     #[arg(long)]
     runs: Option<usize>,
     /// Study seed (overrides study.seed).
@@ -122,8 +123,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let loaded = |args: &StudyArgs| app::load(&args.config, &args.overrides());
     match cli.command {
-        Command::Check { study } => match loaded(&study) {
-            Ok(s) => finish((Outcome::Success, app::describe(&s))),
+        Command::Check { study } => match app::load_any(&study.config, &study.overrides()) {
+            Ok(Loaded::Study(s)) => finish((Outcome::Success, app::describe(&s))),
+            Ok(Loaded::Design(d)) => finish((Outcome::Success, app::describe_design(&d))),
             Err(e) => finish(e),
         },
         Command::Report {
@@ -151,11 +153,19 @@ fn main() -> ExitCode {
             out,
             threads,
             quiet,
-        } => match loaded(&study) {
-            Ok(s) => {
+        } => match app::load_any(&study.config, &study.overrides()) {
+            Ok(Loaded::Study(s)) => {
                 let out = out.unwrap_or_else(|| PathBuf::from("results").join(&s.name));
-                let bar = progress_bar(&s, quiet);
+                let bar = progress_bar(&s.name, s.runs, quiet);
                 let result = app::run(&s, &out, threads, &|| bar.inc(1));
+                bar.finish_and_clear();
+                finish(result)
+            }
+            Ok(Loaded::Design(d)) => {
+                let name = d.studies[0].name.clone();
+                let out = out.unwrap_or_else(|| PathBuf::from("results").join(&name));
+                let bar = progress_bar(&name, d.total_runs(), quiet);
+                let result = app::run_design(&d, &out, threads, &|| bar.inc(1));
                 bar.finish_and_clear();
                 finish(result)
             }
@@ -165,8 +175,8 @@ fn main() -> ExitCode {
 }
 
 /// A progress bar on stderr when it is a terminal (hidden otherwise or with --quiet).
-fn progress_bar(study: &gyromc::study::Study, quiet: bool) -> ProgressBar {
-    let bar = ProgressBar::new(study.runs as u64);
+fn progress_bar(name: &str, runs: usize, quiet: bool) -> ProgressBar {
+    let bar = ProgressBar::new(runs as u64);
     if quiet || !std::io::stderr().is_terminal() {
         bar.set_draw_target(ProgressDrawTarget::hidden());
     }
@@ -177,6 +187,6 @@ fn progress_bar(study: &gyromc::study::Study, quiet: bool) -> ProgressBar {
         .expect("valid template")
         .progress_chars("=> "),
     );
-    bar.set_message(study.name.clone());
+    bar.set_message(name.to_string());
     bar
 }

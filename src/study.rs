@@ -107,6 +107,16 @@ pub fn parse_study_with(
         file: file.to_path_buf(),
         message: e.to_string(),
     })?;
+    parse_study_table(table, file, overrides, registry)
+}
+
+/// [`parse_study_with`] on a parsed TOML table (a sweep's cell is one).
+pub fn parse_study_table(
+    table: toml::Table,
+    file: &Path,
+    overrides: &Overrides,
+    registry: &[SystemKind],
+) -> Result<Study, ConfigError> {
     let ctx = ReadContext::new(file);
     let root = Section::root(&ctx, &table);
     let (mut study, check_specs) = read_study(&ctx, &root, overrides, registry)?;

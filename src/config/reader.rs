@@ -184,6 +184,61 @@ impl<'a> Section<'a> {
         }
     }
 
+    /// A list of numbers at `key` (required).
+    pub fn f64_list(&self, key: &str) -> Result<Vec<f64>, ConfigError> {
+        match self.get(key) {
+            None => Err(self.error(key, "missing; expected a list of numbers")),
+            Some(Value::Array(items)) => items
+                .iter()
+                .enumerate()
+                .map(|(i, v)| match as_number(v) {
+                    Some(x) if x.is_finite() => Ok(x),
+                    _ => Err(self.error(
+                        &format!("{key}[{i}]"),
+                        format!("expected a finite number, got {}", type_name(v)),
+                    )),
+                })
+                .collect(),
+            Some(v) => Err(self.error(
+                key,
+                format!("expected a list of numbers, got {}", type_name(v)),
+            )),
+        }
+    }
+
+    /// A list of lists of numbers at `key` (a matrix, row by row; required).
+    pub fn f64_matrix(&self, key: &str) -> Result<Vec<Vec<f64>>, ConfigError> {
+        match self.get(key) {
+            None => Err(self.error(key, "missing; expected a list of rows, e.g. [[1.0, 0.5], [0.5, 1.0]]")),
+            Some(Value::Array(rows)) => rows
+                .iter()
+                .enumerate()
+                .map(|(i, row)| match row {
+                    Value::Array(items) => items
+                        .iter()
+                        .enumerate()
+                        .map(|(j, v)| {
+                            as_number(v).filter(|x| x.is_finite()).ok_or_else(|| {
+                                self.error(
+                                    &format!("{key}[{i}][{j}]"),
+                                    format!("expected a finite number, got {}", type_name(v)),
+                                )
+                            })
+                        })
+                        .collect(),
+                    v => Err(self.error(
+                        &format!("{key}[{i}]"),
+                        format!("expected a row (a list of numbers), got {}", type_name(v)),
+                    )),
+                })
+                .collect(),
+            Some(v) => Err(self.error(
+                key,
+                format!("expected a list of rows, got {}", type_name(v)),
+            )),
+        }
+    }
+
     /// The sub-table `key`; a "missing section" error when it is absent.
     pub fn required_section(&self, key: &str) -> Result<Section<'a>, ConfigError> {
         self.opt_section(key)?

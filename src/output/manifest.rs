@@ -28,6 +28,9 @@ pub struct Manifest {
     pub quantities: Quantities,
     /// Every table written: rows and columns (name, type, unit, role).
     pub tables: BTreeMap<String, TableInfo>,
+    /// A sweep's design, variables, cells and specification (absent for a single study).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sweep: Option<serde_json::Value>,
 }
 
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]

@@ -11,7 +11,7 @@ use crate::analysis::{self, per_run_ids, stats_over_runs, SummaryRow};
 use crate::checks::{evaluate_checks, CheckResult};
 use crate::runner::StudyRun;
 use crate::study::Study;
-use manifest::{Manifest, Quantities};
+use manifest::{Manifest, Quantities, TableInfo};
 use polars::prelude::*;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -72,67 +72,31 @@ pub fn checks_frame(results: &[CheckResult]) -> PolarsResult<DataFrame> {
     )
 }
 
-/// Writes every table of a finished study into `dir`, the manifest last. Each Parquet file
-/// carries its provenance (study, seed, gyromc version) and its columns' units as key-value
-/// metadata, so a table copied out of its directory still says what it is.
-pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written, OutputError> {
-    let polars_err = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| OutputError::Polars { path, source }
-    };
-    write::prepare_dir(dir)?;
+/// Every table of a finished study as frames (file name, frame), in writing order, with what
+/// the command line prints and the manifest records.
+pub struct StudyTables {
+    pub frames: Vec<(String, DataFrame)>,
+    pub quantities: Quantities,
+    pub summary: Vec<SummaryRow>,
+    pub checks: Vec<CheckResult>,
+}
+
+/// Computes every table of a finished study (no I/O).
+pub fn study_tables(study: &Study, run: &StudyRun) -> Result<StudyTables, (String, PolarsError)> {
     let view = study.view();
     let quantities = Quantities {
         metrics: view.metrics.clone(),
         per_run: per_run_ids(&view),
     };
-    let provenance = vec![
-        ("gyromc:study".to_string(), study.name.clone()),
-        ("gyromc:seed".to_string(), study.seed.to_string()),
-        (
-            "gyromc:version".to_string(),
-            env!("CARGO_PKG_VERSION").to_string(),
-        ),
-        (
-            "gyromc:config_file".to_string(),
-            study.source.display().to_string(),
-        ),
-        (
-            "gyromc:metric_units".to_string(),
-            serde_json::to_string(
-                &quantities
-                    .metrics
-                    .iter()
-                    .map(|m| (m.name.clone(), m.unit.symbol()))
-                    .collect::<BTreeMap<_, _>>(),
-            )
-            .expect("units serialise"),
-        ),
-    ];
-    let mut tables = BTreeMap::new();
-    let mut put = |name: &str, df: PolarsResult<DataFrame>| -> Result<(), OutputError> {
-        let path = dir.join(name);
-        let mut df = df.map_err(polars_err(&path))?;
-        let info = tables::table_info(&df, &quantities);
-        let units: BTreeMap<&str, &str> = info
-            .columns
-            .iter()
-            .filter_map(|c| c.unit.as_deref().map(|u| (c.name.as_str(), u)))
-            .collect();
-        let mut metadata = provenance.clone();
-        metadata.push((
-            "gyromc:column_units".to_string(),
-            serde_json::to_string(&units).expect("units serialise"),
-        ));
-        write::write_parquet(&path, &mut df, metadata)?;
-        tables.insert(name.to_string(), info);
+    let mut frames = Vec::new();
+    let mut put = |name: &str, df: PolarsResult<DataFrame>| -> Result<(), (String, PolarsError)> {
+        frames.push((name.to_string(), df.map_err(|e| (name.to_string(), e))?));
         Ok(())
     };
-    put("runs.parquet", tables::runs_frame(study, &run.records))?;
-    let rows = stats_over_runs(&run.records, &view.times_s, &view.metric_names());
-    put("stats.parquet", tables::stats_frame(&rows))?;
-
     let records = &run.records;
+    put("runs.parquet", tables::runs_frame(study, records))?;
+    let rows = stats_over_runs(records, &view.times_s, &view.metric_names());
+    put("stats.parquet", tables::stats_frame(&rows))?;
     put(
         "stats_ci.parquet",
         frames::ci_frame(&analysis::ci_over_runs(&view, records)),
@@ -158,16 +122,87 @@ pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written,
     let checks = evaluate_checks(&view, &study.checks, records);
     if !checks.is_empty() {
         put("checks.parquet", checks_frame(&checks))?;
-    } else {
+    }
+    Ok(StudyTables {
+        frames,
+        quantities,
+        summary,
+        checks,
+    })
+}
+
+/// Key-value metadata every Parquet file of a study carries: what it is and where from.
+pub fn provenance(study: &Study, quantities: &Quantities) -> Vec<(String, String)> {
+    vec![
+        ("gyromc:study".to_string(), study.name.clone()),
+        ("gyromc:seed".to_string(), study.seed.to_string()),
+        (
+            "gyromc:version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+        (
+            "gyromc:config_file".to_string(),
+            study.source.display().to_string(),
+        ),
+        (
+            "gyromc:metric_units".to_string(),
+            serde_json::to_string(
+                &quantities
+                    .metrics
+                    .iter()
+                    .map(|m| (m.name.clone(), m.unit.symbol()))
+                    .collect::<BTreeMap<_, _>>(),
+            )
+            .expect("units serialise"),
+        ),
+    ]
+}
+
+/// Writes frames as Parquet files into `dir` (atomically each), with `metadata` plus the
+/// columns' units; removes a stale `checks.parquet` when there is none. Returns what the
+/// manifest lists.
+pub fn write_frames(
+    dir: &Path,
+    frames: &mut [(String, DataFrame)],
+    metadata: &[(String, String)],
+    quantities: &Quantities,
+) -> Result<BTreeMap<String, TableInfo>, OutputError> {
+    let mut tables = BTreeMap::new();
+    for (name, df) in frames.iter_mut() {
+        let path = dir.join(name.as_str());
+        let info = tables::table_info(df, quantities);
+        let units: BTreeMap<&str, &str> = info
+            .columns
+            .iter()
+            .filter_map(|c| c.unit.as_deref().map(|u| (c.name.as_str(), u)))
+            .collect();
+        let mut kv = metadata.to_vec();
+        kv.push((
+            "gyromc:column_units".to_string(),
+            serde_json::to_string(&units).expect("units serialise"),
+        ));
+        write::write_parquet(&path, df, kv)?;
+        tables.insert(name.clone(), info);
+    }
+    if !frames.iter().any(|(n, _)| n == "checks.parquet") {
         // A stale table from an earlier run of a study that had checks would mislead.
         let _ = std::fs::remove_file(dir.join("checks.parquet"));
     }
+    Ok(tables)
+}
 
+/// The manifest of a finished study (tables as written).
+pub fn manifest(
+    study: &Study,
+    run: &StudyRun,
+    quantities: Quantities,
+    tables: BTreeMap<String, TableInfo>,
+) -> Manifest {
     let created_unix_s = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs())
         .unwrap_or(0);
-    let manifest = Manifest {
+    Manifest {
         tool: "gyromc".into(),
         version: env!("CARGO_PKG_VERSION").into(),
         git_commit: GIT_COMMIT.map(String::from),
@@ -187,7 +222,27 @@ pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written,
         resolved_config: serde_json::to_value(study).expect("study serialises"),
         quantities,
         tables,
-    };
+        sweep: None,
+    }
+}
+
+/// Writes every table of a finished study into `dir`, the manifest last. Each Parquet file
+/// carries its provenance (study, seed, gyromc version) and its columns' units as key-value
+/// metadata, so a table copied out of its directory still says what it is.
+pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written, OutputError> {
+    write::prepare_dir(dir)?;
+    let StudyTables {
+        mut frames,
+        quantities,
+        summary,
+        checks,
+    } = study_tables(study, run).map_err(|(name, source)| OutputError::Polars {
+        path: dir.join(name),
+        source,
+    })?;
+    let metadata = provenance(study, &quantities);
+    let tables = write_frames(dir, &mut frames, &metadata, &quantities)?;
+    let manifest = manifest(study, run, quantities, tables);
     let json = serde_json::to_value(&manifest).expect("manifest serialises");
     write::write_json(&dir.join("manifest.json"), &json)?;
     Ok(Written {

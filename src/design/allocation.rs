@@ -1,0 +1,263 @@
+//! Tolerance allocation: for a specification — a per-run quantity, a limit and a required pass
+//! probability — the largest level of each swept variable that still meets the requirement
+//! with 95 % confidence (lower Clopper–Pearson bound ≥ required), along each line of cells
+//! where only that variable changes.
+//!
+//! ```toml
+//! [sweep.specification]
+//! quantity = "settle_point_error_deg"   # a per-run quantity (or a pass_* flag, without a limit)
+//! abs_below = 1.5                       # per run: |value| ≤ 1.5 (or `below`, `above`)
+//! required_probability = 0.95
+//! ```
+//!
+//! Between the last level that meets it and the first that does not, the level is
+//! interpolated linearly in the lower bound. A level whose point estimate meets the
+//! requirement but whose lower bound does not is undecided at this number of runs; the row
+//! says how many runs per cell would decide it if the estimate held.
+
+use super::sweep::{CellCoords, SweepConfig};
+use crate::config::{ConfigError, Section};
+use crate::sampling::Domain;
+use crate::stats::binomial::clopper_pearson;
+use crate::stats::estimate::LEVEL;
+use serde::{Deserialize, Serialize};
+
+/// How a run passes the specification.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpecLimit {
+    /// A pass flag: the run passes when it is 1.
+    Flag,
+    Below(f64),
+    Above(f64),
+    AbsBelow(f64),
+}
+
+impl std::fmt::Display for SpecLimit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SpecLimit::Flag => write!(f, "= pass"),
+            SpecLimit::Below(x) => write!(f, "≤ {x}"),
+            SpecLimit::Above(x) => write!(f, "≥ {x}"),
+            SpecLimit::AbsBelow(x) => write!(f, "|·| ≤ {x}"),
+        }
+    }
+}
+
+impl SpecLimit {
+    pub fn passes(&self, v: f64) -> bool {
+        v.is_finite()
+            && match *self {
+                SpecLimit::Flag => v >= 0.5,
+                SpecLimit::Below(x) => v <= x,
+                SpecLimit::Above(x) => v >= x,
+                SpecLimit::AbsBelow(x) => v.abs() <= x,
+            }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Specification {
+    pub quantity: String,
+    pub limit: SpecLimit,
+    pub required_probability: f64,
+}
+
+/// Reads `[sweep.specification]` (None when absent). The quantity is checked against the
+/// system's per-run quantities once the cells are read.
+pub fn read_specification(sweep: &Section) -> Result<Option<Specification>, ConfigError> {
+    let Some(s) = sweep.opt_section("specification")? else {
+        return Ok(None);
+    };
+    let quantity = s
+        .opt_str("quantity")?
+        .ok_or_else(|| s.error("quantity", "missing; expected a per-run quantity of runs.parquet"))?
+        .to_string();
+    let limits = [
+        ("below", s.opt_f64("below")?),
+        ("above", s.opt_f64("above")?),
+        ("abs_below", s.opt_f64("abs_below")?),
+    ];
+    let given: Vec<_> = limits.iter().filter(|(_, v)| v.is_some()).collect();
+    let limit = match given.as_slice() {
+        [] => SpecLimit::Flag,
+        [("below", Some(x))] => SpecLimit::Below(*x),
+        [("above", Some(x))] => SpecLimit::Above(*x),
+        [("abs_below", Some(x))] => SpecLimit::AbsBelow(*x),
+        _ => return Err(s.error(given[1].0, "give one of `below`, `above`, `abs_below`, not several")),
+    };
+    let required_probability = s.f64_in("required_probability", None, Domain::open(0.0, 1.0))?;
+    s.finish()?;
+    Ok(Some(Specification {
+        quantity,
+        limit,
+        required_probability,
+    }))
+}
+
+/// One cell's result against the specification.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellVerdict {
+    pub passed: usize,
+    pub runs: usize,
+    pub probability: f64,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// Passes among all runs of a cell (a failed run does not pass).
+pub fn cell_verdict(spec: &Specification, values: &[f64]) -> CellVerdict {
+    let passed = values.iter().filter(|v| spec.limit.passes(**v)).count();
+    let runs = values.len();
+    let (lo, hi) = clopper_pearson(passed as u64, runs as u64, LEVEL);
+    CellVerdict {
+        passed,
+        runs,
+        probability: passed as f64 / runs.max(1) as f64,
+        lo,
+        hi,
+    }
+}
+
+/// Runs per cell at which the lower bound would reach `required` if the pass fraction stayed
+/// `p` (None when p ≤ required: no number of runs would).
+pub fn runs_to_decide(p: f64, required: f64) -> Option<usize> {
+    if p <= required {
+        return None;
+    }
+    let mut n = 10usize;
+    while n < 100_000_000 {
+        let k = (p * n as f64).floor() as u64;
+        if clopper_pearson(k, n as u64, LEVEL).0 >= required {
+            // Refine down by bisection between n/2 and n.
+            let (mut lo, mut hi) = (n / 2, n);
+            while hi - lo > 1 {
+                let mid = (lo + hi) / 2;
+                let k = (p * mid as f64).floor() as u64;
+                if clopper_pearson(k, mid as u64, LEVEL).0 >= required {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            return Some(hi);
+        }
+        n *= 2;
+    }
+    None
+}
+
+/// One row of `allocation.parquet`: a variable along one line of cells.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AllocationRow {
+    pub variable: String,
+    /// The other variables' values on this line ("a = 1, b = 2"; empty for one variable).
+    pub fixed: String,
+    /// Largest level meeting the requirement (interpolated); NaN when none does.
+    pub level_max: f64,
+    /// `all_levels_meet`, `interpolated`, `no_level_meets`, `undecided`.
+    pub status: &'static str,
+    /// Runs per cell that would decide the first undecided level (None if none is undecided).
+    pub runs_needed: Option<usize>,
+    pub explanation: String,
+}
+
+/// The allocation of every variable along every line of cells.
+pub fn allocate(
+    spec: &Specification,
+    sweep: &SweepConfig,
+    cells: &[CellCoords],
+    verdicts: &[CellVerdict],
+) -> Vec<AllocationRow> {
+    let req = spec.required_probability;
+    let mut out = Vec::new();
+    for (j, v) in sweep.variables.iter().enumerate() {
+        // Lines: groups of cells equal in every other coordinate (one-at-a-time: the cells
+        // varying j).
+        let mut lines: Vec<Vec<usize>> = Vec::new();
+        for c in cells {
+            if c.varied.is_some() && c.varied != Some(j) {
+                continue;
+            }
+            let same = |a: &CellCoords, b: &CellCoords| {
+                a.values
+                    .iter()
+                    .zip(&b.values)
+                    .enumerate()
+                    .all(|(k, (x, y))| k == j || x == y || (x.is_nan() && y.is_nan()))
+            };
+            match lines.iter_mut().find(|l| same(&cells[l[0]], c)) {
+                Some(l) => l.push(c.cell),
+                None => lines.push(vec![c.cell]),
+            }
+        }
+        for mut line in lines {
+            line.sort_by(|a, b| cells[*a].values[j].total_cmp(&cells[*b].values[j]));
+            let fixed = sweep
+                .variables
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| *k != j)
+                .map(|(k, o)| format!("{} = {}", o.path, cells[line[0]].values[k]))
+                .collect::<Vec<_>>()
+                .join(", ");
+            let levels: Vec<f64> = line.iter().map(|c| cells[*c].values[j]).collect();
+            let lb: Vec<f64> = line.iter().map(|c| verdicts[*c].lo).collect();
+            let first_fail = lb.iter().position(|l| *l < req);
+            let undecided = line
+                .iter()
+                .find(|c| verdicts[**c].lo < req && verdicts[**c].probability > req)
+                .copied();
+            let runs_needed =
+                undecided.and_then(|c| runs_to_decide(verdicts[c].probability, req));
+            let (level_max, status, explanation) = match first_fail {
+                None => (
+                    *levels.last().unwrap(),
+                    "all_levels_meet",
+                    format!(
+                        "every level up to {} meets P ≥ {req} with 95 % confidence; the largest allowed may be higher",
+                        levels.last().unwrap()
+                    ),
+                ),
+                Some(0) if undecided == Some(line[0]) => (
+                    f64::NAN,
+                    "undecided",
+                    format!(
+                        "at {} the estimate {:.3} meets {req} but its lower bound {:.3} does not: too few runs per cell",
+                        levels[0], verdicts[line[0]].probability, lb[0]
+                    ),
+                ),
+                Some(0) => (
+                    f64::NAN,
+                    "no_level_meets",
+                    format!(
+                        "no level meets P ≥ {req}: at the smallest, {}, the lower bound is {:.3}",
+                        levels[0], lb[0]
+                    ),
+                ),
+                Some(f) => {
+                    let (a, b) = (f - 1, f);
+                    let x = levels[a]
+                        + (levels[b] - levels[a]) * (lb[a] - req) / (lb[a] - lb[b]);
+                    (
+                        x,
+                        "interpolated",
+                        format!(
+                            "meets at {} (lower bound {:.3}), not at {} ({:.3}); interpolated {:.4}",
+                            levels[a], lb[a], levels[b], lb[b], x
+                        ),
+                    )
+                }
+            };
+            out.push(AllocationRow {
+                variable: v.path.clone(),
+                fixed,
+                level_max,
+                status,
+                runs_needed,
+                explanation,
+            });
+        }
+    }
+    out
+}

@@ -1,0 +1,419 @@
+//! Design studies: a `[sweep]` of design variables over levels, each cell a full Monte Carlo
+//! study of N runs, run as one job on one runner, and the tables that compare the cells.
+//!
+//! **Common random numbers.** Every random number of run i is a function of (seed, stream key,
+//! i) — a parameter's stream key is its config path, which a sweep does not change. So run i of
+//! every cell draws the same random inputs: a tolerance swept from 1 % to 2 % scales the same
+//! uniform draw, and differences between cells are the design's, not sampling noise. The
+//! neighbouring-cell differences in `cell_differences.parquet` are therefore paired run by run.
+
+pub mod allocation;
+pub mod cells;
+pub mod sweep;
+
+use crate::analysis::per_run_ids;
+use crate::config::{ConfigError, ReadContext, Section};
+use crate::output::manifest::Quantities;
+use crate::output::{self, OutputError};
+use crate::runner::StudyRun;
+use crate::study::{parse_study_table, Overrides, Study};
+use crate::systems::{SystemKind, REGISTRY};
+use allocation::{allocate, cell_verdict, AllocationRow, CellVerdict, Specification};
+use cells::{cell_checks, cell_statistics, differences, CellDifference, CellQuantities};
+use polars::prelude::*;
+use std::collections::BTreeMap;
+use std::path::Path;
+use sweep::{read_sweep, CellCoords, SweepConfig};
+
+/// A study file read: one study, or a sweep of cells.
+#[derive(Debug)]
+pub enum Loaded {
+    Study(Study),
+    Design(Design),
+}
+
+/// A sweep: its variables, its cells and each cell's validated study.
+#[derive(Debug)]
+pub struct Design {
+    pub sweep: SweepConfig,
+    pub cells: Vec<CellCoords>,
+    pub studies: Vec<Study>,
+    pub specification: Option<Specification>,
+}
+
+impl Design {
+    /// Runs per cell × cells.
+    pub fn total_runs(&self) -> usize {
+        self.studies.iter().map(|s| s.runs).sum()
+    }
+
+    /// "compass.x = 1, compass.y = 5" for a cell.
+    pub fn describe_cell(&self, c: &CellCoords) -> String {
+        self.sweep
+            .variables
+            .iter()
+            .zip(&c.values)
+            .map(|(v, x)| format!("{} = {x}", v.path))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// Reads a study file: a sweep if it has `[sweep]`, else one study.
+pub fn load(path: &Path, overrides: &Overrides) -> Result<Loaded, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    parse(&text, path, overrides, REGISTRY)
+}
+
+/// [`load`] on text; `file` is the name errors give.
+pub fn parse(
+    text: &str,
+    file: &Path,
+    overrides: &Overrides,
+    registry: &[SystemKind],
+) -> Result<Loaded, ConfigError> {
+    let table: toml::Table = toml::from_str(text).map_err(|e| ConfigError::Syntax {
+        file: file.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let ctx = ReadContext::new(file);
+    let root = Section::root(&ctx, &table);
+    let Some((sweep, specification)) = read_sweep(&root, &table)? else {
+        return parse_study_table(table, file, overrides, registry).map(Loaded::Study);
+    };
+    let cells = sweep.cells();
+    let mut studies = Vec::with_capacity(cells.len());
+    for c in &cells {
+        let t = sweep.cell_table(&table, c);
+        let study = parse_study_table(t, file, overrides, registry).map_err(|e| match e {
+            ConfigError::Invalid { file, key, reason } => ConfigError::Invalid {
+                file,
+                key,
+                reason: format!("in sweep cell {} ({}): {reason}", c.cell, describe(&sweep, c)),
+            },
+            other => other,
+        })?;
+        studies.push(study);
+    }
+    if let Some(spec) = &specification {
+        let ids = per_run_ids(&studies[0].view());
+        match ids.iter().find(|m| m.name == spec.quantity) {
+            None => {
+                return Err(ConfigError::Invalid {
+                    file: file.to_path_buf(),
+                    key: "sweep.specification.quantity".into(),
+                    reason: format!(
+                        "expected a per-run quantity of this system ({}), got \"{}\"",
+                        ids.iter().map(|m| format!("\"{}\"", m.name)).collect::<Vec<_>>().join(", "),
+                        spec.quantity
+                    ),
+                })
+            }
+            Some(m) if m.is_pass_flag() != (spec.limit == allocation::SpecLimit::Flag) => {
+                return Err(ConfigError::Invalid {
+                    file: file.to_path_buf(),
+                    key: "sweep.specification.quantity".into(),
+                    reason: format!(
+                        "\"{}\" {}; a pass_* flag takes no limit, any other quantity needs `below`, `above` or `abs_below`",
+                        spec.quantity,
+                        if m.is_pass_flag() { "is a pass flag" } else { "is not a pass flag" }
+                    ),
+                })
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(Loaded::Design(Design {
+        sweep,
+        cells,
+        studies,
+        specification,
+    }))
+}
+
+fn describe(sweep: &SweepConfig, c: &CellCoords) -> String {
+    sweep
+        .variables
+        .iter()
+        .zip(&c.values)
+        .map(|(v, x)| format!("{} = {x}", v.path))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// What a finished sweep wrote, for the command line.
+pub struct DesignWritten {
+    pub verdicts: Vec<Option<CellVerdict>>,
+    pub allocation: Vec<AllocationRow>,
+    pub failed: usize,
+}
+
+/// The coordinate columns a sweep adds to every table: `cell`, then one per variable named by
+/// its path (`<path>.level` when the table already has a column of that name, as runs.parquet
+/// has for a swept parameter that is also sampled).
+fn add_cell_columns(df: &mut DataFrame, design: &Design, c: &CellCoords) -> PolarsResult<()> {
+    let h = df.height();
+    df.insert_column(0, Column::new("cell".into(), vec![c.cell as u32; h]))?;
+    for (k, (v, x)) in design.sweep.variables.iter().zip(&c.values).enumerate() {
+        let name = if df.column(&v.path).is_ok() {
+            format!("{}.level", v.path)
+        } else {
+            v.path.clone()
+        };
+        df.insert_column(1 + k, Column::new(name.into(), vec![*x; h]))?;
+    }
+    Ok(())
+}
+
+/// Stacks frames with possibly different columns (a parameter fixed in one cell and sampled
+/// in another): the union of columns in order of appearance, nulls where a cell has none.
+fn stack(frames: Vec<DataFrame>) -> PolarsResult<DataFrame> {
+    let mut names: Vec<PlSmallStr> = Vec::new();
+    let mut dtypes: BTreeMap<String, DataType> = BTreeMap::new();
+    for f in &frames {
+        for (n, d) in f.schema().iter() {
+            if !dtypes.contains_key(n.as_str()) {
+                names.push(n.clone());
+                dtypes.insert(n.to_string(), d.clone());
+            }
+        }
+    }
+    let mut out: Option<DataFrame> = None;
+    for mut f in frames {
+        for n in &names {
+            if f.column(n).is_err() {
+                let h = f.height();
+                f.with_column(Column::full_null(n.clone(), h, &dtypes[n.as_str()]))?;
+            }
+        }
+        let f = f.select(names.iter().cloned())?;
+        match &mut out {
+            None => out = Some(f),
+            Some(o) => {
+                o.vstack_mut_owned(f)?;
+            }
+        }
+    }
+    Ok(out.unwrap_or_default())
+}
+
+fn polars_err(dir: &Path, name: &str) -> impl FnOnce(PolarsError) -> OutputError {
+    let path = dir.join(name);
+    move |source| OutputError::Polars { path, source }
+}
+
+/// Writes every table of a finished sweep into `dir` (each with the cell columns), plus
+/// `cells.parquet`, `cell_differences.parquet` and, with a specification, `allocation.parquet`;
+/// the manifest last.
+pub fn write_design(
+    dir: &Path,
+    design: &Design,
+    runs: &[StudyRun],
+) -> Result<DesignWritten, OutputError> {
+    output::write::prepare_dir(dir)?;
+    let mut by_table: Vec<(String, Vec<DataFrame>)> = Vec::new();
+    let mut per_cell = Vec::new();
+    let mut cell_rows: Vec<(Vec<(String, f64)>, Vec<(String, String, f64)>)> = Vec::new();
+    let mut verdicts = Vec::new();
+    let mut quantities = Quantities::default();
+    for ((study, run), c) in design.studies.iter().zip(runs).zip(&design.cells) {
+        let t = output::study_tables(study, run).map_err(|(name, e)| polars_err(dir, &name)(e))?;
+        for (name, mut df) in t.frames {
+            add_cell_columns(&mut df, design, c).map_err(polars_err(dir, &name))?;
+            match by_table.iter_mut().find(|(n, _)| *n == name) {
+                Some((_, v)) => v.push(df),
+                None => by_table.push((name, vec![df])),
+            }
+        }
+        let view = study.view();
+        let q = CellQuantities::of(&view, &run.records);
+        let stats = cell_statistics(&q);
+        let checks = cell_checks(&t.checks);
+        verdicts.push(design.specification.as_ref().map(|spec| {
+            let values = &q
+                .columns
+                .iter()
+                .find(|(id, _)| id.name == spec.quantity)
+                .expect("specification quantity checked at load")
+                .1;
+            cell_verdict(spec, values)
+        }));
+        cell_rows.push((stats, checks));
+        per_cell.push(q);
+        quantities = t.quantities;
+    }
+    let mut frames: Vec<(String, DataFrame)> = Vec::new();
+    for (name, dfs) in by_table {
+        let df = stack(dfs).map_err(polars_err(dir, &name))?;
+        frames.push((name, df));
+    }
+    frames.push((
+        "cells.parquet".into(),
+        cells_frame(design, runs, &cell_rows, &verdicts).map_err(polars_err(dir, "cells.parquet"))?,
+    ));
+    let diffs = differences(&design.sweep, &design.cells, &per_cell);
+    frames.push((
+        "cell_differences.parquet".into(),
+        differences_frame(&diffs).map_err(polars_err(dir, "cell_differences.parquet"))?,
+    ));
+    let allocation = match &design.specification {
+        Some(spec) => {
+            let v: Vec<CellVerdict> = verdicts.iter().map(|v| v.expect("one per cell")).collect();
+            allocate(spec, &design.sweep, &design.cells, &v)
+        }
+        None => Vec::new(),
+    };
+    if design.specification.is_some() {
+        frames.push((
+            "allocation.parquet".into(),
+            allocation_frame(&allocation).map_err(polars_err(dir, "allocation.parquet"))?,
+        ));
+    } else {
+        let _ = std::fs::remove_file(dir.join("allocation.parquet"));
+    }
+    let base = &design.studies[0];
+    let mut metadata = output::provenance(base, &quantities);
+    metadata.push((
+        "gyromc:sweep".into(),
+        serde_json::to_string(&design.sweep).expect("sweep serialises"),
+    ));
+    let tables = output::write_frames(dir, &mut frames, &metadata, &quantities)?;
+    // One run record for the manifest's counts: all cells together.
+    let all = StudyRun {
+        records: runs.iter().flat_map(|r| r.records.iter().cloned()).collect(),
+        threads: runs.first().map_or(0, |r| r.threads),
+        wall_s: runs.first().map_or(0.0, |r| r.wall_s),
+    };
+    let mut manifest = output::manifest(base, &all, quantities, tables);
+    manifest.runs = design.total_runs();
+    manifest.sweep = Some(serde_json::json!({
+        "design": design.sweep.design,
+        "variables": design.sweep.variables,
+        "cells": design.cells,
+        "runs_per_cell": base.runs,
+        "specification": design.specification,
+    }));
+    let json = serde_json::to_value(&manifest).expect("manifest serialises");
+    output::write::write_json(&dir.join("manifest.json"), &json)?;
+    Ok(DesignWritten {
+        verdicts,
+        allocation,
+        failed: all.failed(),
+    })
+}
+
+fn cells_frame(
+    design: &Design,
+    runs: &[StudyRun],
+    rows: &[(Vec<(String, f64)>, Vec<(String, String, f64)>)],
+    verdicts: &[Option<CellVerdict>],
+) -> PolarsResult<DataFrame> {
+    let n = design.cells.len();
+    let mut cols = vec![Column::new(
+        "cell".into(),
+        design.cells.iter().map(|c| c.cell as u32).collect::<Vec<_>>(),
+    )];
+    for (k, v) in design.sweep.variables.iter().enumerate() {
+        cols.push(Column::new(
+            v.path.as_str().into(),
+            design.cells.iter().map(|c| c.values[k]).collect::<Vec<_>>(),
+        ));
+    }
+    cols.push(Column::new(
+        "runs".into(),
+        runs.iter().map(|r| r.records.len() as u32).collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "runs_failed".into(),
+        runs.iter().map(|r| r.failed() as u32).collect::<Vec<_>>(),
+    ));
+    let finite = |v: f64| if v.is_finite() { Some(v) } else { None };
+    if let Some((stats, checks)) = rows.first() {
+        for (j, (name, _)) in stats.iter().enumerate() {
+            cols.push(Column::new(
+                name.as_str().into(),
+                rows.iter().map(|r| finite(r.0[j].1)).collect::<Vec<_>>(),
+            ));
+        }
+        for (j, (name, _, _)) in checks.iter().enumerate() {
+            cols.push(Column::new(
+                format!("{name}.verdict").into(),
+                rows.iter().map(|r| r.1[j].1.clone()).collect::<Vec<_>>(),
+            ));
+            cols.push(Column::new(
+                format!("{name}.value").into(),
+                rows.iter().map(|r| finite(r.1[j].2)).collect::<Vec<_>>(),
+            ));
+        }
+    }
+    if let (Some(spec), true) = (&design.specification, verdicts.iter().all(|v| v.is_some())) {
+        let v: Vec<CellVerdict> = verdicts.iter().map(|v| v.unwrap()).collect();
+        let q = &spec.quantity;
+        cols.push(Column::new(
+            format!("spec.{q}.passed").into(),
+            v.iter().map(|x| x.passed as u32).collect::<Vec<_>>(),
+        ));
+        for (suffix, f) in [
+            ("probability", (|x: &CellVerdict| x.probability) as fn(&CellVerdict) -> f64),
+            ("probability_lo", |x| x.lo),
+            ("probability_hi", |x| x.hi),
+        ] {
+            cols.push(Column::new(
+                format!("spec.{q}.{suffix}").into(),
+                v.iter().map(|x| finite(f(x))).collect::<Vec<_>>(),
+            ));
+        }
+        cols.push(Column::new(
+            "spec.meets".into(),
+            v.iter()
+                .map(|x| x.lo >= spec.required_probability)
+                .collect::<Vec<_>>(),
+        ));
+    }
+    DataFrame::new(n, cols)
+}
+
+fn differences_frame(d: &[CellDifference]) -> PolarsResult<DataFrame> {
+    let finite = |v: f64| if v.is_finite() { Some(v) } else { None };
+    DataFrame::new(
+        d.len(),
+        vec![
+            Column::new("cell_a".into(), d.iter().map(|r| r.cell_a as u32).collect::<Vec<_>>()),
+            Column::new("cell_b".into(), d.iter().map(|r| r.cell_b as u32).collect::<Vec<_>>()),
+            Column::new("variable".into(), d.iter().map(|r| r.variable.as_str()).collect::<Vec<_>>()),
+            Column::new("level_a".into(), d.iter().map(|r| r.level_a).collect::<Vec<_>>()),
+            Column::new("level_b".into(), d.iter().map(|r| r.level_b).collect::<Vec<_>>()),
+            Column::new("quantity".into(), d.iter().map(|r| r.quantity.as_str()).collect::<Vec<_>>()),
+            Column::new("statistic".into(), d.iter().map(|r| r.statistic).collect::<Vec<_>>()),
+            Column::new("n_pairs".into(), d.iter().map(|r| r.n_pairs as u32).collect::<Vec<_>>()),
+            Column::new("difference".into(), d.iter().map(|r| finite(r.difference.value)).collect::<Vec<_>>()),
+            Column::new("lo".into(), d.iter().map(|r| finite(r.difference.lo)).collect::<Vec<_>>()),
+            Column::new("hi".into(), d.iter().map(|r| finite(r.difference.hi)).collect::<Vec<_>>()),
+        ],
+    )
+}
+
+fn allocation_frame(a: &[AllocationRow]) -> PolarsResult<DataFrame> {
+    DataFrame::new(
+        a.len(),
+        vec![
+            Column::new("variable".into(), a.iter().map(|r| r.variable.as_str()).collect::<Vec<_>>()),
+            Column::new("fixed".into(), a.iter().map(|r| r.fixed.as_str()).collect::<Vec<_>>()),
+            Column::new(
+                "level_max".into(),
+                a.iter()
+                    .map(|r| if r.level_max.is_finite() { Some(r.level_max) } else { None })
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new("status".into(), a.iter().map(|r| r.status).collect::<Vec<_>>()),
+            Column::new(
+                "runs_per_cell_to_decide".into(),
+                a.iter().map(|r| r.runs_needed.map(|n| n as u64)).collect::<Vec<_>>(),
+            ),
+            Column::new("explanation".into(), a.iter().map(|r| r.explanation.as_str()).collect::<Vec<_>>()),
+        ],
+    )
+}

@@ -1,0 +1,327 @@
+//! `[sweep]`: design variables and their levels, the cells they make (full factorial or one at
+//! a time), and how a cell's value is written into the study file before it is read.
+//!
+//! ```toml
+//! [sweep]
+//! design = "full_factorial"            # or "one_at_a_time" (each variable alone, the others as written)
+//! [[sweep.variable]]
+//! path = "compass.pendulosity_n_m.tol_pct"   # a [P] value, or a tolerance width: .tol_pct, .tol_abs, .std
+//! levels = [0.5, 1.0, 2.0, 5.0]
+//! [[sweep.variable]]
+//! path = "compass.horizontal_damping_n_m_s.tol_pct"
+//! from = 5.0                           # or a range: from, to, count (evenly spaced)
+//! to = 20.0
+//! count = 4
+//! ```
+//!
+//! A cell is the study file with each swept key set to the cell's level, read and validated
+//! like any study: a level a parameter cannot take is a config error naming the cell.
+
+use crate::config::{ConfigError, Section};
+use toml::{Table, Value};
+
+/// How the cells combine the variables' levels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DesignKind {
+    /// Every combination of levels.
+    FullFactorial,
+    /// Each variable over its levels with the others as the study file writes them.
+    OneAtATime,
+}
+
+/// One swept variable: a key path of the study file and its levels.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Variable {
+    pub path: String,
+    pub levels: Vec<f64>,
+    /// The value the study file writes at `path` (None when the file gives none).
+    pub as_written: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SweepConfig {
+    pub design: DesignKind,
+    pub variables: Vec<Variable>,
+}
+
+/// One cell: its index and the value of every variable in it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CellCoords {
+    pub cell: usize,
+    /// One per variable, in the sweep's order (the value written in the file for a variable
+    /// a one-at-a-time cell does not vary; NaN if the file has none).
+    pub values: Vec<f64>,
+    /// Index of the variable this cell varies (one at a time only).
+    pub varied: Option<usize>,
+}
+
+/// Reads `[sweep]` and its `[sweep.specification]` (None when the study has no sweep).
+pub fn read_sweep(
+    root: &Section,
+    table: &Table,
+) -> Result<Option<(SweepConfig, Option<super::allocation::Specification>)>, ConfigError> {
+    let Some(s) = root.opt_section("sweep")? else {
+        return Ok(None);
+    };
+    let design = [DesignKind::FullFactorial, DesignKind::OneAtATime]
+        [s.choice("design", &["full_factorial", "one_at_a_time"], Some(0))?];
+    let mut variables = Vec::new();
+    for (i, v) in s.array_of_sections("variable")?.iter().enumerate() {
+        let path = v
+            .opt_str("path")?
+            .ok_or_else(|| v.error("path", "missing; expected a key path such as \"compass.pendulosity_n_m.tol_pct\""))?
+            .to_string();
+        let levels = match (v.has("levels"), v.has("from")) {
+            (true, false) => v.f64_list("levels")?,
+            (false, true) => {
+                let from = v.f64_in("from", None, crate::sampling::Domain::ANY)?;
+                let to = v.f64_in("to", None, crate::sampling::Domain::ANY)?;
+                let count = v
+                    .opt_u64("count")?
+                    .ok_or_else(|| v.error("count", "missing; expected a whole number ≥ 2"))?;
+                if count < 2 {
+                    return Err(v.error("count", format!("expected a whole number ≥ 2, got {count}")));
+                }
+                (0..count)
+                    .map(|k| from + (to - from) * k as f64 / (count - 1) as f64)
+                    .collect()
+            }
+            (true, true) => return Err(v.error("from", "give either `levels` or `from`/`to`/`count`, not both")),
+            (false, false) => return Err(v.error("levels", "missing; expected a list of levels or `from`, `to`, `count`")),
+        };
+        if levels.is_empty() {
+            return Err(v.error("levels", "expected at least one level, got an empty list"));
+        }
+        if variables.iter().any(|o: &Variable| o.path == path) {
+            return Err(v.error("path", format!("\"{path}\" is swept twice")));
+        }
+        // The path must name a value of the study file (checked on a copy).
+        let mut probe = table.clone();
+        probe.remove("sweep");
+        let as_written = set_path(&mut probe, &path, levels[0])
+            .map_err(|reason| v.error("path", reason))?;
+        v.finish()?;
+        let _ = i;
+        variables.push(Variable {
+            path,
+            levels,
+            as_written,
+        });
+    }
+    if variables.is_empty() {
+        return Err(s.error("variable", "missing; expected at least one [[sweep.variable]]"));
+    }
+    if design == DesignKind::OneAtATime {
+        if let Some(v) = variables.iter().find(|v| v.as_written.is_none()) {
+            return Err(s.error(
+                "design",
+                format!("one_at_a_time keeps unvaried variables as the file writes them, but the file gives no value at \"{}\"", v.path),
+            ));
+        }
+    }
+    let spec = super::allocation::read_specification(&s)?;
+    s.finish()?;
+    Ok(Some((SweepConfig { design, variables }, spec)))
+}
+
+impl SweepConfig {
+    /// The cells in order: full factorial with the last variable fastest; one at a time
+    /// variable by variable.
+    pub fn cells(&self) -> Vec<CellCoords> {
+        let mut out = Vec::new();
+        match self.design {
+            DesignKind::FullFactorial => {
+                let total: usize = self.variables.iter().map(|v| v.levels.len()).product();
+                for c in 0..total {
+                    let mut rest = c;
+                    let mut values = vec![0.0; self.variables.len()];
+                    for (j, v) in self.variables.iter().enumerate().rev() {
+                        values[j] = v.levels[rest % v.levels.len()];
+                        rest /= v.levels.len();
+                    }
+                    out.push(CellCoords {
+                        cell: c,
+                        values,
+                        varied: None,
+                    });
+                }
+            }
+            DesignKind::OneAtATime => {
+                for (j, v) in self.variables.iter().enumerate() {
+                    for &level in &v.levels {
+                        let mut values: Vec<f64> = self
+                            .variables
+                            .iter()
+                            .map(|o| o.as_written.unwrap_or(f64::NAN))
+                            .collect();
+                        values[j] = level;
+                        out.push(CellCoords {
+                            cell: out.len(),
+                            values,
+                            varied: Some(j),
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The study file of one cell: `table` without `[sweep]`, every variable set to its value.
+    pub fn cell_table(&self, table: &Table, cell: &CellCoords) -> Table {
+        let mut t = table.clone();
+        t.remove("sweep");
+        for (v, value) in self.variables.iter().zip(&cell.values) {
+            if value.is_finite() {
+                set_path(&mut t, &v.path, *value).expect("paths were checked when read");
+            }
+        }
+        t
+    }
+}
+
+/// Where a parameter given as a table keeps its value: the key a sweep of the parameter
+/// itself (not of a width) sets.
+const VALUE_KEYS: [&str; 4] = ["nominal", "mean", "median", "value"];
+/// Widths a sweep can set on a parameter written as a plain number (turning it into a
+/// tolerance or a normal distribution about that number).
+const WIDTH_KEYS: [&str; 3] = ["tol_pct", "tol_abs", "std"];
+
+fn number(v: &Value) -> Option<f64> {
+    match v {
+        Value::Float(f) => Some(*f),
+        Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+/// Sets the value at a dotted key path (`a.b[2].c`) of a study file to `level`; returns the
+/// value written there before (None if none). A path naming a parameter written as a table
+/// sets its nominal/mean/median; a width key on a parameter written as a number turns it into
+/// `{ nominal, tol_pct }` (or `{ dist = "normal", mean, std }`).
+pub fn set_path(root: &mut Table, path: &str, level: f64) -> Result<Option<f64>, String> {
+    let segs: Vec<&str> = path.split('.').collect();
+    if segs.iter().any(|s| s.is_empty()) {
+        return Err(format!("\"{path}\" is not a key path"));
+    }
+    let mut table = root;
+    for (i, seg) in segs.iter().enumerate() {
+        let (key, index) = match seg.split_once('[') {
+            Some((k, rest)) => {
+                let n: usize = rest
+                    .strip_suffix(']')
+                    .and_then(|n| n.parse().ok())
+                    .ok_or_else(|| format!("\"{seg}\" in \"{path}\": expected name[index]"))?;
+                (k, Some(n))
+            }
+            None => (*seg, None),
+        };
+        let last = i + 1 == segs.len();
+        if last && index.is_none() {
+            return match table.get_mut(key) {
+                Some(Value::Table(t)) => {
+                    let k = VALUE_KEYS
+                        .iter()
+                        .find(|k| t.contains_key(**k))
+                        .ok_or_else(|| format!("\"{path}\" is a table without {}", VALUE_KEYS.join("/")))?;
+                    let old = t.get(*k).and_then(number);
+                    t.insert(k.to_string(), Value::Float(level));
+                    Ok(old)
+                }
+                Some(v) => {
+                    let old = number(v).ok_or_else(|| format!("\"{path}\" is not a number"))?;
+                    *v = Value::Float(level);
+                    Ok(Some(old))
+                }
+                None if WIDTH_KEYS.contains(&key) => Err(format!(
+                    "the study file gives no \"{key}\" at \"{path}\"; write the parameter with its width first"
+                )),
+                None => Err(format!("the study file has no key \"{path}\" (a swept key must be written in the file)")),
+            };
+        }
+        // A width of a parameter written as a plain number.
+        if i + 2 == segs.len() && index.is_none() && WIDTH_KEYS.contains(&segs[i + 1]) {
+            if let Some(v) = table.get(key).and_then(number) {
+                let mut t = Table::new();
+                match segs[i + 1] {
+                    "std" => {
+                        t.insert("dist".into(), Value::String("normal".into()));
+                        t.insert("mean".into(), Value::Float(v));
+                    }
+                    _ => {
+                        t.insert("nominal".into(), Value::Float(v));
+                    }
+                }
+                t.insert(segs[i + 1].to_string(), Value::Float(level));
+                table.insert(key.to_string(), Value::Table(t));
+                return Ok(None);
+            }
+        }
+        let next = table
+            .get_mut(key)
+            .ok_or_else(|| format!("the study file has no key \"{}\" (of \"{path}\")", segs[..=i].join(".")))?;
+        table = match (next, index) {
+            (Value::Table(t), None) => t,
+            (Value::Array(a), Some(n)) => {
+                let len = a.len();
+                match a.get_mut(n) {
+                    Some(Value::Table(t)) => t,
+                    _ => return Err(format!("\"{seg}\" in \"{path}\": no table at index {n} (of {len})")),
+                }
+            }
+            _ => return Err(format!("\"{}\" in \"{path}\" is not a table", segs[..=i].join("."))),
+        };
+    }
+    unreachable!("the last segment returns")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn t(s: &str) -> Table {
+        toml::from_str(s).unwrap()
+    }
+
+    #[test]
+    fn set_path_sets_values_nominals_widths_and_legs() {
+        let mut x = t("[c]\na = 1.0\nb = { nominal = 2.0, tol_pct = 1.0 }\nd = 3\n[[v.legs]]\ns = 5.0\n[[v.legs]]\ns = 6.0\n");
+        assert_eq!(set_path(&mut x, "c.a", 9.0), Ok(Some(1.0)));
+        assert_eq!(set_path(&mut x, "c.b", 2.5), Ok(Some(2.0)));
+        assert_eq!(set_path(&mut x, "c.b.tol_pct", 4.0), Ok(Some(1.0)));
+        assert_eq!(set_path(&mut x, "c.d.tol_pct", 2.0), Ok(None));
+        assert_eq!(set_path(&mut x, "v.legs[1].s", 7.0), Ok(Some(6.0)));
+        assert_eq!(x["c"]["b"]["nominal"].as_float(), Some(2.5));
+        assert_eq!(x["c"]["d"]["nominal"].as_float(), Some(3.0));
+        assert_eq!(x["c"]["d"]["tol_pct"].as_float(), Some(2.0));
+        assert_eq!(x["v"]["legs"][1]["s"].as_float(), Some(7.0));
+        assert!(set_path(&mut x, "c.zz", 1.0).unwrap_err().contains("no key"));
+        assert!(set_path(&mut x, "v.legs[5].s", 1.0).unwrap_err().contains("index 5"));
+    }
+
+    #[test]
+    fn full_factorial_has_every_combination_last_variable_fastest() {
+        let s = SweepConfig {
+            design: DesignKind::FullFactorial,
+            variables: vec![
+                Variable { path: "a".into(), levels: vec![1.0, 2.0], as_written: None },
+                Variable { path: "b".into(), levels: vec![10.0, 20.0, 30.0], as_written: None },
+            ],
+        };
+        let c = s.cells();
+        assert_eq!(c.len(), 6);
+        assert_eq!(c[1].values, vec![1.0, 20.0]);
+        assert_eq!(c[3].values, vec![2.0, 10.0]);
+        let o = SweepConfig {
+            design: DesignKind::OneAtATime,
+            variables: vec![
+                Variable { path: "a".into(), levels: vec![1.0, 2.0], as_written: Some(1.5) },
+                Variable { path: "b".into(), levels: vec![10.0], as_written: Some(15.0) },
+            ],
+        };
+        let c = o.cells();
+        assert_eq!(c.len(), 3);
+        assert_eq!((c[2].values.clone(), c[2].varied), (vec![1.5, 10.0], Some(1)));
+    }
+}
