@@ -14,7 +14,7 @@ use std::time::Instant;
 /// panics on bad physics.
 pub fn simulate_run(study: &Study, run: usize) -> RunRecord {
     let mut drawn = vec![f64::NAN; study.params.len()];
-    let mut sampler = Sampler::new(study.seed, run as u64, &mut drawn);
+    let mut sampler = Sampler::with_plan(study.seed, run as u64, &mut drawn, &study.sampling);
     let outcome = study.system.simulate(&study.grid, &mut sampler);
     RunRecord {
         run,

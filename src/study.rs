@@ -7,7 +7,8 @@ use crate::checks::{read_checks, resolve_checks, Check, CheckSpec};
 use crate::config::{ConfigError, ReadContext, Section};
 use crate::earth::Earth;
 use crate::grid::StudyGrid;
-use crate::sampling::{Domain, Param};
+use crate::sampling::plan::{cholesky, Method};
+use crate::sampling::{Domain, Param, SamplingPlan};
 use crate::systems::{System, SystemKind, REGISTRY};
 use crate::units::*;
 use serde::Serialize;
@@ -32,6 +33,8 @@ pub struct Study {
     pub system: Box<dyn System>,
     /// `[[check]]` gates evaluated after the run, resolved against the system.
     pub checks: Vec<Check>,
+    /// How the random parameters are sampled (`[sampling]`: method, correlated groups).
+    pub sampling: SamplingPlan,
     /// Every numeric parameter, in the order the config was read; `Param::id` indexes it.
     #[serde(skip)]
     pub params: Vec<Param>,
@@ -120,8 +123,10 @@ pub fn parse_study_table(
     let ctx = ReadContext::new(file);
     let root = Section::root(&ctx, &table);
     let (mut study, check_specs) = read_study(&ctx, &root, overrides, registry)?;
+    let sampling = read_sampling(&root)?;
     root.finish()?;
     study.params = ctx.params.into_inner();
+    study.sampling = resolve_sampling(sampling, &study.params, study.runs, study.seed, file)?;
     study.checks = resolve_checks(check_specs, &study.view(), &study.grid, file)?;
     Ok(study)
 }
@@ -226,8 +231,110 @@ fn read_study(
             max_failed_fraction,
             system,
             checks: Vec::new(),
+            sampling: SamplingPlan::default(),
             params: Vec::new(),
         },
         check_specs,
+    ))
+}
+
+/// `[sampling]` as written: the method and the correlation groups (paths, matrix, key path).
+struct SamplingSpec {
+    method: Method,
+    groups: Vec<(Vec<String>, Vec<Vec<f64>>, String)>,
+}
+
+/// Reads `[sampling]`: `method` and `[[sampling.correlation]]` groups, each with
+/// `parameters` (config paths) and a symmetric positive-definite `matrix` with unit diagonal.
+fn read_sampling(root: &Section) -> Result<SamplingSpec, ConfigError> {
+    let Some(s) = root.opt_section("sampling")? else {
+        return Ok(SamplingSpec {
+            method: Method::MonteCarlo,
+            groups: Vec::new(),
+        });
+    };
+    let method = Method::ALL[s.choice("method", &Method::NAMES, Some(0))?];
+    let mut groups = Vec::new();
+    for c in s.array_of_sections("correlation")? {
+        let paths: Vec<String> = match c.opt_strings("parameters")? {
+            Some(p) if p.len() >= 2 => p,
+            _ => {
+                return Err(c.error(
+                    "parameters",
+                    "missing; expected a list of at least two parameter paths",
+                ))
+            }
+        };
+        let m = c.f64_matrix("matrix")?;
+        let n = paths.len();
+        if m.len() != n || m.iter().any(|r| r.len() != n) {
+            return Err(c.error("matrix", format!("expected a {n} × {n} matrix (one row and column per parameter)")));
+        }
+        for i in 0..n {
+            if (m[i][i] - 1.0).abs() > 1e-12 {
+                return Err(c.error("matrix", format!("expected 1 on the diagonal, got {} at [{i}][{i}]", m[i][i])));
+            }
+            for j in 0..n {
+                if (m[i][j] - m[j][i]).abs() > 1e-12 {
+                    return Err(c.error("matrix", format!("expected a symmetric matrix: [{i}][{j}] = {} but [{j}][{i}] = {}", m[i][j], m[j][i])));
+                }
+                if m[i][j].abs() > 1.0 {
+                    return Err(c.error("matrix", format!("expected correlations in [−1, 1], got {} at [{i}][{j}]", m[i][j])));
+                }
+            }
+        }
+        if cholesky(&m).is_none() {
+            return Err(c.error("matrix", "expected a positive-definite correlation matrix (its Cholesky factorisation fails)"));
+        }
+        groups.push((paths, m, c.key_path("parameters")));
+        c.finish()?;
+    }
+    s.finish()?;
+    Ok(SamplingSpec { method, groups })
+}
+
+/// Checks the groups' parameters against the study's random parameters and builds the plan.
+fn resolve_sampling(
+    spec: SamplingSpec,
+    params: &[Param],
+    runs: usize,
+    seed: u64,
+    file: &Path,
+) -> Result<SamplingPlan, ConfigError> {
+    let invalid = |key: &str, reason: String| ConfigError::Invalid {
+        file: file.to_path_buf(),
+        key: key.to_string(),
+        reason,
+    };
+    let mut seen: Vec<&str> = Vec::new();
+    for (paths, _, key) in &spec.groups {
+        for path in paths {
+            match params.iter().find(|p| p.path == *path) {
+                None => {
+                    return Err(invalid(key, format!("\"{path}\" is not a parameter of this study")))
+                }
+                Some(p) if !p.is_random() => {
+                    return Err(invalid(key, format!("\"{path}\" is fixed; only sampled parameters can be correlated")))
+                }
+                Some(_) if seen.contains(&path.as_str()) => {
+                    return Err(invalid(key, format!("\"{path}\" is in two correlation groups (or twice in one)")))
+                }
+                Some(_) => seen.push(path),
+            }
+        }
+    }
+    let random = params.iter().filter(|p| p.is_random()).count();
+    if spec.method == Method::Sobol && random > sobol_burley::NUM_DIMENSIONS as usize {
+        return Err(invalid(
+            "sampling.method",
+            format!("a Sobol design has at most {} dimensions; this study samples {random} parameters", sobol_burley::NUM_DIMENSIONS),
+        ));
+    }
+    Ok(SamplingPlan::new(
+        spec.method,
+        spec.groups.into_iter().map(|(p, m, _)| (p, m)).collect(),
+        params,
+        runs,
+        seed,
     ))
 }

@@ -184,6 +184,29 @@ impl<'a> Section<'a> {
         }
     }
 
+    /// A list of strings at `key` (None when absent).
+    pub fn opt_strings(&self, key: &str) -> Result<Option<Vec<String>>, ConfigError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(Value::Array(items)) => items
+                .iter()
+                .enumerate()
+                .map(|(i, v)| match v {
+                    Value::String(s) => Ok(s.clone()),
+                    v => Err(self.error(
+                        &format!("{key}[{i}]"),
+                        format!("expected a string, got {}", type_name(v)),
+                    )),
+                })
+                .collect::<Result<Vec<_>, _>>()
+                .map(Some),
+            Some(v) => Err(self.error(
+                key,
+                format!("expected a list of strings, got {}", type_name(v)),
+            )),
+        }
+    }
+
     /// A list of numbers at `key` (required).
     pub fn f64_list(&self, key: &str) -> Result<Vec<f64>, ConfigError> {
         match self.get(key) {

@@ -121,6 +121,34 @@ impl Dist {
         }
     }
 
+    /// The value at cumulative probability `u` in (0, 1): the inverse distribution function
+    /// (designs and correlated draws map their uniforms through it).
+    pub fn quantile(&self, u: f64) -> f64 {
+        use crate::stats::normal;
+        match *self {
+            Dist::Fixed { value } => value,
+            Dist::Normal { mean, std } => mean + std * normal::quantile(u),
+            Dist::Uniform { low, high } => low + (high - low) * u,
+            Dist::TruncatedNormal {
+                mean,
+                std,
+                low,
+                high,
+            } => {
+                if std == 0.0 || low == high {
+                    return mean.clamp(low, high);
+                }
+                let (a, b) = (
+                    normal::cdf((low - mean) / std),
+                    normal::cdf((high - mean) / std),
+                );
+                let p = (a + u * (b - a)).clamp(1e-16, 1.0 - 1e-16);
+                (mean + std * normal::quantile(p)).clamp(low, high)
+            }
+            Dist::Lognormal { median, sigma_ln } => median * (sigma_ln * normal::quantile(u)).exp(),
+        }
+    }
+
     /// One draw. The distribution must have passed [`Dist::validate`].
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
         match *self {

@@ -1,8 +1,10 @@
 //! Sampling: distributions, parameters with their identity, and per-run random streams.
 pub mod dist;
 pub mod param;
+pub mod plan;
 pub mod streams;
 
 pub use dist::Dist;
 pub use param::{Domain, ImpossibleDraw, Param, Sampler};
+pub use plan::{Method, SamplingPlan};
 pub use streams::stream_rng;

@@ -117,6 +117,8 @@ pub struct Sampler<'a> {
     study_seed: u64,
     run: u64,
     drawn: &'a mut [f64],
+    /// A design or correlation; None: plain Monte Carlo.
+    plan: Option<&'a super::plan::SamplingPlan>,
 }
 
 impl<'a> Sampler<'a> {
@@ -127,15 +129,36 @@ impl<'a> Sampler<'a> {
             study_seed,
             run,
             drawn,
+            plan: None,
         }
+    }
+
+    /// A sampler that draws random parameters through `plan` (a Latin hypercube or Sobol
+    /// design, correlated groups). A plain plan draws as [`Sampler::new`] does.
+    pub fn with_plan(
+        study_seed: u64,
+        run: u64,
+        drawn: &'a mut [f64],
+        plan: &'a super::plan::SamplingPlan,
+    ) -> Self {
+        let mut s = Sampler::new(study_seed, run, drawn);
+        if !plan.is_plain() {
+            s.plan = Some(plan);
+        }
+        s
     }
 
     /// The parameter's value for this run, in SI. A draw outside the domain is an error
     /// that becomes the run's failure.
     pub fn draw(&mut self, p: &Param) -> Result<f64, ImpossibleDraw> {
         let x = if p.is_random() {
-            let mut rng = stream_rng(self.study_seed, &p.path, self.run);
-            p.dist.sample(&mut rng)
+            match self.plan {
+                Some(plan) => plan.value(p, self.run),
+                None => {
+                    let mut rng = stream_rng(self.study_seed, &p.path, self.run);
+                    p.dist.sample(&mut rng)
+                }
+            }
         } else {
             p.dist.nominal()
         };
