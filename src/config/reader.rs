@@ -389,6 +389,12 @@ impl<'a> Section<'a> {
         if self.has("nominal") {
             let nominal = req("nominal")?;
             let tol = match (self.opt_f64("tol_pct")?, self.opt_f64("tol_abs")?) {
+                (Some(p), None) if p < 0.0 => {
+                    return Err(self.error(
+                        "tol_pct",
+                        format!("expected a tolerance ≥ 0 %, got {p}"),
+                    ))
+                }
                 (Some(p), None) => (p / 100.0 * nominal).abs(),
                 (None, Some(a)) => a,
                 _ => {

@@ -261,3 +261,89 @@ pub fn allocate(
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::sweep::{DesignKind, Variable};
+
+    fn one_variable(levels: &[f64]) -> (SweepConfig, Vec<CellCoords>) {
+        let s = SweepConfig {
+            design: DesignKind::FullFactorial,
+            variables: vec![Variable {
+                path: "x.tol_pct".into(),
+                levels: levels.to_vec(),
+                as_written: None,
+            }],
+        };
+        let c = s.cells();
+        (s, c)
+    }
+
+    fn verdict(p: f64, lo: f64) -> CellVerdict {
+        CellVerdict {
+            passed: 0,
+            runs: 1000,
+            probability: p,
+            lo,
+            hi: 1.0,
+        }
+    }
+
+    fn spec() -> Specification {
+        Specification {
+            quantity: "pass_x".into(),
+            limit: SpecLimit::Flag,
+            required_probability: 0.95,
+        }
+    }
+
+    #[test]
+    fn allocation_interpolates_the_lower_bound_to_the_requirement_on_a_monotone_case() {
+        // Lower bounds 0.99, 0.97, 0.93, 0.80 at levels 1..4: the requirement 0.95 is crossed
+        // between 2 and 3, at 2 + (0.97 − 0.95)/(0.97 − 0.93) = 2.5.
+        let (s, c) = one_variable(&[1.0, 2.0, 3.0, 4.0]);
+        let v = [
+            verdict(0.995, 0.99),
+            verdict(0.98, 0.97),
+            verdict(0.94, 0.93),
+            verdict(0.85, 0.80),
+        ];
+        let a = allocate(&spec(), &s, &c, &v);
+        assert_eq!(a.len(), 1);
+        assert_eq!(a[0].status, "interpolated");
+        assert!((a[0].level_max - 2.5).abs() < 1e-12, "{}", a[0].level_max);
+        assert_eq!(a[0].runs_needed, None);
+    }
+
+    #[test]
+    fn allocation_says_when_no_level_meets_when_all_do_and_when_runs_are_too_few() {
+        let (s, c) = one_variable(&[1.0, 2.0]);
+        let none = allocate(&spec(), &s, &c, &[verdict(0.90, 0.88), verdict(0.8, 0.7)]);
+        assert_eq!(none[0].status, "no_level_meets");
+        assert!(none[0].level_max.is_nan());
+        let all = allocate(&spec(), &s, &c, &[verdict(0.99, 0.98), verdict(0.98, 0.96)]);
+        assert_eq!((all[0].status, all[0].level_max), ("all_levels_meet", 2.0));
+        // 0.96 observed but lower bound 0.94 < 0.95: undecided, more runs would decide it.
+        let few = allocate(&spec(), &s, &c, &[verdict(0.96, 0.94), verdict(0.9, 0.85)]);
+        assert_eq!(few[0].status, "undecided");
+        let n = few[0].runs_needed.unwrap();
+        let k = |n: usize| (0.96 * n as f64).floor() as u64;
+        assert!(clopper_pearson(k(n), n as u64, LEVEL).0 >= 0.95);
+        assert!(clopper_pearson(k(n - 1), (n - 1) as u64, LEVEL).0 < 0.95 || n < 20);
+        assert!(n > 1000, "{n}");
+    }
+
+    #[test]
+    fn cell_verdict_counts_passes_and_failed_runs_as_failures() {
+        let s = Specification {
+            quantity: "e".into(),
+            limit: SpecLimit::AbsBelow(1.5),
+            required_probability: 0.9,
+        };
+        let v = cell_verdict(&s, &[0.2, -1.4, 1.6, f64::NAN, -2.0, 1.5]);
+        assert_eq!((v.passed, v.runs), (3, 6));
+        let (lo, hi) = clopper_pearson(3, 6, LEVEL);
+        assert_eq!((v.lo, v.hi), (lo, hi));
+    }
+}

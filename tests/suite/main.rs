@@ -12,6 +12,7 @@ mod compliance_verdicts;
 mod config_errors;
 mod configs_parse;
 mod dead_reckoning_closed_forms;
+mod design_studies;
 mod fourth_system;
 mod gyrocompass_closed_forms;
 mod ishlinsky_closed_forms;

@@ -1,0 +1,313 @@
+//! Design studies: sweeps with common random numbers, correlated tolerances, Latin hypercube
+//! and Sobol designs, and their config errors.
+
+use crate::common::{gyromc, read_parquet, tmp};
+use gyromc::sampling::Sampler;
+use gyromc::stats::normal;
+use gyromc::study::{parse_study, Overrides, Study};
+use polars::prelude::*;
+use std::path::Path;
+
+/// A short marine study with two tolerance parameters (uniform) and a normal drift.
+const BASE: &str = r#"
+[study]
+name = "design_base"
+runs = 40
+seed = 11
+duration_h = 1.0
+step_s = 10.0
+output_interval_s = 600.0
+
+[compass]
+variant = "horizontal_damping"
+spin_momentum_n_m_s = 5.0
+pendulosity_n_m = { nominal = 0.1493, tol_pct = 2.0 }
+horizontal_damping_n_m_s = { nominal = 96.0, tol_pct = 10.0 }
+damping_lag_s = 60.0
+initial_state = "settled"
+alpha0_deg = { dist = "normal", mean = 0.0, std = 0.5 }
+
+[vessel]
+start_latitude_deg = 45.0
+[[vessel.legs]]
+course_deg = 30.0
+speed_kn = 12.0
+duration_h = 1.0
+"#;
+
+fn study(extra: &str, runs: usize, seed: u64) -> Study {
+    let text = format!("{BASE}\n{extra}");
+    parse_study(
+        &text,
+        Path::new("design.toml"),
+        &Overrides {
+            runs: Some(runs),
+            seed: Some(seed),
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The drawn values (config units) of parameter `path` in runs 0..runs under the study's plan.
+fn draws(s: &Study, path: &str) -> Vec<f64> {
+    let p = s.params.iter().find(|p| p.path == path).unwrap();
+    (0..s.runs as u64)
+        .map(|i| {
+            let mut drawn = vec![f64::NAN; s.params.len()];
+            let mut sampler = Sampler::with_plan(s.seed, i, &mut drawn, &s.sampling);
+            sampler.draw(p).unwrap() / p.to_si
+        })
+        .collect()
+}
+
+/// Position of x in a uniform tolerance nominal ± tol_pct %, as a fraction in (0, 1).
+fn unit(x: f64, nominal: f64, tol_pct: f64) -> f64 {
+    let half = nominal * tol_pct / 100.0;
+    (x - (nominal - half)) / (2.0 * half)
+}
+
+fn pearson(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let cov: f64 = a.iter().zip(b).map(|(x, y)| (x - ma) * (y - mb)).sum();
+    let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
+    let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
+    cov / (va * vb).sqrt()
+}
+
+const CORRELATED: &str = r#"
+[[sampling.correlation]]
+parameters = ["compass.pendulosity_n_m", "compass.horizontal_damping_n_m_s"]
+matrix = [[1.0, 0.6], [0.6, 1.0]]
+"#;
+
+#[test]
+fn correlated_tolerances_have_the_requested_normal_score_correlation_and_keep_uniform_marginals() {
+    let s = study(CORRELATED, 4000, 5);
+    let k: Vec<f64> = draws(&s, "compass.pendulosity_n_m")
+        .iter()
+        .map(|x| unit(*x, 0.1493, 2.0))
+        .collect();
+    let c: Vec<f64> = draws(&s, "compass.horizontal_damping_n_m_s")
+        .iter()
+        .map(|x| unit(*x, 96.0, 10.0))
+        .collect();
+    // Marginals stay uniform on the tolerance band: inside (0, 1), mean 1/2 (σ/√n = 0.0046),
+    // a quarter below 1/4.
+    for u in [&k, &c] {
+        assert!(u.iter().all(|x| *x > 0.0 && *x < 1.0));
+        let mean = u.iter().sum::<f64>() / u.len() as f64;
+        assert!((mean - 0.5).abs() < 0.02, "mean {mean}");
+        let q = u.iter().filter(|x| **x < 0.25).count() as f64 / u.len() as f64;
+        assert!((q - 0.25).abs() < 0.03, "P(u < 1/4) = {q}");
+    }
+    // Gaussian copula: the normal scores have correlation ρ = 0.6 (standard error
+    // (1 − ρ²)/√n = 0.010; tolerance 4σ), and the uniforms Pearson (6/π) asin(ρ/2) = 0.5823.
+    let zk: Vec<f64> = k.iter().map(|u| normal::quantile(*u)).collect();
+    let zc: Vec<f64> = c.iter().map(|u| normal::quantile(*u)).collect();
+    let rho = pearson(&zk, &zc);
+    assert!((rho - 0.6).abs() < 0.04, "normal-score correlation {rho}");
+    let r_u = pearson(&k, &c);
+    let expected = 6.0 / std::f64::consts::PI * (0.3f64).asin();
+    assert!((r_u - expected).abs() < 0.04, "uniform correlation {r_u} vs {expected}");
+    // Without the correlation block they are independent (|r| < 4/√n = 0.063).
+    let i = study("", 4000, 5);
+    let r0 = pearson(
+        &draws(&i, "compass.pendulosity_n_m"),
+        &draws(&i, "compass.horizontal_damping_n_m_s"),
+    );
+    assert!(r0.abs() < 0.063, "independent r = {r0}");
+}
+
+#[test]
+fn latin_hypercube_puts_exactly_one_run_in_each_stratum_of_each_parameter() {
+    let n = 97;
+    let s = study("[sampling]\nmethod = \"latin_hypercube\"\n", n, 3);
+    for (path, nominal, tol) in [
+        ("compass.pendulosity_n_m", 0.1493, 2.0),
+        ("compass.horizontal_damping_n_m_s", 96.0, 10.0),
+    ] {
+        let mut strata: Vec<usize> = draws(&s, path)
+            .iter()
+            .map(|x| (unit(*x, nominal, tol) * n as f64).floor() as usize)
+            .collect();
+        strata.sort_unstable();
+        assert_eq!(strata, (0..n).collect::<Vec<_>>(), "{path}");
+    }
+    // The normal parameter too: one run per probability stratum of N(0, 0.5°).
+    let mut strata: Vec<usize> = draws(&s, "compass.alpha0_deg")
+        .iter()
+        .map(|x| (normal::cdf(x / 0.5) * n as f64).floor() as usize)
+        .collect();
+    strata.sort_unstable();
+    assert_eq!(strata, (0..n).collect::<Vec<_>>());
+}
+
+/// Warnock's L2-star discrepancy of points in the unit square.
+fn l2_star_discrepancy(p: &[(f64, f64)]) -> f64 {
+    let n = p.len() as f64;
+    let a: f64 = p
+        .iter()
+        .map(|(x, y)| (1.0 - x * x) * (1.0 - y * y))
+        .sum::<f64>()
+        * (2.0 / 4.0)
+        / n;
+    let mut b = 0.0;
+    for (x1, y1) in p {
+        for (x2, y2) in p {
+            b += (1.0 - x1.max(*x2)) * (1.0 - y1.max(*y2));
+        }
+    }
+    (1.0 / 9.0 - a + b / (n * n)).sqrt()
+}
+
+fn unit_points(s: &Study) -> Vec<(f64, f64)> {
+    let k = draws(s, "compass.pendulosity_n_m");
+    let c = draws(s, "compass.horizontal_damping_n_m_s");
+    k.iter()
+        .zip(&c)
+        .map(|(a, b)| (unit(*a, 0.1493, 2.0), unit(*b, 96.0, 10.0)))
+        .collect()
+}
+
+#[test]
+fn sobol_points_have_lower_l2_star_discrepancy_than_plain_random() {
+    // For N random points E[D²] = (2⁻² − 3⁻²)/N ≈ 0.139/N... Sobol's is O(log N / N).
+    let n = 256;
+    let mut worse = 0;
+    for seed in 0..5 {
+        let d_mc = l2_star_discrepancy(&unit_points(&study("", n, seed)));
+        let d_sobol =
+            l2_star_discrepancy(&unit_points(&study("[sampling]\nmethod = \"sobol\"\n", n, seed)));
+        assert!(d_sobol < 0.5 * d_mc || d_sobol < 0.004, "seed {seed}: sobol {d_sobol}, mc {d_mc}");
+        if d_sobol >= d_mc {
+            worse += 1;
+        }
+    }
+    assert_eq!(worse, 0);
+}
+
+#[test]
+fn designed_sampling_estimates_a_smooth_mean_with_smaller_error_than_monte_carlo() {
+    // f = u_K + u_C² of the two tolerance positions has mean 1/2 + 1/3. Same budget (64 runs),
+    // 24 seeds: the RMS error of the sample mean with LHS and Sobol is below half of plain
+    // Monte Carlo's (MC: σ_f/√64 ≈ 0.048; stratified designs reach ~0.005).
+    let truth = 0.5 + 1.0 / 3.0;
+    let rms = |method: &str| {
+        let mut ss = 0.0;
+        for seed in 0..24 {
+            let extra = if method.is_empty() {
+                String::new()
+            } else {
+                format!("[sampling]\nmethod = \"{method}\"\n")
+            };
+            let pts = unit_points(&study(&extra, 64, 100 + seed));
+            let m = pts.iter().map(|(a, b)| a + b * b).sum::<f64>() / pts.len() as f64;
+            ss += (m - truth).powi(2);
+        }
+        (ss / 24.0).sqrt()
+    };
+    let (mc, lhs, sobol) = (rms(""), rms("latin_hypercube"), rms("sobol"));
+    assert!(mc > 0.02 && mc < 0.08, "MC RMS error {mc}");
+    assert!(lhs < 0.5 * mc, "LHS {lhs} vs MC {mc}");
+    assert!(sobol < 0.5 * mc, "Sobol {sobol} vs MC {mc}");
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+#[test]
+fn a_cell_repeated_with_identical_settings_gives_identical_rows_common_random_numbers() {
+    let dir = tmp("design_crn");
+    let cfg = write(
+        &dir,
+        "crn.toml",
+        &format!(
+            "{BASE}\n[sweep]\n[[sweep.variable]]\npath = \"compass.horizontal_damping_n_m_s.tol_pct\"\nlevels = [10.0, 20.0, 10.0]\n"
+        ),
+    );
+    let out = dir.join("out");
+    let o = gyromc(&["run", &cfg, "--out", out.to_str().unwrap(), "--quiet", "--runs", "12"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let runs = read_parquet(&out.join("runs.parquet"));
+    assert_eq!(runs.height(), 36);
+    let cell = |c: u32| {
+        let mask = runs.column("cell").unwrap().u32().unwrap().equal(c);
+        runs.filter(&mask)
+            .unwrap()
+            .drop_many(["cell", "compass.horizontal_damping_n_m_s.tol_pct"])
+    };
+    let (a, b, c) = (cell(0), cell(1), cell(2));
+    assert!(a.equals_missing(&c), "cells 0 and 2 (same settings) differ");
+    assert!(!a.equals_missing(&b), "cells 0 and 1 (10 % vs 20 %) are equal");
+    // CRN: the 20 % cell's damping draws are the 10 % cell's scaled about the nominal.
+    let d = |f: &DataFrame| -> Vec<f64> {
+        f.column("compass.horizontal_damping_n_m_s")
+            .unwrap()
+            .f64()
+            .unwrap()
+            .into_no_null_iter()
+            .collect()
+    };
+    for (x10, x20) in d(&a).iter().zip(d(&b)) {
+        assert!(((x20 - 96.0) - 2.0 * (x10 - 96.0)).abs() < 1e-9, "{x10} {x20}");
+    }
+    // Every table carries the cell; cells.parquet has one row per cell.
+    for t in ["stats.parquet", "summary.parquet", "sensitivity.parquet"] {
+        assert!(read_parquet(&out.join(t)).column("cell").is_ok(), "{t}");
+    }
+    let cells = read_parquet(&out.join("cells.parquet"));
+    assert_eq!(cells.height(), 3);
+    assert!(cells.column("heading_error_final_deg.mean_lo").is_ok());
+    // Paired differences between neighbouring levels (10 → 20 from cells 0 and 2).
+    let diffs = read_parquet(&out.join("cell_differences.parquet"));
+    assert!(diffs.height() > 0);
+}
+
+#[test]
+fn sweep_and_sampling_config_errors_name_file_key_and_expectation() {
+    let dir = tmp("design_errors");
+    let cases = [
+        (
+            "[sweep]\n[[sweep.variable]]\npath = \"compass.no_such_key\"\nlevels = [1.0]\n",
+            "`sweep.variable[0].path`",
+            "no key",
+        ),
+        (
+            "[sweep]\n[[sweep.variable]]\npath = \"compass.pendulosity_n_m.tol_pct\"\nlevels = []\n",
+            "`sweep.variable[0].levels`",
+            "empty list",
+        ),
+        (
+            "[sweep]\n[[sweep.variable]]\npath = \"compass.pendulosity_n_m.tol_pct\"\nlevels = [1.0, -3.0]\n",
+            "compass.pendulosity_n_m",
+            "in sweep cell 1",
+        ),
+        (
+            "[[sampling.correlation]]\nparameters = [\"compass.pendulosity_n_m\", \"compass.horizontal_damping_n_m_s\"]\nmatrix = [[1.0, 1.2], [1.2, 1.0]]\n",
+            "`sampling.correlation[0].matrix`",
+            "[−1, 1]",
+        ),
+        (
+            "[[sampling.correlation]]\nparameters = [\"compass.pendulosity_n_m\", \"compass.horizontal_damping_n_m_s\", \"compass.alpha0_deg\"]\nmatrix = [[1.0, 0.9, 0.9], [0.9, 1.0, -0.9], [0.9, -0.9, 1.0]]\n",
+            "`sampling.correlation[0].matrix`",
+            "positive-definite",
+        ),
+        (
+            "[[sampling.correlation]]\nparameters = [\"compass.pendulosity_n_m\", \"compass.spin_momentum_n_m_s\"]\nmatrix = [[1.0, 0.5], [0.5, 1.0]]\n",
+            "`sampling.correlation[0].parameters`",
+            "fixed",
+        ),
+    ];
+    for (i, (extra, key, reason)) in cases.iter().enumerate() {
+        let cfg = write(&dir, &format!("bad{i}.toml"), &format!("{BASE}\n{extra}"));
+        let o = gyromc(&["check", &cfg]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "case {i}: {err}");
+        assert!(err.contains(&format!("bad{i}.toml")), "case {i}: {err}");
+        assert!(err.contains(key) && err.contains(reason), "case {i}: {err}");
+    }
+}
