@@ -8,7 +8,8 @@ fn every_shipped_config_is_valid() {
     for entry in std::fs::read_dir("configs").unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
-            load_study(&path, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
+            // A study, or a sweep whose every cell is a valid study.
+            gyromc::design::load(&path, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
             n += 1;
         }
     }
