@@ -127,6 +127,10 @@ pub fn parse_study_table(
     root.finish()?;
     study.params = ctx.params.into_inner();
     study.sampling = resolve_sampling(sampling, &study.params, study.runs, study.seed, file)?;
+    if let Some((n, d)) = study.sampling.saltelli() {
+        // `runs` is Saltelli's base N: the design evaluates N (d + 2) runs.
+        study.runs = n * (d + 2);
+    }
     study.checks = resolve_checks(check_specs, &study.view(), &study.grid, file)?;
     Ok(study)
 }
@@ -324,6 +328,24 @@ fn resolve_sampling(
         }
     }
     let random = params.iter().filter(|p| p.is_random()).count();
+    if spec.method == Method::Saltelli && !spec.groups.is_empty() {
+        return Err(invalid(
+            "sampling.method",
+            "a Saltelli design needs independent inputs (Sobol indices of correlated inputs are not defined this way); remove [[sampling.correlation]]".to_string(),
+        ));
+    }
+    if spec.method == Method::Saltelli && 2 * random > sobol_burley::NUM_DIMENSIONS as usize {
+        return Err(invalid(
+            "sampling.method",
+            format!("a Saltelli design needs 2d ≤ {} Sobol dimensions; this study samples d = {random} parameters", sobol_burley::NUM_DIMENSIONS),
+        ));
+    }
+    if spec.method == Method::Saltelli && random == 0 {
+        return Err(invalid(
+            "sampling.method",
+            "a Saltelli design needs at least one sampled parameter".to_string(),
+        ));
+    }
     if spec.method == Method::Sobol && random > sobol_burley::NUM_DIMENSIONS as usize {
         return Err(invalid(
             "sampling.method",

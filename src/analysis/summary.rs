@@ -268,3 +268,50 @@ pub fn sensitivity_table(view: &View, records: &[RunRecord]) -> Vec<SensitivityR
     }
     rows
 }
+
+/// One (output, input) row of `sobol_indices.parquet`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SobolRow {
+    pub output: String,
+    pub input: String,
+    /// Base points used (those whose A, B and A_B⁽ⁱ⁾ runs all gave a finite output).
+    pub n: usize,
+    pub first_order: f64,
+    pub total: f64,
+}
+
+/// First-order and total Sobol indices of every per-run quantity (pass verdicts excepted) on
+/// every sampled input, from a Saltelli design of base `n` over the view's `d` inputs (runs in
+/// blocks A, B, A_B⁽¹⁾ … A_B⁽ᵈ⁾). Estimators: `stats::sobol::sobol_from_outputs`.
+pub fn sobol_table(view: &View, records: &[RunRecord], n: usize) -> Vec<SobolRow> {
+    let d = view.inputs.len();
+    let mut rows = Vec::new();
+    if d == 0 || n == 0 || records.len() != n * (d + 2) {
+        return rows;
+    }
+    for (output, values) in per_run_columns(view, records) {
+        if output.role == Role::PassFlag {
+            continue;
+        }
+        let block = |b: usize| &values[b * n..(b + 1) * n];
+        let keep: Vec<usize> = (0..n)
+            .filter(|&j| (0..d + 2).all(|b| block(b)[j].is_finite()))
+            .collect();
+        if keep.len() < 4 {
+            continue;
+        }
+        let pick = |b: usize| keep.iter().map(|&j| block(b)[j]).collect::<Vec<f64>>();
+        let fab: Vec<Vec<f64>> = (0..d).map(|i| pick(2 + i)).collect();
+        let s = crate::stats::sobol::sobol_from_outputs(&pick(0), &pick(1), &fab);
+        for (i, (path, _)) in view.inputs.iter().enumerate() {
+            rows.push(SobolRow {
+                output: output.name.clone(),
+                input: path.clone(),
+                n: keep.len(),
+                first_order: s.first_order[i],
+                total: s.total[i],
+            });
+        }
+    }
+    rows
+}

@@ -2,7 +2,7 @@
 //! `heading_stats`, `summary`, `convergence`, `sensitivity`. NaN becomes null, as in
 //! `tables.rs`.
 
-use crate::analysis::{CiRow, HeadingRow, PositionRow, SensitivityRow, SummaryRow};
+use crate::analysis::{CiRow, HeadingRow, PositionRow, SensitivityRow, SobolRow, SummaryRow};
 use polars::prelude::*;
 
 fn nullable(values: impl Iterator<Item = f64>) -> Vec<Option<f64>> {
@@ -214,4 +214,18 @@ pub fn sensitivity_frame(rows: &[SensitivityRow]) -> PolarsResult<DataFrame> {
         rows.iter().map(|r| r.rank as u32).collect::<Vec<_>>(),
     ))?;
     Ok(df)
+}
+
+/// `sobol_indices.parquet`: output, input, n, first_order, total.
+pub fn sobol_frame(rows: &[SobolRow]) -> PolarsResult<DataFrame> {
+    DataFrame::new(
+        rows.len(),
+        vec![
+            Column::new("output".into(), rows.iter().map(|r| r.output.as_str()).collect::<Vec<_>>()),
+            Column::new("input".into(), rows.iter().map(|r| r.input.as_str()).collect::<Vec<_>>()),
+            Column::new("n".into(), rows.iter().map(|r| r.n as u32).collect::<Vec<_>>()),
+            Column::new("first_order".into(), rows.iter().map(|r| r.first_order).collect::<Vec<_>>()),
+            Column::new("total".into(), rows.iter().map(|r| r.total).collect::<Vec<_>>()),
+        ],
+    )
 }

@@ -119,6 +119,12 @@ pub fn study_tables(study: &Study, run: &StudyRun) -> Result<StudyTables, (Strin
         "sensitivity.parquet",
         frames::sensitivity_frame(&analysis::sensitivity_table(&view, records)),
     )?;
+    if let Some((n, _)) = study.sampling.saltelli() {
+        put(
+            "sobol_indices.parquet",
+            frames::sobol_frame(&analysis::sobol_table(&view, records, n)),
+        )?;
+    }
     let checks = evaluate_checks(&view, &study.checks, records);
     if !checks.is_empty() {
         put("checks.parquet", checks_frame(&checks))?;

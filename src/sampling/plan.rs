@@ -32,11 +32,20 @@ pub enum Method {
     MonteCarlo,
     LatinHypercube,
     Sobol,
+    /// Saltelli's design for Sobol indices: N base points of matrices A and B (Sobol points of
+    /// 2d dimensions) and, for each input i, A with column i from B; N (d + 2) runs in blocks
+    /// A, B, A_B⁽¹⁾, …, A_B⁽ᵈ⁾ of N runs each.
+    Saltelli,
 }
 
 impl Method {
-    pub const NAMES: [&'static str; 3] = ["monte_carlo", "latin_hypercube", "sobol"];
-    pub const ALL: [Method; 3] = [Method::MonteCarlo, Method::LatinHypercube, Method::Sobol];
+    pub const NAMES: [&'static str; 4] = ["monte_carlo", "latin_hypercube", "sobol", "saltelli"];
+    pub const ALL: [Method; 4] = [
+        Method::MonteCarlo,
+        Method::LatinHypercube,
+        Method::Sobol,
+        Method::Saltelli,
+    ];
 }
 
 /// Parameters sampled together through a Gaussian copula.
@@ -57,9 +66,12 @@ pub struct CorrelationGroup {
 pub struct SamplingPlan {
     pub method: Method,
     pub correlations: Vec<CorrelationGroup>,
-    /// Runs of the study (the design's size).
+    /// Runs of the study (the design's size; for Saltelli the base N).
     #[serde(skip)]
     runs: usize,
+    /// Random parameters (design dimensions d).
+    #[serde(skip)]
+    dimensions: usize,
     /// Design dimension of each parameter id (random parameters only).
     #[serde(skip)]
     dimension: Vec<Option<usize>>,
@@ -136,6 +148,7 @@ impl SamplingPlan {
             method,
             correlations,
             runs,
+            dimensions: d,
             dimension,
             strata,
             member,
@@ -157,13 +170,32 @@ impl SamplingPlan {
                 (self.strata[d][run as usize] as f64 + own()) / self.runs as f64
             }
             (Method::Sobol, Some(d)) if d < sobol_burley::NUM_DIMENSIONS as usize => {
-                let s = sobol_burley::sample(run as u32, d as u32, (self.seed ^ (self.seed >> 32)) as u32);
-                // f32 points on a 2⁻²⁴ grid: shift by half a cell so that u is never 0.
-                s as f64 + 0.5f64.powi(25)
+                self.sobol_point(run as u32, d as u32)
+            }
+            (Method::Saltelli, Some(k)) => {
+                // Block b of run r: 0 = A, 1 = B, 2 + i = A with column i from B.
+                let n = self.runs.max(1) as u64;
+                let (b, j) = ((run / n) as usize, (run % n) as u32);
+                let from_b = b == 1 || b == 2 + k;
+                let column = if from_b { self.dimensions + k } else { k };
+                self.sobol_point(j, column as u32)
             }
             _ => own(),
         };
         u.clamp(1e-16, 1.0 - 1e-16)
+    }
+
+    /// Coordinate `d` of scrambled Sobol point `i`, in (0, 1).
+    fn sobol_point(&self, i: u32, d: u32) -> f64 {
+        let s = sobol_burley::sample(i, d, (self.seed ^ (self.seed >> 32)) as u32);
+        // f32 points on a 2⁻²⁴ grid: shift by half a cell so that u is never 0.
+        s as f64 + 0.5f64.powi(25)
+    }
+
+    /// Saltelli's base N and dimension count d (None for other methods): the study has
+    /// N (d + 2) runs.
+    pub fn saltelli(&self) -> Option<(usize, usize)> {
+        (self.method == Method::Saltelli).then_some((self.runs, self.dimensions))
     }
 
     /// The value (config units) of a random parameter in `run` under this plan.

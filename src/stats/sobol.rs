@@ -3,9 +3,9 @@
 //! First order Sᵢ = mean(f(B)(f(A_B⁽ⁱ⁾) − f(A)))/V (Saltelli et al. 2010, eq. (b) of table 2),
 //! total STᵢ = mean((f(A) − f(A_B⁽ⁱ⁾))²)/(2V) (Jansen 1999), V the variance of f over A and B.
 //!
-//! A study's runs draw every input independently per run, which is not this design, so the
-//! study tables carry Spearman and SRC only; this estimator is here for models that can be
-//! evaluated on a design (validated on the Ishigami function, `tests/suite/navstats_sensitivity.rs`).
+//! A study with `[sampling] method = "saltelli"` runs this design and writes the indices to
+//! `sobol_indices.parquet` (`analysis::sobol_table`); validated on the Ishigami function
+//! (`tests/suite/navstats_sensitivity.rs`) and on a linear study (`tests/suite/design_studies.rs`).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

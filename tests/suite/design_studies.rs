@@ -311,3 +311,102 @@ fn sweep_and_sampling_config_errors_name_file_key_and_expectation() {
         assert!(err.contains(key) && err.contains(reason), "case {i}: {err}");
     }
 }
+
+mod saltelli {
+    //! A two-input linear test system y = a + 2b, a, b ~ U(−1, 1): Var = 1/3 + 4/3, so the
+    //! Sobol indices are S_a = ST_a = 0.2 and S_b = ST_b = 0.8.
+    use gyromc::config::{ConfigError, Section};
+    use gyromc::grid::StudyGrid;
+    use gyromc::record::{MetricId, Role, RunFailure, RunSeries, Unit};
+    use gyromc::sampling::{Domain, Param, Sampler};
+    use gyromc::systems::{System, SystemKind, REGISTRY};
+    use std::path::Path;
+
+    #[derive(Debug)]
+    struct Linear {
+        a: Param,
+        b: Param,
+    }
+
+    fn read(root: &Section, _: &StudyGrid) -> Result<Box<dyn System>, ConfigError> {
+        let s = root.required_section("linear")?;
+        let a = s.param("a_deg", None, 1.0, Domain::ANY)?;
+        let b = s.param("b_deg", None, 1.0, Domain::ANY)?;
+        s.finish()?;
+        Ok(Box::new(Linear { a, b }))
+    }
+
+    impl System for Linear {
+        fn name(&self) -> &'static str {
+            "linear"
+        }
+        fn metrics(&self) -> Vec<MetricId> {
+            vec![MetricId::new("y_deg", Unit::Deg, Role::Angle)]
+        }
+        fn summaries(&self) -> Vec<MetricId> {
+            vec![MetricId::new("y_final_deg", Unit::Deg, Role::Angle)]
+        }
+        fn initial_conditions(&self) -> Vec<&Param> {
+            vec![]
+        }
+        fn steps_per_run(&self, _: &StudyGrid) -> usize {
+            1
+        }
+        fn simulate(&self, grid: &StudyGrid, s: &mut Sampler) -> Result<RunSeries, RunFailure> {
+            let y = s.draw(&self.a)? + 2.0 * s.draw(&self.b)?;
+            Ok(RunSeries {
+                metrics: vec![vec![y; grid.output_count()]],
+                summary: vec![y],
+            })
+        }
+        fn config_json(&self) -> serde_json::Value {
+            serde_json::json!({ "system": "linear" })
+        }
+        fn as_any(&self) -> &dyn std::any::Any {
+            self
+        }
+    }
+
+    #[test]
+    fn saltelli_design_recovers_the_sobol_indices_of_a_linear_model() {
+        let text = r#"
+[study]
+name = "linear"
+system = "linear"
+runs = 1024
+seed = 9
+duration_h = 1.0
+step_s = 600.0
+output_interval_s = 3600.0
+[linear]
+a_deg = { dist = "uniform", low = -1.0, high = 1.0 }
+b_deg = { dist = "uniform", low = -1.0, high = 1.0 }
+[sampling]
+method = "saltelli"
+"#;
+        let mut registry = REGISTRY.to_vec();
+        registry.push(SystemKind {
+            name: "linear",
+            description: "y = a + 2b",
+            read,
+        });
+        let study = gyromc::study::parse_study_with(
+            text,
+            Path::new("linear.toml"),
+            &Default::default(),
+            &registry,
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        // runs = N is Saltelli's base: N (d + 2) = 1024 · 4 runs.
+        assert_eq!(study.runs, 4096);
+        let run = gyromc::runner::run_study(&study, 0..study.runs, 2, &|| {}).unwrap();
+        let rows = gyromc::analysis::sobol_table(&study.view(), &run.records, 1024);
+        let get = |input: &str| rows.iter().find(|r| r.input == input).unwrap();
+        let (a, b) = (get("linear.a_deg"), get("linear.b_deg"));
+        // Scrambled-Sobol estimates at N = 1024 are within ±0.03 of the exact indices.
+        for (r, exact) in [(a, 0.2), (b, 0.8)] {
+            assert!((r.first_order - exact).abs() < 0.03, "{r:?}");
+            assert!((r.total - exact).abs() < 0.03, "{r:?}");
+        }
+    }
+}
