@@ -301,6 +301,10 @@ pub fn build(r: &Results, opts: &ReportOptions, plots_dir: &Path) -> Result<Vec<
         format!("gyromc report: {}", s(&r.manifest["study"])),
     )];
     study_section(r, &mut b);
+    if let Some(t) = super::design::SweepTables::load(&r.dir).map_err(|e| e.to_string())? {
+        b.extend(super::design::sections(r, &t, plots_dir)?);
+        return Ok(b);
+    }
     key_statistics(&rows, opts, &mut b);
     position_section(r, &rows, &mut b);
     heading_section(&rows, &mut b);

@@ -3,6 +3,7 @@
 pub mod compare;
 pub mod compliance;
 pub mod content;
+pub mod design;
 pub mod doc;
 pub mod figures;
 pub mod load;

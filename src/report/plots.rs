@@ -527,3 +527,97 @@ pub fn tornado(
         tornado_chart(root, title, names, src, rho)
     })
 }
+
+/// One series of [`pass_probability_vs_level`]: a label and (level, probability, lo, hi).
+pub struct LevelSeries {
+    pub label: String,
+    pub points: Vec<(f64, f64, f64, f64)>,
+}
+
+/// A sweep's pass probability against the first variable's level, with its 95 %
+/// Clopper–Pearson interval as bars, one series per level of the other variable, and the
+/// required probability as a dashed line.
+pub fn pass_probability_vs_level(
+    dir: &Path,
+    stem: &str,
+    x_label: &str,
+    series: &[LevelSeries],
+    required: Option<f64>,
+) -> Result<(String, String), String> {
+    both!(dir, stem, SIZE, |root: &DrawingArea<_, _>| {
+        level_chart(root, x_label, series, required)
+    })
+}
+
+fn level_chart<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    x_label: &str,
+    series: &[LevelSeries],
+    required: Option<f64>,
+) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    const COLORS: [RGBColor; 6] = [
+        RGBColor(66, 133, 244),
+        RGBColor(200, 40, 40),
+        RGBColor(20, 140, 60),
+        RGBColor(150, 80, 200),
+        RGBColor(230, 140, 20),
+        RGBColor(20, 20, 20),
+    ];
+    let (x0, x1) = span(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
+    let (y0, _) = span(
+        series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.2))
+            .chain(required),
+    );
+    let y0 = y0.clamp(0.0, 0.99);
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(root)
+        .margin(20)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .caption("Pass probability by cell (95 % Clopper–Pearson bars)", text(22))
+        .build_cartesian_2d(x0..x1, y0..1.0)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc("pass probability")
+        .label_style(text(15))
+        .draw()?;
+    if let Some(r) = required {
+        chart.draw_series(DashedLineSeries::new(
+            vec![(x0, r), (x1, r)],
+            6,
+            4,
+            BLACK.stroke_width(1),
+        ))?;
+    }
+    for (i, s) in series.iter().enumerate() {
+        let c = COLORS[i % COLORS.len()];
+        chart
+            .draw_series(LineSeries::new(
+                s.points.iter().map(|p| (p.0, p.1)),
+                c.stroke_width(2),
+            ))?
+            .label(s.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        chart.draw_series(
+            s.points
+                .iter()
+                .map(|p| ErrorBar::new_vertical(p.0, p.2, p.1, p.3, c.filled(), 8)),
+        )?;
+    }
+    if series.len() > 1 {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerLeft)
+            .label_font(text(14))
+            .draw()?;
+    }
+    Ok(())
+}
