@@ -410,3 +410,36 @@ method = "saltelli"
         }
     }
 }
+
+#[test]
+fn the_shipped_sweep_runs_reports_and_allocates_every_line_of_cells() {
+    let out = tmp("design_shipped_sweep");
+    let o = gyromc(&[
+        "run",
+        "configs/pendulosity_damping_sweep.toml",
+        "--runs",
+        "60",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("12 cells × 60 runs"), "{stdout}");
+    let cells = read_parquet(&out.join("cells.parquet"));
+    assert_eq!(cells.height(), 12);
+    // Allocation: 3 lines for the pendulosity tolerance (one per damping level), 4 for damping.
+    let a = read_parquet(&out.join("allocation.parquet"));
+    assert_eq!(a.height(), 7);
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(m["runs"].as_u64(), Some(720));
+    assert_eq!(m["sweep"]["cells"].as_array().unwrap().len(), 12);
+    let r = gyromc(&["report", out.to_str().unwrap()]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for section in ["## Design cells", "## Tolerance allocation", "paired differences"] {
+        assert!(md.contains(section), "{section} missing");
+    }
+    assert!(out.join("plots/sweep_pass_probability.png").exists());
+}
