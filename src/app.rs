@@ -98,9 +98,19 @@ pub fn run_design(
     d: &Design,
     out: &Path,
     threads: usize,
+    force: bool,
     on_run_done: &(dyn Fn() + Sync),
 ) -> (Outcome, Printed) {
     let studies: Vec<&Study> = d.studies.iter().collect();
+    if let Err(e) = check_memory(&studies) {
+        return e;
+    }
+    let _lock = match take_out_dir(&d.studies[0], out, force) {
+        Ok(l) => l,
+        Err(e) => return e,
+    };
+    let mut p = Printed::default();
+    let threads = self::threads(threads, &mut p);
     let runs = match runner::run_cells(&studies, threads, on_run_done) {
         Ok(r) => r,
         Err(e) => {
@@ -114,7 +124,6 @@ pub fn run_design(
         Ok(w) => w,
         Err(e) => return (Outcome::Failed, Printed::error(format!("writing results: {e}"))),
     };
-    let mut p = Printed::default();
     let base = &d.studies[0];
     p.out(format!(
         "{}: {} cells × {} runs ({} failed) in {:.1} s on {} threads -> {}",
@@ -179,6 +188,10 @@ pub fn describe(s: &Study) -> Printed {
         s.total_steps(),
         s.sampled_params().len()
     ));
+    p.out(format!(
+        "  run records need about {:.1} MB in memory",
+        s.memory_estimate_bytes() / 1e6
+    ));
     for par in s.sampled_params() {
         p.out(format!("  {} ~ {:?}", par.path, par.dist));
     }
@@ -188,14 +201,104 @@ pub fn describe(s: &Study) -> Printed {
     p
 }
 
+/// Threads to use: `requested` (0 = all cores), capped at the machine's cores with a note.
+pub fn threads(requested: usize, p: &mut Printed) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if requested > cores {
+        p.err(format!(
+            "note: --threads {requested} capped at this machine's {cores} cores"
+        ));
+        cores
+    } else {
+        requested
+    }
+}
+
+/// Bytes the kernel reports as available (MemAvailable of /proc/meminfo), when known.
+fn memory_available_bytes() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024.0)
+}
+
+/// Refuses a study whose run records would not fit in memory (they are held until the
+/// tables are written).
+pub fn check_memory(studies: &[&Study]) -> Result<(), (Outcome, Printed)> {
+    let need: f64 = studies.iter().map(|s| s.memory_estimate_bytes()).sum();
+    if let Some(avail) = memory_available_bytes() {
+        if need > 0.8 * avail {
+            let s = studies[0];
+            let per_run = need / studies.iter().map(|s| s.runs).sum::<usize>() as f64;
+            let fit = (0.8 * avail / per_run / studies.len() as f64).floor();
+            return Err((
+                Outcome::BadInput,
+                Printed::error(format!(
+                    "{}: `study.runs` = {} needs about {:.1} GB for its run records, more than the {:.1} GB available; at most about {fit} runs{} fit (or split the study with --runs and --seed)",
+                    s.source.display(),
+                    s.runs,
+                    need / 1e9,
+                    avail / 1e9,
+                    if studies.len() > 1 { " per cell" } else { "" }
+                )),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Takes the results directory before computing: the lock (a second run into the same
+/// directory is refused), the check that it does not hold another study's results (unless
+/// `force`), and the removal of the old manifest and derived files with a write probe — so an
+/// unwritable `--out` fails now, not after the computation.
+pub fn take_out_dir(
+    study: &Study,
+    out: &Path,
+    force: bool,
+) -> Result<output::write::DirLock, (Outcome, Printed)> {
+    let lock = output::write::DirLock::acquire(out).map_err(|e| match e {
+        output::write::LockError::Busy { .. } => (Outcome::BadInput, Printed::error(e)),
+        output::write::LockError::Output(e) => (Outcome::Failed, Printed::error(e)),
+    })?;
+    if !force {
+        if let Ok(text) = std::fs::read_to_string(out.join("manifest.json")) {
+            let other = serde_json::from_str::<serde_json::Value>(&text)
+                .ok()
+                .and_then(|m| m["study"].as_str().map(String::from));
+            if let Some(other) = other.filter(|o| *o != study.name) {
+                return Err((
+                    Outcome::BadInput,
+                    Printed::error(format!(
+                        "{}: holds the results of study `{other}`, not `{}`; choose another --out or pass --force to replace them",
+                        out.display(),
+                        study.name
+                    )),
+                ));
+            }
+        }
+    }
+    output::write::prepare_dir(out).map_err(|e| (Outcome::Failed, Printed::error(e)))?;
+    Ok(lock)
+}
+
 /// `gyromc run`: runs the study on `threads` threads (0 = all cores), writes its tables into
 /// `out`, and says what happened. `on_run_done` is called once per finished run (progress).
 pub fn run(
     study: &Study,
     out: &Path,
     threads: usize,
+    force: bool,
     on_run_done: &(dyn Fn() + Sync),
 ) -> (Outcome, Printed) {
+    if let Err(e) = check_memory(&[study]) {
+        return e;
+    }
+    let _lock = match take_out_dir(study, out, force) {
+        Ok(l) => l,
+        Err(e) => return e,
+    };
+    let mut notes = Printed::default();
+    let threads = self::threads(threads, &mut notes);
     let result = match runner::run_study(study, 0..study.runs, threads, on_run_done) {
         Ok(r) => r,
         Err(e) => {
@@ -214,7 +317,9 @@ pub fn run(
             )
         }
     };
-    run_summary(study, out, &result, &written)
+    let (outcome, mut p) = run_summary(study, out, &result, &written);
+    p.stderr.insert_str(0, &notes.stderr);
+    (outcome, p)
 }
 
 /// The run's summary lines and its outcome (failures beyond the allowance, then checks).

@@ -49,6 +49,9 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Replace another study's results in --out.
+        #[arg(long)]
+        force: bool,
     },
     /// Validate a study file and print what it resolves to; runs nothing, writes nothing.
     Check {
@@ -153,11 +156,12 @@ fn main() -> ExitCode {
             out,
             threads,
             quiet,
+            force,
         } => match app::load_any(&study.config, &study.overrides()) {
             Ok(Loaded::Study(s)) => {
                 let out = out.unwrap_or_else(|| PathBuf::from("results").join(&s.name));
                 let bar = progress_bar(&s.name, s.runs, quiet);
-                let result = app::run(&s, &out, threads, &|| bar.inc(1));
+                let result = app::run(&s, &out, threads, force, &|| bar.inc(1));
                 bar.finish_and_clear();
                 finish(result)
             }
@@ -165,7 +169,7 @@ fn main() -> ExitCode {
                 let name = d.studies[0].name.clone();
                 let out = out.unwrap_or_else(|| PathBuf::from("results").join(&name));
                 let bar = progress_bar(&name, d.total_runs(), quiet);
-                let result = app::run_design(&d, &out, threads, &|| bar.inc(1));
+                let result = app::run_design(&d, &out, threads, force, &|| bar.inc(1));
                 bar.finish_and_clear();
                 finish(result)
             }

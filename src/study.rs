@@ -78,6 +78,29 @@ impl Study {
     }
 }
 
+/// Longest study name: it names the results directory, and its files' temporary names add
+/// about 25 characters within the file system's 255.
+pub const MAX_NAME_CHARS: usize = 200;
+/// Most RK4 steps a run may take (10⁸ steps is minutes per run on these machines).
+pub const MAX_STEPS_PER_RUN: f64 = 1e8;
+/// Most output times a run may record.
+pub const MAX_OUTPUTS_PER_RUN: f64 = 1e7;
+
+impl Study {
+    /// Memory the run records and the statistics over them need, in bytes: every run's
+    /// series on the output grid are held until the tables are written (≈ twice, for the
+    /// time-major copies of the per-time statistics), plus summaries and drawn values.
+    /// Measured on the 24-h tolerance study: 94 KB per run; this estimate gives 2.5× its
+    /// series, 115 KB.
+    pub fn memory_estimate_bytes(&self) -> f64 {
+        let series = self.system.metrics().len() as f64 * self.grid.output_count() as f64 * 8.0;
+        let per_run = 2.5 * series
+            + 8.0 * (4 * self.system.summaries().len() + self.params.len()) as f64
+            + 512.0;
+        self.runs as f64 * per_run
+    }
+}
+
 /// Command-line overrides applied on top of the file (validated like file values).
 #[derive(Debug, Clone, Default)]
 pub struct Overrides {
@@ -156,6 +179,15 @@ fn read_study(
             format!("expected a directory-safe name (letters, digits, - _ .), got \"{name}\""),
         ));
     }
+    if name.len() > MAX_NAME_CHARS {
+        return Err(s.error(
+            "name",
+            format!(
+                "expected at most {MAX_NAME_CHARS} characters (it names the results directory and its files), got {}",
+                name.len()
+            ),
+        ));
+    }
     // File values are always read (and validated), then the command line overrides them.
     let file_runs = s.opt_u64("runs")?;
     let runs = match overrides.runs {
@@ -164,6 +196,13 @@ fn read_study(
     };
     if runs == 0 {
         return Err(s.error("runs", "expected a whole number ≥ 1, got 0"));
+    }
+    if runs > u64::from(u32::MAX) {
+        // The `run` column of runs.parquet is a u32.
+        return Err(s.error(
+            "runs",
+            format!("expected at most {} runs, got {runs}", u32::MAX),
+        ));
     }
     let file_seed = s.opt_u64("seed")?;
     let seed = match overrides.seed {
@@ -193,6 +232,22 @@ fn read_study(
         return Err(s.error(
             "duration_h",
             format!("expected a whole multiple of output_interval_s = {output_interval_s} s, got {duration_s} s"),
+        ));
+    }
+    let steps = duration_s / step_s;
+    if steps > MAX_STEPS_PER_RUN {
+        return Err(s.error(
+            "step_s",
+            format!(
+                "a run of duration_h = {} h at step_s = {step_s} s takes {steps:.3e} steps; expected at most {MAX_STEPS_PER_RUN:.0e} (raise step_s or shorten duration_h)",
+                duration_s / S_PER_H
+            ),
+        ));
+    }
+    if outputs > MAX_OUTPUTS_PER_RUN {
+        return Err(s.error(
+            "output_interval_s",
+            format!("a run records {outputs:.3e} output times; expected at most {MAX_OUTPUTS_PER_RUN:.0e} (raise output_interval_s)"),
         ));
     }
     if settling_window_s >= duration_s {

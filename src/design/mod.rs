@@ -213,6 +213,7 @@ pub fn write_design(
     design: &Design,
     runs: &[StudyRun],
 ) -> Result<DesignWritten, OutputError> {
+    let started = std::time::Instant::now();
     output::write::prepare_dir(dir)?;
     let mut by_table: Vec<(String, Vec<DataFrame>)> = Vec::new();
     let mut per_cell = Vec::new();
@@ -289,6 +290,7 @@ pub fn write_design(
     };
     let mut manifest = output::manifest(base, &all, quantities, tables);
     manifest.runs = design.total_runs();
+    manifest.wall_time_s = all.wall_s + started.elapsed().as_secs_f64();
     manifest.sweep = Some(serde_json::json!({
         "design": design.sweep.design,
         "variables": design.sweep.variables,

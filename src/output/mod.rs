@@ -236,6 +236,7 @@ pub fn manifest(
 /// carries its provenance (study, seed, gyromc version) and its columns' units as key-value
 /// metadata, so a table copied out of its directory still says what it is.
 pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written, OutputError> {
+    let started = std::time::Instant::now();
     write::prepare_dir(dir)?;
     let StudyTables {
         mut frames,
@@ -248,7 +249,9 @@ pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written,
     })?;
     let metadata = provenance(study, &quantities);
     let tables = write_frames(dir, &mut frames, &metadata, &quantities)?;
-    let manifest = manifest(study, run, quantities, tables);
+    let mut manifest = manifest(study, run, quantities, tables);
+    // The whole run: computing and writing.
+    manifest.wall_time_s = run.wall_s + started.elapsed().as_secs_f64();
     let json = serde_json::to_value(&manifest).expect("manifest serialises");
     write::write_json(&dir.join("manifest.json"), &json)?;
     Ok(Written {

@@ -85,15 +85,111 @@ pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), OutputEr
     })
 }
 
-/// Creates the results directory and removes a previous manifest, so that the directory does
-/// not look complete while this study is being written.
+/// Files gyromc writes into a results directory besides the tables it is about to write: a
+/// rerun removes them so that another study's report, CSV copies, plots or sweep tables never
+/// sit beside the new tables.
+const DERIVED: [&str; 18] = [
+    "runs.csv",
+    "stats.csv",
+    "stats_ci.csv",
+    "position_stats.csv",
+    "heading_stats.csv",
+    "summary.csv",
+    "convergence.csv",
+    "sensitivity.csv",
+    "checks.csv",
+    "checks.parquet",
+    "report.md",
+    "report.html",
+    "cells.parquet",
+    "cell_differences.parquet",
+    "allocation.parquet",
+    "sobol_indices.parquet",
+    "compare.md",
+    "compare.parquet",
+];
+
+/// Creates the results directory and removes a previous manifest (first, so that the
+/// directory does not look complete while this study is being written) and the derived files
+/// of an earlier run (report, CSV, plots, sweep tables). Called when a run starts, before any
+/// computing, so an unwritable directory fails at once.
 pub fn prepare_dir(dir: &Path) -> Result<(), OutputError> {
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    let manifest = dir.join("manifest.json");
-    match std::fs::remove_file(&manifest) {
+    let remove = |p: &Path| match std::fs::remove_file(p) {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(io_err(&manifest)(e)),
+        Err(e) => Err(io_err(p)(e)),
+    };
+    remove(&dir.join("manifest.json"))?;
+    for name in DERIVED {
+        remove(&dir.join(name))?;
+    }
+    match std::fs::remove_dir_all(dir.join("plots")) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(io_err(&dir.join("plots"))(e)),
+    }?;
+    // Probe: the directory must take a file now, not after the computation.
+    let probe = dir.join(".gyromc.probe");
+    std::fs::write(&probe, b"").map_err(io_err(&probe))?;
+    remove(&probe)
+}
+
+/// The exclusive right to write a results directory: `.gyromc.lock` created with O_EXCL,
+/// holding the writer's pid; removed when dropped. A lock whose process is gone (a killed run)
+/// is taken over.
+pub struct DirLock {
+    path: PathBuf,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum LockError {
+    #[error("{dir}: another gyromc run (pid {pid}) is writing this directory; wait for it or choose another --out")]
+    Busy { dir: PathBuf, pid: String },
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+impl DirLock {
+    pub fn acquire(dir: &Path) -> Result<DirLock, LockError> {
+        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+        let path = dir.join(".gyromc.lock");
+        for _ in 0..2 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    let _ = writeln!(f, "{}", std::process::id());
+                    return Ok(DirLock { path });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let pid = std::fs::read_to_string(&path).unwrap_or_default();
+                    let pid = pid.trim().to_string();
+                    let alive = !pid.is_empty() && Path::new("/proc").join(&pid).exists();
+                    if alive {
+                        return Err(LockError::Busy {
+                            dir: dir.to_path_buf(),
+                            pid,
+                        });
+                    }
+                    // Stale (the writer was killed): take it over.
+                    let _ = std::fs::remove_file(&path);
+                }
+                Err(e) => return Err(io_err(&path)(e).into()),
+            }
+        }
+        Err(LockError::Busy {
+            dir: dir.to_path_buf(),
+            pid: "unknown".into(),
+        })
+    }
+}
+
+impl Drop for DirLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
     }
 }
 

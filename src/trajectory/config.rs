@@ -85,7 +85,8 @@ pub(crate) fn read_vessel(v: &Section) -> Result<VesselConfig, ConfigError> {
         "start_latitude_deg",
         None,
         RAD_PER_DEG,
-        Domain::open(-89.0, 89.0),
+        // The same limit the runs apply: a vessel within 2° of a pole fails its run.
+        Domain::open(-88.0, 88.0),
     )?;
     let start_longitude_deg = v.param(
         "start_longitude_deg",

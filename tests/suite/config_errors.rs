@@ -34,7 +34,7 @@ duration_h = 1.0
 const CASES: &[(&str, &str, &str, &str)] = &[
     ("variant = \"horizontal_damping\"", "variant = \"horizontal_damping\"\nfoo = 1", "compass.foo", "unknown key"),
     ("std = 0.5", "std = -0.5", "compass.alpha0_deg", "`std` must be ≥ 0"),
-    ("start_latitude_deg = 45.0", "start_latitude_deg = 95.0", "vessel.start_latitude_deg", "expected a value in (-89, 89)"),
+    ("start_latitude_deg = 45.0", "start_latitude_deg = 95.0", "vessel.start_latitude_deg", "expected a value in (-88, 88)"),
     ("step_s = 5.0", "step_s = 0.0", "study.step_s", "expected a value > 0"),
     ("step_s = 5.0", "step_s = 7.0", "study.output_interval_s", "whole multiple of step_s"),
     ("output_interval_s = 60.0", "output_interval_s = 420.0", "study.duration_h", "whole multiple of output_interval_s"),

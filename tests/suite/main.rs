@@ -13,6 +13,7 @@ mod config_errors;
 mod configs_parse;
 mod dead_reckoning_closed_forms;
 mod design_studies;
+mod faults;
 mod fourth_system;
 mod gyrocompass_closed_forms;
 mod ishlinsky_closed_forms;
