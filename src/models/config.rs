@@ -83,6 +83,31 @@ pub struct CompassConfig {
     /// Twin-gyro (Anschütz) element: gyroscopically stiff about the spin axis, so it cannot
     /// swing there and has no rolling error.
     pub twin_gyro: bool,
+    /// Lag τ_δ of the speed-error corrector (`speed_error_correction_lag_s`); None: instantaneous.
+    pub speed_error_correction_lag_s: Option<Param>,
+    /// `[compass.acceleration_compensation]` (electric): s_c = s − (dV̂_N/dt)/g; None: off.
+    pub acceleration_compensation: Option<AccelCompensationConfig>,
+    /// `[compass.damping_cutout]`: the damping switched off during manoeuvres; None: off.
+    pub damping_cutout: Option<CutoutConfig>,
+}
+
+/// The level signal corrected by the log-derived acceleration (src/models/gyrocompass.rs,
+/// "Manoeuvre control laws").
+#[derive(Debug, Clone, Serialize)]
+pub struct AccelCompensationConfig {
+    /// τ_a of the first-order filter on the derivative of V̂_N.
+    pub filter_tau_s: Param,
+}
+
+/// Damping cut-out: off while |dV̂/dt| or |turn rate| exceeds its threshold, on again after
+/// the hold time (src/models/gyrocompass.rs, "Manoeuvre control laws").
+#[derive(Debug, Clone, Serialize)]
+pub struct CutoutConfig {
+    pub acceleration_threshold_m_s2: Param,
+    pub turn_rate_threshold_deg_s: Param,
+    pub hold_s: Param,
+    /// τ_c of the first-order filter on the derivative of the log speed.
+    pub filter_tau_s: Param,
 }
 
 /// Pendulous swing of a single-gyro element about its spin axis: γ̈ + 2ζ ω_p γ̇ +
@@ -222,6 +247,21 @@ pub(crate) fn read_compass(c: &Section, step_s: f64) -> Result<CompassConfig, Co
         RAD_PER_DEG,
         Domain::open(-10.0, 10.0),
     )?;
+    let speed_error_correction_lag_s = if c.has("speed_error_correction_lag_s") {
+        if !speed_error_correction {
+            return Err(c.error(
+                "speed_error_correction_lag_s",
+                "expected only with speed_error_correction = true (it is the corrector's lag)",
+            ));
+        }
+        let p = c.param("speed_error_correction_lag_s", None, 1.0, Domain::POSITIVE)?;
+        check_lag_resolved(c, "speed_error_correction_lag_s", &p, step_s, "the corrector's lag")?;
+        Some(p)
+    } else {
+        None
+    };
+    let acceleration_compensation = read_acceleration_compensation(c, variant, step_s)?;
+    let damping_cutout = read_damping_cutout(c, variant, step_s)?;
     let element_swing = read_swing(c, step_s)?;
     let twin_gyro = c.opt_bool("twin_gyro")?.unwrap_or(false);
     if variant == Electric && element_swing.is_some() {
@@ -249,7 +289,96 @@ pub(crate) fn read_compass(c: &Section, step_s: f64) -> Result<CompassConfig, Co
         latitude_input_error_deg,
         element_swing,
         twin_gyro,
+        speed_error_correction_lag_s,
+        acceleration_compensation,
+        damping_cutout,
     })
+}
+
+/// RK4 on a first-order lag ẏ = (u − y)/τ is accurate and stable for Δt ≤ τ: every value the
+/// parameter can take must be at least the step.
+fn check_lag_resolved(
+    s: &Section,
+    key: &str,
+    p: &Param,
+    step_s: f64,
+    what: &str,
+) -> Result<(), ConfigError> {
+    if p.dist.support().0 < step_s {
+        return Err(s.error(
+            key,
+            format!("expected every value ≥ study.step_s = {step_s} s ({what} must be resolved by the step)"),
+        ));
+    }
+    Ok(())
+}
+
+/// `enabled` of an optional control-law section (default true): a study can keep the section
+/// and switch the law off.
+fn section_enabled(s: &Section) -> Result<bool, ConfigError> {
+    Ok(s.opt_bool("enabled")?.unwrap_or(true))
+}
+
+/// `[compass.acceleration_compensation]`: electric variant only.
+fn read_acceleration_compensation(
+    c: &Section,
+    variant: CompassVariant,
+    step_s: f64,
+) -> Result<Option<AccelCompensationConfig>, ConfigError> {
+    let Some(s) = c.opt_section("acceleration_compensation")? else {
+        return Ok(None);
+    };
+    if variant != CompassVariant::Electric {
+        return Err(c.error(
+            "acceleration_compensation",
+            format!(
+                "expected only with variant \"electric\" (it corrects the level signal the torquers use), got variant \"{}\"",
+                CompassVariant::NAMES[variant as usize]
+            ),
+        ));
+    }
+    let enabled = section_enabled(&s)?;
+    let filter_tau_s = s.param("filter_tau_s", None, 1.0, Domain::POSITIVE)?;
+    check_lag_resolved(&s, "filter_tau_s", &filter_tau_s, step_s, "the differentiator's filter")?;
+    s.finish()?;
+    Ok(enabled.then_some(AccelCompensationConfig { filter_tau_s }))
+}
+
+/// `[compass.damping_cutout]`: every damped variant.
+fn read_damping_cutout(
+    c: &Section,
+    variant: CompassVariant,
+    step_s: f64,
+) -> Result<Option<CutoutConfig>, ConfigError> {
+    let Some(s) = c.opt_section("damping_cutout")? else {
+        return Ok(None);
+    };
+    if variant == CompassVariant::Undamped {
+        return Err(c.error(
+            "damping_cutout",
+            "expected a damped variant (\"horizontal_damping\", \"vertical_damping\" or \"electric\"): variant \"undamped\" has no damping to cut out",
+        ));
+    }
+    let enabled = section_enabled(&s)?;
+    let cfg = CutoutConfig {
+        acceleration_threshold_m_s2: s.param(
+            "acceleration_threshold_m_s2",
+            None,
+            1.0,
+            Domain::POSITIVE,
+        )?,
+        turn_rate_threshold_deg_s: s.param(
+            "turn_rate_threshold_deg_s",
+            None,
+            RAD_PER_DEG,
+            Domain::POSITIVE,
+        )?,
+        hold_s: s.param("hold_s", None, 1.0, Domain::NON_NEGATIVE)?,
+        filter_tau_s: s.param("filter_tau_s", Some(5.0), 1.0, Domain::POSITIVE)?,
+    };
+    check_lag_resolved(&s, "filter_tau_s", &cfg.filter_tau_s, step_s, "the differentiator's filter")?;
+    s.finish()?;
+    Ok(enabled.then_some(cfg))
 }
 
 pub(crate) fn read_log(root: &Section) -> Result<LogConfig, ConfigError> {

@@ -36,6 +36,35 @@
 //! mean ∝ (roll acceleration)² sin 2ψ, zero on cardinal headings, steeply smaller for longer
 //! roll periods (∝ T⁻⁴). A twin-gyro element is stiff about the spin axis (γ ≡ 0) and has none.
 //! With γ = 0 and f_U = g the level is the linear model's s, so on a calm sea the two agree.
+//!
+//! **Manoeuvre control laws** (README "Models and closed forms", "ballistic deflection"; seed 001
+//! ch. 6, the ballistic errors of the first and second kind). Three optional laws, each off
+//! unless its config section or key is given:
+//!
+//! * *Acceleration compensation* (electric variant). The compass differentiates the northward
+//!   speed it computes from the log and its own heading, V̂_N = V̂ cos(ψ − α), through a
+//!   first-order filter of time constant τ_a: the state y follows ẏ = (V̂_N − y)/τ_a and the
+//!   estimate is d̂ = (V̂_N − y)/τ_a, i.e. s/(τ_a s + 1) applied to V̂_N. Since
+//!   d(V̂ cos ψ̂)/dt = V̂̇ cos ψ̂ − V̂ ψ̂̇ sin ψ̂, d̂ holds both the log's acceleration and the turn
+//!   rate from the heading. The control torques use the corrected level s_c = s − d̂/g instead of
+//!   s. With an exact log and τ_a → 0 this is exactly the specific force the level sees along
+//!   the spin axis (f_N cos α + f_E sin α = V̇ cos(ψ − α) − V ψ̇ sin(ψ − α), Coriolis aside), so
+//!   neither the K_h torque (first kind) nor the K_v torque (second kind) answers a manoeuvre.
+//!   The filter lag leaves a doublet: during a constant acceleration a the Schuler-tuned
+//!   compass deflects by a τ_a/(R Ω cos φ) and comes back when the acceleration ends. A log
+//!   scale error k leaves −k a/g in s_c, which for a Schuler-tuned compass moves α exactly onto
+//!   its new settle point k V_N/(R Ω cos φ): a residual, no transient.
+//! * *Damping cut-out* (every damped variant). The damping term (C ṡ_f, D s or K_v s) is
+//!   switched off while the log-derived acceleration |dV̂/dt| (the log speed through its own
+//!   first-order differentiator of time constant τ_c) exceeds a threshold or the turn rate
+//!   from the heading |Δ(ψ − α)/Δt| (differenced over the last step) exceeds another, and back
+//!   on once neither has been exceeded for the hold time ([`CutoutSwitch`]). The switch is
+//!   decided at step boundaries only and held over the step, so RK4 never integrates across
+//!   a discontinuity of its own making; the oil vessel of the horizontal-damping variant keeps
+//!   following the level while cut out, so the damper comes back without a jolt.
+//! * *Speed-error corrector lag*. The correction δ̂ of [`speed_corrected_heading`] reaches the
+//!   indication through a first-order lag of time constant τ_δ: δ̇_f = (δ̂ − δ_f)/τ_δ, the
+//!   indicated heading ψ − α − δ_f.
 
 use super::config::CompassVariant;
 use crate::earth::{Earth, FrameMotion};
@@ -63,6 +92,54 @@ pub struct CompassParams {
     /// The element's pendulous swing about its spin axis; None: it does not swing (a twin-gyro
     /// element, or the linear precession model).
     pub swing: Option<SwingParams>,
+    /// τ_a (s) of the log differentiator of the acceleration compensation (electric);
+    /// None: no compensation.
+    pub accel_compensation_tau_s: Option<f64>,
+    /// Damping cut-out; None: the damping is always on.
+    pub cutout: Option<CutoutParams>,
+    /// τ_δ (s) of the speed-error corrector's lag; None: the correction is instantaneous.
+    pub corrector_lag_s: Option<f64>,
+}
+
+/// Damping cut-out: thresholds on the log-derived acceleration and the turn rate, the hold
+/// time, and the time constant of the log differentiator it watches (SI).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CutoutParams {
+    pub acceleration_threshold_m_s2: f64,
+    pub turn_rate_threshold_rad_s: f64,
+    pub hold_s: f64,
+    pub filter_tau_s: f64,
+}
+
+/// The cut-out's switch, advanced once per integration step (at its start) and held over it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CutoutSwitch {
+    /// True: the damping is switched off.
+    pub cut: bool,
+    /// Last step start at which a threshold was exceeded.
+    pub last_exceeded_s: f64,
+}
+
+impl CutoutSwitch {
+    /// Cut out when either threshold is exceeded (strictly); back on at the first step start
+    /// at least `hold_s` after the last exceedance. Returns the state for the coming step.
+    pub fn update(
+        &mut self,
+        p: &CutoutParams,
+        t_s: f64,
+        acceleration_m_s2: f64,
+        turn_rate_rad_s: f64,
+    ) -> bool {
+        if acceleration_m_s2.abs() > p.acceleration_threshold_m_s2
+            || turn_rate_rad_s.abs() > p.turn_rate_threshold_rad_s
+        {
+            self.cut = true;
+            self.last_exceeded_s = t_s;
+        } else if self.cut && t_s - self.last_exceeded_s >= p.hold_s {
+            self.cut = false;
+        }
+        self.cut
+    }
 }
 
 /// Swing of the element about its spin axis: natural frequency ω_p and damping ratio ζ_p.
@@ -81,6 +158,12 @@ pub struct CompassState {
     /// Swing angle γ about the spin axis (mass displaced towards e_α, east for α = 0) and its rate.
     pub swing_rad: f64,
     pub swing_rate_rad_s: f64,
+    /// y of the acceleration compensation's differentiator (a lagged V̂_N).
+    pub comp_filter_m_s: f64,
+    /// y of the cut-out's differentiator (a lagged log speed V̂).
+    pub cutout_filter_m_s: f64,
+    /// δ_f, the lagged speed-error correction.
+    pub correction_filtered_rad: f64,
 }
 
 /// What the compass senses and is told at one instant.
@@ -99,6 +182,8 @@ pub struct CompassInputs {
     pub drift_beta_rad_s: f64,
     /// Vertical specific force f_U (g in calm water; g − a_down in a seaway).
     pub f_up_m_s2: f64,
+    /// The damping cut-out's switch for this step (true: damping off).
+    pub damping_cut_out: bool,
 }
 
 /// Rates of the state and the heading the compass shows.
@@ -114,6 +199,20 @@ pub struct CompassRates {
     /// γ̇ and γ̈ of the element's swing (zero when it does not swing).
     pub swing_dot: f64,
     pub swing_rate_dot: f64,
+    /// ẏ of the compensation's and the cut-out's differentiators, δ̇_f of the corrector lag
+    /// (zero when the law is off).
+    pub comp_filter_dot: f64,
+    pub cutout_filter_dot: f64,
+    pub correction_filtered_dot: f64,
+    /// What each filter follows at this instant: V̂_N = V̂ cos(ψ − α), the log speed V̂, and the
+    /// instantaneous correction δ̂ (zero when correction is off); a filter at rest equals it.
+    pub comp_filter_input_m_s: f64,
+    pub cutout_filter_input_m_s: f64,
+    pub correction_rad: f64,
+    /// The cut-out's log-derived acceleration (V̂ − y)/τ_c (zero without a cut-out).
+    pub log_acceleration_m_s2: f64,
+    /// Raw heading ψ − α (before any speed-error correction).
+    pub heading_raw: Dir,
 }
 
 impl CompassParams {
@@ -193,6 +292,25 @@ pub fn compass_rates(
     // ψ − α from the sin/cos already at hand.
     let heading_raw = inp.heading.minus(alpha);
     let mut level_filtered_dot = 0.0;
+    // The damping cut-out removes the damping term only (module docs, "Manoeuvre control laws").
+    let damping_on = if inp.damping_cut_out { 0.0 } else { 1.0 };
+    let v_north_hat = inp.log_speed_m_s * heading_raw.cos;
+    // Acceleration compensation: d̂ = (V̂_N − y)/τ_a, s_c = s − d̂/g (electric only).
+    let (comp_filter_dot, control_level) = match p.accel_compensation_tau_s {
+        Some(tau) => {
+            let d_hat = (v_north_hat - x.comp_filter_m_s) / tau;
+            (d_hat, level - d_hat / g)
+        }
+        None => (0.0, level),
+    };
+    // The cut-out's own differentiator of the log speed.
+    let (cutout_filter_dot, log_acceleration_m_s2) = match p.cutout {
+        Some(c) => {
+            let a = (inp.log_speed_m_s - x.cutout_filter_m_s) / c.filter_tau_s;
+            (a, a)
+        }
+        None => (0.0, 0.0),
+    };
     let (m_e, m_u) = match p.variant {
         // M_E = −K s
         CompassVariant::Undamped => (-p.pendulosity_n_m * level, swing_torque_up),
@@ -200,18 +318,20 @@ pub fn compass_rates(
         CompassVariant::HorizontalDamping => {
             level_filtered_dot = (level - x.level_filtered_rad) / p.damping_lag_s;
             (
-                -p.pendulosity_n_m * level - p.horizontal_damping_n_m_s * level_filtered_dot,
+                -p.pendulosity_n_m * level
+                    - damping_on * p.horizontal_damping_n_m_s * level_filtered_dot,
                 swing_torque_up,
             )
         }
         // M_E = −K s, M_U = −D s
         CompassVariant::VerticalDamping => (
             -p.pendulosity_n_m * level,
-            -p.vertical_damping_n_m * level + swing_torque_up,
+            -damping_on * p.vertical_damping_n_m * level + swing_torque_up,
         ),
-        // M_E = −K_h s − H û_U, M_U = −K_v s − H V̂_N/R with û_U, V̂_N from the log and latitude inputs.
+        // M_E = −K_h s − H û_U, M_U = −K_v s − H V̂_N/R with û_U, V̂_N from the log and latitude
+        // inputs; s is the compensated level s_c when acceleration compensation is on.
         CompassVariant::Electric => {
-            let v_north_hat = inp.log_speed_m_s * heading_raw.cos;
+            let level = control_level;
             let v_east_hat = inp.log_speed_m_s * heading_raw.sin;
             let tan_lat_hat = inp.sin_lat_input / inp.cos_lat_input;
             let u_up_hat =
@@ -222,7 +342,7 @@ pub fn compass_rates(
             });
             (
                 -k_h * level - h * u_up_hat,
-                -p.vertical_gain_n_m * level - h * v_north_hat / earth.radius_m,
+                -damping_on * p.vertical_gain_n_m * level - h * v_north_hat / earth.radius_m,
             )
         }
     };
@@ -230,10 +350,24 @@ pub fn compass_rates(
         + m_e / (h * cb)
         + inp.drift_alpha_rad_s;
     let beta_dot = fm.u_north_rad_s * sa - fm.u_east_rad_s * ca + m_u / h + inp.drift_beta_rad_s;
-    let indicated_heading = if p.speed_error_correction {
-        speed_corrected_heading(earth, inp.log_speed_m_s, heading_raw, inp.cos_lat_input)
+    let (indicated_heading, correction_rad, correction_filtered_dot) = if p.speed_error_correction
+    {
+        let corrected =
+            speed_corrected_heading(earth, inp.log_speed_m_s, heading_raw, inp.cos_lat_input);
+        match p.corrector_lag_s {
+            None => (corrected, 0.0, 0.0),
+            // δ̇_f = (δ̂ − δ_f)/τ_δ; the indication is ψ − α − δ_f.
+            Some(tau) => {
+                let delta_hat = heading_raw.minus(corrected).angle_rad();
+                (
+                    heading_raw.minus(Dir::of(x.correction_filtered_rad)),
+                    delta_hat,
+                    (delta_hat - x.correction_filtered_rad) / tau,
+                )
+            }
+        }
     } else {
-        heading_raw
+        (heading_raw, 0.0, 0.0)
     };
     CompassRates {
         alpha_dot,
@@ -243,5 +377,13 @@ pub fn compass_rates(
         indicated_heading,
         swing_dot,
         swing_rate_dot,
+        comp_filter_dot,
+        cutout_filter_dot,
+        correction_filtered_dot,
+        comp_filter_input_m_s: v_north_hat,
+        cutout_filter_input_m_s: inp.log_speed_m_s,
+        correction_rad,
+        log_acceleration_m_s2,
+        heading_raw,
     }
 }

@@ -7,7 +7,8 @@ use crate::integrate::rk4_step;
 use crate::models::config::{CompassVariant, DriftConfig, InitialState};
 use crate::models::dead_reckoning::dr_rates;
 use crate::models::gyrocompass::{
-    compass_rates, CompassInputs, CompassParams, CompassRates, CompassState, SwingParams,
+    compass_rates, CompassInputs, CompassParams, CompassRates, CompassState, CutoutParams,
+    CutoutSwitch, SwingParams,
 };
 use crate::models::sensors::{DriftProcess, SpeedLog};
 use crate::record::{MetricId, Role, RunFailure, RunSeries, Unit};
@@ -84,8 +85,10 @@ struct RunSystem {
     sea: Option<SeaState>,
 }
 
-/// State vector: α, β, s_f, φ, λ, φ_dr, λ_dr, distance over ground, γ, γ̇ (element swing).
-const N_STATE: usize = 10;
+/// State vector: α, β, s_f, φ, λ, φ_dr, λ_dr, distance over ground, γ, γ̇ (element swing), and
+/// the control laws' filters: y of the acceleration compensation's differentiator, y of the
+/// cut-out's differentiator, δ_f of the speed-error corrector lag (constant when the law is off).
+const N_STATE: usize = 13;
 type State = [f64; N_STATE];
 
 /// Sensor values held over one step, and the latitudes' sin/cos at the step's start (the
@@ -104,6 +107,8 @@ struct StepInputs<'a> {
     alpha0: Dir,
     beta0_rad: f64,
     beta0: Dir,
+    /// The damping cut-out's switch, decided at the step's start and held over it.
+    damping_cut_out: bool,
 }
 
 impl<'a> StepInputs<'a> {
@@ -127,6 +132,7 @@ impl<'a> StepInputs<'a> {
             alpha0: Dir::of(x[0]),
             beta0_rad: x[1],
             beta0: Dir::of(x[1]),
+            damping_cut_out: false,
         }
     }
 }
@@ -197,6 +203,7 @@ impl RunSystem {
             drift_alpha_rad_s: inputs.drift_alpha_rad_s,
             drift_beta_rad_s: inputs.drift_beta_rad_s,
             f_up_m_s2: f_up,
+            damping_cut_out: inputs.damping_cut_out,
         };
         let cs = CompassState {
             alpha_rad: x[0],
@@ -204,6 +211,9 @@ impl RunSystem {
             level_filtered_rad: x[2],
             swing_rad: x[8],
             swing_rate_rad_s: x[9],
+            comp_filter_m_s: x[10],
+            cutout_filter_m_s: x[11],
+            correction_filtered_rad: x[12],
         };
         let alpha = dir_near(inputs.alpha0_rad, inputs.alpha0, x[0]);
         let beta = dir_near(inputs.beta0_rad, inputs.beta0, x[1]);
@@ -222,6 +232,9 @@ impl RunSystem {
             (g.v_north_m_s * g.v_north_m_s + g.v_east_m_s * g.v_east_m_s).sqrt(),
             rates.swing_dot,
             rates.swing_rate_dot,
+            rates.comp_filter_dot,
+            rates.cutout_filter_dot,
+            rates.correction_filtered_dot,
         ];
         Eval {
             dx,
@@ -230,13 +243,29 @@ impl RunSystem {
         }
     }
 
+    /// Sets the control laws' filter states of `x` to rest (each equal to what it follows at
+    /// t = 0, so a compass that was running shows no derivative) and evaluates there. Without
+    /// any control law the filters do not feed back and this is one plain evaluation.
+    fn eval_filters_at_rest(&self, x: &mut State, inputs: StepInputs) -> Eval {
+        let e = self.eval(0.0, x, &mut 0, inputs);
+        let p = &self.compass;
+        if p.accel_compensation_tau_s.is_none() && p.cutout.is_none() && p.corrector_lag_s.is_none()
+        {
+            return e;
+        }
+        x[10] = e.rates.comp_filter_input_m_s;
+        x[11] = e.rates.cutout_filter_input_m_s;
+        x[12] = e.rates.correction_rad;
+        self.eval(0.0, x, &mut 0, inputs)
+    }
+
     /// Settle point of the compass for the vessel state at t = 0: Newton on
     /// (α̇, β̇, s − s_f) = 0 with a central-difference Jacobian (nalgebra LU).
     fn settle_point(&self, x0: &State, inputs: StepInputs) -> Result<[f64; 3], String> {
         let residual = |c: &[f64; 3]| -> nalgebra::Vector3<f64> {
             let mut x = *x0;
             x[..3].copy_from_slice(c);
-            let e = self.eval(0.0, &x, &mut 0, inputs);
+            let e = self.eval_filters_at_rest(&mut x, inputs);
             nalgebra::Vector3::new(
                 e.rates.alpha_dot,
                 e.rates.beta_dot,
@@ -341,6 +370,25 @@ fn draw_setup(
                 })
             }
         },
+        accel_compensation_tau_s: c
+            .acceleration_compensation
+            .as_ref()
+            .map(|a| sampler.draw(&a.filter_tau_s))
+            .transpose()?,
+        cutout: match &c.damping_cutout {
+            None => None,
+            Some(k) => Some(CutoutParams {
+                acceleration_threshold_m_s2: sampler.draw(&k.acceleration_threshold_m_s2)?,
+                turn_rate_threshold_rad_s: sampler.draw(&k.turn_rate_threshold_deg_s)?,
+                hold_s: sampler.draw(&k.hold_s)?,
+                filter_tau_s: sampler.draw(&k.filter_tau_s)?,
+            }),
+        },
+        corrector_lag_s: c
+            .speed_error_correction_lag_s
+            .as_ref()
+            .map(|p| sampler.draw(p))
+            .transpose()?,
     };
     let (seed, run) = (sampler.study_seed(), sampler.run());
     let drift_alpha = draw_drift(
@@ -389,7 +437,7 @@ fn draw_setup(
         sea,
     };
     let x0 = [
-        alpha0_rad, beta0_rad, 0.0, lat0, lon0, lat0, lon0, 0.0, 0.0, 0.0,
+        alpha0_rad, beta0_rad, 0.0, lat0, lon0, lat0, lon0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     ];
     Ok(RunSetup {
         system,
@@ -446,7 +494,7 @@ fn integrate_run(
             let mut xs = x0;
             xs[..3].copy_from_slice(c);
             system
-                .eval(0.0, &xs, &mut 0, bias_inputs)
+                .eval_filters_at_rest(&mut xs, bias_inputs)
                 .heading_error_deg()
         }
         Err(_) => f64::NAN,
@@ -461,6 +509,8 @@ fn integrate_run(
         let e = system.eval(0.0, &x0, &mut 0, bias_inputs);
         x0[2] = e.rates.level_rad;
     }
+    // The control laws' filters start at rest (a no-op without them).
+    system.eval_filters_at_rest(&mut x0, bias_inputs);
 
     let n_out = grid.output_count();
     let steps_per_out = grid.steps_per_output();
@@ -491,11 +541,24 @@ fn integrate_run(
     }
     let si = inputs_now(&x, &drift_alpha, &drift_beta, &log, lat_err);
     record(&x, 0.0, &mut cursor, si, &mut metrics);
+    // Damping cut-out: decided at each step's start from the log-derived acceleration and the
+    // turn rate of the raw heading ψ − α differenced over the last step, held over the step.
+    let mut cutout_switch = CutoutSwitch::default();
+    let mut previous_heading: Option<Dir> = None;
     let mut step = 0usize;
     for _ in 1..n_out {
         for _ in 0..steps_per_out {
             let t = step as f64 * h;
-            let si = inputs_now(&x, &drift_alpha, &drift_beta, &log, lat_err);
+            let mut si = inputs_now(&x, &drift_alpha, &drift_beta, &log, lat_err);
+            if let Some(cp) = &system.compass.cutout {
+                let e = system.eval(t, &x, &mut cursor, si);
+                let heading = e.rates.heading_raw;
+                let turn_rate =
+                    previous_heading.map_or(0.0, |prev| heading.minus(prev).angle_rad() / h);
+                previous_heading = Some(heading);
+                si.damping_cut_out =
+                    cutout_switch.update(cp, t, e.rates.log_acceleration_m_s2, turn_rate);
+            }
             rk4_step(&mut x, t, h, &mut |tt, xx| {
                 system.eval(tt, xx, &mut cursor, si).dx
             });
@@ -570,6 +633,9 @@ fn check_state(x: &State, t_s: f64) -> Result<(), RunFailure> {
             "distance",
             "swing",
             "swing_rate",
+            "acceleration_compensation_filter",
+            "damping_cutout_filter",
+            "speed_correction_filtered",
         ];
         return Err(RunFailure::non_finite(format!(
             "state `{}` became non-finite at t = {t_s} s",
@@ -627,7 +693,7 @@ mod tests {
 
     #[test]
     fn non_finite_and_runaway_states_are_rejected_with_their_reason() {
-        let good = [0.0, 0.01, 0.0, 0.7, 0.1, 0.7, 0.1, 0.0, 0.0, 0.0];
+        let good = [0.0, 0.01, 0.0, 0.7, 0.1, 0.7, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         assert!(check_state(&good, 1.0).is_ok());
         let mut nan = good;
         nan[0] = f64::NAN;
