@@ -51,9 +51,12 @@
 //!   the spin axis (f_N cos α + f_E sin α = V̇ cos(ψ − α) − V ψ̇ sin(ψ − α), Coriolis aside), so
 //!   neither the K_h torque (first kind) nor the K_v torque (second kind) answers a manoeuvre.
 //!   The filter lag leaves a doublet: during a constant acceleration a the Schuler-tuned
-//!   compass deflects by a τ_a/(R Ω cos φ) and comes back when the acceleration ends. A log
-//!   scale error k leaves −k a/g in s_c, which for a Schuler-tuned compass moves α exactly onto
-//!   its new settle point k V_N/(R Ω cos φ): a residual, no transient.
+//!   compass deflects by a τ_a/(R Ω cos φ) (first kind) and comes back when the acceleration
+//!   ends; through K_v (second kind) the lag moves β by −(K_v/H) a τ_a/g, which turns α back at
+//!   the rate a τ_a K_v/(H R Ω cos φ) while the acceleration lasts. A log scale error k leaves
+//!   −k a/g in s_c: through K_h it moves a Schuler-tuned compass exactly onto its new settle
+//!   point k V_N/(R Ω cos φ) (a residual, no transient); through K_v it would set off a swing,
+//!   which the damping cut-out prevents.
 //! * *Damping cut-out* (every damped variant). The damping term (C ṡ_f, D s or K_v s) is
 //!   switched off while the log-derived acceleration |dV̂/dt| (the log speed through its own
 //!   first-order differentiator of time constant τ_c) exceeds a threshold or the turn rate

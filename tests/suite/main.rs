@@ -8,6 +8,7 @@ mod theodolite_common;
 mod checks_gates;
 mod cli_end_to_end;
 mod compare_ks;
+mod compass_control;
 mod compliance_verdicts;
 mod config_errors;
 mod configs_parse;
