@@ -122,7 +122,12 @@ pub fn run_design(
     };
     let written = match design::write_design(out, d, &runs) {
         Ok(w) => w,
-        Err(e) => return (Outcome::Failed, Printed::error(format!("writing results: {e}"))),
+        Err(e) => {
+            return (
+                Outcome::Failed,
+                Printed::error(format!("writing results: {e}")),
+            )
+        }
     };
     let base = &d.studies[0];
     p.out(format!(
@@ -149,14 +154,25 @@ pub fn run_design(
                     v.probability,
                     v.lo,
                     v.hi,
-                    if v.lo >= spec.required_probability { "  meets" } else { "" }
+                    if v.lo >= spec.required_probability {
+                        "  meets"
+                    } else {
+                        ""
+                    }
                 ));
             }
         }
         p.out("  allocation:");
         for a in &written.allocation {
-            let on = if a.fixed.is_empty() { String::new() } else { format!(" at {}", a.fixed) };
-            p.out(format!("    {}{on}: {} — {}", a.variable, a.status, a.explanation));
+            let on = if a.fixed.is_empty() {
+                String::new()
+            } else {
+                format!(" at {}", a.fixed)
+            };
+            p.out(format!(
+                "    {}{on}: {} — {}",
+                a.variable, a.status, a.explanation
+            ));
         }
     }
     let allowed: usize = d

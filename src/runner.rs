@@ -90,17 +90,18 @@ pub fn run_cells(
         .enumerate()
         .flat_map(|(c, s)| (0..s.runs).map(move |i| (c, i)))
         .collect();
-    let mut records = pool.install(|| {
-        jobs.par_iter()
-            .with_min_len(CHUNK_RUNS)
-            .map(|&(c, i)| {
-                let r = simulate_run(studies[c], i);
-                on_run_done();
-                r
-            })
-            .collect::<Vec<_>>()
-    })
-    .into_iter();
+    let mut records = pool
+        .install(|| {
+            jobs.par_iter()
+                .with_min_len(CHUNK_RUNS)
+                .map(|&(c, i)| {
+                    let r = simulate_run(studies[c], i);
+                    on_run_done();
+                    r
+                })
+                .collect::<Vec<_>>()
+        })
+        .into_iter();
     let wall_s = start.elapsed().as_secs_f64();
     let threads = pool.current_num_threads();
     Ok(studies

@@ -327,18 +327,36 @@ fn read_sampling(root: &Section) -> Result<SamplingSpec, ConfigError> {
         let m = c.f64_matrix("matrix")?;
         let n = paths.len();
         if m.len() != n || m.iter().any(|r| r.len() != n) {
-            return Err(c.error("matrix", format!("expected a {n} × {n} matrix (one row and column per parameter)")));
+            return Err(c.error(
+                "matrix",
+                format!("expected a {n} × {n} matrix (one row and column per parameter)"),
+            ));
         }
         for i in 0..n {
             if (m[i][i] - 1.0).abs() > 1e-12 {
-                return Err(c.error("matrix", format!("expected 1 on the diagonal, got {} at [{i}][{i}]", m[i][i])));
+                return Err(c.error(
+                    "matrix",
+                    format!("expected 1 on the diagonal, got {} at [{i}][{i}]", m[i][i]),
+                ));
             }
             for j in 0..n {
                 if (m[i][j] - m[j][i]).abs() > 1e-12 {
-                    return Err(c.error("matrix", format!("expected a symmetric matrix: [{i}][{j}] = {} but [{j}][{i}] = {}", m[i][j], m[j][i])));
+                    return Err(c.error(
+                        "matrix",
+                        format!(
+                            "expected a symmetric matrix: [{i}][{j}] = {} but [{j}][{i}] = {}",
+                            m[i][j], m[j][i]
+                        ),
+                    ));
                 }
                 if m[i][j].abs() > 1.0 {
-                    return Err(c.error("matrix", format!("expected correlations in [−1, 1], got {} at [{i}][{j}]", m[i][j])));
+                    return Err(c.error(
+                        "matrix",
+                        format!(
+                            "expected correlations in [−1, 1], got {} at [{i}][{j}]",
+                            m[i][j]
+                        ),
+                    ));
                 }
             }
         }
@@ -370,13 +388,22 @@ fn resolve_sampling(
         for path in paths {
             match params.iter().find(|p| p.path == *path) {
                 None => {
-                    return Err(invalid(key, format!("\"{path}\" is not a parameter of this study")))
+                    return Err(invalid(
+                        key,
+                        format!("\"{path}\" is not a parameter of this study"),
+                    ))
                 }
                 Some(p) if !p.is_random() => {
-                    return Err(invalid(key, format!("\"{path}\" is fixed; only sampled parameters can be correlated")))
+                    return Err(invalid(
+                        key,
+                        format!("\"{path}\" is fixed; only sampled parameters can be correlated"),
+                    ))
                 }
                 Some(_) if seen.contains(&path.as_str()) => {
-                    return Err(invalid(key, format!("\"{path}\" is in two correlation groups (or twice in one)")))
+                    return Err(invalid(
+                        key,
+                        format!("\"{path}\" is in two correlation groups (or twice in one)"),
+                    ))
                 }
                 Some(_) => seen.push(path),
             }
@@ -404,7 +431,10 @@ fn resolve_sampling(
     if spec.method == Method::Sobol && random > sobol_burley::NUM_DIMENSIONS as usize {
         return Err(invalid(
             "sampling.method",
-            format!("a Sobol design has at most {} dimensions; this study samples {random} parameters", sobol_burley::NUM_DIMENSIONS),
+            format!(
+                "a Sobol design has at most {} dimensions; this study samples {random} parameters",
+                sobol_burley::NUM_DIMENSIONS
+            ),
         ));
     }
     Ok(SamplingPlan::new(

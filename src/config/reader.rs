@@ -232,7 +232,10 @@ impl<'a> Section<'a> {
     /// A list of lists of numbers at `key` (a matrix, row by row; required).
     pub fn f64_matrix(&self, key: &str) -> Result<Vec<Vec<f64>>, ConfigError> {
         match self.get(key) {
-            None => Err(self.error(key, "missing; expected a list of rows, e.g. [[1.0, 0.5], [0.5, 1.0]]")),
+            None => Err(self.error(
+                key,
+                "missing; expected a list of rows, e.g. [[1.0, 0.5], [0.5, 1.0]]",
+            )),
             Some(Value::Array(rows)) => rows
                 .iter()
                 .enumerate()
@@ -390,10 +393,9 @@ impl<'a> Section<'a> {
             let nominal = req("nominal")?;
             let tol = match (self.opt_f64("tol_pct")?, self.opt_f64("tol_abs")?) {
                 (Some(p), None) if p < 0.0 => {
-                    return Err(self.error(
-                        "tol_pct",
-                        format!("expected a tolerance ≥ 0 %, got {p}"),
-                    ))
+                    return Err(
+                        self.error("tol_pct", format!("expected a tolerance ≥ 0 %, got {p}"))
+                    )
                 }
                 (Some(p), None) => (p / 100.0 * nominal).abs(),
                 (None, Some(a)) => a,

@@ -71,7 +71,12 @@ pub fn read_specification(sweep: &Section) -> Result<Option<Specification>, Conf
     };
     let quantity = s
         .opt_str("quantity")?
-        .ok_or_else(|| s.error("quantity", "missing; expected a per-run quantity of runs.parquet"))?
+        .ok_or_else(|| {
+            s.error(
+                "quantity",
+                "missing; expected a per-run quantity of runs.parquet",
+            )
+        })?
         .to_string();
     let limits = [
         ("below", s.opt_f64("below")?),
@@ -84,7 +89,12 @@ pub fn read_specification(sweep: &Section) -> Result<Option<Specification>, Conf
         [("below", Some(x))] => SpecLimit::Below(*x),
         [("above", Some(x))] => SpecLimit::Above(*x),
         [("abs_below", Some(x))] => SpecLimit::AbsBelow(*x),
-        _ => return Err(s.error(given[1].0, "give one of `below`, `above`, `abs_below`, not several")),
+        _ => {
+            return Err(s.error(
+                given[1].0,
+                "give one of `below`, `above`, `abs_below`, not several",
+            ))
+        }
     };
     let required_probability = s.f64_in("required_probability", None, Domain::open(0.0, 1.0))?;
     s.finish()?;
@@ -208,8 +218,7 @@ pub fn allocate(
                 .iter()
                 .find(|c| verdicts[**c].lo < req && verdicts[**c].probability > req)
                 .copied();
-            let runs_needed =
-                undecided.and_then(|c| runs_to_decide(verdicts[c].probability, req));
+            let runs_needed = undecided.and_then(|c| runs_to_decide(verdicts[c].probability, req));
             let (level_max, status, explanation) = match first_fail {
                 None => (
                     *levels.last().unwrap(),

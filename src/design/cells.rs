@@ -47,7 +47,11 @@ pub fn cell_statistics(q: &CellQuantities) -> Vec<CellValue> {
             let e = sample.estimate(&Statistic::PassProbability).unwrap_or(nan);
             push3(&id.name, "probability", e);
         } else {
-            push3(&id.name, "mean", sample.estimate(&Statistic::Mean).unwrap_or(nan));
+            push3(
+                &id.name,
+                "mean",
+                sample.estimate(&Statistic::Mean).unwrap_or(nan),
+            );
             push3(
                 &id.name,
                 "p95",

@@ -49,13 +49,7 @@ impl Design {
 
     /// "compass.x = 1, compass.y = 5" for a cell.
     pub fn describe_cell(&self, c: &CellCoords) -> String {
-        self.sweep
-            .variables
-            .iter()
-            .zip(&c.values)
-            .map(|(v, x)| format!("{} = {x}", v.path))
-            .collect::<Vec<_>>()
-            .join(", ")
+        describe(&self.sweep, c)
     }
 }
 
@@ -92,7 +86,11 @@ pub fn parse(
             ConfigError::Invalid { file, key, reason } => ConfigError::Invalid {
                 file,
                 key,
-                reason: format!("in sweep cell {} ({}): {reason}", c.cell, describe(&sweep, c)),
+                reason: format!(
+                    "in sweep cell {} ({}): {reason}",
+                    c.cell,
+                    describe(&sweep, c)
+                ),
             },
             other => other,
         })?;
@@ -253,7 +251,8 @@ pub fn write_design(
     }
     frames.push((
         "cells.parquet".into(),
-        cells_frame(design, runs, &cell_rows, &verdicts).map_err(polars_err(dir, "cells.parquet"))?,
+        cells_frame(design, runs, &cell_rows, &verdicts)
+            .map_err(polars_err(dir, "cells.parquet"))?,
     ));
     let diffs = differences(&design.sweep, &design.cells, &per_cell);
     frames.push((
@@ -284,7 +283,10 @@ pub fn write_design(
     let tables = output::write_frames(dir, &mut frames, &metadata, &quantities)?;
     // One run record for the manifest's counts: all cells together.
     let all = StudyRun {
-        records: runs.iter().flat_map(|r| r.records.iter().cloned()).collect(),
+        records: runs
+            .iter()
+            .flat_map(|r| r.records.iter().cloned())
+            .collect(),
         threads: runs.first().map_or(0, |r| r.threads),
         wall_s: runs.first().map_or(0.0, |r| r.wall_s),
     };
@@ -316,7 +318,11 @@ fn cells_frame(
     let n = design.cells.len();
     let mut cols = vec![Column::new(
         "cell".into(),
-        design.cells.iter().map(|c| c.cell as u32).collect::<Vec<_>>(),
+        design
+            .cells
+            .iter()
+            .map(|c| c.cell as u32)
+            .collect::<Vec<_>>(),
     )];
     for (k, v) in design.sweep.variables.iter().enumerate() {
         cols.push(Column::new(
@@ -326,7 +332,9 @@ fn cells_frame(
     }
     cols.push(Column::new(
         "runs".into(),
-        runs.iter().map(|r| r.records.len() as u32).collect::<Vec<_>>(),
+        runs.iter()
+            .map(|r| r.records.len() as u32)
+            .collect::<Vec<_>>(),
     ));
     cols.push(Column::new(
         "runs_failed".into(),
@@ -359,7 +367,10 @@ fn cells_frame(
             v.iter().map(|x| x.passed as u32).collect::<Vec<_>>(),
         ));
         for (suffix, f) in [
-            ("probability", (|x: &CellVerdict| x.probability) as fn(&CellVerdict) -> f64),
+            (
+                "probability",
+                (|x: &CellVerdict| x.probability) as fn(&CellVerdict) -> f64,
+            ),
             ("probability_lo", |x| x.lo),
             ("probability_hi", |x| x.hi),
         ] {
@@ -383,17 +394,56 @@ fn differences_frame(d: &[CellDifference]) -> PolarsResult<DataFrame> {
     DataFrame::new(
         d.len(),
         vec![
-            Column::new("cell_a".into(), d.iter().map(|r| r.cell_a as u32).collect::<Vec<_>>()),
-            Column::new("cell_b".into(), d.iter().map(|r| r.cell_b as u32).collect::<Vec<_>>()),
-            Column::new("variable".into(), d.iter().map(|r| r.variable.as_str()).collect::<Vec<_>>()),
-            Column::new("level_a".into(), d.iter().map(|r| r.level_a).collect::<Vec<_>>()),
-            Column::new("level_b".into(), d.iter().map(|r| r.level_b).collect::<Vec<_>>()),
-            Column::new("quantity".into(), d.iter().map(|r| r.quantity.as_str()).collect::<Vec<_>>()),
-            Column::new("statistic".into(), d.iter().map(|r| r.statistic).collect::<Vec<_>>()),
-            Column::new("n_pairs".into(), d.iter().map(|r| r.n_pairs as u32).collect::<Vec<_>>()),
-            Column::new("difference".into(), d.iter().map(|r| finite(r.difference.value)).collect::<Vec<_>>()),
-            Column::new("lo".into(), d.iter().map(|r| finite(r.difference.lo)).collect::<Vec<_>>()),
-            Column::new("hi".into(), d.iter().map(|r| finite(r.difference.hi)).collect::<Vec<_>>()),
+            Column::new(
+                "cell_a".into(),
+                d.iter().map(|r| r.cell_a as u32).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "cell_b".into(),
+                d.iter().map(|r| r.cell_b as u32).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "variable".into(),
+                d.iter().map(|r| r.variable.as_str()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "level_a".into(),
+                d.iter().map(|r| r.level_a).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "level_b".into(),
+                d.iter().map(|r| r.level_b).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "quantity".into(),
+                d.iter().map(|r| r.quantity.as_str()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "statistic".into(),
+                d.iter().map(|r| r.statistic).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "n_pairs".into(),
+                d.iter().map(|r| r.n_pairs as u32).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "difference".into(),
+                d.iter()
+                    .map(|r| finite(r.difference.value))
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "lo".into(),
+                d.iter()
+                    .map(|r| finite(r.difference.lo))
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "hi".into(),
+                d.iter()
+                    .map(|r| finite(r.difference.hi))
+                    .collect::<Vec<_>>(),
+            ),
         ],
     )
 }
@@ -402,20 +452,40 @@ fn allocation_frame(a: &[AllocationRow]) -> PolarsResult<DataFrame> {
     DataFrame::new(
         a.len(),
         vec![
-            Column::new("variable".into(), a.iter().map(|r| r.variable.as_str()).collect::<Vec<_>>()),
-            Column::new("fixed".into(), a.iter().map(|r| r.fixed.as_str()).collect::<Vec<_>>()),
+            Column::new(
+                "variable".into(),
+                a.iter().map(|r| r.variable.as_str()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "fixed".into(),
+                a.iter().map(|r| r.fixed.as_str()).collect::<Vec<_>>(),
+            ),
             Column::new(
                 "level_max".into(),
                 a.iter()
-                    .map(|r| if r.level_max.is_finite() { Some(r.level_max) } else { None })
+                    .map(|r| {
+                        if r.level_max.is_finite() {
+                            Some(r.level_max)
+                        } else {
+                            None
+                        }
+                    })
                     .collect::<Vec<_>>(),
             ),
-            Column::new("status".into(), a.iter().map(|r| r.status).collect::<Vec<_>>()),
+            Column::new(
+                "status".into(),
+                a.iter().map(|r| r.status).collect::<Vec<_>>(),
+            ),
             Column::new(
                 "runs_per_cell_to_decide".into(),
-                a.iter().map(|r| r.runs_needed.map(|n| n as u64)).collect::<Vec<_>>(),
+                a.iter()
+                    .map(|r| r.runs_needed.map(|n| n as u64))
+                    .collect::<Vec<_>>(),
             ),
-            Column::new("explanation".into(), a.iter().map(|r| r.explanation.as_str()).collect::<Vec<_>>()),
+            Column::new(
+                "explanation".into(),
+                a.iter().map(|r| r.explanation.as_str()).collect::<Vec<_>>(),
+            ),
         ],
     )
 }

@@ -70,7 +70,12 @@ pub fn read_sweep(
     for (i, v) in s.array_of_sections("variable")?.iter().enumerate() {
         let path = v
             .opt_str("path")?
-            .ok_or_else(|| v.error("path", "missing; expected a key path such as \"compass.pendulosity_n_m.tol_pct\""))?
+            .ok_or_else(|| {
+                v.error(
+                    "path",
+                    "missing; expected a key path such as \"compass.pendulosity_n_m.tol_pct\"",
+                )
+            })?
             .to_string();
         let levels = match (v.has("levels"), v.has("from")) {
             (true, false) => v.f64_list("levels")?,
@@ -81,14 +86,26 @@ pub fn read_sweep(
                     .opt_u64("count")?
                     .ok_or_else(|| v.error("count", "missing; expected a whole number ≥ 2"))?;
                 if count < 2 {
-                    return Err(v.error("count", format!("expected a whole number ≥ 2, got {count}")));
+                    return Err(
+                        v.error("count", format!("expected a whole number ≥ 2, got {count}"))
+                    );
                 }
                 (0..count)
                     .map(|k| from + (to - from) * k as f64 / (count - 1) as f64)
                     .collect()
             }
-            (true, true) => return Err(v.error("from", "give either `levels` or `from`/`to`/`count`, not both")),
-            (false, false) => return Err(v.error("levels", "missing; expected a list of levels or `from`, `to`, `count`")),
+            (true, true) => {
+                return Err(v.error(
+                    "from",
+                    "give either `levels` or `from`/`to`/`count`, not both",
+                ))
+            }
+            (false, false) => {
+                return Err(v.error(
+                    "levels",
+                    "missing; expected a list of levels or `from`, `to`, `count`",
+                ))
+            }
         };
         if levels.is_empty() {
             return Err(v.error("levels", "expected at least one level, got an empty list"));
@@ -99,8 +116,8 @@ pub fn read_sweep(
         // The path must name a value of the study file (checked on a copy).
         let mut probe = table.clone();
         probe.remove("sweep");
-        let as_written = set_path(&mut probe, &path, levels[0])
-            .map_err(|reason| v.error("path", reason))?;
+        let as_written =
+            set_path(&mut probe, &path, levels[0]).map_err(|reason| v.error("path", reason))?;
         v.finish()?;
         let _ = i;
         variables.push(Variable {
@@ -110,7 +127,10 @@ pub fn read_sweep(
         });
     }
     if variables.is_empty() {
-        return Err(s.error("variable", "missing; expected at least one [[sweep.variable]]"));
+        return Err(s.error(
+            "variable",
+            "missing; expected at least one [[sweep.variable]]",
+        ));
     }
     if design == DesignKind::OneAtATime {
         if let Some(v) = variables.iter().find(|v| v.as_written.is_none()) {
@@ -258,19 +278,31 @@ pub fn set_path(root: &mut Table, path: &str, level: f64) -> Result<Option<f64>,
                 return Ok(None);
             }
         }
-        let next = table
-            .get_mut(key)
-            .ok_or_else(|| format!("the study file has no key \"{}\" (of \"{path}\")", segs[..=i].join(".")))?;
+        let next = table.get_mut(key).ok_or_else(|| {
+            format!(
+                "the study file has no key \"{}\" (of \"{path}\")",
+                segs[..=i].join(".")
+            )
+        })?;
         table = match (next, index) {
             (Value::Table(t), None) => t,
             (Value::Array(a), Some(n)) => {
                 let len = a.len();
                 match a.get_mut(n) {
                     Some(Value::Table(t)) => t,
-                    _ => return Err(format!("\"{seg}\" in \"{path}\": no table at index {n} (of {len})")),
+                    _ => {
+                        return Err(format!(
+                            "\"{seg}\" in \"{path}\": no table at index {n} (of {len})"
+                        ))
+                    }
                 }
             }
-            _ => return Err(format!("\"{}\" in \"{path}\" is not a table", segs[..=i].join("."))),
+            _ => {
+                return Err(format!(
+                    "\"{}\" in \"{path}\" is not a table",
+                    segs[..=i].join(".")
+                ))
+            }
         };
     }
     unreachable!("the last segment returns")
@@ -296,8 +328,12 @@ mod tests {
         assert_eq!(x["c"]["d"]["nominal"].as_float(), Some(3.0));
         assert_eq!(x["c"]["d"]["tol_pct"].as_float(), Some(2.0));
         assert_eq!(x["v"]["legs"][1]["s"].as_float(), Some(7.0));
-        assert!(set_path(&mut x, "c.zz", 1.0).unwrap_err().contains("no key"));
-        assert!(set_path(&mut x, "v.legs[5].s", 1.0).unwrap_err().contains("index 5"));
+        assert!(set_path(&mut x, "c.zz", 1.0)
+            .unwrap_err()
+            .contains("no key"));
+        assert!(set_path(&mut x, "v.legs[5].s", 1.0)
+            .unwrap_err()
+            .contains("index 5"));
     }
 
     #[test]
@@ -305,8 +341,16 @@ mod tests {
         let s = SweepConfig {
             design: DesignKind::FullFactorial,
             variables: vec![
-                Variable { path: "a".into(), levels: vec![1.0, 2.0], as_written: None },
-                Variable { path: "b".into(), levels: vec![10.0, 20.0, 30.0], as_written: None },
+                Variable {
+                    path: "a".into(),
+                    levels: vec![1.0, 2.0],
+                    as_written: None,
+                },
+                Variable {
+                    path: "b".into(),
+                    levels: vec![10.0, 20.0, 30.0],
+                    as_written: None,
+                },
             ],
         };
         let c = s.cells();
@@ -316,12 +360,23 @@ mod tests {
         let o = SweepConfig {
             design: DesignKind::OneAtATime,
             variables: vec![
-                Variable { path: "a".into(), levels: vec![1.0, 2.0], as_written: Some(1.5) },
-                Variable { path: "b".into(), levels: vec![10.0], as_written: Some(15.0) },
+                Variable {
+                    path: "a".into(),
+                    levels: vec![1.0, 2.0],
+                    as_written: Some(1.5),
+                },
+                Variable {
+                    path: "b".into(),
+                    levels: vec![10.0],
+                    as_written: Some(15.0),
+                },
             ],
         };
         let c = o.cells();
         assert_eq!(c.len(), 3);
-        assert_eq!((c[2].values.clone(), c[2].varied), (vec![1.5, 10.0], Some(1)));
+        assert_eq!(
+            (c[2].values.clone(), c[2].varied),
+            (vec![1.5, 10.0], Some(1))
+        );
     }
 }

@@ -255,7 +255,13 @@ pub(crate) fn read_compass(c: &Section, step_s: f64) -> Result<CompassConfig, Co
             ));
         }
         let p = c.param("speed_error_correction_lag_s", None, 1.0, Domain::POSITIVE)?;
-        check_lag_resolved(c, "speed_error_correction_lag_s", &p, step_s, "the corrector's lag")?;
+        check_lag_resolved(
+            c,
+            "speed_error_correction_lag_s",
+            &p,
+            step_s,
+            "the corrector's lag",
+        )?;
         Some(p)
     } else {
         None
@@ -339,7 +345,13 @@ fn read_acceleration_compensation(
     }
     let enabled = section_enabled(&s)?;
     let filter_tau_s = s.param("filter_tau_s", None, 1.0, Domain::POSITIVE)?;
-    check_lag_resolved(&s, "filter_tau_s", &filter_tau_s, step_s, "the differentiator's filter")?;
+    check_lag_resolved(
+        &s,
+        "filter_tau_s",
+        &filter_tau_s,
+        step_s,
+        "the differentiator's filter",
+    )?;
     s.finish()?;
     Ok(enabled.then_some(AccelCompensationConfig { filter_tau_s }))
 }
@@ -376,7 +388,13 @@ fn read_damping_cutout(
         hold_s: s.param("hold_s", None, 1.0, Domain::NON_NEGATIVE)?,
         filter_tau_s: s.param("filter_tau_s", Some(5.0), 1.0, Domain::POSITIVE)?,
     };
-    check_lag_resolved(&s, "filter_tau_s", &cfg.filter_tau_s, step_s, "the differentiator's filter")?;
+    check_lag_resolved(
+        &s,
+        "filter_tau_s",
+        &cfg.filter_tau_s,
+        step_s,
+        "the differentiator's filter",
+    )?;
     s.finish()?;
     Ok(enabled.then_some(cfg))
 }

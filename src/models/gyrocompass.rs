@@ -353,8 +353,7 @@ pub fn compass_rates(
         + m_e / (h * cb)
         + inp.drift_alpha_rad_s;
     let beta_dot = fm.u_north_rad_s * sa - fm.u_east_rad_s * ca + m_u / h + inp.drift_beta_rad_s;
-    let (indicated_heading, correction_rad, correction_filtered_dot) = if p.speed_error_correction
-    {
+    let (indicated_heading, correction_rad, correction_filtered_dot) = if p.speed_error_correction {
         let corrected =
             speed_corrected_heading(earth, inp.log_speed_m_s, heading_raw, inp.cos_lat_input);
         match p.corrector_lag_s {

@@ -221,11 +221,26 @@ pub fn sobol_frame(rows: &[SobolRow]) -> PolarsResult<DataFrame> {
     DataFrame::new(
         rows.len(),
         vec![
-            Column::new("output".into(), rows.iter().map(|r| r.output.as_str()).collect::<Vec<_>>()),
-            Column::new("input".into(), rows.iter().map(|r| r.input.as_str()).collect::<Vec<_>>()),
-            Column::new("n".into(), rows.iter().map(|r| r.n as u32).collect::<Vec<_>>()),
-            Column::new("first_order".into(), rows.iter().map(|r| r.first_order).collect::<Vec<_>>()),
-            Column::new("total".into(), rows.iter().map(|r| r.total).collect::<Vec<_>>()),
+            Column::new(
+                "output".into(),
+                rows.iter().map(|r| r.output.as_str()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "input".into(),
+                rows.iter().map(|r| r.input.as_str()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "n".into(),
+                rows.iter().map(|r| r.n as u32).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "first_order".into(),
+                rows.iter().map(|r| r.first_order).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "total".into(),
+                rows.iter().map(|r| r.total).collect::<Vec<_>>(),
+            ),
         ],
     )
 }

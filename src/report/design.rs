@@ -109,9 +109,15 @@ pub fn sections(r: &Results, t: &SweepTables, plots_dir: &Path) -> Result<Vec<Bl
             strs(a, "explanation"),
         );
         b.push(Block::Table {
-            header: ["variable", "other variables", "largest level", "status", "why"]
-                .map(String::from)
-                .to_vec(),
+            header: [
+                "variable",
+                "other variables",
+                "largest level",
+                "status",
+                "why",
+            ]
+            .map(String::from)
+            .to_vec(),
             rows: (0..a.height())
                 .map(|i| {
                     vec![
@@ -141,7 +147,11 @@ pub fn sections(r: &Results, t: &SweepTables, plots_dir: &Path) -> Result<Vec<Bl
             .filter(|&i| qq[i] == *q)
             .map(|i| {
                 vec![
-                    format!("{:.0} → {:.0}", ca[i].unwrap_or(f64::NAN), cb[i].unwrap_or(f64::NAN)),
+                    format!(
+                        "{:.0} → {:.0}",
+                        ca[i].unwrap_or(f64::NAN),
+                        cb[i].unwrap_or(f64::NAN)
+                    ),
                     format!("`{}`", var[i]),
                     num(diff[i].unwrap_or(f64::NAN)),
                     interval(dlo[i], dhi[i]),
@@ -149,11 +159,19 @@ pub fn sections(r: &Results, t: &SweepTables, plots_dir: &Path) -> Result<Vec<Bl
             })
             .collect();
         if !rows.is_empty() {
-            b.push(Block::Heading(2, "Neighbouring cells (paired differences)".into()));
+            b.push(Block::Heading(
+                2,
+                "Neighbouring cells (paired differences)".into(),
+            ));
             b.push(Block::Table {
-                header: ["cells A → B", "variable", &format!("Δ P(`{q}`) (B − A)"), "95 % paired CI"]
-                    .map(String::from)
-                    .to_vec(),
+                header: [
+                    "cells A → B",
+                    "variable",
+                    &format!("Δ P(`{q}`) (B − A)"),
+                    "95 % paired CI",
+                ]
+                .map(String::from)
+                .to_vec(),
                 rows,
             });
         }
@@ -167,7 +185,11 @@ pub fn sections(r: &Results, t: &SweepTables, plots_dir: &Path) -> Result<Vec<Bl
                     .skip(1)
                     .map(|(k, v)| format!("{v} = {}", num(coords[k][i].unwrap_or(f64::NAN))))
                     .collect();
-                let label = if rest.is_empty() { q.clone() } else { rest.join(", ") };
+                let label = if rest.is_empty() {
+                    q.clone()
+                } else {
+                    rest.join(", ")
+                };
                 let point = (
                     coords[0][i].unwrap_or(f64::NAN),
                     p[i].unwrap_or(f64::NAN),

@@ -579,7 +579,10 @@ where
         .margin(20)
         .x_label_area_size(50)
         .y_label_area_size(70)
-        .caption("Pass probability by cell (95 % Clopper–Pearson bars)", text(22))
+        .caption(
+            "Pass probability by cell (95 % Clopper–Pearson bars)",
+            text(22),
+        )
         .build_cartesian_2d(x0..x1, y0..1.0)?;
     chart
         .configure_mesh()

@@ -91,7 +91,11 @@ pub fn cholesky(m: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
     let a = nalgebra::DMatrix::from_fn(n, n, |i, j| m[i][j]);
     let c = nalgebra::Cholesky::new(a)?;
     let l = c.l();
-    Some((0..n).map(|i| (0..n).map(|j| l[(i, j)]).collect()).collect())
+    Some(
+        (0..n)
+            .map(|i| (0..n).map(|j| l[(i, j)]).collect())
+            .collect(),
+    )
 }
 
 impl SamplingPlan {
@@ -117,7 +121,11 @@ impl SamplingPlan {
                 .filter(|p| p.is_random())
                 .map(|p| {
                     let mut perm: Vec<u32> = (0..runs as u32).collect();
-                    perm.shuffle(&mut stream_rng(seed, &format!("{}#lhs", p.path), runs as u64));
+                    perm.shuffle(&mut stream_rng(
+                        seed,
+                        &format!("{}#lhs", p.path),
+                        runs as u64,
+                    ));
                     perm
                 })
                 .collect()
@@ -131,7 +139,13 @@ impl SamplingPlan {
             .map(|(g, (paths, matrix))| {
                 let ids: Vec<usize> = paths
                     .iter()
-                    .map(|path| params.iter().find(|p| p.path == *path).expect("validated").id)
+                    .map(|path| {
+                        params
+                            .iter()
+                            .find(|p| p.path == *path)
+                            .expect("validated")
+                            .id
+                    })
                     .collect();
                 for (k, id) in ids.iter().enumerate() {
                     member[*id] = Some((g, k));

@@ -299,7 +299,10 @@ fn compliance_configs_carry_their_designs_compass_table_verbatim_and_every_desig
         let Some(line) = text.lines().find(|l| l.starts_with("# design: designs/")) else {
             continue;
         };
-        let design = line["# design: ".len()..].split_whitespace().next().unwrap();
+        let design = line["# design: ".len()..]
+            .split_whitespace()
+            .next()
+            .unwrap();
         let design_path = Path::new("configs").join(design);
         assert_eq!(
             compass_table(&path),
@@ -313,7 +316,10 @@ fn compliance_configs_carry_their_designs_compass_table_verbatim_and_every_desig
     assert!(n_configs >= 12, "only {n_configs} configs name a design");
     for name in ["compliance_a821_speed_change", "compliance_a821_turn"] {
         let text = std::fs::read_to_string(format!("configs/{name}.toml")).unwrap();
-        assert!(text.contains("# design: designs/hsc_electric.toml"), "{name}");
+        assert!(
+            text.contains("# design: designs/hsc_electric.toml"),
+            "{name}"
+        );
     }
 }
 
@@ -333,10 +339,19 @@ fn hsc_design_passes_the_a821_manoeuvres_that_the_liquid_damped_and_uncompensate
     // Oracle: the A.821 limits (±2° speed change, ±3° turn) as the configs' pass_all applies
     // them; 12 runs each (the full 200-run numbers are in the README's compliance table).
     for scenario in ["a821_speed_change", "a821_turn"] {
-        let pass = |design: &str| pass_count(&format!("configs/compliance_{scenario}{design}.toml"), 12);
+        let pass =
+            |design: &str| pass_count(&format!("configs/compliance_{scenario}{design}.toml"), 12);
         assert_eq!(pass(""), 12, "{scenario}: HSC design");
-        assert_eq!(pass("_liquid_damped"), 0, "{scenario}: liquid-damped design");
-        assert_eq!(pass("_electric_uncompensated"), 0, "{scenario}: uncompensated design");
+        assert_eq!(
+            pass("_liquid_damped"),
+            0,
+            "{scenario}: liquid-damped design"
+        );
+        assert_eq!(
+            pass("_electric_uncompensated"),
+            0,
+            "{scenario}: uncompensated design"
+        );
     }
 }
 
@@ -351,7 +366,8 @@ fn control_law_config_errors_name_the_key_and_the_expected_value() {
         )
     };
     let horizontal = "[compass]\nvariant = \"horizontal_damping\"\nspin_momentum_n_m_s = 5.0\npendulosity_n_m = 0.15\nhorizontal_damping_n_m_s = 96.0\n";
-    let undamped = "[compass]\nvariant = \"undamped\"\nspin_momentum_n_m_s = 5.0\npendulosity_n_m = 0.15\n";
+    let undamped =
+        "[compass]\nvariant = \"undamped\"\nspin_momentum_n_m_s = 5.0\npendulosity_n_m = 0.15\n";
     let cases: [(String, &str, &str); 5] = [
         (
             format!("{horizontal}[compass.acceleration_compensation]\nfilter_tau_s = 2.0\n"),
@@ -380,10 +396,14 @@ fn control_law_config_errors_name_the_key_and_the_expected_value() {
         ),
     ];
     for (compass, key, words) in cases {
-        let err = parse_study(&base(&compass), Path::new("bad.toml"), &Overrides::default())
-            .err()
-            .unwrap_or_else(|| panic!("accepted:\n{compass}"))
-            .to_string();
+        let err = parse_study(
+            &base(&compass),
+            Path::new("bad.toml"),
+            &Overrides::default(),
+        )
+        .err()
+        .unwrap_or_else(|| panic!("accepted:\n{compass}"))
+        .to_string();
         assert!(
             err.contains("bad.toml") && err.contains(&format!("`{key}`")) && err.contains(words),
             "{err}"

@@ -109,7 +109,10 @@ fn correlated_tolerances_have_the_requested_normal_score_correlation_and_keep_un
     assert!((rho - 0.6).abs() < 0.04, "normal-score correlation {rho}");
     let r_u = pearson(&k, &c);
     let expected = 6.0 / std::f64::consts::PI * (0.3f64).asin();
-    assert!((r_u - expected).abs() < 0.04, "uniform correlation {r_u} vs {expected}");
+    assert!(
+        (r_u - expected).abs() < 0.04,
+        "uniform correlation {r_u} vs {expected}"
+    );
     // Without the correlation block they are independent (|r| < 4/√n = 0.063).
     let i = study("", 4000, 5);
     let r0 = pearson(
@@ -177,9 +180,15 @@ fn sobol_points_have_lower_l2_star_discrepancy_than_plain_random() {
     let mut worse = 0;
     for seed in 0..5 {
         let d_mc = l2_star_discrepancy(&unit_points(&study("", n, seed)));
-        let d_sobol =
-            l2_star_discrepancy(&unit_points(&study("[sampling]\nmethod = \"sobol\"\n", n, seed)));
-        assert!(d_sobol < 0.5 * d_mc || d_sobol < 0.004, "seed {seed}: sobol {d_sobol}, mc {d_mc}");
+        let d_sobol = l2_star_discrepancy(&unit_points(&study(
+            "[sampling]\nmethod = \"sobol\"\n",
+            n,
+            seed,
+        )));
+        assert!(
+            d_sobol < 0.5 * d_mc || d_sobol < 0.004,
+            "seed {seed}: sobol {d_sobol}, mc {d_mc}"
+        );
         if d_sobol >= d_mc {
             worse += 1;
         }
@@ -230,7 +239,15 @@ fn a_cell_repeated_with_identical_settings_gives_identical_rows_common_random_nu
         ),
     );
     let out = dir.join("out");
-    let o = gyromc(&["run", &cfg, "--out", out.to_str().unwrap(), "--quiet", "--runs", "12"]);
+    let o = gyromc(&[
+        "run",
+        &cfg,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--runs",
+        "12",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let runs = read_parquet(&out.join("runs.parquet"));
     assert_eq!(runs.height(), 36);
@@ -242,7 +259,10 @@ fn a_cell_repeated_with_identical_settings_gives_identical_rows_common_random_nu
     };
     let (a, b, c) = (cell(0), cell(1), cell(2));
     assert!(a.equals_missing(&c), "cells 0 and 2 (same settings) differ");
-    assert!(!a.equals_missing(&b), "cells 0 and 1 (10 % vs 20 %) are equal");
+    assert!(
+        !a.equals_missing(&b),
+        "cells 0 and 1 (10 % vs 20 %) are equal"
+    );
     // CRN: the 20 % cell's damping draws are the 10 % cell's scaled about the nominal.
     let d = |f: &DataFrame| -> Vec<f64> {
         f.column("compass.horizontal_damping_n_m_s")
@@ -253,7 +273,10 @@ fn a_cell_repeated_with_identical_settings_gives_identical_rows_common_random_nu
             .collect()
     };
     for (x10, x20) in d(&a).iter().zip(d(&b)) {
-        assert!(((x20 - 96.0) - 2.0 * (x10 - 96.0)).abs() < 1e-9, "{x10} {x20}");
+        assert!(
+            ((x20 - 96.0) - 2.0 * (x10 - 96.0)).abs() < 1e-9,
+            "{x10} {x20}"
+        );
     }
     // Every table carries the cell; cells.parquet has one row per cell.
     for t in ["stats.parquet", "summary.parquet", "sensitivity.parquet"] {
@@ -438,7 +461,11 @@ fn the_shipped_sweep_runs_reports_and_allocates_every_line_of_cells() {
     let r = gyromc(&["report", out.to_str().unwrap()]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
-    for section in ["## Design cells", "## Tolerance allocation", "paired differences"] {
+    for section in [
+        "## Design cells",
+        "## Tolerance allocation",
+        "paired differences",
+    ] {
         assert!(md.contains(section), "{section} missing");
     }
     assert!(out.join("plots/sweep_pass_probability.png").exists());

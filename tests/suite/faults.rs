@@ -23,25 +23,64 @@ fn stderr(o: &std::process::Output) -> String {
 fn absurd_sizes_are_config_errors_naming_the_key_not_aborts() {
     let dir = tmp("faults_sizes");
     for (from, to, key, reason) in [
-        ("runs = 200", "runs = 1000000000000", "study.runs", "at most 4294967295"),
-        ("duration_h = 12.0", "duration_h = 1e9", "study.step_s", "at most 1e8"),
-        ("step_s = 5.0", "step_s = 1e-9", "study.step_s", "at most 1e8"),
-        ("name = \"smoke\"", &format!("name = \"{}\"", "n".repeat(300)), "study.name", "at most 200"),
-        ("start_latitude_deg = 45.0", "start_latitude_deg = 88.99", "vessel.start_latitude_deg", "(-88, 88)"),
+        (
+            "runs = 200",
+            "runs = 1000000000000",
+            "study.runs",
+            "at most 4294967295",
+        ),
+        (
+            "duration_h = 12.0",
+            "duration_h = 1e9",
+            "study.step_s",
+            "at most 1e8",
+        ),
+        (
+            "step_s = 5.0",
+            "step_s = 1e-9",
+            "study.step_s",
+            "at most 1e8",
+        ),
+        (
+            "name = \"smoke\"",
+            &format!("name = \"{}\"", "n".repeat(300)),
+            "study.name",
+            "at most 200",
+        ),
+        (
+            "start_latitude_deg = 45.0",
+            "start_latitude_deg = 88.99",
+            "vessel.start_latitude_deg",
+            "(-88, 88)",
+        ),
     ] {
         let cfg = smoke_with(&dir, "bad.toml", from, to);
         let o = gyromc(&["check", &cfg]);
         let e = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{to}: {e}");
         assert!(e.contains(key) && e.contains(reason), "{to}: {e}");
-        assert!(!e.contains("panicked") && !e.contains("memory allocation"), "{e}");
+        assert!(
+            !e.contains("panicked") && !e.contains("memory allocation"),
+            "{e}"
+        );
     }
     // --runs beyond memory: refused before computing, with how many would fit.
     let out = dir.join("out");
-    let o = gyromc(&["run", "configs/smoke.toml", "--runs", "4294967295", "--out", out.to_str().unwrap(), "--quiet"]);
+    let o = gyromc(&[
+        "run",
+        "configs/smoke.toml",
+        "--runs",
+        "4294967295",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(e.contains("study.runs") && e.contains("GB") && e.contains("fit"), "{e}");
+    assert!(
+        e.contains("study.runs") && e.contains("GB") && e.contains("fit"),
+        "{e}"
+    );
     assert!(!out.join("manifest.json").exists());
 }
 
@@ -52,9 +91,21 @@ fn an_unwritable_out_fails_before_computing() {
     std::fs::write(&file, "not a directory").unwrap();
     let start = std::time::Instant::now();
     // 20 000 runs would take tens of seconds: the failure must come first.
-    let o = gyromc(&["run", "configs/smoke.toml", "--runs", "20000", "--out", file.to_str().unwrap(), "--quiet"]);
+    let o = gyromc(&[
+        "run",
+        "configs/smoke.toml",
+        "--runs",
+        "20000",
+        "--out",
+        file.to_str().unwrap(),
+        "--quiet",
+    ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(start.elapsed().as_secs_f64() < 5.0, "failed only after {:?}", start.elapsed());
+    assert!(
+        start.elapsed().as_secs_f64() < 5.0,
+        "failed only after {:?}",
+        start.elapsed()
+    );
     assert!(stderr(&o).contains("a_file"), "{}", stderr(&o));
 }
 
@@ -64,27 +115,78 @@ fn a_second_run_into_a_busy_directory_is_refused_and_another_study_needs_force()
     let out = dir.join("out");
     std::fs::create_dir_all(&out).unwrap();
     // A live writer: this test process's pid in the lock.
-    std::fs::write(out.join(".gyromc.lock"), format!("{}\n", std::process::id())).unwrap();
-    let o = gyromc(&["run", "configs/smoke.toml", "--runs", "4", "--out", out.to_str().unwrap(), "--quiet"]);
+    std::fs::write(
+        out.join(".gyromc.lock"),
+        format!("{}\n", std::process::id()),
+    )
+    .unwrap();
+    let o = gyromc(&[
+        "run",
+        "configs/smoke.toml",
+        "--runs",
+        "4",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("another gyromc run"), "{}", stderr(&o));
     // A stale lock (its process is gone) is taken over.
     std::fs::write(out.join(".gyromc.lock"), "999999999\n").unwrap();
-    let o = gyromc(&["run", "configs/smoke.toml", "--runs", "4", "--out", out.to_str().unwrap(), "--quiet"]);
+    let o = gyromc(&[
+        "run",
+        "configs/smoke.toml",
+        "--runs",
+        "4",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!out.join(".gyromc.lock").exists(), "lock left behind");
     // A report and CSVs of that study, then another study into the same directory.
-    assert!(gyromc(&["report", out.to_str().unwrap(), "--format", "csv"]).status.success());
+    assert!(
+        gyromc(&["report", out.to_str().unwrap(), "--format", "csv"])
+            .status
+            .success()
+    );
     assert!(out.join("report.md").exists() && out.join("runs.csv").exists());
-    let o = gyromc(&["run", "configs/compliance_a424_settling.toml", "--runs", "4", "--out", out.to_str().unwrap(), "--quiet"]);
+    let o = gyromc(&[
+        "run",
+        "configs/compliance_a424_settling.toml",
+        "--runs",
+        "4",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("--force") && stderr(&o).contains("smoke"), "{}", stderr(&o));
-    assert!(out.join("report.md").exists(), "a refused run must not touch the directory");
-    let o = gyromc(&["run", "configs/compliance_a424_settling.toml", "--runs", "4", "--out", out.to_str().unwrap(), "--quiet", "--force"]);
+    assert!(
+        stderr(&o).contains("--force") && stderr(&o).contains("smoke"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        out.join("report.md").exists(),
+        "a refused run must not touch the directory"
+    );
+    let o = gyromc(&[
+        "run",
+        "configs/compliance_a424_settling.toml",
+        "--runs",
+        "4",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--force",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     // The earlier study's derived files are gone.
     for f in ["report.md", "report.html", "runs.csv", "plots"] {
-        assert!(!out.join(f).exists(), "{f} of the earlier study left behind");
+        assert!(
+            !out.join(f).exists(),
+            "{f} of the earlier study left behind"
+        );
     }
 }
 
@@ -97,7 +199,16 @@ fn two_runs_into_one_directory_at_once_never_mix_their_tables() {
         let _ = std::fs::remove_dir_all(&out);
         let spawn = |seed: &str| {
             std::process::Command::new(bin)
-                .args(["run", "configs/smoke.toml", "--runs", "40", "--seed", seed, "--quiet", "--out"])
+                .args([
+                    "run",
+                    "configs/smoke.toml",
+                    "--runs",
+                    "40",
+                    "--seed",
+                    seed,
+                    "--quiet",
+                    "--out",
+                ])
                 .arg(&out)
                 .output()
         };
@@ -106,17 +217,25 @@ fn two_runs_into_one_directory_at_once_never_mix_their_tables() {
             let b = s.spawn(|| spawn("2").unwrap());
             (a.join().unwrap(), b.join().unwrap())
         });
-        let ok: Vec<&std::process::Output> = [&a, &b].into_iter().filter(|o| o.status.success()).collect();
+        let ok: Vec<&std::process::Output> = [&a, &b]
+            .into_iter()
+            .filter(|o| o.status.success())
+            .collect();
         assert!(!ok.is_empty(), "trial {trial}: neither run succeeded");
         for o in [&a, &b] {
             if !o.status.success() {
-                assert!(stderr(o).contains("another gyromc run"), "trial {trial}: {}", stderr(o));
+                assert!(
+                    stderr(o).contains("another gyromc run"),
+                    "trial {trial}: {}",
+                    stderr(o)
+                );
             }
         }
         // The directory holds one study's results: the manifest's seed is the seed of the
         // tables (the Parquet metadata of every table).
         let m: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+            serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap())
+                .unwrap();
         let seed = m["seed"].as_u64().unwrap().to_string();
         for t in ["runs.parquet", "stats.parquet", "summary.parquet"] {
             let mut f = std::fs::File::open(out.join(t)).unwrap();
@@ -124,7 +243,11 @@ fn two_runs_into_one_directory_at_once_never_mix_their_tables() {
             let meta = r.get_metadata().unwrap().clone();
             let kv = meta.key_value_metadata().as_ref().unwrap();
             let s = kv.iter().find(|k| k.key == "gyromc:seed").unwrap();
-            assert_eq!(s.value.as_deref(), Some(seed.as_str()), "trial {trial}: {t}");
+            assert_eq!(
+                s.value.as_deref(),
+                Some(seed.as_str()),
+                "trial {trial}: {t}"
+            );
         }
     }
 }
@@ -132,7 +255,17 @@ fn two_runs_into_one_directory_at_once_never_mix_their_tables() {
 #[test]
 fn threads_beyond_the_machine_are_capped_with_a_note() {
     let out = tmp("faults_threads");
-    let o = gyromc(&["run", "configs/smoke.toml", "--runs", "8", "--threads", "10000", "--out", out.to_str().unwrap(), "--quiet"]);
+    let o = gyromc(&[
+        "run",
+        "configs/smoke.toml",
+        "--runs",
+        "8",
+        "--threads",
+        "10000",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("capped"), "{}", stderr(&o));
     let m: serde_json::Value =

@@ -62,6 +62,14 @@ fn module_path(rel: &Path) -> Vec<String> {
     parts
 }
 
+/// The identifier at the start of `s`.
+fn ident(s: &str) -> String {
+    s.trim()
+        .chars()
+        .take_while(|c| c.is_alphanumeric() || *c == '_')
+        .collect()
+}
+
 /// Top-level modules named by `crate::x…` and `super::…` paths of one file (comments and
 /// `#[cfg(test)]` parts left out).
 fn imports(text: &str, me: &[String]) -> BTreeSet<String> {
@@ -84,21 +92,14 @@ fn imports(text: &str, me: &[String]) -> BTreeSet<String> {
             // `crate::{a::X, b}`: every first segment in the braces.
             let group = &group[..group.find('}').unwrap_or(group.len())];
             for item in group.split(',') {
-                let name: String = item
-                    .trim()
-                    .chars()
-                    .take_while(|c| c.is_alphanumeric() || *c == '_')
-                    .collect();
+                let name = ident(item);
                 if !name.is_empty() {
                     out.insert(name);
                 }
             }
             continue;
         }
-        let name: String = rest
-            .chars()
-            .take_while(|c| c.is_alphanumeric() || *c == '_')
-            .collect();
+        let name = ident(rest);
         if !name.is_empty() {
             out.insert(name);
         }
@@ -107,11 +108,7 @@ fn imports(text: &str, me: &[String]) -> BTreeSet<String> {
     // that module only when the file is the top-level module itself (src/x/mod.rs).
     if me.len() == 1 {
         for (i, _) in code.match_indices("super::") {
-            let rest = &code[i + 7..];
-            let name: String = rest
-                .chars()
-                .take_while(|c| c.is_alphanumeric() || *c == '_')
-                .collect();
+            let name = ident(&code[i + 7..]);
             if !name.is_empty() {
                 out.insert(name);
             }

@@ -693,7 +693,9 @@ mod tests {
 
     #[test]
     fn non_finite_and_runaway_states_are_rejected_with_their_reason() {
-        let good = [0.0, 0.01, 0.0, 0.7, 0.1, 0.7, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let good = [
+            0.0, 0.01, 0.0, 0.7, 0.1, 0.7, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        ];
         assert!(check_state(&good, 1.0).is_ok());
         let mut nan = good;
         nan[0] = f64::NAN;
