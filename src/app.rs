@@ -252,7 +252,9 @@ pub fn report(
     }
 }
 
-/// `gyromc compare A B [--out DIR]`.
+/// `gyromc compare A B [--out DIR]`. Two studies that cannot be compared (different systems,
+/// no common quantity) are [`Outcome::BadInput`]; a missing or incomplete directory
+/// [`Outcome::Failed`], as for `report`.
 pub fn compare(a: &Path, b: &Path, out: Option<&PathBuf>) -> (Outcome, Printed) {
     match crate::report::compare::compare_dirs(a, b) {
         Ok(c) => {
@@ -265,6 +267,9 @@ pub fn compare(a: &Path, b: &Path, out: Option<&PathBuf>) -> (Outcome, Printed) 
                 }
             }
             (Outcome::Success, p)
+        }
+        Err(e @ crate::report::ReportError::Incomparable(_)) => {
+            (Outcome::BadInput, Printed::error(e))
         }
         Err(e) => (Outcome::Failed, Printed::error(e)),
     }

@@ -1,10 +1,21 @@
-//! `gyromc compare A B`: per per-run quantity present in both results, the difference of the
-//! means (Welch: SE = √(s_A²/n_A + s_B²/n_B), normal interval) and of the p95 (percentile
-//! bootstrap, 1 000 resamples from a fixed-seed ChaCha8 stream, so the table is reproducible),
-//! and the two-sample Kolmogorov–Smirnov test.
+//! `gyromc compare A B`: per per-run quantity present in both results, the difference B − A of
+//! the means and of the p95, and the two-sample Kolmogorov–Smirnov test.
+//!
+//! **Design.** Run i of a study draws every parameter from the stream (seed, path, i), so two
+//! studies with the same seed and the same run indices share their random inputs run by run:
+//! their runs are *paired*. Then the differences d_i = b_i − a_i over the runs that succeeded
+//! in both carry the comparison: mean d̄ ± z s_d/√n, and the p95 difference from a percentile
+//! bootstrap that resamples whole pairs. Otherwise (different seeds or run sets) the samples
+//! are independent: Welch, SE = √(s_A²/n_A + s_B²/n_B), and a bootstrap that resamples each
+//! side on its own. Bootstraps use 1 000 resamples from a fixed-seed ChaCha8 stream, so the
+//! table is reproducible. Fewer than two values (pairs) give no interval ("—").
+//!
+//! Two results of different systems, or without a per-run quantity in common, are not
+//! comparable: [`ReportError::Incomparable`]. Both directories must be complete (a
+//! `manifest.json` and every table), as for `report`.
 
 use super::doc::{interval, num, opt, to_markdown, Block};
-use super::load::{f64s, read_parquet, strs, summary_rows, ReportError};
+use super::load::{f64s, strs, ReportError, Results};
 use crate::stats::estimate::LEVEL;
 use crate::stats::ks::ks_two_sample;
 use crate::stats::normal::two_sided_z;
@@ -17,14 +28,35 @@ use std::path::{Path, PathBuf};
 /// Bootstrap resamples of the p95 difference.
 pub const RESAMPLES: usize = 1000;
 
+/// How the two samples were compared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Design {
+    /// Run i of A and run i of B drew the same random inputs: paired differences.
+    Paired,
+    /// Independent samples: Welch interval, per-side bootstrap.
+    Unpaired,
+}
+
+impl Design {
+    pub fn name(self) -> &'static str {
+        match self {
+            Design::Paired => "paired",
+            Design::Unpaired => "unpaired",
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Comparison {
     pub quantity: String,
+    pub design: Design,
     pub n_a: usize,
     pub n_b: usize,
+    /// Pairs used (both runs succeeded); 0 when unpaired.
+    pub n_pairs: usize,
     pub mean_a: f64,
     pub mean_b: f64,
-    /// B − A, with its interval.
+    /// B − A, with its interval (NaN bounds when there is none).
     pub diff_mean: (f64, f64, f64),
     pub p95_a: f64,
     pub p95_b: f64,
@@ -36,35 +68,60 @@ pub struct Comparison {
 pub struct CompareResult {
     pub a: PathBuf,
     pub b: PathBuf,
+    pub design: Design,
+    /// Why this design: the seeds and run sets the manifests show.
+    pub design_reason: String,
     pub rows: Vec<Comparison>,
 }
 
 fn mean_var(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
+    let var = if v.len() < 2 {
+        f64::NAN
+    } else {
+        v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)
+    };
+    (m, var)
+}
+
+fn sorted(v: &[f64]) -> Vec<f64> {
+    let mut s = v.to_vec();
+    s.sort_unstable_by(f64::total_cmp);
+    s
+}
+
+fn p95(sorted: &[f64]) -> f64 {
+    if sorted.is_empty() {
+        f64::NAN
+    } else {
+        percentile_sorted(sorted, 0.95)
+    }
+}
+
+/// The central 95 % of a bootstrap distribution; NaN when there is none.
+fn boot_interval(mut boot: Vec<f64>) -> (f64, f64) {
+    if boot.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    boot.sort_unstable_by(f64::total_cmp);
+    let tail = 0.5 * (1.0 - LEVEL);
     (
-        m,
-        v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0).max(1.0),
+        percentile_sorted(&boot, tail),
+        percentile_sorted(&boot, 1.0 - tail),
     )
 }
 
-/// Compares two samples of one quantity (B − A). `seed` keys the bootstrap stream.
+/// Compares two independent samples of one quantity (B − A): Welch interval of the mean
+/// difference, per-side bootstrap of the p95 difference. `seed` keys the bootstrap stream.
 pub fn compare_samples(quantity: &str, a: &[f64], b: &[f64], seed: u64) -> Comparison {
-    let mut sa = a.to_vec();
-    let mut sb = b.to_vec();
-    sa.sort_unstable_by(f64::total_cmp);
-    sb.sort_unstable_by(f64::total_cmp);
-    let nan = f64::NAN;
+    let (sa, sb) = (sorted(a), sorted(b));
     let z = two_sided_z(LEVEL);
     let (ma, va) = mean_var(&sa);
     let (mb, vb) = mean_var(&sb);
     let se = (va / sa.len() as f64 + vb / sb.len() as f64).sqrt();
     let d = mb - ma;
-    let (pa, pb) = if sa.is_empty() || sb.is_empty() {
-        (nan, nan)
-    } else {
-        (percentile_sorted(&sa, 0.95), percentile_sorted(&sb, 0.95))
-    };
+    let (pa, pb) = (p95(&sa), p95(&sb));
     let mut boot = Vec::with_capacity(RESAMPLES);
     if sa.len() > 1 && sb.len() > 1 {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -81,22 +138,15 @@ pub fn compare_samples(quantity: &str, a: &[f64], b: &[f64], seed: u64) -> Compa
             rb.sort_unstable_by(f64::total_cmp);
             boot.push(percentile_sorted(&rb, 0.95) - percentile_sorted(&ra, 0.95));
         }
-        boot.sort_unstable_by(f64::total_cmp);
     }
-    let tail = 0.5 * (1.0 - LEVEL);
-    let (blo, bhi) = if boot.is_empty() {
-        (nan, nan)
-    } else {
-        (
-            percentile_sorted(&boot, tail),
-            percentile_sorted(&boot, 1.0 - tail),
-        )
-    };
+    let (blo, bhi) = boot_interval(boot);
     let (ks_d, ks_p) = ks_two_sample(&sa, &sb);
     Comparison {
         quantity: quantity.to_string(),
+        design: Design::Unpaired,
         n_a: sa.len(),
         n_b: sb.len(),
+        n_pairs: 0,
         mean_a: ma,
         mean_b: mb,
         diff_mean: (d, d - z * se, d + z * se),
@@ -108,64 +158,184 @@ pub fn compare_samples(quantity: &str, a: &[f64], b: &[f64], seed: u64) -> Compa
     }
 }
 
-/// Per-run quantities of a results directory: the quantities of its summary.parquet that
-/// have no time (summaries, verdicts, derived), with their values over the runs that
-/// succeeded.
-fn per_run(dir: &Path) -> Result<Vec<(String, Vec<f64>)>, ReportError> {
-    if !dir.is_dir() {
-        return Err(ReportError::NoDir(dir.to_path_buf()));
-    }
-    let runs = read_parquet(&dir.join("runs.parquet"))?;
-    let summary = read_parquet(&dir.join("summary.parquet"))?;
-    let status = strs(&runs, "status");
-    let mut names: Vec<String> = Vec::new();
-    for r in summary_rows(&summary)
-        .into_iter()
-        .filter(|r| r.t_s.is_none())
-    {
-        if !names.contains(&r.quantity) {
-            names.push(r.quantity);
+/// Compares paired samples (B − A): `pairs[i] = (a_i, b_i)` from the same random inputs. The
+/// mean difference is d̄ ± z s_d/√n over d_i = b_i − a_i; the p95 difference is bootstrapped by
+/// resampling whole pairs. `seed` keys the bootstrap stream.
+pub fn compare_paired(quantity: &str, pairs: &[(f64, f64)], seed: u64) -> Comparison {
+    let a: Vec<f64> = pairs.iter().map(|p| p.0).collect();
+    let b: Vec<f64> = pairs.iter().map(|p| p.1).collect();
+    let d: Vec<f64> = pairs.iter().map(|p| p.1 - p.0).collect();
+    let (sa, sb) = (sorted(&a), sorted(&b));
+    let z = two_sided_z(LEVEL);
+    let (ma, mb) = (mean_var(&sa).0, mean_var(&sb).0);
+    let (md, vd) = mean_var(&d);
+    let se = (vd / d.len() as f64).sqrt();
+    let (pa, pb) = (p95(&sa), p95(&sb));
+    let n = pairs.len();
+    let mut boot = Vec::with_capacity(RESAMPLES);
+    if n > 1 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut ra = vec![0.0; n];
+        let mut rb = vec![0.0; n];
+        for _ in 0..RESAMPLES {
+            for k in 0..n {
+                let j = rng.random_range(0..n);
+                ra[k] = pairs[j].0;
+                rb[k] = pairs[j].1;
+            }
+            ra.sort_unstable_by(f64::total_cmp);
+            rb.sort_unstable_by(f64::total_cmp);
+            boot.push(percentile_sorted(&rb, 0.95) - percentile_sorted(&ra, 0.95));
         }
     }
-    Ok(names
+    let (blo, bhi) = boot_interval(boot);
+    let (ks_d, ks_p) = ks_two_sample(&sa, &sb);
+    Comparison {
+        quantity: quantity.to_string(),
+        design: Design::Paired,
+        n_a: n,
+        n_b: n,
+        n_pairs: n,
+        mean_a: ma,
+        mean_b: mb,
+        diff_mean: (md, md - z * se, md + z * se),
+        p95_a: pa,
+        p95_b: pb,
+        diff_p95: (pb - pa, blo, bhi),
+        ks_d,
+        ks_p,
+    }
+}
+
+/// A per-run quantity's values by run index: `None` for a failed run or a missing value.
+fn by_run(r: &Results, name: &str) -> Vec<(u32, Option<f64>)> {
+    let runs = f64s(&r.runs, "run");
+    let status = strs(&r.runs, "status");
+    f64s(&r.runs, name)
         .into_iter()
-        .filter(|n| runs.column(n).is_ok())
-        .map(|n| {
-            let v = f64s(&runs, &n)
-                .into_iter()
-                .zip(&status)
-                .filter(|(_, s)| *s == "ok")
-                .filter_map(|(v, _)| v.filter(|x| x.is_finite()))
-                .collect();
-            (n, v)
+        .zip(runs)
+        .zip(status)
+        .filter_map(|((v, run), s)| {
+            let run = run? as u32;
+            Some((run, v.filter(|x| x.is_finite() && s == "ok")))
         })
-        .collect())
+        .collect()
+}
+
+fn system_name(r: &Results) -> String {
+    r.manifest["resolved_config"]["system"]["system"]
+        .as_str()
+        .unwrap_or("?")
+        .to_string()
+}
+
+fn run_indices(r: &Results) -> Vec<u32> {
+    let mut v: Vec<u32> = f64s(&r.runs, "run")
+        .into_iter()
+        .flatten()
+        .map(|x| x as u32)
+        .collect();
+    v.sort_unstable();
+    v
+}
+
+/// Paired when the manifests show the same seed and the tables the same run indices.
+fn design_of(ra: &Results, rb: &Results) -> (Design, String) {
+    let seed = |r: &Results| r.manifest["seed"].as_u64();
+    let (sa, sb) = (seed(ra), seed(rb));
+    let (ia, ib) = (run_indices(ra), run_indices(rb));
+    match (sa, sb) {
+        (Some(x), Some(y)) if x == y && ia == ib => (
+            Design::Paired,
+            format!(
+                "paired: both studies have seed {x} and runs 0…{}, so run i of A and run i of B drew the same random inputs for every parameter path they share; intervals are those of the differences b_i − a_i over the runs that succeeded in both",
+                ia.len().saturating_sub(1)
+            ),
+        ),
+        (Some(x), Some(y)) if x != y => (
+            Design::Unpaired,
+            format!("unpaired: seeds differ ({x} and {y}), so the samples are independent; Welch interval of the mean difference, per-side bootstrap of the p95 difference"),
+        ),
+        _ => (
+            Design::Unpaired,
+            format!("unpaired: the run indices differ ({} and {} runs), so runs cannot be matched; Welch interval of the mean difference, per-side bootstrap of the p95 difference", ia.len(), ib.len()),
+        ),
+    }
 }
 
 pub fn compare_dirs(a: &Path, b: &Path) -> Result<CompareResult, ReportError> {
-    let qa = per_run(a)?;
-    let qb = per_run(b)?;
-    let rows = qa
+    let ra = Results::load(a)?;
+    let rb = Results::load(b)?;
+    let (sys_a, sys_b) = (system_name(&ra), system_name(&rb));
+    if sys_a != sys_b {
+        return Err(ReportError::Incomparable(format!(
+            "{} is a {sys_a} study and {} a {sys_b} study; compare needs two studies of one system",
+            a.display(),
+            b.display()
+        )));
+    }
+    let names: Vec<String> = ra
+        .quantities
+        .per_run
+        .iter()
+        .filter(|q| rb.quantities.per_run.iter().any(|p| p.name == q.name))
+        .filter(|q| ra.runs.column(&q.name).is_ok() && rb.runs.column(&q.name).is_ok())
+        .map(|q| q.name.clone())
+        .collect();
+    if names.is_empty() {
+        return Err(ReportError::Incomparable(format!(
+            "{} and {} have no per-run quantity in common",
+            a.display(),
+            b.display()
+        )));
+    }
+    let (design, design_reason) = design_of(&ra, &rb);
+    let rows = names
         .iter()
         .enumerate()
-        .filter_map(|(i, (name, va))| {
-            let (_, vb) = qb.iter().find(|(n, _)| n == name)?;
-            Some(compare_samples(name, va, vb, i as u64))
+        .map(|(i, name)| {
+            let (va, vb) = (by_run(&ra, name), by_run(&rb, name));
+            match design {
+                Design::Paired => {
+                    let pairs: Vec<(f64, f64)> = va
+                        .iter()
+                        .filter_map(|(run, x)| {
+                            let y = vb.iter().find(|(r, _)| r == run)?.1?;
+                            Some(((*x)?, y))
+                        })
+                        .collect();
+                    compare_paired(name, &pairs, i as u64)
+                }
+                Design::Unpaired => {
+                    let f = |v: &[(u32, Option<f64>)]| v.iter().filter_map(|p| p.1).collect::<Vec<_>>();
+                    compare_samples(name, &f(&va), &f(&vb), i as u64)
+                }
+            }
         })
         .collect();
     Ok(CompareResult {
         a: a.to_path_buf(),
         b: b.to_path_buf(),
+        design,
+        design_reason,
         rows,
     })
 }
 
+/// An interval's bounds for a table cell: "—" when there is none.
+fn finite(x: f64) -> Option<f64> {
+    Some(x).filter(|v| v.is_finite())
+}
+
 impl CompareResult {
     pub fn blocks(&self) -> Vec<Block> {
+        let n_label = match self.design {
+            Design::Paired => "pairs",
+            Design::Unpaired => "n A / n B",
+        };
         let header = [
             "quantity",
-            "n A",
-            "n B",
+            n_label,
             "mean A",
             "mean B",
             "Δ mean (B − A)",
@@ -183,27 +353,27 @@ impl CompareResult {
             .map(|c| {
                 vec![
                     format!("`{}`", c.quantity),
-                    c.n_a.to_string(),
-                    c.n_b.to_string(),
+                    match c.design {
+                        Design::Paired => c.n_pairs.to_string(),
+                        Design::Unpaired => format!("{} / {}", c.n_a, c.n_b),
+                    },
                     num(c.mean_a),
                     num(c.mean_b),
                     num(c.diff_mean.0),
-                    interval(Some(c.diff_mean.1), Some(c.diff_mean.2)),
+                    interval(finite(c.diff_mean.1), finite(c.diff_mean.2)),
                     num(c.p95_a),
                     num(c.p95_b),
                     num(c.diff_p95.0),
-                    interval(
-                        Some(c.diff_p95.1).filter(|x| x.is_finite()),
-                        Some(c.diff_p95.2).filter(|x| x.is_finite()),
-                    ),
+                    interval(finite(c.diff_p95.1), finite(c.diff_p95.2)),
                     num(c.ks_d),
-                    opt(Some(c.ks_p)),
+                    opt(finite(c.ks_p)),
                 ]
             })
             .collect();
         vec![
             Block::Heading(1, "gyromc compare".into()),
-            Block::Paragraph(format!("A = `{}`, B = `{}`. Differences are B − A over the runs that succeeded; an interval excluding 0, or a KS p below 0.05, marks a difference larger than sampling error.", self.a.display(), self.b.display())),
+            Block::Paragraph(format!("A = `{}`, B = `{}`. Differences are B − A over the runs that succeeded; an interval excluding 0, or a KS p below 0.05, marks a difference larger than sampling error. \"—\": too few runs for an interval.", self.a.display(), self.b.display())),
+            Block::Paragraph(format!("Design: {}.", self.design_reason)),
             Block::Table { header: header.iter().map(|s| s.to_string()).collect(), rows },
         ]
     }
@@ -214,10 +384,10 @@ impl CompareResult {
 
     pub fn frame(&self) -> PolarsResult<DataFrame> {
         let f = |g: &dyn Fn(&Comparison) -> f64| -> Vec<Option<f64>> {
-            self.rows
-                .iter()
-                .map(|c| Some(g(c)).filter(|v| v.is_finite()))
-                .collect()
+            self.rows.iter().map(|c| finite(g(c))).collect()
+        };
+        let u = |g: &dyn Fn(&Comparison) -> usize| -> Vec<u32> {
+            self.rows.iter().map(|c| g(c) as u32).collect()
         };
         DataFrame::new(
             self.rows.len(),
@@ -230,13 +400,15 @@ impl CompareResult {
                         .collect::<Vec<_>>(),
                 ),
                 Column::new(
-                    "n_a".into(),
-                    self.rows.iter().map(|c| c.n_a as u32).collect::<Vec<_>>(),
+                    "design".into(),
+                    self.rows
+                        .iter()
+                        .map(|c| c.design.name())
+                        .collect::<Vec<_>>(),
                 ),
-                Column::new(
-                    "n_b".into(),
-                    self.rows.iter().map(|c| c.n_b as u32).collect::<Vec<_>>(),
-                ),
+                Column::new("n_a".into(), u(&|c| c.n_a)),
+                Column::new("n_b".into(), u(&|c| c.n_b)),
+                Column::new("n_pairs".into(), u(&|c| c.n_pairs)),
                 Column::new("mean_a".into(), f(&|c| c.mean_a)),
                 Column::new("mean_b".into(), f(&|c| c.mean_b)),
                 Column::new("diff_mean".into(), f(&|c| c.diff_mean.0)),

@@ -13,6 +13,9 @@ pub enum ReportError {
     Missing(PathBuf),
     #[error("{path}: {message}")]
     Bad { path: PathBuf, message: String },
+    /// Two results `compare` cannot compare (different systems, nothing in common).
+    #[error("{0}")]
+    Incomparable(String),
     #[error(transparent)]
     Output(#[from] crate::output::OutputError),
 }
