@@ -4,6 +4,7 @@
 
 use super::{ok_series, per_run_columns, position_at, View};
 use crate::record::{MetricId, Role, RunRecord, Unit};
+use crate::sampling::dist::Dist;
 use crate::stats::estimate::{Estimate, Sample, Statistic};
 use crate::stats::position::{self, PositionStats};
 use crate::stats::sensitivity;
@@ -215,7 +216,12 @@ pub fn convergence(view: &View, records: &[RunRecord]) -> Vec<SummaryRow> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensitivityRow {
     pub output: String,
+    /// The regressor: the parameter's path, or `sin(path)` / `cos(path)` for a periodic one.
     pub input: String,
+    /// The sampled parameter the regressor comes from.
+    pub parameter: String,
+    /// `None` for a linear input, `Some("sin")` / `Some("cos")` for a periodic one.
+    pub transform: Option<&'static str>,
     pub n: usize,
     pub spearman: f64,
     pub src: f64,
@@ -223,14 +229,60 @@ pub struct SensitivityRow {
     pub rank: usize,
 }
 
+/// Span (in the parameter's unit) from which a degree-valued input counts as periodic.
+pub const PERIODIC_SPAN_DEG: f64 = 90.0;
+
+/// Whether a sampled input is an angle on a large part of the circle, to enter sensitivity
+/// as its sine and cosine rather than linearly. The rule: the parameter's unit is degrees
+/// (its path ends in `_deg`, the unit suffix every config key carries) and its distribution
+/// spans at least [`PERIODIC_SPAN_DEG`]: high − low for a uniform or truncated normal
+/// (truncated normal: at most 6σ), 6σ (±3σ) for a normal. `current.set_deg` uniform on
+/// 0–360° is periodic; a switch-on azimuth `alpha0_deg` normal with σ = 10° (span 60°) is not.
+pub fn is_periodic_input(path: &str, dist: &Dist) -> bool {
+    if !path.ends_with("_deg") {
+        return false;
+    }
+    let span = match *dist {
+        Dist::Uniform { low, high } => high - low,
+        Dist::TruncatedNormal { std, low, high, .. } => (high - low).min(6.0 * std),
+        Dist::Normal { std, .. } => 6.0 * std,
+        Dist::Fixed { .. } | Dist::Lognormal { .. } => 0.0,
+    };
+    span >= PERIODIC_SPAN_DEG
+}
+
 /// Spearman ρ, SRC and R² of every per-run quantity (pass verdicts excepted) on every sampled
 /// input, over the good runs where the output is finite; rows in tornado order per output.
-pub fn sensitivity_table(view: &View, records: &[RunRecord]) -> Vec<SensitivityRow> {
+/// Inputs whose path is in `periodic` (see [`is_periodic_input`]) enter the regression as two
+/// regressors, sin and cos of the angle in degrees: a linear term in an angle that wraps at
+/// 360° would rank a harmless full-circle input by the artefact of where the circle is cut.
+pub fn sensitivity_table(
+    view: &View,
+    records: &[RunRecord],
+    periodic: &[String],
+) -> Vec<SensitivityRow> {
     let mut rows = Vec::new();
     if view.inputs.is_empty() {
         return rows;
     }
-    let names: Vec<String> = view.inputs.iter().map(|(p, _)| p.clone()).collect();
+    // (regressor name, parameter, transform, drawn index).
+    type Regressor<'a> = (String, &'a str, Option<&'static str>, usize);
+    let mut regressors: Vec<Regressor> = Vec::new();
+    for (path, id) in &view.inputs {
+        if periodic.contains(path) {
+            for t in ["sin", "cos"] {
+                regressors.push((format!("{t}({path})"), path, Some(t), *id));
+            }
+        } else {
+            regressors.push((path.clone(), path, None, *id));
+        }
+    }
+    let names: Vec<String> = regressors.iter().map(|r| r.0.clone()).collect();
+    let value = |r: &Regressor, x: f64| match r.2 {
+        Some("sin") => x.to_radians().sin(),
+        Some(_) => x.to_radians().cos(),
+        None => x,
+    };
     for (output, values) in per_run_columns(view, records) {
         if output.role == Role::PassFlag {
             continue;
@@ -248,15 +300,17 @@ pub fn sensitivity_table(view: &View, records: &[RunRecord]) -> Vec<SensitivityR
             continue;
         }
         let y: Vec<f64> = keep.iter().map(|&i| values[i]).collect();
-        let x: Vec<Vec<f64>> = view
-            .inputs
+        let x: Vec<Vec<f64>> = regressors
             .iter()
-            .map(|(_, id)| keep.iter().map(|&i| records[i].drawn[*id]).collect())
+            .map(|r| keep.iter().map(|&i| value(r, records[i].drawn[r.3])).collect())
             .collect();
         let (sens, r2) = sensitivity::analyse(&names, &x, &y);
         for s in sens {
+            let r = regressors.iter().find(|r| r.0 == s.input).expect("a regressor");
             rows.push(SensitivityRow {
                 output: output.name.clone(),
+                parameter: r.1.to_string(),
+                transform: r.2,
                 input: s.input,
                 n: keep.len(),
                 spearman: s.spearman,

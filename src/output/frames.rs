@@ -196,6 +196,14 @@ pub fn sensitivity_frame(rows: &[SensitivityRow]) -> PolarsResult<DataFrame> {
             rows.iter().map(|r| r.input.as_str()).collect::<Vec<_>>(),
         ),
         Column::new(
+            "parameter".into(),
+            rows.iter().map(|r| r.parameter.as_str()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "transform".into(),
+            rows.iter().map(|r| r.transform).collect::<Vec<_>>(),
+        ),
+        Column::new(
             "n".into(),
             rows.iter().map(|r| r.n as u32).collect::<Vec<_>>(),
         ),

@@ -72,6 +72,16 @@ pub fn checks_frame(results: &[CheckResult]) -> PolarsResult<DataFrame> {
     )
 }
 
+/// The sampled inputs that enter sensitivity as sin and cos ([`analysis::is_periodic_input`]).
+pub fn periodic_inputs(study: &Study) -> Vec<String> {
+    study
+        .sampled_params()
+        .iter()
+        .filter(|p| analysis::is_periodic_input(&p.path, &p.dist))
+        .map(|p| p.path.clone())
+        .collect()
+}
+
 /// Writes every table of a finished study into `dir`, the manifest last. Each Parquet file
 /// carries its provenance (study, seed, gyromc version) and its columns' units as key-value
 /// metadata, so a table copied out of its directory still says what it is.
@@ -153,7 +163,11 @@ pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written,
     )?;
     put(
         "sensitivity.parquet",
-        frames::sensitivity_frame(&analysis::sensitivity_table(&view, records)),
+        frames::sensitivity_frame(&analysis::sensitivity_table(
+            &view,
+            records,
+            &periodic_inputs(study),
+        )),
     )?;
     let checks = evaluate_checks(&view, &study.checks, records);
     if !checks.is_empty() {

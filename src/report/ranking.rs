@@ -43,6 +43,19 @@ pub fn sensitivity_section(
     blocks.push(Block::Paragraph(
         "Inputs in tornado order (largest |SRC| first) for each per-run output: standardised regression coefficient SRC (least squares on z-scores; SRC² is the input's linear share of the variance when R² is near 1) and Spearman rank correlation ρ (monotone effects). A low R² says the output is not linear in the inputs: read ρ then. The full table is `sensitivity.parquet`.".into(),
     ));
+    let df = &r.sensitivity;
+    let (param, transform) = (strs(df, "parameter"), strs(df, "transform"));
+    let mut periodic: Vec<String> = (0..df.height())
+        .filter(|&i| !transform[i].is_empty())
+        .map(|i| format!("`{}`", param[i]))
+        .collect();
+    periodic.dedup();
+    if !periodic.is_empty() {
+        blocks.push(Block::Paragraph(format!(
+            "Periodic inputs ({}: angles in degrees spread over at least a quarter circle) enter as the sine and cosine of the angle, each with its own row: a linear term in an angle that wraps at 360° would measure where the circle is cut, not the input's effect. Their joint linear share of the variance is SRC(sin)² + SRC(cos)².",
+            periodic.join(", ")
+        )));
+    }
     let cell = |x: Option<&(String, f64, f64)>| {
         x.map_or("—".into(), |(n, s, rho)| {
             format!("`{n}` ({}, ρ {})", num(*s), num(*rho))

@@ -81,3 +81,62 @@ fn sobol_indices_of_ishigami_match_the_analytic_values() {
         );
     }
 }
+
+#[test]
+fn a_full_circle_angle_enters_as_sin_and_cos_and_recovers_src_of_a_cosine_model() {
+    // y = cos θ + 0.3 x, θ ~ U(0°, 360°), x ~ N(0, 1): σ_y² = 0.5 + 0.09. Linear in θ, the
+    // correlation is 0 (cos θ is even about 180°): θ ranks last and R² ≈ 0.09/0.59. As sin and
+    // cos, SRC(cos θ) = √0.5/σ_y = 0.921, SRC(x) = 0.3/σ_y = 0.391, SRC(sin θ) = 0, R² = 1.
+    use gyromc::analysis::{is_periodic_input, sensitivity_table, View};
+    use gyromc::record::{MetricId, Role, RunRecord, RunSeries, Unit};
+    use gyromc::sampling::dist::Dist;
+    let n = 4000;
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let uni = Uniform::new(0.0, 360.0).unwrap();
+    let std = Normal::new(0.0, 1.0).unwrap();
+    let records: Vec<RunRecord> = (0..n)
+        .map(|run| {
+            let (t, x): (f64, f64) = (uni.sample(&mut rng), std.sample(&mut rng));
+            RunRecord {
+                run,
+                drawn: vec![t, x],
+                outcome: Ok(RunSeries {
+                    metrics: vec![],
+                    summary: vec![t.to_radians().cos() + 0.3 * x],
+                }),
+            }
+        })
+        .collect();
+    let view = View {
+        metrics: vec![],
+        summaries: vec![MetricId::new("y_s", Unit::S, Role::Scalar)],
+        times_s: vec![],
+        settling_window_s: 0.0,
+        inputs: vec![("current.set_deg".into(), 0), ("log.bias_kn".into(), 1)],
+    };
+    let sy = 0.59_f64.sqrt();
+    let rows = sensitivity_table(&view, &records, &["current.set_deg".to_string()]);
+    let get = |i: &str| rows.iter().find(|r| r.input == i).unwrap();
+    eprintln!("{rows:?}");
+    assert_eq!(rows.len(), 3);
+    assert_eq!(get("cos(current.set_deg)").rank, 1);
+    assert_eq!(get("cos(current.set_deg)").transform, Some("cos"));
+    assert_eq!(get("sin(current.set_deg)").parameter, "current.set_deg");
+    assert!((get("cos(current.set_deg)").src - 0.5_f64.sqrt() / sy).abs() < 0.01);
+    assert!((get("log.bias_kn").src - 0.3 / sy).abs() < 0.01);
+    assert!(get("sin(current.set_deg)").src.abs() < 0.02);
+    assert!((rows[0].r2 - 1.0).abs() < 1e-9);
+    let linear = sensitivity_table(&view, &records, &[]);
+    assert_eq!(linear[0].input, "log.bias_kn");
+    assert!((linear[0].r2 - 0.09 / 0.59).abs() < 0.03, "{}", linear[0].r2);
+    // The rule: degrees (path suffix `_deg`) and a span of at least 90°.
+    let u = |low, high| Dist::Uniform { low, high };
+    assert!(is_periodic_input("current.set_deg", &u(0.0, 360.0)));
+    assert!(is_periodic_input("vessel.legs[0].course_deg", &u(0.0, 90.0)));
+    assert!(!is_periodic_input("vessel.legs[0].course_deg", &u(40.0, 50.0)));
+    assert!(!is_periodic_input("compass.drift_tilt.bias_deg_h", &u(0.0, 360.0)));
+    assert!(!is_periodic_input("vessel.legs[0].speed_kn", &u(0.0, 360.0)));
+    let normal = |std| Dist::Normal { mean: 0.0, std };
+    assert!(!is_periodic_input("compass.alpha0_deg", &normal(10.0)));
+    assert!(is_periodic_input("compass.alpha0_deg", &normal(15.0)));
+}
