@@ -174,8 +174,18 @@ pub fn run_summary(
     }
     let violated = violated(&written.checks);
     if violated > 0 {
+        let inconclusive = written
+            .checks
+            .iter()
+            .filter(|r| r.passed && !r.gate_passed())
+            .count();
+        let strict = if inconclusive > 0 {
+            format!(" ({inconclusive} passed but not conclusively, and are strict)")
+        } else {
+            String::new()
+        };
         p.err(format!(
-            "error: {violated} of {} checks violated",
+            "error: {violated} of {} checks violated{strict}",
             written.checks.len()
         ));
         return (Outcome::CheckViolated, p);
@@ -183,9 +193,17 @@ pub fn run_summary(
     (Outcome::Success, p)
 }
 
-/// How many checks failed.
+/// How many checks fail the gate: violated, or (strict checks) not conclusive.
 pub fn violated(results: &[CheckResult]) -> usize {
-    results.iter().filter(|r| !r.passed).count()
+    results.iter().filter(|r| !r.gate_passed()).count()
+}
+
+/// `gyromc run --strict`: every check of the study becomes strict (an inconclusive verdict
+/// fails the gate, exit 3), as if each `[[check]]` said `strict = true`.
+pub fn make_strict(study: &mut Study) {
+    for c in &mut study.checks {
+        c.strict = true;
+    }
 }
 
 /// Headline numbers of the per-run summaries: what a user looks at first.

@@ -48,6 +48,9 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Every [[check]] strict: a verdict not conclusive at 95 % fails the gate (exit 3).
+        #[arg(long)]
+        strict: bool,
     },
     /// Validate a study file and print what it resolves to; runs nothing, writes nothing.
     Check {
@@ -151,8 +154,12 @@ fn main() -> ExitCode {
             out,
             threads,
             quiet,
+            strict,
         } => match loaded(&study) {
-            Ok(s) => {
+            Ok(mut s) => {
+                if strict {
+                    app::make_strict(&mut s);
+                }
                 let out = out.unwrap_or_else(|| PathBuf::from("results").join(&s.name));
                 let bar = progress_bar(&s, quiet);
                 let result = app::run(&s, &out, threads, &|| bar.inc(1));

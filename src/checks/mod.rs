@@ -97,6 +97,8 @@ pub struct CheckSpec {
     /// Output time for a per-time metric; None for a per-run quantity.
     pub time_s: Option<f64>,
     pub limit: Limit,
+    /// An inconclusive verdict fails the gate (`strict = true`, or `gyromc run --strict`).
+    pub strict: bool,
 }
 
 /// A validated check: its statistic parsed, its quantity found, its time on the grid.
@@ -113,6 +115,8 @@ pub struct Check {
     /// Output time for a per-time metric; None for a per-run quantity.
     pub time_s: Option<f64>,
     pub limit: Limit,
+    /// An inconclusive verdict fails the gate (`strict = true`, or `gyromc run --strict`).
+    pub strict: bool,
     #[serde(skip)]
     pub target: CheckTarget,
     /// Radians per unit when the quantity is an angle error (wrap-aware statistics).
@@ -128,11 +132,12 @@ impl Check {
             None => " (per run)".to_string(),
         };
         format!(
-            "{} of {}{when} {} {}",
+            "{} of {}{when} {} {}{}",
             self.statistic_name,
             self.metric,
             self.limit.symbol(),
-            self.limit.value()
+            self.limit.value(),
+            if self.strict { " (strict)" } else { "" }
         )
     }
 
@@ -194,6 +199,7 @@ pub fn read_checks(root: &Section) -> Result<Vec<CheckSpec>, ConfigError> {
                 ))
             }
         };
+        let strict = c.opt_bool("strict")?.unwrap_or(false);
         c.finish()?;
         out.push(CheckSpec {
             key: format!("check[{i}]"),
@@ -203,6 +209,7 @@ pub fn read_checks(root: &Section) -> Result<Vec<CheckSpec>, ConfigError> {
             statistic: parsed,
             time_s,
             limit,
+            strict,
         });
     }
     Ok(out)
@@ -319,6 +326,7 @@ pub fn resolve_checks(
             statistic: c.statistic,
             time_s: c.time_s,
             limit: c.limit,
+            strict: c.strict,
             target,
             angle_rad_per_unit,
         });
@@ -345,6 +353,12 @@ pub struct CheckResult {
 }
 
 impl CheckResult {
+    /// Whether the check lets the study through: it passed, and, when strict, conclusively.
+    /// A non-strict check gates on its value alone.
+    pub fn gate_passed(&self) -> bool {
+        self.passed && (self.conclusive || !self.check.strict)
+    }
+
     pub fn verdict(&self) -> &'static str {
         if self.passed {
             "pass"
@@ -368,10 +382,13 @@ impl CheckResult {
         } else {
             String::new()
         };
-        let sure = if self.conclusive {
-            ""
-        } else {
-            ", not conclusive at 95 %"
+        let sure = match (self.conclusive, self.gate_passed()) {
+            (true, _) => "",
+            (false, true) => ", not conclusive at 95 %",
+            (false, false) if self.passed => {
+                ", not conclusive at 95 %: fails the strict gate"
+            }
+            (false, false) => ", not conclusive at 95 %",
         };
         format!(
             "{}: {}: {:.4}{ci}, n = {}: {}{sure}",

@@ -28,7 +28,7 @@ pub struct Written {
 }
 
 /// `checks.parquet`: key, name, metric, statistic, t_s, limit_kind, limit, n, value, lo, hi,
-/// verdict (pass/FAIL), conclusive.
+/// verdict (pass/FAIL), conclusive, strict, gate_passed (what the exit code follows).
 pub fn checks_frame(results: &[CheckResult]) -> PolarsResult<DataFrame> {
     let f = |g: &dyn Fn(&CheckResult) -> f64| -> Vec<Option<f64>> {
         results
@@ -67,6 +67,14 @@ pub fn checks_frame(results: &[CheckResult]) -> PolarsResult<DataFrame> {
             Column::new(
                 "conclusive".into(),
                 results.iter().map(|r| r.conclusive).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "strict".into(),
+                results.iter().map(|r| r.check.strict).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "gate_passed".into(),
+                results.iter().map(|r| r.gate_passed()).collect::<Vec<_>>(),
             ),
         ],
     )

@@ -232,6 +232,7 @@ fn pass_columns_give_probabilities_with_clopper_pearson_intervals() {
         statistic: CheckStatistic::parse("pass_probability").unwrap(),
         time_s: None,
         limit: Limit::Above(0.95),
+        strict: false,
     };
     let checks = resolve_checks(vec![spec], &view, &grid, Path::new("t.toml")).unwrap();
     let res = evaluate_checks(&view, &checks, &records);
@@ -243,4 +244,62 @@ fn pass_columns_give_probabilities_with_clopper_pearson_intervals() {
         "{}",
         res[0].line()
     );
+}
+
+#[test]
+fn strict_gate_fails_an_inconclusive_pass_with_exit_3_and_more_runs_make_it_conclusive() {
+    // configs/smoke_checks.toml at 60 runs: "heading p95 at 12 h" passes (0.09 ≤ 0.5) but its
+    // 95 % interval is open above (60 runs have no upper order statistic for p95): not
+    // conclusive. Non-strict that exits 0 (the first test); strict it fails the gate.
+    let dir = tmp("checks_strict");
+    let run = |cfg: &str, name: &str, extra: &[&str]| {
+        let out = dir.join(name);
+        let mut args = vec!["run", cfg, "--out", out.to_str().unwrap(), "--quiet"];
+        args.extend_from_slice(extra);
+        let o = gyromc(&args);
+        (o, out)
+    };
+    let (o, out) = run("configs/smoke_checks.toml", "flag", &["--strict"]);
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&o.stdout).to_string(),
+        String::from_utf8_lossy(&o.stderr).to_string(),
+    );
+    assert_eq!(o.status.code(), Some(3), "{stdout}\n{stderr}");
+    assert!(
+        stdout.contains("≤ 0.5 (strict): 0.0910") && stdout.contains("fails the strict gate"),
+        "{stdout}"
+    );
+    assert!(stderr.contains("1 of 4 checks violated (1 passed but not conclusively"), "{stderr}");
+    let df = ParquetReader::new(std::fs::File::open(out.join("checks.parquet")).unwrap())
+        .finish()
+        .unwrap();
+    let b = |c: &str| -> Vec<Option<bool>> {
+        let ca = df.column(c).unwrap().bool().unwrap().clone();
+        (0..ca.len()).map(|i| ca.get(i)).collect()
+    };
+    assert_eq!(b("strict"), vec![Some(true); 4]);
+    assert_eq!(b("gate_passed"), vec![Some(false), Some(true), Some(true), Some(true)]);
+    assert_eq!(b("conclusive")[0], Some(false));
+    let verdict = df.column("verdict").unwrap().str().unwrap().get(0);
+    assert_eq!(verdict, Some("pass"));
+
+    // Per check: `strict = true` on the inconclusive check fails; on a conclusive one passes.
+    let text = std::fs::read_to_string("configs/smoke_checks.toml").unwrap();
+    let with = |after: &str| text.replacen(after, &format!("{after}\nstrict = true"), 1);
+    let p95 = dir.join("p95.toml");
+    std::fs::write(&p95, with("below = 0.5")).unwrap();
+    assert_eq!(run(p95.to_str().unwrap(), "p95", &[]).0.status.code(), Some(3));
+    let cep = dir.join("cep.toml");
+    std::fs::write(&cep, with("below = 8.0")).unwrap();
+    let (o, _) = run(cep.to_str().unwrap(), "cep", &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    // 200 runs close the p95 interval (0.07 … 0.10 ≪ 0.5): strict passes.
+    let (o, _) = run("configs/smoke_checks.toml", "many", &["--strict", "--runs", "200"]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stdout));
+    // `strict` must be a boolean.
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, text.replacen("below = 0.5", "below = 0.5\nstrict = \"yes\"", 1)).unwrap();
+    let (o, _) = run(bad.to_str().unwrap(), "bad", &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("check[0].strict"), "{}", String::from_utf8_lossy(&o.stderr));
 }
