@@ -206,13 +206,15 @@ pub fn make_strict(study: &mut Study) {
     }
 }
 
-/// Headline numbers of the per-run summaries: what a user looks at first.
+/// Headline numbers of the per-run summaries: what a user looks at first. Pass verdicts
+/// (`Role::PassFlag`) are left to [`pass_probabilities`]: a percentile of 1/0 says nothing.
 pub fn headline(study: &Study, records: &[RunRecord]) -> Vec<String> {
     study
         .system
         .summaries()
         .iter()
         .enumerate()
+        .filter(|(_, id)| !id.is_pass_flag())
         .map(|(j, id)| {
             let mut v: Vec<f64> = records
                 .iter()

@@ -65,7 +65,16 @@ pub fn runs_frame(study: &Study, records: &[RunRecord]) -> PolarsResult<DataFram
         let values = records
             .iter()
             .map(|r| r.outcome.as_ref().map(|s| s.summary[j]).unwrap_or(f64::NAN));
-        cols.push(Column::new(id.name.as_str().into(), nullable(values)));
+        if id.is_pass_flag() {
+            // A verdict is a Boolean column (true = pass), null for a failed run.
+            let flags: Vec<Option<bool>> = nullable(values)
+                .into_iter()
+                .map(|v| v.map(|x| x != 0.0))
+                .collect();
+            cols.push(Column::new(id.name.as_str().into(), flags));
+        } else {
+            cols.push(Column::new(id.name.as_str().into(), nullable(values)));
+        }
     }
     // Per-run quantities derived from the series (final north/east errors, growth rates).
     for (id, values) in derived_per_run(&study.view(), records) {

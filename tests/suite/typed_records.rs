@@ -164,3 +164,55 @@ fn a_closed_stdout_ends_the_program_quietly() {
         );
     }
 }
+
+#[test]
+fn pass_flag_columns_are_boolean_by_role_and_run_prints_their_probability_not_a_p95() {
+    // The A.424 settling scenario has four pass verdicts (Role::PassFlag in the manifest).
+    let dir = tmp("pass_bool");
+    let out = dir.join("a424");
+    let o = gyromc(&[
+        "run",
+        "configs/compliance_a424_settling.toml",
+        "--runs",
+        "30",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let flags: Vec<String> = m["quantities"]["per_run"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|q| q["role"]["kind"] == "pass_flag")
+        .map(|q| q["name"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(flags.len(), 4, "{flags:?}");
+    let runs = read_parquet(&out.join("runs.parquet"));
+    for c in runs.columns() {
+        let is_flag = flags.iter().any(|f| f == c.name().as_str());
+        assert_eq!(c.dtype() == &DataType::Boolean, is_flag, "{}: {}", c.name(), c.dtype());
+    }
+    for f in &flags {
+        // 30 of 30 pass: probability 1 with Clopper–Pearson lower bound (0.025)^(1/30) = 0.8843.
+        assert!(
+            stdout.contains(&format!("  {f}: pass probability 1.0000 (95 % CI 0.8843 … 1.0000, 30 of 30 runs)")),
+            "{stdout}"
+        );
+        assert!(!stdout.contains(&format!("  {f}: mean")), "{stdout}");
+    }
+    // The manifest's schema says bool, and compare reads the Boolean columns.
+    let pass_all = &m["tables"]["runs.parquet"]["columns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "pass_all")
+        .unwrap()["dtype"];
+    assert!(pass_all.as_str().unwrap().contains("bool"), "{pass_all}");
+    let o = gyromc(&["compare", out.to_str().unwrap(), out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("| `pass_all` | 30 | 1.000 | 1.000 | 0 | [0, 0] |"));
+}
