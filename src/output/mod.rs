@@ -91,7 +91,7 @@ pub fn periodic_inputs(study: &Study) -> Vec<String> {
 }
 
 /// Writes every table of a finished study into `dir`, the manifest last. Each Parquet file
-/// carries its provenance (study, seed, gyromc version) and its columns' units as key-value
+/// carries its provenance (study, config hash, seed, gyromc version, config file) and its columns' units as key-value
 /// metadata, so a table copied out of its directory still says what it is.
 pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written, OutputError> {
     let polars_err = |path: &Path| {
@@ -104,8 +104,11 @@ pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written,
         metrics: view.metrics.clone(),
         per_run: per_run_ids(&view),
     };
+    let resolved_config = serde_json::to_value(study).expect("study serialises");
+    let config_hash = manifest::config_hash(&resolved_config);
     let provenance = vec![
         ("gyromc:study".to_string(), study.name.clone()),
+        ("gyromc:config_hash".to_string(), config_hash.clone()),
         ("gyromc:seed".to_string(), study.seed.to_string()),
         (
             "gyromc:version".to_string(),
@@ -206,7 +209,8 @@ pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written,
         threads: run.threads,
         wall_time_s: run.wall_s,
         created_unix_s,
-        resolved_config: serde_json::to_value(study).expect("study serialises"),
+        resolved_config,
+        config_hash: Some(config_hash),
         quantities,
         tables,
     };

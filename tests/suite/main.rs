@@ -20,6 +20,7 @@ mod navstats_intervals;
 mod navstats_position;
 mod navstats_sensitivity;
 mod report_smoke;
+mod readme_tables;
 mod reproducibility;
 mod rolling_error;
 mod statistics_hand_computed;

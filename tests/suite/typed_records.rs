@@ -216,3 +216,48 @@ fn pass_flag_columns_are_boolean_by_role_and_run_prints_their_probability_not_a_
     assert_eq!(o.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&o.stdout).contains("| `pass_all` | 30 | 1.000 | 1.000 | 0 | [0, 0] |"));
 }
+
+fn kv_metadata(path: &std::path::Path) -> BTreeMap<String, String> {
+    let mut file = std::fs::File::open(path).unwrap();
+    let mut reader = ParquetReader::new(&mut file);
+    let meta = reader.get_metadata().unwrap().clone();
+    meta.key_value_metadata()
+        .as_ref()
+        .unwrap()
+        .iter()
+        .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
+        .collect()
+}
+
+#[test]
+fn config_hash_is_in_the_manifest_and_every_parquet_file_and_follows_the_study_not_its_path() {
+    let dir = tmp("config_hash");
+    let run = |cfg: &str, name: &str, extra: &[&str]| {
+        let out = dir.join(name);
+        let mut args = vec!["run", cfg, "--runs", "6", "--out", out.to_str().unwrap(), "--quiet"];
+        args.extend_from_slice(extra);
+        let o = gyromc(&args);
+        // 6 runs violate a check (exit 3); the tables are written all the same.
+        assert!(matches!(o.status.code(), Some(0 | 3)), "{}", String::from_utf8_lossy(&o.stderr));
+        let m: gyromc::output::manifest::Manifest =
+            serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap())
+                .unwrap();
+        (out, m.config_hash.unwrap())
+    };
+    let (out, hash) = run("configs/smoke_checks.toml", "a", &[]);
+    assert!(hash.starts_with("fnv1a64:") && hash.len() == 24, "{hash}");
+    let mut files = 0;
+    for f in std::fs::read_dir(&out).unwrap() {
+        let p = f.unwrap().path();
+        if p.extension().is_some_and(|e| e == "parquet") {
+            assert_eq!(kv_metadata(&p)["gyromc:config_hash"], hash, "{}", p.display());
+            files += 1;
+        }
+    }
+    assert_eq!(files, 9);
+    // The same file elsewhere, on one thread: the same hash. Another seed: another hash.
+    let copy = dir.join("copy.toml");
+    std::fs::copy("configs/smoke_checks.toml", &copy).unwrap();
+    assert_eq!(run(copy.to_str().unwrap(), "b", &["--threads", "1"]).1, hash);
+    assert_ne!(run("configs/smoke_checks.toml", "c", &["--seed", "2"]).1, hash);
+}
