@@ -79,7 +79,7 @@ pub fn describe(s: &Study) -> Printed {
         s.sampled_params().len()
     ));
     for par in s.sampled_params() {
-        p.out(format!("  {} ~ {:?}", par.path, par.dist));
+        p.out(format!("  {} ~ {}", par.path, par.dist));
     }
     for c in &s.checks {
         p.out(format!("  {}: {}", c.label(), c.describe()));

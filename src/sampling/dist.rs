@@ -33,6 +33,76 @@ pub enum Dist {
     },
 }
 
+/// A number for display: 6 significant digits, trailing zeros dropped (`0.152286`, `96`,
+/// `1.5e-5`), so binary noise such as 0.15228599999999998 does not show.
+pub fn display_number(x: f64) -> String {
+    if x == 0.0 {
+        return "0".to_string();
+    }
+    if !x.is_finite() {
+        return format!("{x}").replace("inf", "∞");
+    }
+    let mag = x.abs().log10().floor() as i32;
+    if !(-4..6).contains(&mag) {
+        let s = format!("{x:.5e}");
+        let (m, e) = s.split_once('e').expect("exponent");
+        let m = if m.contains('.') {
+            m.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            m
+        };
+        return format!("{m}e{e}");
+    }
+    let decimals = (5 - mag).max(0) as usize;
+    let s = format!("{x:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// As a study file writes it, rounded: `{ dist = "uniform", low = 0.146314, high = 0.152286 }`.
+impl std::fmt::Display for Dist {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let n = |x: f64| display_number(x);
+        match *self {
+            Dist::Fixed { value } => write!(f, "{}", n(value)),
+            Dist::Normal { mean, std } => write!(
+                f,
+                "{{ dist = \"normal\", mean = {}, std = {} }}",
+                n(mean),
+                n(std)
+            ),
+            Dist::Uniform { low, high } => write!(
+                f,
+                "{{ dist = \"uniform\", low = {}, high = {} }}",
+                n(low),
+                n(high)
+            ),
+            Dist::TruncatedNormal {
+                mean,
+                std,
+                low,
+                high,
+            } => write!(
+                f,
+                "{{ dist = \"truncated_normal\", mean = {}, std = {}, low = {}, high = {} }}",
+                n(mean),
+                n(std),
+                n(low),
+                n(high)
+            ),
+            Dist::Lognormal { median, sigma_ln } => write!(
+                f,
+                "{{ dist = \"lognormal\", median = {}, sigma_ln = {} }}",
+                n(median),
+                n(sigma_ln)
+            ),
+        }
+    }
+}
+
 impl Dist {
     pub fn is_random(&self) -> bool {
         match self {

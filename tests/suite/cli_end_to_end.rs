@@ -207,3 +207,30 @@ fn check_validates_without_writing_and_bench_reports_throughput() {
         "{text}"
     );
 }
+
+#[test]
+fn check_prints_distributions_as_a_study_file_writes_them_rounded_to_6_digits() {
+    // smoke.toml: pendulosity { nominal = 0.1493, tol_pct = 2.0 } resolves to uniform on
+    // 0.1493 × (1 ± 0.02) = [0.146314, 0.152286] (0.15228599999999998 in binary).
+    let o = gyromc(&["check", "configs/smoke.toml"]);
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(o.status.success());
+    assert!(
+        out.contains(
+            "  compass.pendulosity_n_m ~ { dist = \"uniform\", low = 0.146314, high = 0.152286 }"
+        ),
+        "{out}"
+    );
+    assert!(out.contains("  compass.alpha0_deg ~ { dist = \"normal\", mean = 0, std = 0.5 }"), "{out}");
+    assert!(!out.contains("Uniform {") && !out.contains("99999"), "{out}");
+    // Each printed form parses back as a study value equal to within 6 digits.
+    use gyromc::sampling::dist::{display_number, Dist};
+    for (x, want) in [(0.15228599999999998, "0.152286"), (96.0, "96"), (1.5e-5, "1.5e-5"), (-0.0, "0"), (1234567.0, "1.23457e6")] {
+        assert_eq!(display_number(x), want);
+    }
+    let d = Dist::TruncatedNormal { mean: 1.5, std: 0.2, low: 1.2, high: 1.8 };
+    assert_eq!(d.to_string(), "{ dist = \"truncated_normal\", mean = 1.5, std = 0.2, low = 1.2, high = 1.8 }");
+    let text = format!("x = {d}");
+    let v: toml::Value = toml::from_str(&text).unwrap();
+    assert_eq!(v["x"]["high"].as_float(), Some(1.8));
+}
