@@ -86,7 +86,7 @@ pub fn runs_frame(study: &Study, records: &[RunRecord]) -> PolarsResult<DataFram
     DataFrame::new(records.len(), cols)
 }
 
-/// `stats.parquet`: t_s, metric, n, mean, std, rms, min, max, p05, p50, p95, p99.
+/// `stats.parquet`: t_s, metric, n, mean, std, rms, min, max, p01, p05, p50, p95, p99.
 pub fn stats_frame(rows: &[StatsRow]) -> PolarsResult<DataFrame> {
     let mut cols: Vec<Column> = vec![
         Column::new("t_s".into(), rows.iter().map(|r| r.t_s).collect::<Vec<_>>()),

@@ -294,6 +294,8 @@ fn position_section(results: &Results, rows: &[Row], blocks: &mut Vec<Block>) {
 }
 
 /// The whole document; draws the figures into `plots_dir` on the way.
+use super::figures::Place;
+
 pub fn build(r: &Results, opts: &ReportOptions, plots_dir: &Path) -> Result<Vec<Block>, String> {
     let rows = summary_rows(&r.summary);
     let mut b = vec![Block::Heading(
@@ -301,13 +303,22 @@ pub fn build(r: &Results, opts: &ReportOptions, plots_dir: &Path) -> Result<Vec<
         format!("gyromc report: {}", s(&r.manifest["study"])),
     )];
     study_section(r, &mut b);
+    // The figures are drawn first and placed beside the section they illustrate.
+    let sens = super::ranking::sensitivity_by_output(r);
+    let figs = super::figures::figures(r, &rows, &sens, plots_dir)?;
+    let place = |b: &mut Vec<Block>, p: Place| {
+        b.extend(figs.iter().filter(|(q, _)| *q == p).map(|(_, f)| f.clone()))
+    };
     key_statistics(&rows, opts, &mut b);
+    place(&mut b, Place::Quantities);
     position_section(r, &rows, &mut b);
+    place(&mut b, Place::Position);
     heading_section(&rows, &mut b);
+    place(&mut b, Place::Heading);
     super::compliance::compliance_section(r, &rows, opts, &mut b);
-    let sens = super::ranking::sensitivity_section(r, &mut b);
+    super::ranking::sensitivity_section(r, &mut b);
+    place(&mut b, Place::Sensitivity);
     super::ranking::convergence_section(r, &mut b);
-    b.extend(super::figures::figures(r, &rows, &sens, plots_dir)?);
     b.push(Block::Heading(2, "Tables".into()));
     b.push(Block::List(
         r.tables()

@@ -16,6 +16,9 @@ pub enum Block {
     Figure {
         png: String,
         svg: String,
+        /// What the image shows, for the `alt` text.
+        alt: String,
+        /// How to read it, shown under the figure.
         caption: String,
     },
 }
@@ -39,6 +42,16 @@ pub fn num(x: f64) -> String {
 
 pub fn opt(x: Option<f64>) -> String {
     x.map_or("—".to_string(), num)
+}
+
+/// An axis tick: at most 6 significant digits, no trailing zeros ("2", not "2.0"), and never
+/// "-0".
+pub fn tick(x: f64) -> String {
+    if !x.is_finite() {
+        return String::new();
+    }
+    let x = if x.abs() < 1e-12 * (1.0 + x.abs()) { 0.0 } else { x };
+    crate::sampling::dist::display_number(x)
 }
 
 /// "[lo, hi]" or "—".
@@ -83,9 +96,14 @@ pub fn to_markdown(blocks: &[Block]) -> String {
                 }
                 out.push('\n');
             }
-            Block::Figure { png, svg, caption } => {
+            Block::Figure {
+                png,
+                svg,
+                alt,
+                caption,
+            } => {
                 out.push_str(&format!(
-                    "![{caption}]({png})\n\n*{caption}* ([SVG]({svg}))\n\n"
+                    "![{alt}]({png})\n\n*{caption}* ([SVG]({svg}))\n\n"
                 ));
             }
         }
@@ -118,10 +136,15 @@ fn inline(s: &str) -> String {
     out
 }
 
-const STYLE: &str = "body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}\
-table{border-collapse:collapse;margin:0.5em 0 1.5em;font-size:0.9em}th,td{border:1px solid #bbb;padding:3px 8px;text-align:right}\
-th{background:#eee}td:first-child,th:first-child{text-align:left}figure{margin:1em 0}img{max-width:100%}\
-figcaption{font-style:italic;color:#555}code{background:#f3f3f3;padding:0 3px}";
+/// Tables scroll inside their own box (`.tw`) when wider than the text column, so the page
+/// never gets a horizontal scrollbar; cells do not wrap, so an interval "[a, b]" stays on one
+/// line.
+const STYLE: &str = "body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;max-width:1150px;margin:2em auto;padding:0 1em;color:#222}\
+.tw{overflow-x:auto;max-width:100%;margin:0.5em 0 1.5em}\
+table{border-collapse:collapse;font-size:0.85em}th,td{border:1px solid #bbb;padding:3px 7px;text-align:right;white-space:nowrap}\
+th{background:#eee;white-space:normal;vertical-align:bottom}td:first-child,th:first-child{text-align:left}\
+figure{margin:1em 0 2em}img{max-width:100%;height:auto}\
+figcaption{color:#444;font-size:0.9em;max-width:60em}code{background:#f3f3f3;padding:0 3px}";
 
 /// The page, with each figure's PNG (read from `base`) inlined.
 pub fn to_html(title: &str, blocks: &[Block], base: &Path) -> String {
@@ -143,7 +166,7 @@ pub fn to_html(title: &str, blocks: &[Block], base: &Path) -> String {
                 out.push_str("</ul>\n");
             }
             Block::Table { header, rows } => {
-                out.push_str("<table><thead><tr>");
+                out.push_str("<div class=\"tw\"><table><thead><tr>");
                 for h in header {
                     out.push_str(&format!("<th>{}</th>", inline(h)));
                 }
@@ -155,16 +178,18 @@ pub fn to_html(title: &str, blocks: &[Block], base: &Path) -> String {
                     }
                     out.push_str("</tr>\n");
                 }
-                out.push_str("</tbody></table>\n");
+                out.push_str("</tbody></table></div>\n");
             }
-            Block::Figure { png, caption, .. } => {
+            Block::Figure {
+                png, alt, caption, ..
+            } => {
                 let src = match std::fs::read(base.join(png)) {
                     Ok(bytes) => format!("data:image/png;base64,{}", base64(&bytes)),
                     Err(_) => png.clone(),
                 };
                 out.push_str(&format!(
                     "<figure><img src=\"{src}\" alt=\"{}\"><figcaption>{}</figcaption></figure>\n",
-                    esc(caption),
+                    esc(alt).replace('"', "&quot;"),
                     inline(caption)
                 ));
             }

@@ -5,25 +5,53 @@
 use super::doc::{num, Block};
 use super::load::{f64s, strs, value, Results, Row};
 use super::plots;
-use crate::record::position_pairs;
+use crate::record::{position_pairs, Role};
 use std::path::Path;
 
-fn figure(files: (String, String), caption: String) -> Block {
+/// The report section a figure belongs beside.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Place {
+    /// After the key statistics (quantities that are neither positions nor angle errors).
+    Quantities,
+    /// In the horizontal-position section.
+    Position,
+    /// In the heading (angle-error) section.
+    Heading,
+    /// In the sensitivity ranking.
+    Sensitivity,
+}
+
+/// Where a quantity's figures go, by its role.
+fn place_of(r: &Results, name: &str) -> Place {
+    match r.quantities.find(name).map(|id| &id.role) {
+        Some(Role::AngleError) => Place::Heading,
+        Some(Role::PositionNorth { .. } | Role::PositionEast { .. } | Role::Distance) => {
+            Place::Position
+        }
+        _ => Place::Quantities,
+    }
+}
+
+/// `alt` says what the image shows (for a reader who cannot see it); `caption` says how to
+/// read it. They differ on purpose.
+fn figure(files: (String, String), alt: String, caption: String) -> Block {
     Block::Figure {
         png: format!("plots/{}", files.0),
         svg: format!("plots/{}", files.1),
+        alt,
         caption,
     }
 }
 
-/// Draws every figure into `<dir>/plots/` and returns the figure blocks.
+/// Draws every figure into `<dir>/plots/` and returns the figure blocks with the section each
+/// belongs to.
 pub fn figures(
     r: &Results,
     rows: &[Row],
     sens: &[(String, f64, Vec<(String, f64, f64)>)],
     plots_dir: &Path,
-) -> Result<Vec<Block>, String> {
-    let mut out = vec![Block::Heading(2, "Figures".into())];
+) -> Result<Vec<(Place, Block)>, String> {
+    let mut out = Vec::new();
     let st = &r.stats;
     let metric = strs(st, "metric");
     let mut metrics: Vec<String> = Vec::new();
@@ -33,7 +61,7 @@ pub fn figures(
         }
     }
     let t = f64s(st, "t_s");
-    let cols: Vec<Vec<Option<f64>>> = ["mean", "p05", "p50", "p95", "p99"]
+    let cols: Vec<Vec<Option<f64>>> = ["mean", "p01", "p05", "p50", "p95", "p99"]
         .iter()
         .map(|c| f64s(st, c))
         .collect();
@@ -53,10 +81,11 @@ pub fn figures(
         let e = plots::Envelope {
             t_h: &t_h,
             mean: &v[0],
-            p05: &v[1],
-            p50: &v[2],
-            p95: &v[3],
-            p99: &v[4],
+            p01: &v[1],
+            p05: &v[2],
+            p50: &v[3],
+            p95: &v[4],
+            p99: &v[5],
         };
         let files = plots::envelope(
             plots_dir,
@@ -65,13 +94,25 @@ pub fn figures(
             &format!("{name} ({unit})"),
             &e,
         )?;
-        out.push(figure(files, format!("Error envelope of `{m}`: mean, median, p99 and the p05–p95 band over the runs, at every output time.")));
+        out.push((
+            place_of(r, m),
+            figure(
+                files,
+                format!("Line chart of {name} ({unit}) against time in hours"),
+                format!("`{m}` over the runs at every output time: the shaded band holds the middle 90 % (p05–p95), the grey lines p01 and p99, the black line the median and the dashed red line the mean."),
+            ),
+        ));
     }
-    for m in &metrics {
-        let Some(col) = r.final_column(m) else {
-            continue;
-        };
-        if r.runs.column(&col).is_err() {
+    // Histograms: the final value of every per-time metric, and every per-run angle error
+    // that is no metric's final value (the gyro-theodolite's azimuth_error_arcsec).
+    let mut hist: Vec<String> = metrics.iter().filter_map(|m| r.final_column(m)).collect();
+    for q in &r.quantities.per_run {
+        if q.role == Role::AngleError && !hist.contains(&q.name) {
+            hist.push(q.name.clone());
+        }
+    }
+    for col in &hist {
+        if r.runs.column(col).is_err() {
             continue;
         }
         let mut v: Vec<f64> = f64s(&r.runs, &col)
@@ -83,17 +124,26 @@ pub fn figures(
             continue;
         }
         v.sort_unstable_by(f64::total_cmp);
-        let (name, unit) = r.split_name(&col);
+        let (name, unit) = r.split_name(col);
+        // The file keeps the metric's name for a final value (final_heading_error_deg).
+        let stem = match metrics.iter().find(|m| r.final_column(m).as_deref() == Some(col)) {
+            Some(m) => format!("final_{m}"),
+            None => format!("hist_{col}"),
+        };
         let files = plots::hist_cdf(
             plots_dir,
-            &format!("final_{m}"),
+            &stem,
             &format!("{name}: distribution over runs"),
             &format!("{name} ({unit})"),
             &v,
         )?;
-        out.push(figure(
-            files,
-            format!("Histogram and empirical CDF of `{col}` (runs.parquet)."),
+        out.push((
+            place_of(r, col),
+            figure(
+                files,
+                format!("Histogram and cumulative distribution of {name} ({unit}) over {} runs", v.len()),
+                format!("`{col}` (runs.parquet): runs per bin on the left; on the right the fraction of runs at or below each value, with the median and p95 marked."),
+            ),
         ));
     }
     let ids = &r.quantities.metrics;
@@ -134,26 +184,40 @@ pub fn figures(
             &east,
             &o,
         )?;
-        out.push(figure(files, format!("Final north/east errors of every run with the empirical CEP and R95 circles about the true position and the fitted 95 % error ellipse (`{q}`).")));
+        out.push((
+            Place::Position,
+            figure(
+                files,
+                format!("Scatter plot of the final north against east error ({unit}) of {} runs", north.len()),
+                format!("Final north/east errors of every run (`{q}`) with the empirical CEP and R95 circles about the true position and the fitted 95 % error ellipse about the mean error."),
+            ),
+        ));
     }
     for (o, r2, v) in sens {
         let top: Vec<&(String, f64, f64)> = v.iter().take(10).collect();
         let names: Vec<String> = top.iter().map(|x| x.0.clone()).collect();
         let src: Vec<f64> = top.iter().map(|x| x.1).collect();
         let rho: Vec<f64> = top.iter().map(|x| x.2).collect();
+        let (name, unit) = r.split_name(o);
+        let label = if unit.is_empty() {
+            name
+        } else {
+            format!("{name} ({unit})")
+        };
         let files = plots::tornado(
             plots_dir,
             &format!("tornado_{o}"),
-            &format!("Sensitivity of {o} (R² = {})", num(*r2)),
+            &format!("Sensitivity of {label}, R² = {}", num(*r2)),
             &names,
             &src,
             &rho,
         )?;
-        out.push(figure(
-            files,
-            format!(
-                "Tornado chart of `{o}`: the {} largest inputs by |SRC|, with Spearman ρ.",
-                names.len()
+        out.push((
+            Place::Sensitivity,
+            figure(
+                files,
+                format!("Bar chart of the {} inputs with the largest effect on {label}", names.len()),
+                format!("`{o}`: bars are the standardised regression coefficients (SRC), dots Spearman ρ; inputs by |SRC|, largest at the top."),
             ),
         ));
     }

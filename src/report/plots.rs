@@ -89,6 +89,7 @@ fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
 pub struct Envelope<'a> {
     pub t_h: &'a [f64],
     pub mean: &'a [f64],
+    pub p01: &'a [f64],
     pub p05: &'a [f64],
     pub p50: &'a [f64],
     pub p95: &'a [f64],
@@ -131,6 +132,11 @@ where
     Ok(())
 }
 
+/// Axis tick labels: "2", not "2.0"; never "-0".
+fn tick(v: &f64) -> String {
+    super::doc::tick(*v)
+}
+
 fn legend<'a, DB: DrawingBackend + 'a>(
     chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     pos: SeriesLabelPosition,
@@ -158,7 +164,7 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
-    let (y0, y1) = span(e.p05.iter().chain(e.p99).chain(e.mean).copied());
+    let (y0, y1) = span(e.p01.iter().chain(e.p99).chain(e.mean).copied());
     // Headroom for the legend above the curves.
     let y1 = y1 + 0.3 * (y1 - y0);
     let (x0, x1) = (
@@ -168,6 +174,8 @@ where
     let mut chart = ChartBuilder::on(root)
         .caption(title, text(24))
         .margin(16)
+        // Room for the last x tick's label, centred on the right edge.
+        .margin_right(40)
         .x_label_area_size(56)
         .y_label_area_size(90)
         .build_cartesian_2d(x0..x1, y0..y1)?;
@@ -177,6 +185,8 @@ where
         .y_desc(y_desc)
         .label_style(text(17))
         .axis_desc_style(text(19))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
     band(
@@ -195,18 +205,26 @@ where
             .map(|(a, b)| (*a, *b))
             .collect::<Vec<_>>()
     };
-    line(&mut chart, pts(e.p99), P99.stroke_width(2), "p99")?;
+    line(&mut chart, pts(e.p99), P99.stroke_width(2), "p01 and p99")?;
+    chart.draw_series(LineSeries::new(pts(e.p01), P99.stroke_width(2)))?;
+    // The mean under the median, dashed, so that where they coincide both show.
+    let dashed = MEAN.stroke_width(3);
+    chart
+        .draw_series(DashedLineSeries::new(pts(e.mean), 10, 7, dashed))?
+        .label("mean")
+        .legend(move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 10, y)], dashed)
+        });
     line(
         &mut chart,
         pts(e.p50),
         MEDIAN.stroke_width(2),
         "median (p50)",
     )?;
-    line(&mut chart, pts(e.mean), MEAN.stroke_width(2), "mean")?;
     legend(&mut chart, SeriesLabelPosition::UpperLeft)
 }
 
-/// Error envelope over time: p05–p95 band, median, mean and p99 lines.
+/// Error envelope over time: p05–p95 band, p01 and p99, median and (dashed) mean lines.
 pub fn envelope(
     dir: &Path,
     stem: &str,
@@ -231,40 +249,72 @@ where
     root.fill(&WHITE)?;
     let root = root.titled(title, text(24))?;
     let panels = root.split_evenly((1, 2));
-    let (x0, x1) = span(sorted.iter().copied());
     let n = sorted.len().max(1);
-    // √n bins, at least 10, at most 50.
+    // √n bins, at least 10, at most 50, over [min, max] of the data exactly; the axis reaches
+    // one bin beyond on each side so that the edge bins show whole.
     let bins = ((n as f64).sqrt().round() as usize).clamp(10, 50);
-    let w = (x1 - x0) / bins as f64;
+    let (lo, hi) = match (sorted.first(), sorted.last()) {
+        (Some(a), Some(b)) if b > a => (*a, *b),
+        (Some(a), _) => (a - a.abs().max(1.0) * 0.05, a + a.abs().max(1.0) * 0.05),
+        _ => (0.0, 1.0),
+    };
+    let w = (hi - lo) / bins as f64;
+    let (x0, x1) = (lo - w, hi + w);
     let mut counts = vec![0usize; bins];
     for v in sorted {
-        let i = (((v - x0) / w) as usize).min(bins - 1);
+        let i = (((v - lo) / w) as usize).min(bins - 1);
         counts[i] += 1;
     }
-    let top = *counts.iter().max().unwrap_or(&1) as f64 * 1.1;
+    let top = (*counts.iter().max().unwrap_or(&1) as f64 * 1.25).ceil().max(2.0);
     let mut h = ChartBuilder::on(&panels[0])
         .margin(14)
+        .margin_right(30)
         .x_label_area_size(56)
         .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, 0.0..top.max(1.0))?;
+        .build_cartesian_2d(x0..x1, 0.0..top)?;
+    // Counts are whole numbers: label only the integer ticks, without ".0".
+    let count = |v: &f64| {
+        if (v - v.round()).abs() < 1e-9 {
+            format!("{}", v.round() as i64)
+        } else {
+            String::new()
+        }
+    };
     h.configure_mesh()
         .x_desc(x_desc)
         .y_desc("runs per bin")
         .label_style(text(16))
         .axis_desc_style(text(18))
         .x_labels(6)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&count)
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
-    h.draw_series(counts.iter().enumerate().map(|(i, c)| {
-        let a = x0 + i as f64 * w;
-        Rectangle::new([(a, 0.0), (a + w, *c as f64)], BAND.mix(0.6).filled())
-    }))?
+    let bar = |i: usize, c: usize| {
+        let a = lo + i as f64 * w;
+        [(a, 0.0), (a + w, c as f64)]
+    };
+    h.draw_series(
+        counts
+            .iter()
+            .enumerate()
+            .map(|(i, c)| Rectangle::new(bar(i, *c), BAND.mix(0.6).filled())),
+    )?
     .label(format!("histogram, {n} runs"))
     .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 24, y + 6)], BAND.mix(0.6).filled()));
+    // Outlines, so that neighbouring bars of equal height stay apart.
+    h.draw_series(
+        counts
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| **c > 0)
+            .map(|(i, c)| Rectangle::new(bar(i, *c), RGBColor(30, 70, 140).stroke_width(1))),
+    )?;
     legend(&mut h, SeriesLabelPosition::UpperRight)?;
 
     let mut c = ChartBuilder::on(&panels[1])
         .margin(14)
+        .margin_right(30)
         .x_label_area_size(56)
         .y_label_area_size(70)
         .build_cartesian_2d(x0..x1, 0.0..1.0)?;
@@ -274,6 +324,8 @@ where
         .label_style(text(16))
         .axis_desc_style(text(18))
         .x_labels(6)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .draw()?;
     let mut steps = vec![(x0, 0.0)];
     for (i, v) in sorted.iter().enumerate() {
@@ -307,6 +359,9 @@ pub fn hist_cdf(
     })
 }
 
+/// Width of the scatter's square chart; its legend takes the strip to the right.
+const SCATTER_SQUARE: u32 = 800;
+
 /// What the scatter plot overlays.
 pub struct ScatterOverlay {
     pub cep: f64,
@@ -330,6 +385,8 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
+    // The chart on a square on the left, its legend beside it: no legend over the points.
+    let (root, key) = root.split_horizontally(SCATTER_SQUARE);
     let k95 = crate::stats::position::ellipse_scale(0.95);
     let reach = north
         .iter()
@@ -344,9 +401,10 @@ where
         .fold(0.0, f64::max)
         * 1.08;
     let reach = if reach > 0.0 { reach } else { 1.0 };
-    let mut chart = ChartBuilder::on(root)
+    let mut chart = ChartBuilder::on(&root)
         .caption(title, text(24))
         .margin(16)
+        .margin_right(30)
         .x_label_area_size(56)
         .y_label_area_size(80)
         .build_cartesian_2d(-reach..reach, -reach..reach)?;
@@ -356,16 +414,15 @@ where
         .y_desc(format!("north error ({unit})"))
         .label_style(text(17))
         .axis_desc_style(text(19))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
-    chart
-        .draw_series(
-            east.iter()
-                .zip(north)
-                .map(|(x, y)| Circle::new((*x, *y), 3, BAND.mix(0.7).filled())),
-        )?
-        .label(format!("final error of each run ({})", north.len()))
-        .legend(|(x, y)| Circle::new((x + 12, y), 4, BAND.mix(0.7).filled()));
+    chart.draw_series(
+        east.iter()
+            .zip(north)
+            .map(|(x, y)| Circle::new((*x, *y), 3, BAND.mix(0.7).filled())),
+    )?;
     let circle = |r: f64| {
         (0..=180)
             .map(move |i| {
@@ -402,13 +459,30 @@ where
             )
         })
         .collect();
-    line(
-        &mut chart,
-        ellipse,
-        RGBColor(0, 140, 60).stroke_width(2),
-        "95 % error ellipse (fitted normal)",
-    )?;
-    legend(&mut chart, SeriesLabelPosition::UpperLeft)
+    let green = RGBColor(0, 140, 60).stroke_width(2);
+    line(&mut chart, ellipse, green, "")?;
+    // The legend, drawn on the strip beside the chart.
+    let entries: [(Option<ShapeStyle>, String); 4] = [
+        (None, format!("final error of each run ({})", north.len())),
+        (
+            Some(MEDIAN.stroke_width(2)),
+            format!("CEP {} {unit} (50 %)", super::doc::num(o.cep)),
+        ),
+        (
+            Some(MEAN.stroke_width(2)),
+            format!("R95 {} {unit}", super::doc::num(o.r95)),
+        ),
+        (Some(green), "95 % error ellipse (fitted normal)".to_string()),
+    ];
+    for (i, (style, label)) in entries.iter().enumerate() {
+        let y = 90 + 34 * i as i32;
+        match style {
+            None => key.draw(&Circle::new((22, y), 4, BAND.mix(0.7).filled()))?,
+            Some(st) => key.draw(&PathElement::new(vec![(8, y), (36, y)], *st))?,
+        }
+        key.draw(&Text::new(label.clone(), (46, y - 10), text(17)))?;
+    }
+    Ok(())
 }
 
 /// North/east scatter of final errors with CEP and R95 circles and the 95 % ellipse.
@@ -421,7 +495,7 @@ pub fn scatter(
     east: &[f64],
     o: &ScatterOverlay,
 ) -> Result<(String, String), String> {
-    both!(dir, stem, (800, 800), |root: &DrawingArea<_, _>| {
+    both!(dir, stem, (SCATTER_SQUARE + 360, 800), |root: &DrawingArea<_, _>| {
         scatter_chart(root, title, unit, north, east, o)
     })
 }
@@ -456,6 +530,7 @@ where
     chart
         .configure_mesh()
         .x_desc("standardised regression coefficient / Spearman ρ (−)")
+        .x_label_formatter(&tick)
         .label_style(text(16))
         .axis_desc_style(text(18))
         .y_labels(k as usize)

@@ -14,8 +14,8 @@ pub mod sensitivity;
 pub mod sobol;
 
 /// Statistic columns of `stats.parquet`, in order.
-pub const STAT_COLUMNS: [&str; 10] = [
-    "n", "mean", "std", "rms", "min", "max", "p05", "p50", "p95", "p99",
+pub const STAT_COLUMNS: [&str; 11] = [
+    "n", "mean", "std", "rms", "min", "max", "p01", "p05", "p50", "p95", "p99",
 ];
 
 /// Summary of one sample. `std` is the sample standard deviation (n − 1); NaN where undefined.
@@ -27,6 +27,7 @@ pub struct SampleStats {
     pub rms: f64,
     pub min: f64,
     pub max: f64,
+    pub p01: f64,
     pub p05: f64,
     pub p50: f64,
     pub p95: f64,
@@ -47,6 +48,7 @@ impl SampleStats {
                 rms: nan,
                 min: nan,
                 max: nan,
+                p01: nan,
                 p05: nan,
                 p50: nan,
                 p95: nan,
@@ -67,6 +69,7 @@ impl SampleStats {
             rms: (values.iter().map(|v| v * v).sum::<f64>() / nf).sqrt(),
             min: values[0],
             max: values[n - 1],
+            p01: percentile_sorted(values, 0.01),
             p05: percentile_sorted(values, 0.05),
             p50: percentile_sorted(values, 0.50),
             p95: percentile_sorted(values, 0.95),
@@ -74,10 +77,10 @@ impl SampleStats {
         }
     }
 
-    pub fn values(&self) -> [f64; 9] {
+    pub fn values(&self) -> [f64; 10] {
         [
-            self.mean, self.std, self.rms, self.min, self.max, self.p05, self.p50, self.p95,
-            self.p99,
+            self.mean, self.std, self.rms, self.min, self.max, self.p01, self.p05, self.p50,
+            self.p95, self.p99,
         ]
     }
 }

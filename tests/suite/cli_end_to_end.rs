@@ -49,7 +49,7 @@ fn smoke_config_writes_runs_stats_and_manifest() {
         .collect();
     assert_eq!(
         names,
-        ["t_s", "metric", "n", "mean", "std", "rms", "min", "max", "p05", "p50", "p95", "p99"]
+        ["t_s", "metric", "n", "mean", "std", "rms", "min", "max", "p01", "p05", "p50", "p95", "p99"]
     );
 
     let manifest: serde_json::Value =
