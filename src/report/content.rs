@@ -126,7 +126,9 @@ fn key_statistics(rows: &[Row], opts: &ReportOptions, blocks: &mut Vec<Block>) {
             quantities.push(&r.quantity);
         }
     }
-    let header = [
+    // Two tables side by side in content, so that each fits the text column: centre and
+    // spread, then the tails.
+    let centre: Vec<String> = [
         "quantity",
         "n",
         "mean",
@@ -134,17 +136,30 @@ fn key_statistics(rows: &[Row], opts: &ReportOptions, blocks: &mut Vec<Block>) {
         "std",
         "p50",
         "p50 95 % CI",
-        "p95",
-        "p95 95 % CI",
-        "p99",
-        "max",
-        "95/95 bound",
     ]
     .iter()
     .map(|s| s.to_string())
-    .chain([format!("runs for p95 ±{} %", 100.0 * opts.rel_half_width)])
     .collect();
-    let table = quantities
+    let tails: Vec<String> = ["quantity", "p95", "p95 95 % CI", "p99", "max", "95/95 bound"]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([format!("runs for p95 ±{} %", 100.0 * opts.rel_half_width)])
+        .collect();
+    let centre_rows = quantities
+        .iter()
+        .map(|q| {
+            vec![
+                format!("`{q}`"),
+                get(rows, q, "mean").map_or("—".into(), |r| r.n.to_string()),
+                opt(value(rows, q, "mean")),
+                ci(rows, q, "mean"),
+                opt(value(rows, q, "std")),
+                opt(value(rows, q, "p50")),
+                ci(rows, q, "p50"),
+            ]
+        })
+        .collect();
+    let tail_rows = quantities
         .iter()
         .map(|q| {
             let p95 = get(rows, q, "p95");
@@ -156,12 +171,6 @@ fn key_statistics(rows: &[Row], opts: &ReportOptions, blocks: &mut Vec<Block>) {
             });
             vec![
                 format!("`{q}`"),
-                get(rows, q, "mean").map_or("—".into(), |r| r.n.to_string()),
-                opt(value(rows, q, "mean")),
-                ci(rows, q, "mean"),
-                opt(value(rows, q, "std")),
-                opt(value(rows, q, "p50")),
-                ci(rows, q, "p50"),
                 opt(value(rows, q, "p95")),
                 ci(rows, q, "p95"),
                 opt(value(rows, q, "p99")),
@@ -172,8 +181,13 @@ fn key_statistics(rows: &[Row], opts: &ReportOptions, blocks: &mut Vec<Block>) {
         })
         .collect();
     blocks.push(Block::Table {
-        header,
-        rows: table,
+        header: centre,
+        rows: centre_rows,
+    });
+    blocks.push(Block::Heading(3, "Tails of the per-run quantities".into()));
+    blocks.push(Block::Table {
+        header: tails,
+        rows: tail_rows,
     });
 }
 

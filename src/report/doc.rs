@@ -137,11 +137,11 @@ fn inline(s: &str) -> String {
 }
 
 /// Tables scroll inside their own box (`.tw`) when wider than the text column, so the page
-/// never gets a horizontal scrollbar; cells do not wrap, so an interval "[a, b]" stays on one
-/// line.
+/// never gets a horizontal scrollbar; number and interval cells (`td.n`) do not wrap, so an
+/// interval "[a, b]" stays on one line; text cells may.
 const STYLE: &str = "body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;max-width:1150px;margin:2em auto;padding:0 1em;color:#222}\
 .tw{overflow-x:auto;max-width:100%;margin:0.5em 0 1.5em}\
-table{border-collapse:collapse;font-size:0.85em}th,td{border:1px solid #bbb;padding:3px 7px;text-align:right;white-space:nowrap}\
+table{border-collapse:collapse;font-size:0.85em}th,td{border:1px solid #bbb;padding:3px 7px;text-align:right}td.n{white-space:nowrap}\
 th{background:#eee;white-space:normal;vertical-align:bottom}td:first-child,th:first-child{text-align:left}\
 figure{margin:1em 0 2em}img{max-width:100%;height:auto}\
 figcaption{color:#444;font-size:0.9em;max-width:60em}code{background:#f3f3f3;padding:0 3px}";
@@ -174,7 +174,8 @@ pub fn to_html(title: &str, blocks: &[Block], base: &Path) -> String {
                 for r in rows {
                     out.push_str("<tr>");
                     for c in r {
-                        out.push_str(&format!("<td>{}</td>", inline(c)));
+                        let cls = if is_number_cell(c) { " class=\"n\"" } else { "" };
+                        out.push_str(&format!("<td{cls}>{}</td>", inline(c)));
                     }
                     out.push_str("</tr>\n");
                 }
@@ -197,6 +198,16 @@ pub fn to_html(title: &str, blocks: &[Block], base: &Path) -> String {
     }
     out.push_str("</body></html>\n");
     out
+}
+
+/// A cell that is a number, an interval "[a, b]", "a / b" or "—": it must not wrap.
+fn is_number_cell(c: &str) -> bool {
+    let c = c.trim();
+    c.starts_with('[')
+        || c
+            .split([' ', '/', ','])
+            .filter(|w| !w.is_empty())
+            .all(|w| w == "—" || w.parse::<f64>().is_ok())
 }
 
 /// Standard base64 (RFC 4648 §4) with padding.

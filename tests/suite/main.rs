@@ -19,6 +19,7 @@ mod layering;
 mod navstats_intervals;
 mod navstats_position;
 mod navstats_sensitivity;
+mod report_layout;
 mod report_smoke;
 mod readme_tables;
 mod reproducibility;

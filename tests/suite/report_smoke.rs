@@ -123,23 +123,27 @@ fn report_on_the_smoke_study_writes_every_file_and_its_tables_match_the_parquet(
     // The Markdown's numbers are the Parquet's.
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     let summary = read(&out.join("summary.parquet"));
+    // Key statistics in two tables (centre and spread; tails), one row per quantity in each.
     let (header, rows) = md_table(&md, "## Key statistics");
-    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (t_header, t_rows) = md_table(&md, "### Tails of the per-run quantities");
+    let col = |h: &[String], name: &str| h.iter().position(|x| x == name).unwrap();
     assert!(rows.len() >= 8);
-    for r in &rows {
+    assert_eq!(rows.len(), t_rows.len());
+    for (r, t) in rows.iter().zip(&t_rows) {
         let q = r[0].trim_matches('`');
+        assert_eq!(r[0], t[0]);
+        for (c, stat) in [("mean", "mean"), ("std", "std"), ("p50", "p50")] {
+            same(&r[col(&header, c)], summary_value(&summary, q, stat));
+        }
         for (c, stat) in [
-            ("mean", "mean"),
-            ("std", "std"),
-            ("p50", "p50"),
             ("p95", "p95"),
             ("p99", "p99"),
             ("max", "max"),
             ("95/95 bound", "tol95_95"),
         ] {
-            same(&r[col(c)], summary_value(&summary, q, stat));
+            same(&t[col(&t_header, c)], summary_value(&summary, q, stat));
         }
-        assert_eq!(r[col("n")], "120");
+        assert_eq!(r[col(&header, "n")], "120");
     }
     let (_, rows) = md_table(&md, "### position error at t = 12.00 h");
     same(
