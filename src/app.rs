@@ -209,7 +209,7 @@ pub fn describe(s: &Study) -> Printed {
         s.memory_estimate_bytes() / 1e6
     ));
     for par in s.sampled_params() {
-        p.out(format!("  {} ~ {:?}", par.path, par.dist));
+        p.out(format!("  {} ~ {}", par.path, par.dist));
     }
     for c in &s.checks {
         p.out(format!("  {}: {}", c.label(), c.describe()));
@@ -396,8 +396,18 @@ pub fn run_summary(
     }
     let violated = violated(&written.checks);
     if violated > 0 {
+        let inconclusive = written
+            .checks
+            .iter()
+            .filter(|r| r.passed && !r.gate_passed())
+            .count();
+        let strict = if inconclusive > 0 {
+            format!(" ({inconclusive} passed but not conclusively, and are strict)")
+        } else {
+            String::new()
+        };
         p.err(format!(
-            "error: {violated} of {} checks violated",
+            "error: {violated} of {} checks violated{strict}",
             written.checks.len()
         ));
         return (Outcome::CheckViolated, p);
@@ -405,18 +415,28 @@ pub fn run_summary(
     (Outcome::Success, p)
 }
 
-/// How many checks failed.
+/// How many checks fail the gate: violated, or (strict checks) not conclusive.
 pub fn violated(results: &[CheckResult]) -> usize {
-    results.iter().filter(|r| !r.passed).count()
+    results.iter().filter(|r| !r.gate_passed()).count()
 }
 
-/// Headline numbers of the per-run summaries: what a user looks at first.
+/// `gyromc run --strict`: every check of the study becomes strict (an inconclusive verdict
+/// fails the gate, exit 3), as if each `[[check]]` said `strict = true`.
+pub fn make_strict(study: &mut Study) {
+    for c in &mut study.checks {
+        c.strict = true;
+    }
+}
+
+/// Headline numbers of the per-run summaries: what a user looks at first. Pass verdicts
+/// (`Role::PassFlag`) are left to [`pass_probabilities`]: a percentile of 1/0 says nothing.
 pub fn headline(study: &Study, records: &[RunRecord]) -> Vec<String> {
     study
         .system
         .summaries()
         .iter()
         .enumerate()
+        .filter(|(_, id)| !id.is_pass_flag())
         .map(|(j, id)| {
             let mut v: Vec<f64> = records
                 .iter()
@@ -474,7 +494,9 @@ pub fn report(
     }
 }
 
-/// `gyromc compare A B [--out DIR]`.
+/// `gyromc compare A B [--out DIR]`. Two studies that cannot be compared (different systems,
+/// no common quantity) are [`Outcome::BadInput`]; a missing or incomplete directory
+/// [`Outcome::Failed`], as for `report`.
 pub fn compare(a: &Path, b: &Path, out: Option<&PathBuf>) -> (Outcome, Printed) {
     match crate::report::compare::compare_dirs(a, b) {
         Ok(c) => {
@@ -487,6 +509,9 @@ pub fn compare(a: &Path, b: &Path, out: Option<&PathBuf>) -> (Outcome, Printed) 
                 }
             }
             (Outcome::Success, p)
+        }
+        Err(e @ crate::report::ReportError::Incomparable(_)) => {
+            (Outcome::BadInput, Printed::error(e))
         }
         Err(e) => (Outcome::Failed, Printed::error(e)),
     }

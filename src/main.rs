@@ -52,6 +52,9 @@ enum Command {
         /// Replace another study's results in --out.
         #[arg(long)]
         force: bool,
+        /// Every [[check]] strict: a verdict not conclusive at 95 % fails the gate (exit 3).
+        #[arg(long)]
+        strict: bool,
     },
     /// Validate a study file and print what it resolves to; runs nothing, writes nothing.
     Check {
@@ -157,15 +160,22 @@ fn main() -> ExitCode {
             threads,
             quiet,
             force,
+            strict,
         } => match app::load_any(&study.config, &study.overrides()) {
-            Ok(Loaded::Study(s)) => {
+            Ok(Loaded::Study(mut s)) => {
+                if strict {
+                    app::make_strict(&mut s);
+                }
                 let out = out.unwrap_or_else(|| PathBuf::from("results").join(&s.name));
                 let bar = progress_bar(&s.name, s.runs, quiet);
                 let result = app::run(&s, &out, threads, force, &|| bar.inc(1));
                 bar.finish_and_clear();
                 finish(result)
             }
-            Ok(Loaded::Design(d)) => {
+            Ok(Loaded::Design(mut d)) => {
+                if strict {
+                    d.studies.iter_mut().for_each(app::make_strict);
+                }
                 let name = d.studies[0].name.clone();
                 let out = out.unwrap_or_else(|| PathBuf::from("results").join(&name));
                 let bar = progress_bar(&name, d.total_runs(), quiet);

@@ -28,7 +28,7 @@ pub struct Written {
 }
 
 /// `checks.parquet`: key, name, metric, statistic, t_s, limit_kind, limit, n, value, lo, hi,
-/// verdict (pass/FAIL), conclusive.
+/// verdict (pass/FAIL), conclusive, strict, gate_passed (what the exit code follows).
 pub fn checks_frame(results: &[CheckResult]) -> PolarsResult<DataFrame> {
     let f = |g: &dyn Fn(&CheckResult) -> f64| -> Vec<Option<f64>> {
         results
@@ -68,8 +68,26 @@ pub fn checks_frame(results: &[CheckResult]) -> PolarsResult<DataFrame> {
                 "conclusive".into(),
                 results.iter().map(|r| r.conclusive).collect::<Vec<_>>(),
             ),
+            Column::new(
+                "strict".into(),
+                results.iter().map(|r| r.check.strict).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "gate_passed".into(),
+                results.iter().map(|r| r.gate_passed()).collect::<Vec<_>>(),
+            ),
         ],
     )
+}
+
+/// The sampled inputs that enter sensitivity as sin and cos ([`analysis::is_periodic_input`]).
+pub fn periodic_inputs(study: &Study) -> Vec<String> {
+    study
+        .sampled_params()
+        .iter()
+        .filter(|p| analysis::is_periodic_input(&p.path, &p.dist))
+        .map(|p| p.path.clone())
+        .collect()
 }
 
 /// Every table of a finished study as frames (file name, frame), in writing order, with what
@@ -117,7 +135,11 @@ pub fn study_tables(study: &Study, run: &StudyRun) -> Result<StudyTables, (Strin
     )?;
     put(
         "sensitivity.parquet",
-        frames::sensitivity_frame(&analysis::sensitivity_table(&view, records)),
+        frames::sensitivity_frame(&analysis::sensitivity_table(
+            &view,
+            records,
+            &periodic_inputs(study),
+        )),
     )?;
     if let Some((n, _)) = study.sampling.saltelli() {
         put(
@@ -137,10 +159,16 @@ pub fn study_tables(study: &Study, run: &StudyRun) -> Result<StudyTables, (Strin
     })
 }
 
+/// The study's config hash ([`manifest::config_hash`] of its resolved config).
+pub fn config_hash(study: &Study) -> String {
+    manifest::config_hash(&serde_json::to_value(study).expect("study serialises"))
+}
+
 /// Key-value metadata every Parquet file of a study carries: what it is and where from.
 pub fn provenance(study: &Study, quantities: &Quantities) -> Vec<(String, String)> {
     vec![
         ("gyromc:study".to_string(), study.name.clone()),
+        ("gyromc:config_hash".to_string(), config_hash(study)),
         ("gyromc:seed".to_string(), study.seed.to_string()),
         (
             "gyromc:version".to_string(),
@@ -226,6 +254,7 @@ pub fn manifest(
         wall_time_s: run.wall_s,
         created_unix_s,
         resolved_config: serde_json::to_value(study).expect("study serialises"),
+        config_hash: Some(config_hash(study)),
         quantities,
         tables,
         sweep: None,

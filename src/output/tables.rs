@@ -65,7 +65,16 @@ pub fn runs_frame(study: &Study, records: &[RunRecord]) -> PolarsResult<DataFram
         let values = records
             .iter()
             .map(|r| r.outcome.as_ref().map(|s| s.summary[j]).unwrap_or(f64::NAN));
-        cols.push(Column::new(id.name.as_str().into(), nullable(values)));
+        if id.is_pass_flag() {
+            // A verdict is a Boolean column (true = pass), null for a failed run.
+            let flags: Vec<Option<bool>> = nullable(values)
+                .into_iter()
+                .map(|v| v.map(|x| x != 0.0))
+                .collect();
+            cols.push(Column::new(id.name.as_str().into(), flags));
+        } else {
+            cols.push(Column::new(id.name.as_str().into(), nullable(values)));
+        }
     }
     // Per-run quantities derived from the series (final north/east errors, growth rates).
     for (id, values) in derived_per_run(&study.view(), records) {
@@ -77,7 +86,7 @@ pub fn runs_frame(study: &Study, records: &[RunRecord]) -> PolarsResult<DataFram
     DataFrame::new(records.len(), cols)
 }
 
-/// `stats.parquet`: t_s, metric, n, mean, std, rms, min, max, p05, p50, p95, p99.
+/// `stats.parquet`: t_s, metric, n, mean, std, rms, min, max, p01, p05, p50, p95, p99.
 pub fn stats_frame(rows: &[StatsRow]) -> PolarsResult<DataFrame> {
     let mut cols: Vec<Column> = vec![
         Column::new("t_s".into(), rows.iter().map(|r| r.t_s).collect::<Vec<_>>()),

@@ -217,6 +217,10 @@ pub fn sections(r: &Results, t: &SweepTables, plots_dir: &Path) -> Result<Vec<Bl
             b.push(Block::Figure {
                 png: format!("plots/{}", files.0),
                 svg: format!("plots/{}", files.1),
+                alt: format!(
+                    "Pass probability of {q} by cell against {} with interval bars",
+                    variables[0]
+                ),
                 caption: format!(
                     "P(`{q}` passes) by cell against `{}`, with 95 % Clopper–Pearson bars; dashed: the required probability.",
                     variables[0]
