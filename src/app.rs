@@ -75,8 +75,11 @@ pub fn load_any(config: &Path, overrides: &Overrides) -> Result<Loaded, (Outcome
 pub fn describe_design(d: &Design) -> Printed {
     let mut p = describe(&d.studies[0]);
     p.out(format!(
-        "  sweep ({:?}): {} cells × {} runs = {} runs",
-        d.sweep.design,
+        "  sweep ({}): {} cells × {} runs = {} runs",
+        match d.sweep.design {
+            design::sweep::DesignKind::FullFactorial => "full factorial",
+            design::sweep::DesignKind::OneAtATime => "one at a time",
+        },
         d.cells.len(),
         d.studies[0].runs,
         d.total_runs()

@@ -27,6 +27,23 @@ pub fn simulate_run(study: &Study, run: usize) -> RunRecord {
 /// balance 2 cores on a short smoke study.
 pub const CHUNK_RUNS: usize = 8;
 
+/// The runs `runs` of a study as one block of records, in run order: the unit of work the
+/// runner hands to a thread, and the shape in which records leave the kernel (a batched
+/// kernel may step the block's runs together; sharding and resume store and reload blocks).
+/// Every record is the same as `simulate_run` gives for its index.
+pub fn simulate_chunk(study: &Study, runs: std::ops::Range<usize>) -> Vec<RunRecord> {
+    runs.map(|i| simulate_run(study, i)).collect()
+}
+
+/// `range` cut into consecutive chunks of `chunk` runs (the last may be shorter).
+pub fn chunks(range: std::ops::Range<usize>, chunk: usize) -> Vec<std::ops::Range<usize>> {
+    let chunk = chunk.max(1);
+    (range.start..range.end)
+        .step_by(chunk)
+        .map(|a| a..(a + chunk).min(range.end))
+        .collect()
+}
+
 pub struct StudyRun {
     pub records: Vec<RunRecord>,
     pub threads: usize,
@@ -57,12 +74,13 @@ pub fn run_study(
         .build()?;
     let start = Instant::now();
     let records = pool.install(|| {
-        runs.into_par_iter()
-            .with_min_len(CHUNK_RUNS)
-            .map(|i| {
-                let r = simulate_run(study, i);
-                on_run_done();
-                r
+        chunks(runs, CHUNK_RUNS)
+            .into_par_iter()
+            .flat_map_iter(|c| {
+                let n = c.len();
+                let block = simulate_chunk(study, c);
+                (0..n).for_each(|_| on_run_done());
+                block
             })
             .collect::<Vec<_>>()
     });

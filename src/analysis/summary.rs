@@ -302,11 +302,18 @@ pub fn sensitivity_table(
         let y: Vec<f64> = keep.iter().map(|&i| values[i]).collect();
         let x: Vec<Vec<f64>> = regressors
             .iter()
-            .map(|r| keep.iter().map(|&i| value(r, records[i].drawn[r.3])).collect())
+            .map(|r| {
+                keep.iter()
+                    .map(|&i| value(r, records[i].drawn[r.3]))
+                    .collect()
+            })
             .collect();
         let (sens, r2) = sensitivity::analyse(&names, &x, &y);
         for s in sens {
-            let r = regressors.iter().find(|r| r.0 == s.input).expect("a regressor");
+            let r = regressors
+                .iter()
+                .find(|r| r.0 == s.input)
+                .expect("a regressor");
             rows.push(SensitivityRow {
                 output: output.name.clone(),
                 parameter: r.1.to_string(),

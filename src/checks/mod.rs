@@ -385,9 +385,7 @@ impl CheckResult {
         let sure = match (self.conclusive, self.gate_passed()) {
             (true, _) => "",
             (false, true) => ", not conclusive at 95 %",
-            (false, false) if self.passed => {
-                ", not conclusive at 95 %: fails the strict gate"
-            }
+            (false, false) if self.passed => ", not conclusive at 95 %: fails the strict gate",
             (false, false) => ", not conclusive at 95 %",
         };
         format!(

@@ -197,7 +197,9 @@ pub fn sensitivity_frame(rows: &[SensitivityRow]) -> PolarsResult<DataFrame> {
         ),
         Column::new(
             "parameter".into(),
-            rows.iter().map(|r| r.parameter.as_str()).collect::<Vec<_>>(),
+            rows.iter()
+                .map(|r| r.parameter.as_str())
+                .collect::<Vec<_>>(),
         ),
         Column::new(
             "transform".into(),

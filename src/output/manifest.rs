@@ -138,7 +138,10 @@ mod tests {
         for byte in b"{}" {
             h = (h ^ *byte as u64).wrapping_mul(0x100000001b3);
         }
-        assert_eq!(config_hash(&serde_json::json!({"source": "x"})), format!("fnv1a64:{h:016x}"));
+        assert_eq!(
+            config_hash(&serde_json::json!({"source": "x"})),
+            format!("fnv1a64:{h:016x}")
+        );
         assert_eq!(config_hash(&a).len(), "fnv1a64:".len() + 16);
     }
 }

@@ -307,7 +307,8 @@ pub fn compare_dirs(a: &Path, b: &Path) -> Result<CompareResult, ReportError> {
                     compare_paired(name, &pairs, i as u64)
                 }
                 Design::Unpaired => {
-                    let f = |v: &[(u32, Option<f64>)]| v.iter().filter_map(|p| p.1).collect::<Vec<_>>();
+                    let f =
+                        |v: &[(u32, Option<f64>)]| v.iter().filter_map(|p| p.1).collect::<Vec<_>>();
                     compare_samples(name, &f(&va), &f(&vb), i as u64)
                 }
             }

@@ -140,11 +140,18 @@ fn key_statistics(rows: &[Row], opts: &ReportOptions, blocks: &mut Vec<Block>) {
     .iter()
     .map(|s| s.to_string())
     .collect();
-    let tails: Vec<String> = ["quantity", "p95", "p95 95 % CI", "p99", "max", "95/95 bound"]
-        .iter()
-        .map(|s| s.to_string())
-        .chain([format!("runs for p95 ±{} %", 100.0 * opts.rel_half_width)])
-        .collect();
+    let tails: Vec<String> = [
+        "quantity",
+        "p95",
+        "p95 95 % CI",
+        "p99",
+        "max",
+        "95/95 bound",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .chain([format!("runs for p95 ±{} %", 100.0 * opts.rel_half_width)])
+    .collect();
     let centre_rows = quantities
         .iter()
         .map(|q| {

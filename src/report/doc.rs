@@ -50,7 +50,11 @@ pub fn tick(x: f64) -> String {
     if !x.is_finite() {
         return String::new();
     }
-    let x = if x.abs() < 1e-12 * (1.0 + x.abs()) { 0.0 } else { x };
+    let x = if x.abs() < 1e-12 * (1.0 + x.abs()) {
+        0.0
+    } else {
+        x
+    };
     crate::sampling::dist::display_number(x)
 }
 
@@ -174,7 +178,11 @@ pub fn to_html(title: &str, blocks: &[Block], base: &Path) -> String {
                 for r in rows {
                     out.push_str("<tr>");
                     for c in r {
-                        let cls = if is_number_cell(c) { " class=\"n\"" } else { "" };
+                        let cls = if is_number_cell(c) {
+                            " class=\"n\""
+                        } else {
+                            ""
+                        };
                         out.push_str(&format!("<td{cls}>{}</td>", inline(c)));
                     }
                     out.push_str("</tr>\n");
@@ -204,8 +212,7 @@ pub fn to_html(title: &str, blocks: &[Block], base: &Path) -> String {
 fn is_number_cell(c: &str) -> bool {
     let c = c.trim();
     c.starts_with('[')
-        || c
-            .split([' ', '/', ','])
+        || c.split([' ', '/', ','])
             .filter(|w| !w.is_empty())
             .all(|w| w == "—" || w.parse::<f64>().is_ok())
 }

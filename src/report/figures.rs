@@ -126,7 +126,10 @@ pub fn figures(
         v.sort_unstable_by(f64::total_cmp);
         let (name, unit) = r.split_name(col);
         // The file keeps the metric's name for a final value (final_heading_error_deg).
-        let stem = match metrics.iter().find(|m| r.final_column(m).as_deref() == Some(col)) {
+        let stem = match metrics
+            .iter()
+            .find(|m| r.final_column(m).as_deref() == Some(col))
+        {
             Some(m) => format!("final_{m}"),
             None => format!("hist_{col}"),
         };

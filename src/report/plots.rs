@@ -212,9 +212,7 @@ where
     chart
         .draw_series(DashedLineSeries::new(pts(e.mean), 10, 7, dashed))?
         .label("mean")
-        .legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 10, y)], dashed)
-        });
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 10, y)], dashed));
     line(
         &mut chart,
         pts(e.p50),
@@ -265,7 +263,9 @@ where
         let i = (((v - lo) / w) as usize).min(bins - 1);
         counts[i] += 1;
     }
-    let top = (*counts.iter().max().unwrap_or(&1) as f64 * 1.25).ceil().max(2.0);
+    let top = (*counts.iter().max().unwrap_or(&1) as f64 * 1.25)
+        .ceil()
+        .max(2.0);
     let mut h = ChartBuilder::on(&panels[0])
         .margin(14)
         .margin_right(30)
@@ -472,7 +472,10 @@ where
             Some(MEAN.stroke_width(2)),
             format!("R95 {} {unit}", super::doc::num(o.r95)),
         ),
-        (Some(green), "95 % error ellipse (fitted normal)".to_string()),
+        (
+            Some(green),
+            "95 % error ellipse (fitted normal)".to_string(),
+        ),
     ];
     for (i, (style, label)) in entries.iter().enumerate() {
         let y = 90 + 34 * i as i32;
@@ -495,9 +498,12 @@ pub fn scatter(
     east: &[f64],
     o: &ScatterOverlay,
 ) -> Result<(String, String), String> {
-    both!(dir, stem, (SCATTER_SQUARE + 360, 800), |root: &DrawingArea<_, _>| {
-        scatter_chart(root, title, unit, north, east, o)
-    })
+    both!(
+        dir,
+        stem,
+        (SCATTER_SQUARE + 360, 800),
+        |root: &DrawingArea<_, _>| { scatter_chart(root, title, unit, north, east, o) }
+    )
 }
 
 fn tornado_chart<DB: DrawingBackend>(
