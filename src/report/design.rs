@@ -214,6 +214,34 @@ pub fn sections(r: &Results, t: &SweepTables, plots_dir: &Path) -> Result<Vec<Bl
                 &series,
                 required,
             )?;
+            if variables.len() == 2 {
+                let cells: Vec<(f64, f64, f64, f64)> = (0..t.cells.height())
+                    .map(|i| {
+                        (
+                            coords[0][i].unwrap_or(f64::NAN),
+                            coords[1][i].unwrap_or(f64::NAN),
+                            p[i].unwrap_or(f64::NAN),
+                            lo[i].unwrap_or(f64::NAN),
+                        )
+                    })
+                    .collect();
+                let heat = plots::pass_probability_heat_map(
+                    plots_dir,
+                    "sweep_heat_map",
+                    &variables[0],
+                    &variables[1],
+                    &cells,
+                    required,
+                )?;
+                b.push(Block::Figure {
+                    png: format!("plots/{}", heat.0),
+                    svg: format!("plots/{}", heat.1),
+                    alt: format!("Heat map of the pass probability of {q} over {} and {}", variables[0], variables[1]),
+                    caption: format!(
+                        "P(`{q}` passes) and its lower 95 % bound in every cell; blue cells meet the requirement with 95 % confidence, red ones do not."
+                    ),
+                });
+            }
             b.push(Block::Figure {
                 png: format!("plots/{}", files.0),
                 svg: format!("plots/{}", files.1),

@@ -705,3 +705,94 @@ where
     }
     Ok(())
 }
+
+/// A sweep of two variables as a heat map: one cell per (x level, y level), coloured by the
+/// pass probability (white at the required probability's lower neighbour, blue for pass,
+/// red below the requirement) and labelled with P and its lower 95 % bound.
+pub fn pass_probability_heat_map(
+    dir: &Path,
+    stem: &str,
+    x_label: &str,
+    y_label: &str,
+    cells: &[(f64, f64, f64, f64)],
+    required: Option<f64>,
+) -> Result<(String, String), String> {
+    both!(dir, stem, SIZE, |root: &DrawingArea<_, _>| {
+        heat_map_chart(root, x_label, y_label, cells, required)
+    })
+}
+
+fn heat_map_chart<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    x_label: &str,
+    y_label: &str,
+    cells: &[(f64, f64, f64, f64)],
+    required: Option<f64>,
+) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    let mut xs: Vec<f64> = cells.iter().map(|c| c.0).collect();
+    let mut ys: Vec<f64> = cells.iter().map(|c| c.1).collect();
+    for v in [&mut xs, &mut ys] {
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+    }
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(root)
+        .margin(20)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .caption("Pass probability by cell (P; lower 95 % bound)", text(22))
+        .build_cartesian_2d(0.0..xs.len() as f64, 0.0..ys.len() as f64)?;
+    let (xl, yl) = (xs.clone(), ys.clone());
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .x_labels(xs.len() * 2 + 1)
+        .y_labels(ys.len() * 2 + 1)
+        .x_label_formatter(&move |v| level_label(&xl, *v))
+        .y_label_formatter(&move |v| level_label(&yl, *v))
+        .label_style(text(15))
+        .draw()?;
+    let req = required.unwrap_or(0.95);
+    for &(x, y, p, lo) in cells {
+        let (i, j) = (
+            xs.iter().position(|v| *v == x).unwrap_or(0) as f64,
+            ys.iter().position(|v| *v == y).unwrap_or(0) as f64,
+        );
+        // Meets (lower bound ≥ required): blue, deeper with margin; otherwise red.
+        let color = if lo >= req {
+            let t = ((lo - req) / (1.0 - req).max(1e-9)).clamp(0.0, 1.0);
+            RGBColor(
+                (200.0 - 134.0 * t) as u8,
+                (220.0 - 87.0 * t) as u8,
+                255 - (11.0 * t) as u8,
+            )
+        } else {
+            let t = ((req - lo) / req.max(1e-9) * 4.0).clamp(0.0, 1.0);
+            RGBColor(255, (200.0 - 160.0 * t) as u8, (200.0 - 160.0 * t) as u8)
+        };
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(i + 0.02, j + 0.02), (i + 0.98, j + 0.98)],
+            color.filled(),
+        )))?;
+        chart.draw_series(std::iter::once(Text::new(
+            format!("{:.3}; {:.3}", p, lo),
+            (i + 0.25, j + 0.55),
+            text(16),
+        )))?;
+    }
+    Ok(())
+}
+
+/// The level at the middle of band `v` (labels only at band centres).
+fn level_label(levels: &[f64], v: f64) -> String {
+    let i = v.floor();
+    if (v - i - 0.5).abs() > 1e-6 || i < 0.0 || i as usize >= levels.len() {
+        return String::new();
+    }
+    super::doc::num(levels[i as usize])
+}

@@ -269,7 +269,10 @@ fn strict_gate_fails_an_inconclusive_pass_with_exit_3_and_more_runs_make_it_conc
         stdout.contains("≤ 0.5 (strict): 0.0910") && stdout.contains("fails the strict gate"),
         "{stdout}"
     );
-    assert!(stderr.contains("1 of 4 checks violated (1 passed but not conclusively"), "{stderr}");
+    assert!(
+        stderr.contains("1 of 4 checks violated (1 passed but not conclusively"),
+        "{stderr}"
+    );
     let df = ParquetReader::new(std::fs::File::open(out.join("checks.parquet")).unwrap())
         .finish()
         .unwrap();
@@ -278,7 +281,10 @@ fn strict_gate_fails_an_inconclusive_pass_with_exit_3_and_more_runs_make_it_conc
         (0..ca.len()).map(|i| ca.get(i)).collect()
     };
     assert_eq!(b("strict"), vec![Some(true); 4]);
-    assert_eq!(b("gate_passed"), vec![Some(false), Some(true), Some(true), Some(true)]);
+    assert_eq!(
+        b("gate_passed"),
+        vec![Some(false), Some(true), Some(true), Some(true)]
+    );
     assert_eq!(b("conclusive")[0], Some(false));
     let verdict = df.column("verdict").unwrap().str().unwrap().get(0);
     assert_eq!(verdict, Some("pass"));
@@ -288,18 +294,43 @@ fn strict_gate_fails_an_inconclusive_pass_with_exit_3_and_more_runs_make_it_conc
     let with = |after: &str| text.replacen(after, &format!("{after}\nstrict = true"), 1);
     let p95 = dir.join("p95.toml");
     std::fs::write(&p95, with("below = 0.5")).unwrap();
-    assert_eq!(run(p95.to_str().unwrap(), "p95", &[]).0.status.code(), Some(3));
+    assert_eq!(
+        run(p95.to_str().unwrap(), "p95", &[]).0.status.code(),
+        Some(3)
+    );
     let cep = dir.join("cep.toml");
     std::fs::write(&cep, with("below = 8.0")).unwrap();
     let (o, _) = run(cep.to_str().unwrap(), "cep", &[]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     // 200 runs close the p95 interval (0.07 … 0.10 ≪ 0.5): strict passes.
-    let (o, _) = run("configs/smoke_checks.toml", "many", &["--strict", "--runs", "200"]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stdout));
+    let (o, _) = run(
+        "configs/smoke_checks.toml",
+        "many",
+        &["--strict", "--runs", "200"],
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
     // `strict` must be a boolean.
     let bad = dir.join("bad.toml");
-    std::fs::write(&bad, text.replacen("below = 0.5", "below = 0.5\nstrict = \"yes\"", 1)).unwrap();
+    std::fs::write(
+        &bad,
+        text.replacen("below = 0.5", "below = 0.5\nstrict = \"yes\"", 1),
+    )
+    .unwrap();
     let (o, _) = run(bad.to_str().unwrap(), "bad", &[]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("check[0].strict"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("check[0].strict"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }

@@ -49,7 +49,10 @@ fn smoke_config_writes_runs_stats_and_manifest() {
         .collect();
     assert_eq!(
         names,
-        ["t_s", "metric", "n", "mean", "std", "rms", "min", "max", "p01", "p05", "p50", "p95", "p99"]
+        [
+            "t_s", "metric", "n", "mean", "std", "rms", "min", "max", "p01", "p05", "p50", "p95",
+            "p99"
+        ]
     );
 
     let manifest: serde_json::Value =
@@ -221,15 +224,35 @@ fn check_prints_distributions_as_a_study_file_writes_them_rounded_to_6_digits() 
         ),
         "{out}"
     );
-    assert!(out.contains("  compass.alpha0_deg ~ { dist = \"normal\", mean = 0, std = 0.5 }"), "{out}");
-    assert!(!out.contains("Uniform {") && !out.contains("99999"), "{out}");
+    assert!(
+        out.contains("  compass.alpha0_deg ~ { dist = \"normal\", mean = 0, std = 0.5 }"),
+        "{out}"
+    );
+    assert!(
+        !out.contains("Uniform {") && !out.contains("99999"),
+        "{out}"
+    );
     // Each printed form parses back as a study value equal to within 6 digits.
     use gyromc::sampling::dist::{display_number, Dist};
-    for (x, want) in [(0.15228599999999998, "0.152286"), (96.0, "96"), (1.5e-5, "1.5e-5"), (-0.0, "0"), (1234567.0, "1.23457e6")] {
+    for (x, want) in [
+        (0.15228599999999998, "0.152286"),
+        (96.0, "96"),
+        (1.5e-5, "1.5e-5"),
+        (-0.0, "0"),
+        (1234567.0, "1.23457e6"),
+    ] {
         assert_eq!(display_number(x), want);
     }
-    let d = Dist::TruncatedNormal { mean: 1.5, std: 0.2, low: 1.2, high: 1.8 };
-    assert_eq!(d.to_string(), "{ dist = \"truncated_normal\", mean = 1.5, std = 0.2, low = 1.2, high = 1.8 }");
+    let d = Dist::TruncatedNormal {
+        mean: 1.5,
+        std: 0.2,
+        low: 1.2,
+        high: 1.8,
+    };
+    assert_eq!(
+        d.to_string(),
+        "{ dist = \"truncated_normal\", mean = 1.5, std = 0.2, low = 1.2, high = 1.8 }"
+    );
     let text = format!("x = {d}");
     let v: toml::Value = toml::from_str(&text).unwrap();
     assert_eq!(v["x"]["high"].as_float(), Some(1.8));

@@ -56,14 +56,22 @@ fn paired_interval_of_a_known_shift_has_the_width_of_the_differences_sd_over_roo
     let n = 2000;
     let a = normal(n, 0.0, 11);
     let e = normal(n, 0.0, 12);
-    let pairs: Vec<(f64, f64)> = a.iter().zip(&e).map(|(x, e)| (*x, x + 1.0 + 0.1 * e)).collect();
+    let pairs: Vec<(f64, f64)> = a
+        .iter()
+        .zip(&e)
+        .map(|(x, e)| (*x, x + 1.0 + 0.1 * e))
+        .collect();
     let c = compare_paired("x", &pairs, 3);
     assert_eq!(c.design, Design::Paired);
     assert_eq!(c.n_pairs, n);
     let (d, lo, hi) = c.diff_mean;
     assert!(lo < 1.0 && 1.0 < hi, "{:?}", c.diff_mean);
     let expect = 2.0 * 1.96 * 0.1 / (n as f64).sqrt();
-    assert!(((hi - lo) / expect - 1.0).abs() < 0.05, "{} vs {expect}", hi - lo);
+    assert!(
+        ((hi - lo) / expect - 1.0).abs() < 0.05,
+        "{} vs {expect}",
+        hi - lo
+    );
     assert!((d - 1.0).abs() < 0.01);
     let b: Vec<f64> = pairs.iter().map(|p| p.1).collect();
     let u = compare_samples("x", &a, &b, 3);
@@ -124,7 +132,10 @@ fn compare_binary_finds_no_difference_between_seeds_and_finds_a_stronger_current
     let md = String::from_utf8_lossy(&o.stdout).to_string();
     assert!(md.contains("| `position_error_final_nmi` |"), "{md}");
     // Seeds 1 and 2: independent samples, and the table says so.
-    assert!(md.contains("Design: unpaired: seeds differ (1 and 2)"), "{md}");
+    assert!(
+        md.contains("Design: unpaired: seeds differ (1 and 2)"),
+        "{md}"
+    );
     assert_eq!(
         std::fs::read_to_string(table.join("compare.md")).unwrap(),
         md
@@ -172,17 +183,36 @@ fn compare_binary_finds_no_difference_between_seeds_and_finds_a_stronger_current
     assert!(String::from_utf8_lossy(&o.stderr).contains("results/none_such"));
 }
 
-fn run_smoke(dir: &std::path::Path, name: &str, cfg: &str, runs: &str, seed: &str) -> std::path::PathBuf {
+fn run_smoke(
+    dir: &std::path::Path,
+    name: &str,
+    cfg: &str,
+    runs: &str,
+    seed: &str,
+) -> std::path::PathBuf {
     let out = dir.join(name);
     let o = gyromc(&[
-        "run", cfg, "--runs", runs, "--seed", seed, "--out", out.to_str().unwrap(), "--quiet",
+        "run",
+        cfg,
+        "--runs",
+        runs,
+        "--seed",
+        seed,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
     ]);
-    assert!(o.status.code() == Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.code() == Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     out
 }
 
 #[test]
-fn compare_paired_interval_is_narrower_than_welch_on_the_same_voyages_and_zero_for_untouched_quantities() {
+fn compare_paired_interval_is_narrower_than_welch_on_the_same_voyages_and_zero_for_untouched_quantities(
+) {
     // Damping +15 % on the same seed: the paired interval of the heading-RMS difference is
     // several times narrower than Welch's on an other-seed B; the distance run, which the
     // damping does not touch, differs by exactly 0 with interval [0, 0].
@@ -192,7 +222,10 @@ fn compare_paired_interval_is_narrower_than_welch_on_the_same_voyages_and_zero_f
         &damped,
         std::fs::read_to_string("configs/smoke.toml")
             .unwrap()
-            .replace("nominal = 96.0, tol_pct = 10.0", "nominal = 110.0, tol_pct = 10.0"),
+            .replace(
+                "nominal = 96.0, tol_pct = 10.0",
+                "nominal = 110.0, tol_pct = 10.0",
+            ),
     )
     .unwrap();
     let a = run_smoke(&dir, "a", "configs/smoke.toml", "200", "5");
@@ -206,10 +239,21 @@ fn compare_paired_interval_is_narrower_than_welch_on_the_same_voyages_and_zero_f
         c.rows.iter().find(|r| r.quantity == q).unwrap().clone()
     };
     let width = |c: &gyromc::report::compare::Comparison| c.diff_mean.2 - c.diff_mean.1;
-    let (p, u) = (row(&paired, "heading_error_rms_deg"), row(&unpaired, "heading_error_rms_deg"));
-    eprintln!("heading rms: paired ±{} unpaired ±{}", width(&p) / 2.0, width(&u) / 2.0);
+    let (p, u) = (
+        row(&paired, "heading_error_rms_deg"),
+        row(&unpaired, "heading_error_rms_deg"),
+    );
+    eprintln!(
+        "heading rms: paired ±{} unpaired ±{}",
+        width(&p) / 2.0,
+        width(&u) / 2.0
+    );
     assert!(width(&p) < 0.5 * width(&u));
-    assert!(p.diff_mean.1 > 0.0, "more damping, more RMS: {:?}", p.diff_mean);
+    assert!(
+        p.diff_mean.1 > 0.0,
+        "more damping, more RMS: {:?}",
+        p.diff_mean
+    );
     let dist = row(&paired, "distance_run_nmi");
     assert_eq!(dist.diff_mean, (0.0, 0.0, 0.0));
     let d2 = row(&unpaired, "distance_run_nmi").diff_mean;
@@ -217,7 +261,8 @@ fn compare_paired_interval_is_narrower_than_welch_on_the_same_voyages_and_zero_f
 }
 
 #[test]
-fn compare_refuses_other_systems_incomplete_dirs_and_nothing_in_common_and_gives_no_interval_for_one_run() {
+fn compare_refuses_other_systems_incomplete_dirs_and_nothing_in_common_and_gives_no_interval_for_one_run(
+) {
     let dir = tmp("compare_refuse");
     let a = run_smoke(&dir, "a", "configs/smoke.toml", "1", "1");
     let b = run_smoke(&dir, "b", "configs/smoke.toml", "1", "2");
@@ -225,7 +270,10 @@ fn compare_refuses_other_systems_incomplete_dirs_and_nothing_in_common_and_gives
     let o = gyromc(&["compare", a.to_str().unwrap(), b.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0));
     let md = String::from_utf8_lossy(&o.stdout).to_string();
-    let line = md.lines().find(|l| l.starts_with("| `heading_error_rms_deg`")).unwrap();
+    let line = md
+        .lines()
+        .find(|l| l.starts_with("| `heading_error_rms_deg`"))
+        .unwrap();
     let cells: Vec<&str> = line.split('|').map(str::trim).collect();
     assert_eq!(cells[6], "—", "{line}");
     assert_eq!(cells[10], "—", "{line}");
@@ -234,7 +282,10 @@ fn compare_refuses_other_systems_incomplete_dirs_and_nothing_in_common_and_gives
     let o = gyromc(&["compare", a.to_str().unwrap(), t.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&o.stderr).to_string();
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("marine_gyrocompass") && err.contains("gyro_theodolite"), "{err}");
+    assert!(
+        err.contains("marine_gyrocompass") && err.contains("gyro_theodolite"),
+        "{err}"
+    );
     // No per-run quantity in common (a manifest whose per-run list is edited away): exit 2.
     let c = dir.join("c");
     std::fs::create_dir_all(&c).unwrap();

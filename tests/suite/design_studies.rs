@@ -469,4 +469,6 @@ fn the_shipped_sweep_runs_reports_and_allocates_every_line_of_cells() {
         assert!(md.contains(section), "{section} missing");
     }
     assert!(out.join("plots/sweep_pass_probability.png").exists());
+    // Two swept variables: a heat map too.
+    assert!(out.join("plots/sweep_heat_map.png").exists());
 }

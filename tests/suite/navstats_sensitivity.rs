@@ -128,14 +128,30 @@ fn a_full_circle_angle_enters_as_sin_and_cos_and_recovers_src_of_a_cosine_model(
     assert!((rows[0].r2 - 1.0).abs() < 1e-9);
     let linear = sensitivity_table(&view, &records, &[]);
     assert_eq!(linear[0].input, "log.bias_kn");
-    assert!((linear[0].r2 - 0.09 / 0.59).abs() < 0.03, "{}", linear[0].r2);
+    assert!(
+        (linear[0].r2 - 0.09 / 0.59).abs() < 0.03,
+        "{}",
+        linear[0].r2
+    );
     // The rule: degrees (path suffix `_deg`) and a span of at least 90°.
     let u = |low, high| Dist::Uniform { low, high };
     assert!(is_periodic_input("current.set_deg", &u(0.0, 360.0)));
-    assert!(is_periodic_input("vessel.legs[0].course_deg", &u(0.0, 90.0)));
-    assert!(!is_periodic_input("vessel.legs[0].course_deg", &u(40.0, 50.0)));
-    assert!(!is_periodic_input("compass.drift_tilt.bias_deg_h", &u(0.0, 360.0)));
-    assert!(!is_periodic_input("vessel.legs[0].speed_kn", &u(0.0, 360.0)));
+    assert!(is_periodic_input(
+        "vessel.legs[0].course_deg",
+        &u(0.0, 90.0)
+    ));
+    assert!(!is_periodic_input(
+        "vessel.legs[0].course_deg",
+        &u(40.0, 50.0)
+    ));
+    assert!(!is_periodic_input(
+        "compass.drift_tilt.bias_deg_h",
+        &u(0.0, 360.0)
+    ));
+    assert!(!is_periodic_input(
+        "vessel.legs[0].speed_kn",
+        &u(0.0, 360.0)
+    ));
     let normal = |std| Dist::Normal { mean: 0.0, std };
     assert!(!is_periodic_input("compass.alpha0_deg", &normal(10.0)));
     assert!(is_periodic_input("compass.alpha0_deg", &normal(15.0)));

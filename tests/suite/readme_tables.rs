@@ -30,7 +30,10 @@ fn readme_polars_and_duckdb_examples_query_every_table_including_dotted_columns(
     let readme = std::fs::read_to_string("README.md").unwrap();
     let blocks = python_blocks(&readme);
     assert_eq!(blocks.len(), 2, "the README's polars and DuckDB blocks");
-    assert!(blocks[1].1.contains("\"compass.pendulosity_n_m\""), "SQL quotes dotted names");
+    assert!(
+        blocks[1].1.contains("\"compass.pendulosity_n_m\""),
+        "SQL quotes dotted names"
+    );
     let probe = Command::new("python3")
         .args(["-c", "import polars, duckdb, pyarrow"])
         .output();
@@ -39,7 +42,10 @@ fn readme_polars_and_duckdb_examples_query_every_table_including_dotted_columns(
         Ok(o) => {
             eprintln!(
                 "SKIPPED readme tables: python3 lacks polars/duckdb/pyarrow ({})",
-                String::from_utf8_lossy(&o.stderr).lines().last().unwrap_or("")
+                String::from_utf8_lossy(&o.stderr)
+                    .lines()
+                    .last()
+                    .unwrap_or("")
             );
             return;
         }
@@ -57,9 +63,18 @@ fn readme_polars_and_duckdb_examples_query_every_table_including_dotted_columns(
         results.to_str().unwrap(),
         "--quiet",
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     for (tag, code) in &blocks {
-        let file = dir.join(if tag.contains("polars") { "readme_polars.py" } else { "readme_duckdb.py" });
+        let file = dir.join(if tag.contains("polars") {
+            "readme_polars.py"
+        } else {
+            "readme_duckdb.py"
+        });
         std::fs::write(&file, code).unwrap();
         let o = Command::new("python3")
             .arg(&file)
@@ -70,9 +85,15 @@ fn readme_polars_and_duckdb_examples_query_every_table_including_dotted_columns(
             String::from_utf8_lossy(&o.stdout).to_string(),
             String::from_utf8_lossy(&o.stderr).to_string(),
         );
-        assert!(o.status.success(), "{tag} block failed:\n{stdout}\n{stderr}");
+        assert!(
+            o.status.success(),
+            "{tag} block failed:\n{stdout}\n{stderr}"
+        );
         // Both print the dotted column and the study's provenance.
-        assert!(stdout.contains("compass.pendulosity_n_m") || stdout.contains("k_n_m"), "{stdout}");
+        assert!(
+            stdout.contains("compass.pendulosity_n_m") || stdout.contains("k_n_m"),
+            "{stdout}"
+        );
         assert!(stdout.contains("fnv1a64:"), "{tag}: {stdout}");
     }
 }

@@ -12,16 +12,34 @@ use std::process::Command;
 
 fn run_and_report(dir: &Path, cfg: &str, runs: &str) -> PathBuf {
     let out = dir.join(Path::new(cfg).file_stem().unwrap());
-    let o = gyromc(&["run", cfg, "--runs", runs, "--out", out.to_str().unwrap(), "--quiet"]);
-    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = gyromc(&[
+        "run",
+        cfg,
+        "--runs",
+        runs,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(
+        matches!(o.status.code(), Some(0 | 3)),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let o = gyromc(&["report", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     out
 }
 
 /// Byte offset of a line in `md` starting with `prefix`.
 fn at(md: &str, prefix: &str) -> usize {
-    md.find(prefix).unwrap_or_else(|| panic!("no {prefix:?} in report.md"))
+    md.find(prefix)
+        .unwrap_or_else(|| panic!("no {prefix:?} in report.md"))
 }
 
 /// The text of every `<text>` element of an SVG.
@@ -49,11 +67,20 @@ fn figures_stand_beside_their_sections_with_alt_text_and_clean_ticks() {
         at(&md, "## Convergence"),
     );
     let scatter = at(&md, "![Scatter plot");
-    assert!(pos < scatter && scatter < head, "scatter in the position section");
+    assert!(
+        pos < scatter && scatter < head,
+        "scatter in the position section"
+    );
     let heading_env = at(&md, "](plots/envelope_heading_error_deg.png)");
-    assert!(head < heading_env && heading_env < sens, "heading envelope in the heading section");
+    assert!(
+        head < heading_env && heading_env < sens,
+        "heading envelope in the heading section"
+    );
     let tornado = at(&md, "](plots/tornado_heading_error_rms_deg.png)");
-    assert!(sens < tornado && tornado < conv, "tornado in the sensitivity section");
+    assert!(
+        sens < tornado && tornado < conv,
+        "tornado in the sensitivity section"
+    );
     // Alt text says what the image is; the caption how to read it; never the same.
     let html = std::fs::read_to_string(smoke.join("report.html")).unwrap();
     let mut figures = 0;
@@ -74,21 +101,35 @@ fn figures_stand_beside_their_sections_with_alt_text_and_clean_ticks() {
         if p.extension().is_some_and(|e| e == "svg") {
             let texts = svg_texts(&std::fs::read_to_string(&p).unwrap());
             for t in texts.iter().filter(|t| numeric(t)) {
-                assert!(t != "-0" && !t.ends_with(".0"), "{}: tick {t:?}", p.display());
+                assert!(
+                    t != "-0" && !t.ends_with(".0"),
+                    "{}: tick {t:?}",
+                    p.display()
+                );
             }
         }
     }
-    let hist = svg_texts(&std::fs::read_to_string(plots.join("final_heading_error_deg.svg")).unwrap());
-    assert!(hist.iter().any(|t| t == "0") && hist.iter().any(|t| t == "10" || t == "20"), "{hist:?}");
+    let hist =
+        svg_texts(&std::fs::read_to_string(plots.join("final_heading_error_deg.svg")).unwrap());
+    assert!(
+        hist.iter().any(|t| t == "0") && hist.iter().any(|t| t == "10" || t == "20"),
+        "{hist:?}"
+    );
     let env = std::fs::read_to_string(plots.join("envelope_heading_error_deg.svg")).unwrap();
     assert!(env.contains("p01 and p99"));
     let tor = std::fs::read_to_string(plots.join("tornado_heading_error_rms_deg.svg")).unwrap();
-    assert!(tor.contains("Sensitivity of heading error rms (deg), R²"), "snake_case title");
+    assert!(
+        tor.contains("Sensitivity of heading error rms (deg), R²"),
+        "snake_case title"
+    );
 
     // The gyro-theodolite report shows the distribution of its answer.
     let theo = run_and_report(&dir, "configs/gyrotheodolite.toml", "300");
     let md = std::fs::read_to_string(theo.join("report.md")).unwrap();
-    assert!(md.contains("](plots/hist_azimuth_error_arcsec.png)"), "{md}");
+    assert!(
+        md.contains("](plots/hist_azimuth_error_arcsec.png)"),
+        "{md}"
+    );
     assert!(theo.join("plots/hist_azimuth_error_arcsec.svg").exists());
 
     browser_layout(&smoke);
@@ -141,7 +182,10 @@ document.body.setAttribute('data-layout', JSON.stringify(r));
         ]
         .iter()
         .map(|s| s.to_string())
-        .chain([format!("--user-data-dir={}", results.join(profile).display())])
+        .chain([format!(
+            "--user-data-dir={}",
+            results.join(profile).display()
+        )])
         .collect()
     };
     let url = |p: &Path| format!("file://{}", std::fs::canonicalize(p).unwrap().display());
@@ -157,17 +201,27 @@ document.body.setAttribute('data-layout', JSON.stringify(r));
         .nth(1)
         .and_then(|s| s.split('"').next())
         .map(|s| s.replace("&quot;", "\""))
-        .unwrap_or_else(|| panic!("no layout from chromium: {}", String::from_utf8_lossy(&o.stderr)));
+        .unwrap_or_else(|| {
+            panic!(
+                "no layout from chromium: {}",
+                String::from_utf8_lossy(&o.stderr)
+            )
+        });
     let v: serde_json::Value = serde_json::from_str(&layout).unwrap();
     eprintln!("chromium layout at 1280 px: {v}");
     let (page, view) = (v["page"].as_f64().unwrap(), v["view"].as_f64().unwrap());
-    assert!(page <= view, "page {page} px wider than the {view}-px window");
+    assert!(
+        page <= view,
+        "page {page} px wider than the {view}-px window"
+    );
     assert!(v["cells"].as_u64().unwrap() > 20);
     assert_eq!(v["wrapped"].as_u64(), Some(0), "interval cells wrap: {v}");
     // The key statistics (two tables: centre and spread, tails) fit the text column.
     let overflow = v["overflow"].as_array().unwrap();
     assert!(
-        !overflow.iter().any(|o| o == "quantity / n" || o == "quantity / p95"),
+        !overflow
+            .iter()
+            .any(|o| o == "quantity / n" || o == "quantity / p95"),
         "key statistics wider than the column: {v}"
     );
     let shot = results.join("report_1280.png");

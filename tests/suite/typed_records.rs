@@ -179,7 +179,12 @@ fn pass_flag_columns_are_boolean_by_role_and_run_prints_their_probability_not_a_
         out.to_str().unwrap(),
         "--quiet",
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let stdout = String::from_utf8_lossy(&o.stdout).to_string();
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
@@ -194,12 +199,20 @@ fn pass_flag_columns_are_boolean_by_role_and_run_prints_their_probability_not_a_
     let runs = read_parquet(&out.join("runs.parquet"));
     for c in runs.columns() {
         let is_flag = flags.iter().any(|f| f == c.name().as_str());
-        assert_eq!(c.dtype() == &DataType::Boolean, is_flag, "{}: {}", c.name(), c.dtype());
+        assert_eq!(
+            c.dtype() == &DataType::Boolean,
+            is_flag,
+            "{}: {}",
+            c.name(),
+            c.dtype()
+        );
     }
     for f in &flags {
         // 30 of 30 pass: probability 1 with Clopper–Pearson lower bound (0.025)^(1/30) = 0.8843.
         assert!(
-            stdout.contains(&format!("  {f}: pass probability 1.0000 (95 % CI 0.8843 … 1.0000, 30 of 30 runs)")),
+            stdout.contains(&format!(
+                "  {f}: pass probability 1.0000 (95 % CI 0.8843 … 1.0000, 30 of 30 runs)"
+            )),
             "{stdout}"
         );
         assert!(!stdout.contains(&format!("  {f}: mean")), "{stdout}");
@@ -214,7 +227,8 @@ fn pass_flag_columns_are_boolean_by_role_and_run_prints_their_probability_not_a_
     assert!(pass_all.as_str().unwrap().contains("bool"), "{pass_all}");
     let o = gyromc(&["compare", out.to_str().unwrap(), out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("| `pass_all` | 30 | 1.000 | 1.000 | 0 | [0, 0] |"));
+    assert!(String::from_utf8_lossy(&o.stdout)
+        .contains("| `pass_all` | 30 | 1.000 | 1.000 | 0 | [0, 0] |"));
 }
 
 fn kv_metadata(path: &std::path::Path) -> BTreeMap<String, String> {
@@ -234,11 +248,23 @@ fn config_hash_is_in_the_manifest_and_every_parquet_file_and_follows_the_study_n
     let dir = tmp("config_hash");
     let run = |cfg: &str, name: &str, extra: &[&str]| {
         let out = dir.join(name);
-        let mut args = vec!["run", cfg, "--runs", "6", "--out", out.to_str().unwrap(), "--quiet"];
+        let mut args = vec![
+            "run",
+            cfg,
+            "--runs",
+            "6",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ];
         args.extend_from_slice(extra);
         let o = gyromc(&args);
         // 6 runs violate a check (exit 3); the tables are written all the same.
-        assert!(matches!(o.status.code(), Some(0 | 3)), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            matches!(o.status.code(), Some(0 | 3)),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let m: gyromc::output::manifest::Manifest =
             serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap())
                 .unwrap();
@@ -250,7 +276,12 @@ fn config_hash_is_in_the_manifest_and_every_parquet_file_and_follows_the_study_n
     for f in std::fs::read_dir(&out).unwrap() {
         let p = f.unwrap().path();
         if p.extension().is_some_and(|e| e == "parquet") {
-            assert_eq!(kv_metadata(&p)["gyromc:config_hash"], hash, "{}", p.display());
+            assert_eq!(
+                kv_metadata(&p)["gyromc:config_hash"],
+                hash,
+                "{}",
+                p.display()
+            );
             files += 1;
         }
     }
@@ -258,6 +289,12 @@ fn config_hash_is_in_the_manifest_and_every_parquet_file_and_follows_the_study_n
     // The same file elsewhere, on one thread: the same hash. Another seed: another hash.
     let copy = dir.join("copy.toml");
     std::fs::copy("configs/smoke_checks.toml", &copy).unwrap();
-    assert_eq!(run(copy.to_str().unwrap(), "b", &["--threads", "1"]).1, hash);
-    assert_ne!(run("configs/smoke_checks.toml", "c", &["--seed", "2"]).1, hash);
+    assert_eq!(
+        run(copy.to_str().unwrap(), "b", &["--threads", "1"]).1,
+        hash
+    );
+    assert_ne!(
+        run("configs/smoke_checks.toml", "c", &["--seed", "2"]).1,
+        hash
+    );
 }
