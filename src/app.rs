@@ -212,7 +212,10 @@ pub fn describe(s: &Study) -> Printed {
         s.memory_estimate_bytes() / 1e6
     ));
     for par in s.sampled_params() {
-        p.out(format!("  {} ~ {}", par.path, par.dist));
+        match &par.written {
+            Some(w) => p.out(format!("  {} ~ {w} = {}", par.path, par.dist)),
+            None => p.out(format!("  {} ~ {}", par.path, par.dist)),
+        }
     }
     for c in &s.checks {
         p.out(format!("  {}: {}", c.label(), c.describe()));

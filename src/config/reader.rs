@@ -332,6 +332,18 @@ impl<'a> Section<'a> {
         domain: Domain,
     ) -> Result<Param, ConfigError> {
         let path = self.key_path(key);
+        // The tolerance form as the file writes it (`{ nominal = 1.5, tol_pct = 2 }`), for
+        // messages: it resolves to a uniform or truncated normal.
+        let written = match self.table.get(key) {
+            Some(Value::Table(t)) if t.contains_key("nominal") => Some(format!(
+                "{{ {} }}",
+                t.iter()
+                    .map(|(k, v)| format!("{k} = {v}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )),
+            _ => None,
+        };
         let dist = match self.get(key) {
             None => match default {
                 Some(value) => Dist::Fixed { value },
@@ -379,6 +391,7 @@ impl<'a> Section<'a> {
             dist,
             to_si,
             domain,
+            written,
         };
         params.push(p.clone());
         Ok(p)

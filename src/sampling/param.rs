@@ -98,6 +98,9 @@ pub struct Param {
     pub to_si: f64,
     #[serde(skip)]
     pub domain: Domain,
+    /// The tolerance form as the study file writes it, when it was written so (messages).
+    #[serde(skip)]
+    pub written: Option<String>,
 }
 
 impl Param {
