@@ -220,7 +220,7 @@ fn check_prints_distributions_as_a_study_file_writes_them_rounded_to_6_digits() 
     assert!(o.status.success());
     assert!(
         out.contains(
-            "  compass.pendulosity_n_m ~ { dist = \"uniform\", low = 0.146314, high = 0.152286 }"
+            "  compass.pendulosity_n_m ~ { nominal = 0.1493, tol_pct = 2.0 } = { dist = \"uniform\", low = 0.146314, high = 0.152286 }"
         ),
         "{out}"
     );
