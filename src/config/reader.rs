@@ -79,6 +79,15 @@ impl<'a> Section<'a> {
     }
 
     pub fn error(&self, key: &str, reason: impl Into<String>) -> ConfigError {
+        let mut reason = reason.into();
+        // A key the file lacks but nearly has: a misspelling (`vertical_damping_nm`).
+        if !self.table.contains_key(key) {
+            if let Some(near) = self.table.keys().find(|k| is_near(k, key)) {
+                reason.push_str(&format!(
+                    " (the file has `{near}`: did you mean `{key}`?)"
+                ));
+            }
+        }
         self.ctx.error(&self.key_path(key), reason)
     }
 
@@ -475,13 +484,58 @@ impl<'a> Section<'a> {
         for key in self.table.keys() {
             if !read.contains(key) {
                 let known: Vec<&str> = read.iter().map(String::as_str).collect();
+                let hint = known
+                    .iter()
+                    .find(|k| is_near(k, key))
+                    .map(|k| format!("did you mean `{k}`? "))
+                    .unwrap_or_default();
                 return Err(self.error(
                     key,
-                    format!("unknown key; expected one of {}", quoted_list(&known)),
+                    format!("unknown key; {hint}expected one of {}", quoted_list(&known)),
                 ));
             }
         }
         Ok(())
+    }
+}
+
+/// Two keys a typing slip apart: equal but for underscores and case, or at most two edits
+/// (insert, delete, substitute) apart when both are longer than four characters.
+fn is_near(a: &str, b: &str) -> bool {
+    if a == b {
+        return false;
+    }
+    let squash = |s: &str| s.replace('_', "").to_ascii_lowercase();
+    if squash(a) == squash(b) {
+        return true;
+    }
+    if a.len() <= 4 || b.len() <= 4 {
+        return false;
+    }
+    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for i in 1..=a.len() {
+        let mut cur = vec![i; b.len() + 1];
+        for j in 1..=b.len() {
+            let sub = prev[j - 1] + usize::from(a[i - 1] != b[j - 1]);
+            cur[j] = sub.min(prev[j] + 1).min(cur[j - 1] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()] <= 2
+}
+
+#[cfg(test)]
+mod near_tests {
+    use super::is_near;
+
+    #[test]
+    fn typing_slips_are_near_other_keys_are_not() {
+        assert!(is_near("vertical_damping_nm", "vertical_damping_n_m"));
+        assert!(is_near("pendulosty_n_m", "pendulosity_n_m"));
+        assert!(is_near("Step_S", "step_s"));
+        assert!(!is_near("runs", "seed"));
+        assert!(!is_near("bias_kn", "noise_std_kn"));
     }
 }
 

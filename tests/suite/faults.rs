@@ -273,3 +273,20 @@ fn threads_beyond_the_machine_are_capped_with_a_note() {
     let cores = std::thread::available_parallelism().unwrap().get() as u64;
     assert_eq!(m["threads"].as_u64(), Some(cores));
 }
+
+#[test]
+fn a_misspelled_key_is_named_with_the_key_it_probably_means() {
+    let dir = tmp("faults_did_you_mean");
+    for (from, to, key, hint) in [
+        // A required key misspelled: reported as missing, with the near key the file has.
+        ("pendulosity_n_m = ", "pendulosty_n_m = ", "compass.pendulosity_n_m", "did you mean `pendulosity_n_m`"),
+        // An optional key misspelled: reported as unknown, with the key it probably means.
+        ("noise_tau_s = 60.0", "noise_tau = 60.0", "log.noise_tau", "did you mean `noise_tau_s`"),
+    ] {
+        let cfg = smoke_with(&dir, "typo.toml", from, to);
+        let o = gyromc(&["check", &cfg]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{e}");
+        assert!(e.contains(key) && e.contains(hint), "{e}");
+    }
+}
