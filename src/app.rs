@@ -220,6 +220,29 @@ pub fn describe(s: &Study) -> Printed {
     for c in &s.checks {
         p.out(format!("  {}: {}", c.label(), c.describe()));
     }
+    // Distributions whose tails leave the parameter's domain: those draws fail their runs.
+    let mut survive = 1.0;
+    for par in s.sampled_params() {
+        let d = &par.domain;
+        let out = par.dist.cdf(d.low) + (1.0 - par.dist.cdf(d.high));
+        if out > 1e-6 {
+            survive *= 1.0 - out;
+            p.err(format!(
+                "warning: {} reaches outside its domain ({}): about {:.3} % of runs will fail with an impossible draw",
+                par.path,
+                d.describe(),
+                100.0 * out
+            ));
+        }
+    }
+    if survive < 1.0 {
+        p.err(format!(
+            "warning: in all about {:.3} % of the {} runs will fail (study.max_failed_fraction = {})",
+            100.0 * (1.0 - survive),
+            s.runs,
+            s.max_failed_fraction
+        ));
+    }
     p
 }
 

@@ -191,6 +191,37 @@ impl Dist {
         }
     }
 
+    /// P(X ≤ x).
+    pub fn cdf(&self, x: f64) -> f64 {
+        use crate::stats::normal;
+        match *self {
+            Dist::Fixed { value } => f64::from(u8::from(x >= value)),
+            Dist::Normal { mean, std } if std > 0.0 => normal::cdf((x - mean) / std),
+            Dist::Normal { mean, .. } => f64::from(u8::from(x >= mean)),
+            Dist::Uniform { low, high } if high > low => ((x - low) / (high - low)).clamp(0.0, 1.0),
+            Dist::Uniform { low, .. } => f64::from(u8::from(x >= low)),
+            Dist::TruncatedNormal { mean, std, low, high } => {
+                if x < low {
+                    0.0
+                } else if x >= high || std == 0.0 {
+                    f64::from(u8::from(x >= mean.clamp(low, high)))
+                } else {
+                    let f = |v: f64| normal::cdf((v - mean) / std);
+                    (f(x) - f(low)) / (f(high) - f(low))
+                }
+            }
+            Dist::Lognormal { median, sigma_ln } => {
+                if x <= 0.0 {
+                    0.0
+                } else if sigma_ln == 0.0 {
+                    f64::from(u8::from(x >= median))
+                } else {
+                    normal::cdf((x / median).ln() / sigma_ln)
+                }
+            }
+        }
+    }
+
     /// The value at cumulative probability `u` in (0, 1): the inverse distribution function
     /// (designs and correlated draws map their uniforms through it).
     pub fn quantile(&self, u: f64) -> f64 {

@@ -290,3 +290,31 @@ fn a_misspelled_key_is_named_with_the_key_it_probably_means() {
         assert!(e.contains(key) && e.contains(hint), "{e}");
     }
 }
+
+#[test]
+fn check_warns_of_the_fraction_of_runs_a_tail_outside_the_domain_will_fail() {
+    // Latitude ~ N(70°, 15°) with the domain (−88°, 88°): P(φ > 88°) = 1 − Φ(1.2) = 0.11507.
+    let dir = tmp("faults_tail_warning");
+    let cfg = smoke_with(
+        &dir,
+        "tail.toml",
+        "start_latitude_deg = 45.0",
+        "start_latitude_deg = { dist = \"normal\", mean = 70.0, std = 15.0 }",
+    );
+    let o = gyromc(&["check", &cfg]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("vessel.start_latitude_deg") && e.contains("11.507 %"), "{e}");
+    // And the runs do fail at that rate: 2000 draws, 11.5 % ± 4σ (σ = 0.71 %).
+    let text = std::fs::read_to_string(&cfg).unwrap();
+    let study = gyromc::study::parse_study(&text, Path::new("tail.toml"), &Default::default()).unwrap();
+    let p = study.params.iter().find(|p| p.path == "vessel.start_latitude_deg").unwrap();
+    let failed = (0..2000u64)
+        .filter(|&i| {
+            let mut drawn = vec![f64::NAN; study.params.len()];
+            gyromc::sampling::Sampler::new(study.seed, i, &mut drawn).draw(p).is_err()
+        })
+        .count() as f64
+        / 2000.0;
+    assert!((failed - 0.11507).abs() < 4.0 * 0.0071, "{failed}");
+}
