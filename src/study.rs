@@ -133,7 +133,7 @@ pub fn parse_study_with(
         file: file.to_path_buf(),
         message: e.to_string(),
     })?;
-    parse_study_table(table, file, overrides, registry)
+    parse_study_table(table, file, overrides, registry).map_err(|e| e.located(text))
 }
 
 /// [`parse_study_with`] on a parsed TOML table (a sweep's cell is one).

@@ -83,9 +83,7 @@ impl<'a> Section<'a> {
         // A key the file lacks but nearly has: a misspelling (`vertical_damping_nm`).
         if !self.table.contains_key(key) {
             if let Some(near) = self.table.keys().find(|k| is_near(k, key)) {
-                reason.push_str(&format!(
-                    " (the file has `{near}`: did you mean `{key}`?)"
-                ));
+                reason.push_str(&format!(" (the file has `{near}`: did you mean `{key}`?)"));
             }
         }
         self.ctx.error(&self.key_path(key), reason)

@@ -62,8 +62,17 @@ pub fn load(path: &Path, overrides: &Overrides) -> Result<Loaded, ConfigError> {
     parse(&text, path, overrides, REGISTRY)
 }
 
-/// [`load`] on text; `file` is the name errors give.
+/// [`load`] on text; `file` is the name errors give (with the line and column of the key).
 pub fn parse(
+    text: &str,
+    file: &Path,
+    overrides: &Overrides,
+    registry: &[SystemKind],
+) -> Result<Loaded, ConfigError> {
+    parse_text(text, file, overrides, registry).map_err(|e| e.located(text))
+}
+
+fn parse_text(
     text: &str,
     file: &Path,
     overrides: &Overrides,

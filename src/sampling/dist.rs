@@ -200,7 +200,12 @@ impl Dist {
             Dist::Normal { mean, .. } => f64::from(u8::from(x >= mean)),
             Dist::Uniform { low, high } if high > low => ((x - low) / (high - low)).clamp(0.0, 1.0),
             Dist::Uniform { low, .. } => f64::from(u8::from(x >= low)),
-            Dist::TruncatedNormal { mean, std, low, high } => {
+            Dist::TruncatedNormal {
+                mean,
+                std,
+                low,
+                high,
+            } => {
                 if x < low {
                     0.0
                 } else if x >= high || std == 0.0 {

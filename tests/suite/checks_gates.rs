@@ -140,7 +140,7 @@ fn check_config_errors_name_file_key_and_expectation() {
     for (check, key, reason) in cases {
         let e = check_error(check);
         assert!(
-            e.starts_with("bad.toml: ") && e.contains(key) && e.contains(reason),
+            e.starts_with("bad.toml:") && e.contains(key) && e.contains(reason),
             "{check}\n→ {e}"
         );
     }

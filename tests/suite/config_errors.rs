@@ -66,7 +66,7 @@ fn each_documented_config_error_names_file_key_and_reason() {
         };
         assert_eq!(err.key(), Some(*key), "case {key}: wrong key in: {err}");
         let msg = err.to_string();
-        assert!(msg.starts_with("studies/bad.toml: "), "no file name: {msg}");
+        assert!(msg.starts_with("studies/bad.toml:"), "no file name: {msg}");
         assert!(
             msg.contains(reason),
             "case {key}: reason lacks {reason:?}: {msg}"
@@ -129,4 +129,24 @@ fn binary_exits_2_names_file_and_key_and_writes_nothing() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn a_config_error_gives_the_line_and_column_of_its_key() {
+    // The bad value's own line: `start_latitude_deg = 95.0` in [vessel].
+    let text = BASE.replacen("start_latitude_deg = 45.0", "start_latitude_deg = 95.0", 1);
+    let line = text
+        .lines()
+        .position(|l| l.contains("start_latitude_deg = 95.0"))
+        .unwrap()
+        + 1;
+    let e = parse_study(&text, Path::new("studies/bad.toml"), &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with(&format!(
+            "studies/bad.toml:{line}:1: `vessel.start_latitude_deg`"
+        )),
+        "{e}"
+    );
 }

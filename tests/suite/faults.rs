@@ -279,9 +279,19 @@ fn a_misspelled_key_is_named_with_the_key_it_probably_means() {
     let dir = tmp("faults_did_you_mean");
     for (from, to, key, hint) in [
         // A required key misspelled: reported as missing, with the near key the file has.
-        ("pendulosity_n_m = ", "pendulosty_n_m = ", "compass.pendulosity_n_m", "did you mean `pendulosity_n_m`"),
+        (
+            "pendulosity_n_m = ",
+            "pendulosty_n_m = ",
+            "compass.pendulosity_n_m",
+            "did you mean `pendulosity_n_m`",
+        ),
         // An optional key misspelled: reported as unknown, with the key it probably means.
-        ("noise_tau_s = 60.0", "noise_tau = 60.0", "log.noise_tau", "did you mean `noise_tau_s`"),
+        (
+            "noise_tau_s = 60.0",
+            "noise_tau = 60.0",
+            "log.noise_tau",
+            "did you mean `noise_tau_s`",
+        ),
     ] {
         let cfg = smoke_with(&dir, "typo.toml", from, to);
         let o = gyromc(&["check", &cfg]);
@@ -304,15 +314,25 @@ fn check_warns_of_the_fraction_of_runs_a_tail_outside_the_domain_will_fail() {
     let o = gyromc(&["check", &cfg]);
     assert!(o.status.success(), "{}", stderr(&o));
     let e = stderr(&o);
-    assert!(e.contains("vessel.start_latitude_deg") && e.contains("11.507 %"), "{e}");
+    assert!(
+        e.contains("vessel.start_latitude_deg") && e.contains("11.507 %"),
+        "{e}"
+    );
     // And the runs do fail at that rate: 2000 draws, 11.5 % ± 4σ (σ = 0.71 %).
     let text = std::fs::read_to_string(&cfg).unwrap();
-    let study = gyromc::study::parse_study(&text, Path::new("tail.toml"), &Default::default()).unwrap();
-    let p = study.params.iter().find(|p| p.path == "vessel.start_latitude_deg").unwrap();
+    let study =
+        gyromc::study::parse_study(&text, Path::new("tail.toml"), &Default::default()).unwrap();
+    let p = study
+        .params
+        .iter()
+        .find(|p| p.path == "vessel.start_latitude_deg")
+        .unwrap();
     let failed = (0..2000u64)
         .filter(|&i| {
             let mut drawn = vec![f64::NAN; study.params.len()];
-            gyromc::sampling::Sampler::new(study.seed, i, &mut drawn).draw(p).is_err()
+            gyromc::sampling::Sampler::new(study.seed, i, &mut drawn)
+                .draw(p)
+                .is_err()
         })
         .count() as f64
         / 2000.0;

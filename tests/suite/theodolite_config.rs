@@ -211,7 +211,7 @@ fn each_theodolite_config_error_names_file_key_and_reason() {
         };
         assert_eq!(err.key(), Some(*key), "case {key}: wrong key in: {err}");
         let msg = err.to_string();
-        assert!(msg.starts_with("x.toml: "), "no file name: {msg}");
+        assert!(msg.starts_with("x.toml:"), "no file name: {msg}");
         assert!(
             msg.contains(reason),
             "case {key}: reason lacks {reason:?}: {msg}"
