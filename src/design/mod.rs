@@ -9,6 +9,7 @@
 
 pub mod allocation;
 pub mod cells;
+pub mod spec;
 pub mod sweep;
 
 use crate::analysis::per_run_ids;

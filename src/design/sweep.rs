@@ -60,7 +60,7 @@ pub struct CellCoords {
 pub fn read_sweep(
     root: &Section,
     table: &Table,
-) -> Result<Option<(SweepConfig, Option<super::allocation::Specification>)>, ConfigError> {
+) -> Result<Option<(SweepConfig, Option<super::spec::Specification>)>, ConfigError> {
     let Some(s) = root.opt_section("sweep")? else {
         return Ok(None);
     };
@@ -140,7 +140,7 @@ pub fn read_sweep(
             ));
         }
     }
-    let spec = super::allocation::read_specification(&s)?;
+    let spec = super::spec::read_specification(&s)?;
     s.finish()?;
     Ok(Some((SweepConfig { design, variables }, spec)))
 }
