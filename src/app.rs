@@ -520,12 +520,18 @@ pub fn compare(a: &Path, b: &Path, out: Option<&PathBuf>) -> (Outcome, Printed) 
     }
 }
 
-/// `gyromc bench`: throughput of the first `runs` runs on each thread count.
+/// `gyromc bench`: throughput of the first `runs` runs on each thread count, and the accuracy of
+/// the step (8 runs against a 10× smaller step).
 pub fn bench(study: &Study, runs: usize, threads: &[usize]) -> (Outcome, Printed) {
     match bench::bench_study(study, runs, threads) {
         Ok(results) => {
             let mut p = Printed::default();
             p.stdout.push_str(&bench::format_results(study, &results));
+            let threads = threads.iter().copied().max().unwrap_or(1);
+            match bench::accuracy(study, 8, threads) {
+                Ok(a) => p.stdout.push_str(&bench::format_accuracy(study, &a)),
+                Err(e) => p.stdout.push_str(&format!("\naccuracy check not run: {e}\n")),
+            }
             (Outcome::Success, p)
         }
         Err(e) => (

@@ -1,8 +1,12 @@
-//! Throughput benchmark: runs/s and integration steps/s of a study on given thread counts.
-//! Used by `gyromc bench` and `cargo bench`.
+//! Throughput benchmark: wall time, runs/s and run-steps/s of a study on given thread counts,
+//! the process's peak memory, and the accuracy of the study's step (the largest per-run
+//! difference of each metric's final value against the same runs at a 10× smaller step).
+//! Used by `gyromc bench` and `cargo bench` (benches/throughput.rs, which also runs the NumPy
+//! peer in benches/peers/ side by side when Python with NumPy is available).
 
+use crate::record::RunRecord;
 use crate::runner::run_study;
-use crate::study::Study;
+use crate::study::{parse_study, Overrides, Study};
 
 #[derive(Debug, Clone, Copy)]
 pub struct BenchResult {
@@ -11,6 +15,21 @@ pub struct BenchResult {
     pub wall_s: f64,
     pub runs_per_s: f64,
     pub steps_per_s: f64,
+    /// The process's peak resident set (VmHWM) after the measurement, KiB (0 if unknown).
+    /// It is the peak of the whole process so far, so it never falls between measurements.
+    pub peak_rss_kib: u64,
+}
+
+/// The process's peak resident set size (VmHWM of /proc/self/status), KiB; 0 if unavailable.
+pub fn peak_rss_kib() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse().ok()))
+        })
+        .unwrap_or(0)
 }
 
 /// Runs the first `runs` runs of `study` once per thread count (after one warm-up run).
@@ -32,15 +51,106 @@ pub fn bench_study(
                 wall_s: r.wall_s,
                 runs_per_s: runs as f64 / r.wall_s,
                 steps_per_s: runs as f64 * steps_per_run / r.wall_s,
+                peak_rss_kib: peak_rss_kib(),
             })
         })
         .collect()
 }
 
+/// Accuracy of a study's step: for each per-time metric, the largest |difference| over runs of
+/// its final value between the study's step and a 10× smaller one (same runs, same draws).
+#[derive(Debug, Clone)]
+pub struct Accuracy {
+    pub runs: usize,
+    pub fine_step_s: f64,
+    /// (metric name, unit, largest |final(h) − final(h/10)|) per metric.
+    pub final_diff: Vec<(String, String, f64)>,
+    /// Runs that failed at one step and not the other.
+    pub mismatched_failures: usize,
+}
+
+/// The study re-read from its file with `study.step_s` divided by `factor` (same seed, runs).
+pub fn with_finer_step(study: &Study, factor: f64) -> Result<Study, String> {
+    let text = std::fs::read_to_string(&study.source).map_err(|e| e.to_string())?;
+    let mut table: toml::Table = text.parse().map_err(|e| format!("{e}"))?;
+    let s = table
+        .get_mut("study")
+        .and_then(|v| v.as_table_mut())
+        .ok_or("no [study] section")?;
+    s.insert("step_s".into(), toml::Value::Float(study.grid.step_s / factor));
+    let text = toml::to_string(&table).map_err(|e| e.to_string())?;
+    parse_study(
+        &text,
+        &study.source,
+        &Overrides {
+            runs: Some(study.runs),
+            seed: Some(study.seed),
+        },
+    )
+    .map_err(|e| e.to_string())
+}
+
+fn finals(records: &[RunRecord]) -> Vec<Option<Vec<f64>>> {
+    records
+        .iter()
+        .map(|r| {
+            r.outcome.as_ref().ok().map(|s| {
+                s.metrics
+                    .iter()
+                    .map(|m| m.last().copied().unwrap_or(f64::NAN))
+                    .collect()
+            })
+        })
+        .collect()
+}
+
+/// Runs the first `runs` runs at the study's step and at a 10× smaller one on `threads`
+/// threads and compares the metrics' final values run by run.
+pub fn accuracy(study: &Study, runs: usize, threads: usize) -> Result<Accuracy, String> {
+    let fine = with_finer_step(study, 10.0)?;
+    let runs = runs.min(study.runs).max(1);
+    let a = run_study(study, 0..runs, threads, &|| {}).map_err(|e| e.to_string())?;
+    let b = run_study(&fine, 0..runs, threads, &|| {}).map_err(|e| e.to_string())?;
+    let (fa, fb) = (finals(&a.records), finals(&b.records));
+    let ids = study.system.metrics();
+    let mut diff = vec![0.0_f64; ids.len()];
+    let mut mismatched = 0;
+    for (x, y) in fa.iter().zip(&fb) {
+        match (x, y) {
+            (Some(x), Some(y)) => {
+                for (k, (p, q)) in x.iter().zip(y).enumerate() {
+                    let d = (p - q).abs();
+                    // Angle errors are wrapped: compare modulo 360°.
+                    let d = if matches!(ids[k].unit, crate::record::Unit::Deg) {
+                        d.min((360.0 - d).abs())
+                    } else {
+                        d
+                    };
+                    if d.is_nan() || d > diff[k] {
+                        diff[k] = d;
+                    }
+                }
+            }
+            (None, None) => {}
+            _ => mismatched += 1,
+        }
+    }
+    Ok(Accuracy {
+        runs,
+        fine_step_s: fine.grid.step_s,
+        final_diff: ids
+            .iter()
+            .zip(diff)
+            .map(|(m, d)| (m.name.clone(), m.unit.symbol().to_string(), d))
+            .collect(),
+        mismatched_failures: mismatched,
+    })
+}
+
 /// A Markdown table of results.
 pub fn format_results(study: &Study, results: &[BenchResult]) -> String {
     let mut s = format!(
-        "study `{}`: {} steps of {} s per run ({} h)\n\n| threads | runs | wall (s) | runs/s | steps/s |\n|---|---|---|---|---|\n",
+        "study `{}`: {} steps of {} s per run ({} h)\n\n| threads | runs | wall (s) | runs/s | run-steps/s | peak RSS (MiB) |\n|---|---|---|---|---|---|\n",
         study.name,
         study.total_steps(),
         study.grid.step_s,
@@ -48,8 +158,40 @@ pub fn format_results(study: &Study, results: &[BenchResult]) -> String {
     );
     for r in results {
         s += &format!(
-            "| {} | {} | {:.2} | {:.1} | {:.3e} |\n",
-            r.threads, r.runs, r.wall_s, r.runs_per_s, r.steps_per_s
+            "| {} | {} | {:.2} | {:.1} | {:.3e} | {:.1} |\n",
+            r.threads,
+            r.runs,
+            r.wall_s,
+            r.runs_per_s,
+            r.steps_per_s,
+            r.peak_rss_kib as f64 / 1024.0
+        );
+    }
+    if let (Some(a), Some(b)) = (
+        results.iter().find(|r| r.threads == 1),
+        results.iter().find(|r| r.threads == 2),
+    ) {
+        s += &format!(
+            "\n1 → 2 threads: {:.2}×\n",
+            b.steps_per_s / a.steps_per_s
+        );
+    }
+    s
+}
+
+/// The accuracy check in words and a table.
+pub fn format_accuracy(study: &Study, a: &Accuracy) -> String {
+    let mut s = format!(
+        "\naccuracy of step {} s (first {} runs against step {} s): largest per-run |Δ final value|\n\n| metric | max abs diff |\n|---|---|\n",
+        study.grid.step_s, a.runs, a.fine_step_s
+    );
+    for (name, unit, d) in &a.final_diff {
+        s += &format!("| {name} | {d:.3e} {unit} |\n");
+    }
+    if a.mismatched_failures > 0 {
+        s += &format!(
+            "\n{} runs failed at one step and not at the other\n",
+            a.mismatched_failures
         );
     }
     s
