@@ -117,7 +117,7 @@ impl<'a> StepInputs<'a> {
         drift_alpha_rad_s: f64,
         drift_beta_rad_s: f64,
         log: &'a SpeedLog,
-        latitude_input_error_rad: f64,
+        latitude_input_error_rad: Option<f64>,
     ) -> Self {
         StepInputs {
             drift_alpha_rad_s,
@@ -125,7 +125,15 @@ impl<'a> StepInputs<'a> {
             log,
             lat0_rad: x[3],
             lat0: Dir::of(x[3]),
-            lat_input0: Dir::of(x[3] + latitude_input_error_rad),
+            // Only the electric variant and the speed-error corrector read the latitude input;
+            // without them its sin/cos is never used and is not computed.
+            lat_input0: match latitude_input_error_rad {
+                Some(e) => Dir::of(x[3] + e),
+                None => Dir {
+                    sin: f64::NAN,
+                    cos: f64::NAN,
+                },
+            },
             dr_lat0_rad: x[5],
             dr_lat0: Dir::of(x[5]),
             alpha0_rad: x[0],
@@ -154,9 +162,51 @@ impl Eval {
     }
 }
 
+/// What depends on time only (not on the state or on the sensors' per-step noise): the hull's
+/// motion, its ground motion with the current, and the seaway's accelerations and yaw. RK4's
+/// second and third stages share their time, so [`MotionCache`] computes it once for both.
+#[derive(Clone, Copy)]
+struct Motion {
+    speed_m_s: f64,
+    v_north_m_s: f64,
+    v_east_m_s: f64,
+    a_north_m_s2: f64,
+    a_east_m_s2: f64,
+    f_up_m_s2: f64,
+    true_heading: Dir,
+}
+
+/// The last [`Motion`] computed and its time: the same time gives the same motion, bit for bit.
+struct MotionCache {
+    t_s: f64,
+    motion: Option<Motion>,
+}
+
+impl MotionCache {
+    fn new() -> Self {
+        MotionCache {
+            t_s: f64::NAN,
+            motion: None,
+        }
+    }
+
+    #[inline]
+    fn at(&mut self, sys: &RunSystem, t_s: f64, cursor: &mut usize) -> Motion {
+        match self.motion {
+            Some(m) if t_s == self.t_s => m,
+            _ => {
+                let m = sys.motion(t_s, cursor);
+                self.t_s = t_s;
+                self.motion = Some(m);
+                m
+            }
+        }
+    }
+}
+
 impl RunSystem {
     #[inline]
-    fn eval(&self, t_s: f64, x: &State, cursor: &mut usize, inputs: StepInputs) -> Eval {
+    fn motion(&self, t_s: f64, cursor: &mut usize) -> Motion {
         let hull = self.profile.at(t_s, cursor);
         let g = ground_motion(&hull, self.current_north_m_s, self.current_east_m_s);
         // A seaway adds the lever-arm acceleration (resolved from the course frame into north
@@ -175,14 +225,34 @@ impl RunSystem {
             f_up -= m.accel_down_m_s2;
             true_heading = Dir::of(hull.heading_rad + m.yaw_rad);
         }
+        Motion {
+            speed_m_s: hull.speed_m_s,
+            v_north_m_s: g.v_north_m_s,
+            v_east_m_s: g.v_east_m_s,
+            a_north_m_s2: a_north,
+            a_east_m_s2: a_east,
+            f_up_m_s2: f_up,
+            true_heading,
+        }
+    }
+
+    #[inline]
+    fn eval(&self, t_s: f64, x: &State, cursor: &mut usize, inputs: StepInputs) -> Eval {
+        self.eval_with(&self.motion(t_s, cursor), x, inputs)
+    }
+
+    #[inline]
+    fn eval_with(&self, mo: &Motion, x: &State, inputs: StepInputs) -> Eval {
+        let (a_north, a_east, f_up, true_heading) =
+            (mo.a_north_m_s2, mo.a_east_m_s2, mo.f_up_m_s2, mo.true_heading);
         let d_lat = x[3] - inputs.lat0_rad;
         let (sin_lat, cos_lat) = sin_cos_near(inputs.lat0.sin, inputs.lat0.cos, d_lat);
         let frame = frame_motion(
             &self.earth,
             sin_lat,
             cos_lat,
-            g.v_north_m_s,
-            g.v_east_m_s,
+            mo.v_north_m_s,
+            mo.v_east_m_s,
             a_north,
             a_east,
         );
@@ -193,7 +263,7 @@ impl RunSystem {
             inputs.dr_lat0.cos,
             x[5] - inputs.dr_lat0_rad,
         );
-        let log_speed_m_s = inputs.log.reading_m_s(hull.speed_m_s);
+        let log_speed_m_s = inputs.log.reading_m_s(mo.speed_m_s);
         let cin = CompassInputs {
             frame,
             heading: true_heading,
@@ -225,11 +295,11 @@ impl RunSystem {
             rates.alpha_dot,
             rates.beta_dot,
             rates.level_filtered_dot,
-            g.v_north_m_s / r,
-            g.v_east_m_s / (r * cos_lat),
+            mo.v_north_m_s / r,
+            mo.v_east_m_s / (r * cos_lat),
             dr_lat_dot,
             dr_lon_dot,
-            (g.v_north_m_s * g.v_north_m_s + g.v_east_m_s * g.v_east_m_s).sqrt(),
+            (mo.v_north_m_s * mo.v_north_m_s + mo.v_east_m_s * mo.v_east_m_s).sqrt(),
             rates.swing_dot,
             rates.swing_rate_dot,
             rates.comp_filter_dot,
@@ -478,7 +548,9 @@ fn integrate_run(
     } = setup;
     // The settle point at t = 0 with the drift biases a running compass would have (its
     // random parts are not known to have been anywhere in particular, so they are left out).
-    let lat_err = system.latitude_input_error_rad;
+    let lat_err = (system.compass.variant == CompassVariant::Electric
+        || system.compass.speed_error_correction)
+        .then_some(system.latitude_input_error_rad);
     let bias_inputs = StepInputs::new(
         &x0,
         drift_alpha.bias_rad_s(),
@@ -519,9 +591,15 @@ fn integrate_run(
     let r_nmi = system.earth.radius_m / M_PER_NMI;
     let mut x = x0;
     let mut cursor = 0usize;
-    let record =
-        |x: &State, t_s: f64, cursor: &mut usize, si: StepInputs, metrics: &mut [Vec<f64>]| {
-            let heading_error_deg = system.eval(t_s, x, cursor, si).heading_error_deg();
+    let mut cache = MotionCache::new();
+    let record = |x: &State,
+                  t_s: f64,
+                  cursor: &mut usize,
+                  cache: &mut MotionCache,
+                  si: StepInputs,
+                  metrics: &mut [Vec<f64>]| {
+        let mo = cache.at(&system, t_s, cursor);
+        let heading_error_deg = system.eval_with(&mo, x, si).heading_error_deg();
             let north_nmi = (x[5] - x[3]) * r_nmi;
             let east_nmi = wrap_rad_pi(x[6] - x[4]) * r_nmi * x[3].cos();
             metrics[0].push(heading_error_deg);
@@ -535,12 +613,12 @@ fn integrate_run(
         da: &DriftProcess,
         db: &DriftProcess,
         log: &'a SpeedLog,
-        lat_err: f64,
+        lat_err: Option<f64>,
     ) -> StepInputs<'a> {
         StepInputs::new(x, da.value_rad_s(), db.value_rad_s(), log, lat_err)
     }
     let si = inputs_now(&x, &drift_alpha, &drift_beta, &log, lat_err);
-    record(&x, 0.0, &mut cursor, si, &mut metrics);
+    record(&x, 0.0, &mut cursor, &mut cache, si, &mut metrics);
     // Damping cut-out: decided at each step's start from the log-derived acceleration and the
     // turn rate of the raw heading ψ − α differenced over the last step, held over the step.
     let mut cutout_switch = CutoutSwitch::default();
@@ -551,7 +629,8 @@ fn integrate_run(
             let t = step as f64 * h;
             let mut si = inputs_now(&x, &drift_alpha, &drift_beta, &log, lat_err);
             if let Some(cp) = &system.compass.cutout {
-                let e = system.eval(t, &x, &mut cursor, si);
+                let mo = cache.at(&system, t, &mut cursor);
+                let e = system.eval_with(&mo, &x, si);
                 let heading = e.rates.heading_raw;
                 let turn_rate =
                     previous_heading.map_or(0.0, |prev| heading.minus(prev).angle_rad() / h);
@@ -560,7 +639,8 @@ fn integrate_run(
                     cutout_switch.update(cp, t, e.rates.log_acceleration_m_s2, turn_rate);
             }
             rk4_step(&mut x, t, h, &mut |tt, xx| {
-                system.eval(tt, xx, &mut cursor, si).dx
+                let mo = cache.at(&system, tt, &mut cursor);
+                system.eval_with(&mo, xx, si).dx
             });
             step += 1;
             drift_alpha.step();
@@ -569,7 +649,7 @@ fn integrate_run(
             check_state(&x, step as f64 * h)?;
         }
         let si = inputs_now(&x, &drift_alpha, &drift_beta, &log, lat_err);
-        record(&x, step as f64 * h, &mut cursor, si, &mut metrics);
+        record(&x, step as f64 * h, &mut cursor, &mut cache, si, &mut metrics);
     }
 
     let mut summary = summarise(
