@@ -18,6 +18,7 @@ mod faults;
 mod fourth_system;
 mod gyrocompass_closed_forms;
 mod ishlinsky_closed_forms;
+mod kernel_speed;
 mod layering;
 mod navstats_intervals;
 mod navstats_position;

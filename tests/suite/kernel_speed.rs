@@ -1,0 +1,92 @@
+//! The integration loop does not allocate (issue 11): a counting global allocator (this test
+//! binary's allocator; it counts per thread, so parallel tests do not disturb it) sees the same
+//! number of allocations for a run at a study's step and at a 10× smaller step, i.e. for 10×
+//! as many RK4 steps with the same output grid. The benchmark (`cargo bench`) measures speed;
+//! no timing is asserted here.
+
+use gyromc::bench::with_finer_step;
+use gyromc::runner::{simulate_chunk, simulate_run};
+use gyromc::study::{load_study, Overrides};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::path::Path;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        System.alloc(layout)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        System.realloc(ptr, layout, new_size)
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+fn allocations_of(f: impl FnOnce()) -> u64 {
+    let before = ALLOCATIONS.with(|c| c.get());
+    f();
+    ALLOCATIONS.with(|c| c.get()) - before
+}
+
+#[test]
+fn ten_times_the_steps_allocate_nothing_more() {
+    for cfg in [
+        "configs/bench_linear.toml",
+        "configs/tolerance_study.toml",
+        "configs/bench_sea.toml",
+        "configs/compliance_a821_turn_liquid_damped_cutout.toml",
+        "configs/gyrotheodolite.toml",
+        "configs/ishlinsky.toml",
+    ] {
+        let study = load_study(Path::new(cfg), &Overrides::default()).unwrap();
+        let fine = with_finer_step(&study, 10.0).unwrap();
+        let steps = (
+            study.system.steps_per_run(&study.grid),
+            fine.system.steps_per_run(&fine.grid),
+        );
+        assert_eq!(steps.1, 10 * steps.0, "{cfg}");
+        let coarse_n = allocations_of(|| {
+            let r = simulate_run(&study, 0);
+            assert!(r.outcome.is_ok(), "{cfg}: {:?}", r.outcome.err());
+        });
+        let fine_n = allocations_of(|| {
+            let r = simulate_run(&fine, 0);
+            assert!(r.outcome.is_ok(), "{cfg}: {:?}", r.outcome.err());
+        });
+        assert_eq!(
+            coarse_n, fine_n,
+            "{cfg}: {} steps allocate {coarse_n} times, {} steps {fine_n} times",
+            steps.0, steps.1
+        );
+    }
+}
+
+#[test]
+fn a_block_of_runs_is_its_runs_one_by_one() {
+    let study = load_study(
+        Path::new("configs/tolerance_study.toml"),
+        &Overrides::default(),
+    )
+    .unwrap();
+    let block = simulate_chunk(&study, 3..8);
+    for (k, r) in block.iter().enumerate() {
+        let one = simulate_run(&study, 3 + k);
+        assert_eq!(r.run, 3 + k);
+        assert_eq!(
+            r.outcome.as_ref().unwrap().metrics,
+            one.outcome.as_ref().unwrap().metrics
+        );
+    }
+}
