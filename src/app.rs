@@ -9,9 +9,11 @@ use crate::design::{self, Design, Loaded};
 use crate::output::{self, Written};
 use crate::record::RunRecord;
 use crate::runner::{self, StudyRun};
+use crate::shard::{self, ShardError, ShardSpec};
 use crate::stats::SampleStats;
 use crate::study::{load_study, Overrides, Study};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 
 /// How a command ended; one exit code each.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -23,17 +25,20 @@ pub enum Outcome {
     BadInput,
     /// A `[[check]]` of the study was violated.
     CheckViolated,
+    /// Stopped by SIGINT/SIGTERM at a chunk boundary; finished chunks kept for `--resume`.
+    Interrupted,
 }
 
 impl Outcome {
     /// 0 success, 1 failed runs beyond the allowance or an I/O error, 2 bad command line or
-    /// config, 3 a `[[check]]` violated.
+    /// config, 3 a `[[check]]` violated, 130 stopped by a signal (resumable).
     pub fn exit_code(self) -> u8 {
         match self {
             Outcome::Success => 0,
             Outcome::Failed => 1,
             Outcome::BadInput => 2,
             Outcome::CheckViolated => 3,
+            Outcome::Interrupted => 130,
         }
     }
 }
@@ -280,52 +285,106 @@ pub fn take_out_dir(
         output::write::LockError::Output(e) => (Outcome::Failed, Printed::error(e)),
     })?;
     if !force {
-        if let Ok(text) = std::fs::read_to_string(out.join("manifest.json")) {
-            let other = serde_json::from_str::<serde_json::Value>(&text)
-                .ok()
-                .and_then(|m| m["study"].as_str().map(String::from));
-            if let Some(other) = other.filter(|o| *o != study.name) {
-                return Err((
-                    Outcome::BadInput,
-                    Printed::error(format!(
-                        "{}: holds the results of study `{other}`, not `{}`; choose another --out or pass --force to replace them",
-                        out.display(),
-                        study.name
-                    )),
-                ));
-            }
-        }
+        refuse_other_study(study, out)?;
     }
     output::write::prepare_dir(out).map_err(|e| (Outcome::Failed, Printed::error(e)))?;
     Ok(lock)
 }
 
-/// `gyromc run`: runs the study on `threads` threads (0 = all cores), writes its tables into
-/// `out`, and says what happened. `on_run_done` is called once per finished run (progress).
+/// How `gyromc run` runs a study.
+pub struct RunOptions<'a> {
+    /// Worker threads (0 = all cores).
+    pub threads: usize,
+    /// Replace another study's results in the directory.
+    pub force: bool,
+    /// Run only this shard (`--shard I/N`) and write its chunks; `gyromc merge` writes tables.
+    pub shard: Option<ShardSpec>,
+    /// Keep the valid chunk files of an earlier, unfinished run and run only the others.
+    pub resume: bool,
+    /// Set by SIGINT/SIGTERM: stop at a chunk boundary.
+    pub stop: &'a AtomicBool,
+    /// The command that resumes this run (printed when it is stopped).
+    pub resume_command: String,
+}
+
+fn shard_error(e: ShardError) -> (Outcome, Printed) {
+    match e {
+        ShardError::Refused(_) => (Outcome::BadInput, Printed::error(e)),
+        _ => (Outcome::Failed, Printed::error(e)),
+    }
+}
+
+fn interrupted(run: &shard::ShardRun, out: &Path, command: &str) -> (Outcome, Printed) {
+    let mut p = Printed::default();
+    p.err(format!(
+        "stopped: {} of {} chunks of runs {}..{} finished and kept in {}",
+        run.reused + run.ran,
+        run.chunks,
+        run.range.start,
+        run.range.end,
+        shard::shard_dir(out, run.spec).display()
+    ));
+    p.err(format!("resume with: {command}"));
+    (Outcome::Interrupted, p)
+}
+
+/// `gyromc run`: runs the study (or one shard of it) on `threads` threads, each finished chunk
+/// of runs written under `out/shards/` (the checkpoint `--resume` continues from); a whole
+/// study then writes its tables into `out` and removes its chunks. `on_run_done` is called
+/// once per finished run (progress).
 pub fn run(
     study: &Study,
     out: &Path,
-    threads: usize,
-    force: bool,
+    opts: &RunOptions,
     on_run_done: &(dyn Fn() + Sync),
 ) -> (Outcome, Printed) {
+    let mut notes = Printed::default();
+    let threads = self::threads(opts.threads, &mut notes);
+    if let Some(spec) = opts.shard {
+        return run_one_shard(study, out, spec, threads, opts, on_run_done, notes);
+    }
     if let Err(e) = check_memory(&[study]) {
         return e;
     }
-    let _lock = match take_out_dir(study, out, force) {
+    let _lock = match take_out_dir(study, out, opts.force) {
         Ok(l) => l,
         Err(e) => return e,
     };
-    let mut notes = Printed::default();
-    let threads = self::threads(threads, &mut notes);
-    let result = match runner::run_study(study, 0..study.runs, threads, on_run_done) {
+    let spec = ShardSpec::WHOLE;
+    let ran = match shard::run_shard(
+        study,
+        out,
+        spec,
+        threads,
+        opts.resume,
+        opts.stop,
+        on_run_done,
+    ) {
         Ok(r) => r,
-        Err(e) => {
-            return (
-                Outcome::Failed,
-                Printed::error(format!("cannot start {threads} threads: {e}")),
-            )
-        }
+        Err(e) => return shard_error(e),
+    };
+    if !ran.complete() {
+        return interrupted(&ran, out, &opts.resume_command);
+    }
+    if opts.resume && ran.reused > 0 {
+        notes.err(format!(
+            "note: resumed: {} of {} chunks kept, {} run",
+            ran.reused, ran.chunks, ran.ran
+        ));
+    }
+    let manifest = match shard::read_manifest(&shard::shard_dir(out, spec)) {
+        Ok(Some(m)) => m,
+        Ok(None) => return (Outcome::Failed, Printed::error("shard manifest vanished")),
+        Err(e) => return shard_error(e),
+    };
+    let records = match shard::read_shard(out, &manifest) {
+        Ok(r) => r,
+        Err(e) => return shard_error(e),
+    };
+    let result = StudyRun {
+        records,
+        threads: ran.threads,
+        wall_s: manifest.wall_time_s,
     };
     let written = match output::write_study(out, study, &result) {
         Ok(w) => w,
@@ -336,7 +395,177 @@ pub fn run(
             )
         }
     };
+    // The tables are written: the checkpoint is no longer needed.
+    let _ = std::fs::remove_dir_all(shard::shard_dir(out, spec));
+    let _ = std::fs::remove_dir(shard::shards_dir(out));
     let (outcome, mut p) = run_summary(study, out, &result, &written);
+    p.stderr.insert_str(0, &notes.stderr);
+    (outcome, p)
+}
+
+/// `gyromc run --shard I/N`: the shard's chunks only; the tables come from `gyromc merge`.
+fn run_one_shard(
+    study: &Study,
+    out: &Path,
+    spec: ShardSpec,
+    threads: usize,
+    opts: &RunOptions,
+    on_run_done: &(dyn Fn() + Sync),
+    mut p: Printed,
+) -> (Outcome, Printed) {
+    // Shards of one study run at once into one directory: each locks only its own folder.
+    if !opts.force {
+        if let Err(e) = refuse_other_study(study, out) {
+            return e;
+        }
+    }
+    if let Err(e) = output::write::prepare_dir(out) {
+        return (Outcome::Failed, Printed::error(e));
+    }
+    let ran = match shard::run_shard(
+        study,
+        out,
+        spec,
+        threads,
+        opts.resume,
+        opts.stop,
+        on_run_done,
+    ) {
+        Ok(r) => r,
+        Err(e) => return shard_error(e),
+    };
+    if !ran.complete() {
+        let (o, q) = interrupted(&ran, out, &opts.resume_command);
+        p.stderr.push_str(&q.stderr);
+        return (o, p);
+    }
+    p.out(format!(
+        "{}: shard {spec}: runs {}..{} ({} chunks{}) in {:.1} s on {} threads -> {}",
+        study.name,
+        ran.range.start,
+        ran.range.end,
+        ran.chunks,
+        if ran.reused > 0 {
+            format!(", {} kept from before", ran.reused)
+        } else {
+            String::new()
+        },
+        ran.wall_s,
+        ran.threads,
+        shard::shard_dir(out, spec).display()
+    ));
+    p.out(format!(
+        "  when all {} shards are done: gyromc merge {}",
+        spec.count,
+        out.display()
+    ));
+    (Outcome::Success, p)
+}
+
+/// Refuses a directory whose tables are another study's (see [`take_out_dir`]).
+fn refuse_other_study(study: &Study, out: &Path) -> Result<(), (Outcome, Printed)> {
+    if let Ok(text) = std::fs::read_to_string(out.join("manifest.json")) {
+        let other = serde_json::from_str::<serde_json::Value>(&text)
+            .ok()
+            .and_then(|m| m["study"].as_str().map(String::from));
+        if let Some(other) = other.filter(|o| *o != study.name) {
+            return Err((
+                Outcome::BadInput,
+                Printed::error(format!(
+                    "{}: holds the results of study `{other}`, not `{}`; choose another --out or pass --force to replace them",
+                    out.display(),
+                    study.name
+                )),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `gyromc merge DIR`: reads every shard under `DIR/shards` (refusing shards of different
+/// configs, seeds, versions or N, and naming missing shards or chunks), rebuilds the records
+/// in run order and writes the study's tables into `DIR`. The study is loaded from the config
+/// file the shards recorded (or `config`) and must have the shards' config hash.
+pub fn merge(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printed) {
+    let set = match shard::find_shards(dir) {
+        Ok(s) => s,
+        Err(e) => return shard_error(e),
+    };
+    let first = set.first().clone();
+    let path = config.map_or_else(|| PathBuf::from(&first.config_file), Path::to_path_buf);
+    let overrides = Overrides {
+        runs: Some(first.runs),
+        seed: Some(first.seed),
+    };
+    let mut study = match load(&path, &overrides) {
+        Ok(s) => s,
+        Err((o, mut p)) => {
+            p.err(format!(
+                "note: the shards were run from {}; pass --config to load it from elsewhere",
+                first.config_file
+            ));
+            return (o, p);
+        }
+    };
+    if output::config_hash(&study) != first.config_hash {
+        make_strict(&mut study); // shards run with --strict
+    }
+    if output::config_hash(&study) != first.config_hash {
+        return (
+            Outcome::BadInput,
+            Printed::error(format!(
+                "{}: resolves to config {}, but the shards were run with config {}; the file changed since (pass --config with the file they ran)",
+                path.display(),
+                output::config_hash(&study),
+                first.config_hash
+            )),
+        );
+    }
+    let mut notes = Printed::default();
+    if let Some(m) = set
+        .manifests
+        .iter()
+        .find(|m| m.git_commit.is_some() && m.git_commit != output::GIT_COMMIT.map(String::from))
+    {
+        notes.err(format!(
+            "note: shard {} was built from commit {}, this gyromc from {}",
+            m.spec(),
+            m.git_commit.as_deref().unwrap_or("?"),
+            output::GIT_COMMIT.unwrap_or("an unknown commit")
+        ));
+    }
+    let _lock = match take_out_dir(&study, dir, force) {
+        Ok(l) => l,
+        Err(e) => return e,
+    };
+    let records = match shard::read_all(dir, &set) {
+        Ok(r) => r,
+        Err(e) => return shard_error(e),
+    };
+    let result = StudyRun {
+        records,
+        threads: set.threads(),
+        wall_s: set.wall_s(),
+    };
+    let written = match output::write_study(dir, &study, &result) {
+        Ok(w) => w,
+        Err(e) => {
+            return (
+                Outcome::Failed,
+                Printed::error(format!("writing results: {e}")),
+            )
+        }
+    };
+    let (outcome, mut p) = run_summary(&study, dir, &result, &written);
+    p.stdout.insert_str(
+        0,
+        &format!(
+            "merged {} shards of {} runs from {}\n",
+            set.manifests.len(),
+            first.runs,
+            shard::shards_dir(dir).display()
+        ),
+    );
     p.stderr.insert_str(0, &notes.stderr);
     (outcome, p)
 }

@@ -9,7 +9,7 @@
 //! |---|---|---|
 //! | low | `units`, `earth`, `integrate`, `config`, `sampling`, `stats`, `grid`, `record` | units and conversions, the Earth model, RK4, the path-aware TOML reader, distributions and per-run streams, pure numerics, the time grid, a run's quantities/series/failures |
 //! | middle | `models`, `trajectory`, `systems` | instrument models, vessel motion and sea state (each with its config schema and reader), the systems under test behind `systems::System` |
-//! | high | `study`, `runner`, `analysis`, `checks`, `output`, `design`, `report`, `app`, `bench` | a study from its file, the parallel runner, statistics over runs, `[[check]]` gates, tables and manifest, sweeps of design cells and tolerance allocation, report and compare, what a command does and its exit code |
+//! | high | `study`, `runner`, `analysis`, `checks`, `output`, `design`, `shard`, `report`, `app`, `bench` | a study from its file, the parallel runner, statistics over runs, `[[check]]` gates, tables and manifest, sweeps of design cells and tolerance allocation, shards and chunk files (merge, resume), report and compare, what a command does and its exit code |
 //!
 //! ```text
 //! configs/*.toml ──study::load_study──▶ Study (validated; checks resolved; Params know path and unit)
@@ -52,4 +52,5 @@ pub mod design;
 pub mod output;
 pub mod report;
 pub mod runner;
+pub mod shard;
 pub mod study;

@@ -5,11 +5,62 @@
 use clap::{Parser, Subcommand};
 use gyromc::app::{self, Outcome, Printed};
 use gyromc::design::Loaded;
+use gyromc::shard::ShardSpec;
 use gyromc::study::Overrides;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+fn parse_shard(text: &str) -> Result<ShardSpec, String> {
+    ShardSpec::parse(text)
+}
+
+/// SIGINT and SIGTERM set `stop` (the run ends at the next chunk boundary, keeping finished
+/// chunks); a second signal ends the process at once (exit 130), as Ctrl-C usually does.
+fn stop_on_signals() -> Arc<AtomicBool> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM] {
+        let _ = signal_hook::flag::register_conditional_shutdown(sig, 130, Arc::clone(&stop));
+        let _ = signal_hook::flag::register(sig, Arc::clone(&stop));
+    }
+    stop
+}
+
+/// The command line that resumes a run (printed when it is stopped).
+fn resume_command(
+    args: &StudyArgs,
+    out: &std::path::Path,
+    shard: Option<ShardSpec>,
+    strict: bool,
+    threads: usize,
+) -> String {
+    let mut c = format!(
+        "gyromc run {} --out {}",
+        args.config.display(),
+        out.display()
+    );
+    if let Some(r) = args.runs {
+        c.push_str(&format!(" --runs {r}"));
+    }
+    if let Some(s) = args.seed {
+        c.push_str(&format!(" --seed {s}"));
+    }
+    if threads > 0 {
+        c.push_str(&format!(" --threads {threads}"));
+    }
+    if strict {
+        c.push_str(" --strict");
+    }
+    if let Some(s) = shard {
+        c.push_str(&format!(" --shard {s}"));
+    }
+    c.push_str(" --resume");
+    c
+}
 
 #[derive(Parser)]
 #[command(
@@ -55,6 +106,24 @@ enum Command {
         /// Every [[check]] strict: a verdict not conclusive at 95 % fails the gate (exit 3).
         #[arg(long)]
         strict: bool,
+        /// Run only shard I of N (0 ≤ I < N): its chunks go to OUT/shards/; `gyromc merge OUT`
+        /// writes the tables once all N shards are done.
+        #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+        shard: Option<ShardSpec>,
+        /// Continue an interrupted run: keep the chunks already in OUT/shards/, run the rest.
+        #[arg(long)]
+        resume: bool,
+    },
+    /// Merge the shards in a results directory (OUT/shards/) into the study's tables.
+    Merge {
+        /// Results directory the shards were written to (`gyromc run --out DIR --shard I/N`).
+        dir: PathBuf,
+        /// Study file to load instead of the one the shards recorded (same config hash).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Replace another study's results in DIR.
+        #[arg(long)]
+        force: bool,
     },
     /// Validate a study file and print what it resolves to; runs nothing, writes nothing.
     Check {
@@ -147,6 +216,9 @@ fn main() -> ExitCode {
             finish(app::report(&results, &opts, format.is_some()))
         }
         Command::Compare { a, b, out } => finish(app::compare(&a, &b, out.as_ref())),
+        Command::Merge { dir, config, force } => {
+            finish(app::merge(&dir, config.as_deref(), force))
+        }
         Command::Bench { study, threads } => match loaded(&study) {
             Ok(s) => {
                 let runs = study.runs.unwrap_or(s.runs);
@@ -161,17 +233,36 @@ fn main() -> ExitCode {
             quiet,
             force,
             strict,
+            shard,
+            resume,
         } => match app::load_any(&study.config, &study.overrides()) {
             Ok(Loaded::Study(mut s)) => {
                 if strict {
                     app::make_strict(&mut s);
                 }
                 let out = out.unwrap_or_else(|| PathBuf::from("results").join(&s.name));
-                let bar = progress_bar(&s.name, s.runs, quiet);
-                let result = app::run(&s, &out, threads, force, &|| bar.inc(1));
+                let stop = stop_on_signals();
+                let opts = app::RunOptions {
+                    threads,
+                    force,
+                    shard,
+                    resume,
+                    stop: &stop,
+                    resume_command: resume_command(&study, &out, shard, strict, threads),
+                };
+                let runs = shard.map_or(s.runs, |sh| sh.range(s.runs).len());
+                let bar = progress_bar(&s.name, runs, quiet);
+                let result = app::run(&s, &out, &opts, &|| bar.inc(1));
                 bar.finish_and_clear();
                 finish(result)
             }
+            Ok(Loaded::Design(_)) if shard.is_some() || resume => finish((
+                Outcome::BadInput,
+                Printed {
+                    stdout: String::new(),
+                    stderr: "error: --shard and --resume are not supported for sweeps ([sweep]) yet; run the sweep whole\n".into(),
+                },
+            )),
             Ok(Loaded::Design(mut d)) => {
                 if strict {
                     d.studies.iter_mut().for_each(app::make_strict);

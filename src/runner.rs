@@ -131,3 +131,56 @@ pub fn run_cells(
         })
         .collect())
 }
+
+/// What [`run_chunk_list`] did.
+pub struct ChunkRun {
+    /// Chunks simulated and handed to `on_chunk` (and accepted by it).
+    pub done: usize,
+    /// `stop` was set (or `on_chunk` refused a chunk) before every chunk was started.
+    pub stopped: bool,
+    pub threads: usize,
+    pub wall_s: f64,
+}
+
+/// Simulates each chunk of `chunks` (`simulate_chunk`) on `threads` threads (0 = all cores)
+/// and hands its block of records to `on_chunk` (which stores it; false = stop). A chunk is
+/// not started once `stop` is set, so a stop request ends the work at a chunk boundary: every
+/// chunk is either handed over whole or not run. `on_run_done` is called once per run.
+pub fn run_chunk_list(
+    study: &Study,
+    chunks: &[std::ops::Range<usize>],
+    threads: usize,
+    stop: &std::sync::atomic::AtomicBool,
+    on_chunk: &(dyn Fn(std::ops::Range<usize>, Vec<RunRecord>) -> bool + Sync),
+    on_run_done: &(dyn Fn() + Sync),
+) -> Result<ChunkRun, rayon::ThreadPoolBuildError> {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let start = Instant::now();
+    let done = AtomicUsize::new(0);
+    let refused = AtomicBool::new(false);
+    pool.install(|| {
+        chunks.par_iter().with_max_len(1).for_each(|c| {
+            if stop.load(Ordering::SeqCst) || refused.load(Ordering::SeqCst) {
+                return;
+            }
+            let n = c.len();
+            let block = simulate_chunk(study, c.clone());
+            (0..n).for_each(|_| on_run_done());
+            if on_chunk(c.clone(), block) {
+                done.fetch_add(1, Ordering::SeqCst);
+            } else {
+                refused.store(true, Ordering::SeqCst);
+            }
+        })
+    });
+    let done = done.into_inner();
+    Ok(ChunkRun {
+        done,
+        stopped: done < chunks.len(),
+        threads: pool.current_num_threads(),
+        wall_s: start.elapsed().as_secs_f64(),
+    })
+}
