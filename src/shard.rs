@@ -648,10 +648,10 @@ pub fn find_shards(out: &Path) -> Result<ShardSet, ShardError> {
         )
     };
     if let Some(other) = manifests.iter().find(|m| !m.same_study(&first)) {
-        let what = if other.config_hash != first.config_hash || other.runs != first.runs {
-            "different configs"
-        } else if other.seed != first.seed {
+        let what = if other.seed != first.seed {
             "different seeds"
+        } else if other.config_hash != first.config_hash || other.runs != first.runs {
+            "different configs"
         } else if other.version != first.version {
             "different gyromc versions"
         } else if other.shard_count != first.shard_count {

@@ -27,6 +27,7 @@ mod report_smoke;
 mod readme_tables;
 mod reproducibility;
 mod rolling_error;
+mod shards;
 mod statistics_hand_computed;
 mod theodolite_closed_forms;
 mod theodolite_config;
