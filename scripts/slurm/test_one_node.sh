@@ -84,14 +84,17 @@ cleanup() {
     fi
   done
   if [ -n "$started_munge" ] && [ -s /run/munge/munged.pid ]; then
-    kill "$(cat /run/munge/munged.pid)" 2>/dev/null
+    pid=$(cat /run/munge/munged.pid)
+    kill "$pid" 2>/dev/null
+    for _ in $(seq 50); do [ -S /run/munge/munge.socket.2 ] || break; sleep 0.1; done
   fi
   echo "Slurm test files kept in $work"
 }
 trap cleanup EXIT
 
 echo "== munge"
-if ! pgrep -x munged >/dev/null; then
+# A running munged answers; a zombie (or none) does not.
+if ! munge -n 2>/dev/null | unmunge >/dev/null 2>&1; then
   [ -s /etc/munge/munge.key ] || mungekey --create --force
   chown munge:munge /etc/munge/munge.key 2>/dev/null || true
   chmod 400 /etc/munge/munge.key
