@@ -33,7 +33,11 @@ fn ok(o: &std::process::Output) -> String {
 /// Two tables equal exactly: same columns in the same order, same rows, floats bit for bit
 /// (NaN equals NaN), other columns value for value.
 fn assert_same_table(a: &DataFrame, b: &DataFrame, what: &str) {
-    assert_eq!(a.get_column_names(), b.get_column_names(), "{what}: columns");
+    assert_eq!(
+        a.get_column_names(),
+        b.get_column_names(),
+        "{what}: columns"
+    );
     assert_eq!(a.height(), b.height(), "{what}: rows");
     for (ca, cb) in a.columns().iter().zip(b.columns()) {
         let name = ca.name();
@@ -185,9 +189,14 @@ fn merged_shards_equal_a_single_process_run() {
     let records = run_study(&study, 0..61, 2, &|| {}).unwrap().records;
     let mut expected = runs_frame(&study, &records).unwrap();
     let got = read_parquet(&whole.join("runs.parquet"));
-    expected = expected.select(got.get_column_names().into_iter().cloned()).unwrap();
+    expected = expected
+        .select(got.get_column_names().into_iter().cloned())
+        .unwrap();
     assert_same_table(&expected, &got, "runs.parquet vs run_study");
-    assert!(!whole.join("shards").exists(), "a finished run keeps no chunks");
+    assert!(
+        !whole.join("shards").exists(),
+        "a finished run keeps no chunks"
+    );
 
     for n in [1, 3, 4] {
         let out = tmp(&format!("shards_merge_{n}")).join("out");
@@ -195,19 +204,30 @@ fn merged_shards_equal_a_single_process_run() {
         for i in (0..n).rev() {
             let shard = format!("{i}/{n}");
             let mut args = run_args(s(&out), "61");
-            args.extend(["--shard", &shard, "--threads", if i == 0 { "1" } else { "2" }]);
+            args.extend([
+                "--shard",
+                &shard,
+                "--threads",
+                if i == 0 { "1" } else { "2" },
+            ]);
             let text = ok(&gyromc(&args));
             assert!(text.contains(&format!("shard {shard}")), "{text}");
         }
         assert!(!out.join("manifest.json").exists());
         let text = ok(&gyromc(&["merge", s(&out)]));
-        assert!(text.contains(&format!("merged {n} shards of 61 runs")), "{text}");
+        assert!(
+            text.contains(&format!("merged {n} shards of 61 runs")),
+            "{text}"
+        );
         assert_same_tables(&whole, &out);
         let m: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap())
                 .unwrap();
         assert_eq!(m["runs"], 61);
-        assert_eq!(m["config_hash"], serde_json::json!(gyromc::output::config_hash(&study)));
+        assert_eq!(
+            m["config_hash"],
+            serde_json::json!(gyromc::output::config_hash(&study))
+        );
     }
 }
 
@@ -253,7 +273,10 @@ fn merge_refuses_mixed_or_incomplete_shards_and_names_what_is_missing() {
     let o = gyromc(&["merge", s(&out)]);
     let e = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(e.contains("shard 1/3: 1 of 2 chunks missing (runs 18..20)"), "{e}");
+    assert!(
+        e.contains("shard 1/3: 1 of 2 chunks missing (runs 18..20)"),
+        "{e}"
+    );
     assert!(e.contains("--shard 1/3 --resume"), "{e}");
     assert!(!out.join("manifest.json").exists());
     // Resume of that shard re-runs just the missing chunk; then merge works.
@@ -346,7 +369,10 @@ fn a_run_killed_at_random_moments_resumes_to_identical_tables() {
         assert!(!shard.exists());
     }
     eprintln!("kill trials (seed {seed}): {kept_some} of 12 resumed from kept chunks");
-    assert!(kept_some >= 3, "only {kept_some} trials were killed mid-run");
+    assert!(
+        kept_some >= 3,
+        "only {kept_some} trials were killed mid-run"
+    );
 }
 
 #[test]
