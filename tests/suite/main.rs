@@ -28,6 +28,7 @@ mod report_layout;
 mod report_smoke;
 mod reproducibility;
 mod rolling_error;
+mod shards;
 mod statistics_hand_computed;
 mod theodolite_closed_forms;
 mod theodolite_config;
