@@ -8,7 +8,7 @@ use crate::config::ConfigError;
 use crate::design::{self, Design, Loaded};
 use crate::output::{self, Written};
 use crate::record::RunRecord;
-use crate::runner::{self, StudyRun};
+use crate::runner::StudyRun;
 use crate::shard::{self, ShardError, ShardSpec};
 use crate::stats::SampleStats;
 use crate::study::{load_study, Overrides, Study};
@@ -105,30 +105,100 @@ pub fn describe_design(d: &Design) -> Printed {
 pub fn run_design(
     d: &Design,
     out: &Path,
-    threads: usize,
-    force: bool,
+    opts: &RunOptions,
     on_run_done: &(dyn Fn() + Sync),
 ) -> (Outcome, Printed) {
     let studies: Vec<&Study> = d.studies.iter().collect();
     if let Err(e) = check_memory(&studies) {
         return e;
     }
-    let _lock = match take_out_dir(&d.studies[0], out, force) {
-        Ok(l) => l,
-        Err(e) => return e,
-    };
     let mut p = Printed::default();
-    let threads = self::threads(threads, &mut p);
-    let runs = match runner::run_cells(&studies, threads, on_run_done) {
-        Ok(r) => r,
-        Err(e) => {
-            return (
-                Outcome::Failed,
-                Printed::error(format!("cannot start {threads} threads: {e}")),
-            )
+    let threads = self::threads(opts.threads, &mut p);
+    // A whole sweep takes the directory; shards of one sweep run at once into it, each locking
+    // only its own folders.
+    let _lock = match opts.shard {
+        None => match take_out_dir(&d.studies[0], out, opts.force) {
+            Ok(l) => Some(l),
+            Err(e) => return e,
+        },
+        Some(_) => {
+            if !opts.force {
+                if let Err(e) = refuse_other_study(&d.studies[0], out) {
+                    return e;
+                }
+            }
+            if let Err(e) = output::write::prepare_dir(out) {
+                return (Outcome::Failed, Printed::error(e));
+            }
+            None
         }
     };
-    let written = match design::write_design(out, d, &runs) {
+    // Every cell's runs go through chunk files under `out/cells/cell-<k>/` (the checkpoint
+    // `--resume` continues from), cell after cell, each cell's chunks over all threads.
+    let spec = opts.shard.unwrap_or(ShardSpec::WHOLE);
+    for (k, study) in d.studies.iter().enumerate() {
+        let cell_out = design::cell_dir(out, k);
+        let ran = match shard::run_shard(
+            study,
+            &cell_out,
+            spec,
+            threads,
+            opts.resume,
+            opts.stop,
+            on_run_done,
+        ) {
+            Ok(r) => r,
+            Err(e) => return shard_error(e),
+        };
+        if !ran.complete() {
+            let (o, q) = interrupted(&ran, &cell_out, &opts.resume_command);
+            p.stderr.push_str(&q.stderr);
+            return (o, p);
+        }
+    }
+    if opts.shard.is_some() {
+        p.out(format!(
+            "{}: shard {spec} of each of {} cells -> {}",
+            d.studies[0].name,
+            d.cells.len(),
+            design::cells_dir(out).display()
+        ));
+        p.out(format!(
+            "  when all {} shards are done: gyromc merge {}",
+            spec.count,
+            out.display()
+        ));
+        return (Outcome::Success, p);
+    }
+    let mut runs = Vec::with_capacity(d.studies.len());
+    for k in 0..d.studies.len() {
+        let cell_out = design::cell_dir(out, k);
+        let manifest = match shard::read_manifest(&shard::shard_dir(&cell_out, spec)) {
+            Ok(Some(m)) => m,
+            Ok(None) => return (Outcome::Failed, Printed::error("shard manifest vanished")),
+            Err(e) => return shard_error(e),
+        };
+        match shard::read_shard(&cell_out, &manifest) {
+            Ok(records) => runs.push(StudyRun {
+                records,
+                threads,
+                wall_s: manifest.wall_time_s,
+            }),
+            Err(e) => return shard_error(e),
+        }
+    }
+    let result = design_summary(d, out, &runs, p);
+    // The tables are written: the checkpoint is no longer needed.
+    if result.0 != Outcome::Failed || out.join("manifest.json").exists() {
+        let _ = std::fs::remove_dir_all(design::cells_dir(out));
+    }
+    result
+}
+
+/// Writes a finished sweep's tables and says what they show (cells, specification,
+/// allocation) with the outcome.
+fn design_summary(d: &Design, out: &Path, runs: &[StudyRun], mut p: Printed) -> (Outcome, Printed) {
+    let written = match design::write_design(out, d, runs) {
         Ok(w) => w,
         Err(e) => {
             return (
@@ -144,7 +214,7 @@ pub fn run_design(
         d.cells.len(),
         base.runs,
         written.failed,
-        runs.first().map_or(0.0, |r| r.wall_s),
+        runs.iter().map(|r| r.wall_s).sum::<f64>(),
         runs.first().map_or(0, |r| r.threads),
         out.display()
     ));
@@ -513,6 +583,9 @@ fn refuse_other_study(study: &Study, out: &Path) -> Result<(), (Outcome, Printed
 /// in run order and writes the study's tables into `DIR`. The study is loaded from the config
 /// file the shards recorded (or `config`) and must have the shards' config hash.
 pub fn merge(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printed) {
+    if design::cells_dir(dir).is_dir() && !shard::shards_dir(dir).is_dir() {
+        return merge_design(dir, config, force);
+    }
     let set = match shard::find_shards(dir) {
         Ok(s) => s,
         Err(e) => return shard_error(e),
@@ -594,6 +667,76 @@ pub fn merge(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printe
     );
     p.stderr.insert_str(0, &notes.stderr);
     (outcome, p)
+}
+
+/// `gyromc merge DIR` of a sweep: every cell's shards under `DIR/cells/cell-<k>/`, checked
+/// like a study's, then the sweep's tables.
+fn merge_design(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printed) {
+    let first = match shard::find_shards(&design::cell_dir(dir, 0)) {
+        Ok(s) => s.first().clone(),
+        Err(e) => return shard_error(e),
+    };
+    let path = config.map_or_else(|| PathBuf::from(&first.config_file), Path::to_path_buf);
+    let overrides = Overrides {
+        runs: Some(first.runs),
+        seed: Some(first.seed),
+    };
+    let mut d = match load_any(&path, &overrides) {
+        Ok(Loaded::Design(d)) => d,
+        Ok(Loaded::Study(_)) => {
+            return (
+                Outcome::BadInput,
+                Printed::error(format!(
+                    "{}: has no [sweep], but {} holds the cells of a sweep",
+                    path.display(),
+                    dir.display()
+                )),
+            )
+        }
+        Err(e) => return e,
+    };
+    let mut runs = Vec::with_capacity(d.studies.len());
+    for k in 0..d.studies.len() {
+        let cell_out = design::cell_dir(dir, k);
+        let set = match shard::find_shards(&cell_out) {
+            Ok(s) => s,
+            Err(e) => return shard_error(e),
+        };
+        let m = set.first();
+        if output::config_hash(&d.studies[k]) != m.config_hash {
+            make_strict(&mut d.studies[k]); // shards run with --strict
+        }
+        if output::config_hash(&d.studies[k]) != m.config_hash {
+            return (
+                Outcome::BadInput,
+                Printed::error(format!(
+                    "{}: cell {k} resolves to config {}, but its shards were run with config {}; the file changed since",
+                    path.display(),
+                    output::config_hash(&d.studies[k]),
+                    m.config_hash
+                )),
+            );
+        }
+        match shard::read_all(&cell_out, &set) {
+            Ok(records) => runs.push(StudyRun {
+                records,
+                threads: set.threads(),
+                wall_s: set.wall_s(),
+            }),
+            Err(e) => return shard_error(e),
+        }
+    }
+    let _lock = match take_out_dir(&d.studies[0], dir, force) {
+        Ok(l) => l,
+        Err(e) => return e,
+    };
+    let mut p = Printed::default();
+    p.out(format!(
+        "merged the shards of {} cells from {}",
+        d.cells.len(),
+        design::cells_dir(dir).display()
+    ));
+    design_summary(&d, dir, &runs, p)
 }
 
 /// The run's summary lines and its outcome (failures beyond the allowance, then checks).
@@ -785,7 +928,9 @@ pub fn bench(study: &Study, runs: usize, threads: &[usize]) -> (Outcome, Printed
             let threads = threads.iter().copied().max().unwrap_or(1);
             match bench::accuracy(study, 8, threads) {
                 Ok(a) => p.stdout.push_str(&bench::format_accuracy(study, &a)),
-                Err(e) => p.stdout.push_str(&format!("\naccuracy check not run: {e}\n")),
+                Err(e) => p
+                    .stdout
+                    .push_str(&format!("\naccuracy check not run: {e}\n")),
             }
             (Outcome::Success, p)
         }

@@ -77,7 +77,10 @@ pub fn with_finer_step(study: &Study, factor: f64) -> Result<Study, String> {
         .get_mut("study")
         .and_then(|v| v.as_table_mut())
         .ok_or("no [study] section")?;
-    s.insert("step_s".into(), toml::Value::Float(study.grid.step_s / factor));
+    s.insert(
+        "step_s".into(),
+        toml::Value::Float(study.grid.step_s / factor),
+    );
     let text = toml::to_string(&table).map_err(|e| e.to_string())?;
     parse_study(
         &text,
@@ -171,10 +174,7 @@ pub fn format_results(study: &Study, results: &[BenchResult]) -> String {
         results.iter().find(|r| r.threads == 1),
         results.iter().find(|r| r.threads == 2),
     ) {
-        s += &format!(
-            "\n1 → 2 threads: {:.2}×\n",
-            b.steps_per_s / a.steps_per_s
-        );
+        s += &format!("\n1 → 2 threads: {:.2}×\n", b.steps_per_s / a.steps_per_s);
     }
     s
 }

@@ -216,9 +216,7 @@ fn main() -> ExitCode {
             finish(app::report(&results, &opts, format.is_some()))
         }
         Command::Compare { a, b, out } => finish(app::compare(&a, &b, out.as_ref())),
-        Command::Merge { dir, config, force } => {
-            finish(app::merge(&dir, config.as_deref(), force))
-        }
+        Command::Merge { dir, config, force } => finish(app::merge(&dir, config.as_deref(), force)),
         Command::Bench { study, threads } => match loaded(&study) {
             Ok(s) => {
                 let runs = study.runs.unwrap_or(s.runs);
@@ -256,21 +254,28 @@ fn main() -> ExitCode {
                 bar.finish_and_clear();
                 finish(result)
             }
-            Ok(Loaded::Design(_)) if shard.is_some() || resume => finish((
-                Outcome::BadInput,
-                Printed {
-                    stdout: String::new(),
-                    stderr: "error: --shard and --resume are not supported for sweeps ([sweep]) yet; run the sweep whole\n".into(),
-                },
-            )),
             Ok(Loaded::Design(mut d)) => {
                 if strict {
                     d.studies.iter_mut().for_each(app::make_strict);
                 }
                 let name = d.studies[0].name.clone();
                 let out = out.unwrap_or_else(|| PathBuf::from("results").join(&name));
-                let bar = progress_bar(&name, d.total_runs(), quiet);
-                let result = app::run_design(&d, &out, threads, force, &|| bar.inc(1));
+                let stop = stop_on_signals();
+                let opts = app::RunOptions {
+                    threads,
+                    force,
+                    shard,
+                    resume,
+                    stop: &stop,
+                    resume_command: resume_command(&study, &out, shard, strict, threads),
+                };
+                let runs: usize = d
+                    .studies
+                    .iter()
+                    .map(|s| shard.map_or(s.runs, |sh| sh.range(s.runs).len()))
+                    .sum();
+                let bar = progress_bar(&name, runs, quiet);
+                let result = app::run_design(&d, &out, &opts, &|| bar.inc(1));
                 bar.finish_and_clear();
                 finish(result)
             }

@@ -26,6 +26,16 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use sweep::{read_sweep, CellCoords, SweepConfig};
 
+/// Where a sweep keeps its cells' chunk files while it runs: `out/cells/`.
+pub fn cells_dir(out: &Path) -> std::path::PathBuf {
+    out.join("cells")
+}
+
+/// The chunk-file folder of cell `k`: `out/cells/cell-<k>/` (its shards below it).
+pub fn cell_dir(out: &Path, k: usize) -> std::path::PathBuf {
+    cells_dir(out).join(format!("cell-{k}"))
+}
+
 /// A study file read: one study, or a sweep of cells.
 #[derive(Debug)]
 pub enum Loaded {
@@ -298,7 +308,7 @@ pub fn write_design(
             .flat_map(|r| r.records.iter().cloned())
             .collect(),
         threads: runs.first().map_or(0, |r| r.threads),
-        wall_s: runs.first().map_or(0.0, |r| r.wall_s),
+        wall_s: runs.iter().map(|r| r.wall_s).sum(),
     };
     let mut manifest = output::manifest(base, &all, quantities, tables);
     manifest.runs = design.total_runs();

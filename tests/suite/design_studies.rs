@@ -472,3 +472,98 @@ fn the_shipped_sweep_runs_reports_and_allocates_every_line_of_cells() {
     // Two swept variables: a heat map too.
     assert!(out.join("plots/sweep_heat_map.png").exists());
 }
+
+/// Every table of two results directories of a sweep, compared frame by frame.
+fn same_tables(a: &Path, b: &Path) {
+    for t in [
+        "runs.parquet",
+        "stats.parquet",
+        "summary.parquet",
+        "cells.parquet",
+        "cell_differences.parquet",
+        "allocation.parquet",
+    ] {
+        let (x, y) = (read_parquet(&a.join(t)), read_parquet(&b.join(t)));
+        assert!(
+            x.equals_missing(&y),
+            "{t} differs between {} and {}",
+            a.display(),
+            b.display()
+        );
+    }
+}
+
+#[test]
+fn a_sweep_in_shards_merges_to_and_a_killed_sweep_resumes_to_the_whole_run() {
+    let dir = tmp("design_shards_resume");
+    let cfg = "configs/pendulosity_damping_sweep.toml";
+    let whole = dir.join("whole");
+    let o = gyromc(&[
+        "run",
+        cfg,
+        "--runs",
+        "100",
+        "--out",
+        whole.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        !whole.join("cells").exists(),
+        "checkpoint left after the tables"
+    );
+    // Three shards, run in reverse order, then merged.
+    let sharded = dir.join("sharded");
+    for i in [2, 0, 1] {
+        let o = gyromc(&[
+            "run",
+            cfg,
+            "--runs",
+            "100",
+            "--out",
+            sharded.to_str().unwrap(),
+            "--quiet",
+            "--shard",
+            &format!("{i}/3"),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    assert!(
+        !sharded.join("manifest.json").exists(),
+        "shards alone must not look complete"
+    );
+    let o = gyromc(&["merge", sharded.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    same_tables(&whole, &sharded);
+    // SIGKILL at three moments, then --resume: the same tables.
+    let bin = env!("CARGO_BIN_EXE_gyromc");
+    for (trial, ms) in [120u64, 300, 500].into_iter().enumerate() {
+        let killed = dir.join(format!("killed{trial}"));
+        let mut child = std::process::Command::new(bin)
+            .args(["run", cfg, "--runs", "100", "--quiet", "--out"])
+            .arg(&killed)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(ms));
+        let _ = child.kill();
+        let _ = child.wait();
+        let o = gyromc(&[
+            "run",
+            cfg,
+            "--runs",
+            "100",
+            "--out",
+            killed.to_str().unwrap(),
+            "--quiet",
+            "--resume",
+        ]);
+        assert!(
+            o.status.success(),
+            "trial {trial}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        same_tables(&whole, &killed);
+    }
+}

@@ -295,18 +295,7 @@ fn merge_refuses_mixed_or_incomplete_shards_and_names_what_is_missing() {
     // Nothing to merge.
     let o = gyromc(&["merge", s(&dir.join("empty"))]);
     assert_eq!(o.status.code(), Some(2));
-    // Sweeps: not sharded yet, said so.
-    let o = gyromc(&[
-        "run",
-        "configs/pendulosity_damping_sweep.toml",
-        "--shard",
-        "0/2",
-        "--out",
-        s(&dir.join("sweep")),
-    ]);
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(e.contains("not supported for sweeps"), "{e}");
+    // (Sweeps shard and resume cell by cell: tests/suite/design_studies.rs.)
 }
 
 fn chunk_files(dir: &Path) -> usize {

@@ -243,8 +243,12 @@ impl RunSystem {
 
     #[inline]
     fn eval_with(&self, mo: &Motion, x: &State, inputs: StepInputs) -> Eval {
-        let (a_north, a_east, f_up, true_heading) =
-            (mo.a_north_m_s2, mo.a_east_m_s2, mo.f_up_m_s2, mo.true_heading);
+        let (a_north, a_east, f_up, true_heading) = (
+            mo.a_north_m_s2,
+            mo.a_east_m_s2,
+            mo.f_up_m_s2,
+            mo.true_heading,
+        );
         let d_lat = x[3] - inputs.lat0_rad;
         let (sin_lat, cos_lat) = sin_cos_near(inputs.lat0.sin, inputs.lat0.cos, d_lat);
         let frame = frame_motion(
@@ -600,13 +604,13 @@ fn integrate_run(
                   metrics: &mut [Vec<f64>]| {
         let mo = cache.at(&system, t_s, cursor);
         let heading_error_deg = system.eval_with(&mo, x, si).heading_error_deg();
-            let north_nmi = (x[5] - x[3]) * r_nmi;
-            let east_nmi = wrap_rad_pi(x[6] - x[4]) * r_nmi * x[3].cos();
-            metrics[0].push(heading_error_deg);
-            metrics[1].push(north_nmi);
-            metrics[2].push(east_nmi);
-            metrics[3].push(north_nmi.hypot(east_nmi));
-        };
+        let north_nmi = (x[5] - x[3]) * r_nmi;
+        let east_nmi = wrap_rad_pi(x[6] - x[4]) * r_nmi * x[3].cos();
+        metrics[0].push(heading_error_deg);
+        metrics[1].push(north_nmi);
+        metrics[2].push(east_nmi);
+        metrics[3].push(north_nmi.hypot(east_nmi));
+    };
     // Sensor values and trig anchors held over the next step.
     fn inputs_now<'a>(
         x: &State,
@@ -649,7 +653,14 @@ fn integrate_run(
             check_state(&x, step as f64 * h)?;
         }
         let si = inputs_now(&x, &drift_alpha, &drift_beta, &log, lat_err);
-        record(&x, step as f64 * h, &mut cursor, &mut cache, si, &mut metrics);
+        record(
+            &x,
+            step as f64 * h,
+            &mut cursor,
+            &mut cache,
+            si,
+            &mut metrics,
+        );
     }
 
     let mut summary = summarise(
