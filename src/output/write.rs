@@ -167,12 +167,31 @@ impl DirLock {
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
                     let pid = std::fs::read_to_string(&path).unwrap_or_default();
                     let pid = pid.trim().to_string();
-                    let alive = !pid.is_empty() && Path::new("/proc").join(&pid).exists();
-                    if alive {
+                    // An empty lock is one being created this instant (its pid is written
+                    // just after): busy, unless it has stayed empty for seconds.
+                    let young = std::fs::metadata(&path)
+                        .and_then(|m| m.modified())
+                        .ok()
+                        .and_then(|t| t.elapsed().ok())
+                        .is_some_and(|age| age < std::time::Duration::from_secs(5));
+                    let alive = if pid.is_empty() {
+                        young || !path.exists()
+                    } else {
+                        Path::new("/proc").join(&pid).exists()
+                    };
+                    if alive && path.exists() {
                         return Err(LockError::Busy {
                             dir: dir.to_path_buf(),
-                            pid,
+                            pid: if pid.is_empty() {
+                                "starting".into()
+                            } else {
+                                pid
+                            },
                         });
+                    }
+                    if !path.exists() {
+                        // Released meanwhile: try again.
+                        continue;
                     }
                     // Stale (the writer was killed): take it over.
                     let _ = std::fs::remove_file(&path);
