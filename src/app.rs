@@ -121,37 +121,17 @@ pub fn run_design(
             Ok(l) => Some(l),
             Err(e) => return e,
         },
-        Some(_) => {
-            if !opts.force {
-                if let Err(e) = refuse_other_study(&d.studies[0], out) {
-                    return e;
-                }
-            }
-            if let Err(e) = output::write::prepare_dir(out) {
-                return (Outcome::Failed, Printed::error(e));
-            }
-            None
-        }
+        Some(_) => match prepare_out_dir(&d.studies[0], out, opts.force) {
+            Ok(()) => None,
+            Err(e) => return e,
+        },
     };
     // Every cell's runs go through chunk files under `out/cells/cell-<k>/` (the checkpoint
     // `--resume` continues from), cell after cell, each cell's chunks over all threads.
     let spec = opts.shard.unwrap_or(ShardSpec::WHOLE);
     for (k, study) in d.studies.iter().enumerate() {
         let cell_out = design::cell_dir(out, k);
-        let ran = match shard::run_shard(
-            study,
-            &cell_out,
-            spec,
-            threads,
-            opts.resume,
-            opts.stop,
-            on_run_done,
-        ) {
-            Ok(r) => r,
-            Err(e) => return shard_error(e),
-        };
-        if !ran.complete() {
-            let (o, q) = interrupted(&ran, &cell_out, &opts.resume_command);
+        if let Err((o, q)) = run_checkpointed(study, &cell_out, spec, threads, opts, on_run_done) {
             p.stderr.push_str(&q.stderr);
             return (o, p);
         }
@@ -172,19 +152,9 @@ pub fn run_design(
     }
     let mut runs = Vec::with_capacity(d.studies.len());
     for k in 0..d.studies.len() {
-        let cell_out = design::cell_dir(out, k);
-        let manifest = match shard::read_manifest(&shard::shard_dir(&cell_out, spec)) {
-            Ok(Some(m)) => m,
-            Ok(None) => return (Outcome::Failed, Printed::error("shard manifest vanished")),
-            Err(e) => return shard_error(e),
-        };
-        match shard::read_shard(&cell_out, &manifest) {
-            Ok(records) => runs.push(StudyRun {
-                records,
-                threads,
-                wall_s: manifest.wall_time_s,
-            }),
-            Err(e) => return shard_error(e),
+        match finished_run(&design::cell_dir(out, k), spec, threads) {
+            Ok(r) => runs.push(r),
+            Err(e) => return e,
         }
     }
     let result = design_summary(d, out, &runs, p);
@@ -380,11 +350,37 @@ pub fn take_out_dir(
         output::write::LockError::Busy { .. } => (Outcome::BadInput, Printed::error(e)),
         output::write::LockError::Output(e) => (Outcome::Failed, Printed::error(e)),
     })?;
+    prepare_out_dir(study, out, force)?;
+    Ok(lock)
+}
+
+/// Refuses a directory holding another study's results (unless `force`), then removes its old
+/// manifest and derived files and probes it ([`output::write::prepare_dir`]). Shards call it
+/// without the directory's lock: they run at once into one directory, each locking its folder.
+fn prepare_out_dir(study: &Study, out: &Path, force: bool) -> Result<(), (Outcome, Printed)> {
     if !force {
         refuse_other_study(study, out)?;
     }
-    output::write::prepare_dir(out).map_err(|e| (Outcome::Failed, Printed::error(e)))?;
-    Ok(lock)
+    output::write::prepare_dir(out).map_err(|e| (Outcome::Failed, Printed::error(e)))
+}
+
+/// The records of a finished shard `spec` under `out`, in run order.
+fn finished_run(
+    out: &Path,
+    spec: ShardSpec,
+    threads: usize,
+) -> Result<StudyRun, (Outcome, Printed)> {
+    let manifest = match shard::read_manifest(&shard::shard_dir(out, spec)) {
+        Ok(Some(m)) => m,
+        Ok(None) => return Err((Outcome::Failed, Printed::error("shard manifest vanished"))),
+        Err(e) => return Err(shard_error(e)),
+    };
+    let records = shard::read_shard(out, &manifest).map_err(shard_error)?;
+    Ok(StudyRun {
+        records,
+        threads,
+        wall_s: manifest.wall_time_s,
+    })
 }
 
 /// How `gyromc run` runs a study.
@@ -401,6 +397,32 @@ pub struct RunOptions<'a> {
     pub stop: &'a AtomicBool,
     /// The command that resumes this run (printed when it is stopped).
     pub resume_command: String,
+}
+
+/// Runs shard `spec` of `study` into `out`'s chunk files with the options' resume and stop;
+/// a run stopped before its last chunk is `Err` with the resume message.
+fn run_checkpointed(
+    study: &Study,
+    out: &Path,
+    spec: ShardSpec,
+    threads: usize,
+    opts: &RunOptions,
+    on_run_done: &(dyn Fn() + Sync),
+) -> Result<shard::ShardRun, (Outcome, Printed)> {
+    let ran = shard::run_shard(
+        study,
+        out,
+        spec,
+        threads,
+        opts.resume,
+        opts.stop,
+        on_run_done,
+    )
+    .map_err(shard_error)?;
+    if !ran.complete() {
+        return Err(interrupted(&ran, out, &opts.resume_command));
+    }
+    Ok(ran)
 }
 
 fn shard_error(e: ShardError) -> (Outcome, Printed) {
@@ -447,40 +469,19 @@ pub fn run(
         Err(e) => return e,
     };
     let spec = ShardSpec::WHOLE;
-    let ran = match shard::run_shard(
-        study,
-        out,
-        spec,
-        threads,
-        opts.resume,
-        opts.stop,
-        on_run_done,
-    ) {
+    let ran = match run_checkpointed(study, out, spec, threads, opts, on_run_done) {
         Ok(r) => r,
-        Err(e) => return shard_error(e),
+        Err(e) => return e,
     };
-    if !ran.complete() {
-        return interrupted(&ran, out, &opts.resume_command);
-    }
     if opts.resume && ran.reused > 0 {
         notes.err(format!(
             "note: resumed: {} of {} chunks kept, {} run",
             ran.reused, ran.chunks, ran.ran
         ));
     }
-    let manifest = match shard::read_manifest(&shard::shard_dir(out, spec)) {
-        Ok(Some(m)) => m,
-        Ok(None) => return (Outcome::Failed, Printed::error("shard manifest vanished")),
-        Err(e) => return shard_error(e),
-    };
-    let records = match shard::read_shard(out, &manifest) {
+    let result = match finished_run(out, spec, ran.threads) {
         Ok(r) => r,
-        Err(e) => return shard_error(e),
-    };
-    let result = StudyRun {
-        records,
-        threads: ran.threads,
-        wall_s: manifest.wall_time_s,
+        Err(e) => return e,
     };
     let written = match output::write_study(out, study, &result) {
         Ok(w) => w,
@@ -510,31 +511,16 @@ fn run_one_shard(
     mut p: Printed,
 ) -> (Outcome, Printed) {
     // Shards of one study run at once into one directory: each locks only its own folder.
-    if !opts.force {
-        if let Err(e) = refuse_other_study(study, out) {
-            return e;
-        }
+    if let Err(e) = prepare_out_dir(study, out, opts.force) {
+        return e;
     }
-    if let Err(e) = output::write::prepare_dir(out) {
-        return (Outcome::Failed, Printed::error(e));
-    }
-    let ran = match shard::run_shard(
-        study,
-        out,
-        spec,
-        threads,
-        opts.resume,
-        opts.stop,
-        on_run_done,
-    ) {
+    let ran = match run_checkpointed(study, out, spec, threads, opts, on_run_done) {
         Ok(r) => r,
-        Err(e) => return shard_error(e),
+        Err((o, q)) => {
+            p.stderr.push_str(&q.stderr);
+            return (o, p);
+        }
     };
-    if !ran.complete() {
-        let (o, q) = interrupted(&ran, out, &opts.resume_command);
-        p.stderr.push_str(&q.stderr);
-        return (o, p);
-    }
     p.out(format!(
         "{}: shard {spec}: runs {}..{} ({} chunks{}) in {:.1} s on {} threads -> {}",
         study.name,
@@ -606,10 +592,7 @@ pub fn merge(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printe
             return (o, p);
         }
     };
-    if output::config_hash(&study) != first.config_hash {
-        make_strict(&mut study); // shards run with --strict
-    }
-    if output::config_hash(&study) != first.config_hash {
+    if !matches_shards(&mut study, &first.config_hash) {
         return (
             Outcome::BadInput,
             Printed::error(format!(
@@ -669,6 +652,15 @@ pub fn merge(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printe
     (outcome, p)
 }
 
+/// Whether `study` is the study the shards ran (config hash `hash`), as written or with
+/// `--strict` (which the shards may have been run with; the study is then made strict).
+fn matches_shards(study: &mut Study, hash: &str) -> bool {
+    if output::config_hash(study) != hash {
+        make_strict(study);
+    }
+    output::config_hash(study) == hash
+}
+
 /// `gyromc merge DIR` of a sweep: every cell's shards under `DIR/cells/cell-<k>/`, checked
 /// like a study's, then the sweep's tables.
 fn merge_design(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printed) {
@@ -703,10 +695,7 @@ fn merge_design(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Pri
             Err(e) => return shard_error(e),
         };
         let m = set.first();
-        if output::config_hash(&d.studies[k]) != m.config_hash {
-            make_strict(&mut d.studies[k]); // shards run with --strict
-        }
-        if output::config_hash(&d.studies[k]) != m.config_hash {
+        if !matches_shards(&mut d.studies[k], &m.config_hash) {
             return (
                 Outcome::BadInput,
                 Printed::error(format!(
