@@ -15,6 +15,7 @@ pub mod sweep;
 use crate::analysis::per_run_ids;
 use crate::config::{ConfigError, ReadContext, Section};
 use crate::output::manifest::Quantities;
+use crate::output::tables::nullable;
 use crate::output::{self, OutputError};
 use crate::runner::StudyRun;
 use crate::study::{parse_study_table, Overrides, Study};
@@ -360,12 +361,11 @@ fn cells_frame(
         "runs_failed".into(),
         runs.iter().map(|r| r.failed() as u32).collect::<Vec<_>>(),
     ));
-    let finite = |v: f64| if v.is_finite() { Some(v) } else { None };
     if let Some((stats, checks)) = rows.first() {
         for (j, (name, _)) in stats.iter().enumerate() {
             cols.push(Column::new(
                 name.as_str().into(),
-                rows.iter().map(|r| finite(r.0[j].1)).collect::<Vec<_>>(),
+                nullable(rows.iter().map(|r| r.0[j].1)),
             ));
         }
         for (j, (name, _, _)) in checks.iter().enumerate() {
@@ -375,7 +375,7 @@ fn cells_frame(
             ));
             cols.push(Column::new(
                 format!("{name}.value").into(),
-                rows.iter().map(|r| finite(r.1[j].2)).collect::<Vec<_>>(),
+                nullable(rows.iter().map(|r| r.1[j].2)),
             ));
         }
     }
@@ -396,7 +396,7 @@ fn cells_frame(
         ] {
             cols.push(Column::new(
                 format!("spec.{q}.{suffix}").into(),
-                v.iter().map(|x| finite(f(x))).collect::<Vec<_>>(),
+                nullable(v.iter().map(f)),
             ));
         }
         cols.push(Column::new(
@@ -410,7 +410,6 @@ fn cells_frame(
 }
 
 fn differences_frame(d: &[CellDifference]) -> PolarsResult<DataFrame> {
-    let finite = |v: f64| if v.is_finite() { Some(v) } else { None };
     DataFrame::new(
         d.len(),
         vec![
@@ -448,22 +447,10 @@ fn differences_frame(d: &[CellDifference]) -> PolarsResult<DataFrame> {
             ),
             Column::new(
                 "difference".into(),
-                d.iter()
-                    .map(|r| finite(r.difference.value))
-                    .collect::<Vec<_>>(),
+                nullable(d.iter().map(|r| r.difference.value)),
             ),
-            Column::new(
-                "lo".into(),
-                d.iter()
-                    .map(|r| finite(r.difference.lo))
-                    .collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "hi".into(),
-                d.iter()
-                    .map(|r| finite(r.difference.hi))
-                    .collect::<Vec<_>>(),
-            ),
+            Column::new("lo".into(), nullable(d.iter().map(|r| r.difference.lo))),
+            Column::new("hi".into(), nullable(d.iter().map(|r| r.difference.hi))),
         ],
     )
 }
@@ -480,18 +467,7 @@ fn allocation_frame(a: &[AllocationRow]) -> PolarsResult<DataFrame> {
                 "fixed".into(),
                 a.iter().map(|r| r.fixed.as_str()).collect::<Vec<_>>(),
             ),
-            Column::new(
-                "level_max".into(),
-                a.iter()
-                    .map(|r| {
-                        if r.level_max.is_finite() {
-                            Some(r.level_max)
-                        } else {
-                            None
-                        }
-                    })
-                    .collect::<Vec<_>>(),
-            ),
+            Column::new("level_max".into(), nullable(a.iter().map(|r| r.level_max))),
             Column::new(
                 "status".into(),
                 a.iter().map(|r| r.status).collect::<Vec<_>>(),

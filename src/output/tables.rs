@@ -9,7 +9,8 @@ use crate::stats::STAT_COLUMNS;
 use crate::study::Study;
 use polars::prelude::*;
 
-fn nullable(values: impl Iterator<Item = f64>) -> Vec<Option<f64>> {
+/// The values with every non-finite one (NaN: undefined) as a null.
+pub fn nullable(values: impl Iterator<Item = f64>) -> Vec<Option<f64>> {
     values
         .map(|v| if v.is_finite() { Some(v) } else { None })
         .collect()

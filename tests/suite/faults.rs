@@ -15,6 +15,16 @@ fn smoke_with(dir: &Path, name: &str, from: &str, to: &str) -> String {
     p.to_str().unwrap().to_string()
 }
 
+/// `gyromc check` on smoke.toml with `from` replaced by `to`: its stderr, after asserting that
+/// it is a config error (exit 2).
+fn config_error(dir: &Path, from: &str, to: &str) -> String {
+    let cfg = smoke_with(dir, "bad.toml", from, to);
+    let o = gyromc(&["check", &cfg]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{to}: {e}");
+    e
+}
+
 fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -54,10 +64,7 @@ fn absurd_sizes_are_config_errors_naming_the_key_not_aborts() {
             "(-88, 88)",
         ),
     ] {
-        let cfg = smoke_with(&dir, "bad.toml", from, to);
-        let o = gyromc(&["check", &cfg]);
-        let e = stderr(&o);
-        assert_eq!(o.status.code(), Some(2), "{to}: {e}");
+        let e = config_error(&dir, from, to);
         assert!(e.contains(key) && e.contains(reason), "{to}: {e}");
         assert!(
             !e.contains("panicked") && !e.contains("memory allocation"),
@@ -293,10 +300,7 @@ fn a_misspelled_key_is_named_with_the_key_it_probably_means() {
             "did you mean `noise_tau_s`",
         ),
     ] {
-        let cfg = smoke_with(&dir, "typo.toml", from, to);
-        let o = gyromc(&["check", &cfg]);
-        let e = stderr(&o);
-        assert_eq!(o.status.code(), Some(2), "{e}");
+        let e = config_error(&dir, from, to);
         assert!(e.contains(key) && e.contains(hint), "{e}");
     }
 }
