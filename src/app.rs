@@ -1,13 +1,13 @@
 //! What each command does, as library calls that return text and an [`Outcome`]: the binary
 //! only parses arguments, prints what it is given and maps the outcome to its exit code.
 
-use crate::analysis::SummaryRow;
+use crate::analysis::{RunRow, StudyData, SummaryRow};
 use crate::bench;
 use crate::checks::CheckResult;
 use crate::config::ConfigError;
 use crate::design::{self, Design, Loaded};
-use crate::output::{self, Written};
-use crate::record::RunRecord;
+use crate::output::{self, Computed, Written};
+use crate::record::failures_by_kind;
 use crate::runner::StudyRun;
 use crate::shard::{self, ShardError, ShardSpec};
 use crate::stats::SampleStats;
@@ -479,11 +479,11 @@ pub fn run(
             ran.reused, ran.chunks, ran.ran
         ));
     }
-    let result = match finished_run(out, spec, ran.threads) {
+    let (data, computed) = match finished_data(study, out, spec, ran.threads) {
         Ok(r) => r,
         Err(e) => return e,
     };
-    let written = match output::write_study(out, study, &result) {
+    let written = match output::write_study(out, study, &data, computed) {
         Ok(w) => w,
         Err(e) => {
             return (
@@ -495,9 +495,30 @@ pub fn run(
     // The tables are written: the checkpoint is no longer needed.
     let _ = std::fs::remove_dir_all(shard::shard_dir(out, spec));
     let _ = std::fs::remove_dir(shard::shards_dir(out));
-    let (outcome, mut p) = run_summary(study, out, &result, &written);
+    let (outcome, mut p) = run_summary(study, out, &data, computed, &written);
     p.stderr.insert_str(0, &notes.stderr);
     (outcome, p)
+}
+
+/// A finished shard `spec` under `out` streamed into [`StudyData`] (series spilled to a file
+/// beside the results beyond the in-memory limit), with how it was computed.
+fn finished_data(
+    study: &Study,
+    out: &Path,
+    spec: ShardSpec,
+    threads: usize,
+) -> Result<(StudyData, Computed), (Outcome, Printed)> {
+    let manifest = match shard::read_manifest(&shard::shard_dir(out, spec)) {
+        Ok(Some(m)) => m,
+        Ok(None) => return Err((Outcome::Failed, Printed::error("shard manifest vanished"))),
+        Err(e) => return Err(shard_error(e)),
+    };
+    let data = shard::study_data(study, out, std::slice::from_ref(&manifest)).map_err(shard_error)?;
+    let computed = Computed {
+        threads,
+        wall_s: manifest.wall_time_s,
+    };
+    Ok((data, computed))
 }
 
 /// `gyromc run --shard I/N`: the shard's chunks only; the tables come from `gyromc merge`.
@@ -620,16 +641,15 @@ pub fn merge(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printe
         Ok(l) => l,
         Err(e) => return e,
     };
-    let records = match shard::read_all(dir, &set) {
-        Ok(r) => r,
+    let data = match shard::study_data(&study, dir, &set.manifests) {
+        Ok(d) => d,
         Err(e) => return shard_error(e),
     };
-    let result = StudyRun {
-        records,
+    let computed = Computed {
         threads: set.threads(),
         wall_s: set.wall_s(),
     };
-    let written = match output::write_study(dir, &study, &result) {
+    let written = match output::write_study(dir, &study, &data, computed) {
         Ok(w) => w,
         Err(e) => {
             return (
@@ -638,7 +658,7 @@ pub fn merge(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printe
             )
         }
     };
-    let (outcome, mut p) = run_summary(&study, dir, &result, &written);
+    let (outcome, mut p) = run_summary(&study, dir, &data, computed, &written);
     p.stdout.insert_str(
         0,
         &format!(
@@ -732,13 +752,13 @@ fn merge_design(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Pri
 pub fn run_summary(
     study: &Study,
     out: &Path,
-    result: &StudyRun,
+    data: &StudyData,
+    computed: Computed,
     written: &Written,
 ) -> (Outcome, Printed) {
     let mut p = Printed::default();
-    let failed = result.failed();
-    let by_kind: Vec<String> = result
-        .failures_by_kind()
+    let failed = data.failed();
+    let by_kind: Vec<String> = failures_by_kind(data.failures().map(|(_, f)| f))
         .iter()
         .map(|(k, n)| format!("{n} {}", k.name()))
         .collect();
@@ -752,11 +772,11 @@ pub fn run_summary(
         study.name,
         study.runs,
         failed,
-        result.wall_s,
-        result.threads,
+        computed.wall_s,
+        computed.threads,
         out.display()
     ));
-    for line in headline(study, &result.records) {
+    for line in headline(study, &data.rows) {
         p.out(line);
     }
     for line in pass_probabilities(&written.summary) {
@@ -768,12 +788,7 @@ pub fn run_summary(
     for r in &written.checks {
         p.out(format!("  {}", r.line()));
     }
-    for (run, e) in result
-        .records
-        .iter()
-        .filter_map(|r| r.outcome.as_ref().err().map(|e| (r.run, e)))
-        .take(5)
-    {
+    for (run, e) in data.failures().take(5) {
         p.err(format!("  run {run} failed ({}): {e}", e.kind.name()));
     }
     let allowed = (study.max_failed_fraction * study.runs as f64).floor() as usize;
@@ -820,7 +835,7 @@ pub fn make_strict(study: &mut Study) {
 
 /// Headline numbers of the per-run summaries: what a user looks at first. Pass verdicts
 /// (`Role::PassFlag`) are left to [`pass_probabilities`]: a percentile of 1/0 says nothing.
-pub fn headline(study: &Study, records: &[RunRecord]) -> Vec<String> {
+pub fn headline(study: &Study, rows: &[RunRow]) -> Vec<String> {
     study
         .system
         .summaries()
@@ -828,9 +843,10 @@ pub fn headline(study: &Study, records: &[RunRecord]) -> Vec<String> {
         .enumerate()
         .filter(|(_, id)| !id.is_pass_flag())
         .map(|(j, id)| {
-            let mut v: Vec<f64> = records
+            // The system's summaries come first among a row's per-run quantities.
+            let mut v: Vec<f64> = rows
                 .iter()
-                .filter_map(|r| r.outcome.as_ref().ok().map(|s| s.summary[j]))
+                .filter_map(|r| r.outcome.as_ref().ok().map(|s| s[j]))
                 .filter(|v| v.is_finite())
                 .collect();
             let s = SampleStats::of(&mut v);

@@ -246,16 +246,18 @@ pub struct RunRecord {
 }
 
 /// Failures counted by kind, in [`FailureKind::ALL`] order, kinds with none left out.
-pub fn failures_by_kind(records: &[RunRecord]) -> Vec<(FailureKind, usize)> {
+pub fn failures_by_kind<'a>(
+    failures: impl IntoIterator<Item = &'a RunFailure>,
+) -> Vec<(FailureKind, usize)> {
+    let mut count = [0usize; FailureKind::ALL.len()];
+    for f in failures {
+        let i = FailureKind::ALL.iter().position(|k| *k == f.kind).expect("every kind listed");
+        count[i] += 1;
+    }
     FailureKind::ALL
         .iter()
-        .map(|k| {
-            let n = records
-                .iter()
-                .filter(|r| matches!(&r.outcome, Err(f) if f.kind == *k))
-                .count();
-            (*k, n)
-        })
+        .zip(count)
+        .map(|(k, n)| (*k, n))
         .filter(|(_, n)| *n > 0)
         .collect()
 }

@@ -57,7 +57,7 @@ impl StudyRun {
 
     /// Failed runs counted by kind (kinds with none left out).
     pub fn failures_by_kind(&self) -> Vec<(FailureKind, usize)> {
-        failures_by_kind(&self.records)
+        failures_by_kind(self.records.iter().filter_map(|r| r.outcome.as_ref().err()))
     }
 }
 

@@ -9,6 +9,8 @@
 //! metric series as raw f64 bits, framed by a header (magic, config hash, seed, run range) and
 //! an end mark, so a file of another study or a damaged file is recognised and re-run.
 
+use crate::analysis::data::SPILL_FILE;
+use crate::analysis::{StudyData, StudyDataBuilder};
 use crate::output::{self, OutputError};
 use crate::record::{FailureKind, RunFailure, RunRecord, RunSeries};
 use crate::runner::{self, CHUNK_RUNS};
@@ -535,8 +537,8 @@ pub fn run_shard(
     })
 }
 
-/// The records of one shard from its chunk files, in run order; names the missing chunks.
-pub fn read_shard(out: &Path, m: &ShardManifest) -> Result<Vec<RunRecord>, ShardError> {
+/// Refuses a shard with missing chunk files, naming them and the command that finishes it.
+pub fn check_chunks(out: &Path, m: &ShardManifest) -> Result<(), ShardError> {
     let dir = shard_dir(out, m.spec());
     let chunks = m.chunks();
     let missing: Vec<String> = chunks
@@ -566,10 +568,31 @@ pub fn read_shard(out: &Path, m: &ShardManifest) -> Result<Vec<RunRecord>, Shard
             m.spec()
         )));
     }
-    let mut records = Vec::with_capacity(m.run_end - m.run_start);
-    for c in &chunks {
-        records.extend(read_chunk(&chunk_path(&dir, c), m, c)?);
+    Ok(())
+}
+
+/// Hands the records of one shard's chunk files to `take`, a chunk at a time in run order
+/// (nothing is held beyond one chunk); names the missing chunks before reading any.
+pub fn for_each_chunk(
+    out: &Path,
+    m: &ShardManifest,
+    take: &mut dyn FnMut(Vec<RunRecord>) -> Result<(), ShardError>,
+) -> Result<(), ShardError> {
+    check_chunks(out, m)?;
+    let dir = shard_dir(out, m.spec());
+    for c in &m.chunks() {
+        take(read_chunk(&chunk_path(&dir, c), m, c)?)?;
     }
+    Ok(())
+}
+
+/// The records of one shard from its chunk files, in run order; names the missing chunks.
+pub fn read_shard(out: &Path, m: &ShardManifest) -> Result<Vec<RunRecord>, ShardError> {
+    let mut records = Vec::with_capacity(m.run_end - m.run_start);
+    for_each_chunk(out, m, &mut |block| {
+        records.extend(block);
+        Ok(())
+    })?;
     Ok(records)
 }
 
@@ -702,4 +725,28 @@ pub fn read_all(out: &Path, set: &ShardSet) -> Result<Vec<RunRecord>, ShardError
         records.extend(read_shard(out, m)?);
     }
     Ok(records)
+}
+
+/// A study's runs from the chunk files of `manifests` (shards in run order), streamed into
+/// [`StudyData`]: one chunk of records in memory at a time, the series spilled to
+/// `out/`[`SPILL_FILE`] beyond the in-memory limit. The set is checked complete first.
+pub fn study_data(
+    study: &Study,
+    out: &Path,
+    manifests: &[ShardManifest],
+) -> Result<StudyData, ShardError> {
+    for m in manifests {
+        check_chunks(out, m)?;
+    }
+    let spill = out.join(SPILL_FILE);
+    let mut data = StudyDataBuilder::new(&study.view(), Some(spill.clone()));
+    for m in manifests {
+        for_each_chunk(out, m, &mut |block| {
+            for r in block {
+                data.push(r).map_err(io(&spill))?;
+            }
+            Ok(())
+        })?;
+    }
+    data.finish().map_err(io(&spill))
 }

@@ -1,9 +1,9 @@
-//! The per-study tables from the run records: `summary.parquet` (every per-run quantity's
+//! The per-study tables from a study's runs ([`StudyData`]): `summary.parquet` (every per-run quantity's
 //! statistics with intervals, pass probabilities, final-time position statistics),
 //! `convergence.parquet` (key statistics over the first N runs) and `sensitivity.parquet`.
 
-use super::{ok_series, per_run_columns, position_at, View};
-use crate::record::{MetricId, Role, RunRecord, Unit};
+use super::{per_run_columns, StudyData, TimeSlices, View};
+use crate::record::{MetricId, Role, Unit};
 use crate::sampling::dist::Dist;
 use crate::stats::estimate::{Estimate, Sample, Statistic};
 use crate::stats::position::{self, PositionStats};
@@ -103,10 +103,11 @@ fn sample_of(id: &MetricId, values: &[f64]) -> Sample {
 }
 
 /// The per-study summary: every per-run quantity's statistics (pass columns as probabilities
-/// with Clopper–Pearson intervals), then the position statistics at the final time.
-pub fn study_summary(view: &View, records: &[RunRecord]) -> Vec<SummaryRow> {
+/// with Clopper–Pearson intervals), then the position statistics at the final time (from
+/// `slices`, which must hold the final time).
+pub fn study_summary(view: &View, data: &StudyData, slices: &TimeSlices) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
-    for (id, values) in per_run_columns(view, records) {
+    for (id, values) in per_run_columns(view, data) {
         let sample = sample_of(&id, &values);
         for stat in summary_statistics(&id) {
             let parsed = Statistic::parse(&stat).expect("summary statistics parse");
@@ -121,9 +122,8 @@ pub fn study_summary(view: &View, records: &[RunRecord]) -> Vec<SummaryRow> {
         }
     }
     if let Some(k) = view.times_s.len().checked_sub(1) {
-        let ok = ok_series(records);
         for pair in view.position_pairs() {
-            if let Some(s) = position_at(&ok, &pair, k) {
+            if let Some(s) = slices.position_at(&pair, k) {
                 for stat in POSITION_STATISTICS {
                     rows.push(SummaryRow {
                         quantity: pair.label.clone(),
@@ -159,12 +159,11 @@ pub fn convergence_counts(n: usize) -> Vec<usize> {
 }
 
 /// Key statistics over the first N good runs (run order is random order) for growing N: the
-/// mean and p95 of every per-run quantity, pass probabilities, and final-time CEP and R95.
-pub fn convergence(view: &View, records: &[RunRecord]) -> Vec<SummaryRow> {
-    let ok_idx: Vec<usize> = (0..records.len())
-        .filter(|&i| records[i].outcome.is_ok())
-        .collect();
-    let cols = per_run_columns(view, records);
+/// mean and p95 of every per-run quantity, pass probabilities, and final-time CEP and R95
+/// (from `slices`, which must hold the final time).
+pub fn convergence(view: &View, data: &StudyData, slices: &TimeSlices) -> Vec<SummaryRow> {
+    let ok_idx = data.ok_rows();
+    let cols = per_run_columns(view, data);
     let mut rows = Vec::new();
     let last = view.times_s.len().checked_sub(1);
     let pairs = view.position_pairs();
@@ -190,10 +189,15 @@ pub fn convergence(view: &View, records: &[RunRecord]) -> Vec<SummaryRow> {
         }
         if let Some(k) = last {
             for pair in &pairs {
-                let r: Vec<f64> = take
+                // The slices hold the good runs in run order: the first n are `take`'s.
+                let (Some(north), Some(east)) = (slices.at(pair.north, k), slices.at(pair.east, k))
+                else {
+                    continue;
+                };
+                let r: Vec<f64> = north[..n]
                     .iter()
-                    .filter_map(|&i| records[i].outcome.as_ref().ok())
-                    .map(|s| s.metrics[pair.north][k].hypot(s.metrics[pair.east][k]))
+                    .zip(&east[..n])
+                    .map(|(a, b)| a.hypot(*b))
                     .collect();
                 let sample = Sample::new(r.into_iter(), None);
                 for (stat, p) in [("cep", "p50"), ("r95", "p95")] {
@@ -258,7 +262,7 @@ pub fn is_periodic_input(path: &str, dist: &Dist) -> bool {
 /// 360° would rank a harmless full-circle input by the artefact of where the circle is cut.
 pub fn sensitivity_table(
     view: &View,
-    records: &[RunRecord],
+    data: &StudyData,
     periodic: &[String],
 ) -> Vec<SensitivityRow> {
     let mut rows = Vec::new();
@@ -283,17 +287,18 @@ pub fn sensitivity_table(
         Some(_) => x.to_radians().cos(),
         None => x,
     };
-    for (output, values) in per_run_columns(view, records) {
+    let rows_ = &data.rows;
+    for (output, values) in per_run_columns(view, data) {
         if output.role == Role::PassFlag {
             continue;
         }
-        let keep: Vec<usize> = (0..records.len())
+        let keep: Vec<usize> = (0..rows_.len())
             .filter(|&i| {
                 values[i].is_finite()
                     && view
                         .inputs
                         .iter()
-                        .all(|(_, id)| records[i].drawn.get(*id).is_some_and(|x| x.is_finite()))
+                        .all(|(_, id)| rows_[i].drawn.get(*id).is_some_and(|x| x.is_finite()))
             })
             .collect();
         if keep.len() < 3 {
@@ -304,7 +309,7 @@ pub fn sensitivity_table(
             .iter()
             .map(|r| {
                 keep.iter()
-                    .map(|&i| value(r, records[i].drawn[r.3]))
+                    .map(|&i| value(r, rows_[i].drawn[r.3]))
                     .collect()
             })
             .collect();
@@ -344,13 +349,13 @@ pub struct SobolRow {
 /// First-order and total Sobol indices of every per-run quantity (pass verdicts excepted) on
 /// every sampled input, from a Saltelli design of base `n` over the view's `d` inputs (runs in
 /// blocks A, B, A_B⁽¹⁾ … A_B⁽ᵈ⁾). Estimators: `stats::sobol::sobol_from_outputs`.
-pub fn sobol_table(view: &View, records: &[RunRecord], n: usize) -> Vec<SobolRow> {
+pub fn sobol_table(view: &View, data: &StudyData, n: usize) -> Vec<SobolRow> {
     let d = view.inputs.len();
     let mut rows = Vec::new();
-    if d == 0 || n == 0 || records.len() != n * (d + 2) {
+    if d == 0 || n == 0 || data.runs() != n * (d + 2) {
         return rows;
     }
-    for (output, values) in per_run_columns(view, records) {
+    for (output, values) in per_run_columns(view, data) {
         if output.role == Role::PassFlag {
             continue;
         }

@@ -11,11 +11,11 @@
 //! ```
 
 use crate::analysis::{
-    ok_series, per_run_columns, per_run_ids, position_at, position_value, View, POSITION_STATISTICS,
+    per_run_columns, per_run_ids, position_value, StudyData, TimeSlices, View, POSITION_STATISTICS,
 };
 use crate::config::{ConfigError, Section};
 use crate::grid::StudyGrid;
-use crate::record::{PositionPair, Role, RunRecord};
+use crate::record::{PositionPair, Role};
 use crate::stats::estimate::{Estimate, Sample, Statistic};
 use serde::Serialize;
 use std::path::Path;
@@ -399,14 +399,31 @@ impl CheckResult {
     }
 }
 
-/// Evaluates every check on the records (checks are resolved against `view`'s study).
-pub fn evaluate_checks(view: &View, checks: &[Check], records: &[RunRecord]) -> Vec<CheckResult> {
-    let ok = ok_series(records);
+/// The output times the checks read (indices into the study's output times): the slices
+/// [`evaluate_checks`] needs from the per-time pass.
+pub fn check_times(checks: &[Check]) -> Vec<usize> {
+    checks
+        .iter()
+        .filter_map(|c| match &c.target {
+            CheckTarget::Metric { time, .. } | CheckTarget::Position { time, .. } => Some(*time),
+            CheckTarget::PerRun { .. } => None,
+        })
+        .collect()
+}
+
+/// Evaluates every check on a study's runs (checks are resolved against `view`'s study);
+/// `slices` must hold the [`check_times`].
+pub fn evaluate_checks(
+    view: &View,
+    checks: &[Check],
+    data: &StudyData,
+    slices: &TimeSlices,
+) -> Vec<CheckResult> {
     let per_run = if checks
         .iter()
         .any(|c| matches!(c.target, CheckTarget::PerRun { .. }))
     {
-        per_run_columns(view, records)
+        per_run_columns(view, data)
     } else {
         Vec::new()
     };
@@ -425,11 +442,11 @@ pub fn evaluate_checks(view: &View, checks: &[Check], records: &[RunRecord]) -> 
             };
             let estimate = match (&c.target, &c.statistic) {
                 (CheckTarget::Position { pair, time }, CheckStatistic::Position(stat)) => {
-                    position_at(&ok, pair, *time).and_then(|s| position_value(&s, stat))
+                    slices.position_at(pair, *time).and_then(|s| position_value(&s, stat))
                 }
-                (CheckTarget::Metric { metric, time }, _) => {
-                    sample(&mut ok.iter().map(|r| r.metrics[*metric][*time]))
-                }
+                (CheckTarget::Metric { metric, time }, _) => slices
+                    .at(*metric, *time)
+                    .and_then(|v| sample(&mut v.iter().copied())),
                 (CheckTarget::PerRun { column }, _) => per_run
                     .get(*column)
                     .and_then(|(_, v)| sample(&mut v.iter().copied())),

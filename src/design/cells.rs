@@ -5,9 +5,9 @@
 //! make run i of both cells draw the same random inputs).
 
 use super::sweep::{CellCoords, DesignKind, SweepConfig};
-use crate::analysis::{per_run_columns, View};
+use crate::analysis::{per_run_columns, StudyData, View};
 use crate::checks::CheckResult;
-use crate::record::{MetricId, Role, RunRecord};
+use crate::record::{MetricId, Role};
 use crate::stats::estimate::{Estimate, Sample, Statistic, LEVEL};
 use crate::stats::order::mean_ci;
 
@@ -17,9 +17,9 @@ pub struct CellQuantities {
 }
 
 impl CellQuantities {
-    pub fn of(view: &View, records: &[RunRecord]) -> CellQuantities {
+    pub fn of(view: &View, data: &StudyData) -> CellQuantities {
         CellQuantities {
-            columns: per_run_columns(view, records),
+            columns: per_run_columns(view, data),
         }
     }
 }

@@ -12,7 +12,8 @@ pub mod cells;
 pub mod spec;
 pub mod sweep;
 
-use crate::analysis::per_run_ids;
+use crate::analysis::{per_run_ids, StudyData};
+use crate::record::RunFailure;
 use crate::config::{ConfigError, ReadContext, Section};
 use crate::output::manifest::Quantities;
 use crate::output::tables::nullable;
@@ -240,7 +241,8 @@ pub fn write_design(
     let mut verdicts = Vec::new();
     let mut quantities = Quantities::default();
     for ((study, run), c) in design.studies.iter().zip(runs).zip(&design.cells) {
-        let t = output::study_tables(study, run).map_err(|(name, e)| polars_err(dir, &name)(e))?;
+        let data = StudyData::from_records(&study.view(), &run.records);
+        let t = output::study_tables(study, &data, dir)?;
         for (name, mut df) in t.frames {
             add_cell_columns(&mut df, design, c).map_err(polars_err(dir, &name))?;
             match by_table.iter_mut().find(|(n, _)| *n == name) {
@@ -249,7 +251,7 @@ pub fn write_design(
             }
         }
         let view = study.view();
-        let q = CellQuantities::of(&view, &run.records);
+        let q = CellQuantities::of(&view, &data);
         let stats = cell_statistics(&q);
         let checks = cell_checks(&t.checks);
         verdicts.push(design.specification.as_ref().map(|spec| {
@@ -302,18 +304,18 @@ pub fn write_design(
         serde_json::to_string(&design.sweep).expect("sweep serialises"),
     ));
     let tables = output::write_frames(dir, &mut frames, &metadata, &quantities)?;
-    // One run record for the manifest's counts: all cells together.
-    let all = StudyRun {
-        records: runs
-            .iter()
-            .flat_map(|r| r.records.iter().cloned())
-            .collect(),
+    // The manifest's counts: all cells together.
+    let failures: Vec<&RunFailure> = runs
+        .iter()
+        .flat_map(|r| r.records.iter().filter_map(|x| x.outcome.as_ref().err()))
+        .collect();
+    let computed = output::Computed {
         threads: runs.first().map_or(0, |r| r.threads),
         wall_s: runs.iter().map(|r| r.wall_s).sum(),
     };
-    let mut manifest = output::manifest(base, &all, quantities, tables);
+    let mut manifest = output::manifest(base, &failures, computed, quantities, tables);
     manifest.runs = design.total_runs();
-    manifest.wall_time_s = all.wall_s + started.elapsed().as_secs_f64();
+    manifest.wall_time_s = computed.wall_s + started.elapsed().as_secs_f64();
     manifest.sweep = Some(serde_json::json!({
         "design": design.sweep.design,
         "variables": design.sweep.variables,
@@ -326,7 +328,7 @@ pub fn write_design(
     Ok(DesignWritten {
         verdicts,
         allocation,
-        failed: all.failed(),
+        failed: failures.len(),
     })
 }
 

@@ -7,8 +7,9 @@ pub mod manifest;
 pub mod tables;
 pub mod write;
 
-use crate::analysis::{self, per_run_ids, stats_over_runs, SummaryRow};
-use crate::checks::{evaluate_checks, CheckResult};
+use crate::analysis::{self, per_run_ids, per_time_tables, StudyData, SummaryRow};
+use crate::checks::{check_times, evaluate_checks, CheckResult};
+use crate::record::{failures_by_kind, RunFailure};
 use crate::runner::StudyRun;
 use crate::study::Study;
 use manifest::{Manifest, Quantities, TableInfo};
@@ -99,55 +100,64 @@ pub struct StudyTables {
     pub checks: Vec<CheckResult>,
 }
 
-/// Computes every table of a finished study (no I/O).
-pub fn study_tables(study: &Study, run: &StudyRun) -> Result<StudyTables, (String, PolarsError)> {
+/// Computes every table of a finished study (no I/O but reading a spilled series store);
+/// errors name the file in `dir` they are about.
+pub fn study_tables(study: &Study, data: &StudyData, dir: &Path) -> Result<StudyTables, OutputError> {
     let view = study.view();
     let quantities = Quantities {
         metrics: view.metrics.clone(),
         per_run: per_run_ids(&view),
     };
     let mut frames = Vec::new();
-    let mut put = |name: &str, df: PolarsResult<DataFrame>| -> Result<(), (String, PolarsError)> {
-        frames.push((name.to_string(), df.map_err(|e| (name.to_string(), e))?));
+    let mut put = |name: &str, df: PolarsResult<DataFrame>| -> Result<(), OutputError> {
+        let df = df.map_err(|source| OutputError::Polars {
+            path: dir.join(name),
+            source,
+        })?;
+        frames.push((name.to_string(), df));
         Ok(())
     };
-    let records = &run.records;
-    put("runs.parquet", tables::runs_frame(study, records))?;
-    let rows = stats_over_runs(records, &view.times_s, &view.metric_names());
-    put("stats.parquet", tables::stats_frame(&rows))?;
-    put(
-        "stats_ci.parquet",
-        frames::ci_frame(&analysis::ci_over_runs(&view, records)),
-    )?;
+    put("runs.parquet", tables::runs_frame(study, data))?;
+    // One pass over the series gives every per-time table and the slices at the times the
+    // summary (the final time) and the checks read.
+    let mut keep = check_times(&study.checks);
+    keep.extend(view.times_s.len().checked_sub(1));
+    let per_time = per_time_tables(&view, &data.series, &keep).map_err(|source| OutputError::Io {
+        path: data.series.path().unwrap_or(dir).to_path_buf(),
+        source,
+    })?;
+    let slices = &per_time.slices;
+    put("stats.parquet", tables::stats_frame(&per_time.stats))?;
+    put("stats_ci.parquet", frames::ci_frame(&per_time.ci))?;
     put(
         "position_stats.parquet",
-        frames::position_frame(&analysis::position_over_runs(&view, records)),
+        frames::position_frame(&per_time.position),
     )?;
     put(
         "heading_stats.parquet",
-        frames::heading_frame(&analysis::heading_over_runs(&view, records)),
+        frames::heading_frame(&per_time.heading),
     )?;
-    let summary = analysis::study_summary(&view, records);
+    let summary = analysis::study_summary(&view, data, slices);
     put("summary.parquet", frames::summary_frame(&summary))?;
     put(
         "convergence.parquet",
-        frames::summary_frame(&analysis::convergence(&view, records)),
+        frames::summary_frame(&analysis::convergence(&view, data, slices)),
     )?;
     put(
         "sensitivity.parquet",
         frames::sensitivity_frame(&analysis::sensitivity_table(
             &view,
-            records,
+            data,
             &periodic_inputs(study),
         )),
     )?;
     if let Some((n, _)) = study.sampling.saltelli() {
         put(
             "sobol_indices.parquet",
-            frames::sobol_frame(&analysis::sobol_table(&view, records, n)),
+            frames::sobol_frame(&analysis::sobol_table(&view, data, n)),
         )?;
     }
-    let checks = evaluate_checks(&view, &study.checks, records);
+    let checks = evaluate_checks(&view, &study.checks, data, slices);
     if !checks.is_empty() {
         put("checks.parquet", checks_frame(&checks))?;
     }
@@ -225,10 +235,27 @@ pub fn write_frames(
     Ok(tables)
 }
 
-/// The manifest of a finished study (tables as written).
+/// How a finished study was computed: threads and computing time (writing excluded).
+#[derive(Debug, Clone, Copy)]
+pub struct Computed {
+    pub threads: usize,
+    pub wall_s: f64,
+}
+
+impl Computed {
+    pub fn of(run: &StudyRun) -> Computed {
+        Computed {
+            threads: run.threads,
+            wall_s: run.wall_s,
+        }
+    }
+}
+
+/// The manifest of a finished study (tables as written); `failures` are its failed runs'.
 pub fn manifest(
     study: &Study,
-    run: &StudyRun,
+    failures: &[&RunFailure],
+    computed: Computed,
     quantities: Quantities,
     tables: BTreeMap<String, TableInfo>,
 ) -> Manifest {
@@ -244,14 +271,13 @@ pub fn manifest(
         study: study.name.clone(),
         seed: study.seed,
         runs: study.runs,
-        runs_failed: run.failed(),
-        failures_by_kind: run
-            .failures_by_kind()
+        runs_failed: failures.len(),
+        failures_by_kind: failures_by_kind(failures.iter().copied())
             .into_iter()
             .map(|(k, n)| (k.name().to_string(), n))
             .collect(),
-        threads: run.threads,
-        wall_time_s: run.wall_s,
+        threads: computed.threads,
+        wall_time_s: computed.wall_s,
         created_unix_s,
         resolved_config: serde_json::to_value(study).expect("study serialises"),
         config_hash: Some(config_hash(study)),
@@ -264,7 +290,12 @@ pub fn manifest(
 /// Writes every table of a finished study into `dir`, the manifest last. Each Parquet file
 /// carries its provenance (study, seed, gyromc version) and its columns' units as key-value
 /// metadata, so a table copied out of its directory still says what it is.
-pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written, OutputError> {
+pub fn write_study(
+    dir: &Path,
+    study: &Study,
+    data: &StudyData,
+    computed: Computed,
+) -> Result<Written, OutputError> {
     let started = std::time::Instant::now();
     write::prepare_dir(dir)?;
     let StudyTables {
@@ -272,15 +303,13 @@ pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written,
         quantities,
         summary,
         checks,
-    } = study_tables(study, run).map_err(|(name, source)| OutputError::Polars {
-        path: dir.join(name),
-        source,
-    })?;
+    } = study_tables(study, data, dir)?;
     let metadata = provenance(study, &quantities);
     let tables = write_frames(dir, &mut frames, &metadata, &quantities)?;
-    let mut manifest = manifest(study, run, quantities, tables);
+    let failures: Vec<&RunFailure> = data.failures().map(|(_, f)| f).collect();
+    let mut manifest = manifest(study, &failures, computed, quantities, tables);
     // The whole run: computing and writing.
-    manifest.wall_time_s = run.wall_s + started.elapsed().as_secs_f64();
+    manifest.wall_time_s = computed.wall_s + started.elapsed().as_secs_f64();
     let json = serde_json::to_value(&manifest).expect("manifest serialises");
     write::write_json(&dir.join("manifest.json"), &json)?;
     Ok(Written {
@@ -288,4 +317,10 @@ pub fn write_study(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written,
         summary,
         checks,
     })
+}
+
+/// [`write_study`] of runs held in memory ([`runner::run_study`](crate::runner::run_study)).
+pub fn write_records(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written, OutputError> {
+    let data = StudyData::from_records(&study.view(), &run.records);
+    write_study(dir, study, &data, Computed::of(run))
 }

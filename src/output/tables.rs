@@ -3,8 +3,7 @@
 //! parameter never drawn, the std of one value) are nulls, not NaNs.
 
 use super::manifest::{ColumnInfo, Quantities, TableInfo};
-use crate::analysis::{derived_per_run, StatsRow};
-use crate::record::RunRecord;
+use crate::analysis::{per_run_columns, StatsRow, StudyData};
 use crate::stats::STAT_COLUMNS;
 use crate::study::Study;
 use polars::prelude::*;
@@ -18,8 +17,9 @@ pub fn nullable(values: impl Iterator<Item = f64>) -> Vec<Option<f64>> {
 
 /// `runs.parquet`: run, status, error, error_kind, every sampled parameter (column = config
 /// path with unit), the initial conditions, the per-run summaries, and the quantities derived
-/// from the series (`analysis::derived_per_run`).
-pub fn runs_frame(study: &Study, records: &[RunRecord]) -> PolarsResult<DataFrame> {
+/// from the series (`analysis::derived_ids`).
+pub fn runs_frame(study: &Study, data: &StudyData) -> PolarsResult<DataFrame> {
+    let records = &data.rows;
     let mut cols: Vec<Column> = vec![
         Column::new(
             "run".into(),
@@ -62,27 +62,22 @@ pub fn runs_frame(study: &Study, records: &[RunRecord]) -> PolarsResult<DataFram
             nullable(records.iter().map(|r| r.drawn[id])),
         ));
     }
-    for (j, id) in study.system.summaries().iter().enumerate() {
-        let values = records
-            .iter()
-            .map(|r| r.outcome.as_ref().map(|s| s.summary[j]).unwrap_or(f64::NAN));
+    // The system's summaries, then the quantities derived from the series (final north/east
+    // errors, growth rates).
+    for (id, values) in per_run_columns(&study.view(), data) {
         if id.is_pass_flag() {
             // A verdict is a Boolean column (true = pass), null for a failed run.
-            let flags: Vec<Option<bool>> = nullable(values)
+            let flags: Vec<Option<bool>> = nullable(values.into_iter())
                 .into_iter()
                 .map(|v| v.map(|x| x != 0.0))
                 .collect();
             cols.push(Column::new(id.name.as_str().into(), flags));
         } else {
-            cols.push(Column::new(id.name.as_str().into(), nullable(values)));
+            cols.push(Column::new(
+                id.name.as_str().into(),
+                nullable(values.into_iter()),
+            ));
         }
-    }
-    // Per-run quantities derived from the series (final north/east errors, growth rates).
-    for (id, values) in derived_per_run(&study.view(), records) {
-        cols.push(Column::new(
-            id.name.as_str().into(),
-            nullable(values.into_iter()),
-        ));
     }
     DataFrame::new(records.len(), cols)
 }

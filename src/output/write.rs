@@ -121,6 +121,8 @@ pub fn prepare_dir(dir: &Path) -> Result<(), OutputError> {
         Err(e) => Err(io_err(p)(e)),
     };
     remove(&dir.join("manifest.json"))?;
+    // A spill file left by a killed run (its series are in the chunk files too).
+    remove(&dir.join(crate::analysis::data::SPILL_FILE))?;
     for name in DERIVED {
         remove(&dir.join(name))?;
     }

@@ -5,7 +5,7 @@
 
 use crate::common::{gyromc, tmp};
 
-use gyromc::analysis::{convergence, study_summary, View};
+use gyromc::analysis::{convergence, per_time_tables, study_summary, StudyData, View};
 use gyromc::checks::{evaluate_checks, resolve_checks, CheckSpec, CheckStatistic, Limit};
 use gyromc::record::{MetricId, Role, RunFailure, RunRecord, RunSeries, Unit};
 use gyromc::stats::binomial::clopper_pearson;
@@ -195,7 +195,9 @@ fn synthetic_view() -> View {
 #[test]
 fn pass_columns_give_probabilities_with_clopper_pearson_intervals() {
     let (view, records) = (synthetic_view(), synthetic_records());
-    let rows = study_summary(&view, &records);
+    let data = StudyData::from_records(&view, &records);
+    let slices = per_time_tables(&view, &data.series, &[0, 1]).unwrap().slices;
+    let rows = study_summary(&view, &data, &slices);
     let p = rows
         .iter()
         .find(|r| r.quantity == "pass_heading")
@@ -215,7 +217,7 @@ fn pass_columns_give_probabilities_with_clopper_pearson_intervals() {
         rows.iter().filter(|r| r.quantity == "pass_heading").count(),
         1
     );
-    assert!(convergence(&view, &records)
+    assert!(convergence(&view, &data, &slices)
         .iter()
         .any(|r| r.quantity == "pass_heading"
             && r.statistic == "pass_probability"
@@ -235,7 +237,7 @@ fn pass_columns_give_probabilities_with_clopper_pearson_intervals() {
         strict: false,
     };
     let checks = resolve_checks(vec![spec], &view, &grid, Path::new("t.toml")).unwrap();
-    let res = evaluate_checks(&view, &checks, &records);
+    let res = evaluate_checks(&view, &checks, &data, &slices);
     assert!(!res[0].passed && !res[0].conclusive, "{}", res[0].line());
     assert!(
         res[0]

@@ -423,7 +423,8 @@ method = "saltelli"
         // runs = N is Saltelli's base: N (d + 2) = 1024 · 4 runs.
         assert_eq!(study.runs, 4096);
         let run = gyromc::runner::run_study(&study, 0..study.runs, 2, &|| {}).unwrap();
-        let rows = gyromc::analysis::sobol_table(&study.view(), &run.records, 1024);
+        let data = gyromc::analysis::StudyData::from_records(&study.view(), &run.records);
+        let rows = gyromc::analysis::sobol_table(&study.view(), &data, 1024);
         let get = |input: &str| rows.iter().find(|r| r.input == input).unwrap();
         let (a, b) = (get("linear.a_deg"), get("linear.b_deg"));
         // Scrambled-Sobol estimates at N = 1024 are within ±0.03 of the exact indices.

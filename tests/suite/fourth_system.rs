@@ -120,7 +120,7 @@ fn a_fourth_system_runs_through_the_whole_engine_with_normal_oracle_statistics()
     let run = gyromc::runner::run_study(&study, 0..study.runs, 2, &|| {}).unwrap();
     assert_eq!(run.failed(), 0);
     let dir = tmp("fourth_system");
-    let written = gyromc::output::write_study(&dir, &study, &run).unwrap();
+    let written = gyromc::output::write_records(&dir, &study, &run).unwrap();
 
     // Oracle: |N(0, 0.5°)| has p95 = 1.95996 · 0.5° = 0.980°, and P(|x| ≤ 1°) = P(|z| ≤ 2) =
     // 0.9545. With 400 runs the sample p95 is within ±0.1° and the probability within ±0.03.

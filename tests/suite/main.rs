@@ -5,6 +5,7 @@
 mod common;
 mod theodolite_common;
 
+mod bounded_memory;
 mod checks_gates;
 mod cli_end_to_end;
 mod compare_ks;

@@ -115,7 +115,8 @@ fn a_full_circle_angle_enters_as_sin_and_cos_and_recovers_src_of_a_cosine_model(
         inputs: vec![("current.set_deg".into(), 0), ("log.bias_kn".into(), 1)],
     };
     let sy = 0.59_f64.sqrt();
-    let rows = sensitivity_table(&view, &records, &["current.set_deg".to_string()]);
+    let data = gyromc::analysis::StudyData::from_records(&view, &records);
+    let rows = sensitivity_table(&view, &data, &["current.set_deg".to_string()]);
     let get = |i: &str| rows.iter().find(|r| r.input == i).unwrap();
     eprintln!("{rows:?}");
     assert_eq!(rows.len(), 3);
@@ -126,7 +127,7 @@ fn a_full_circle_angle_enters_as_sin_and_cos_and_recovers_src_of_a_cosine_model(
     assert!((get("log.bias_kn").src - 0.3 / sy).abs() < 0.01);
     assert!(get("sin(current.set_deg)").src.abs() < 0.02);
     assert!((rows[0].r2 - 1.0).abs() < 1e-9);
-    let linear = sensitivity_table(&view, &records, &[]);
+    let linear = sensitivity_table(&view, &data, &[]);
     assert_eq!(linear[0].input, "log.bias_kn");
     assert!(
         (linear[0].r2 - 0.09 / 0.59).abs() < 0.03,

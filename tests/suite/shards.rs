@@ -187,7 +187,8 @@ fn merged_shards_equal_a_single_process_run() {
     )
     .unwrap();
     let records = run_study(&study, 0..61, 2, &|| {}).unwrap().records;
-    let mut expected = runs_frame(&study, &records).unwrap();
+    let data = gyromc::analysis::StudyData::from_records(&study.view(), &records);
+    let mut expected = runs_frame(&study, &data).unwrap();
     let got = read_parquet(&whole.join("runs.parquet"));
     expected = expected
         .select(got.get_column_names().into_iter().cloned())
@@ -419,4 +420,39 @@ fn sigint_and_sigterm_stop_at_a_chunk_boundary_and_print_the_resume_command() {
         }
         assert_same_tables(&whole, &out);
     }
+}
+
+/// Runs the binary with the series spilled to a file at once (`GYROMC_SPILL_ABOVE_MB=0`).
+fn gyromc_spilling(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_gyromc"))
+        .args(args)
+        .env("GYROMC_SPILL_ABOVE_MB", "0")
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn spilled_series_give_the_tables_of_series_in_memory_for_a_run_and_a_merge() {
+    // 300 runs: two groups of the series store, both written to the spill file and read back a
+    // window at a time; the tables equal the default run's (series in memory) bit for bit.
+    let whole = reference("spill_reference", 300);
+    let dir = tmp("spill_run");
+    let out = dir.join("spilled");
+    ok(&gyromc_spilling(&run_args(s(&out), "300")));
+    assert_same_tables(&whole, &out);
+    assert!(
+        !out.join(".gyromc-series.spill").exists(),
+        "the spill file is removed once the tables are written"
+    );
+    // Three shards merged through the spill file.
+    let merged = dir.join("merged");
+    for i in 0..3 {
+        let shard = format!("{i}/3");
+        let mut args = run_args(s(&merged), "300");
+        args.extend(["--shard", shard.as_str()]);
+        ok(&gyromc(&args));
+    }
+    ok(&gyromc_spilling(&["merge", s(&merged)]));
+    assert_same_tables(&whole, &merged);
+    assert!(!merged.join(".gyromc-series.spill").exists());
 }

@@ -1,15 +1,21 @@
 //! Statistics over runs against a small hand-computed case, and their Parquet round trip.
 
-use gyromc::analysis::stats_over_runs;
+use gyromc::analysis::{per_time_tables, StatsRow, StudyData, View};
 use gyromc::output::tables::stats_frame;
 use gyromc::record::RunFailure;
 use gyromc::record::{RunRecord, RunSeries};
 
-fn metric_names() -> Vec<String> {
-    gyromc::systems::marine::metrics()
-        .into_iter()
-        .map(|m| m.name)
-        .collect()
+/// `stats.parquet`'s rows of `records` on the marine system's metrics at output times `times_s`.
+fn stats_over_runs(records: &[RunRecord], times_s: &[f64]) -> Vec<StatsRow> {
+    let view = View {
+        metrics: gyromc::systems::marine::metrics(),
+        summaries: vec![],
+        times_s: times_s.to_vec(),
+        settling_window_s: 0.0,
+        inputs: vec![],
+    };
+    let data = StudyData::from_records(&view, records);
+    per_time_tables(&view, &data.series, &[]).unwrap().stats
 }
 use polars::prelude::*;
 
@@ -42,7 +48,7 @@ fn stats_match_hand_computed_mean_std_rms_and_type7_percentiles() {
         drawn: vec![],
         outcome: Err(RunFailure::non_finite("diverged")),
     });
-    let rows = stats_over_runs(&records, &[0.0, 60.0], &metric_names());
+    let rows = stats_over_runs(&records, &[0.0, 60.0]);
     assert_eq!(rows.len(), 8);
     let r = &rows[0];
     assert_eq!(
@@ -86,7 +92,7 @@ fn stats_of_no_good_runs_are_nulls_not_numbers() {
         drawn: vec![],
         outcome: Err(RunFailure::non_finite("x")),
     }];
-    let rows = stats_over_runs(&records, &[0.0], &metric_names());
+    let rows = stats_over_runs(&records, &[0.0]);
     let df = stats_frame(&rows).unwrap();
     assert_eq!(df.column("n").unwrap().u32().unwrap().get(0), Some(0));
     assert_eq!(df.column("mean").unwrap().null_count(), 4);

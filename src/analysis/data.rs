@@ -1,0 +1,394 @@
+//! A finished study's runs as the analysis reads them, in bounded memory: one [`RunRow`] per
+//! run (drawn values, per-run quantities or why it failed) and the good runs' series in a
+//! [`SeriesStore`], read a window of output times at a time.
+//!
+//! Records arrive in run order, a block at a time ([`StudyDataBuilder::push`]), straight from
+//! the kernel or from chunk files, and are dropped once taken apart: the series go into groups
+//! of [`GROUP_RUNS`] runs laid out time-major (`[time][metric][run]`), held in memory while
+//! they are small and spilled to a file beside the results beyond [`SPILL_ABOVE_BYTES`]. A
+//! window of output times then reads one contiguous piece of every group, so every per-time
+//! statistic stays exact (the same values in the same run order as a study held in memory)
+//! while memory stays at a few tens of MB whatever the number of runs.
+
+use super::{derived_ids, DerivedKind, View};
+use crate::record::{RunFailure, RunRecord, RunSeries};
+use crate::stats::position::growth_rate;
+use std::fs::File;
+use std::io::{Read, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// Runs per group of the series store (one contiguous piece per group and window).
+pub const GROUP_RUNS: usize = 256;
+/// Series held in memory up to this size; beyond it they go to the spill file (the
+/// environment variable [`SPILL_ABOVE_ENV`], in MB, overrides it).
+pub const SPILL_ABOVE_BYTES: usize = 64 << 20;
+/// `GYROMC_SPILL_ABOVE_MB`: MB of series held in memory before spilling (0: spill at once).
+pub const SPILL_ABOVE_ENV: &str = "GYROMC_SPILL_ABOVE_MB";
+
+/// The spill limit: [`SPILL_ABOVE_ENV`] when set to a number of MB, else [`SPILL_ABOVE_BYTES`].
+pub fn spill_above_bytes() -> usize {
+    std::env::var(SPILL_ABOVE_ENV)
+        .ok()
+        .and_then(|v| v.trim().parse::<f64>().ok())
+        .filter(|mb| *mb >= 0.0)
+        .map_or(SPILL_ABOVE_BYTES, |mb| (mb * 1e6) as usize)
+}
+/// Size of one window of output times (all metrics, all good runs).
+pub const WINDOW_BYTES: usize = 32 << 20;
+/// Name of the spill file in a results directory (removed when the tables are written).
+pub const SPILL_FILE: &str = ".gyromc-series.spill";
+
+/// One run as the tables need it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunRow {
+    pub run: usize,
+    /// Values drawn (config units, one per study parameter; NaN if never drawn).
+    pub drawn: Vec<f64>,
+    /// The per-run quantities in [`super::per_run_ids`] order (the system's summaries, then
+    /// the ones derived from the series), or why the run failed.
+    pub outcome: Result<Vec<f64>, RunFailure>,
+}
+
+/// Values of one window of output times `k0..k0 + times`: `at(m, k)` is metric m at output
+/// time k over the good runs, in run order.
+pub struct Window<'a> {
+    pub k0: usize,
+    pub times: usize,
+    metrics: usize,
+    runs: usize,
+    data: &'a [f64],
+}
+
+impl Window<'_> {
+    pub fn at(&self, m: usize, k: usize) -> &[f64] {
+        let i = ((k - self.k0) * self.metrics + m) * self.runs;
+        &self.data[i..i + self.runs]
+    }
+
+    pub fn ks(&self) -> std::ops::Range<usize> {
+        self.k0..self.k0 + self.times
+    }
+}
+
+enum Backing {
+    /// Each group's values.
+    Memory(Vec<Vec<f64>>),
+    /// Groups one after the other in a file (removed when the store is dropped).
+    File { file: Mutex<File>, path: PathBuf },
+}
+
+/// The good runs' series, in run order, in groups laid out `[time][metric][run of group]`.
+pub struct SeriesStore {
+    metrics: usize,
+    times: usize,
+    /// Runs per group (the last may have fewer).
+    group_runs: Vec<usize>,
+    backing: Backing,
+}
+
+impl SeriesStore {
+    fn empty(metrics: usize, times: usize) -> SeriesStore {
+        SeriesStore {
+            metrics,
+            times,
+            group_runs: Vec::new(),
+            backing: Backing::Memory(Vec::new()),
+        }
+    }
+
+    /// Good runs held.
+    pub fn runs(&self) -> usize {
+        self.group_runs.iter().sum()
+    }
+
+    pub fn times(&self) -> usize {
+        self.times
+    }
+
+    /// Whether the series are in a spill file (else in memory).
+    pub fn spilled(&self) -> bool {
+        matches!(self.backing, Backing::File { .. })
+    }
+
+    /// The spill file, when the series are in one (what an I/O error is about).
+    pub fn path(&self) -> Option<&Path> {
+        match &self.backing {
+            Backing::File { path, .. } => Some(path),
+            Backing::Memory(_) => None,
+        }
+    }
+
+    fn group_values(&self, g: usize) -> usize {
+        self.group_runs[g] * self.metrics * self.times
+    }
+
+    fn held_bytes(&self) -> usize {
+        match &self.backing {
+            Backing::Memory(groups) => groups.iter().map(|g| g.len() * 8).sum(),
+            Backing::File { .. } => 0,
+        }
+    }
+
+    fn add_group(&mut self, runs: usize, values: Vec<f64>) -> std::io::Result<()> {
+        self.group_runs.push(runs);
+        match &mut self.backing {
+            Backing::Memory(groups) => groups.push(values),
+            Backing::File { file, .. } => {
+                let f = file.get_mut().expect("spill file lock");
+                f.seek(SeekFrom::End(0))?;
+                f.write_all(as_bytes(&values))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Moves the groups held in memory to a new file at `path`.
+    fn spill_to(&mut self, path: &Path) -> std::io::Result<()> {
+        let mut f = File::options()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(true)
+            .open(path)
+            ?;
+        if let Backing::Memory(groups) = &self.backing {
+            for g in groups {
+                f.write_all(as_bytes(g))?;
+            }
+        }
+        self.backing = Backing::File {
+            file: Mutex::new(f),
+            path: path.to_path_buf(),
+        };
+        Ok(())
+    }
+
+    /// Output times per window so that a window takes about `budget_bytes` (at least one).
+    pub fn window_times(&self, budget_bytes: usize) -> usize {
+        let per_time = (self.metrics * self.runs() * 8).max(1);
+        (budget_bytes / per_time).clamp(1, self.times.max(1))
+    }
+
+    /// Reads output times `k0..k1` of every group into `buf` (resized) as one window.
+    pub fn read_window<'a>(
+        &self,
+        k0: usize,
+        k1: usize,
+        buf: &'a mut Vec<f64>,
+    ) -> std::io::Result<Window<'a>> {
+        let (m, runs, times) = (self.metrics, self.runs(), k1 - k0);
+        buf.clear();
+        buf.resize(times * m * runs, 0.0);
+        let mut piece = Vec::new();
+        let mut offset_values = 0u64;
+        let mut first_run = 0;
+        for (g, &g_runs) in self.group_runs.iter().enumerate() {
+            // Times k0..k1 of a group: values [k0·m·g_runs, k1·m·g_runs), contiguous.
+            let (a, b) = (k0 * m * g_runs, k1 * m * g_runs);
+            let values: &[f64] = match &self.backing {
+                Backing::Memory(groups) => &groups[g][a..b],
+                Backing::File { file, .. } => {
+                    piece.resize(b - a, 0.0);
+                    let mut f = file.lock().expect("spill file lock");
+                    f.seek(SeekFrom::Start((offset_values + a as u64) * 8))
+                        ?;
+                    f.read_exact(as_bytes_mut(&mut piece))
+                        ?;
+                    &piece
+                }
+            };
+            for t in 0..times {
+                for mi in 0..m {
+                    let src = &values[(t * m + mi) * g_runs..(t * m + mi + 1) * g_runs];
+                    let dst = (t * m + mi) * runs + first_run;
+                    buf[dst..dst + g_runs].copy_from_slice(src);
+                }
+            }
+            offset_values += self.group_values(g) as u64;
+            first_run += g_runs;
+        }
+        Ok(Window {
+            k0,
+            times,
+            metrics: m,
+            runs,
+            data: buf,
+        })
+    }
+
+    /// Metric m at output time k over the good runs, in run order.
+    pub fn column(&self, m: usize, k: usize) -> std::io::Result<Vec<f64>> {
+        let mut buf = Vec::new();
+        let w = self.read_window(k, k + 1, &mut buf)?;
+        Ok(w.at(m, k).to_vec())
+    }
+}
+
+impl Drop for SeriesStore {
+    fn drop(&mut self) {
+        if let Backing::File { path, .. } = &self.backing {
+            let _ = std::fs::remove_file(path);
+        }
+    }
+}
+
+fn as_bytes(v: &[f64]) -> &[u8] {
+    // f64 has no padding and every bit pattern is a valid u8 sequence.
+    unsafe { std::slice::from_raw_parts(v.as_ptr().cast::<u8>(), std::mem::size_of_val(v)) }
+}
+
+fn as_bytes_mut(v: &mut [f64]) -> &mut [u8] {
+    // Every bit pattern of 8 bytes is a valid f64 (the file holds what `as_bytes` wrote).
+    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<u8>(), std::mem::size_of_val(v)) }
+}
+
+/// A finished study's runs: one row per run, in run order, and the good runs' series.
+pub struct StudyData {
+    pub rows: Vec<RunRow>,
+    pub series: SeriesStore,
+}
+
+impl StudyData {
+    /// From records held in memory (the series are copied; nothing is spilled).
+    pub fn from_records(view: &View, records: &[RunRecord]) -> StudyData {
+        let mut b = StudyDataBuilder::new(view, None);
+        for r in records {
+            b.push(r.clone()).expect("nothing is written without a spill file");
+        }
+        b.finish().expect("nothing is written without a spill file")
+    }
+
+    pub fn runs(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// Indices (into `rows`) of the runs that succeeded: the order of the series' runs.
+    pub fn ok_rows(&self) -> Vec<usize> {
+        (0..self.rows.len())
+            .filter(|&i| self.rows[i].outcome.is_ok())
+            .collect()
+    }
+
+    pub fn failed(&self) -> usize {
+        self.rows.iter().filter(|r| r.outcome.is_err()).count()
+    }
+
+    pub fn failures(&self) -> impl Iterator<Item = (usize, &RunFailure)> {
+        self.rows
+            .iter()
+            .filter_map(|r| r.outcome.as_ref().err().map(|e| (r.run, e)))
+    }
+}
+
+/// Builds [`StudyData`] from records pushed in run order.
+pub struct StudyDataBuilder {
+    metrics: usize,
+    times: usize,
+    derived: Vec<DerivedKind>,
+    first_settled: usize,
+    t_h: Vec<f64>,
+    rows: Vec<RunRow>,
+    pending: Vec<RunSeries>,
+    store: SeriesStore,
+    spill: Option<PathBuf>,
+    spill_above_bytes: usize,
+}
+
+impl StudyDataBuilder {
+    /// `spill`: the file to move the series to once they exceed [`SPILL_ABOVE_BYTES`] (None:
+    /// keep them in memory).
+    pub fn new(view: &View, spill: Option<PathBuf>) -> StudyDataBuilder {
+        let first_settled = super::first_settled(view);
+        StudyDataBuilder {
+            metrics: view.metrics.len(),
+            times: view.times_s.len(),
+            derived: derived_ids(view).into_iter().map(|(_, k)| k).collect(),
+            first_settled,
+            t_h: view.times_s[first_settled..]
+                .iter()
+                .map(|t| t / 3600.0)
+                .collect(),
+            rows: Vec::new(),
+            pending: Vec::with_capacity(GROUP_RUNS),
+            store: SeriesStore::empty(view.metrics.len(), view.times_s.len()),
+            spill,
+            spill_above_bytes: spill_above_bytes(),
+        }
+    }
+
+    /// Spill beyond `bytes` instead of [`spill_above_bytes`] (tests use 0 to spill at once).
+    pub fn spill_above(mut self, bytes: usize) -> StudyDataBuilder {
+        self.spill_above_bytes = bytes;
+        self
+    }
+
+    /// Takes one record apart (records must come in run order).
+    pub fn push(&mut self, record: RunRecord) -> std::io::Result<()> {
+        let RunRecord { run, drawn, outcome } = record;
+        let outcome = match outcome {
+            Ok(s) => {
+                let mut values = s.summary.clone();
+                values.extend(self.derived.iter().map(|k| self.derived_value(k, &s)));
+                self.pending.push(s);
+                if self.pending.len() == GROUP_RUNS {
+                    self.flush()?;
+                }
+                Ok(values)
+            }
+            Err(e) => Err(e),
+        };
+        self.rows.push(RunRow {
+            run,
+            drawn,
+            outcome,
+        });
+        Ok(())
+    }
+
+    /// A derived per-run quantity of one run's series (see [`derived_ids`]).
+    fn derived_value(&self, kind: &DerivedKind, s: &RunSeries) -> f64 {
+        match kind {
+            DerivedKind::Final(m) => s.metrics[*m][self.times - 1],
+            DerivedKind::Growth(pair) => {
+                let r: Vec<f64> = (self.first_settled..self.times)
+                    .map(|k| s.metrics[pair.north][k].hypot(s.metrics[pair.east][k]))
+                    .collect();
+                growth_rate(&self.t_h, &r)
+            }
+        }
+    }
+
+    /// Moves the pending runs' series into a time-major group of the store.
+    fn flush(&mut self) -> std::io::Result<()> {
+        let runs = self.pending.len();
+        if runs == 0 {
+            return Ok(());
+        }
+        let (m, t) = (self.metrics, self.times);
+        let mut values = vec![0.0; runs * m * t];
+        for (j, s) in self.pending.iter().enumerate() {
+            for (mi, series) in s.metrics.iter().enumerate() {
+                for (k, v) in series.iter().enumerate() {
+                    values[(k * m + mi) * runs + j] = *v;
+                }
+            }
+        }
+        self.pending.clear();
+        self.store.add_group(runs, values)?;
+        if let Some(path) = &self.spill {
+            if !self.store.spilled() && self.store.held_bytes() > self.spill_above_bytes {
+                self.store.spill_to(path)?;
+            }
+        }
+        Ok(())
+    }
+
+    pub fn finish(mut self) -> std::io::Result<StudyData> {
+        self.flush()?;
+        Ok(StudyData {
+            rows: std::mem::take(&mut self.rows),
+            series: std::mem::replace(&mut self.store, SeriesStore::empty(0, 0)),
+        })
+    }
+}

@@ -1,0 +1,125 @@
+//! Bounded-memory statistics: the series spilled to a file and read a window of output times
+//! at a time give the same tables, value for value, as the series held in memory; the spill
+//! file goes away with the tables.
+
+use gyromc::analysis::{per_time_tables_windowed, PerTimeTables, StudyData, StudyDataBuilder, View};
+use gyromc::record::{MetricId, Role, RunFailure, RunRecord, RunSeries, Unit};
+use rand::{Rng, SeedableRng};
+
+const TIMES: usize = 37;
+
+fn view() -> View {
+    let north = Role::PositionNorth {
+        position: "position_error_nmi".into(),
+    };
+    let east = Role::PositionEast {
+        position: "position_error_nmi".into(),
+    };
+    View {
+        metrics: vec![
+            MetricId::new("heading_error_deg", Unit::Deg, Role::AngleError),
+            MetricId::new("position_north_nmi", Unit::Nmi, north),
+            MetricId::new("position_east_nmi", Unit::Nmi, east),
+        ],
+        summaries: vec![MetricId::new("final_deg", Unit::Deg, Role::Angle)],
+        times_s: (0..TIMES).map(|k| 60.0 * k as f64).collect(),
+        settling_window_s: 600.0,
+        inputs: vec![],
+    }
+}
+
+/// `runs` records with random series; every 7th run failed, one value per run NaN.
+fn records(runs: usize) -> Vec<RunRecord> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    (0..runs)
+        .map(|run| {
+            let outcome = if run % 7 == 3 {
+                Err(RunFailure::non_finite("diverged"))
+            } else {
+                let mut metrics: Vec<Vec<f64>> = (0..3)
+                    .map(|_| (0..TIMES).map(|_| rng.random_range(-200.0..200.0)).collect())
+                    .collect();
+                metrics[run % 3][run % TIMES] = f64::NAN;
+                Ok(RunSeries {
+                    summary: vec![metrics[0][TIMES - 1]],
+                    metrics,
+                })
+            };
+            RunRecord {
+                run,
+                drawn: vec![],
+                outcome,
+            }
+        })
+        .collect()
+}
+
+fn tables(data: &StudyData, window_bytes: usize) -> PerTimeTables {
+    per_time_tables_windowed(&view(), &data.series, &[0, 5, TIMES - 1], window_bytes).unwrap()
+}
+
+fn assert_same(a: &PerTimeTables, b: &PerTimeTables, what: &str) {
+    // Debug formatting compares floats bit for bit (NaN included, unlike ==).
+    assert_eq!(format!("{:?}", a.stats), format!("{:?}", b.stats), "{what}: stats");
+    assert_eq!(format!("{:?}", a.ci), format!("{:?}", b.ci), "{what}: ci");
+    assert_eq!(format!("{:?}", a.position), format!("{:?}", b.position), "{what}: position");
+    assert_eq!(format!("{:?}", a.heading), format!("{:?}", b.heading), "{what}: heading");
+    for k in [0, 5, TIMES - 1] {
+        for m in 0..3 {
+            assert_eq!(
+                format!("{:?}", a.slices.at(m, k)),
+                format!("{:?}", b.slices.at(m, k)),
+                "{what}: slice m {m} k {k}"
+            );
+        }
+    }
+}
+
+#[test]
+fn spilled_series_in_small_windows_equal_series_in_memory_value_for_value() {
+    // 1000 runs: 4 groups of 256 runs (the last partial); windows of 1, 3 and all times.
+    let recs = records(1000);
+    let memory = StudyData::from_records(&view(), &recs);
+    assert!(!memory.series.spilled());
+    let reference = tables(&memory, usize::MAX);
+    let dir = crate::common::tmp("bounded_memory_spill");
+    let spill = dir.join("series.spill");
+    let mut b = StudyDataBuilder::new(&view(), Some(spill.clone())).spill_above(0);
+    for r in recs.clone() {
+        b.push(r).unwrap();
+    }
+    let spilled = b.finish().unwrap();
+    assert!(spilled.series.spilled() && spill.exists());
+    assert_eq!(spilled.series.runs(), 1000 - 143);
+    assert_eq!(format!("{:?}", spilled.rows), format!("{:?}", memory.rows));
+    // One time is 3 metrics × 857 runs × 8 B = 20 568 B.
+    for window_bytes in [1, 3 * 20_568, usize::MAX] {
+        assert_same(&reference, &tables(&spilled, window_bytes), &format!("window {window_bytes} B"));
+        assert_same(&reference, &tables(&memory, window_bytes), &format!("memory, window {window_bytes} B"));
+    }
+    drop(spilled);
+    assert!(!spill.exists(), "the spill file is removed with the store");
+}
+
+#[test]
+fn windowed_stats_equal_the_sample_statistics_of_each_full_column() {
+    // Oracle: stats::SampleStats of every good run's value at (time, metric), computed here
+    // straight from the records.
+    let recs = records(600);
+    let data = StudyData::from_records(&view(), &recs);
+    let t = tables(&data, 1);
+    for (i, row) in t.stats.iter().enumerate() {
+        let (k, m) = (i / 3, i % 3);
+        let mut v: Vec<f64> = recs
+            .iter()
+            .filter_map(|r| r.outcome.as_ref().ok())
+            .map(|s| s.metrics[m][k])
+            .collect();
+        let want = gyromc::stats::SampleStats::of(&mut v);
+        assert_eq!(format!("{:?}", row.stats), format!("{want:?}"), "k {k} m {m}");
+        assert_eq!(row.t_s, 60.0 * k as f64);
+    }
+    assert_eq!(t.stats.len(), TIMES * 3);
+    assert_eq!(t.position.len(), TIMES);
+    assert_eq!(t.heading.len(), TIMES);
+}
