@@ -8,7 +8,6 @@ use crate::config::ConfigError;
 use crate::design::{self, Design, Loaded};
 use crate::output::{self, Computed, Written};
 use crate::record::failures_by_kind;
-use crate::runner::StudyRun;
 use crate::shard::{self, ShardError, ShardSpec};
 use crate::stats::SampleStats;
 use crate::study::{load_study, Overrides, Study};
@@ -92,6 +91,10 @@ pub fn describe_design(d: &Design) -> Printed {
     for c in &d.cells {
         p.out(format!("    cell {}: {}", c.cell, d.describe_cell(c)));
     }
+    p.out(format!(
+        "  the sweep holds every cell's run records until its tables are written: about {:.1} MB of memory",
+        d.studies.iter().map(|s| s.records_memory_bytes()).sum::<f64>() / 1e6
+    ));
     if let Some(s) = &d.specification {
         p.out(format!(
             "  specification: {} {}, required pass probability {}",
@@ -109,7 +112,7 @@ pub fn run_design(
     on_run_done: &(dyn Fn() + Sync),
 ) -> (Outcome, Printed) {
     let studies: Vec<&Study> = d.studies.iter().collect();
-    if let Err(e) = check_memory(&studies) {
+    if let Err(e) = check_memory(&studies, true) {
         return e;
     }
     let mut p = Printed::default();
@@ -151,8 +154,9 @@ pub fn run_design(
         return (Outcome::Success, p);
     }
     let mut runs = Vec::with_capacity(d.studies.len());
-    for k in 0..d.studies.len() {
-        match finished_run(&design::cell_dir(out, k), spec, threads) {
+    for (k, study) in d.studies.iter().enumerate() {
+        let cell_out = design::cell_dir(out, k);
+        match finished_data(study, &cell_out, spec, threads, d.studies.len()) {
             Ok(r) => runs.push(r),
             Err(e) => return e,
         }
@@ -167,7 +171,12 @@ pub fn run_design(
 
 /// Writes a finished sweep's tables and says what they show (cells, specification,
 /// allocation) with the outcome.
-fn design_summary(d: &Design, out: &Path, runs: &[StudyRun], mut p: Printed) -> (Outcome, Printed) {
+fn design_summary(
+    d: &Design,
+    out: &Path,
+    runs: &[(StudyData, Computed)],
+    mut p: Printed,
+) -> (Outcome, Printed) {
     let written = match design::write_design(out, d, runs) {
         Ok(w) => w,
         Err(e) => {
@@ -184,8 +193,8 @@ fn design_summary(d: &Design, out: &Path, runs: &[StudyRun], mut p: Printed) -> 
         d.cells.len(),
         base.runs,
         written.failed,
-        runs.iter().map(|r| r.wall_s).sum::<f64>(),
-        runs.first().map_or(0, |r| r.threads),
+        runs.iter().map(|(_, c)| c.wall_s).sum::<f64>(),
+        runs.first().map_or(0, |(_, c)| c.threads),
         out.display()
     ));
     if let Some(spec) = &d.specification {
@@ -253,8 +262,9 @@ pub fn describe(s: &Study) -> Printed {
         s.sampled_params().len()
     ));
     p.out(format!(
-        "  run records need about {:.1} MB in memory",
-        s.memory_estimate_bytes() / 1e6
+        "  needs about {:.1} MB of memory and {:.1} MB of disk under --out while it runs",
+        s.memory_estimate_bytes() / 1e6,
+        s.disk_estimate_bytes() / 1e6
     ));
     for par in s.sampled_params() {
         match &par.written {
@@ -312,10 +322,20 @@ fn memory_available_bytes() -> Option<f64> {
     Some(kb * 1024.0)
 }
 
-/// Refuses a study whose run records would not fit in memory (they are held until the
-/// tables are written).
-pub fn check_memory(studies: &[&Study]) -> Result<(), (Outcome, Printed)> {
-    let need: f64 = studies.iter().map(|s| s.memory_estimate_bytes()).sum();
+/// Refuses a study that would not fit in memory: a study run needs
+/// [`Study::memory_estimate_bytes`]; a sweep (`cells`) holds its cells' run records until
+/// its tables are written ([`Study::records_memory_bytes`]).
+pub fn check_memory(studies: &[&Study], cells: bool) -> Result<(), (Outcome, Printed)> {
+    let need: f64 = studies
+        .iter()
+        .map(|s| {
+            if cells {
+                s.records_memory_bytes()
+            } else {
+                s.memory_estimate_bytes()
+            }
+        })
+        .sum();
     if let Some(avail) = memory_available_bytes() {
         if need > 0.8 * avail {
             let s = studies[0];
@@ -324,7 +344,7 @@ pub fn check_memory(studies: &[&Study]) -> Result<(), (Outcome, Printed)> {
             return Err((
                 Outcome::BadInput,
                 Printed::error(format!(
-                    "{}: `study.runs` = {} needs about {:.1} GB for its run records, more than the {:.1} GB available; at most about {fit} runs{} fit (or split the study with --runs and --seed)",
+                    "{}: `study.runs` = {} needs about {:.1} GB of memory, more than the {:.1} GB available; at most about {fit} runs{} fit (or run it as shards, --shard I/N, on machines with more memory)",
                     s.source.display(),
                     s.runs,
                     need / 1e9,
@@ -362,25 +382,6 @@ fn prepare_out_dir(study: &Study, out: &Path, force: bool) -> Result<(), (Outcom
         refuse_other_study(study, out)?;
     }
     output::write::prepare_dir(out).map_err(|e| (Outcome::Failed, Printed::error(e)))
-}
-
-/// The records of a finished shard `spec` under `out`, in run order.
-fn finished_run(
-    out: &Path,
-    spec: ShardSpec,
-    threads: usize,
-) -> Result<StudyRun, (Outcome, Printed)> {
-    let manifest = match shard::read_manifest(&shard::shard_dir(out, spec)) {
-        Ok(Some(m)) => m,
-        Ok(None) => return Err((Outcome::Failed, Printed::error("shard manifest vanished"))),
-        Err(e) => return Err(shard_error(e)),
-    };
-    let records = shard::read_shard(out, &manifest).map_err(shard_error)?;
-    Ok(StudyRun {
-        records,
-        threads,
-        wall_s: manifest.wall_time_s,
-    })
 }
 
 /// How `gyromc run` runs a study.
@@ -461,7 +462,7 @@ pub fn run(
     if let Some(spec) = opts.shard {
         return run_one_shard(study, out, spec, threads, opts, on_run_done, notes);
     }
-    if let Err(e) = check_memory(&[study]) {
+    if let Err(e) = check_memory(&[study], false) {
         return e;
     }
     let _lock = match take_out_dir(study, out, opts.force) {
@@ -479,7 +480,7 @@ pub fn run(
             ran.reused, ran.chunks, ran.ran
         ));
     }
-    let (data, computed) = match finished_data(study, out, spec, ran.threads) {
+    let (data, computed) = match finished_data(study, out, spec, ran.threads, 1) {
         Ok(r) => r,
         Err(e) => return e,
     };
@@ -501,19 +502,22 @@ pub fn run(
 }
 
 /// A finished shard `spec` under `out` streamed into [`StudyData`] (series spilled to a file
-/// beside the results beyond the in-memory limit), with how it was computed.
+/// beside the results beyond the in-memory limit shared by `stores` such stores), with how
+/// it was computed.
 fn finished_data(
     study: &Study,
     out: &Path,
     spec: ShardSpec,
     threads: usize,
+    stores: usize,
 ) -> Result<(StudyData, Computed), (Outcome, Printed)> {
     let manifest = match shard::read_manifest(&shard::shard_dir(out, spec)) {
         Ok(Some(m)) => m,
         Ok(None) => return Err((Outcome::Failed, Printed::error("shard manifest vanished"))),
         Err(e) => return Err(shard_error(e)),
     };
-    let data = shard::study_data(study, out, std::slice::from_ref(&manifest)).map_err(shard_error)?;
+    let data = shard::study_data(study, out, std::slice::from_ref(&manifest), stores)
+        .map_err(shard_error)?;
     let computed = Computed {
         threads,
         wall_s: manifest.wall_time_s,
@@ -641,7 +645,7 @@ pub fn merge(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printe
         Ok(l) => l,
         Err(e) => return e,
     };
-    let data = match shard::study_data(&study, dir, &set.manifests) {
+    let data = match shard::study_data(&study, dir, &set.manifests, 1) {
         Ok(d) => d,
         Err(e) => return shard_error(e),
     };
@@ -726,12 +730,15 @@ fn merge_design(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Pri
                 )),
             );
         }
-        match shard::read_all(&cell_out, &set) {
-            Ok(records) => runs.push(StudyRun {
-                records,
-                threads: set.threads(),
-                wall_s: set.wall_s(),
-            }),
+        let cells = d.studies.len();
+        match shard::study_data(&d.studies[k], &cell_out, &set.manifests, cells) {
+            Ok(data) => runs.push((
+                data,
+                Computed {
+                    threads: set.threads(),
+                    wall_s: set.wall_s(),
+                },
+            )),
             Err(e) => return shard_error(e),
         }
     }

@@ -2,14 +2,15 @@
 //! runs into chunks (`runner::chunks(range, CHUNK_RUNS)`), every finished chunk written as one
 //! file under `DIR/shards/shard-I-of-N/` (atomically: a temporary name, then a rename). The
 //! chunk files are the checkpoint: `--resume` re-runs only the chunks without a valid file, and
-//! `gyromc merge` rebuilds the records of all shards in run order for `output::write_study`.
+//! `gyromc merge` streams the records of all shards in run order into `analysis::StudyData`
+//! ([`study_data`]) for `output::write_study`.
 //!
 //! A chunk file (`chunk-<start>-<end>.bin`, little-endian) holds every record exactly: the run
 //! index, the drawn values, the status, the failure's kind and detail, the summaries and every
 //! metric series as raw f64 bits, framed by a header (magic, config hash, seed, run range) and
 //! an end mark, so a file of another study or a damaged file is recognised and re-run.
 
-use crate::analysis::data::SPILL_FILE;
+use crate::analysis::data::{spill_above_bytes, SPILL_FILE};
 use crate::analysis::{StudyData, StudyDataBuilder};
 use crate::output::{self, OutputError};
 use crate::record::{FailureKind, RunFailure, RunRecord, RunSeries};
@@ -586,16 +587,6 @@ pub fn for_each_chunk(
     Ok(())
 }
 
-/// The records of one shard from its chunk files, in run order; names the missing chunks.
-pub fn read_shard(out: &Path, m: &ShardManifest) -> Result<Vec<RunRecord>, ShardError> {
-    let mut records = Vec::with_capacity(m.run_end - m.run_start);
-    for_each_chunk(out, m, &mut |block| {
-        records.extend(block);
-        Ok(())
-    })?;
-    Ok(records)
-}
-
 /// Every shard found under `out/shards`, checked to be parts of one study with none missing.
 pub struct ShardSet {
     pub manifests: Vec<ShardManifest>,
@@ -718,28 +709,22 @@ pub fn find_shards(out: &Path) -> Result<ShardSet, ShardError> {
     Ok(ShardSet { manifests })
 }
 
-/// The records of every shard, in run order (each shard's missing chunks named).
-pub fn read_all(out: &Path, set: &ShardSet) -> Result<Vec<RunRecord>, ShardError> {
-    let mut records = Vec::with_capacity(set.first().runs);
-    for m in &set.manifests {
-        records.extend(read_shard(out, m)?);
-    }
-    Ok(records)
-}
-
 /// A study's runs from the chunk files of `manifests` (shards in run order), streamed into
 /// [`StudyData`]: one chunk of records in memory at a time, the series spilled to
-/// `out/`[`SPILL_FILE`] beyond the in-memory limit. The set is checked complete first.
+/// `out/`[`SPILL_FILE`] beyond the in-memory limit divided by `stores` (how many such stores
+/// are held at once: a sweep's cells). The set is checked complete first.
 pub fn study_data(
     study: &Study,
     out: &Path,
     manifests: &[ShardManifest],
+    stores: usize,
 ) -> Result<StudyData, ShardError> {
     for m in manifests {
         check_chunks(out, m)?;
     }
     let spill = out.join(SPILL_FILE);
-    let mut data = StudyDataBuilder::new(&study.view(), Some(spill.clone()));
+    let mut data = StudyDataBuilder::new(&study.view(), Some(spill.clone()))
+        .spill_above(spill_above_bytes() / stores.max(1));
     for m in manifests {
         for_each_chunk(out, m, &mut |block| {
             for r in block {

@@ -87,17 +87,44 @@ pub const MAX_STEPS_PER_RUN: f64 = 1e8;
 pub const MAX_OUTPUTS_PER_RUN: f64 = 1e7;
 
 impl Study {
-    /// Memory the run records and the statistics over them need, in bytes: every run's
-    /// series on the output grid are held until the tables are written (≈ twice, for the
-    /// time-major copies of the per-time statistics), plus summaries and drawn values.
-    /// Measured on the 24-h tolerance study: 94 KB per run; this estimate gives 2.5× its
-    /// series, 115 KB.
+    /// Bytes of one run's series on the output grid: what its chunk file and the spill file
+    /// hold for it.
+    pub fn series_bytes_per_run(&self) -> f64 {
+        self.system.metrics().len() as f64 * self.grid.output_count() as f64 * 8.0
+    }
+
+    /// Memory `gyromc run` / `gyromc merge` need, in bytes. The series stream through chunk
+    /// files into a store that spills to disk beyond a fixed size and is read a window of
+    /// output times at a time, so only the per-run rows (drawn values and per-run quantities,
+    /// with their copies in `runs.parquet`'s frame) grow with the runs; the rest is a bounded
+    /// working set: the series held before spilling, one window, a group of runs being
+    /// transposed, and the per-time tables. Measured on the 24-h tolerance study: 92 MB peak
+    /// at 2 000 runs and at 20 000 runs.
     pub fn memory_estimate_bytes(&self) -> f64 {
-        let series = self.system.metrics().len() as f64 * self.grid.output_count() as f64 * 8.0;
-        let per_run = 2.5 * series
+        use crate::analysis::data::{spill_above_bytes, GROUP_RUNS, WINDOW_BYTES};
+        let series = self.series_bytes_per_run();
+        let held = (spill_above_bytes() as f64).min(self.runs as f64 * series);
+        let per_time_rows = self.grid.output_count() as f64 * self.system.metrics().len() as f64 * 600.0;
+        let working = held + WINDOW_BYTES as f64 + 2.0 * GROUP_RUNS as f64 * series + per_time_rows;
+        let row = 3.0 * 8.0 * (self.params.len() + 2 * self.system.summaries().len() + 4) as f64 + 200.0;
+        working + self.runs as f64 * row + 40e6
+    }
+
+    /// Memory a sweep's cells need, in bytes: each cell's run records (series included) are
+    /// held until the sweep's tables are written (≈ twice the series, for the copy the
+    /// analysis makes), plus summaries and drawn values.
+    pub fn records_memory_bytes(&self) -> f64 {
+        let per_run = 2.5 * self.series_bytes_per_run()
             + 8.0 * (4 * self.system.summaries().len() + self.params.len()) as f64
             + 512.0;
         self.runs as f64 * per_run
+    }
+
+    /// Disk a run takes under its results directory while it runs: every run's chunk file
+    /// and, beyond the in-memory limit, the spill file (both removed when the tables are
+    /// written).
+    pub fn disk_estimate_bytes(&self) -> f64 {
+        2.0 * self.runs as f64 * (self.series_bytes_per_run() + 64.0)
     }
 }
 

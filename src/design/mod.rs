@@ -17,8 +17,7 @@ use crate::record::RunFailure;
 use crate::config::{ConfigError, ReadContext, Section};
 use crate::output::manifest::Quantities;
 use crate::output::tables::nullable;
-use crate::output::{self, OutputError};
-use crate::runner::StudyRun;
+use crate::output::{self, Computed, OutputError};
 use crate::study::{parse_study_table, Overrides, Study};
 use crate::systems::{SystemKind, REGISTRY};
 use allocation::{allocate, cell_verdict, AllocationRow, CellVerdict, Specification};
@@ -227,11 +226,11 @@ fn polars_err(dir: &Path, name: &str) -> impl FnOnce(PolarsError) -> OutputError
 
 /// Writes every table of a finished sweep into `dir` (each with the cell columns), plus
 /// `cells.parquet`, `cell_differences.parquet` and, with a specification, `allocation.parquet`;
-/// the manifest last.
+/// the manifest last. `runs` holds each cell's runs and how they were computed.
 pub fn write_design(
     dir: &Path,
     design: &Design,
-    runs: &[StudyRun],
+    runs: &[(StudyData, Computed)],
 ) -> Result<DesignWritten, OutputError> {
     let started = std::time::Instant::now();
     output::write::prepare_dir(dir)?;
@@ -240,9 +239,8 @@ pub fn write_design(
     let mut cell_rows: Vec<(Vec<(String, f64)>, Vec<(String, String, f64)>)> = Vec::new();
     let mut verdicts = Vec::new();
     let mut quantities = Quantities::default();
-    for ((study, run), c) in design.studies.iter().zip(runs).zip(&design.cells) {
-        let data = StudyData::from_records(&study.view(), &run.records);
-        let t = output::study_tables(study, &data, dir)?;
+    for ((study, (data, _)), c) in design.studies.iter().zip(runs).zip(&design.cells) {
+        let t = output::study_tables(study, data, dir)?;
         for (name, mut df) in t.frames {
             add_cell_columns(&mut df, design, c).map_err(polars_err(dir, &name))?;
             match by_table.iter_mut().find(|(n, _)| *n == name) {
@@ -251,7 +249,7 @@ pub fn write_design(
             }
         }
         let view = study.view();
-        let q = CellQuantities::of(&view, &data);
+        let q = CellQuantities::of(&view, data);
         let stats = cell_statistics(&q);
         let checks = cell_checks(&t.checks);
         verdicts.push(design.specification.as_ref().map(|spec| {
@@ -307,11 +305,11 @@ pub fn write_design(
     // The manifest's counts: all cells together.
     let failures: Vec<&RunFailure> = runs
         .iter()
-        .flat_map(|r| r.records.iter().filter_map(|x| x.outcome.as_ref().err()))
+        .flat_map(|(d, _)| d.failures().map(|(_, f)| f))
         .collect();
-    let computed = output::Computed {
-        threads: runs.first().map_or(0, |r| r.threads),
-        wall_s: runs.iter().map(|r| r.wall_s).sum(),
+    let computed = Computed {
+        threads: runs.first().map_or(0, |(_, c)| c.threads),
+        wall_s: runs.iter().map(|(_, c)| c.wall_s).sum(),
     };
     let mut manifest = output::manifest(base, &failures, computed, quantities, tables);
     manifest.runs = design.total_runs();
@@ -334,7 +332,7 @@ pub fn write_design(
 
 fn cells_frame(
     design: &Design,
-    runs: &[StudyRun],
+    runs: &[(StudyData, Computed)],
     rows: &[(Vec<(String, f64)>, Vec<(String, String, f64)>)],
     verdicts: &[Option<CellVerdict>],
 ) -> PolarsResult<DataFrame> {
@@ -356,12 +354,12 @@ fn cells_frame(
     cols.push(Column::new(
         "runs".into(),
         runs.iter()
-            .map(|r| r.records.len() as u32)
+            .map(|(d, _)| d.runs() as u32)
             .collect::<Vec<_>>(),
     ));
     cols.push(Column::new(
         "runs_failed".into(),
-        runs.iter().map(|r| r.failed() as u32).collect::<Vec<_>>(),
+        runs.iter().map(|(d, _)| d.failed() as u32).collect::<Vec<_>>(),
     ));
     if let Some((stats, checks)) = rows.first() {
         for (j, (name, _)) in stats.iter().enumerate() {
