@@ -163,14 +163,25 @@ impl ShardManifest {
         runner::chunks(self.run_start..self.run_end, self.chunk_runs)
     }
 
-    /// What makes two shards parts of the same study (config hash, seed, version, N, chunking).
+    /// What makes two shards parts of the same study (config hash, seed, version, build, N,
+    /// chunking).
     fn same_study(&self, other: &ShardManifest) -> bool {
         self.config_hash == other.config_hash
             && self.seed == other.seed
             && self.version == other.version
+            && self.same_build(other)
             && self.runs == other.runs
             && self.shard_count == other.shard_count
             && self.chunk_runs == other.chunk_runs
+    }
+
+    /// Built from the same git commit (or either build's commit unknown): two builds of one
+    /// version may integrate differently, and their runs must not be mixed in one table.
+    fn same_build(&self, other: &ShardManifest) -> bool {
+        match (&self.git_commit, &other.git_commit) {
+            (Some(a), Some(b)) => a == b,
+            _ => true,
+        }
     }
 }
 
@@ -446,11 +457,12 @@ pub fn run_shard(
         Some(old) if resume => {
             if !old.same_study(&manifest) || old.shard_index != manifest.shard_index {
                 return Err(ShardError::Refused(format!(
-                    "{}: holds chunks of another study (config {}, seed {}, gyromc {}, shard {}); rerun without --resume to replace them",
+                    "{}: holds chunks of another study or build (config {}, seed {}, gyromc {} commit {}, shard {}); rerun without --resume to replace them",
                     dir.display(),
                     old.config_hash,
                     old.seed,
                     old.version,
+                    old.git_commit.as_deref().unwrap_or("unknown"),
                     old.spec()
                 )));
             }
@@ -652,12 +664,15 @@ pub fn find_shards(out: &Path) -> Result<ShardSet, ShardError> {
     };
     let describe = |m: &ShardManifest| {
         format!(
-            "shard {} (study `{}`, config {}, seed {}, gyromc {}, {} runs)",
+            "shard {} (study `{}`, config {}, seed {}, gyromc {}{}, {} runs)",
             m.spec(),
             m.study,
             m.config_hash,
             m.seed,
             m.version,
+            m.git_commit
+                .as_deref()
+                .map_or(String::new(), |c| format!(" commit {}", &c[..c.len().min(12)])),
             m.runs
         )
     };
@@ -668,6 +683,8 @@ pub fn find_shards(out: &Path) -> Result<ShardSet, ShardError> {
             "different configs"
         } else if other.version != first.version {
             "different gyromc versions"
+        } else if !other.same_build(&first) {
+            "different gyromc builds (git commits)"
         } else if other.shard_count != first.shard_count {
             "different shard counts N"
         } else {

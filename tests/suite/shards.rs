@@ -293,6 +293,24 @@ fn merge_refuses_mixed_or_incomplete_shards_and_names_what_is_missing() {
     let e = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(e.contains("holds chunks of another study"), "{e}");
+    // A shard built from another git commit of the same version: refused, and its chunks are
+    // not resumed into this build's shard either.
+    let manifest = out.join("shards/shard-2-of-3/manifest.json");
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    let mut m: serde_json::Value = serde_json::from_str(&text).unwrap();
+    m["git_commit"] = serde_json::json!("0123456789abcdef0123456789abcdef01234567");
+    std::fs::write(&manifest, serde_json::to_string(&m).unwrap()).unwrap();
+    let o = gyromc(&["merge", s(&out)]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("different gyromc builds (git commits)"), "{e}");
+    assert!(e.contains("commit 0123456789ab"), "{e}");
+    let mut args = run_args(s(&out), "30");
+    args.extend(["--shard", "2/3", "--seed", "1", "--resume"]);
+    let o = gyromc(&args);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("holds chunks of another study or build"), "{e}");
     // Nothing to merge.
     let o = gyromc(&["merge", s(&dir.join("empty"))]);
     assert_eq!(o.status.code(), Some(2));
