@@ -7,7 +7,7 @@ use crate::checks::CheckResult;
 use crate::config::ConfigError;
 use crate::design::{self, Design, Loaded};
 use crate::output::{self, Computed, Written};
-use crate::record::failures_by_kind;
+use crate::record::{failures_by_kind, RunRecord};
 use crate::shard::{self, ShardError, ShardSpec};
 use crate::stats::SampleStats;
 use crate::study::{load_study, Overrides, Study};
@@ -92,8 +92,9 @@ pub fn describe_design(d: &Design) -> Printed {
         p.out(format!("    cell {}: {}", c.cell, d.describe_cell(c)));
     }
     p.out(format!(
-        "  the sweep holds every cell's run records until its tables are written: about {:.1} MB of memory",
-        d.studies.iter().map(|s| s.records_memory_bytes()).sum::<f64>() / 1e6
+        "  the sweep needs about {:.1} MB of memory and {:.1} MB of disk under --out while it runs",
+        memory_need_bytes(&d.studies.iter().collect::<Vec<_>>()) / 1e6,
+        d.studies.iter().map(|s| s.disk_estimate_bytes()).sum::<f64>() / 1e6
     ));
     if let Some(s) = &d.specification {
         p.out(format!(
@@ -112,7 +113,7 @@ pub fn run_design(
     on_run_done: &(dyn Fn() + Sync),
 ) -> (Outcome, Printed) {
     let studies: Vec<&Study> = d.studies.iter().collect();
-    if let Err(e) = check_memory(&studies, true) {
+    if let Err(e) = check_memory(&studies) {
         return e;
     }
     let mut p = Printed::default();
@@ -156,7 +157,7 @@ pub fn run_design(
     let mut runs = Vec::with_capacity(d.studies.len());
     for (k, study) in d.studies.iter().enumerate() {
         let cell_out = design::cell_dir(out, k);
-        match finished_data(study, &cell_out, spec, threads, d.studies.len()) {
+        match finished_data(study, &cell_out, spec, threads, d.studies.len(), &mut |_| Ok(())) {
             Ok(r) => runs.push(r),
             Err(e) => return e,
         }
@@ -322,20 +323,20 @@ fn memory_available_bytes() -> Option<f64> {
     Some(kb * 1024.0)
 }
 
-/// Refuses a study that would not fit in memory: a study run needs
-/// [`Study::memory_estimate_bytes`]; a sweep (`cells`) holds its cells' run records until
-/// its tables are written ([`Study::records_memory_bytes`]).
-pub fn check_memory(studies: &[&Study], cells: bool) -> Result<(), (Outcome, Printed)> {
-    let need: f64 = studies
+/// Memory a study or a sweep's cells need: the cells share one bounded working set (their
+/// stores split the in-memory limit) and hold every run's row.
+fn memory_need_bytes(studies: &[&Study]) -> f64 {
+    let working = studies
         .iter()
-        .map(|s| {
-            if cells {
-                s.records_memory_bytes()
-            } else {
-                s.memory_estimate_bytes()
-            }
-        })
-        .sum();
+        .map(|s| s.memory_working_bytes())
+        .fold(0.0, f64::max);
+    working + studies.iter().map(|s| s.memory_rows_bytes()).sum::<f64>()
+}
+
+/// Refuses a study (or a sweep's cells, whose per-run rows are held together until the
+/// sweep's tables are written) that would not fit in memory ([`Study::memory_estimate_bytes`]).
+pub fn check_memory(studies: &[&Study]) -> Result<(), (Outcome, Printed)> {
+    let need = memory_need_bytes(studies);
     if let Some(avail) = memory_available_bytes() {
         if need > 0.8 * avail {
             let s = studies[0];
@@ -462,7 +463,7 @@ pub fn run(
     if let Some(spec) = opts.shard {
         return run_one_shard(study, out, spec, threads, opts, on_run_done, notes);
     }
-    if let Err(e) = check_memory(&[study], false) {
+    if let Err(e) = check_memory(&[study]) {
         return e;
     }
     let _lock = match take_out_dir(study, out, opts.force) {
@@ -480,11 +481,17 @@ pub fn run(
             ran.reused, ran.chunks, ran.ran
         ));
     }
-    let (data, computed) = match finished_data(study, out, spec, ran.threads, 1) {
+    let mut series = match series_writer(study, out) {
+        Ok(w) => w,
+        Err(e) => return e,
+    };
+    let mut add_series = series_sink(&mut series);
+    let (data, computed) = match finished_data(study, out, spec, ran.threads, 1, &mut add_series) {
         Ok(r) => r,
         Err(e) => return e,
     };
-    let written = match output::write_study(out, study, &data, computed) {
+    drop(add_series);
+    let written = match output::write_study(out, study, &data, computed, series) {
         Ok(w) => w,
         Err(e) => {
             return (
@@ -510,19 +517,40 @@ fn finished_data(
     spec: ShardSpec,
     threads: usize,
     stores: usize,
+    each_chunk: &mut dyn FnMut(&[RunRecord]) -> Result<(), ShardError>,
 ) -> Result<(StudyData, Computed), (Outcome, Printed)> {
     let manifest = match shard::read_manifest(&shard::shard_dir(out, spec)) {
         Ok(Some(m)) => m,
         Ok(None) => return Err((Outcome::Failed, Printed::error("shard manifest vanished"))),
         Err(e) => return Err(shard_error(e)),
     };
-    let data = shard::study_data(study, out, std::slice::from_ref(&manifest), stores)
+    let data = shard::study_data(study, out, std::slice::from_ref(&manifest), stores, each_chunk)
         .map_err(shard_error)?;
     let computed = Computed {
         threads,
         wall_s: manifest.wall_time_s,
     };
     Ok((data, computed))
+}
+
+/// The writer of `series.parquet` when the study asks for per-run series.
+fn series_writer(
+    study: &Study,
+    out: &Path,
+) -> Result<Option<output::series::SeriesWriter>, (Outcome, Printed)> {
+    let metadata = output::provenance(study, &output::quantities(study));
+    output::series::SeriesWriter::create(out, study, metadata)
+        .map_err(|e| (Outcome::Failed, Printed::error(format!("writing results: {e}"))))
+}
+
+/// Hands each chunk of records to the series writer, if there is one.
+fn series_sink(
+    series: &mut Option<output::series::SeriesWriter>,
+) -> impl FnMut(&[RunRecord]) -> Result<(), ShardError> + '_ {
+    move |block| match series {
+        Some(w) => w.add(block).map_err(ShardError::Output),
+        None => Ok(()),
+    }
 }
 
 /// `gyromc run --shard I/N`: the shard's chunks only; the tables come from `gyromc merge`.
@@ -645,7 +673,12 @@ pub fn merge(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printe
         Ok(l) => l,
         Err(e) => return e,
     };
-    let data = match shard::study_data(&study, dir, &set.manifests, 1) {
+    let mut series = match series_writer(&study, dir) {
+        Ok(w) => w,
+        Err(e) => return e,
+    };
+    let mut add_series = series_sink(&mut series);
+    let data = match shard::study_data(&study, dir, &set.manifests, 1, &mut add_series) {
         Ok(d) => d,
         Err(e) => return shard_error(e),
     };
@@ -653,7 +686,8 @@ pub fn merge(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printe
         threads: set.threads(),
         wall_s: set.wall_s(),
     };
-    let written = match output::write_study(dir, &study, &data, computed) {
+    drop(add_series);
+    let written = match output::write_study(dir, &study, &data, computed, series) {
         Ok(w) => w,
         Err(e) => {
             return (
@@ -731,7 +765,7 @@ fn merge_design(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Pri
             );
         }
         let cells = d.studies.len();
-        match shard::study_data(&d.studies[k], &cell_out, &set.manifests, cells) {
+        match shard::study_data(&d.studies[k], &cell_out, &set.manifests, cells, &mut |_| Ok(())) {
             Ok(data) => runs.push((
                 data,
                 Computed {

@@ -729,12 +729,14 @@ pub fn find_shards(out: &Path) -> Result<ShardSet, ShardError> {
 /// A study's runs from the chunk files of `manifests` (shards in run order), streamed into
 /// [`StudyData`]: one chunk of records in memory at a time, the series spilled to
 /// `out/`[`SPILL_FILE`] beyond the in-memory limit divided by `stores` (how many such stores
-/// are held at once: a sweep's cells). The set is checked complete first.
+/// are held at once: a sweep's cells). The set is checked complete first. `each_chunk` sees
+/// every chunk's records first (e.g. to write the per-run series).
 pub fn study_data(
     study: &Study,
     out: &Path,
     manifests: &[ShardManifest],
     stores: usize,
+    each_chunk: &mut dyn FnMut(&[RunRecord]) -> Result<(), ShardError>,
 ) -> Result<StudyData, ShardError> {
     for m in manifests {
         check_chunks(out, m)?;
@@ -744,6 +746,7 @@ pub fn study_data(
         .spill_above(spill_above_bytes() / stores.max(1));
     for m in manifests {
         for_each_chunk(out, m, &mut |block| {
+            each_chunk(&block)?;
             for r in block {
                 data.push(r).map_err(io(&spill))?;
             }

@@ -28,6 +28,10 @@ pub struct Study {
     pub grid: StudyGrid,
     /// Fraction of runs allowed to fail before the exit code becomes 1.
     pub max_failed_fraction: f64,
+    /// `study.series_interval_s`: write every run's series at this interval to
+    /// `series.parquet` (None: no per-run series, the default).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub series_interval_s: Option<f64>,
     /// The system under test and its own sections.
     #[serde(serialize_with = "serialize_system")]
     pub system: Box<dyn System>,
@@ -101,23 +105,24 @@ impl Study {
     /// transposed, and the per-time tables. Measured on the 24-h tolerance study: 92 MB peak
     /// at 2 000 runs and at 20 000 runs.
     pub fn memory_estimate_bytes(&self) -> f64 {
+        self.memory_working_bytes() + self.memory_rows_bytes()
+    }
+
+    /// The bounded part of [`Study::memory_estimate_bytes`] (a sweep's cells share it).
+    pub fn memory_working_bytes(&self) -> f64 {
         use crate::analysis::data::{spill_above_bytes, GROUP_RUNS, WINDOW_BYTES};
         let series = self.series_bytes_per_run();
         let held = (spill_above_bytes() as f64).min(self.runs as f64 * series);
-        let per_time_rows = self.grid.output_count() as f64 * self.system.metrics().len() as f64 * 600.0;
-        let working = held + WINDOW_BYTES as f64 + 2.0 * GROUP_RUNS as f64 * series + per_time_rows;
-        let row = 3.0 * 8.0 * (self.params.len() + 2 * self.system.summaries().len() + 4) as f64 + 200.0;
-        working + self.runs as f64 * row + 40e6
+        let metrics = self.system.metrics().len() as f64;
+        let per_time_rows = self.grid.output_count() as f64 * metrics * 600.0;
+        held + WINDOW_BYTES as f64 + 2.0 * GROUP_RUNS as f64 * series + per_time_rows + 40e6
     }
 
-    /// Memory a sweep's cells need, in bytes: each cell's run records (series included) are
-    /// held until the sweep's tables are written (≈ twice the series, for the copy the
-    /// analysis makes), plus summaries and drawn values.
-    pub fn records_memory_bytes(&self) -> f64 {
-        let per_run = 2.5 * self.series_bytes_per_run()
-            + 8.0 * (4 * self.system.summaries().len() + self.params.len()) as f64
-            + 512.0;
-        self.runs as f64 * per_run
+    /// The part of [`Study::memory_estimate_bytes`] that grows with the runs: each run's row
+    /// (drawn values and per-run quantities) and its copies in the tables' frames.
+    pub fn memory_rows_bytes(&self) -> f64 {
+        let values = self.params.len() + 2 * self.system.summaries().len() + 4;
+        self.runs as f64 * (3.0 * 8.0 * values as f64 + 200.0)
     }
 
     /// Disk a run takes under its results directory while it runs: every run's chunk file
@@ -245,6 +250,16 @@ fn read_study(
         s.f64_in("settling_window_h", Some(0.0), Domain::NON_NEGATIVE)? * S_PER_H;
     let max_failed_fraction =
         s.f64_in("max_failed_fraction", Some(0.0), Domain::closed(0.0, 1.0))?;
+    let series_interval_s = s.opt_f64("series_interval_s")?;
+    if let Some(every) = series_interval_s {
+        let ratio = every / output_interval_s;
+        if every <= 0.0 || (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) || every > duration_s {
+            return Err(s.error(
+                "series_interval_s",
+                format!("expected a whole multiple of output_interval_s = {output_interval_s} s up to duration_h = {} h, got {every} s", duration_s / S_PER_H),
+            ));
+        }
+    }
     let names: Vec<&str> = registry.iter().map(|k| k.name).collect();
     let system_kind = s.choice("system", &names, Some(0))?;
     let ratio = output_interval_s / step_s;
@@ -315,6 +330,7 @@ fn read_study(
             seed,
             grid,
             max_failed_fraction,
+            series_interval_s,
             system,
             checks: Vec::new(),
             sampling: SamplingPlan::default(),

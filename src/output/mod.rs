@@ -4,6 +4,7 @@
 pub mod csv;
 pub mod frames;
 pub mod manifest;
+pub mod series;
 pub mod tables;
 pub mod write;
 
@@ -104,10 +105,7 @@ pub struct StudyTables {
 /// errors name the file in `dir` they are about.
 pub fn study_tables(study: &Study, data: &StudyData, dir: &Path) -> Result<StudyTables, OutputError> {
     let view = study.view();
-    let quantities = Quantities {
-        metrics: view.metrics.clone(),
-        per_run: per_run_ids(&view),
-    };
+    let quantities = quantities(study);
     let mut frames = Vec::new();
     let mut put = |name: &str, df: PolarsResult<DataFrame>| -> Result<(), OutputError> {
         let df = df.map_err(|source| OutputError::Polars {
@@ -167,6 +165,15 @@ pub fn study_tables(study: &Study, data: &StudyData, dir: &Path) -> Result<Study
         summary,
         checks,
     })
+}
+
+/// The study's quantities: per-time metrics and per-run columns with units and roles.
+pub fn quantities(study: &Study) -> Quantities {
+    let view = study.view();
+    Quantities {
+        per_run: per_run_ids(&view),
+        metrics: view.metrics,
+    }
 }
 
 /// The study's config hash ([`manifest::config_hash`] of its resolved config).
@@ -289,12 +296,14 @@ pub fn manifest(
 
 /// Writes every table of a finished study into `dir`, the manifest last. Each Parquet file
 /// carries its provenance (study, seed, gyromc version) and its columns' units as key-value
-/// metadata, so a table copied out of its directory still says what it is.
+/// metadata, so a table copied out of its directory still says what it is. `series`, when
+/// the study writes per-run series, is completed after the tables, before the manifest.
 pub fn write_study(
     dir: &Path,
     study: &Study,
     data: &StudyData,
     computed: Computed,
+    series: Option<series::SeriesWriter>,
 ) -> Result<Written, OutputError> {
     let started = std::time::Instant::now();
     write::prepare_dir(dir)?;
@@ -305,7 +314,10 @@ pub fn write_study(
         checks,
     } = study_tables(study, data, dir)?;
     let metadata = provenance(study, &quantities);
-    let tables = write_frames(dir, &mut frames, &metadata, &quantities)?;
+    let mut tables = write_frames(dir, &mut frames, &metadata, &quantities)?;
+    if let Some(w) = series {
+        tables.insert(series::SERIES_FILE.to_string(), w.finish(&quantities)?);
+    }
     let failures: Vec<&RunFailure> = data.failures().map(|(_, f)| f).collect();
     let mut manifest = manifest(study, &failures, computed, quantities, tables);
     // The whole run: computing and writing.
@@ -322,5 +334,5 @@ pub fn write_study(
 /// [`write_study`] of runs held in memory ([`runner::run_study`](crate::runner::run_study)).
 pub fn write_records(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written, OutputError> {
     let data = StudyData::from_records(&study.view(), &run.records);
-    write_study(dir, study, &data, Computed::of(run))
+    write_study(dir, study, &data, Computed::of(run), None)
 }

@@ -88,7 +88,8 @@ pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), OutputEr
 /// Files gyromc writes into a results directory besides the tables it is about to write: a
 /// rerun removes them so that another study's report, CSV copies, plots or sweep tables never
 /// sit beside the new tables.
-const DERIVED: [&str; 18] = [
+const DERIVED: [&str; 19] = [
+    "series.parquet",
     "runs.csv",
     "stats.csv",
     "stats_ci.csv",

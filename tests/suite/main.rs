@@ -29,6 +29,7 @@ mod report_layout;
 mod report_smoke;
 mod reproducibility;
 mod rolling_error;
+mod series_table;
 mod shards;
 mod statistics_hand_computed;
 mod theodolite_closed_forms;
