@@ -524,11 +524,13 @@ fn finished_data(
         Ok(None) => return Err((Outcome::Failed, Printed::error("shard manifest vanished"))),
         Err(e) => return Err(shard_error(e)),
     };
+    let started = std::time::Instant::now();
     let data = shard::study_data(study, out, std::slice::from_ref(&manifest), stores, each_chunk)
         .map_err(shard_error)?;
     let computed = Computed {
         threads,
         wall_s: manifest.wall_time_s,
+        read_s: started.elapsed().as_secs_f64(),
     };
     Ok((data, computed))
 }
@@ -678,6 +680,7 @@ pub fn merge(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printe
         Err(e) => return e,
     };
     let mut add_series = series_sink(&mut series);
+    let started = std::time::Instant::now();
     let data = match shard::study_data(&study, dir, &set.manifests, 1, &mut add_series) {
         Ok(d) => d,
         Err(e) => return shard_error(e),
@@ -685,6 +688,7 @@ pub fn merge(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printe
     let computed = Computed {
         threads: set.threads(),
         wall_s: set.wall_s(),
+        read_s: started.elapsed().as_secs_f64(),
     };
     drop(add_series);
     let written = match output::write_study(dir, &study, &data, computed, series) {
@@ -765,12 +769,14 @@ fn merge_design(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Pri
             );
         }
         let cells = d.studies.len();
+        let started = std::time::Instant::now();
         match shard::study_data(&d.studies[k], &cell_out, &set.manifests, cells, &mut |_| Ok(())) {
             Ok(data) => runs.push((
                 data,
                 Computed {
                     threads: set.threads(),
                     wall_s: set.wall_s(),
+                    read_s: started.elapsed().as_secs_f64(),
                 },
             )),
             Err(e) => return shard_error(e),

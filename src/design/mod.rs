@@ -310,10 +310,11 @@ pub fn write_design(
     let computed = Computed {
         threads: runs.first().map_or(0, |(_, c)| c.threads),
         wall_s: runs.iter().map(|(_, c)| c.wall_s).sum(),
+        read_s: runs.iter().map(|(_, c)| c.read_s).sum(),
     };
     let mut manifest = output::manifest(base, &failures, computed, quantities, tables);
     manifest.runs = design.total_runs();
-    manifest.wall_time_s = computed.wall_s + started.elapsed().as_secs_f64();
+    manifest.wall_time_s = computed.wall_s + computed.read_s + started.elapsed().as_secs_f64();
     manifest.sweep = Some(serde_json::json!({
         "design": design.sweep.design,
         "variables": design.sweep.variables,

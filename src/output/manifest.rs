@@ -19,7 +19,11 @@ pub struct Manifest {
     #[serde(default)]
     pub failures_by_kind: BTreeMap<String, usize>,
     pub threads: usize,
+    /// Computing and writing, in all (the sum of `phases_s`).
     pub wall_time_s: f64,
+    /// Where the wall time went.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phases_s: Option<Phases>,
     pub created_unix_s: u64,
     /// The study as resolved (every default filled in, config units).
     pub resolved_config: serde_json::Value,
@@ -34,6 +38,20 @@ pub struct Manifest {
     /// A sweep's design, variables, cells and specification (absent for a single study).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sweep: Option<serde_json::Value>,
+}
+
+/// Wall time of a study's phases, in seconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Phases {
+    /// Sampling and integrating the runs, and writing their chunk files (shards: summed).
+    pub simulate_s: f64,
+    /// Reading the chunk files back into per-run rows and the series store (and writing
+    /// `series.parquet`).
+    pub read_chunks_s: f64,
+    /// Computing every table.
+    pub statistics_s: f64,
+    /// Writing the Parquet files and the manifest.
+    pub write_s: f64,
 }
 
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]

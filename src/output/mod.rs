@@ -242,11 +242,13 @@ pub fn write_frames(
     Ok(tables)
 }
 
-/// How a finished study was computed: threads and computing time (writing excluded).
+/// How a finished study was computed: threads, computing time, and the time taken to read
+/// its chunk files back (0 for runs held in memory); writing excluded.
 #[derive(Debug, Clone, Copy)]
 pub struct Computed {
     pub threads: usize,
     pub wall_s: f64,
+    pub read_s: f64,
 }
 
 impl Computed {
@@ -254,6 +256,7 @@ impl Computed {
         Computed {
             threads: run.threads,
             wall_s: run.wall_s,
+            read_s: 0.0,
         }
     }
 }
@@ -284,7 +287,8 @@ pub fn manifest(
             .map(|(k, n)| (k.name().to_string(), n))
             .collect(),
         threads: computed.threads,
-        wall_time_s: computed.wall_s,
+        wall_time_s: computed.wall_s + computed.read_s,
+        phases_s: None,
         created_unix_s,
         resolved_config: serde_json::to_value(study).expect("study serialises"),
         config_hash: Some(config_hash(study)),
@@ -313,6 +317,7 @@ pub fn write_study(
         summary,
         checks,
     } = study_tables(study, data, dir)?;
+    let statistics_s = started.elapsed().as_secs_f64();
     let metadata = provenance(study, &quantities);
     let mut tables = write_frames(dir, &mut frames, &metadata, &quantities)?;
     if let Some(w) = series {
@@ -320,8 +325,17 @@ pub fn write_study(
     }
     let failures: Vec<&RunFailure> = data.failures().map(|(_, f)| f).collect();
     let mut manifest = manifest(study, &failures, computed, quantities, tables);
-    // The whole run: computing and writing.
-    manifest.wall_time_s = computed.wall_s + started.elapsed().as_secs_f64();
+    // The whole run: computing, reading back, statistics and writing (the manifest's own
+    // write, a few ms, is the one thing left out).
+    let phases = manifest::Phases {
+        simulate_s: computed.wall_s,
+        read_chunks_s: computed.read_s,
+        statistics_s,
+        write_s: started.elapsed().as_secs_f64() - statistics_s,
+    };
+    manifest.wall_time_s =
+        phases.simulate_s + phases.read_chunks_s + phases.statistics_s + phases.write_s;
+    manifest.phases_s = Some(phases);
     let json = serde_json::to_value(&manifest).expect("manifest serialises");
     write::write_json(&dir.join("manifest.json"), &json)?;
     Ok(Written {
