@@ -175,7 +175,8 @@ fn time_rows(
             metric: metric.name.clone(),
             stats: SampleStats::of(&mut buf),
         });
-        ci.push(ci_row(t_s, &metric.name, w.at(m, k)));
+        // `buf` is now sorted: its finite values are the interval columns' sorted sample.
+        ci.push(ci_row(t_s, &metric.name, &buf));
     }
     let position = pairs
         .iter()
@@ -225,10 +226,11 @@ fn sorted_abs(sorted: &[f64]) -> Vec<f64> {
     out
 }
 
-fn ci_row(t_s: f64, metric: &str, values: &[f64]) -> CiRow {
+/// The interval columns of one (time, metric) from its values sorted by `f64::total_cmp`
+/// (non-finite values are left out).
+fn ci_row(t_s: f64, metric: &str, sorted: &[f64]) -> CiRow {
     let z = two_sided_z(LEVEL);
-    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
-    v.sort_unstable_by(f64::total_cmp);
+    let v: Vec<f64> = sorted.iter().copied().filter(|x| x.is_finite()).collect();
     let a = sorted_abs(&v);
     let n = v.len();
     let (mut pct_lo, mut pct_hi) = ([f64::NAN; 4], [f64::NAN; 4]);
