@@ -77,7 +77,7 @@ pub fn circular_stats(angles_rad: &[f64]) -> CircularStats {
 /// answer "95 % of compasses are within X of true".
 pub fn sorted_abs_wrapped(angles_rad: &[f64]) -> Vec<f64> {
     let mut v: Vec<f64> = angles_rad.iter().map(|a| wrap_pi(*a).abs()).collect();
-    v.sort_unstable_by(f64::total_cmp);
+    crate::stats::sort_total(&mut v);
     v
 }
 

@@ -170,7 +170,7 @@ pub struct Sample {
 impl Sample {
     pub fn new(values: impl Iterator<Item = f64>, angle_rad: Option<f64>) -> Sample {
         let mut sorted: Vec<f64> = values.filter(|v| v.is_finite()).collect();
-        sorted.sort_unstable_by(f64::total_cmp);
+        crate::stats::sort_total(&mut sorted);
         let abs_sorted = match angle_rad {
             Some(f) => {
                 let rad: Vec<f64> = sorted.iter().map(|v| v * f).collect();

@@ -13,6 +13,26 @@ pub mod position;
 pub mod sensitivity;
 pub mod sobol;
 
+/// Sorts `values` in the order of `f64::total_cmp` (−NaN, −∞ … −0, +0 … +∞, NaN), the same
+/// result bit for bit, about twice as fast on the per-time samples: each value is mapped to
+/// the integer whose order is total_cmp's (the transform total_cmp applies per comparison),
+/// the integers are sorted, and mapped back.
+pub fn sort_total(values: &mut [f64]) {
+    fn key(x: f64) -> i64 {
+        let b = x.to_bits() as i64;
+        b ^ ((((b >> 63) as u64) >> 1) as i64)
+    }
+    fn value(k: i64) -> f64 {
+        // The transform is its own inverse (it leaves the sign bit alone).
+        f64::from_bits((k ^ ((((k >> 63) as u64) >> 1) as i64)) as u64)
+    }
+    let mut keys: Vec<i64> = values.iter().map(|x| key(*x)).collect();
+    keys.sort_unstable();
+    for (v, k) in values.iter_mut().zip(keys) {
+        *v = value(k);
+    }
+}
+
 /// Statistic columns of `stats.parquet`, in order.
 pub const STAT_COLUMNS: [&str; 11] = [
     "n", "mean", "std", "rms", "min", "max", "p01", "p05", "p50", "p95", "p99",
@@ -37,7 +57,7 @@ pub struct SampleStats {
 impl SampleStats {
     /// Sorts `values` in place and summarises them.
     pub fn of(values: &mut [f64]) -> SampleStats {
-        values.sort_unstable_by(f64::total_cmp);
+        sort_total(values);
         let n = values.len();
         if n == 0 {
             let nan = f64::NAN;
@@ -106,5 +126,25 @@ mod tests {
         assert!((percentile_sorted(&v, 0.50) - 3.0).abs() < 1e-12);
         assert!((percentile_sorted(&v, 0.95) - 8.8).abs() < 1e-12);
         assert!((percentile_sorted(&v, 0.99) - 9.76).abs() < 1e-12);
+    }
+
+    #[test]
+    fn sort_total_equals_total_cmp_bit_for_bit() {
+        // Oracle: slice::sort_by(f64::total_cmp), on signed zeros, infinities, subnormals and
+        // NaNs of both signs with payloads.
+        let mut v = vec![
+            3.5, -0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN,
+            f64::from_bits(0x7ff8_dead_beef_0001), 5e-324, -5e-324, -1e300, 1e-300, 2.0, -2.0,
+        ];
+        let mut s: u64 = 7;
+        for _ in 0..500 {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            v.push(f64::from_bits(s));
+        }
+        let mut want = v.clone();
+        want.sort_by(f64::total_cmp);
+        sort_total(&mut v);
+        let bits = |x: &[f64]| x.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&v), bits(&want));
     }
 }

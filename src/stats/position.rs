@@ -221,7 +221,7 @@ pub fn position_stats(north: &[f64], east: &[f64], level: f64) -> Option<Positio
         return None;
     }
     let mut r: Vec<f64> = north.iter().zip(east).map(|(x, y)| x.hypot(*y)).collect();
-    r.sort_unstable_by(f64::total_cmp);
+    crate::stats::sort_total(&mut r);
     let pct = |p: f64| {
         let (lo, hi) = percentile_ci_sorted(&r, p, level);
         Interval {
