@@ -21,9 +21,11 @@
 //!     │       trajectory ──▶ hull motion; earth ──▶ frame rates, specific force
 //!     │       models::* right-hand sides, integrate::rk4_step
 //!     │       ──▶ record::RunRecord (drawn values, series + summaries | RunFailure)
-//!     ├─ analysis: per-time statistics, intervals, CEP/R95, circular statistics, summary,
-//!     │  convergence, sensitivity — chosen by each quantity's record::Role
-//!     ├─ checks: [[check]] gates evaluated on the records
+//!     ├─ shard: each chunk of records to a chunk file; streamed back in run order into
+//!     │  analysis::StudyData (per-run rows + time-major series store, spilled beyond 64 MB)
+//!     ├─ analysis: per-time statistics in one windowed pass, intervals, CEP/R95, circular
+//!     │  statistics, summary, convergence, sensitivity — chosen by each quantity's record::Role
+//!     ├─ checks: [[check]] gates evaluated on the rows and kept time slices
 //!     ├─ output::write_study: runs, stats and analysis tables, manifest.json (atomic renames)
 //!     └─ report: `gyromc report` (Markdown, HTML, plots), `gyromc compare`
 //! ```
