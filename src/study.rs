@@ -85,6 +85,9 @@ pub const MAX_NAME_CHARS: usize = 200;
 pub const MAX_STEPS_PER_RUN: f64 = 1e8;
 /// Most output times a run may record.
 pub const MAX_OUTPUTS_PER_RUN: f64 = 1e7;
+/// Most Latin-hypercube strata (runs × sampled parameters) a study may have: the plan holds
+/// them all (4 bytes each, 1 GB at this limit), built when the study is read.
+pub const MAX_LHS_STRATA: f64 = 2.5e8;
 
 impl Study {
     /// Memory the run records and the statistics over them need, in bytes: every run's
@@ -426,6 +429,25 @@ fn resolve_sampling(
         return Err(invalid(
             "sampling.method",
             "a Saltelli design needs at least one sampled parameter".to_string(),
+        ));
+    }
+    if spec.method == Method::LatinHypercube && runs as f64 * random as f64 > MAX_LHS_STRATA {
+        return Err(invalid(
+            "sampling.method",
+            format!(
+                "a Latin hypercube of study.runs = {runs} runs × {random} sampled parameters has {:.3e} strata, held in memory; expected at most {MAX_LHS_STRATA:.1e} (fewer runs, or method = \"sobol\")",
+                runs as f64 * random as f64
+            ),
+        ));
+    }
+    if spec.method == Method::Saltelli && (runs as u64).saturating_mul(random as u64 + 2) > u64::from(u32::MAX) {
+        return Err(invalid(
+            "study.runs",
+            format!(
+                "a Saltelli design runs study.runs × (d + 2) = {runs} × {} runs; expected at most {} in all (the `run` column is a u32)",
+                random + 2,
+                u32::MAX
+            ),
         ));
     }
     if spec.method == Method::Sobol && random > sobol_burley::NUM_DIMENSIONS as usize {

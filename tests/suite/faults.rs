@@ -91,6 +91,30 @@ fn absurd_sizes_are_config_errors_naming_the_key_not_aborts() {
     assert!(!out.join("manifest.json").exists());
 }
 
+/// Found by the loader's fuzzing (`[sampling]` appended, `--runs 4294967295`): `check` built the
+/// Latin hypercube's strata, 16 GB per sampled parameter, and aborted (exit 134); a Saltelli
+/// design's N (d + 2) runs passed the u32 limit on N unchecked.
+#[test]
+fn sampling_designs_too_large_to_hold_or_number_are_config_errors_not_aborts() {
+    let dir = tmp("faults_sampling_sizes");
+    let text = std::fs::read_to_string("configs/smoke.toml").unwrap();
+    for (method, runs, key, reason) in [
+        ("latin_hypercube", "4294967295", "sampling.method", "at most 2.5e8"),
+        ("saltelli", "2000000000", "study.runs", "at most 4294967295 in all"),
+    ] {
+        let cfg = dir.join(format!("{method}.toml"));
+        std::fs::write(&cfg, format!("{text}\n[sampling]\nmethod = \"{method}\"\n")).unwrap();
+        let cfg = cfg.to_str().unwrap();
+        let o = gyromc(&["check", cfg, "--runs", runs]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{method}: {e}");
+        assert!(e.contains(cfg) && e.contains(key) && e.contains(reason), "{method}: {e}");
+        // The file's own 200 runs are fine.
+        let o = gyromc(&["check", cfg]);
+        assert_eq!(o.status.code(), Some(0), "{method}: {}", stderr(&o));
+    }
+}
+
 #[test]
 fn an_unwritable_out_fails_before_computing() {
     let dir = tmp("faults_unwritable");
