@@ -115,6 +115,30 @@ fn sampling_designs_too_large_to_hold_or_number_are_config_errors_not_aborts() {
     }
 }
 
+/// Found while reviewing the readers beside the loader's fuzzing: `settle_point_readings =
+/// 1000000000000000` passed `check`, and every run then aborted allocating the readings'
+/// indices (exit 134).
+#[test]
+fn settle_point_readings_beyond_the_run_are_a_config_error_not_an_abort() {
+    let dir = tmp("faults_settle_readings");
+    let text = std::fs::read_to_string("configs/compliance_a424_settling.toml").unwrap();
+    assert!(text.contains("[compliance]\n"));
+    let cfg = dir.join("bad.toml");
+    std::fs::write(
+        &cfg,
+        text.replacen("[compliance]\n", "[compliance]\nsettle_point_readings = 1000000000000000\n", 1),
+    )
+    .unwrap();
+    let cfg = cfg.to_str().unwrap();
+    let o = gyromc(&["check", cfg]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains(cfg) && e.contains("compliance.settle_point_readings") && e.contains("at most 721"),
+        "{e}"
+    );
+}
+
 #[test]
 fn an_unwritable_out_fails_before_computing() {
     let dir = tmp("faults_unwritable");

@@ -37,12 +37,32 @@ impl MarineConfig {
 
 /// Reads the marine system's sections.
 pub fn read_marine(root: &Section, grid: &StudyGrid) -> Result<MarineConfig, ConfigError> {
+    let compass = read_compass(&root.required_section("compass")?, grid.step_s)?;
+    let vessel = read_vessel(&root.required_section("vessel")?)?;
+    let log = read_log(root)?;
+    let current = read_current(root)?;
+    let sea = read_sea(root, grid.step_s)?;
+    let compliance = read_compliance(root, grid.output_interval_s)?;
+    if let Some(c) = &compliance {
+        // Each run lists the readings' indices: more readings than output times cannot be
+        // taken, and 10¹⁵ of them was an allocation abort in every run.
+        let outputs = grid.output_count();
+        if c.settle_point_readings > outputs {
+            return Err(root.error(
+                "compliance.settle_point_readings",
+                format!(
+                    "expected at most {outputs} readings (the output times of a run), got {}",
+                    c.settle_point_readings
+                ),
+            ));
+        }
+    }
     Ok(MarineConfig {
-        compass: read_compass(&root.required_section("compass")?, grid.step_s)?,
-        vessel: read_vessel(&root.required_section("vessel")?)?,
-        log: read_log(root)?,
-        current: read_current(root)?,
-        sea: read_sea(root, grid.step_s)?,
-        compliance: read_compliance(root, grid.output_interval_s)?,
+        compass,
+        vessel,
+        log,
+        current,
+        sea,
+        compliance,
     })
 }
