@@ -102,7 +102,13 @@ fn parse_text(
     let cells = sweep.cells();
     let mut studies = Vec::with_capacity(cells.len());
     for c in &cells {
-        let t = sweep.cell_table(&table, c);
+        let t = sweep
+            .cell_table(&table, c)
+            .map_err(|(k, reason)| ConfigError::Invalid {
+                file: file.to_path_buf(),
+                key: format!("sweep.variable[{k}].path"),
+                reason: format!("in sweep cell {} ({}): {reason}", c.cell, describe(&sweep, c)),
+            })?;
         let study = parse_study_table(t, file, overrides, registry).map_err(|e| match e {
             ConfigError::Invalid { file, key, reason } => ConfigError::Invalid {
                 file,

@@ -20,6 +20,10 @@
 use crate::config::{ConfigError, Section};
 use toml::{Table, Value};
 
+/// Most cells a sweep may have (and most levels of one variable): every cell is a full study,
+/// read and validated when the file is loaded.
+pub const MAX_CELLS: usize = 10_000;
+
 /// How the cells combine the variables' levels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -67,6 +71,9 @@ pub fn read_sweep(
     let design = [DesignKind::FullFactorial, DesignKind::OneAtATime]
         [s.choice("design", &["full_factorial", "one_at_a_time"], Some(0))?];
     let mut variables = Vec::new();
+    // The study file with the variables read so far set, as a cell sets them.
+    let mut cumulative = table.clone();
+    cumulative.remove("sweep");
     for (i, v) in s.array_of_sections("variable")?.iter().enumerate() {
         let path = v
             .opt_str("path")?
@@ -90,9 +97,22 @@ pub fn read_sweep(
                         v.error("count", format!("expected a whole number ≥ 2, got {count}"))
                     );
                 }
-                (0..count)
+                if count > MAX_CELLS as u64 {
+                    return Err(v.error(
+                        "count",
+                        format!("expected at most {MAX_CELLS} levels (a sweep has at most {MAX_CELLS} cells), got {count}"),
+                    ));
+                }
+                let levels: Vec<f64> = (0..count)
                     .map(|k| from + (to - from) * k as f64 / (count - 1) as f64)
-                    .collect()
+                    .collect();
+                if levels.iter().any(|x| !x.is_finite()) {
+                    return Err(v.error(
+                        "to",
+                        format!("the range from = {from} to = {to} overflows: expected levels that are finite numbers"),
+                    ));
+                }
+                levels
             }
             (true, true) => {
                 return Err(v.error(
@@ -113,13 +133,23 @@ pub fn read_sweep(
         if variables.iter().any(|o: &Variable| o.path == path) {
             return Err(v.error("path", format!("\"{path}\" is swept twice")));
         }
-        // The path must name a value of the study file (checked on a copy).
+        // The path must name a value of the study file (checked on a copy), and it must still
+        // name one after the variables before it are set (as every cell sets them in turn:
+        // `x.std` turns a number `x` into a normal distribution, which has no `x.tol_pct`).
         let mut probe = table.clone();
         probe.remove("sweep");
         let as_written =
             set_path(&mut probe, &path, levels[0]).map_err(|reason| v.error("path", reason))?;
+        set_path(&mut cumulative, &path, levels[0]).map_err(|reason| {
+            v.error(
+                "path",
+                format!(
+                    "{reason}, once the variables before it are set (a cell sets sweep.variable[0] to [{}] first): it conflicts with one of them",
+                    i.saturating_sub(1)
+                ),
+            )
+        })?;
         v.finish()?;
-        let _ = i;
         variables.push(Variable {
             path,
             levels,
@@ -130,6 +160,21 @@ pub fn read_sweep(
         return Err(s.error(
             "variable",
             "missing; expected at least one [[sweep.variable]]",
+        ));
+    }
+    let cells = match design {
+        DesignKind::FullFactorial => variables
+            .iter()
+            .fold(1usize, |n, v| n.saturating_mul(v.levels.len())),
+        DesignKind::OneAtATime => variables.iter().map(|v| v.levels.len()).sum(),
+    };
+    if cells > MAX_CELLS {
+        return Err(s.error(
+            "variable",
+            format!("expected at most {MAX_CELLS} cells, got {cells} (the variables' levels {})", match design {
+                DesignKind::FullFactorial => "multiplied",
+                DesignKind::OneAtATime => "added",
+            }),
         ));
     }
     if design == DesignKind::OneAtATime {
@@ -189,15 +234,17 @@ impl SweepConfig {
     }
 
     /// The study file of one cell: `table` without `[sweep]`, every variable set to its value.
-    pub fn cell_table(&self, table: &Table, cell: &CellCoords) -> Table {
+    /// An error (the variable's index and the reason) when a path does not take its value;
+    /// [`read_sweep`] checks that every path does.
+    pub fn cell_table(&self, table: &Table, cell: &CellCoords) -> Result<Table, (usize, String)> {
         let mut t = table.clone();
         t.remove("sweep");
-        for (v, value) in self.variables.iter().zip(&cell.values) {
+        for (k, (v, value)) in self.variables.iter().zip(&cell.values).enumerate() {
             if value.is_finite() {
-                set_path(&mut t, &v.path, *value).expect("paths were checked when read");
+                set_path(&mut t, &v.path, *value).map_err(|reason| (k, reason))?;
             }
         }
-        t
+        Ok(t)
     }
 }
 

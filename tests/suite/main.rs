@@ -15,6 +15,7 @@ mod configs_parse;
 mod dead_reckoning_closed_forms;
 mod design_studies;
 mod faults;
+mod fuzz_loader;
 mod fourth_system;
 mod gyrocompass_closed_forms;
 mod ishlinsky_closed_forms;
