@@ -440,7 +440,9 @@ fn resolve_sampling(
             ),
         ));
     }
-    if spec.method == Method::Saltelli && (runs as u64).saturating_mul(random as u64 + 2) > u64::from(u32::MAX) {
+    if spec.method == Method::Saltelli
+        && (runs as u64).saturating_mul(random as u64 + 2) > u64::from(u32::MAX)
+    {
         return Err(invalid(
             "study.runs",
             format!(

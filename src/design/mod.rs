@@ -107,7 +107,11 @@ fn parse_text(
             .map_err(|(k, reason)| ConfigError::Invalid {
                 file: file.to_path_buf(),
                 key: format!("sweep.variable[{k}].path"),
-                reason: format!("in sweep cell {} ({}): {reason}", c.cell, describe(&sweep, c)),
+                reason: format!(
+                    "in sweep cell {} ({}): {reason}",
+                    c.cell,
+                    describe(&sweep, c)
+                ),
             })?;
         let study = parse_study_table(t, file, overrides, registry).map_err(|e| match e {
             ConfigError::Invalid { file, key, reason } => ConfigError::Invalid {

@@ -171,10 +171,13 @@ pub fn read_sweep(
     if cells > MAX_CELLS {
         return Err(s.error(
             "variable",
-            format!("expected at most {MAX_CELLS} cells, got {cells} (the variables' levels {})", match design {
-                DesignKind::FullFactorial => "multiplied",
-                DesignKind::OneAtATime => "added",
-            }),
+            format!(
+                "expected at most {MAX_CELLS} cells, got {cells} (the variables' levels {})",
+                match design {
+                    DesignKind::FullFactorial => "multiplied",
+                    DesignKind::OneAtATime => "added",
+                }
+            ),
         ));
     }
     if design == DesignKind::OneAtATime {

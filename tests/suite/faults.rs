@@ -99,8 +99,18 @@ fn sampling_designs_too_large_to_hold_or_number_are_config_errors_not_aborts() {
     let dir = tmp("faults_sampling_sizes");
     let text = std::fs::read_to_string("configs/smoke.toml").unwrap();
     for (method, runs, key, reason) in [
-        ("latin_hypercube", "4294967295", "sampling.method", "at most 2.5e8"),
-        ("saltelli", "2000000000", "study.runs", "at most 4294967295 in all"),
+        (
+            "latin_hypercube",
+            "4294967295",
+            "sampling.method",
+            "at most 2.5e8",
+        ),
+        (
+            "saltelli",
+            "2000000000",
+            "study.runs",
+            "at most 4294967295 in all",
+        ),
     ] {
         let cfg = dir.join(format!("{method}.toml"));
         std::fs::write(&cfg, format!("{text}\n[sampling]\nmethod = \"{method}\"\n")).unwrap();
@@ -108,7 +118,10 @@ fn sampling_designs_too_large_to_hold_or_number_are_config_errors_not_aborts() {
         let o = gyromc(&["check", cfg, "--runs", runs]);
         let e = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{method}: {e}");
-        assert!(e.contains(cfg) && e.contains(key) && e.contains(reason), "{method}: {e}");
+        assert!(
+            e.contains(cfg) && e.contains(key) && e.contains(reason),
+            "{method}: {e}"
+        );
         // The file's own 200 runs are fine.
         let o = gyromc(&["check", cfg]);
         assert_eq!(o.status.code(), Some(0), "{method}: {}", stderr(&o));
@@ -126,7 +139,11 @@ fn settle_point_readings_beyond_the_run_are_a_config_error_not_an_abort() {
     let cfg = dir.join("bad.toml");
     std::fs::write(
         &cfg,
-        text.replacen("[compliance]\n", "[compliance]\nsettle_point_readings = 1000000000000000\n", 1),
+        text.replacen(
+            "[compliance]\n",
+            "[compliance]\nsettle_point_readings = 1000000000000000\n",
+            1,
+        ),
     )
     .unwrap();
     let cfg = cfg.to_str().unwrap();
@@ -134,7 +151,9 @@ fn settle_point_readings_beyond_the_run_are_a_config_error_not_an_abort() {
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(
-        e.contains(cfg) && e.contains("compliance.settle_point_readings") && e.contains("at most 721"),
+        e.contains(cfg)
+            && e.contains("compliance.settle_point_readings")
+            && e.contains("at most 721"),
         "{e}"
     );
 }

@@ -122,11 +122,46 @@ fn known_keys() -> &'static [String] {
 fn number() -> impl Strategy<Value = String> {
     prop_oneof![
         prop::sample::select(vec![
-            "0", "0.0", "-0.0", "-1", "1", "2", "-2.5", "0.5", "1e308", "-1e308", "1e-308",
-            "5e-324", "1e9", "1e-9", "1e12", "nan", "-nan", "+nan", "inf", "-inf", "+inf",
-            "4294967295", "4294967296", "9223372036854775807", "-9223372036854775808",
-            "18446744073709551615", "1_000", "0x10", "0o7", "0b1", "1.", ".5", "1e", "--1",
-            "360", "-360", "89.99", "88", "100", "1000000000000",
+            "0",
+            "0.0",
+            "-0.0",
+            "-1",
+            "1",
+            "2",
+            "-2.5",
+            "0.5",
+            "1e308",
+            "-1e308",
+            "1e-308",
+            "5e-324",
+            "1e9",
+            "1e-9",
+            "1e12",
+            "nan",
+            "-nan",
+            "+nan",
+            "inf",
+            "-inf",
+            "+inf",
+            "4294967295",
+            "4294967296",
+            "9223372036854775807",
+            "-9223372036854775808",
+            "18446744073709551615",
+            "1_000",
+            "0x10",
+            "0o7",
+            "0b1",
+            "1.",
+            ".5",
+            "1e",
+            "--1",
+            "360",
+            "-360",
+            "89.99",
+            "88",
+            "100",
+            "1000000000000",
         ])
         .prop_map(str::to_string),
         any::<f64>().prop_map(|x| format!("{x:?}")),
@@ -142,12 +177,36 @@ fn value() -> impl Strategy<Value = String> {
     prop_oneof![
         number(),
         prop::sample::select(vec![
-            "\"\"", "\"x\"", "\"normal\"", "\"settled\"", "\"electric\"", "\"marine\"",
-            "\"theodolite\"", "\"ishlinsky\"", "\"latin_hypercube\"", "\"saltelli\"",
-            "\"sobol\"", "\"reversal\"", "\"transit\"", "\"one_at_a_time\"", "true", "false",
-            "[]", "[1, 2]", "[[1.0, 0.5], [0.5, 1.0]]", "[\"a\", \"b\"]", "[[]]", "{}",
-            "{ a = 1 }", "1979-05-27T07:32:00Z", "07:32:00", "1979-05-27", "[{}]",
-            "{ nominal = 1.0 }", "{ dist = \"fixed\" }", "{ dist = \"normal\" }",
+            "\"\"",
+            "\"x\"",
+            "\"normal\"",
+            "\"settled\"",
+            "\"electric\"",
+            "\"marine\"",
+            "\"theodolite\"",
+            "\"ishlinsky\"",
+            "\"latin_hypercube\"",
+            "\"saltelli\"",
+            "\"sobol\"",
+            "\"reversal\"",
+            "\"transit\"",
+            "\"one_at_a_time\"",
+            "true",
+            "false",
+            "[]",
+            "[1, 2]",
+            "[[1.0, 0.5], [0.5, 1.0]]",
+            "[\"a\", \"b\"]",
+            "[[]]",
+            "{}",
+            "{ a = 1 }",
+            "1979-05-27T07:32:00Z",
+            "07:32:00",
+            "1979-05-27",
+            "[{}]",
+            "{ nominal = 1.0 }",
+            "{ dist = \"fixed\" }",
+            "{ dist = \"normal\" }",
         ])
         .prop_map(str::to_string),
         (n(), n()).prop_map(|(a, b)| format!("{{ dist = \"normal\", mean = {a}, std = {b} }}")),
@@ -155,9 +214,8 @@ fn value() -> impl Strategy<Value = String> {
         (n(), n(), n(), n()).prop_map(|(a, b, c, d)| format!(
             "{{ dist = \"truncated_normal\", mean = {a}, std = {b}, low = {c}, high = {d} }}"
         )),
-        (n(), n()).prop_map(|(a, b)| format!(
-            "{{ dist = \"lognormal\", median = {a}, sigma_ln = {b} }}"
-        )),
+        (n(), n())
+            .prop_map(|(a, b)| format!("{{ dist = \"lognormal\", median = {a}, sigma_ln = {b} }}")),
         (n(), n(), any::<bool>()).prop_map(|(a, b, normal)| format!(
             "{{ nominal = {a}, tol_pct = {b}{} }}",
             if normal { ", dist = \"normal\"" } else { "" }
@@ -196,11 +254,41 @@ fn key() -> impl Strategy<Value = Key> {
 fn statistic() -> impl Strategy<Value = String> {
     prop_oneof![
         prop::sample::select(vec![
-            "mean", "mean_se", "std", "rms", "min", "max", "p95", "p0", "p100", "p50", "p1000",
-            "p", "p-5", "pé", "abs_p95", "abs_p95_deg", "p95_rad", "tol95_95", "tol0_0",
-            "tol100_100", "abs_tol95_95", "abs_tol95_95_deg", "tol95", "tol_", "tol95_",
-            "circular_mean", "circular_std", "circular_mean_rad", "abs_circular_mean",
-            "pass_probability", "cep", "r95", "drms", "2drms", "",
+            "mean",
+            "mean_se",
+            "std",
+            "rms",
+            "min",
+            "max",
+            "p95",
+            "p0",
+            "p100",
+            "p50",
+            "p1000",
+            "p",
+            "p-5",
+            "pé",
+            "abs_p95",
+            "abs_p95_deg",
+            "p95_rad",
+            "tol95_95",
+            "tol0_0",
+            "tol100_100",
+            "abs_tol95_95",
+            "abs_tol95_95_deg",
+            "tol95",
+            "tol_",
+            "tol95_",
+            "circular_mean",
+            "circular_std",
+            "circular_mean_rad",
+            "abs_circular_mean",
+            "pass_probability",
+            "cep",
+            "r95",
+            "drms",
+            "2drms",
+            "",
         ])
         .prop_map(str::to_string),
         "[a-z0-9_]{0,10}",
@@ -210,10 +298,18 @@ fn statistic() -> impl Strategy<Value = String> {
 fn metric() -> impl Strategy<Value = String> {
     prop_oneof![
         prop::sample::select(vec![
-            "heading_error_deg", "heading_error_final_deg", "heading_error_rms_deg",
-            "position_error_nmi", "settle_point_error_deg", "pass_settle_point_error",
-            "settling_time_h", "latitude_error_nmi", "azimuth_error_arcsec", "",
-            "compass.pendulosity_n_m", "vessel.start_latitude_deg",
+            "heading_error_deg",
+            "heading_error_final_deg",
+            "heading_error_rms_deg",
+            "position_error_nmi",
+            "settle_point_error_deg",
+            "pass_settle_point_error",
+            "settling_time_h",
+            "latitude_error_nmi",
+            "azimuth_error_arcsec",
+            "",
+            "compass.pendulosity_n_m",
+            "vessel.start_latitude_deg",
         ])
         .prop_map(str::to_string),
         "[a-z_.]{0,16}",
@@ -435,7 +531,8 @@ fn numbers(text: &str) -> Vec<(usize, usize)> {
             };
             let mut j = i;
             while j < b.len()
-                && (b[j].is_ascii_digit() || matches!(b[j], b'.' | b'_' | b'e' | b'E' | b'+' | b'-'))
+                && (b[j].is_ascii_digit()
+                    || matches!(b[j], b'.' | b'_' | b'e' | b'E' | b'+' | b'-'))
             {
                 j += 1;
             }
@@ -641,7 +738,10 @@ fn fuzz_loader_mutated_shipped_configs_never_panic() {
         };
         if let Some(trace) = &trace {
             // An abort (allocation failure) or a hang cannot be caught: leave the case behind.
-            let _ = std::fs::write(trace, format!("# {} overrides {overrides:?}\n{text}", shipped.name));
+            let _ = std::fs::write(
+                trace,
+                format!("# {} overrides {overrides:?}\n{text}", shipped.name),
+            );
         }
         let t0 = std::time::Instant::now();
         let outcome = catch_unwind(AssertUnwindSafe(|| load_checked(&text, &file, &overrides)));
@@ -718,7 +818,9 @@ duration_h = 1.0
 fn check_error(extra: &str, overrides: &Overrides, key: &str) -> String {
     let text = format!("{BASE}{extra}");
     let file = Path::new("fuzz/regression.toml");
-    let r = catch_unwind(AssertUnwindSafe(|| design::parse(&text, file, overrides, REGISTRY)));
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        design::parse(&text, file, overrides, REGISTRY)
+    }));
     let e = match r {
         Err(_) => panic!("the loader panicked on:\n{text}"),
         Ok(Ok(_)) => panic!("accepted:\n{text}"),
@@ -746,8 +848,14 @@ fn fuzz_regression_a_sweep_range_of_4294967296_levels_is_a_config_error() {
     assert!(e.contains("at most 10000 levels"), "{e}");
     // Levels a few at a time, but too many cells in all (100 × 100 × 100).
     let mut sweep = String::from("[sweep]\n");
-    for p in ["compass.spin_momentum_n_m_s", "compass.horizontal_damping_n_m_s", "vessel.start_latitude_deg"] {
-        sweep.push_str(&format!("[[sweep.variable]]\npath = \"{p}\"\nfrom = 1.0\nto = 9.0\ncount = 100\n"));
+    for p in [
+        "compass.spin_momentum_n_m_s",
+        "compass.horizontal_damping_n_m_s",
+        "vessel.start_latitude_deg",
+    ] {
+        sweep.push_str(&format!(
+            "[[sweep.variable]]\npath = \"{p}\"\nfrom = 1.0\nto = 9.0\ncount = 100\n"
+        ));
     }
     let e = check_error(&sweep, &Overrides::default(), "sweep.variable");
     assert!(e.contains("at most 10000 cells, got 1000000"), "{e}");
