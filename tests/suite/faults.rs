@@ -91,6 +91,73 @@ fn absurd_sizes_are_config_errors_naming_the_key_not_aborts() {
     assert!(!out.join("manifest.json").exists());
 }
 
+/// Found by the loader's fuzzing (`[sampling]` appended, `--runs 4294967295`): `check` built the
+/// Latin hypercube's strata, 16 GB per sampled parameter, and aborted (exit 134); a Saltelli
+/// design's N (d + 2) runs passed the u32 limit on N unchecked.
+#[test]
+fn sampling_designs_too_large_to_hold_or_number_are_config_errors_not_aborts() {
+    let dir = tmp("faults_sampling_sizes");
+    let text = std::fs::read_to_string("configs/smoke.toml").unwrap();
+    for (method, runs, key, reason) in [
+        (
+            "latin_hypercube",
+            "4294967295",
+            "sampling.method",
+            "at most 2.5e8",
+        ),
+        (
+            "saltelli",
+            "2000000000",
+            "study.runs",
+            "at most 4294967295 in all",
+        ),
+    ] {
+        let cfg = dir.join(format!("{method}.toml"));
+        std::fs::write(&cfg, format!("{text}\n[sampling]\nmethod = \"{method}\"\n")).unwrap();
+        let cfg = cfg.to_str().unwrap();
+        let o = gyromc(&["check", cfg, "--runs", runs]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{method}: {e}");
+        assert!(
+            e.contains(cfg) && e.contains(key) && e.contains(reason),
+            "{method}: {e}"
+        );
+        // The file's own 200 runs are fine.
+        let o = gyromc(&["check", cfg]);
+        assert_eq!(o.status.code(), Some(0), "{method}: {}", stderr(&o));
+    }
+}
+
+/// Found while reviewing the readers beside the loader's fuzzing: `settle_point_readings =
+/// 1000000000000000` passed `check`, and every run then aborted allocating the readings'
+/// indices (exit 134).
+#[test]
+fn settle_point_readings_beyond_the_run_are_a_config_error_not_an_abort() {
+    let dir = tmp("faults_settle_readings");
+    let text = std::fs::read_to_string("configs/compliance_a424_settling.toml").unwrap();
+    assert!(text.contains("[compliance]\n"));
+    let cfg = dir.join("bad.toml");
+    std::fs::write(
+        &cfg,
+        text.replacen(
+            "[compliance]\n",
+            "[compliance]\nsettle_point_readings = 1000000000000000\n",
+            1,
+        ),
+    )
+    .unwrap();
+    let cfg = cfg.to_str().unwrap();
+    let o = gyromc(&["check", cfg]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains(cfg)
+            && e.contains("compliance.settle_point_readings")
+            && e.contains("at most 721"),
+        "{e}"
+    );
+}
+
 #[test]
 fn an_unwritable_out_fails_before_computing() {
     let dir = tmp("faults_unwritable");

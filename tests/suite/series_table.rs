@@ -2,7 +2,6 @@
 //! times, streamed while the chunk files are read, for a whole run and a merge of shards.
 
 use crate::common::{gyromc, read_parquet, tmp};
-use polars::prelude::*;
 use std::path::Path;
 
 fn s(p: &Path) -> &str {
