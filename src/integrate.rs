@@ -1,29 +1,37 @@
 //! Fixed-step classical Runge–Kutta (RK4) on a fixed-size state: no allocation per step.
 
-/// Advances `x` from `t` by `h` with x' = f(t, x).
-#[inline]
-pub fn rk4_step<const N: usize>(
-    x: &mut [f64; N],
+use std::ops::{Add, Mul};
+
+/// Advances `x` from `t` by `h` with x' = f(t, x). The state's components are numbers or
+/// blocks of numbers (`models::lanes::Lanes`, one per run): the operations are the same, so a
+/// run stepped in a block gets the bits it gets alone.
+#[inline(always)]
+pub fn rk4_step<T, const N: usize>(
+    x: &mut [T; N],
     t: f64,
     h: f64,
-    f: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
-) {
+    f: &mut impl FnMut(f64, &[T; N]) -> [T; N],
+) where
+    T: Copy + Add<Output = T> + Mul<f64, Output = T>,
+{
+    // x + (h/2) k etc., written state-first so a block of runs can be the left operand
+    // (a product of two numbers does not depend on their order).
     let k1 = f(t, x);
     let mut y = *x;
     for i in 0..N {
-        y[i] = x[i] + 0.5 * h * k1[i];
+        y[i] = x[i] + k1[i] * (0.5 * h);
     }
     let k2 = f(t + 0.5 * h, &y);
     for i in 0..N {
-        y[i] = x[i] + 0.5 * h * k2[i];
+        y[i] = x[i] + k2[i] * (0.5 * h);
     }
     let k3 = f(t + 0.5 * h, &y);
     for i in 0..N {
-        y[i] = x[i] + h * k3[i];
+        y[i] = x[i] + k3[i] * h;
     }
     let k4 = f(t + h, &y);
     for i in 0..N {
-        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        x[i] = x[i] + (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]) * (h / 6.0);
     }
 }
 

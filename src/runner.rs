@@ -32,7 +32,26 @@ pub const CHUNK_RUNS: usize = 8;
 /// kernel may step the block's runs together; sharding and resume store and reload blocks).
 /// Every record is the same as `simulate_run` gives for its index.
 pub fn simulate_chunk(study: &Study, runs: std::ops::Range<usize>) -> Vec<RunRecord> {
-    runs.map(|i| simulate_run(study, i)).collect()
+    let mut drawn: Vec<Vec<f64>> = runs
+        .clone()
+        .map(|_| vec![f64::NAN; study.params.len()])
+        .collect();
+    let outcomes = {
+        let mut samplers: Vec<Sampler> = drawn
+            .iter_mut()
+            .zip(runs.clone())
+            .map(|(d, i)| Sampler::with_plan(study.seed, i as u64, d, &study.sampling))
+            .collect();
+        study.system.simulate_block(&study.grid, &mut samplers)
+    };
+    runs.zip(drawn)
+        .zip(outcomes)
+        .map(|((run, drawn), outcome)| RunRecord {
+            run,
+            drawn,
+            outcome,
+        })
+        .collect()
 }
 
 /// `range` cut into consecutive chunks of `chunk` runs (the last may be shorter).

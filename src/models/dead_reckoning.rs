@@ -2,16 +2,17 @@
 //! knowledge of the current (README "Models and closed forms", dead reckoning):
 //! φ̇_dr = V_log cos ψ_ind / R, λ̇_dr = V_log sin ψ_ind / (R cos φ_dr).
 
-use crate::units::Dir;
+use super::lanes::{Angle, Real};
 
-/// (φ̇_dr, λ̇_dr) in rad/s, from the indicated heading (as sin/cos) and cos φ_dr.
-#[inline]
-pub fn dr_rates(
+/// (φ̇_dr, λ̇_dr) in rad/s, from the indicated heading (as sin/cos) and cos φ_dr, for one run
+/// or a block of runs.
+#[inline(always)]
+pub fn dr_rates<T: Real>(
     radius_m: f64,
-    log_speed_m_s: f64,
-    indicated_heading: Dir,
-    cos_dr_latitude: f64,
-) -> (f64, f64) {
+    log_speed_m_s: T,
+    indicated_heading: Angle<T>,
+    cos_dr_latitude: T,
+) -> (T, T) {
     let v_over_r = log_speed_m_s / radius_m;
     (
         v_over_r * indicated_heading.cos,

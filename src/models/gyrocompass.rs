@@ -70,48 +70,50 @@
 //!   indicated heading ψ − α − δ_f.
 
 use super::config::CompassVariant;
-use crate::earth::{Earth, FrameMotion};
-use crate::units::Dir;
+use super::frame::FrameMotion;
+use super::lanes::{Angle, Real};
+use crate::earth::Earth;
 
-/// Compass parameters of one run, SI.
+/// Compass parameters of one run (`T = f64`) or of a block of runs ([`super::lanes::Lanes`]),
+/// SI. Which laws are on (the `Option`s, the variant) is the study's, the same for every run.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CompassParams {
+pub struct CompassParams<T = f64> {
     pub variant: CompassVariant,
     /// H (N·m·s).
-    pub spin_momentum_n_m_s: f64,
+    pub spin_momentum_n_m_s: T,
     /// K (N·m).
-    pub pendulosity_n_m: f64,
+    pub pendulosity_n_m: T,
     /// C (N·m·s), horizontal damping.
-    pub horizontal_damping_n_m_s: f64,
+    pub horizontal_damping_n_m_s: T,
     /// τ (s) of the oil-vessel lag, horizontal damping.
-    pub damping_lag_s: f64,
+    pub damping_lag_s: T,
     /// D (N·m), vertical damping.
-    pub vertical_damping_n_m: f64,
+    pub vertical_damping_n_m: T,
     /// K_h (N·m), electric; None = Schuler-tuned from the latitude input.
-    pub horizontal_gain_n_m: Option<f64>,
+    pub horizontal_gain_n_m: Option<T>,
     /// K_v (N·m), electric.
-    pub vertical_gain_n_m: f64,
+    pub vertical_gain_n_m: T,
     pub speed_error_correction: bool,
     /// The element's pendulous swing about its spin axis; None: it does not swing (a twin-gyro
     /// element, or the linear precession model).
-    pub swing: Option<SwingParams>,
+    pub swing: Option<SwingParams<T>>,
     /// τ_a (s) of the log differentiator of the acceleration compensation (electric);
     /// None: no compensation.
-    pub accel_compensation_tau_s: Option<f64>,
+    pub accel_compensation_tau_s: Option<T>,
     /// Damping cut-out; None: the damping is always on.
-    pub cutout: Option<CutoutParams>,
+    pub cutout: Option<CutoutParams<T>>,
     /// τ_δ (s) of the speed-error corrector's lag; None: the correction is instantaneous.
-    pub corrector_lag_s: Option<f64>,
+    pub corrector_lag_s: Option<T>,
 }
 
 /// Damping cut-out: thresholds on the log-derived acceleration and the turn rate, the hold
 /// time, and the time constant of the log differentiator it watches (SI).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CutoutParams {
-    pub acceleration_threshold_m_s2: f64,
-    pub turn_rate_threshold_rad_s: f64,
-    pub hold_s: f64,
-    pub filter_tau_s: f64,
+pub struct CutoutParams<T = f64> {
+    pub acceleration_threshold_m_s2: T,
+    pub turn_rate_threshold_rad_s: T,
+    pub hold_s: T,
+    pub filter_tau_s: T,
 }
 
 /// The cut-out's switch, advanced once per integration step (at its start) and held over it.
@@ -147,78 +149,79 @@ impl CutoutSwitch {
 
 /// Swing of the element about its spin axis: natural frequency ω_p and damping ratio ζ_p.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SwingParams {
-    pub omega_rad_s: f64,
-    pub damping_ratio: f64,
+pub struct SwingParams<T = f64> {
+    pub omega_rad_s: T,
+    pub damping_ratio: T,
 }
 
 /// The sensitive element's state: α, β and the oil-vessel's filtered level s_f.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct CompassState {
-    pub alpha_rad: f64,
-    pub beta_rad: f64,
-    pub level_filtered_rad: f64,
+pub struct CompassState<T = f64> {
+    pub alpha_rad: T,
+    pub beta_rad: T,
+    pub level_filtered_rad: T,
     /// Swing angle γ about the spin axis (mass displaced towards e_α, east for α = 0) and its rate.
-    pub swing_rad: f64,
-    pub swing_rate_rad_s: f64,
+    pub swing_rad: T,
+    pub swing_rate_rad_s: T,
     /// y of the acceleration compensation's differentiator (a lagged V̂_N).
-    pub comp_filter_m_s: f64,
+    pub comp_filter_m_s: T,
     /// y of the cut-out's differentiator (a lagged log speed V̂).
-    pub cutout_filter_m_s: f64,
+    pub cutout_filter_m_s: T,
     /// δ_f, the lagged speed-error correction.
-    pub correction_filtered_rad: f64,
+    pub correction_filtered_rad: T,
 }
 
 /// What the compass senses and is told at one instant.
 #[derive(Debug, Clone, Copy)]
-pub struct CompassInputs {
-    pub frame: FrameMotion,
+pub struct CompassInputs<T = f64> {
+    pub frame: FrameMotion<T>,
     /// True ship's head ψ (sin/cos).
-    pub heading: Dir,
+    pub heading: Angle<T>,
     /// Speed-log reading (through the water).
-    pub log_speed_m_s: f64,
-    /// sin and cos of the latitude set on the compass.
-    pub sin_lat_input: f64,
-    pub cos_lat_input: f64,
+    pub log_speed_m_s: T,
+    /// sin and cos of the latitude set on the compass (read by the electric variant and the
+    /// speed-error corrector only).
+    pub sin_lat_input: T,
+    pub cos_lat_input: T,
     /// Drift rates d_α, d_β.
-    pub drift_alpha_rad_s: f64,
-    pub drift_beta_rad_s: f64,
+    pub drift_alpha_rad_s: T,
+    pub drift_beta_rad_s: T,
     /// Vertical specific force f_U (g in calm water; g − a_down in a seaway).
-    pub f_up_m_s2: f64,
-    /// The damping cut-out's switch for this step (true: damping off).
-    pub damping_cut_out: bool,
+    pub f_up_m_s2: T,
+    /// 1 while the damping is on, 0 while the cut-out holds it off (this step).
+    pub damping_on: T,
 }
 
 /// Rates of the state and the heading the compass shows.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CompassRates {
-    pub alpha_dot: f64,
-    pub beta_dot: f64,
-    pub level_filtered_dot: f64,
+pub struct CompassRates<T = f64> {
+    pub alpha_dot: T,
+    pub beta_dot: T,
+    pub level_filtered_dot: T,
     /// Level s seen along the spin axis.
-    pub level_rad: f64,
+    pub level_rad: T,
     /// Indicated heading ψ − α, less the estimated speed error when correction is on.
-    pub indicated_heading: Dir,
+    pub indicated_heading: Angle<T>,
     /// γ̇ and γ̈ of the element's swing (zero when it does not swing).
-    pub swing_dot: f64,
-    pub swing_rate_dot: f64,
+    pub swing_dot: T,
+    pub swing_rate_dot: T,
     /// ẏ of the compensation's and the cut-out's differentiators, δ̇_f of the corrector lag
     /// (zero when the law is off).
-    pub comp_filter_dot: f64,
-    pub cutout_filter_dot: f64,
-    pub correction_filtered_dot: f64,
+    pub comp_filter_dot: T,
+    pub cutout_filter_dot: T,
+    pub correction_filtered_dot: T,
     /// What each filter follows at this instant: V̂_N = V̂ cos(ψ − α), the log speed V̂, and the
     /// instantaneous correction δ̂ (zero when correction is off); a filter at rest equals it.
-    pub comp_filter_input_m_s: f64,
-    pub cutout_filter_input_m_s: f64,
-    pub correction_rad: f64,
+    pub comp_filter_input_m_s: T,
+    pub cutout_filter_input_m_s: T,
+    pub correction_rad: T,
     /// The cut-out's log-derived acceleration (V̂ − y)/τ_c (zero without a cut-out).
-    pub log_acceleration_m_s2: f64,
+    pub log_acceleration_m_s2: T,
     /// Raw heading ψ − α (before any speed-error correction).
-    pub heading_raw: Dir,
+    pub heading_raw: Angle<T>,
 }
 
-impl CompassParams {
+impl CompassParams<f64> {
     /// Undamped natural period 2π/√(u_N(u_N + K/H)) at rest at latitude φ (README "Models and
     /// closed forms").
     pub fn undamped_period_s(&self, earth: &Earth, latitude_rad: f64) -> f64 {
@@ -233,16 +236,16 @@ impl CompassParams {
 /// where ψ̂ should be the true heading. The compass only knows its own reading ψ_raw = ψ + δ, so
 /// the corrector solves ψ̂ = ψ_raw − δ̂(ψ̂) by fixed-point iteration; two passes leave an error of
 /// order δ·(V/RΩ)² (≈ 10⁻⁴ ° at 20 kn). Angles are kept as sin/cos: no trigonometric call.
-#[inline]
-pub fn speed_corrected_heading(
+#[inline(always)]
+pub fn speed_corrected_heading<T: Real>(
     earth: &Earth,
-    log_speed_m_s: f64,
-    heading_raw: Dir,
-    cos_lat_input: f64,
-) -> Dir {
-    let r_omega_cos = earth.radius_m * earth.rate_rad_s * cos_lat_input;
-    let speed_error = |heading: Dir| {
-        Dir::from_xy(
+    log_speed_m_s: T,
+    heading_raw: Angle<T>,
+    cos_lat_input: T,
+) -> Angle<T> {
+    let r_omega_cos = cos_lat_input * (earth.radius_m * earth.rate_rad_s);
+    let speed_error = |heading: Angle<T>| {
+        Angle::from_xy(
             r_omega_cos + log_speed_m_s * heading.sin,
             log_speed_m_s * heading.cos,
         )
@@ -254,21 +257,23 @@ pub fn speed_corrected_heading(
 /// Right-hand side of the precession equations with the variant's control torques
 /// (README "Models and closed forms", the variants table; seed 001 ch. 6). `alpha` and `beta`
 /// are the sin/cos of `x.alpha_rad` and `x.beta_rad` (the caller may have them cheaper than a
-/// trigonometric call).
-#[inline]
-pub fn compass_rates(
-    p: &CompassParams,
+/// trigonometric call); `swing` those of `x.swing_rad` when the element swings.
+#[inline(always)]
+pub fn compass_rates<T: Real>(
+    p: &CompassParams<T>,
     earth: &Earth,
-    x: &CompassState,
-    alpha: Dir,
-    beta: Dir,
-    inp: &CompassInputs,
-) -> CompassRates {
+    x: &CompassState<T>,
+    alpha: Angle<T>,
+    beta: Angle<T>,
+    swing: Option<Angle<T>>,
+    inp: &CompassInputs<T>,
+) -> CompassRates<T> {
     let h = p.spin_momentum_n_m_s;
     let fm = &inp.frame;
     let (sa, ca) = (alpha.sin, alpha.cos);
     let (sb, cb) = (beta.sin, beta.cos);
     let g = earth.gravity_m_s2;
+    let zero = T::splat(0.0);
     // Specific force along the spin axis's horizontal direction and along e_α (across it).
     let f_along = fm.f_north_m_s2 * ca + fm.f_east_m_s2 * sa;
     let f_across = fm.f_east_m_s2 * ca - fm.f_north_m_s2 * sa;
@@ -276,27 +281,33 @@ pub fn compass_rates(
     // −m d × f; with K = m g l its components are −K (f_U sin β/g + f_∥ cos γ/g) about e_α (the
     // level s), −K f_∥ sin γ/g about the vertical, and −(K/g)(f_U sin γ + f_⊥ cos γ) about the
     // spin axis, which swings the element. With γ = 0 and f_U = g this is s = sin β + f_∥/g.
-    let (swing_sin, swing_cos) = match p.swing {
-        Some(_) => x.swing_rad.sin_cos(),
-        None => (0.0, 1.0),
-    };
-    let level = sb * inp.f_up_m_s2 / g + swing_cos * f_along / g;
-    let swing_torque_up = -p.pendulosity_n_m * swing_sin * f_along / g;
-    let (swing_dot, swing_rate_dot) = match p.swing {
-        // γ̈ = −(ω_p²/g)(f_U sin γ + f_⊥ cos γ) − 2ζ_p ω_p γ̇ (I = K/ω_p²).
-        Some(sw) => (
-            x.swing_rate_rad_s,
-            -sw.omega_rad_s * sw.omega_rad_s / g
-                * (inp.f_up_m_s2 * swing_sin + f_across * swing_cos)
-                - 2.0 * sw.damping_ratio * sw.omega_rad_s * x.swing_rate_rad_s,
+    let (level, swing_torque_up, swing_dot, swing_rate_dot) = match (p.swing, swing) {
+        (Some(sw), Some(gamma)) => {
+            let level = sb * inp.f_up_m_s2 / g + gamma.cos * f_along / g;
+            // γ̈ = −(ω_p²/g)(f_U sin γ + f_⊥ cos γ) − 2ζ_p ω_p γ̇ (I = K/ω_p²).
+            (
+                level,
+                -p.pendulosity_n_m * gamma.sin * f_along / g,
+                x.swing_rate_rad_s,
+                -sw.omega_rad_s * sw.omega_rad_s / g
+                    * (inp.f_up_m_s2 * gamma.sin + f_across * gamma.cos)
+                    - sw.damping_ratio * 2.0 * sw.omega_rad_s * x.swing_rate_rad_s,
+            )
+        }
+        // γ ≡ 0: cos γ = 1 drops out exactly; the vertical torque is the signed zero
+        // −K·0·f_∥ (kept so sums with it round as they always did).
+        _ => (
+            sb * inp.f_up_m_s2 / g + f_along / g,
+            -p.pendulosity_n_m * 0.0 * f_along,
+            zero,
+            zero,
         ),
-        None => (0.0, 0.0),
     };
     // ψ − α from the sin/cos already at hand.
     let heading_raw = inp.heading.minus(alpha);
-    let mut level_filtered_dot = 0.0;
+    let mut level_filtered_dot = zero;
     // The damping cut-out removes the damping term only (module docs, "Manoeuvre control laws").
-    let damping_on = if inp.damping_cut_out { 0.0 } else { 1.0 };
+    let damping_on = inp.damping_on;
     let v_north_hat = inp.log_speed_m_s * heading_raw.cos;
     // Acceleration compensation: d̂ = (V̂_N − y)/τ_a, s_c = s − d̂/g (electric only).
     let (comp_filter_dot, control_level) = match p.accel_compensation_tau_s {
@@ -304,7 +315,7 @@ pub fn compass_rates(
             let d_hat = (v_north_hat - x.comp_filter_m_s) / tau;
             (d_hat, level - d_hat / g)
         }
-        None => (0.0, level),
+        None => (zero, level),
     };
     // The cut-out's own differentiator of the log speed.
     let (cutout_filter_dot, log_acceleration_m_s2) = match p.cutout {
@@ -312,7 +323,7 @@ pub fn compass_rates(
             let a = (inp.log_speed_m_s - x.cutout_filter_m_s) / c.filter_tau_s;
             (a, a)
         }
-        None => (0.0, 0.0),
+        None => (zero, zero),
     };
     let (m_e, m_u) = match p.variant {
         // M_E = −K s
@@ -338,10 +349,10 @@ pub fn compass_rates(
             let v_east_hat = inp.log_speed_m_s * heading_raw.sin;
             let tan_lat_hat = inp.sin_lat_input / inp.cos_lat_input;
             let u_up_hat =
-                earth.rate_rad_s * inp.sin_lat_input + v_east_hat * tan_lat_hat / earth.radius_m;
+                inp.sin_lat_input * earth.rate_rad_s + v_east_hat * tan_lat_hat / earth.radius_m;
             let k_h = p.horizontal_gain_n_m.unwrap_or_else(|| {
                 // K_h = H g / (R Ω cos φ̂): Schuler tuning at the set latitude.
-                h * earth.gravity_m_s2 / (earth.radius_m * earth.rate_rad_s * inp.cos_lat_input)
+                h * earth.gravity_m_s2 / (inp.cos_lat_input * (earth.radius_m * earth.rate_rad_s))
             });
             (
                 -k_h * level - h * u_up_hat,
@@ -357,19 +368,19 @@ pub fn compass_rates(
         let corrected =
             speed_corrected_heading(earth, inp.log_speed_m_s, heading_raw, inp.cos_lat_input);
         match p.corrector_lag_s {
-            None => (corrected, 0.0, 0.0),
+            None => (corrected, zero, zero),
             // δ̇_f = (δ̂ − δ_f)/τ_δ; the indication is ψ − α − δ_f.
             Some(tau) => {
                 let delta_hat = heading_raw.minus(corrected).angle_rad();
                 (
-                    heading_raw.minus(Dir::of(x.correction_filtered_rad)),
+                    heading_raw.minus(Angle::of_libm(x.correction_filtered_rad)),
                     delta_hat,
                     (delta_hat - x.correction_filtered_rad) / tau,
                 )
             }
         }
     } else {
-        (heading_raw, 0.0, 0.0)
+        (heading_raw, zero, zero)
     };
     CompassRates {
         alpha_dot,

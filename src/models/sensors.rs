@@ -115,6 +115,23 @@ impl SpeedLog {
         }
     }
 
+    /// 1 + k: the reading is `gain() · V + bias_m_s() + noise_m_s()`, in that order.
+    #[inline]
+    pub fn gain(&self) -> f64 {
+        1.0 + self.scale_factor
+    }
+
+    #[inline]
+    pub fn bias_m_s(&self) -> f64 {
+        self.bias_m_s
+    }
+
+    /// The noise's value over the current step.
+    #[inline]
+    pub fn noise_m_s(&self) -> f64 {
+        self.noise.value
+    }
+
     #[inline]
     pub fn reading_m_s(&self, water_speed_m_s: f64) -> f64 {
         (1.0 + self.scale_factor) * water_speed_m_s + self.bias_m_s + self.noise.value

@@ -40,6 +40,20 @@ pub trait System: std::fmt::Debug + Send + Sync {
     /// physics.
     fn simulate(&self, grid: &StudyGrid, sampler: &mut Sampler) -> Result<RunSeries, RunFailure>;
 
+    /// Runs one after another, each from its own sampler, outcomes in the same order. A
+    /// system that can step runs together (the marine system's lanes) overrides this; every
+    /// outcome must equal what [`System::simulate`] gives for its sampler.
+    fn simulate_block(
+        &self,
+        grid: &StudyGrid,
+        samplers: &mut [Sampler],
+    ) -> Vec<Result<RunSeries, RunFailure>> {
+        samplers
+            .iter_mut()
+            .map(|s| self.simulate(grid, s))
+            .collect()
+    }
+
     /// The resolved config of its sections, for the manifest.
     fn config_json(&self) -> serde_json::Value;
 

@@ -138,6 +138,23 @@ impl VoyageProfile {
         VoyageProfile { segments }
     }
 
+    /// The time until which the motion stays what it is at `t_s` (the segment `cursor` points
+    /// at, after a call of [`VoyageProfile::at`] at `t_s`): the next leg's start once the turn
+    /// and the speed change of the current one are over, −∞ while either is under way. Motion
+    /// at any time in [t_s, that) is bit for bit the motion at t_s, so a kernel may reuse it.
+    #[inline]
+    pub fn steady_until_s(&self, t_s: f64, cursor: usize) -> f64 {
+        let s = &self.segments[cursor];
+        let tau = t_s - s.start_s;
+        if tau >= s.turn_end_s - s.start_s && tau >= s.accel_end_s - s.start_s {
+            self.segments
+                .get(cursor + 1)
+                .map_or(f64::INFINITY, |n| n.start_s)
+        } else {
+            f64::NEG_INFINITY
+        }
+    }
+
     /// Motion at `t_s`. `cursor` remembers the segment between calls; times must not decrease
     /// between calls that share a cursor (start a new cursor at 0 to go back).
     #[inline]

@@ -1,24 +1,23 @@
 //! One Monte Carlo run of the marine gyrocompass + dead-reckoning system: draw the run's inputs,
 //! integrate truth, compass and DR together with RK4, and record the errors on the output grid.
 
-use crate::earth::{frame_motion, Earth};
+use crate::earth::Earth;
 use crate::grid::{StudyGrid, STEPS_PER_SHORTEST_PERIOD};
-use crate::integrate::rk4_step;
 use crate::models::config::{CompassVariant, DriftConfig, InitialState};
-use crate::models::dead_reckoning::dr_rates;
-use crate::models::gyrocompass::{
-    compass_rates, CompassInputs, CompassParams, CompassRates, CompassState, CutoutParams,
-    CutoutSwitch, SwingParams,
-};
+use crate::models::frame::GroundRates;
+use crate::models::gyrocompass::{CompassParams, CutoutParams, SwingParams};
+use crate::models::lanes::{Angle, Lanes, LANES};
 use crate::models::sensors::{DriftProcess, SpeedLog};
 use crate::record::{MetricId, Role, RunFailure, RunSeries, Unit};
 use crate::sampling::{stream_rng, ImpossibleDraw, Param, Sampler};
 use crate::trajectory::sea_state::SeaState;
 use crate::trajectory::{draw_sea, draw_voyage, ground_motion, VoyageProfile};
 use crate::units::*;
+use kernel::{eval_with, uses_latitude_input, Eval, Motion, Sensors, StepInputs};
 
 pub mod compliance;
 pub mod config;
+mod kernel;
 mod system;
 
 pub use config::{read_marine, MarineConfig};
@@ -74,6 +73,7 @@ pub fn summaries(m: &MarineConfig) -> Vec<MetricId> {
 }
 
 /// Everything fixed for one run, SI.
+#[derive(Debug, Clone)]
 struct RunSystem {
     earth: Earth,
     compass: CompassParams,
@@ -89,124 +89,13 @@ struct RunSystem {
 /// the control laws' filters: y of the acceleration compensation's differentiator, y of the
 /// cut-out's differentiator, δ_f of the speed-error corrector lag (constant when the law is off).
 const N_STATE: usize = 13;
-type State = [f64; N_STATE];
-
-/// Sensor values held over one step, and the latitudes' sin/cos at the step's start (the
-/// stages expand about them with [`sin_cos_near`], exact to rounding).
-#[derive(Clone, Copy)]
-struct StepInputs<'a> {
-    drift_alpha_rad_s: f64,
-    drift_beta_rad_s: f64,
-    log: &'a SpeedLog,
-    lat0_rad: f64,
-    lat0: Dir,
-    lat_input0: Dir,
-    dr_lat0_rad: f64,
-    dr_lat0: Dir,
-    alpha0_rad: f64,
-    alpha0: Dir,
-    beta0_rad: f64,
-    beta0: Dir,
-    /// The damping cut-out's switch, decided at the step's start and held over it.
-    damping_cut_out: bool,
-}
-
-impl<'a> StepInputs<'a> {
-    fn new(
-        x: &State,
-        drift_alpha_rad_s: f64,
-        drift_beta_rad_s: f64,
-        log: &'a SpeedLog,
-        latitude_input_error_rad: Option<f64>,
-    ) -> Self {
-        StepInputs {
-            drift_alpha_rad_s,
-            drift_beta_rad_s,
-            log,
-            lat0_rad: x[3],
-            lat0: Dir::of(x[3]),
-            // Only the electric variant and the speed-error corrector read the latitude input;
-            // without them its sin/cos is never used and is not computed.
-            lat_input0: match latitude_input_error_rad {
-                Some(e) => Dir::of(x[3] + e),
-                None => Dir {
-                    sin: f64::NAN,
-                    cos: f64::NAN,
-                },
-            },
-            dr_lat0_rad: x[5],
-            dr_lat0: Dir::of(x[5]),
-            alpha0_rad: x[0],
-            alpha0: Dir::of(x[0]),
-            beta0_rad: x[1],
-            beta0: Dir::of(x[1]),
-            damping_cut_out: false,
-        }
-    }
-}
-
-struct Eval {
-    dx: State,
-    rates: CompassRates,
-    true_heading: Dir,
-}
-
-impl Eval {
-    /// Indicated − true heading, wrapped to (−180°, 180°].
-    fn heading_error_deg(&self) -> f64 {
-        self.rates
-            .indicated_heading
-            .minus(self.true_heading)
-            .angle_rad()
-            / RAD_PER_DEG
-    }
-}
-
-/// What depends on time only (not on the state or on the sensors' per-step noise): the hull's
-/// motion, its ground motion with the current, and the seaway's accelerations and yaw. RK4's
-/// second and third stages share their time, so [`MotionCache`] computes it once for both.
-#[derive(Clone, Copy)]
-struct Motion {
-    speed_m_s: f64,
-    v_north_m_s: f64,
-    v_east_m_s: f64,
-    a_north_m_s2: f64,
-    a_east_m_s2: f64,
-    f_up_m_s2: f64,
-    true_heading: Dir,
-}
-
-/// The last [`Motion`] computed and its time: the same time gives the same motion, bit for bit.
-struct MotionCache {
-    t_s: f64,
-    motion: Option<Motion>,
-}
-
-impl MotionCache {
-    fn new() -> Self {
-        MotionCache {
-            t_s: f64::NAN,
-            motion: None,
-        }
-    }
-
-    #[inline]
-    fn at(&mut self, sys: &RunSystem, t_s: f64, cursor: &mut usize) -> Motion {
-        match self.motion {
-            Some(m) if t_s == self.t_s => m,
-            _ => {
-                let m = sys.motion(t_s, cursor);
-                self.t_s = t_s;
-                self.motion = Some(m);
-                m
-            }
-        }
-    }
-}
+type State = kernel::State<f64>;
 
 impl RunSystem {
+    /// The time-only motion at `t_s`, and until when it stays the same (−∞ in a seaway or a
+    /// manoeuvre; see `VoyageProfile::steady_until_s`).
     #[inline]
-    fn motion(&self, t_s: f64, cursor: &mut usize) -> Motion {
+    fn motion_steady(&self, t_s: f64, cursor: &mut usize) -> (Motion<f64>, f64) {
         let hull = self.profile.at(t_s, cursor);
         let g = ground_motion(&hull, self.current_north_m_s, self.current_east_m_s);
         // A seaway adds the lever-arm acceleration (resolved from the course frame into north
@@ -217,110 +106,42 @@ impl RunSystem {
             self.earth.gravity_m_s2,
             hull.heading,
         );
-        if let Some(sea) = &self.sea {
-            let m = sea.at(t_s);
-            let c = hull.heading;
-            a_north += m.accel_forward_m_s2 * c.cos - m.accel_starboard_m_s2 * c.sin;
-            a_east += m.accel_forward_m_s2 * c.sin + m.accel_starboard_m_s2 * c.cos;
-            f_up -= m.accel_down_m_s2;
-            true_heading = Dir::of(hull.heading_rad + m.yaw_rad);
-        }
-        Motion {
+        let steady_until_s = match &self.sea {
+            Some(sea) => {
+                let m = sea.at(t_s);
+                let c = hull.heading;
+                a_north += m.accel_forward_m_s2 * c.cos - m.accel_starboard_m_s2 * c.sin;
+                a_east += m.accel_forward_m_s2 * c.sin + m.accel_starboard_m_s2 * c.cos;
+                f_up -= m.accel_down_m_s2;
+                true_heading = Dir::of(hull.heading_rad + m.yaw_rad);
+                f64::NEG_INFINITY
+            }
+            None => self.profile.steady_until_s(t_s, *cursor),
+        };
+        let (v_n, v_e) = (g.v_north_m_s, g.v_east_m_s);
+        let motion = Motion {
             speed_m_s: hull.speed_m_s,
-            v_north_m_s: g.v_north_m_s,
-            v_east_m_s: g.v_east_m_s,
-            a_north_m_s2: a_north,
-            a_east_m_s2: a_east,
+            ground: GroundRates::new(&self.earth, v_n, v_e, a_north, a_east),
             f_up_m_s2: f_up,
-            true_heading,
-        }
+            true_heading: Angle {
+                sin: true_heading.sin,
+                cos: true_heading.cos,
+            },
+            v_north_over_r_rad_s: v_n / self.earth.radius_m,
+            ground_speed_m_s: (v_n * v_n + v_e * v_e).sqrt(),
+        };
+        (motion, steady_until_s)
     }
 
-    #[inline]
-    fn eval(&self, t_s: f64, x: &State, cursor: &mut usize, inputs: StepInputs) -> Eval {
-        self.eval_with(&self.motion(t_s, cursor), x, inputs)
-    }
-
-    #[inline]
-    fn eval_with(&self, mo: &Motion, x: &State, inputs: StepInputs) -> Eval {
-        let (a_north, a_east, f_up, true_heading) = (
-            mo.a_north_m_s2,
-            mo.a_east_m_s2,
-            mo.f_up_m_s2,
-            mo.true_heading,
-        );
-        let d_lat = x[3] - inputs.lat0_rad;
-        let (sin_lat, cos_lat) = sin_cos_near(inputs.lat0.sin, inputs.lat0.cos, d_lat);
-        let frame = frame_motion(
-            &self.earth,
-            sin_lat,
-            cos_lat,
-            mo.v_north_m_s,
-            mo.v_east_m_s,
-            a_north,
-            a_east,
-        );
-        let (sin_lat_in, cos_lat_in) =
-            sin_cos_near(inputs.lat_input0.sin, inputs.lat_input0.cos, d_lat);
-        let (_, cos_dr_lat) = sin_cos_near(
-            inputs.dr_lat0.sin,
-            inputs.dr_lat0.cos,
-            x[5] - inputs.dr_lat0_rad,
-        );
-        let log_speed_m_s = inputs.log.reading_m_s(mo.speed_m_s);
-        let cin = CompassInputs {
-            frame,
-            heading: true_heading,
-            log_speed_m_s,
-            sin_lat_input: sin_lat_in,
-            cos_lat_input: cos_lat_in,
-            drift_alpha_rad_s: inputs.drift_alpha_rad_s,
-            drift_beta_rad_s: inputs.drift_beta_rad_s,
-            f_up_m_s2: f_up,
-            damping_cut_out: inputs.damping_cut_out,
-        };
-        let cs = CompassState {
-            alpha_rad: x[0],
-            beta_rad: x[1],
-            level_filtered_rad: x[2],
-            swing_rad: x[8],
-            swing_rate_rad_s: x[9],
-            comp_filter_m_s: x[10],
-            cutout_filter_m_s: x[11],
-            correction_filtered_rad: x[12],
-        };
-        let alpha = dir_near(inputs.alpha0_rad, inputs.alpha0, x[0]);
-        let beta = dir_near(inputs.beta0_rad, inputs.beta0, x[1]);
-        let rates = compass_rates(&self.compass, &self.earth, &cs, alpha, beta, &cin);
-        let r = self.earth.radius_m;
-        let (dr_lat_dot, dr_lon_dot) =
-            dr_rates(r, log_speed_m_s, rates.indicated_heading, cos_dr_lat);
-        let dx = [
-            rates.alpha_dot,
-            rates.beta_dot,
-            rates.level_filtered_dot,
-            mo.v_north_m_s / r,
-            mo.v_east_m_s / (r * cos_lat),
-            dr_lat_dot,
-            dr_lon_dot,
-            (mo.v_north_m_s * mo.v_north_m_s + mo.v_east_m_s * mo.v_east_m_s).sqrt(),
-            rates.swing_dot,
-            rates.swing_rate_dot,
-            rates.comp_filter_dot,
-            rates.cutout_filter_dot,
-            rates.correction_filtered_dot,
-        ];
-        Eval {
-            dx,
-            rates,
-            true_heading,
-        }
+    fn eval(&self, t_s: f64, x: &State, cursor: &mut usize, inputs: &StepInputs<f64>) -> Eval<f64> {
+        let (mo, _) = self.motion_steady(t_s, cursor);
+        eval_with(&self.earth, &self.compass, &mo, x, inputs)
     }
 
     /// Sets the control laws' filter states of `x` to rest (each equal to what it follows at
     /// t = 0, so a compass that was running shows no derivative) and evaluates there. Without
     /// any control law the filters do not feed back and this is one plain evaluation.
-    fn eval_filters_at_rest(&self, x: &mut State, inputs: StepInputs) -> Eval {
+    fn eval_filters_at_rest(&self, x: &mut State, inputs: &StepInputs<f64>) -> Eval<f64> {
         let e = self.eval(0.0, x, &mut 0, inputs);
         let p = &self.compass;
         if p.accel_compensation_tau_s.is_none() && p.cutout.is_none() && p.corrector_lag_s.is_none()
@@ -335,7 +156,7 @@ impl RunSystem {
 
     /// Settle point of the compass for the vessel state at t = 0: Newton on
     /// (α̇, β̇, s − s_f) = 0 with a central-difference Jacobian (nalgebra LU).
-    fn settle_point(&self, x0: &State, inputs: StepInputs) -> Result<[f64; 3], String> {
+    fn settle_point(&self, x0: &State, inputs: &StepInputs<f64>) -> Result<[f64; 3], String> {
         let residual = |c: &[f64; 3]| -> nalgebra::Vector3<f64> {
             let mut x = *x0;
             x[..3].copy_from_slice(c);
@@ -390,6 +211,7 @@ pub(crate) fn draw_drift(
 }
 
 /// Everything a run needs, drawn; a draw that fails becomes the run's failure.
+#[derive(Clone)]
 struct RunSetup {
     system: RunSystem,
     x0: State,
@@ -531,38 +353,91 @@ pub fn simulate(
     m: &MarineConfig,
     sampler: &mut Sampler,
 ) -> Result<RunSeries, RunFailure> {
-    let setup = draw_setup(grid, m, sampler)?;
-    integrate_run(grid, m, setup)
+    let mut setup = draw_setup(grid, m, sampler)?;
+    let (x0, settle_t0) = prepare(m, &setup)?;
+    kernel::integrate_block::<f64>(
+        grid,
+        m,
+        std::slice::from_mut(&mut setup),
+        &[x0],
+        &[settle_t0],
+    )
+    .pop()
+    .expect("one run")
 }
 
-fn integrate_run(
+/// Runs of the marine system stepped together in blocks of [`LANES`] (the last filled with
+/// copies of a live run, whose results are dropped): each run draws from its own streams in
+/// the order [`simulate`] does, and each gets the bits it gets alone.
+pub fn simulate_block(
     grid: &StudyGrid,
     m: &MarineConfig,
-    setup: RunSetup,
-) -> Result<RunSeries, RunFailure> {
+    samplers: &mut [Sampler],
+) -> Vec<Result<RunSeries, RunFailure>> {
+    let mut out = Vec::with_capacity(samplers.len());
+    for group in samplers.chunks_mut(LANES) {
+        // Draw and prepare every run; the ones that fail before integrating are done.
+        let mut ready: Vec<(usize, RunSetup, State, f64)> = Vec::with_capacity(LANES);
+        let mut results: Vec<Option<Result<RunSeries, RunFailure>>> =
+            (0..group.len()).map(|_| None).collect();
+        for (i, sampler) in group.iter_mut().enumerate() {
+            match draw_setup(grid, m, sampler).and_then(|s| prepare(m, &s).map(|p| (s, p))) {
+                Ok((s, (x0, settle))) => ready.push((i, s, x0, settle)),
+                Err(e) => results[i] = Some(Err(e)),
+            }
+        }
+        if !ready.is_empty() {
+            let live = ready.len();
+            let (mut setups, mut x0s, mut settles) = (Vec::new(), Vec::new(), Vec::new());
+            for k in 0..LANES {
+                let (_, s, x0, settle) = &ready[k.min(live - 1)];
+                setups.push(s.clone());
+                x0s.push(*x0);
+                settles.push(*settle);
+            }
+            let block = kernel::integrate_block::<Lanes>(grid, m, &mut setups, &x0s, &settles);
+            for ((i, ..), r) in ready.iter().zip(block) {
+                results[*i] = Some(r);
+            }
+        }
+        out.extend(
+            results
+                .into_iter()
+                .map(|r| r.expect("every run has an outcome")),
+        );
+    }
+    out
+}
+
+/// The run's initial state (settled or switched on as configured, the control laws' filters
+/// at rest) and the heading error of its t = 0 settle point.
+fn prepare(m: &MarineConfig, setup: &RunSetup) -> Result<(State, f64), RunFailure> {
     let RunSetup {
         system,
-        mut x0,
-        mut drift_alpha,
-        mut drift_beta,
-        mut log,
+        x0,
+        drift_alpha,
+        drift_beta,
+        log,
         settled,
         alpha0_rad,
         beta0_rad,
     } = setup;
+    let mut x0 = *x0;
     // The settle point at t = 0 with the drift biases a running compass would have (its
     // random parts are not known to have been anywhere in particular, so they are left out).
-    let lat_err = (system.compass.variant == CompassVariant::Electric
-        || system.compass.speed_error_correction)
-        .then_some(system.latitude_input_error_rad);
+    let lat_err = uses_latitude_input(&system.compass).then_some(system.latitude_input_error_rad);
     let bias_inputs = StepInputs::new(
         &x0,
-        drift_alpha.bias_rad_s(),
-        drift_beta.bias_rad_s(),
-        &log,
+        Sensors {
+            drift_alpha_rad_s: drift_alpha.bias_rad_s(),
+            drift_beta_rad_s: drift_beta.bias_rad_s(),
+            log_gain: log.gain(),
+            log_bias_m_s: log.bias_m_s(),
+            log_noise_m_s: log.noise_m_s(),
+        },
         lat_err,
     );
-    let settle0 = system.settle_point(&x0, bias_inputs);
+    let settle0 = system.settle_point(&x0, &bias_inputs);
     // Heading error the compass would show at its t = 0 settle point: the design number of a
     // settle-point spec for the start condition.
     let settle_point_heading_error_t0_deg = match &settle0 {
@@ -570,114 +445,24 @@ fn integrate_run(
             let mut xs = x0;
             xs[..3].copy_from_slice(c);
             system
-                .eval_filters_at_rest(&mut xs, bias_inputs)
+                .eval_filters_at_rest(&mut xs, &bias_inputs)
                 .heading_error_deg()
         }
         Err(_) => f64::NAN,
     };
-    if settled {
+    if *settled {
         let c = settle0.map_err(RunFailure::no_measurement)?;
         x0[0] = c[0] + alpha0_rad;
         x0[1] = c[1] + beta0_rad;
         x0[2] = c[2];
     } else if m.compass.variant == CompassVariant::HorizontalDamping {
         // The damper starts at rest with the element.
-        let e = system.eval(0.0, &x0, &mut 0, bias_inputs);
+        let e = system.eval(0.0, &x0, &mut 0, &bias_inputs);
         x0[2] = e.rates.level_rad;
     }
     // The control laws' filters start at rest (a no-op without them).
-    system.eval_filters_at_rest(&mut x0, bias_inputs);
-
-    let n_out = grid.output_count();
-    let steps_per_out = grid.steps_per_output();
-    let h = grid.step_s;
-    let mut metrics: Vec<Vec<f64>> = (0..N_METRICS).map(|_| Vec::with_capacity(n_out)).collect();
-    let r_nmi = system.earth.radius_m / M_PER_NMI;
-    let mut x = x0;
-    let mut cursor = 0usize;
-    let mut cache = MotionCache::new();
-    let record = |x: &State,
-                  t_s: f64,
-                  cursor: &mut usize,
-                  cache: &mut MotionCache,
-                  si: StepInputs,
-                  metrics: &mut [Vec<f64>]| {
-        let mo = cache.at(&system, t_s, cursor);
-        let heading_error_deg = system.eval_with(&mo, x, si).heading_error_deg();
-        let north_nmi = (x[5] - x[3]) * r_nmi;
-        let east_nmi = wrap_rad_pi(x[6] - x[4]) * r_nmi * x[3].cos();
-        metrics[0].push(heading_error_deg);
-        metrics[1].push(north_nmi);
-        metrics[2].push(east_nmi);
-        metrics[3].push(north_nmi.hypot(east_nmi));
-    };
-    // Sensor values and trig anchors held over the next step.
-    fn inputs_now<'a>(
-        x: &State,
-        da: &DriftProcess,
-        db: &DriftProcess,
-        log: &'a SpeedLog,
-        lat_err: Option<f64>,
-    ) -> StepInputs<'a> {
-        StepInputs::new(x, da.value_rad_s(), db.value_rad_s(), log, lat_err)
-    }
-    let si = inputs_now(&x, &drift_alpha, &drift_beta, &log, lat_err);
-    record(&x, 0.0, &mut cursor, &mut cache, si, &mut metrics);
-    // Damping cut-out: decided at each step's start from the log-derived acceleration and the
-    // turn rate of the raw heading ψ − α differenced over the last step, held over the step.
-    let mut cutout_switch = CutoutSwitch::default();
-    let mut previous_heading: Option<Dir> = None;
-    let mut step = 0usize;
-    for _ in 1..n_out {
-        for _ in 0..steps_per_out {
-            let t = step as f64 * h;
-            let mut si = inputs_now(&x, &drift_alpha, &drift_beta, &log, lat_err);
-            if let Some(cp) = &system.compass.cutout {
-                let mo = cache.at(&system, t, &mut cursor);
-                let e = system.eval_with(&mo, &x, si);
-                let heading = e.rates.heading_raw;
-                let turn_rate =
-                    previous_heading.map_or(0.0, |prev| heading.minus(prev).angle_rad() / h);
-                previous_heading = Some(heading);
-                si.damping_cut_out =
-                    cutout_switch.update(cp, t, e.rates.log_acceleration_m_s2, turn_rate);
-            }
-            rk4_step(&mut x, t, h, &mut |tt, xx| {
-                let mo = cache.at(&system, tt, &mut cursor);
-                system.eval_with(&mo, xx, si).dx
-            });
-            step += 1;
-            drift_alpha.step();
-            drift_beta.step();
-            log.step();
-            check_state(&x, step as f64 * h)?;
-        }
-        let si = inputs_now(&x, &drift_alpha, &drift_beta, &log, lat_err);
-        record(
-            &x,
-            step as f64 * h,
-            &mut cursor,
-            &mut cache,
-            si,
-            &mut metrics,
-        );
-    }
-
-    let mut summary = summarise(
-        grid,
-        &metrics,
-        x[7] / M_PER_NMI,
-        settle_point_heading_error_t0_deg,
-    );
-    if let Some(c) = &m.compliance {
-        summary.extend(compliance::evaluate(
-            c,
-            &metrics[0],
-            grid.output_interval_s,
-            x0[3],
-        ));
-    }
-    Ok(RunSeries { metrics, summary })
+    system.eval_filters_at_rest(&mut x0, &bias_inputs);
+    Ok((x0, settle_point_heading_error_t0_deg))
 }
 
 /// RK4 needs ω_n Δt ≪ 1 to be accurate (and < 2.8 to be stable). A run whose sampled H, K make

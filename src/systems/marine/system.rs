@@ -1,6 +1,6 @@
 //! The marine gyrocompass + dead reckoning as a [`System`].
 
-use super::{metrics, read_marine, simulate, summaries, MarineConfig};
+use super::{metrics, read_marine, simulate, simulate_block, summaries, MarineConfig};
 use crate::grid::StudyGrid;
 use crate::record::{MetricId, RunFailure, RunSeries};
 use crate::sampling::{Param, Sampler};
@@ -35,6 +35,13 @@ impl System for MarineGyrocompass {
     }
     fn simulate(&self, grid: &StudyGrid, sampler: &mut Sampler) -> Result<RunSeries, RunFailure> {
         simulate(grid, &self.0, sampler)
+    }
+    fn simulate_block(
+        &self,
+        grid: &StudyGrid,
+        samplers: &mut [Sampler],
+    ) -> Vec<Result<RunSeries, RunFailure>> {
+        simulate_block(grid, &self.0, samplers)
     }
     fn as_any(&self) -> &dyn std::any::Any {
         self

@@ -1,0 +1,110 @@
+//! Rates of the local East-North-Up frame and the horizontal specific force on a moving
+//! vessel (seed 002 eqs. (4)–(6); README "Models and closed forms"), over [`Real`] so a block
+//! of runs evaluates them together. The same operations, in the same order, as
+//! `earth::frame_motion`; the parts that depend on the ground velocity only are computed once
+//! per motion time ([`GroundRates::new`]) instead of once per right-hand-side evaluation.
+
+use super::lanes::Real;
+use crate::earth::Earth;
+
+/// Ground velocity and acceleration at one instant, with the velocity's share of the frame
+/// rates (u_E = −V_N/R and V_E/R), which do not depend on the state.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct GroundRates<T> {
+    pub v_north_m_s: T,
+    pub v_east_m_s: T,
+    pub a_north_m_s2: T,
+    pub a_east_m_s2: T,
+    /// u_E = −V_N/R.
+    pub u_east_rad_s: T,
+    /// V_E/R.
+    pub v_east_over_r_rad_s: T,
+}
+
+impl<T: Real> GroundRates<T> {
+    #[inline(always)]
+    pub fn new(
+        earth: &Earth,
+        v_north_m_s: T,
+        v_east_m_s: T,
+        a_north_m_s2: T,
+        a_east_m_s2: T,
+    ) -> Self {
+        let inv_r = 1.0 / earth.radius_m;
+        GroundRates {
+            v_north_m_s,
+            v_east_m_s,
+            a_north_m_s2,
+            a_east_m_s2,
+            u_east_rad_s: -v_north_m_s * inv_r,
+            v_east_over_r_rad_s: v_east_m_s * inv_r,
+        }
+    }
+}
+
+/// Angular rate of the local ENU frame with respect to inertial space, and the horizontal
+/// specific force.
+#[derive(Debug, Clone, Copy)]
+pub struct FrameMotion<T> {
+    pub u_east_rad_s: T,
+    pub u_north_rad_s: T,
+    pub u_up_rad_s: T,
+    pub f_north_m_s2: T,
+    pub f_east_m_s2: T,
+}
+
+/// u_E = −V_N/R, u_N = Ω cos φ + V_E/R, u_U = Ω sin φ + (V_E/R) tan φ,
+/// f_N = V̇_N + (2Ω sin φ + V_E tan φ / R) V_E, f_E = V̇_E − (2Ω sin φ + V_E tan φ / R) V_N.
+#[inline(always)]
+pub fn frame_motion<T: Real>(
+    earth: &Earth,
+    sin_lat: T,
+    cos_lat: T,
+    g: &GroundRates<T>,
+) -> FrameMotion<T> {
+    let inv_r = 1.0 / earth.radius_m;
+    let tan_lat = sin_lat / cos_lat;
+    let transport_up = g.v_east_m_s * tan_lat * inv_r;
+    let coriolis = sin_lat * (2.0 * earth.rate_rad_s) + transport_up;
+    FrameMotion {
+        u_east_rad_s: g.u_east_rad_s,
+        u_north_rad_s: cos_lat * earth.rate_rad_s + g.v_east_over_r_rad_s,
+        u_up_rad_s: sin_lat * earth.rate_rad_s + transport_up,
+        f_north_m_s2: g.a_north_m_s2 + coriolis * g.v_east_m_s,
+        f_east_m_s2: g.a_east_m_s2 - coriolis * g.v_north_m_s,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn same_bits_as_earth_frame_motion() {
+        let e = Earth::default();
+        let (lat, vn, ve, an, ae) = (0.91_f64, 3.1, -7.4, 0.02, -0.05);
+        let a = crate::earth::frame_motion(&e, lat.sin(), lat.cos(), vn, ve, an, ae);
+        let b = frame_motion(
+            &e,
+            lat.sin(),
+            lat.cos(),
+            &GroundRates::new(&e, vn, ve, an, ae),
+        );
+        assert_eq!(
+            [
+                a.u_east_rad_s,
+                a.u_north_rad_s,
+                a.u_up_rad_s,
+                a.f_north_m_s2,
+                a.f_east_m_s2
+            ],
+            [
+                b.u_east_rad_s,
+                b.u_north_rad_s,
+                b.u_up_rad_s,
+                b.f_north_m_s2,
+                b.f_east_m_s2
+            ]
+        );
+    }
+}

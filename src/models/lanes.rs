@@ -1,0 +1,278 @@
+//! Numbers that are one run (`f64`) or a block of runs side by side ([`Lanes`]): the marine
+//! kernel is written once over [`Real`] and instantiated for both, so a run stepped in a block
+//! does exactly the arithmetic it does alone (every operation is element-wise IEEE, nothing
+//! is reordered across or within lanes) and gives the same bits. `Lanes` is a plain array
+//! with element-wise loops: the compiler vectorises it (SSE2 everywhere, AVX2/AVX-512 in the
+//! functions the kernel compiles for those features, see `systems::marine::kernel`).
+
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// Runs stepped together in a block: 8 f64 fill one AVX-512 register or two AVX2 ones.
+pub const LANES: usize = 8;
+
+/// One value per run of a block.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(align(64))]
+pub struct Lanes(pub [f64; LANES]);
+
+/// A run's number or a block of them, with element-wise IEEE arithmetic.
+pub trait Real:
+    Copy
+    + std::fmt::Debug
+    + Send
+    + Sync
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Add<f64, Output = Self>
+    + Sub<f64, Output = Self>
+    + Mul<f64, Output = Self>
+    + Div<f64, Output = Self>
+{
+    /// Runs held.
+    const N: usize;
+    fn splat(v: f64) -> Self;
+    fn lane(&self, i: usize) -> f64;
+    fn set_lane(&mut self, i: usize, v: f64);
+    fn from_fn(f: impl FnMut(usize) -> f64) -> Self;
+    fn sqrt(self) -> Self;
+    fn abs(self) -> Self;
+    /// `f` applied to every run's value (for the rare libm calls: atan2, sin/cos off the
+    /// fast path).
+    #[inline]
+    fn map(self, f: impl Fn(f64) -> f64) -> Self {
+        Self::from_fn(|i| f(self.lane(i)))
+    }
+    /// True when `pred` holds for every run.
+    #[inline]
+    fn all(self, pred: impl Fn(f64) -> bool) -> bool {
+        (0..Self::N).all(|i| pred(self.lane(i)))
+    }
+    /// Per run: `a` where `mask` is true, else `b`.
+    #[inline]
+    fn select(mask: impl Fn(usize) -> bool, a: Self, b: Self) -> Self {
+        Self::from_fn(|i| if mask(i) { a.lane(i) } else { b.lane(i) })
+    }
+}
+
+impl Real for f64 {
+    const N: usize = 1;
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn lane(&self, _: usize) -> f64 {
+        *self
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, _: usize, v: f64) {
+        *self = v;
+    }
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
+        f(0)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+}
+
+impl Real for Lanes {
+    const N: usize = LANES;
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        Lanes([v; LANES])
+    }
+    #[inline(always)]
+    fn lane(&self, i: usize) -> f64 {
+        self.0[i]
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, i: usize, v: f64) {
+        self.0[i] = v;
+    }
+    #[inline(always)]
+    fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
+        Lanes(std::array::from_fn(f))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        Lanes(self.0.map(f64::sqrt))
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        Lanes(self.0.map(f64::abs))
+    }
+}
+
+macro_rules! lane_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for Lanes {
+            type Output = Lanes;
+            #[inline(always)]
+            fn $f(self, o: Lanes) -> Lanes {
+                let mut r = [0.0; LANES];
+                for i in 0..LANES {
+                    r[i] = self.0[i] $op o.0[i];
+                }
+                Lanes(r)
+            }
+        }
+        impl $tr<f64> for Lanes {
+            type Output = Lanes;
+            #[inline(always)]
+            fn $f(self, o: f64) -> Lanes {
+                let mut r = [0.0; LANES];
+                for i in 0..LANES {
+                    r[i] = self.0[i] $op o;
+                }
+                Lanes(r)
+            }
+        }
+    };
+}
+lane_op!(Add, add, +);
+lane_op!(Sub, sub, -);
+lane_op!(Mul, mul, *);
+lane_op!(Div, div, /);
+
+impl Neg for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn neg(self) -> Lanes {
+        Lanes(self.0.map(|v| -v))
+    }
+}
+
+/// An angle as its sine and cosine, one per run (the generic twin of `units::Dir`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Angle<T> {
+    pub sin: T,
+    pub cos: T,
+}
+
+impl<T: Real> Angle<T> {
+    /// The angle of angle(self) − angle(other) (as `Dir::minus`).
+    #[inline(always)]
+    pub fn minus(self, o: Angle<T>) -> Angle<T> {
+        Angle {
+            sin: self.sin * o.cos - self.cos * o.sin,
+            cos: self.cos * o.cos + self.sin * o.sin,
+        }
+    }
+
+    /// The direction of (x, y) = (r cos θ, r sin θ), r > 0 (as `Dir::from_xy`).
+    #[inline(always)]
+    pub fn from_xy(x: T, y: T) -> Angle<T> {
+        let inv_r = T::splat(1.0) / (x * x + y * y).sqrt();
+        Angle {
+            sin: y * inv_r,
+            cos: x * inv_r,
+        }
+    }
+
+    /// sin/cos of `a` with libm, run by run.
+    #[inline]
+    pub fn of_libm(a: T) -> Angle<T> {
+        let mut s = a;
+        let mut c = a;
+        for i in 0..T::N {
+            let (si, ci) = a.lane(i).sin_cos();
+            s.set_lane(i, si);
+            c.set_lane(i, ci);
+        }
+        Angle { sin: s, cos: c }
+    }
+
+    /// The angle in (−π, π] (atan2, run by run).
+    #[inline]
+    pub fn angle_rad(self) -> T {
+        T::from_fn(|i| self.sin.lane(i).atan2(self.cos.lane(i)))
+    }
+
+    /// Run `i`'s angle as a `Dir`.
+    #[inline]
+    pub fn dir(&self, i: usize) -> crate::units::Dir {
+        crate::units::Dir {
+            sin: self.sin.lane(i),
+            cos: self.cos.lane(i),
+        }
+    }
+
+    /// A block's angles from one `Dir` per run.
+    #[inline]
+    pub fn from_dirs(d: impl Fn(usize) -> crate::units::Dir) -> Angle<T> {
+        Angle {
+            sin: T::from_fn(|i| d(i).sin),
+            cos: T::from_fn(|i| d(i).cos),
+        }
+    }
+}
+
+/// sin and cos of x₀ + d from those of x₀ by the third-order Taylor series (the generic twin
+/// of `units::sin_cos_near`, operation for operation): error below d⁴/24 for small d.
+#[inline(always)]
+pub fn sin_cos_near<T: Real>(a0: Angle<T>, d: T) -> Angle<T> {
+    let d2 = d * 0.5 * d;
+    let d3 = d2 * d * (1.0 / 3.0);
+    Angle {
+        sin: a0.sin + a0.cos * d - a0.sin * d2 - a0.cos * d3,
+        cos: a0.cos - a0.sin * d - a0.cos * d2 + a0.sin * d3,
+    }
+}
+
+/// The cosine half of [`sin_cos_near`] (same operations, when only the cosine is read).
+#[inline(always)]
+pub fn cos_near<T: Real>(a0: Angle<T>, d: T) -> T {
+    let d2 = d * 0.5 * d;
+    let d3 = d2 * d * (1.0 / 3.0);
+    a0.cos - a0.sin * d - a0.cos * d2 + a0.sin * d3
+}
+
+/// sin/cos of `x` from the anchor (`anchor_rad`, its sin/cos) by [`sin_cos_near`] when
+/// |x − anchor| < 1e-3, else by libm (as `units::dir_near`, run by run).
+#[inline(always)]
+pub fn angle_near<T: Real>(anchor_rad: T, anchor: Angle<T>, x: T) -> Angle<T> {
+    let d = x - anchor_rad;
+    let near = sin_cos_near(anchor, d);
+    if d.abs().all(|v| v < 1e-3) {
+        near
+    } else {
+        let far = Angle::of_libm(x);
+        let close = |i: usize| d.lane(i).abs() < 1e-3;
+        Angle {
+            sin: T::select(close, near.sin, far.sin),
+            cos: T::select(close, near.cos, far.cos),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::units::{dir_near, sin_cos_near as near_f64, Dir};
+
+    #[test]
+    fn lanes_and_scalar_twins_give_the_units_module_bits() {
+        let x0 = [0.3, -1.2, 2.9, 0.0, 1.0, -3.0, 0.7, 1.5];
+        let d = [1e-6, -3e-5, 1e-3, 2e-4, -1e-7, 5e-4, 0.3, -2e-3];
+        let a0 = Angle::<Lanes>::of_libm(Lanes(x0));
+        let near = sin_cos_near(a0, Lanes(d));
+        let far = angle_near(Lanes(x0), a0, Lanes(x0) + Lanes(d));
+        for i in 0..LANES {
+            let (s, c) = near_f64(x0[i].sin(), x0[i].cos(), d[i]);
+            assert_eq!((near.sin.0[i], near.cos.0[i]), (s, c));
+            assert_eq!(cos_near(a0, Lanes(d)).0[i], c);
+            let r = dir_near(x0[i], Dir::of(x0[i]), x0[i] + d[i]);
+            assert_eq!((far.sin.0[i], far.cos.0[i]), (r.sin, r.cos));
+        }
+    }
+}

@@ -1,0 +1,454 @@
+//! The marine system's integration kernel, written once over [`Real`]: `T = f64` steps one run,
+//! `T = Lanes` a block of runs side by side (each state component one array across the
+//! block). What differs between runs (parameters, voyages, seaways, noise, the cut-out's
+//! switch, failures) is per lane; which laws are on is the study's and the same for all. A
+//! lane does exactly the operations a lone run does, so a block gives every run its own bits.
+//!
+//! Per step: the time-only motion (hull, ground, seaway) at t, t + h/2, t + h, each once for
+//! the block and reused over a steady leg (`VoyageProfile::steady_until_s`); the sensor values
+//! and the sin/cos anchors of the slowly moving angles at the step start; four right-hand
+//! sides ([`eval_with`]); then each lane's noise and state check.
+
+use super::{check_state, summarise, RunSetup, RunSystem, N_METRICS, N_STATE};
+use crate::grid::StudyGrid;
+use crate::integrate::rk4_step;
+use crate::models::config::CompassVariant;
+use crate::models::dead_reckoning::dr_rates;
+use crate::models::frame::{frame_motion, GroundRates};
+use crate::models::gyrocompass::{
+    compass_rates, CompassInputs, CompassParams, CompassRates, CompassState, CutoutParams,
+    CutoutSwitch, SwingParams,
+};
+use crate::models::lanes::{angle_near, cos_near, sin_cos_near, Angle, Real, LANES};
+use crate::record::{RunFailure, RunSeries};
+use crate::systems::marine::{compliance, MarineConfig};
+use crate::units::{wrap_rad_pi, Dir, M_PER_NMI, RAD_PER_DEG};
+
+/// State vector of one run or a block.
+pub(super) type State<T> = [T; N_STATE];
+
+/// What depends on time only (not on the state or on the sensors' per-step noise): the hull's
+/// motion, its ground motion with the current, and the seaway's accelerations and yaw.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Motion<T> {
+    pub speed_m_s: T,
+    pub ground: GroundRates<T>,
+    pub f_up_m_s2: T,
+    pub true_heading: Angle<T>,
+    /// V_N/R (φ̇) and |V| (the distance run's rate).
+    pub v_north_over_r_rad_s: T,
+    pub ground_speed_m_s: T,
+}
+
+/// Sensor values held over one step, and the sin/cos anchors of the slowly moving angles at
+/// the step's start (the stages expand about them with `sin_cos_near`, exact to rounding).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct StepInputs<T> {
+    pub drift_alpha_rad_s: T,
+    pub drift_beta_rad_s: T,
+    /// The log reads gain·V + bias + noise.
+    pub log_gain: T,
+    pub log_bias_m_s: T,
+    pub log_noise_m_s: T,
+    pub lat0_rad: T,
+    pub lat0: Angle<T>,
+    /// The latitude input's anchor; None when no law reads it (its sin/cos is not computed).
+    pub lat_input0: Option<Angle<T>>,
+    pub dr_lat0_rad: T,
+    pub dr_lat0: Angle<T>,
+    pub alpha0_rad: T,
+    pub alpha0: Angle<T>,
+    pub beta0_rad: T,
+    pub beta0: Angle<T>,
+    /// 1 while the damping is on, 0 while the cut-out holds it off over this step.
+    pub damping_on: T,
+}
+
+/// Per-lane sensor values the step inputs are made of.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Sensors<T> {
+    pub drift_alpha_rad_s: T,
+    pub drift_beta_rad_s: T,
+    pub log_gain: T,
+    pub log_bias_m_s: T,
+    pub log_noise_m_s: T,
+}
+
+impl<T: Real> StepInputs<T> {
+    /// Anchors at `x`; `latitude_input_error_rad` only when a law reads the latitude input.
+    #[inline(always)]
+    pub fn new(x: &State<T>, s: Sensors<T>, latitude_input_error_rad: Option<T>) -> Self {
+        StepInputs {
+            drift_alpha_rad_s: s.drift_alpha_rad_s,
+            drift_beta_rad_s: s.drift_beta_rad_s,
+            log_gain: s.log_gain,
+            log_bias_m_s: s.log_bias_m_s,
+            log_noise_m_s: s.log_noise_m_s,
+            lat0_rad: x[3],
+            lat0: Angle::of_libm(x[3]),
+            lat_input0: latitude_input_error_rad.map(|e| Angle::of_libm(x[3] + e)),
+            dr_lat0_rad: x[5],
+            dr_lat0: Angle::of_libm(x[5]),
+            alpha0_rad: x[0],
+            alpha0: Angle::of_libm(x[0]),
+            beta0_rad: x[1],
+            beta0: Angle::of_libm(x[1]),
+            damping_on: T::splat(1.0),
+        }
+    }
+}
+
+pub(super) struct Eval<T> {
+    pub dx: State<T>,
+    pub rates: CompassRates<T>,
+    pub true_heading: Angle<T>,
+}
+
+impl Eval<f64> {
+    /// Indicated − true heading, wrapped to (−180°, 180°].
+    pub fn heading_error_deg(&self) -> f64 {
+        heading_error_deg(self, 0)
+    }
+}
+
+/// Run `i`'s indicated − true heading, wrapped to (−180°, 180°].
+fn heading_error_deg<T: Real>(e: &Eval<T>, i: usize) -> f64 {
+    e.rates
+        .indicated_heading
+        .dir(i)
+        .minus(e.true_heading.dir(i))
+        .angle_rad()
+        / RAD_PER_DEG
+}
+
+/// The right-hand side of truth, compass and DR at the motion `mo` and state `x`.
+#[inline(always)]
+pub(super) fn eval_with<T: Real>(
+    earth: &crate::earth::Earth,
+    compass: &CompassParams<T>,
+    mo: &Motion<T>,
+    x: &State<T>,
+    inputs: &StepInputs<T>,
+) -> Eval<T> {
+    let d_lat = x[3] - inputs.lat0_rad;
+    let lat = sin_cos_near(inputs.lat0, d_lat);
+    let frame = frame_motion(earth, lat.sin, lat.cos, &mo.ground);
+    // Read only by the electric variant and the speed-error corrector.
+    let lat_in = match inputs.lat_input0 {
+        Some(a) => sin_cos_near(a, d_lat),
+        None => Angle {
+            sin: T::splat(f64::NAN),
+            cos: T::splat(f64::NAN),
+        },
+    };
+    let cos_dr_lat = cos_near(inputs.dr_lat0, x[5] - inputs.dr_lat0_rad);
+    let log_speed_m_s = inputs.log_gain * mo.speed_m_s + inputs.log_bias_m_s + inputs.log_noise_m_s;
+    let cin = CompassInputs {
+        frame,
+        heading: mo.true_heading,
+        log_speed_m_s,
+        sin_lat_input: lat_in.sin,
+        cos_lat_input: lat_in.cos,
+        drift_alpha_rad_s: inputs.drift_alpha_rad_s,
+        drift_beta_rad_s: inputs.drift_beta_rad_s,
+        f_up_m_s2: mo.f_up_m_s2,
+        damping_on: inputs.damping_on,
+    };
+    let cs = CompassState {
+        alpha_rad: x[0],
+        beta_rad: x[1],
+        level_filtered_rad: x[2],
+        swing_rad: x[8],
+        swing_rate_rad_s: x[9],
+        comp_filter_m_s: x[10],
+        cutout_filter_m_s: x[11],
+        correction_filtered_rad: x[12],
+    };
+    let alpha = angle_near(inputs.alpha0_rad, inputs.alpha0, x[0]);
+    let beta = angle_near(inputs.beta0_rad, inputs.beta0, x[1]);
+    let swing = compass.swing.map(|_| Angle::of_libm(x[8]));
+    let rates = compass_rates(compass, earth, &cs, alpha, beta, swing, &cin);
+    let r = earth.radius_m;
+    let (dr_lat_dot, dr_lon_dot) = dr_rates(r, log_speed_m_s, rates.indicated_heading, cos_dr_lat);
+    let dx = [
+        rates.alpha_dot,
+        rates.beta_dot,
+        rates.level_filtered_dot,
+        mo.v_north_over_r_rad_s,
+        mo.ground.v_east_m_s / (lat.cos * r),
+        dr_lat_dot,
+        dr_lon_dot,
+        mo.ground_speed_m_s,
+        rates.swing_dot,
+        rates.swing_rate_dot,
+        rates.comp_filter_dot,
+        rates.cutout_filter_dot,
+        rates.correction_filtered_dot,
+    ];
+    Eval {
+        dx,
+        rates,
+        true_heading: mo.true_heading,
+    }
+}
+
+/// The block's motion at the last time asked, and until when it stays the same.
+struct MotionCache<T> {
+    t_s: f64,
+    /// Every lane's motion is the same from `t_s` until this time (exclusive): −∞ when some
+    /// lane is manoeuvring or in a seaway.
+    steady_until_s: f64,
+    motion: Option<Motion<T>>,
+}
+
+impl<T: Real> MotionCache<T> {
+    fn new() -> Self {
+        MotionCache {
+            t_s: f64::NAN,
+            steady_until_s: f64::NEG_INFINITY,
+            motion: None,
+        }
+    }
+
+    #[inline]
+    fn at(&mut self, systems: &[RunSystem], t_s: f64, cursors: &mut [usize]) -> Motion<T> {
+        match self.motion {
+            Some(m) if t_s == self.t_s || (t_s > self.t_s && t_s < self.steady_until_s) => m,
+            _ => {
+                let mut steady = f64::INFINITY;
+                let per: [Motion<f64>; LANES] = std::array::from_fn(|i| {
+                    if i < T::N {
+                        let (m, until) = systems[i].motion_steady(t_s, &mut cursors[i]);
+                        steady = steady.min(until);
+                        m
+                    } else {
+                        Motion::default()
+                    }
+                });
+                let m = gather_motion(&per);
+                self.t_s = t_s;
+                self.steady_until_s = steady;
+                self.motion = Some(m);
+                m
+            }
+        }
+    }
+}
+
+/// A block's motion from each lane's.
+#[inline]
+fn gather_motion<T: Real>(per: &[Motion<f64>; LANES]) -> Motion<T> {
+    let f = |g: fn(&Motion<f64>) -> f64| T::from_fn(|i| g(&per[i]));
+    Motion {
+        speed_m_s: f(|m| m.speed_m_s),
+        ground: GroundRates {
+            v_north_m_s: f(|m| m.ground.v_north_m_s),
+            v_east_m_s: f(|m| m.ground.v_east_m_s),
+            a_north_m_s2: f(|m| m.ground.a_north_m_s2),
+            a_east_m_s2: f(|m| m.ground.a_east_m_s2),
+            u_east_rad_s: f(|m| m.ground.u_east_rad_s),
+            v_east_over_r_rad_s: f(|m| m.ground.v_east_over_r_rad_s),
+        },
+        f_up_m_s2: f(|m| m.f_up_m_s2),
+        true_heading: Angle {
+            sin: f(|m| m.true_heading.sin),
+            cos: f(|m| m.true_heading.cos),
+        },
+        v_north_over_r_rad_s: f(|m| m.v_north_over_r_rad_s),
+        ground_speed_m_s: f(|m| m.ground_speed_m_s),
+    }
+}
+
+/// A block's compass parameters from each lane's (the laws switched on are the study's, the
+/// same in every lane).
+fn gather_compass<T: Real>(p: &[CompassParams]) -> CompassParams<T> {
+    let f = |g: &dyn Fn(&CompassParams) -> f64| T::from_fn(|i| g(&p[i]));
+    let p0 = &p[0];
+    CompassParams {
+        variant: p0.variant,
+        spin_momentum_n_m_s: f(&|c| c.spin_momentum_n_m_s),
+        pendulosity_n_m: f(&|c| c.pendulosity_n_m),
+        horizontal_damping_n_m_s: f(&|c| c.horizontal_damping_n_m_s),
+        damping_lag_s: f(&|c| c.damping_lag_s),
+        vertical_damping_n_m: f(&|c| c.vertical_damping_n_m),
+        horizontal_gain_n_m: p0
+            .horizontal_gain_n_m
+            .map(|_| f(&|c| c.horizontal_gain_n_m.expect("same laws in every lane"))),
+        vertical_gain_n_m: f(&|c| c.vertical_gain_n_m),
+        speed_error_correction: p0.speed_error_correction,
+        swing: p0.swing.map(|_| SwingParams {
+            omega_rad_s: f(&|c| c.swing.expect("same laws").omega_rad_s),
+            damping_ratio: f(&|c| c.swing.expect("same laws").damping_ratio),
+        }),
+        accel_compensation_tau_s: p0
+            .accel_compensation_tau_s
+            .map(|_| f(&|c| c.accel_compensation_tau_s.expect("same laws"))),
+        cutout: p0.cutout.map(|_| CutoutParams {
+            acceleration_threshold_m_s2: f(&|c| {
+                c.cutout.expect("same laws").acceleration_threshold_m_s2
+            }),
+            turn_rate_threshold_rad_s: f(&|c| {
+                c.cutout.expect("same laws").turn_rate_threshold_rad_s
+            }),
+            hold_s: f(&|c| c.cutout.expect("same laws").hold_s),
+            filter_tau_s: f(&|c| c.cutout.expect("same laws").filter_tau_s),
+        }),
+        corrector_lag_s: p0
+            .corrector_lag_s
+            .map(|_| f(&|c| c.corrector_lag_s.expect("same laws"))),
+    }
+}
+
+/// Each lane's sensor values over the coming step.
+#[inline]
+fn sensors_now<T: Real>(setups: &[RunSetup]) -> Sensors<T> {
+    Sensors {
+        drift_alpha_rad_s: T::from_fn(|i| setups[i].drift_alpha.value_rad_s()),
+        drift_beta_rad_s: T::from_fn(|i| setups[i].drift_beta.value_rad_s()),
+        log_gain: T::from_fn(|i| setups[i].log.gain()),
+        log_bias_m_s: T::from_fn(|i| setups[i].log.bias_m_s()),
+        log_noise_m_s: T::from_fn(|i| setups[i].log.noise_m_s()),
+    }
+}
+
+/// Integrates `T::N` runs (the caller fills a short block with copies of a live run) from
+/// their drawn setups and prepared initial states `x0`: the metric series on the output grid
+/// and the summaries of each, or why it failed.
+pub(super) fn integrate_block<T: Real>(
+    grid: &StudyGrid,
+    m: &MarineConfig,
+    setups: &mut [RunSetup],
+    x0: &[State<f64>],
+    settle_t0_deg: &[f64],
+) -> Vec<Result<RunSeries, RunFailure>> {
+    let n = T::N;
+    assert!(setups.len() == n && x0.len() == n);
+    let systems: Vec<RunSystem> = setups.iter().map(|s| s.system.clone()).collect();
+    let earth = systems[0].earth;
+    let compass: CompassParams<T> =
+        gather_compass(&systems.iter().map(|s| s.compass).collect::<Vec<_>>());
+    let lat_err: Option<T> = uses_latitude_input(&systems[0].compass)
+        .then(|| T::from_fn(|i| systems[i].latitude_input_error_rad));
+    let n_out = grid.output_count();
+    let steps_per_out = grid.steps_per_output();
+    let h = grid.step_s;
+    let mut metrics: Vec<Vec<Vec<f64>>> = (0..n)
+        .map(|_| (0..N_METRICS).map(|_| Vec::with_capacity(n_out)).collect())
+        .collect();
+    let r_nmi = earth.radius_m / M_PER_NMI;
+    let mut x: State<T> = std::array::from_fn(|k| T::from_fn(|i| x0[i][k]));
+    let mut cursors = vec![0usize; n];
+    let mut cache = MotionCache::<T>::new();
+    let mut failed: Vec<Option<RunFailure>> = (0..n).map(|_| None).collect();
+    let record = |x: &State<T>,
+                  t_s: f64,
+                  cursors: &mut [usize],
+                  cache: &mut MotionCache<T>,
+                  si: &StepInputs<T>,
+                  failed: &[Option<RunFailure>],
+                  metrics: &mut [Vec<Vec<f64>>]| {
+        let mo = cache.at(&systems, t_s, cursors);
+        let e = eval_with(&earth, &compass, &mo, x, si);
+        for i in (0..n).filter(|&i| failed[i].is_none()) {
+            let north_nmi = (x[5].lane(i) - x[3].lane(i)) * r_nmi;
+            let east_nmi = wrap_rad_pi(x[6].lane(i) - x[4].lane(i)) * r_nmi * x[3].lane(i).cos();
+            let out = &mut metrics[i];
+            out[0].push(heading_error_deg(&e, i));
+            out[1].push(north_nmi);
+            out[2].push(east_nmi);
+            out[3].push(north_nmi.hypot(east_nmi));
+        }
+    };
+    let si = StepInputs::new(&x, sensors_now(setups), lat_err);
+    record(
+        &x,
+        0.0,
+        &mut cursors,
+        &mut cache,
+        &si,
+        &failed,
+        &mut metrics,
+    );
+    // Damping cut-out: decided at each step's start from the log-derived acceleration and the
+    // turn rate of the raw heading ψ − α differenced over the last step, held over the step.
+    let cutouts: Vec<Option<CutoutParams>> = systems.iter().map(|s| s.compass.cutout).collect();
+    let mut switches = vec![CutoutSwitch::default(); n];
+    let mut previous_heading: Vec<Option<Dir>> = vec![None; n];
+    let mut step = 0usize;
+    'outputs: for _ in 1..n_out {
+        for _ in 0..steps_per_out {
+            let t = step as f64 * h;
+            let mut si = StepInputs::new(&x, sensors_now(setups), lat_err);
+            if compass.cutout.is_some() {
+                let mo = cache.at(&systems, t, &mut cursors);
+                let e = eval_with(&earth, &compass, &mo, &x, &si);
+                for i in 0..n {
+                    let cp = cutouts[i].as_ref().expect("same laws in every lane");
+                    let heading = e.rates.heading_raw.dir(i);
+                    let turn_rate =
+                        previous_heading[i].map_or(0.0, |prev| heading.minus(prev).angle_rad() / h);
+                    previous_heading[i] = Some(heading);
+                    let cut =
+                        switches[i].update(cp, t, e.rates.log_acceleration_m_s2.lane(i), turn_rate);
+                    si.damping_on.set_lane(i, if cut { 0.0 } else { 1.0 });
+                }
+            }
+            rk4_step(&mut x, t, h, &mut |tt, xx| {
+                let mo = cache.at(&systems, tt, &mut cursors);
+                eval_with(&earth, &compass, &mo, xx, &si).dx
+            });
+            step += 1;
+            for (i, s) in setups.iter_mut().enumerate() {
+                s.drift_alpha.step();
+                s.drift_beta.step();
+                s.log.step();
+                if failed[i].is_none() {
+                    let xi: State<f64> = std::array::from_fn(|k| x[k].lane(i));
+                    if let Err(e) = check_state(&xi, step as f64 * h) {
+                        failed[i] = Some(e);
+                    }
+                }
+            }
+            if failed.iter().all(|f| f.is_some()) {
+                break 'outputs;
+            }
+        }
+        let si = StepInputs::new(&x, sensors_now(setups), lat_err);
+        record(
+            &x,
+            step as f64 * h,
+            &mut cursors,
+            &mut cache,
+            &si,
+            &failed,
+            &mut metrics,
+        );
+    }
+
+    metrics
+        .into_iter()
+        .zip(failed)
+        .enumerate()
+        .map(|(i, (metrics, failed))| {
+            if let Some(e) = failed {
+                return Err(e);
+            }
+            let mut summary = summarise(grid, &metrics, x[7].lane(i) / M_PER_NMI, settle_t0_deg[i]);
+            if let Some(c) = &m.compliance {
+                summary.extend(compliance::evaluate(
+                    c,
+                    &metrics[0],
+                    grid.output_interval_s,
+                    x0[i][3],
+                ));
+            }
+            Ok(RunSeries { metrics, summary })
+        })
+        .collect()
+}
+
+/// Whether a law reads the latitude set on the compass (the electric variant, the speed-error
+/// corrector); without one its sin/cos is never computed.
+pub(super) fn uses_latitude_input(p: &CompassParams) -> bool {
+    p.variant == CompassVariant::Electric || p.speed_error_correction
+}
