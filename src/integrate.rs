@@ -35,6 +35,38 @@ pub fn rk4_step<T, const N: usize>(
     }
 }
 
+/// A right-hand side x' = f(t, x) whose evaluation is inlined into the step (a closure's body
+/// is a function of its own, compiled without the vector features of the function that
+/// steps a block of runs).
+pub trait Rhs<T, const N: usize> {
+    fn rhs(&mut self, t: f64, x: &[T; N]) -> [T; N];
+}
+
+/// [`rk4_step`] with the right-hand side as an [`Rhs`]: the same operations.
+#[inline(always)]
+pub fn rk4_step_rhs<T, const N: usize>(x: &mut [T; N], t: f64, h: f64, f: &mut impl Rhs<T, N>)
+where
+    T: Copy + Add<Output = T> + Mul<f64, Output = T>,
+{
+    let k1 = f.rhs(t, x);
+    let mut y = *x;
+    for i in 0..N {
+        y[i] = x[i] + k1[i] * (0.5 * h);
+    }
+    let k2 = f.rhs(t + 0.5 * h, &y);
+    for i in 0..N {
+        y[i] = x[i] + k2[i] * (0.5 * h);
+    }
+    let k3 = f.rhs(t + 0.5 * h, &y);
+    for i in 0..N {
+        y[i] = x[i] + k3[i] * h;
+    }
+    let k4 = f.rhs(t + h, &y);
+    for i in 0..N {
+        x[i] = x[i] + (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]) * (h / 6.0);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

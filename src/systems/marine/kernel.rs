@@ -11,15 +11,16 @@
 
 use super::{check_state, summarise, RunSetup, RunSystem, N_METRICS, N_STATE};
 use crate::grid::StudyGrid;
-use crate::integrate::rk4_step;
+use crate::integrate::{rk4_step_rhs, Rhs};
 use crate::models::config::CompassVariant;
 use crate::models::dead_reckoning::dr_rates;
+use crate::models::fast_trig::sin_cos;
 use crate::models::frame::{frame_motion, GroundRates};
 use crate::models::gyrocompass::{
     compass_rates, CompassInputs, CompassParams, CompassRates, CompassState, CutoutParams,
     CutoutSwitch, SwingParams,
 };
-use crate::models::lanes::{angle_near, cos_near, sin_cos_near, Angle, Real, LANES};
+use crate::models::lanes::{angle_near, cos_near, sin_cos_near, Angle, Lanes, Real, LANES};
 use crate::record::{RunFailure, RunSeries};
 use crate::systems::marine::{compliance, MarineConfig};
 use crate::units::{wrap_rad_pi, Dir, M_PER_NMI, RAD_PER_DEG};
@@ -85,14 +86,14 @@ impl<T: Real> StepInputs<T> {
             log_bias_m_s: s.log_bias_m_s,
             log_noise_m_s: s.log_noise_m_s,
             lat0_rad: x[3],
-            lat0: Angle::of_libm(x[3]),
-            lat_input0: latitude_input_error_rad.map(|e| Angle::of_libm(x[3] + e)),
+            lat0: sin_cos(x[3]),
+            lat_input0: latitude_input_error_rad.map(|e| sin_cos(x[3] + e)),
             dr_lat0_rad: x[5],
-            dr_lat0: Angle::of_libm(x[5]),
+            dr_lat0: sin_cos(x[5]),
             alpha0_rad: x[0],
-            alpha0: Angle::of_libm(x[0]),
+            alpha0: sin_cos(x[0]),
             beta0_rad: x[1],
-            beta0: Angle::of_libm(x[1]),
+            beta0: sin_cos(x[1]),
             damping_on: T::splat(1.0),
         }
     }
@@ -166,7 +167,7 @@ pub(super) fn eval_with<T: Real>(
     };
     let alpha = angle_near(inputs.alpha0_rad, inputs.alpha0, x[0]);
     let beta = angle_near(inputs.beta0_rad, inputs.beta0, x[1]);
-    let swing = compass.swing.map(|_| Angle::of_libm(x[8]));
+    let swing = compass.swing.map(|_| sin_cos(x[8]));
     let rates = compass_rates(compass, earth, &cs, alpha, beta, swing, &cin);
     let r = earth.radius_m;
     let (dr_lat_dot, dr_lon_dot) = dr_rates(r, log_speed_m_s, rates.indicated_heading, cos_dr_lat);
@@ -210,11 +211,20 @@ impl<T: Real> MotionCache<T> {
         }
     }
 
-    #[inline]
-    fn at(&mut self, systems: &[RunSystem], t_s: f64, cursors: &mut [usize]) -> Motion<T> {
-        match self.motion {
-            Some(m) if t_s == self.t_s || (t_s > self.t_s && t_s < self.steady_until_s) => m,
-            _ => {
+    #[inline(always)]
+    fn at(&mut self, systems: &[RunSystem], t_s: f64, cursors: &mut [usize]) -> &Motion<T> {
+        let fresh = t_s == self.t_s || (t_s > self.t_s && t_s < self.steady_until_s);
+        if !fresh || self.motion.is_none() {
+            self.refresh(systems, t_s, cursors);
+        }
+        self.motion.as_ref().expect("just computed")
+    }
+
+    /// Every lane's motion at `t_s`, kept.
+    #[inline(never)]
+    fn refresh(&mut self, systems: &[RunSystem], t_s: f64, cursors: &mut [usize]) -> Motion<T> {
+        {
+            {
                 let mut steady = f64::INFINITY;
                 let per: [Motion<f64>; LANES] = std::array::from_fn(|i| {
                     if i < T::N {
@@ -232,6 +242,24 @@ impl<T: Real> MotionCache<T> {
                 m
             }
         }
+    }
+}
+
+/// The block's right-hand side over one step (its inputs held).
+struct BlockRhs<'a, T> {
+    systems: &'a [RunSystem],
+    earth: &'a crate::earth::Earth,
+    compass: &'a CompassParams<T>,
+    cache: &'a mut MotionCache<T>,
+    cursors: &'a mut [usize],
+    inputs: &'a StepInputs<T>,
+}
+
+impl<T: Real> Rhs<T, N_STATE> for BlockRhs<'_, T> {
+    #[inline(always)]
+    fn rhs(&mut self, t: f64, x: &State<T>) -> State<T> {
+        let mo = self.cache.at(self.systems, t, self.cursors);
+        eval_with(self.earth, self.compass, mo, x, self.inputs).dx
     }
 }
 
@@ -299,8 +327,27 @@ fn gather_compass<T: Real>(p: &[CompassParams]) -> CompassParams<T> {
     }
 }
 
+/// True when every lane's state passes `check_state` (finite, inside the model's domain):
+/// arithmetic over the block, so the lanes are looked at one by one only when one fails.
+#[inline(always)]
+fn state_in_domain<T: Real>(x: &State<T>) -> bool {
+    // v − v is 0 for a finite v and NaN otherwise.
+    let mut finite = T::splat(0.0);
+    for v in x {
+        finite = finite + (*v - *v);
+    }
+    let margin = |v: T, limit_deg: f64| v.abs() - limit_deg * RAD_PER_DEG;
+    (0..T::N).all(|i| {
+        finite.lane(i) == 0.0
+            && margin(x[8], 60.0).lane(i) <= 0.0
+            && margin(x[1], 80.0).lane(i) <= 0.0
+            && margin(x[3], 88.0).lane(i) <= 0.0
+            && margin(x[5], 88.0).lane(i) <= 0.0
+    })
+}
+
 /// Each lane's sensor values over the coming step.
-#[inline]
+#[inline(always)]
 fn sensors_now<T: Real>(setups: &[RunSetup]) -> Sensors<T> {
     Sensors {
         drift_alpha_rad_s: T::from_fn(|i| setups[i].drift_alpha.value_rad_s()),
@@ -311,16 +358,11 @@ fn sensors_now<T: Real>(setups: &[RunSetup]) -> Sensors<T> {
     }
 }
 
-/// Integrates `T::N` runs (the caller fills a short block with copies of a live run) from
-/// their drawn setups and prepared initial states `x0`: the metric series on the output grid
-/// and the summaries of each, or why it failed.
-pub(super) fn integrate_block<T: Real>(
-    grid: &StudyGrid,
-    m: &MarineConfig,
-    setups: &mut [RunSetup],
-    x0: &[State<f64>],
-    settle_t0_deg: &[f64],
-) -> Vec<Result<RunSeries, RunFailure>> {
+/// The body of [`integrate_block`] and of its copies compiled for wider vector units (a
+/// macro, so the right-hand side's closure is compiled inside each with its features).
+macro_rules! integrate_body {
+    ($grid:ident, $m:ident, $setups:ident, $x0:ident, $settle_t0_deg:ident) => {{
+        let (grid, m, setups, x0, settle_t0_deg) = ($grid, $m, $setups, $x0, $settle_t0_deg);
     let n = T::N;
     assert!(setups.len() == n && x0.len() == n);
     let systems: Vec<RunSystem> = setups.iter().map(|s| s.system.clone()).collect();
@@ -347,7 +389,7 @@ pub(super) fn integrate_block<T: Real>(
                   si: &StepInputs<T>,
                   failed: &[Option<RunFailure>],
                   metrics: &mut [Vec<Vec<f64>>]| {
-        let mo = cache.at(&systems, t_s, cursors);
+        let mo = *cache.at(&systems, t_s, cursors);
         let e = eval_with(&earth, &compass, &mo, x, si);
         for i in (0..n).filter(|&i| failed[i].is_none()) {
             let north_nmi = (x[5].lane(i) - x[3].lane(i)) * r_nmi;
@@ -380,7 +422,7 @@ pub(super) fn integrate_block<T: Real>(
             let t = step as f64 * h;
             let mut si = StepInputs::new(&x, sensors_now(setups), lat_err);
             if compass.cutout.is_some() {
-                let mo = cache.at(&systems, t, &mut cursors);
+                let mo = *cache.at(&systems, t, &mut cursors);
                 let e = eval_with(&earth, &compass, &mo, &x, &si);
                 for i in 0..n {
                     let cp = cutouts[i].as_ref().expect("same laws in every lane");
@@ -393,16 +435,26 @@ pub(super) fn integrate_block<T: Real>(
                     si.damping_on.set_lane(i, if cut { 0.0 } else { 1.0 });
                 }
             }
-            rk4_step(&mut x, t, h, &mut |tt, xx| {
-                let mo = cache.at(&systems, tt, &mut cursors);
-                eval_with(&earth, &compass, &mo, xx, &si).dx
-            });
+            rk4_step_rhs(
+                &mut x,
+                t,
+                h,
+                &mut BlockRhs {
+                    systems: &systems,
+                    earth: &earth,
+                    compass: &compass,
+                    cache: &mut cache,
+                    cursors: &mut cursors,
+                    inputs: &si,
+                },
+            );
             step += 1;
+            let all_ok = state_in_domain(&x);
             for (i, s) in setups.iter_mut().enumerate() {
                 s.drift_alpha.step();
                 s.drift_beta.step();
                 s.log.step();
-                if failed[i].is_none() {
+                if !all_ok && failed[i].is_none() {
                     let xi: State<f64> = std::array::from_fn(|k| x[k].lane(i));
                     if let Err(e) = check_state(&xi, step as f64 * h) {
                         failed[i] = Some(e);
@@ -445,6 +497,76 @@ pub(super) fn integrate_block<T: Real>(
             Ok(RunSeries { metrics, summary })
         })
         .collect()
+    }};
+}
+
+/// Integrates `T::N` runs (the caller fills a short block with copies of a live run) from
+/// their drawn setups and prepared initial states `x0`: the metric series on the output grid
+/// and the summaries of each, or why it failed.
+#[inline(always)]
+pub(super) fn integrate_block<T: Real>(
+    grid: &StudyGrid,
+    m: &MarineConfig,
+    setups: &mut [RunSetup],
+    x0: &[State<f64>],
+    settle_t0_deg: &[f64],
+) -> Vec<Result<RunSeries, RunFailure>> {
+    integrate_body!(grid, m, setups, x0, settle_t0_deg)
+}
+
+/// [`integrate_block`] for a block of [`Lanes`], compiled for the widest vector unit the CPU
+/// has (AVX-512, AVX2, else the baseline SSE2) and chosen at run time, so a portable build
+/// still vectorises. Element-wise IEEE operations round the same on every unit: the bits do
+/// not depend on which one runs.
+pub(super) fn integrate_lanes(
+    grid: &StudyGrid,
+    m: &MarineConfig,
+    setups: &mut [RunSetup],
+    x0: &[State<f64>],
+    settle_t0_deg: &[f64],
+) -> Vec<Result<RunSeries, RunFailure>> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::env::var_os("GYROMC_NO_AVX512").is_none()
+            && std::arch::is_x86_feature_detected!("avx512f")
+        {
+            // SAFETY: the CPU has the feature the function is compiled for.
+            return unsafe { integrate_avx512(grid, m, setups, x0, settle_t0_deg) };
+        }
+        if std::env::var_os("GYROMC_NO_AVX2").is_none()
+            && std::arch::is_x86_feature_detected!("avx2")
+        {
+            // SAFETY: as above.
+            return unsafe { integrate_avx2(grid, m, setups, x0, settle_t0_deg) };
+        }
+    }
+    integrate_block::<Lanes>(grid, m, setups, x0, settle_t0_deg)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn integrate_avx512(
+    grid: &StudyGrid,
+    m: &MarineConfig,
+    setups: &mut [RunSetup],
+    x0: &[State<f64>],
+    settle_t0_deg: &[f64],
+) -> Vec<Result<RunSeries, RunFailure>> {
+    type T = Lanes;
+    integrate_body!(grid, m, setups, x0, settle_t0_deg)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn integrate_avx2(
+    grid: &StudyGrid,
+    m: &MarineConfig,
+    setups: &mut [RunSetup],
+    x0: &[State<f64>],
+    settle_t0_deg: &[f64],
+) -> Vec<Result<RunSeries, RunFailure>> {
+    type T = Lanes;
+    integrate_body!(grid, m, setups, x0, settle_t0_deg)
 }
 
 /// Whether a law reads the latitude set on the compass (the electric variant, the speed-error

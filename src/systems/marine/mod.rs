@@ -6,7 +6,7 @@ use crate::grid::{StudyGrid, STEPS_PER_SHORTEST_PERIOD};
 use crate::models::config::{CompassVariant, DriftConfig, InitialState};
 use crate::models::frame::GroundRates;
 use crate::models::gyrocompass::{CompassParams, CutoutParams, SwingParams};
-use crate::models::lanes::{Angle, Lanes, LANES};
+use crate::models::lanes::{Angle, LANES};
 use crate::models::sensors::{DriftProcess, SpeedLog};
 use crate::record::{MetricId, Role, RunFailure, RunSeries, Unit};
 use crate::sampling::{stream_rng, ImpossibleDraw, Param, Sampler};
@@ -395,7 +395,7 @@ pub fn simulate_block(
                 x0s.push(*x0);
                 settles.push(*settle);
             }
-            let block = kernel::integrate_block::<Lanes>(grid, m, &mut setups, &x0s, &settles);
+            let block = kernel::integrate_lanes(grid, m, &mut setups, &x0s, &settles);
             for ((i, ..), r) in ready.iter().zip(block) {
                 results[*i] = Some(r);
             }
