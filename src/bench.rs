@@ -15,6 +15,11 @@ pub struct BenchResult {
     pub wall_s: f64,
     pub runs_per_s: f64,
     pub steps_per_s: f64,
+    /// CPU time of the process over the measurement (all threads, s; NaN if unknown), and
+    /// run-steps per CPU-second per thread: on a machine shared with other work this is
+    /// what the kernel does when it has a core, where wall time also counts waiting for one.
+    pub cpu_s: f64,
+    pub steps_per_cpu_s_per_thread: f64,
     /// The process's peak resident set (VmHWM) after the measurement, KiB (0 if unknown).
     /// It is the peak of the whole process so far, so it never falls between measurements.
     pub peak_rss_kib: u64,
@@ -32,6 +37,21 @@ pub fn peak_rss_kib() -> u64 {
         .unwrap_or(0)
 }
 
+/// CPU time (user + system) of this process so far, s, from /proc/self/stat (clock ticks of
+/// 1/100 s); NaN where unavailable.
+pub fn process_cpu_s() -> f64 {
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            // Fields after the command name (which is in parentheses and may hold spaces).
+            let rest = &s[s.rfind(')')? + 2..];
+            let f: Vec<&str> = rest.split_whitespace().collect();
+            let ticks = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+            Some(ticks / 100.0)
+        })
+        .unwrap_or(f64::NAN)
+}
+
 /// Runs the first `runs` runs of `study` once per thread count (after one warm-up run).
 pub fn bench_study(
     study: &Study,
@@ -44,8 +64,12 @@ pub fn bench_study(
     thread_counts
         .iter()
         .map(|&threads| {
+            let cpu0 = process_cpu_s();
             let r = run_study(study, 0..runs, threads, &|| {})?;
+            let cpu_s = process_cpu_s() - cpu0;
             Ok(BenchResult {
+                cpu_s,
+                steps_per_cpu_s_per_thread: runs as f64 * steps_per_run / cpu_s,
                 threads: r.threads,
                 runs,
                 wall_s: r.wall_s,
@@ -153,7 +177,7 @@ pub fn accuracy(study: &Study, runs: usize, threads: usize) -> Result<Accuracy, 
 /// A Markdown table of results.
 pub fn format_results(study: &Study, results: &[BenchResult]) -> String {
     let mut s = format!(
-        "study `{}`: {} steps of {} s per run ({} h)\n\n| threads | runs | wall (s) | runs/s | run-steps/s | peak RSS (MiB) |\n|---|---|---|---|---|---|\n",
+        "study `{}`: {} steps of {} s per run ({} h)\n\n| threads | runs | wall (s) | runs/s | run-steps/s | CPU (s) | run-steps per CPU-s | peak RSS (MiB) |\n|---|---|---|---|---|---|---|---|\n",
         study.name,
         study.total_steps(),
         study.grid.step_s,
@@ -161,12 +185,14 @@ pub fn format_results(study: &Study, results: &[BenchResult]) -> String {
     );
     for r in results {
         s += &format!(
-            "| {} | {} | {:.2} | {:.1} | {:.3e} | {:.1} |\n",
+            "| {} | {} | {:.2} | {:.1} | {:.3e} | {:.2} | {:.3e} | {:.1} |\n",
             r.threads,
             r.runs,
             r.wall_s,
             r.runs_per_s,
             r.steps_per_s,
+            r.cpu_s,
+            r.steps_per_cpu_s_per_thread,
             r.peak_rss_kib as f64 / 1024.0
         );
     }

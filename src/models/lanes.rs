@@ -111,6 +111,16 @@ impl Real for Lanes {
     fn abs(self) -> Self {
         Lanes(self.0.map(f64::abs))
     }
+    /// Without short-circuiting, so the test is one vector compare (the hot loop asks this
+    /// several times per evaluation).
+    #[inline(always)]
+    fn all(self, pred: impl Fn(f64) -> bool) -> bool {
+        let mut ok = true;
+        for v in self.0 {
+            ok &= pred(v);
+        }
+        ok
+    }
 }
 
 macro_rules! lane_op {

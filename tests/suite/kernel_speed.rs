@@ -1,7 +1,8 @@
 //! The integration loop does not allocate (issue 11): a counting global allocator (this test
 //! binary's allocator; it counts per thread, so parallel tests do not disturb it) sees the same
 //! number of allocations for a run at a study's step and at a 10× smaller step, i.e. for 10×
-//! as many RK4 steps with the same output grid. The benchmark (`cargo bench`) measures speed;
+//! as many RK4 steps with the same output grid, for one run and for a block of runs stepped
+//! together in lanes (`runner::simulate_chunk`). The benchmark (`cargo bench`) measures speed;
 //! no timing is asserted here.
 
 use gyromc::bench::with_finer_step;
@@ -68,6 +69,19 @@ fn ten_times_the_steps_allocate_nothing_more() {
         assert_eq!(
             coarse_n, fine_n,
             "{cfg}: {} steps allocate {coarse_n} times, {} steps {fine_n} times",
+            steps.0, steps.1
+        );
+        // The batched kernel: a block of 11 runs (a full block of lanes and a padded one).
+        let block = |s: &gyromc::study::Study| {
+            allocations_of(|| {
+                let rs = simulate_chunk(s, 0..11);
+                assert!(rs.iter().all(|r| r.outcome.is_ok()), "{cfg}");
+            })
+        };
+        let (coarse_b, fine_b) = (block(&study), block(&fine));
+        assert_eq!(
+            coarse_b, fine_b,
+            "{cfg}: a block of 11 runs allocates {coarse_b} times at {} steps, {fine_b} at {}",
             steps.0, steps.1
         );
     }

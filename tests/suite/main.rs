@@ -19,6 +19,7 @@ mod fourth_system;
 mod gyrocompass_closed_forms;
 mod ishlinsky_closed_forms;
 mod kernel_speed;
+mod lanes_equal_runs;
 mod layering;
 mod navstats_intervals;
 mod navstats_position;

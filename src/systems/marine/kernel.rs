@@ -337,13 +337,11 @@ fn state_in_domain<T: Real>(x: &State<T>) -> bool {
         finite = finite + (*v - *v);
     }
     let margin = |v: T, limit_deg: f64| v.abs() - limit_deg * RAD_PER_DEG;
-    (0..T::N).all(|i| {
-        finite.lane(i) == 0.0
-            && margin(x[8], 60.0).lane(i) <= 0.0
-            && margin(x[1], 80.0).lane(i) <= 0.0
-            && margin(x[3], 88.0).lane(i) <= 0.0
-            && margin(x[5], 88.0).lane(i) <= 0.0
-    })
+    finite.all(|v| v == 0.0)
+        && margin(x[8], 60.0).all(|v| v <= 0.0)
+        && margin(x[1], 80.0).all(|v| v <= 0.0)
+        && margin(x[3], 88.0).all(|v| v <= 0.0)
+        && margin(x[5], 88.0).all(|v| v <= 0.0)
 }
 
 /// Each lane's sensor values over the coming step.
@@ -417,6 +415,7 @@ macro_rules! integrate_body {
     let mut switches = vec![CutoutSwitch::default(); n];
     let mut previous_heading: Vec<Option<Dir>> = vec![None; n];
     let mut step = 0usize;
+    let mut n_failed = 0usize;
     'outputs: for _ in 1..n_out {
         for _ in 0..steps_per_out {
             let t = step as f64 * h;
@@ -458,10 +457,11 @@ macro_rules! integrate_body {
                     let xi: State<f64> = std::array::from_fn(|k| x[k].lane(i));
                     if let Err(e) = check_state(&xi, step as f64 * h) {
                         failed[i] = Some(e);
+                        n_failed += 1;
                     }
                 }
             }
-            if failed.iter().all(|f| f.is_some()) {
+            if n_failed == n {
                 break 'outputs;
             }
         }
@@ -514,10 +514,11 @@ pub(super) fn integrate_block<T: Real>(
     integrate_body!(grid, m, setups, x0, settle_t0_deg)
 }
 
-/// [`integrate_block`] for a block of [`Lanes`], compiled for the widest vector unit the CPU
-/// has (AVX-512, AVX2, else the baseline SSE2) and chosen at run time, so a portable build
-/// still vectorises. Element-wise IEEE operations round the same on every unit: the bits do
-/// not depend on which one runs.
+/// [`integrate_block`] for a block of [`Lanes`], compiled for AVX2 when the CPU has it (chosen
+/// at run time, so a portable build still uses it) and for the baseline SSE2 otherwise.
+/// Element-wise IEEE operations round the same on every unit: the bits do not depend on which
+/// one runs. (An AVX-512 copy of the same code measured 30–40 % slower than the AVX2 one on
+/// this machine's linear study, so there is none.)
 pub(super) fn integrate_lanes(
     grid: &StudyGrid,
     m: &MarineConfig,
@@ -527,33 +528,12 @@ pub(super) fn integrate_lanes(
 ) -> Vec<Result<RunSeries, RunFailure>> {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::env::var_os("GYROMC_NO_AVX512").is_none()
-            && std::arch::is_x86_feature_detected!("avx512f")
-        {
+        if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has the feature the function is compiled for.
-            return unsafe { integrate_avx512(grid, m, setups, x0, settle_t0_deg) };
-        }
-        if std::env::var_os("GYROMC_NO_AVX2").is_none()
-            && std::arch::is_x86_feature_detected!("avx2")
-        {
-            // SAFETY: as above.
             return unsafe { integrate_avx2(grid, m, setups, x0, settle_t0_deg) };
         }
     }
     integrate_block::<Lanes>(grid, m, setups, x0, settle_t0_deg)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn integrate_avx512(
-    grid: &StudyGrid,
-    m: &MarineConfig,
-    setups: &mut [RunSetup],
-    x0: &[State<f64>],
-    settle_t0_deg: &[f64],
-) -> Vec<Result<RunSeries, RunFailure>> {
-    type T = Lanes;
-    integrate_body!(grid, m, setups, x0, settle_t0_deg)
 }
 
 #[cfg(target_arch = "x86_64")]
