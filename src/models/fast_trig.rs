@@ -133,19 +133,22 @@ mod tests {
 
     #[test]
     fn large_and_non_finite_angles_fall_back_to_libm() {
-        let x = Lanes([0.5, 2e5, f64::NAN, -1e9, 3.0, f64::INFINITY, -0.25, 7.0]);
-        let a = sin_cos(x);
-        for i in 0..LANES {
-            let (s, c) = x.0[i].sin_cos();
-            if x.0[i].abs() >= FAST_LIMIT_RAD {
-                assert_eq!(
-                    (a.sin.0[i].to_bits(), a.cos.0[i].to_bits()),
-                    (s.to_bits(), c.to_bits())
-                );
-            } else if x.0[i].is_nan() {
-                assert!(a.sin.0[i].is_nan() && a.cos.0[i].is_nan());
-            } else {
-                assert!((a.sin.0[i] - s).abs() < 3e-16 && (a.cos.0[i] - c).abs() < 3e-16);
+        let all = [0.5, 2e5, f64::NAN, -1e9, 3.0, f64::INFINITY, -0.25, 7.0];
+        for chunk in all.chunks(LANES) {
+            let x = Lanes(std::array::from_fn(|i| chunk[i % chunk.len()]));
+            let a = sin_cos(x);
+            for i in 0..LANES {
+                let (s, c) = x.0[i].sin_cos();
+                if x.0[i].abs() >= FAST_LIMIT_RAD {
+                    assert_eq!(
+                        (a.sin.0[i].to_bits(), a.cos.0[i].to_bits()),
+                        (s.to_bits(), c.to_bits())
+                    );
+                } else if x.0[i].is_nan() {
+                    assert!(a.sin.0[i].is_nan() && a.cos.0[i].is_nan());
+                } else {
+                    assert!((a.sin.0[i] - s).abs() < 3e-16 && (a.cos.0[i] - c).abs() < 3e-16);
+                }
             }
         }
     }

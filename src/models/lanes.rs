@@ -7,12 +7,14 @@
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
-/// Runs stepped together in a block: 8 f64 fill one AVX-512 register or two AVX2 ones.
-pub const LANES: usize = 8;
+/// Runs stepped together in a block: 4 f64 fill one AVX2 register. (8 lanes, two AVX2
+/// registers per value, measured 8–10 % slower on the linear study: the right-hand side's
+/// many live values then spill more; 16 and 32 slower still.)
+pub const LANES: usize = 4;
 
 /// One value per run of a block.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[repr(align(64))]
+#[repr(align(32))]
 pub struct Lanes(pub [f64; LANES]);
 
 /// A run's number or a block of them, with element-wise IEEE arithmetic.
@@ -272,17 +274,21 @@ mod tests {
 
     #[test]
     fn lanes_and_scalar_twins_give_the_units_module_bits() {
-        let x0 = [0.3, -1.2, 2.9, 0.0, 1.0, -3.0, 0.7, 1.5];
-        let d = [1e-6, -3e-5, 1e-3, 2e-4, -1e-7, 5e-4, 0.3, -2e-3];
-        let a0 = Angle::<Lanes>::of_libm(Lanes(x0));
-        let near = sin_cos_near(a0, Lanes(d));
-        let far = angle_near(Lanes(x0), a0, Lanes(x0) + Lanes(d));
-        for i in 0..LANES {
-            let (s, c) = near_f64(x0[i].sin(), x0[i].cos(), d[i]);
-            assert_eq!((near.sin.0[i], near.cos.0[i]), (s, c));
-            assert_eq!(cos_near(a0, Lanes(d)).0[i], c);
-            let r = dir_near(x0[i], Dir::of(x0[i]), x0[i] + d[i]);
-            assert_eq!((far.sin.0[i], far.cos.0[i]), (r.sin, r.cos));
+        let x0s = [0.3, -1.2, 2.9, 0.0, 1.0, -3.0, 0.7, 1.5];
+        let ds = [1e-6, -3e-5, 1e-3, 2e-4, -1e-7, 5e-4, 0.3, -2e-3];
+        for k in (0..x0s.len()).step_by(LANES) {
+            let x0: [f64; LANES] = std::array::from_fn(|i| x0s[(k + i) % x0s.len()]);
+            let d: [f64; LANES] = std::array::from_fn(|i| ds[(k + i) % ds.len()]);
+            let a0 = Angle::<Lanes>::of_libm(Lanes(x0));
+            let near = sin_cos_near(a0, Lanes(d));
+            let far = angle_near(Lanes(x0), a0, Lanes(x0) + Lanes(d));
+            for i in 0..LANES {
+                let (s, c) = near_f64(x0[i].sin(), x0[i].cos(), d[i]);
+                assert_eq!((near.sin.0[i], near.cos.0[i]), (s, c));
+                assert_eq!(cos_near(a0, Lanes(d)).0[i], c);
+                let r = dir_near(x0[i], Dir::of(x0[i]), x0[i] + d[i]);
+                assert_eq!((far.sin.0[i], far.cos.0[i]), (r.sin, r.cos));
+            }
         }
     }
 }

@@ -71,7 +71,7 @@ fn ten_times_the_steps_allocate_nothing_more() {
             "{cfg}: {} steps allocate {coarse_n} times, {} steps {fine_n} times",
             steps.0, steps.1
         );
-        // The batched kernel: a block of 11 runs (a full block of lanes and a padded one).
+        // The batched kernel: a block of 11 runs (full blocks of lanes and a padded one).
         let block = |s: &gyromc::study::Study| {
             allocations_of(|| {
                 let rs = simulate_chunk(s, 0..11);

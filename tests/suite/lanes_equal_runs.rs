@@ -52,7 +52,7 @@ fn blocks_of_any_size_equal_their_runs_one_by_one_for_every_marine_law() {
         "configs/reference.toml",
     ] {
         let s = shipped(cfg);
-        // 11 runs: one full block of 8 and a short one of 3; then blocks starting mid-way.
+        // 11 runs: full blocks of lanes and a short one; then blocks starting mid-way.
         assert_block_equals_one_by_one(&s, 0..11, cfg);
         assert_block_equals_one_by_one(&s, 5..7, cfg);
         assert_block_equals_one_by_one(&s, 13..14, cfg);
