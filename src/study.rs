@@ -105,8 +105,8 @@ impl Study {
     /// output times at a time, so only the per-run rows (drawn values and per-run quantities,
     /// with their copies in `runs.parquet`'s frame) grow with the runs; the rest is a bounded
     /// working set: the series held before spilling, one window, a group of runs being
-    /// transposed, and the per-time tables. Measured on the 24-h tolerance study: 92 MB peak
-    /// at 2 000 runs and at 20 000 runs.
+    /// transposed, and the per-time tables. Measured on the 24-h tolerance study: 149 MB peak
+    /// at 2 000 runs, 151 MB at 20 000 runs.
     pub fn memory_estimate_bytes(&self) -> f64 {
         self.memory_working_bytes() + self.memory_rows_bytes()
     }

@@ -22,7 +22,7 @@ use std::sync::Mutex;
 pub const GROUP_RUNS: usize = 256;
 /// Series held in memory up to this size; beyond it they go to the spill file (the
 /// environment variable [`SPILL_ABOVE_ENV`], in MB, overrides it).
-pub const SPILL_ABOVE_BYTES: usize = 64 << 20;
+pub const SPILL_ABOVE_BYTES: usize = 128 << 20;
 /// `GYROMC_SPILL_ABOVE_MB`: MB of series held in memory before spilling (0: spill at once).
 pub const SPILL_ABOVE_ENV: &str = "GYROMC_SPILL_ABOVE_MB";
 

@@ -332,7 +332,8 @@ fn chunk_files(dir: &Path) -> usize {
 
 #[test]
 fn a_run_killed_at_random_moments_resumes_to_identical_tables() {
-    let runs: usize = 300;
+    // Large enough that most kills (0–900 ms) land while the batched kernel is running.
+    let runs: usize = 1500;
     let chunks = runs.div_ceil(gyromc::runner::CHUNK_RUNS);
     let whole = reference("shards_kill", runs);
     let seed: u64 = std::env::var("GYROMC_KILL_SEED")
@@ -385,7 +386,8 @@ fn a_run_killed_at_random_moments_resumes_to_identical_tables() {
 
 #[test]
 fn sigint_and_sigterm_stop_at_a_chunk_boundary_and_print_the_resume_command() {
-    let runs = 600;
+    // Several seconds of work, so the signal at 400 ms always finds the run going.
+    let runs = 6000;
     let whole = reference("shards_signal", runs);
     for (sig, trial) in [("-INT", 0), ("-TERM", 1), ("-INT", 2)] {
         let out = tmp(&format!("shards_signal_{trial}")).join("out");
