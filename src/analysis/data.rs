@@ -367,10 +367,17 @@ impl StudyDataBuilder {
         }
         let (m, t) = (self.metrics, self.times);
         let mut values = vec![0.0; runs * m * t];
-        for (j, s) in self.pending.iter().enumerate() {
-            for (mi, series) in s.metrics.iter().enumerate() {
-                for (k, v) in series.iter().enumerate() {
-                    values[(k * m + mi) * runs + j] = *v;
+        // Eight runs at a time: each (time, metric) gets 8 neighbouring values (one cache
+        // line) while the 8 series are read in order.
+        for (b, block) in self.pending.chunks(8).enumerate() {
+            let j0 = 8 * b;
+            for mi in 0..m {
+                let rows: Vec<&[f64]> = block.iter().map(|s| s.metrics[mi].as_slice()).collect();
+                for k in 0..t {
+                    let out = &mut values[(k * m + mi) * runs + j0..][..rows.len()];
+                    for (o, row) in out.iter_mut().zip(&rows) {
+                        *o = row[k];
+                    }
                 }
             }
         }

@@ -96,17 +96,20 @@ impl BivariateNormal {
             return if a.hypot(b) <= r { 1.0 } else { 0.0 };
         }
         let s2 = s2.max(1e-12 * s1);
-        let f = |t: f64| {
-            let (st, ct) = t.sin_cos();
+        // The integrand at angle t, from sin t and cos t.
+        let f = |st: f64, ct: f64| {
             let u = r * st;
             let w = r * ct.max(0.0);
             let pu = normal::pdf((u - a) / s1) / s1;
             pu * (normal::cdf((w - b) / s2) - normal::cdf((-w - b) / s2)) * w
         };
         // Gauss–Legendre on t ∈ [−π/2, π/2]; the nodes crowd towards the ends, where a
-        // large bias puts the integrand's peak.
+        // large bias puts the integrand's peak. Their sin and cos are computed once.
         let half = 0.5 * std::f64::consts::PI;
-        let sum: f64 = gauss_legendre().iter().map(|(x, w)| w * f(half * x)).sum();
+        let sum: f64 = gauss_legendre_angles()
+            .iter()
+            .map(|&(w, st, ct)| w * f(st, ct))
+            .sum();
         (sum * half).clamp(0.0, 1.0)
     }
 
@@ -187,6 +190,22 @@ fn gauss_legendre() -> &'static [(f64, f64)] {
             out.push((x, 2.0 / ((1.0 - x * x) * dp * dp)));
         }
         out
+    })
+}
+
+/// The Gauss–Legendre nodes mapped to angles t = (π/2)·x on [−π/2, π/2]: (weight, sin t,
+/// cos t), so the radial CDF, evaluated many times per time step, takes no sin/cos.
+fn gauss_legendre_angles() -> &'static [(f64, f64, f64)] {
+    static ANGLES: OnceLock<Vec<(f64, f64, f64)>> = OnceLock::new();
+    ANGLES.get_or_init(|| {
+        let half = 0.5 * std::f64::consts::PI;
+        gauss_legendre()
+            .iter()
+            .map(|(x, w)| {
+                let (st, ct) = (half * x).sin_cos();
+                (*w, st, ct)
+            })
+            .collect()
     })
 }
 
