@@ -27,9 +27,57 @@ pub fn sort_total(values: &mut [f64]) {
         f64::from_bits((k ^ ((((k >> 63) as u64) >> 1) as i64)) as u64)
     }
     let mut keys: Vec<i64> = values.iter().map(|x| key(*x)).collect();
-    keys.sort_unstable();
+    if keys.len() >= RADIX_FROM {
+        radix_sort_i64(&mut keys);
+    } else {
+        keys.sort_unstable();
+    }
     for (v, k) in values.iter_mut().zip(keys) {
         *v = value(k);
+    }
+}
+
+/// From this many values [`sort_total`] sorts by radix (fewer passes over memory than
+/// comparisons; below it a comparison sort is as fast).
+const RADIX_FROM: usize = 256;
+
+/// Sorts integers ascending: least-significant-digit radix sort, six passes of 11 bits over
+/// the keys with the sign bit flipped (so unsigned order is signed order); a pass whose digit
+/// is the same for every key is skipped (the high digits of a sample of similar values).
+fn radix_sort_i64(keys: &mut Vec<i64>) {
+    const BITS: u32 = 11;
+    const PASSES: usize = 6;
+    const BUCKETS: usize = 1 << BITS;
+    let n = keys.len();
+    let flip = |k: i64| (k as u64) ^ (1 << 63);
+    let mut counts = vec![[0usize; BUCKETS]; PASSES];
+    for &k in keys.iter() {
+        let u = flip(k);
+        for (p, c) in counts.iter_mut().enumerate() {
+            c[((u >> (BITS as usize * p)) as usize) & (BUCKETS - 1)] += 1;
+        }
+    }
+    let mut from: Vec<u64> = keys.iter().map(|&k| flip(k)).collect();
+    let mut to = vec![0u64; n];
+    for (p, c) in counts.iter().enumerate() {
+        if c.iter().any(|&x| x == n) {
+            continue;
+        }
+        let mut start = [0usize; BUCKETS];
+        let mut sum = 0;
+        for (s, &x) in start.iter_mut().zip(c.iter()) {
+            *s = sum;
+            sum += x;
+        }
+        for &u in &from {
+            let d = ((u >> (BITS as usize * p)) as usize) & (BUCKETS - 1);
+            to[start[d]] = u;
+            start[d] += 1;
+        }
+        std::mem::swap(&mut from, &mut to);
+    }
+    for (k, u) in keys.iter_mut().zip(from) {
+        *k = (u ^ (1 << 63)) as i64;
     }
 }
 
@@ -137,7 +185,7 @@ mod tests {
             f64::from_bits(0x7ff8_dead_beef_0001), 5e-324, -5e-324, -1e300, 1e-300, 2.0, -2.0,
         ];
         let mut s: u64 = 7;
-        for _ in 0..500 {
+        for _ in 0..3000 {
             s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             v.push(f64::from_bits(s));
         }
@@ -146,5 +194,16 @@ mod tests {
         sort_total(&mut v);
         let bits = |x: &[f64]| x.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&v), bits(&want));
+        // Radix path on a sample of close values (high digits shared, passes skipped) and the
+        // comparison path below RADIX_FROM.
+        for n in [RADIX_FROM - 1, RADIX_FROM, 2000] {
+            let mut v: Vec<f64> = (0..n).map(|i| 1.0 + ((i * 7919) % n) as f64 * 1e-12 - 0.5e-9).collect();
+            v.push(-0.0);
+            v.push(0.0);
+            let mut want = v.clone();
+            want.sort_by(f64::total_cmp);
+            sort_total(&mut v);
+            assert_eq!(bits(&v), bits(&want), "n = {n}");
+        }
     }
 }
