@@ -2,8 +2,8 @@
 //! kernel is written once over [`Real`] and instantiated for both, so a run stepped in a block
 //! does exactly the arithmetic it does alone (every operation is element-wise IEEE, nothing
 //! is reordered across or within lanes) and gives the same bits. `Lanes` is a plain array
-//! with element-wise loops: the compiler vectorises it (SSE2 everywhere, AVX2/AVX-512 in the
-//! functions the kernel compiles for those features, see `systems::marine::kernel`).
+//! with element-wise loops: the compiler vectorises it (SSE2 everywhere, AVX2 in the copy of
+//! the kernel compiled for it, see `systems::marine::kernel`).
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
