@@ -85,7 +85,7 @@ pub fn sin_cos<T: Real>(x: T) -> Angle<T> {
     if !x.all(|v| v.abs() < FAST_LIMIT_RAD) {
         for i in 0..T::N {
             let v = x.lane(i);
-            if !(v.abs() < FAST_LIMIT_RAD) {
+            if v.abs() >= FAST_LIMIT_RAD || v.is_nan() {
                 let (si, ci) = v.sin_cos();
                 s.set_lane(i, si);
                 c.set_lane(i, ci);

@@ -11,8 +11,11 @@ use gyromc::runner::{run_study, simulate_chunk, simulate_run};
 use gyromc::study::{load_study, Overrides, Study};
 use std::path::Path;
 
+/// A run's outcome as bits: metric series and summaries, or the failure's kind and detail.
+type OutcomeBits = Result<(Vec<Vec<u64>>, Vec<u64>), String>;
+
 /// A record's numbers as bits (NaN == NaN, −0 ≠ +0), and its failure.
-fn bits(r: &RunRecord) -> (usize, Vec<u64>, Result<(Vec<Vec<u64>>, Vec<u64>), String>) {
+fn bits(r: &RunRecord) -> (usize, Vec<u64>, OutcomeBits) {
     let b = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     (
         r.run,
@@ -102,7 +105,7 @@ fn failed_runs_in_a_block_fail_as_they_do_alone_and_leave_the_others_untouched()
     let records: Vec<RunRecord> = simulate_chunk(&s, 0..40);
     let failed = records.iter().filter(|r| r.outcome.is_err()).count();
     assert!(
-        failed >= 5 && failed <= 35,
+        (5..=35).contains(&failed),
         "{failed} of 40 failed: not a mixed block {:?}",
         records
             .iter()

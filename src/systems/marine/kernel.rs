@@ -331,10 +331,10 @@ fn gather_compass<T: Real>(p: &[CompassParams]) -> CompassParams<T> {
 /// arithmetic over the block, so the lanes are looked at one by one only when one fails.
 #[inline(always)]
 fn state_in_domain<T: Real>(x: &State<T>) -> bool {
-    // v − v is 0 for a finite v and NaN otherwise.
+    // v·0 is ±0 for a finite v and NaN for an infinite or NaN one.
     let mut finite = T::splat(0.0);
     for v in x {
-        finite = finite + (*v - *v);
+        finite = finite + *v * 0.0;
     }
     let margin = |v: T, limit_deg: f64| v.abs() - limit_deg * RAD_PER_DEG;
     finite.all(|v| v == 0.0)
