@@ -984,6 +984,18 @@ pub fn bench(study: &Study, runs: usize, threads: &[usize]) -> (Outcome, Printed
                     .stdout
                     .push_str(&format!("\naccuracy check not run: {e}\n")),
             }
+            // The study as `gyromc run` would run it at the bench's run count.
+            let overrides = Overrides {
+                runs: Some(runs),
+                seed: Some(study.seed),
+            };
+            match load_study(&study.source, &overrides)
+                .map_err(|e| e.to_string())
+                .and_then(|whole| Ok((bench::phases(&whole, threads)?, whole)))
+            {
+                Ok((ph, whole)) => p.stdout.push_str(&bench::format_phases(&whole, threads, &ph)),
+                Err(e) => p.stdout.push_str(&format!("\nphases not measured: {e}\n")),
+            }
             (Outcome::Success, p)
         }
         Err(e) => (

@@ -222,3 +222,52 @@ pub fn format_accuracy(study: &Study, a: &Accuracy) -> String {
     }
     s
 }
+
+/// Wall time of each phase of a whole run through the path `gyromc run` takes: simulate into
+/// chunk files, read them back into the runs' rows and series store, compute every table,
+/// write the Parquet files (into a temporary directory, removed afterwards).
+pub fn phases(study: &Study, threads: usize) -> Result<crate::output::manifest::Phases, String> {
+    use crate::output::{write_study, Computed};
+    use crate::shard::{self, ShardSpec};
+    let dir = std::env::temp_dir().join(format!("gyromc-bench-phases-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let result = (|| {
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        let spec = ShardSpec::WHOLE;
+        let ran = shard::run_shard(study, &dir, spec, threads, false, &stop, &|| {})
+            .map_err(|e| e.to_string())?;
+        let manifest = shard::read_manifest(&shard::shard_dir(&dir, spec))
+            .map_err(|e| e.to_string())?
+            .ok_or("the shard manifest is missing")?;
+        let started = std::time::Instant::now();
+        let data = shard::study_data(study, &dir, &[manifest], 1, &mut |_| Ok(()))
+            .map_err(|e| e.to_string())?;
+        let computed = Computed {
+            threads: ran.threads,
+            wall_s: ran.wall_s,
+            read_s: started.elapsed().as_secs_f64(),
+        };
+        let written = write_study(&dir, study, &data, computed, None).map_err(|e| e.to_string())?;
+        written.manifest.phases_s.ok_or_else(|| "no phases".to_string())
+    })();
+    let _ = std::fs::remove_dir_all(&dir);
+    result
+}
+
+/// The phases as a Markdown table with each one's share of the whole.
+pub fn format_phases(study: &Study, threads: usize, p: &crate::output::manifest::Phases) -> String {
+    let total = p.simulate_s + p.read_chunks_s + p.statistics_s + p.write_s;
+    let mut out = format!(
+        "\nphases of a whole run of {} runs on {threads} threads (as `gyromc run`): {total:.2} s\n\n| phase | s | share |\n|---|---|---|\n",
+        study.runs
+    );
+    for (name, s) in [
+        ("simulate (sampling, integration, chunk files)", p.simulate_s),
+        ("read chunks back (rows, series store)", p.read_chunks_s),
+        ("statistics (every table)", p.statistics_s),
+        ("write (Parquet, manifest)", p.write_s),
+    ] {
+        out.push_str(&format!("| {name} | {s:.3} | {:.1} % |\n", 100.0 * s / total));
+    }
+    out
+}

@@ -513,7 +513,7 @@ pub fn run_shard(
         let f = records.iter().filter(|r| r.outcome.is_err()).count();
         runs_failed.fetch_add(f, Ordering::SeqCst);
         let bytes = encode_chunk(&manifest.config_hash, manifest.seed, &c, &records);
-        if let Err(e) = output::write::write_bytes(&chunk_path(&dir, &c), &bytes) {
+        if let Err(e) = output::write::write_bytes_unsynced(&chunk_path(&dir, &c), &bytes) {
             failed.lock().unwrap().get_or_insert(e.into());
             return false;
         }

@@ -44,11 +44,23 @@ fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut File) -> Result<(), OutputError>,
 ) -> Result<(), OutputError> {
+    write_renamed(path, true, write)
+}
+
+/// Writes through `write` into a temporary file, syncs it when `sync`, then renames it to
+/// `path`: a file under its final name is always whole as far as this process is concerned.
+fn write_renamed(
+    path: &Path,
+    sync: bool,
+    write: impl FnOnce(&mut File) -> Result<(), OutputError>,
+) -> Result<(), OutputError> {
     let tmp = temp_path(path);
     let result = (|| {
         let mut file = File::create(&tmp).map_err(io_err(&tmp))?;
         write(&mut file)?;
-        file.sync_all().map_err(io_err(&tmp))?;
+        if sync {
+            file.sync_all().map_err(io_err(&tmp))?;
+        }
         std::fs::rename(&tmp, path).map_err(io_err(path))
     })();
     if result.is_err() {
@@ -223,4 +235,12 @@ pub fn write_text(path: &Path, text: &str) -> Result<(), OutputError> {
 /// Writes bytes (a PNG) atomically.
 pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     write_atomic(path, |file| file.write_all(bytes).map_err(io_err(path)))
+}
+
+/// Writes bytes under a temporary name and renames them to `path`, without waiting for the
+/// disk: for files whose readers validate them (chunk files carry a header and an end mark,
+/// so one cut or zeroed by a machine crash is recognised and re-run). A kill of the process
+/// cannot lose what the kernel already holds; an fsync per chunk cost ~25 % of a fast study.
+pub fn write_bytes_unsynced(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    write_renamed(path, false, |file| file.write_all(bytes).map_err(io_err(path)))
 }
