@@ -94,7 +94,11 @@ pub fn describe_design(d: &Design) -> Printed {
     p.out(format!(
         "  the sweep needs about {:.1} MB of memory and {:.1} MB of disk under --out while it runs",
         memory_need_bytes(&d.studies.iter().collect::<Vec<_>>()) / 1e6,
-        d.studies.iter().map(|s| s.disk_estimate_bytes()).sum::<f64>() / 1e6
+        d.studies
+            .iter()
+            .map(|s| s.disk_estimate_bytes())
+            .sum::<f64>()
+            / 1e6
     ));
     if let Some(s) = &d.specification {
         p.out(format!(
@@ -157,7 +161,14 @@ pub fn run_design(
     let mut runs = Vec::with_capacity(d.studies.len());
     for (k, study) in d.studies.iter().enumerate() {
         let cell_out = design::cell_dir(out, k);
-        match finished_data(study, &cell_out, spec, threads, d.studies.len(), &mut |_| Ok(())) {
+        match finished_data(
+            study,
+            &cell_out,
+            spec,
+            threads,
+            d.studies.len(),
+            &mut |_| Ok(()),
+        ) {
             Ok(r) => runs.push(r),
             Err(e) => return e,
         }
@@ -525,8 +536,14 @@ fn finished_data(
         Err(e) => return Err(shard_error(e)),
     };
     let started = std::time::Instant::now();
-    let data = shard::study_data(study, out, std::slice::from_ref(&manifest), stores, each_chunk)
-        .map_err(shard_error)?;
+    let data = shard::study_data(
+        study,
+        out,
+        std::slice::from_ref(&manifest),
+        stores,
+        each_chunk,
+    )
+    .map_err(shard_error)?;
     let computed = Computed {
         threads,
         wall_s: manifest.wall_time_s,
@@ -541,8 +558,12 @@ fn series_writer(
     out: &Path,
 ) -> Result<Option<output::series::SeriesWriter>, (Outcome, Printed)> {
     let metadata = output::provenance(study, &output::quantities(study));
-    output::series::SeriesWriter::create(out, study, metadata)
-        .map_err(|e| (Outcome::Failed, Printed::error(format!("writing results: {e}"))))
+    output::series::SeriesWriter::create(out, study, metadata).map_err(|e| {
+        (
+            Outcome::Failed,
+            Printed::error(format!("writing results: {e}")),
+        )
+    })
 }
 
 /// Hands each chunk of records to the series writer, if there is one.
@@ -770,7 +791,9 @@ fn merge_design(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Pri
         }
         let cells = d.studies.len();
         let started = std::time::Instant::now();
-        match shard::study_data(&d.studies[k], &cell_out, &set.manifests, cells, &mut |_| Ok(())) {
+        match shard::study_data(&d.studies[k], &cell_out, &set.manifests, cells, &mut |_| {
+            Ok(())
+        }) {
             Ok(data) => runs.push((
                 data,
                 Computed {
@@ -993,7 +1016,9 @@ pub fn bench(study: &Study, runs: usize, threads: &[usize]) -> (Outcome, Printed
                 .map_err(|e| e.to_string())
                 .and_then(|whole| Ok((bench::phases(&whole, threads)?, whole)))
             {
-                Ok((ph, whole)) => p.stdout.push_str(&bench::format_phases(&whole, threads, &ph)),
+                Ok((ph, whole)) => p
+                    .stdout
+                    .push_str(&bench::format_phases(&whole, threads, &ph)),
                 Err(e) => p.stdout.push_str(&format!("\nphases not measured: {e}\n")),
             }
             (Outcome::Success, p)

@@ -248,7 +248,10 @@ pub fn phases(study: &Study, threads: usize) -> Result<crate::output::manifest::
             read_s: started.elapsed().as_secs_f64(),
         };
         let written = write_study(&dir, study, &data, computed, None).map_err(|e| e.to_string())?;
-        written.manifest.phases_s.ok_or_else(|| "no phases".to_string())
+        written
+            .manifest
+            .phases_s
+            .ok_or_else(|| "no phases".to_string())
     })();
     let _ = std::fs::remove_dir_all(&dir);
     result
@@ -262,12 +265,18 @@ pub fn format_phases(study: &Study, threads: usize, p: &crate::output::manifest:
         study.runs
     );
     for (name, s) in [
-        ("simulate (sampling, integration, chunk files)", p.simulate_s),
+        (
+            "simulate (sampling, integration, chunk files)",
+            p.simulate_s,
+        ),
         ("read chunks back (rows, series store)", p.read_chunks_s),
         ("statistics (every table)", p.statistics_s),
         ("write (Parquet, manifest)", p.write_s),
     ] {
-        out.push_str(&format!("| {name} | {s:.3} | {:.1} % |\n", 100.0 * s / total));
+        out.push_str(&format!(
+            "| {name} | {s:.3} | {:.1} % |\n",
+            100.0 * s / total
+        ));
     }
     out
 }

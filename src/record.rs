@@ -251,7 +251,10 @@ pub fn failures_by_kind<'a>(
 ) -> Vec<(FailureKind, usize)> {
     let mut count = [0usize; FailureKind::ALL.len()];
     for f in failures {
-        let i = FailureKind::ALL.iter().position(|k| *k == f.kind).expect("every kind listed");
+        let i = FailureKind::ALL
+            .iter()
+            .position(|k| *k == f.kind)
+            .expect("every kind listed");
         count[i] += 1;
     }
     FailureKind::ALL

@@ -670,9 +670,10 @@ pub fn find_shards(out: &Path) -> Result<ShardSet, ShardError> {
             m.config_hash,
             m.seed,
             m.version,
-            m.git_commit
-                .as_deref()
-                .map_or(String::new(), |c| format!(" commit {}", &c[..c.len().min(12)])),
+            m.git_commit.as_deref().map_or(String::new(), |c| format!(
+                " commit {}",
+                &c[..c.len().min(12)]
+            )),
             m.runs
         )
     };

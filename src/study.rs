@@ -256,7 +256,10 @@ fn read_study(
     let series_interval_s = s.opt_f64("series_interval_s")?;
     if let Some(every) = series_interval_s {
         let ratio = every / output_interval_s;
-        if every <= 0.0 || (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) || every > duration_s {
+        if every <= 0.0
+            || (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0)
+            || every > duration_s
+        {
             return Err(s.error(
                 "series_interval_s",
                 format!("expected a whole multiple of output_interval_s = {output_interval_s} s up to duration_h = {} h, got {every} s", duration_s / S_PER_H),

@@ -150,8 +150,7 @@ impl SeriesStore {
             .write(true)
             .create(true)
             .truncate(true)
-            .open(path)
-            ?;
+            .open(path)?;
         if let Backing::Memory(groups) = &self.backing {
             for g in groups {
                 f.write_all(as_bytes(g))?;
@@ -191,10 +190,8 @@ impl SeriesStore {
                 Backing::File { file, .. } => {
                     piece.resize(b - a, 0.0);
                     let mut f = file.lock().expect("spill file lock");
-                    f.seek(SeekFrom::Start((offset_values + a as u64) * 8))
-                        ?;
-                    f.read_exact(as_bytes_mut(&mut piece))
-                        ?;
+                    f.seek(SeekFrom::Start((offset_values + a as u64) * 8))?;
+                    f.read_exact(as_bytes_mut(&mut piece))?;
                     &piece
                 }
             };
@@ -254,7 +251,8 @@ impl StudyData {
     pub fn from_records(view: &View, records: &[RunRecord]) -> StudyData {
         let mut b = StudyDataBuilder::new(view, None);
         for r in records {
-            b.push(r.clone()).expect("nothing is written without a spill file");
+            b.push(r.clone())
+                .expect("nothing is written without a spill file");
         }
         b.finish().expect("nothing is written without a spill file")
     }
@@ -325,7 +323,11 @@ impl StudyDataBuilder {
 
     /// Takes one record apart (records must come in run order).
     pub fn push(&mut self, record: RunRecord) -> std::io::Result<()> {
-        let RunRecord { run, drawn, outcome } = record;
+        let RunRecord {
+            run,
+            drawn,
+            outcome,
+        } = record;
         let outcome = match outcome {
             Ok(s) => {
                 let mut values = s.summary.clone();

@@ -13,8 +13,8 @@ pub mod summary;
 use crate::record::{position_pairs, MetricId, PositionPair, Role, Unit};
 pub use data::{RunRow, StudyData, StudyDataBuilder};
 pub use per_time::{
-    per_time_tables, per_time_tables_windowed, CiRow, HeadingRow, PerTimeTables, PositionRow, StatsRow, TimeSlices,
-    CI_PERCENTILES,
+    per_time_tables, per_time_tables_windowed, CiRow, HeadingRow, PerTimeTables, PositionRow,
+    StatsRow, TimeSlices, CI_PERCENTILES,
 };
 // The per-study tables live in `summary`; re-exported so callers see one analysis API.
 pub use summary::*;
@@ -141,4 +141,3 @@ pub fn per_run_columns(view: &View, data: &StudyData) -> Vec<(MetricId, Vec<f64>
         })
         .collect()
 }
-

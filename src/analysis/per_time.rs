@@ -146,7 +146,9 @@ pub fn per_time_tables_windowed(
             out.heading.extend(heading);
         }
         for &k in keep.iter().filter(|k| w.ks().contains(k)) {
-            let per_metric = (0..view.metrics.len()).map(|m| w.at(m, k).to_vec()).collect();
+            let per_metric = (0..view.metrics.len())
+                .map(|m| w.at(m, k).to_vec())
+                .collect();
             out.slices.by_time.insert(k, per_metric);
         }
         k0 = k1;

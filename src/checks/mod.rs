@@ -441,9 +441,9 @@ pub fn evaluate_checks(
                 CheckStatistic::Position(_) => None,
             };
             let estimate = match (&c.target, &c.statistic) {
-                (CheckTarget::Position { pair, time }, CheckStatistic::Position(stat)) => {
-                    slices.position_at(pair, *time).and_then(|s| position_value(&s, stat))
-                }
+                (CheckTarget::Position { pair, time }, CheckStatistic::Position(stat)) => slices
+                    .position_at(pair, *time)
+                    .and_then(|s| position_value(&s, stat)),
                 (CheckTarget::Metric { metric, time }, _) => slices
                     .at(*metric, *time)
                     .and_then(|v| sample(&mut v.iter().copied())),

@@ -13,11 +13,11 @@ pub mod spec;
 pub mod sweep;
 
 use crate::analysis::{per_run_ids, StudyData};
-use crate::record::RunFailure;
 use crate::config::{ConfigError, ReadContext, Section};
 use crate::output::manifest::Quantities;
 use crate::output::tables::nullable;
 use crate::output::{self, Computed, OutputError};
+use crate::record::RunFailure;
 use crate::study::{parse_study_table, Overrides, Study};
 use crate::systems::{SystemKind, REGISTRY};
 use allocation::{allocate, cell_verdict, AllocationRow, CellVerdict, Specification};
@@ -370,7 +370,9 @@ fn cells_frame(
     ));
     cols.push(Column::new(
         "runs_failed".into(),
-        runs.iter().map(|(d, _)| d.failed() as u32).collect::<Vec<_>>(),
+        runs.iter()
+            .map(|(d, _)| d.failed() as u32)
+            .collect::<Vec<_>>(),
     ));
     if let Some((stats, checks)) = rows.first() {
         for (j, (name, _)) in stats.iter().enumerate() {

@@ -103,7 +103,11 @@ pub struct StudyTables {
 
 /// Computes every table of a finished study (no I/O but reading a spilled series store);
 /// errors name the file in `dir` they are about.
-pub fn study_tables(study: &Study, data: &StudyData, dir: &Path) -> Result<StudyTables, OutputError> {
+pub fn study_tables(
+    study: &Study,
+    data: &StudyData,
+    dir: &Path,
+) -> Result<StudyTables, OutputError> {
     let view = study.view();
     let quantities = quantities(study);
     let mut frames = Vec::new();
@@ -120,10 +124,11 @@ pub fn study_tables(study: &Study, data: &StudyData, dir: &Path) -> Result<Study
     // summary (the final time) and the checks read.
     let mut keep = check_times(&study.checks);
     keep.extend(view.times_s.len().checked_sub(1));
-    let per_time = per_time_tables(&view, &data.series, &keep).map_err(|source| OutputError::Io {
-        path: data.series.path().unwrap_or(dir).to_path_buf(),
-        source,
-    })?;
+    let per_time =
+        per_time_tables(&view, &data.series, &keep).map_err(|source| OutputError::Io {
+            path: data.series.path().unwrap_or(dir).to_path_buf(),
+            source,
+        })?;
     let slices = &per_time.slices;
     put("stats.parquet", tables::stats_frame(&per_time.stats))?;
     put("stats_ci.parquet", frames::ci_frame(&per_time.ci))?;

@@ -242,5 +242,7 @@ pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
 /// so one cut or zeroed by a machine crash is recognised and re-run). A kill of the process
 /// cannot lose what the kernel already holds; an fsync per chunk cost ~25 % of a fast study.
 pub fn write_bytes_unsynced(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    write_renamed(path, false, |file| file.write_all(bytes).map_err(io_err(path)))
+    write_renamed(path, false, |file| {
+        file.write_all(bytes).map_err(io_err(path))
+    })
 }

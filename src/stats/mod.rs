@@ -181,12 +181,26 @@ mod tests {
         // Oracle: slice::sort_by(f64::total_cmp), on signed zeros, infinities, subnormals and
         // NaNs of both signs with payloads.
         let mut v = vec![
-            3.5, -0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN,
-            f64::from_bits(0x7ff8_dead_beef_0001), 5e-324, -5e-324, -1e300, 1e-300, 2.0, -2.0,
+            3.5,
+            -0.0,
+            0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -f64::NAN,
+            f64::from_bits(0x7ff8_dead_beef_0001),
+            5e-324,
+            -5e-324,
+            -1e300,
+            1e-300,
+            2.0,
+            -2.0,
         ];
         let mut s: u64 = 7;
         for _ in 0..3000 {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             v.push(f64::from_bits(s));
         }
         let mut want = v.clone();
@@ -197,7 +211,9 @@ mod tests {
         // Radix path on a sample of close values (high digits shared, passes skipped) and the
         // comparison path below RADIX_FROM.
         for n in [RADIX_FROM - 1, RADIX_FROM, 2000] {
-            let mut v: Vec<f64> = (0..n).map(|i| 1.0 + ((i * 7919) % n) as f64 * 1e-12 - 0.5e-9).collect();
+            let mut v: Vec<f64> = (0..n)
+                .map(|i| 1.0 + ((i * 7919) % n) as f64 * 1e-12 - 0.5e-9)
+                .collect();
             v.push(-0.0);
             v.push(0.0);
             let mut want = v.clone();

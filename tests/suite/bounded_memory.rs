@@ -2,7 +2,9 @@
 //! at a time give the same tables, value for value, as the series held in memory; the spill
 //! file goes away with the tables.
 
-use gyromc::analysis::{per_time_tables_windowed, PerTimeTables, StudyData, StudyDataBuilder, View};
+use gyromc::analysis::{
+    per_time_tables_windowed, PerTimeTables, StudyData, StudyDataBuilder, View,
+};
 use gyromc::record::{MetricId, Role, RunFailure, RunRecord, RunSeries, Unit};
 use rand::{Rng, SeedableRng};
 
@@ -37,7 +39,11 @@ fn records(runs: usize) -> Vec<RunRecord> {
                 Err(RunFailure::non_finite("diverged"))
             } else {
                 let mut metrics: Vec<Vec<f64>> = (0..3)
-                    .map(|_| (0..TIMES).map(|_| rng.random_range(-200.0..200.0)).collect())
+                    .map(|_| {
+                        (0..TIMES)
+                            .map(|_| rng.random_range(-200.0..200.0))
+                            .collect()
+                    })
                     .collect();
                 metrics[run % 3][run % TIMES] = f64::NAN;
                 Ok(RunSeries {
@@ -60,10 +66,22 @@ fn tables(data: &StudyData, window_bytes: usize) -> PerTimeTables {
 
 fn assert_same(a: &PerTimeTables, b: &PerTimeTables, what: &str) {
     // Debug formatting compares floats bit for bit (NaN included, unlike ==).
-    assert_eq!(format!("{:?}", a.stats), format!("{:?}", b.stats), "{what}: stats");
+    assert_eq!(
+        format!("{:?}", a.stats),
+        format!("{:?}", b.stats),
+        "{what}: stats"
+    );
     assert_eq!(format!("{:?}", a.ci), format!("{:?}", b.ci), "{what}: ci");
-    assert_eq!(format!("{:?}", a.position), format!("{:?}", b.position), "{what}: position");
-    assert_eq!(format!("{:?}", a.heading), format!("{:?}", b.heading), "{what}: heading");
+    assert_eq!(
+        format!("{:?}", a.position),
+        format!("{:?}", b.position),
+        "{what}: position"
+    );
+    assert_eq!(
+        format!("{:?}", a.heading),
+        format!("{:?}", b.heading),
+        "{what}: heading"
+    );
     for k in [0, 5, TIMES - 1] {
         for m in 0..3 {
             assert_eq!(
@@ -94,8 +112,16 @@ fn spilled_series_in_small_windows_equal_series_in_memory_value_for_value() {
     assert_eq!(format!("{:?}", spilled.rows), format!("{:?}", memory.rows));
     // One time is 3 metrics × 857 runs × 8 B = 20 568 B.
     for window_bytes in [1, 3 * 20_568, usize::MAX] {
-        assert_same(&reference, &tables(&spilled, window_bytes), &format!("window {window_bytes} B"));
-        assert_same(&reference, &tables(&memory, window_bytes), &format!("memory, window {window_bytes} B"));
+        assert_same(
+            &reference,
+            &tables(&spilled, window_bytes),
+            &format!("window {window_bytes} B"),
+        );
+        assert_same(
+            &reference,
+            &tables(&memory, window_bytes),
+            &format!("memory, window {window_bytes} B"),
+        );
     }
     drop(spilled);
     assert!(!spill.exists(), "the spill file is removed with the store");
@@ -116,7 +142,11 @@ fn windowed_stats_equal_the_sample_statistics_of_each_full_column() {
             .map(|s| s.metrics[m][k])
             .collect();
         let want = gyromc::stats::SampleStats::of(&mut v);
-        assert_eq!(format!("{:?}", row.stats), format!("{want:?}"), "k {k} m {m}");
+        assert_eq!(
+            format!("{:?}", row.stats),
+            format!("{want:?}"),
+            "k {k} m {m}"
+        );
         assert_eq!(row.t_s, 60.0 * k as f64);
     }
     assert_eq!(t.stats.len(), TIMES * 3);

@@ -196,7 +196,9 @@ fn synthetic_view() -> View {
 fn pass_columns_give_probabilities_with_clopper_pearson_intervals() {
     let (view, records) = (synthetic_view(), synthetic_records());
     let data = StudyData::from_records(&view, &records);
-    let slices = per_time_tables(&view, &data.series, &[0, 1]).unwrap().slices;
+    let slices = per_time_tables(&view, &data.series, &[0, 1])
+        .unwrap()
+        .slices;
     let rows = study_summary(&view, &data, &slices);
     let p = rows
         .iter()

@@ -1,8 +1,8 @@
 //! Same config and seed → same tables, for any thread count and any sharding of the runs.
 
 use gyromc::analysis::{per_time_tables, StudyData};
-use gyromc::record::RunRecord;
 use gyromc::output::tables::{runs_frame, stats_frame};
+use gyromc::record::RunRecord;
 use gyromc::runner::run_study;
 use gyromc::study::{load_study, Overrides};
 use std::path::Path;

@@ -10,10 +10,12 @@ fn s(p: &Path) -> &str {
 
 /// The smoke study with per-run series every 30 min (24 of its 721 output times + t = 0).
 fn config_with_series(dir: &Path) -> std::path::PathBuf {
-    let text = std::fs::read_to_string("configs/smoke.toml").unwrap().replace(
-        "max_failed_fraction = 0.0",
-        "max_failed_fraction = 0.0\nseries_interval_s = 1800.0",
-    );
+    let text = std::fs::read_to_string("configs/smoke.toml")
+        .unwrap()
+        .replace(
+            "max_failed_fraction = 0.0",
+            "max_failed_fraction = 0.0\nseries_interval_s = 1800.0",
+        );
     let path = dir.join("smoke_series.toml");
     std::fs::write(&path, text).unwrap();
     path
@@ -21,11 +23,7 @@ fn config_with_series(dir: &Path) -> std::path::PathBuf {
 
 fn run_ok(args: &[&str]) {
     let o = gyromc(args);
-    assert!(
-        o.status.success(),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 #[test]
@@ -61,7 +59,10 @@ fn series_table_holds_each_runs_decimated_series_consistent_with_stats() {
         .collect();
     assert_eq!(at6.len(), 40);
     let got = at6.iter().sum::<f64>() / 40.0;
-    assert!((got - want).abs() <= 1e-12 * want.abs().max(1e-3), "{got} vs {want}");
+    assert!(
+        (got - want).abs() <= 1e-12 * want.abs().max(1e-3),
+        "{got} vs {want}"
+    );
     // Listed in the manifest, units per column; no temporary file left.
     let manifest = std::fs::read_to_string(out.join("manifest.json")).unwrap();
     let m: serde_json::Value = serde_json::from_str(&manifest).unwrap();
@@ -72,29 +73,53 @@ fn series_table_holds_each_runs_decimated_series_consistent_with_stats() {
     let merged = dir.join("merged");
     for i in 0..3 {
         let shard = format!("{i}/3");
-        run_ok(&["run", s(&cfg), "--runs", "40", "--out", s(&merged), "--quiet", "--shard", &shard]);
+        run_ok(&[
+            "run",
+            s(&cfg),
+            "--runs",
+            "40",
+            "--out",
+            s(&merged),
+            "--quiet",
+            "--shard",
+            &shard,
+        ]);
     }
     run_ok(&["merge", s(&merged)]);
     assert!(read_parquet(&merged.join("series.parquet")).equals_missing(&series));
 
     // Off by default: the smoke study writes no series.parquet, and a rerun without the key
     // removes the earlier one.
-    run_ok(&["run", "configs/smoke.toml", "--runs", "4", "--out", s(&out), "--quiet", "--force"]);
+    run_ok(&[
+        "run",
+        "configs/smoke.toml",
+        "--runs",
+        "4",
+        "--out",
+        s(&out),
+        "--quiet",
+        "--force",
+    ]);
     assert!(!out.join("series.parquet").exists());
 }
 
 #[test]
 fn series_interval_must_be_a_multiple_of_the_output_interval() {
     let dir = tmp("series_interval_bad");
-    let text = std::fs::read_to_string("configs/smoke.toml").unwrap().replace(
-        "max_failed_fraction = 0.0",
-        "max_failed_fraction = 0.0\nseries_interval_s = 90.0",
-    );
+    let text = std::fs::read_to_string("configs/smoke.toml")
+        .unwrap()
+        .replace(
+            "max_failed_fraction = 0.0",
+            "max_failed_fraction = 0.0\nseries_interval_s = 90.0",
+        );
     let cfg = dir.join("bad.toml");
     std::fs::write(&cfg, text).unwrap();
     let o = gyromc(&["check", s(&cfg)]);
     let e = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(e.contains("study.series_interval_s"), "{e}");
-    assert!(e.contains("whole multiple of output_interval_s = 60 s"), "{e}");
+    assert!(
+        e.contains("whole multiple of output_interval_s = 60 s"),
+        "{e}"
+    );
 }
