@@ -161,14 +161,7 @@ pub fn run_design(
     let mut runs = Vec::with_capacity(d.studies.len());
     for (k, study) in d.studies.iter().enumerate() {
         let cell_out = design::cell_dir(out, k);
-        match finished_data(
-            study,
-            &cell_out,
-            spec,
-            threads,
-            d.studies.len(),
-            &mut |_| Ok(()),
-        ) {
+        match finished_data(study, &cell_out, spec, d.studies.len(), &mut |_| Ok(())) {
             Ok(r) => runs.push(r),
             Err(e) => return e,
         }
@@ -497,7 +490,7 @@ pub fn run(
         Err(e) => return e,
     };
     let mut add_series = series_sink(&mut series);
-    let (data, computed) = match finished_data(study, out, spec, ran.threads, 1, &mut add_series) {
+    let (data, computed) = match finished_data(study, out, spec, 1, &mut add_series) {
         Ok(r) => r,
         Err(e) => return e,
     };
@@ -526,30 +519,11 @@ fn finished_data(
     study: &Study,
     out: &Path,
     spec: ShardSpec,
-    threads: usize,
     stores: usize,
     each_chunk: &mut dyn FnMut(&[RunRecord]) -> Result<(), ShardError>,
 ) -> Result<(StudyData, Computed), (Outcome, Printed)> {
-    let manifest = match shard::read_manifest(&shard::shard_dir(out, spec)) {
-        Ok(Some(m)) => m,
-        Ok(None) => return Err((Outcome::Failed, Printed::error("shard manifest vanished"))),
-        Err(e) => return Err(shard_error(e)),
-    };
-    let started = std::time::Instant::now();
-    let data = shard::study_data(
-        study,
-        out,
-        std::slice::from_ref(&manifest),
-        stores,
-        each_chunk,
-    )
-    .map_err(shard_error)?;
-    let computed = Computed {
-        threads,
-        wall_s: manifest.wall_time_s,
-        read_s: started.elapsed().as_secs_f64(),
-    };
-    Ok((data, computed))
+    let manifest = shard::finished_manifest(out, spec).map_err(shard_error)?;
+    shard::study_data(study, out, &[manifest], stores, each_chunk).map_err(shard_error)
 }
 
 /// The writer of `series.parquet` when the study asks for per-run series.
@@ -701,15 +675,10 @@ pub fn merge(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printe
         Err(e) => return e,
     };
     let mut add_series = series_sink(&mut series);
-    let started = std::time::Instant::now();
-    let data = match shard::study_data(&study, dir, &set.manifests, 1, &mut add_series) {
+    let (data, computed) = match shard::study_data(&study, dir, &set.manifests, 1, &mut add_series)
+    {
         Ok(d) => d,
         Err(e) => return shard_error(e),
-    };
-    let computed = Computed {
-        threads: set.threads(),
-        wall_s: set.wall_s(),
-        read_s: started.elapsed().as_secs_f64(),
     };
     drop(add_series);
     let written = match output::write_study(dir, &study, &data, computed, series) {
@@ -790,18 +759,10 @@ fn merge_design(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Pri
             );
         }
         let cells = d.studies.len();
-        let started = std::time::Instant::now();
         match shard::study_data(&d.studies[k], &cell_out, &set.manifests, cells, &mut |_| {
             Ok(())
         }) {
-            Ok(data) => runs.push((
-                data,
-                Computed {
-                    threads: set.threads(),
-                    wall_s: set.wall_s(),
-                    read_s: started.elapsed().as_secs_f64(),
-                },
-            )),
+            Ok(r) => runs.push(r),
             Err(e) => return shard_error(e),
         }
     }

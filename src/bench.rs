@@ -227,26 +227,18 @@ pub fn format_accuracy(study: &Study, a: &Accuracy) -> String {
 /// chunk files, read them back into the runs' rows and series store, compute every table,
 /// write the Parquet files (into a temporary directory, removed afterwards).
 pub fn phases(study: &Study, threads: usize) -> Result<crate::output::manifest::Phases, String> {
-    use crate::output::{write_study, Computed};
+    use crate::output::write_study;
     use crate::shard::{self, ShardSpec};
     let dir = std::env::temp_dir().join(format!("gyromc-bench-phases-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let result = (|| {
         let stop = std::sync::atomic::AtomicBool::new(false);
         let spec = ShardSpec::WHOLE;
-        let ran = shard::run_shard(study, &dir, spec, threads, false, &stop, &|| {})
+        shard::run_shard(study, &dir, spec, threads, false, &stop, &|| {})
             .map_err(|e| e.to_string())?;
-        let manifest = shard::read_manifest(&shard::shard_dir(&dir, spec))
-            .map_err(|e| e.to_string())?
-            .ok_or("the shard manifest is missing")?;
-        let started = std::time::Instant::now();
-        let data = shard::study_data(study, &dir, &[manifest], 1, &mut |_| Ok(()))
+        let manifest = shard::finished_manifest(&dir, spec).map_err(|e| e.to_string())?;
+        let (data, computed) = shard::study_data(study, &dir, &[manifest], 1, &mut |_| Ok(()))
             .map_err(|e| e.to_string())?;
-        let computed = Computed {
-            threads: ran.threads,
-            wall_s: ran.wall_s,
-            read_s: started.elapsed().as_secs_f64(),
-        };
         let written = write_study(&dir, study, &data, computed, None).map_err(|e| e.to_string())?;
         written
             .manifest

@@ -12,7 +12,7 @@
 
 use crate::analysis::data::{spill_above_bytes, SPILL_FILE};
 use crate::analysis::{StudyData, StudyDataBuilder};
-use crate::output::{self, OutputError};
+use crate::output::{self, Computed, OutputError};
 use crate::record::{FailureKind, RunFailure, RunRecord, RunSeries};
 use crate::runner::{self, CHUNK_RUNS};
 use crate::study::Study;
@@ -608,13 +608,6 @@ impl ShardSet {
     pub fn first(&self) -> &ShardManifest {
         &self.manifests[0]
     }
-    /// Computing time of all shards, summed.
-    pub fn wall_s(&self) -> f64 {
-        self.manifests.iter().map(|m| m.wall_time_s).sum()
-    }
-    pub fn threads(&self) -> usize {
-        self.manifests.iter().map(|m| m.threads).max().unwrap_or(1)
-    }
 }
 
 /// Reads the manifests of every shard under `out/shards`: refuses shards of different
@@ -731,14 +724,17 @@ pub fn find_shards(out: &Path) -> Result<ShardSet, ShardError> {
 /// [`StudyData`]: one chunk of records in memory at a time, the series spilled to
 /// `out/`[`SPILL_FILE`] beyond the in-memory limit divided by `stores` (how many such stores
 /// are held at once: a sweep's cells). The set is checked complete first. `each_chunk` sees
-/// every chunk's records first (e.g. to write the per-run series).
+/// every chunk's records first (e.g. to write the per-run series). Also returns how the runs
+/// were computed: the most threads a shard used, the shards' computing time summed, and the
+/// time this reading took.
 pub fn study_data(
     study: &Study,
     out: &Path,
     manifests: &[ShardManifest],
     stores: usize,
     each_chunk: &mut dyn FnMut(&[RunRecord]) -> Result<(), ShardError>,
-) -> Result<StudyData, ShardError> {
+) -> Result<(StudyData, Computed), ShardError> {
+    let started = std::time::Instant::now();
     for m in manifests {
         check_chunks(out, m)?;
     }
@@ -754,5 +750,20 @@ pub fn study_data(
             Ok(())
         })?;
     }
-    data.finish().map_err(io(&spill))
+    let data = data.finish().map_err(io(&spill))?;
+    let computed = Computed {
+        threads: manifests.iter().map(|m| m.threads).max().unwrap_or(1),
+        wall_s: manifests.iter().map(|m| m.wall_time_s).sum(),
+        read_s: started.elapsed().as_secs_f64(),
+    };
+    Ok((data, computed))
+}
+
+/// The manifest of the shard `spec` under `out`, which must be there (the shard has run).
+pub fn finished_manifest(out: &Path, spec: ShardSpec) -> Result<ShardManifest, ShardError> {
+    let dir = shard_dir(out, spec);
+    read_manifest(&dir)?.ok_or_else(|| ShardError::Corrupt {
+        path: dir.join("manifest.json"),
+        detail: "shard manifest vanished".into(),
+    })
 }
