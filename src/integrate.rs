@@ -42,27 +42,35 @@ pub trait Rhs<T, const N: usize> {
     fn rhs(&mut self, t: f64, x: &[T; N]) -> [T; N];
 }
 
-/// [`rk4_step`] with the right-hand side as an [`Rhs`]: the same operations.
+/// [`rk4_step`] with the right-hand side as an [`Rhs`], on the components whose bit is set in
+/// `ACTIVE` only: the others are left as they are, which is what RK4 gives them when their rate
+/// is identically zero (x + 0 = x for every x but −0). A kernel whose switched-off laws' states
+/// never move says so at compile time and skips their stage sums (and the compiler the rates).
 #[inline(always)]
-pub fn rk4_step_rhs<T, const N: usize>(x: &mut [T; N], t: f64, h: f64, f: &mut impl Rhs<T, N>)
-where
+pub fn rk4_step_rhs<T, const N: usize, const ACTIVE: u32>(
+    x: &mut [T; N],
+    t: f64,
+    h: f64,
+    f: &mut impl Rhs<T, N>,
+) where
     T: Copy + Add<Output = T> + Mul<f64, Output = T>,
 {
+    let on = |i: usize| ACTIVE & (1 << i) != 0;
     let k1 = f.rhs(t, x);
     let mut y = *x;
-    for i in 0..N {
+    for i in (0..N).filter(|&i| on(i)) {
         y[i] = x[i] + k1[i] * (0.5 * h);
     }
     let k2 = f.rhs(t + 0.5 * h, &y);
-    for i in 0..N {
+    for i in (0..N).filter(|&i| on(i)) {
         y[i] = x[i] + k2[i] * (0.5 * h);
     }
     let k3 = f.rhs(t + 0.5 * h, &y);
-    for i in 0..N {
+    for i in (0..N).filter(|&i| on(i)) {
         y[i] = x[i] + k3[i] * h;
     }
     let k4 = f.rhs(t + h, &y);
-    for i in 0..N {
+    for i in (0..N).filter(|&i| on(i)) {
         x[i] = x[i] + (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]) * (h / 6.0);
     }
 }

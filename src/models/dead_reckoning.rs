@@ -13,7 +13,7 @@ pub fn dr_rates<T: Real>(
     indicated_heading: Angle<T>,
     cos_dr_latitude: T,
 ) -> (T, T) {
-    let v_over_r = log_speed_m_s / radius_m;
+    let v_over_r = log_speed_m_s * (1.0 / radius_m);
     (
         v_over_r * indicated_heading.cos,
         v_over_r * indicated_heading.sin / cos_dr_latitude,

@@ -51,6 +51,8 @@ pub struct FrameMotion<T> {
     pub u_up_rad_s: T,
     pub f_north_m_s2: T,
     pub f_east_m_s2: T,
+    /// 1/cos φ, for whatever else divides by cos φ (one division serves them all).
+    pub sec_lat: T,
 }
 
 /// u_E = −V_N/R, u_N = Ω cos φ + V_E/R, u_U = Ω sin φ + (V_E/R) tan φ,
@@ -63,7 +65,8 @@ pub fn frame_motion<T: Real>(
     g: &GroundRates<T>,
 ) -> FrameMotion<T> {
     let inv_r = 1.0 / earth.radius_m;
-    let tan_lat = sin_lat / cos_lat;
+    let sec_lat = T::splat(1.0) / cos_lat;
+    let tan_lat = sin_lat * sec_lat;
     let transport_up = g.v_east_m_s * tan_lat * inv_r;
     let coriolis = sin_lat * (2.0 * earth.rate_rad_s) + transport_up;
     FrameMotion {
@@ -72,6 +75,7 @@ pub fn frame_motion<T: Real>(
         u_up_rad_s: sin_lat * earth.rate_rad_s + transport_up,
         f_north_m_s2: g.a_north_m_s2 + coriolis * g.v_east_m_s,
         f_east_m_s2: g.a_east_m_s2 - coriolis * g.v_north_m_s,
+        sec_lat,
     }
 }
 

@@ -273,6 +273,12 @@ pub fn compass_rates<T: Real>(
     let (sa, ca) = (alpha.sin, alpha.cos);
     let (sb, cb) = (beta.sin, beta.cos);
     let g = earth.gravity_m_s2;
+    // Reciprocals of what is divided by more than once or in every evaluation: the constants'
+    // and the run's parameters' are loop-invariant (the compiler takes them out of the
+    // integration loop), so only 1/cos β is a division per evaluation.
+    let inv_g = 1.0 / g;
+    let inv_r = 1.0 / earth.radius_m;
+    let inv_h = T::splat(1.0) / h;
     let zero = T::splat(0.0);
     // Specific force along the spin axis's horizontal direction and along e_α (across it).
     let f_along = fm.f_north_m_s2 * ca + fm.f_east_m_s2 * sa;
@@ -283,13 +289,13 @@ pub fn compass_rates<T: Real>(
     // spin axis, which swings the element. With γ = 0 and f_U = g this is s = sin β + f_∥/g.
     let (level, swing_torque_up, swing_dot, swing_rate_dot) = match (p.swing, swing) {
         (Some(sw), Some(gamma)) => {
-            let level = sb * inp.f_up_m_s2 / g + gamma.cos * f_along / g;
+            let level = (sb * inp.f_up_m_s2 + gamma.cos * f_along) * inv_g;
             // γ̈ = −(ω_p²/g)(f_U sin γ + f_⊥ cos γ) − 2ζ_p ω_p γ̇ (I = K/ω_p²).
             (
                 level,
-                -p.pendulosity_n_m * gamma.sin * f_along / g,
+                -p.pendulosity_n_m * gamma.sin * f_along * inv_g,
                 x.swing_rate_rad_s,
-                -sw.omega_rad_s * sw.omega_rad_s / g
+                -sw.omega_rad_s * sw.omega_rad_s * inv_g
                     * (inp.f_up_m_s2 * gamma.sin + f_across * gamma.cos)
                     - sw.damping_ratio * 2.0 * sw.omega_rad_s * x.swing_rate_rad_s,
             )
@@ -297,7 +303,7 @@ pub fn compass_rates<T: Real>(
         // γ ≡ 0: cos γ = 1 drops out exactly; the vertical torque is the signed zero
         // −K·0·f_∥ (kept so sums with it round as they always did).
         _ => (
-            sb * inp.f_up_m_s2 / g + f_along / g,
+            (sb * inp.f_up_m_s2 + f_along) * inv_g,
             -p.pendulosity_n_m * 0.0 * f_along,
             zero,
             zero,
@@ -312,15 +318,15 @@ pub fn compass_rates<T: Real>(
     // Acceleration compensation: d̂ = (V̂_N − y)/τ_a, s_c = s − d̂/g (electric only).
     let (comp_filter_dot, control_level) = match p.accel_compensation_tau_s {
         Some(tau) => {
-            let d_hat = (v_north_hat - x.comp_filter_m_s) / tau;
-            (d_hat, level - d_hat / g)
+            let d_hat = (v_north_hat - x.comp_filter_m_s) * (T::splat(1.0) / tau);
+            (d_hat, level - d_hat * inv_g)
         }
         None => (zero, level),
     };
     // The cut-out's own differentiator of the log speed.
     let (cutout_filter_dot, log_acceleration_m_s2) = match p.cutout {
         Some(c) => {
-            let a = (inp.log_speed_m_s - x.cutout_filter_m_s) / c.filter_tau_s;
+            let a = (inp.log_speed_m_s - x.cutout_filter_m_s) * (T::splat(1.0) / c.filter_tau_s);
             (a, a)
         }
         None => (zero, zero),
@@ -330,7 +336,7 @@ pub fn compass_rates<T: Real>(
         CompassVariant::Undamped => (-p.pendulosity_n_m * level, swing_torque_up),
         // M_E = −K s − C ṡ, ṡ seen through the oil vessel's first-order lag: ṡ_f = (s − s_f)/τ.
         CompassVariant::HorizontalDamping => {
-            level_filtered_dot = (level - x.level_filtered_rad) / p.damping_lag_s;
+            level_filtered_dot = (level - x.level_filtered_rad) * (T::splat(1.0) / p.damping_lag_s);
             (
                 -p.pendulosity_n_m * level
                     - damping_on * p.horizontal_damping_n_m_s * level_filtered_dot,
@@ -347,23 +353,24 @@ pub fn compass_rates<T: Real>(
         CompassVariant::Electric => {
             let level = control_level;
             let v_east_hat = inp.log_speed_m_s * heading_raw.sin;
-            let tan_lat_hat = inp.sin_lat_input / inp.cos_lat_input;
-            let u_up_hat =
-                inp.sin_lat_input * earth.rate_rad_s + v_east_hat * tan_lat_hat / earth.radius_m;
+            let sec_lat_hat = T::splat(1.0) / inp.cos_lat_input;
+            let tan_lat_hat = inp.sin_lat_input * sec_lat_hat;
+            let u_up_hat = inp.sin_lat_input * earth.rate_rad_s + v_east_hat * tan_lat_hat * inv_r;
             let k_h = p.horizontal_gain_n_m.unwrap_or_else(|| {
                 // K_h = H g / (R Ω cos φ̂): Schuler tuning at the set latitude.
-                h * earth.gravity_m_s2 / (inp.cos_lat_input * (earth.radius_m * earth.rate_rad_s))
+                h * sec_lat_hat * (earth.gravity_m_s2 / (earth.radius_m * earth.rate_rad_s))
             });
             (
                 -k_h * level - h * u_up_hat,
-                -damping_on * p.vertical_gain_n_m * level - h * v_north_hat / earth.radius_m,
+                -damping_on * p.vertical_gain_n_m * level - h * v_north_hat * inv_r,
             )
         }
     };
-    let alpha_dot = fm.u_up_rad_s - (sb / cb) * (fm.u_east_rad_s * sa + fm.u_north_rad_s * ca)
-        + m_e / (h * cb)
+    let sec_b = T::splat(1.0) / cb;
+    let alpha_dot = fm.u_up_rad_s - sb * sec_b * (fm.u_east_rad_s * sa + fm.u_north_rad_s * ca)
+        + m_e * inv_h * sec_b
         + inp.drift_alpha_rad_s;
-    let beta_dot = fm.u_north_rad_s * sa - fm.u_east_rad_s * ca + m_u / h + inp.drift_beta_rad_s;
+    let beta_dot = fm.u_north_rad_s * sa - fm.u_east_rad_s * ca + m_u * inv_h + inp.drift_beta_rad_s;
     let (indicated_heading, correction_rad, correction_filtered_dot) = if p.speed_error_correction {
         let corrected =
             speed_corrected_heading(earth, inp.log_speed_m_s, heading_raw, inp.cos_lat_input);
@@ -375,7 +382,7 @@ pub fn compass_rates<T: Real>(
                 (
                     heading_raw.minus(Angle::of_libm(x.correction_filtered_rad)),
                     delta_hat,
-                    (delta_hat - x.correction_filtered_rad) / tau,
+                    (delta_hat - x.correction_filtered_rad) * (T::splat(1.0) / tau),
                 )
             }
         }

@@ -267,6 +267,37 @@ pub fn angle_near<T: Real>(anchor_rad: T, anchor: Angle<T>, x: T) -> Angle<T> {
     }
 }
 
+/// Largest step of an angle (rad) that [`advance_angle`] rotates through: the Taylor series it
+/// uses is cut after d⁵, so its truncation error d⁶/720 stays below 1.4·10⁻²¹ (far under half
+/// an ulp of 1).
+pub const ADVANCE_LIMIT_RAD: f64 = 1e-3;
+
+/// sin/cos of a + d from those of a (angle addition), with sin d and cos d from their Taylor
+/// series to d⁵ and d⁴, exact to rounding for |d| < [`ADVANCE_LIMIT_RAD`]; a lane whose angle
+/// moved further takes `exact()`'s value instead. For the step-to-step change of a slowly
+/// moving angle: a rotation costs ~15 operations, a polynomial sin/cos ~60.
+#[inline(always)]
+pub fn advance_angle<T: Real>(a: Angle<T>, d: T, exact: impl Fn() -> Angle<T>) -> Angle<T> {
+    let d2 = d * d;
+    // sin d = d (1 − d²/6 + d⁴/120), cos d = 1 − d²/2 + d⁴/24.
+    let sin_d = d * (d2 * (d2 * (1.0 / 120.0) + (-1.0 / 6.0)) + 1.0);
+    let cos_d = d2 * (d2 * (1.0 / 24.0) + (-0.5)) + 1.0;
+    let near = Angle {
+        sin: a.sin * cos_d + a.cos * sin_d,
+        cos: a.cos * cos_d - a.sin * sin_d,
+    };
+    if d.abs().all(|v| v < ADVANCE_LIMIT_RAD) {
+        near
+    } else {
+        let far = exact();
+        let close = |i: usize| d.lane(i).abs() < ADVANCE_LIMIT_RAD;
+        Angle {
+            sin: T::select(close, near.sin, far.sin),
+            cos: T::select(close, near.cos, far.cos),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

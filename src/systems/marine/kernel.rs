@@ -20,10 +20,17 @@ use crate::models::gyrocompass::{
     compass_rates, CompassInputs, CompassParams, CompassRates, CompassState, CutoutParams,
     CutoutSwitch, SwingParams,
 };
-use crate::models::lanes::{angle_near, cos_near, sin_cos_near, Angle, Lanes, Real, LANES};
+use crate::models::lanes::{
+    advance_angle, angle_near, cos_near, sin_cos_near, Angle, Lanes, Real, LANES,
+};
 use crate::record::{RunFailure, RunSeries};
 use crate::systems::marine::{compliance, MarineConfig};
 use crate::units::{wrap_rad_pi, Dir, M_PER_NMI, RAD_PER_DEG};
+
+/// Steps between exact anchors (sin/cos of the slow angles by polynomial); in between, each
+/// step rotates the last step's anchors ([`StepInputs::advanced`]). Every output time is
+/// anchored afresh as well.
+const REANCHOR_STEPS: usize = 64;
 
 /// State vector of one run or a block.
 pub(super) type State<T> = [T; N_STATE];
@@ -94,6 +101,41 @@ impl<T: Real> StepInputs<T> {
             alpha0: sin_cos(x[0]),
             beta0_rad: x[1],
             beta0: sin_cos(x[1]),
+            damping_on: T::splat(1.0),
+        }
+    }
+
+    /// The next step's inputs at `x`, the anchors carried over from `prev`'s by rotating each
+    /// through its angle's change over the step ([`advance_angle`]) instead of taking a sin/cos
+    /// of its own (the polynomial's ~60 operations per angle become ~15). The caller re-anchors
+    /// with [`StepInputs::new`] every few steps, so rounding cannot accumulate.
+    #[inline(always)]
+    pub fn advanced(
+        prev: &Self,
+        x: &State<T>,
+        s: Sensors<T>,
+        latitude_input_error_rad: Option<T>,
+    ) -> Self {
+        let d_lat = x[3] - prev.lat0_rad;
+        StepInputs {
+            drift_alpha_rad_s: s.drift_alpha_rad_s,
+            drift_beta_rad_s: s.drift_beta_rad_s,
+            log_gain: s.log_gain,
+            log_bias_m_s: s.log_bias_m_s,
+            log_noise_m_s: s.log_noise_m_s,
+            lat0_rad: x[3],
+            lat0: advance_angle(prev.lat0, d_lat, || sin_cos(x[3])),
+            // The latitude input moves with the latitude: the same change.
+            lat_input0: latitude_input_error_rad.map(|e| {
+                let a = prev.lat_input0.expect("anchored when a law reads it");
+                advance_angle(a, d_lat, || sin_cos(x[3] + e))
+            }),
+            dr_lat0_rad: x[5],
+            dr_lat0: advance_angle(prev.dr_lat0, x[5] - prev.dr_lat0_rad, || sin_cos(x[5])),
+            alpha0_rad: x[0],
+            alpha0: advance_angle(prev.alpha0, x[0] - prev.alpha0_rad, || sin_cos(x[0])),
+            beta0_rad: x[1],
+            beta0: advance_angle(prev.beta0, x[1] - prev.beta0_rad, || sin_cos(x[1])),
             damping_on: T::splat(1.0),
         }
     }
@@ -176,7 +218,7 @@ pub(super) fn eval_with<T: Real>(
         rates.beta_dot,
         rates.level_filtered_dot,
         mo.v_north_over_r_rad_s,
-        mo.ground.v_east_m_s / (lat.cos * r),
+        mo.ground.v_east_over_r_rad_s * frame.sec_lat,
         dr_lat_dot,
         dr_lon_dot,
         mo.ground_speed_m_s,
@@ -399,7 +441,7 @@ macro_rules! integrate_body {
             out[3].push(north_nmi.hypot(east_nmi));
         }
     };
-    let si = StepInputs::new(&x, sensors_now(setups), lat_err);
+    let mut si = StepInputs::new(&x, sensors_now(setups), lat_err);
     record(
         &x,
         0.0,
@@ -417,9 +459,17 @@ macro_rules! integrate_body {
     let mut step = 0usize;
     let mut n_failed = 0usize;
     'outputs: for _ in 1..n_out {
-        for _ in 0..steps_per_out {
+        for k in 0..steps_per_out {
             let t = step as f64 * h;
-            let mut si = StepInputs::new(&x, sensors_now(setups), lat_err);
+            // The first step of an output interval has the record's inputs (same state, same
+            // sensors); the others carry the anchors over, re-anchored every few steps.
+            if k > 0 {
+                si = if k % REANCHOR_STEPS == 0 {
+                    StepInputs::new(&x, sensors_now(setups), lat_err)
+                } else {
+                    StepInputs::advanced(&si, &x, sensors_now(setups), lat_err)
+                };
+            }
             if compass.cutout.is_some() {
                 let mo = *cache.at(&systems, t, &mut cursors);
                 let e = eval_with(&earth, &compass, &mo, &x, &si);
@@ -434,7 +484,7 @@ macro_rules! integrate_body {
                     si.damping_on.set_lane(i, if cut { 0.0 } else { 1.0 });
                 }
             }
-            rk4_step_rhs(
+            rk4_step_rhs::<_, N_STATE, ACTIVE>(
                 &mut x,
                 t,
                 h,
@@ -465,7 +515,7 @@ macro_rules! integrate_body {
                 break 'outputs;
             }
         }
-        let si = StepInputs::new(&x, sensors_now(setups), lat_err);
+        si = StepInputs::new(&x, sensors_now(setups), lat_err);
         record(
             &x,
             step as f64 * h,
@@ -500,11 +550,47 @@ macro_rules! integrate_body {
     }};
 }
 
+/// Every state component integrated (the general kernel).
+const ALL_STATES: u32 = (1 << N_STATE) - 1;
+/// α, β, s_f, the truth and DR positions and the distance run: the states that move when
+/// none of the element's swing, the acceleration compensation, the damping cut-out and the
+/// corrector lag is on ([`moving_states`]); the others keep their (rest) values.
+const PLAIN_STATES: u32 = (1 << 8) - 1;
+
+/// Which state components move under the study's laws: a kernel is compiled for each set
+/// ([`PLAIN_STATES`], [`ALL_STATES`]), the plain one skipping the idle components' stage sums.
+fn moving_states(p: &CompassParams) -> u32 {
+    let idle = p.swing.is_none()
+        && p.accel_compensation_tau_s.is_none()
+        && p.cutout.is_none()
+        && p.corrector_lag_s.is_none();
+    if idle {
+        PLAIN_STATES
+    } else {
+        ALL_STATES
+    }
+}
+
 /// Integrates `T::N` runs (the caller fills a short block with copies of a live run) from
 /// their drawn setups and prepared initial states `x0`: the metric series on the output grid
 /// and the summaries of each, or why it failed.
-#[inline(always)]
 pub(super) fn integrate_block<T: Real>(
+    grid: &StudyGrid,
+    m: &MarineConfig,
+    setups: &mut [RunSetup],
+    x0: &[State<f64>],
+    settle_t0_deg: &[f64],
+) -> Vec<Result<RunSeries, RunFailure>> {
+    if moving_states(&setups[0].system.compass) == PLAIN_STATES {
+        integrate_states::<T, PLAIN_STATES>(grid, m, setups, x0, settle_t0_deg)
+    } else {
+        integrate_states::<T, ALL_STATES>(grid, m, setups, x0, settle_t0_deg)
+    }
+}
+
+/// [`integrate_block`] with the moving state components `ACTIVE` (a bit each).
+#[inline(always)]
+fn integrate_states<T: Real, const ACTIVE: u32>(
     grid: &StudyGrid,
     m: &MarineConfig,
     setups: &mut [RunSetup],
@@ -529,8 +615,15 @@ pub(super) fn integrate_lanes(
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has the feature the function is compiled for.
-            return unsafe { integrate_avx2(grid, m, setups, x0, settle_t0_deg) };
+            let plain = moving_states(&setups[0].system.compass) == PLAIN_STATES;
+            // SAFETY: the CPU has the feature the functions are compiled for.
+            return unsafe {
+                if plain {
+                    integrate_avx2::<PLAIN_STATES>(grid, m, setups, x0, settle_t0_deg)
+                } else {
+                    integrate_avx2::<ALL_STATES>(grid, m, setups, x0, settle_t0_deg)
+                }
+            };
         }
     }
     integrate_block::<Lanes>(grid, m, setups, x0, settle_t0_deg)
@@ -538,7 +631,7 @@ pub(super) fn integrate_lanes(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn integrate_avx2(
+unsafe fn integrate_avx2<const ACTIVE: u32>(
     grid: &StudyGrid,
     m: &MarineConfig,
     setups: &mut [RunSetup],
