@@ -10,11 +10,11 @@ use std::ops::{Add, Div, Mul, Neg, Sub};
 /// Runs stepped together in a block: 4 f64 fill one AVX2 register. (8 lanes, two AVX2
 /// registers per value, measured 8–10 % slower on the linear study: the right-hand side's
 /// many live values then spill more; 16 and 32 slower still.)
-pub const LANES: usize = 4;
+pub const LANES: usize = 8;
 
 /// One value per run of a block.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[repr(align(32))]
+#[repr(align(64))]
 pub struct Lanes(pub [f64; LANES]);
 
 /// A run's number or a block of them, with element-wise IEEE arithmetic.

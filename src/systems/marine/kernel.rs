@@ -600,11 +600,12 @@ fn integrate_states<T: Real, const ACTIVE: u32>(
     integrate_body!(grid, m, setups, x0, settle_t0_deg)
 }
 
-/// [`integrate_block`] for a block of [`Lanes`], compiled for AVX2 when the CPU has it (chosen
-/// at run time, so a portable build still uses it) and for the baseline SSE2 otherwise.
-/// Element-wise IEEE operations round the same on every unit: the bits do not depend on which
-/// one runs. (An AVX-512 copy of the same code measured 30–40 % slower than the AVX2 one on
-/// this machine's linear study, so there is none.)
+/// [`integrate_block`] for a block of [`Lanes`], compiled for AVX-512 or AVX2 when the CPU has
+/// it (chosen at run time, so a portable build still uses them) and for the baseline SSE2
+/// otherwise. Element-wise IEEE operations round the same on every unit: the bits do not
+/// depend on which one runs. With 8 lanes, AVX-512 holds a lane block in one register and has
+/// 32 of them: on this project's machine the linear study ran 1.5× as fast as with AVX2 and 4
+/// lanes (AVX2 with 8 lanes: as fast as with 4).
 pub(super) fn integrate_lanes(
     grid: &StudyGrid,
     m: &MarineConfig,
@@ -612,35 +613,54 @@ pub(super) fn integrate_lanes(
     x0: &[State<f64>],
     settle_t0_deg: &[f64],
 ) -> Vec<Result<RunSeries, RunFailure>> {
+    let plain = moving_states(&setups[0].system.compass) == PLAIN_STATES;
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            let plain = moving_states(&setups[0].system.compass) == PLAIN_STATES;
-            // SAFETY: the CPU has the feature the functions are compiled for.
-            return unsafe {
-                if plain {
+        let avx512 = std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+            && std::arch::is_x86_feature_detected!("avx512vl");
+        // SAFETY: the CPU has the features each function is compiled for.
+        unsafe {
+            if avx512 {
+                return if plain {
+                    integrate_avx512::<PLAIN_STATES>(grid, m, setups, x0, settle_t0_deg)
+                } else {
+                    integrate_avx512::<ALL_STATES>(grid, m, setups, x0, settle_t0_deg)
+                };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return if plain {
                     integrate_avx2::<PLAIN_STATES>(grid, m, setups, x0, settle_t0_deg)
                 } else {
                     integrate_avx2::<ALL_STATES>(grid, m, setups, x0, settle_t0_deg)
-                }
-            };
+                };
+            }
         }
     }
+    let _ = plain;
     integrate_block::<Lanes>(grid, m, setups, x0, settle_t0_deg)
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn integrate_avx2<const ACTIVE: u32>(
-    grid: &StudyGrid,
-    m: &MarineConfig,
-    setups: &mut [RunSetup],
-    x0: &[State<f64>],
-    settle_t0_deg: &[f64],
-) -> Vec<Result<RunSeries, RunFailure>> {
-    type T = Lanes;
-    integrate_body!(grid, m, setups, x0, settle_t0_deg)
+/// The lane kernel with the vector unit's features: the same source in each (a macro, so the
+/// right-hand side's closures are compiled inside with the features).
+macro_rules! lane_kernel_for {
+    ($name:ident, $features:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        unsafe fn $name<const ACTIVE: u32>(
+            grid: &StudyGrid,
+            m: &MarineConfig,
+            setups: &mut [RunSetup],
+            x0: &[State<f64>],
+            settle_t0_deg: &[f64],
+        ) -> Vec<Result<RunSeries, RunFailure>> {
+            type T = Lanes;
+            integrate_body!(grid, m, setups, x0, settle_t0_deg)
+        }
+    };
 }
+lane_kernel_for!(integrate_avx2, "avx2");
+lane_kernel_for!(integrate_avx512, "avx512f,avx512dq,avx512vl,avx2");
 
 /// Whether a law reads the latitude set on the compass (the electric variant, the speed-error
 /// corrector); without one its sin/cos is never computed.
