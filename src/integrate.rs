@@ -42,6 +42,20 @@ pub trait Rhs<T, const N: usize> {
     fn rhs(&mut self, t: f64, x: &[T; N]) -> [T; N];
 }
 
+/// What RK4's stage sums need of a state component: x + k·c in one rounding (a fused
+/// multiply-add; implemented for `f64` and for blocks of runs).
+pub trait StageSum: Copy + Add<Output = Self> {
+    /// self·c + x, rounded once.
+    fn times_plus(self, c: f64, x: Self) -> Self;
+}
+
+impl StageSum for f64 {
+    #[inline(always)]
+    fn times_plus(self, c: f64, x: Self) -> Self {
+        self.mul_add(c, x)
+    }
+}
+
 /// [`rk4_step`] with the right-hand side as an [`Rhs`], on the components whose bit is set in
 /// `ACTIVE` only: the others are left as they are, which is what RK4 gives them when their rate
 /// is identically zero (x + 0 = x for every x but −0). A kernel whose switched-off laws' states
@@ -53,25 +67,27 @@ pub fn rk4_step_rhs<T, const N: usize, const ACTIVE: u32>(
     h: f64,
     f: &mut impl Rhs<T, N>,
 ) where
-    T: Copy + Add<Output = T> + Mul<f64, Output = T>,
+    T: StageSum,
 {
+    // The stage sums in fused multiply-adds: x + (h/2)k, and x + (h/6)(k₁ + k₄ + 2(k₂ + k₃)).
     let on = |i: usize| ACTIVE & (1 << i) != 0;
     let k1 = f.rhs(t, x);
     let mut y = *x;
     for i in (0..N).filter(|&i| on(i)) {
-        y[i] = x[i] + k1[i] * (0.5 * h);
+        y[i] = k1[i].times_plus(0.5 * h, x[i]);
     }
     let k2 = f.rhs(t + 0.5 * h, &y);
     for i in (0..N).filter(|&i| on(i)) {
-        y[i] = x[i] + k2[i] * (0.5 * h);
+        y[i] = k2[i].times_plus(0.5 * h, x[i]);
     }
     let k3 = f.rhs(t + 0.5 * h, &y);
     for i in (0..N).filter(|&i| on(i)) {
-        y[i] = x[i] + k3[i] * h;
+        y[i] = k3[i].times_plus(h, x[i]);
     }
     let k4 = f.rhs(t + h, &y);
     for i in (0..N).filter(|&i| on(i)) {
-        x[i] = x[i] + (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]) * (h / 6.0);
+        let slope = (k2[i] + k3[i]).times_plus(2.0, k1[i] + k4[i]);
+        x[i] = slope.times_plus(h / 6.0, x[i]);
     }
 }
 

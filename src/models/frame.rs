@@ -68,13 +68,15 @@ pub fn frame_motion<T: Real>(
     let sec_lat = T::splat(1.0) / cos_lat;
     let tan_lat = sin_lat * sec_lat;
     let transport_up = g.v_east_m_s * tan_lat * inv_r;
-    let coriolis = sin_lat * (2.0 * earth.rate_rad_s) + transport_up;
+    let omega = T::splat(earth.rate_rad_s);
+    // Products and their sums in fused multiply-adds (one rounding each).
+    let coriolis = sin_lat.mul_add(T::splat(2.0 * earth.rate_rad_s), transport_up);
     FrameMotion {
         u_east_rad_s: g.u_east_rad_s,
-        u_north_rad_s: cos_lat * earth.rate_rad_s + g.v_east_over_r_rad_s,
-        u_up_rad_s: sin_lat * earth.rate_rad_s + transport_up,
-        f_north_m_s2: g.a_north_m_s2 + coriolis * g.v_east_m_s,
-        f_east_m_s2: g.a_east_m_s2 - coriolis * g.v_north_m_s,
+        u_north_rad_s: cos_lat.mul_add(omega, g.v_east_over_r_rad_s),
+        u_up_rad_s: sin_lat.mul_add(omega, transport_up),
+        f_north_m_s2: coriolis.mul_add(g.v_east_m_s, g.a_north_m_s2),
+        f_east_m_s2: (-coriolis).mul_add(g.v_north_m_s, g.a_east_m_s2),
         sec_lat,
     }
 }

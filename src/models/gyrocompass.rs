@@ -246,7 +246,7 @@ pub fn speed_corrected_heading<T: Real>(
     let r_omega_cos = cos_lat_input * (earth.radius_m * earth.rate_rad_s);
     let speed_error = |heading: Angle<T>| {
         Angle::from_xy(
-            r_omega_cos + log_speed_m_s * heading.sin,
+            log_speed_m_s.mul_add(heading.sin, r_omega_cos),
             log_speed_m_s * heading.cos,
         )
     };
@@ -281,15 +281,15 @@ pub fn compass_rates<T: Real>(
     let inv_h = T::splat(1.0) / h;
     let zero = T::splat(0.0);
     // Specific force along the spin axis's horizontal direction and along e_α (across it).
-    let f_along = fm.f_north_m_s2 * ca + fm.f_east_m_s2 * sa;
-    let f_across = fm.f_east_m_s2 * ca - fm.f_north_m_s2 * sa;
+    let f_along = fm.f_north_m_s2.mul_add(ca, fm.f_east_m_s2 * sa);
+    let f_across = fm.f_east_m_s2.mul_add(ca, -(fm.f_north_m_s2 * sa));
     // The pendulum d = l (sin γ e_α − cos γ e_up) under the specific force f feels the torque
     // −m d × f; with K = m g l its components are −K (f_U sin β/g + f_∥ cos γ/g) about e_α (the
     // level s), −K f_∥ sin γ/g about the vertical, and −(K/g)(f_U sin γ + f_⊥ cos γ) about the
     // spin axis, which swings the element. With γ = 0 and f_U = g this is s = sin β + f_∥/g.
     let (level, swing_torque_up, swing_dot, swing_rate_dot) = match (p.swing, swing) {
         (Some(sw), Some(gamma)) => {
-            let level = (sb * inp.f_up_m_s2 + gamma.cos * f_along) * inv_g;
+            let level = sb.mul_add(inp.f_up_m_s2, gamma.cos * f_along) * inv_g;
             // γ̈ = −(ω_p²/g)(f_U sin γ + f_⊥ cos γ) − 2ζ_p ω_p γ̇ (I = K/ω_p²).
             (
                 level,
@@ -303,7 +303,7 @@ pub fn compass_rates<T: Real>(
         // γ ≡ 0: cos γ = 1 drops out exactly; the vertical torque is the signed zero
         // −K·0·f_∥ (kept so sums with it round as they always did).
         _ => (
-            (sb * inp.f_up_m_s2 + f_along) * inv_g,
+            sb.mul_add(inp.f_up_m_s2, f_along) * inv_g,
             -p.pendulosity_n_m * 0.0 * f_along,
             zero,
             zero,
@@ -338,15 +338,17 @@ pub fn compass_rates<T: Real>(
         CompassVariant::HorizontalDamping => {
             level_filtered_dot = (level - x.level_filtered_rad) * (T::splat(1.0) / p.damping_lag_s);
             (
-                -p.pendulosity_n_m * level
-                    - damping_on * p.horizontal_damping_n_m_s * level_filtered_dot,
+                (-p.pendulosity_n_m).mul_add(
+                    level,
+                    -(damping_on * p.horizontal_damping_n_m_s * level_filtered_dot),
+                ),
                 swing_torque_up,
             )
         }
         // M_E = −K s, M_U = −D s
         CompassVariant::VerticalDamping => (
             -p.pendulosity_n_m * level,
-            -damping_on * p.vertical_damping_n_m * level + swing_torque_up,
+            (-damping_on * p.vertical_damping_n_m).mul_add(level, swing_torque_up),
         ),
         // M_E = −K_h s − H û_U, M_U = −K_v s − H V̂_N/R with û_U, V̂_N from the log and latitude
         // inputs; s is the compensated level s_c when acceleration compensation is on.
@@ -367,10 +369,13 @@ pub fn compass_rates<T: Real>(
         }
     };
     let sec_b = T::splat(1.0) / cb;
-    let alpha_dot = fm.u_up_rad_s - sb * sec_b * (fm.u_east_rad_s * sa + fm.u_north_rad_s * ca)
-        + m_e * inv_h * sec_b
+    // In fused multiply-adds: α̇ = u_U − tan β (u_E sin α + u_N cos α) + M_E/(H cos β) + d_α,
+    // β̇ = u_N sin α − u_E cos α + M_U/H + d_β.
+    let across_rate = fm.u_east_rad_s.mul_add(sa, fm.u_north_rad_s * ca);
+    let alpha_dot = (m_e * inv_h).mul_add(sec_b, (-(sb * sec_b)).mul_add(across_rate, fm.u_up_rad_s))
         + inp.drift_alpha_rad_s;
-    let beta_dot = fm.u_north_rad_s * sa - fm.u_east_rad_s * ca + m_u * inv_h + inp.drift_beta_rad_s;
+    let beta_dot = fm.u_north_rad_s.mul_add(sa, -(fm.u_east_rad_s * ca))
+        + m_u.mul_add(inv_h, inp.drift_beta_rad_s);
     let (indicated_heading, correction_rad, correction_filtered_dot) = if p.speed_error_correction {
         let corrected =
             speed_corrected_heading(earth, inp.log_speed_m_s, heading_raw, inp.cos_lat_input);

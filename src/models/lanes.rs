@@ -19,7 +19,8 @@ pub struct Lanes(pub [f64; LANES]);
 
 /// A run's number or a block of them, with element-wise IEEE arithmetic.
 pub trait Real:
-    Copy
+    crate::integrate::StageSum
+    + Copy
     + std::fmt::Debug
     + Send
     + Sync
@@ -41,6 +42,9 @@ pub trait Real:
     fn from_fn(f: impl FnMut(usize) -> f64) -> Self;
     fn sqrt(self) -> Self;
     fn abs(self) -> Self;
+    /// self·a + b rounded once (IEEE fused multiply-add: the same bits on every unit; one
+    /// instruction where the kernel is compiled with FMA, libm's `fma` elsewhere).
+    fn mul_add(self, a: Self, b: Self) -> Self;
     /// `f` applied to every run's value (for the rare libm calls: atan2, sin/cos off the
     /// fast path).
     #[inline]
@@ -85,6 +89,10 @@ impl Real for f64 {
     fn abs(self) -> Self {
         f64::abs(self)
     }
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        f64::mul_add(self, a, b)
+    }
 }
 
 impl Real for Lanes {
@@ -112,6 +120,14 @@ impl Real for Lanes {
     #[inline(always)]
     fn abs(self) -> Self {
         Lanes(self.0.map(f64::abs))
+    }
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        let mut r = [0.0; LANES];
+        for i in 0..LANES {
+            r[i] = self.0[i].mul_add(a.0[i], b.0[i]);
+        }
+        Lanes(r)
     }
     /// Without short-circuiting, so the test is one vector compare (the hot loop asks this
     /// several times per evaluation).
@@ -156,6 +172,17 @@ lane_op!(Sub, sub, -);
 lane_op!(Mul, mul, *);
 lane_op!(Div, div, /);
 
+impl crate::integrate::StageSum for Lanes {
+    #[inline(always)]
+    fn times_plus(self, c: f64, x: Self) -> Self {
+        let mut r = [0.0; LANES];
+        for i in 0..LANES {
+            r[i] = self.0[i].mul_add(c, x.0[i]);
+        }
+        Lanes(r)
+    }
+}
+
 impl Neg for Lanes {
     type Output = Lanes;
     #[inline(always)]
@@ -176,15 +203,15 @@ impl<T: Real> Angle<T> {
     #[inline(always)]
     pub fn minus(self, o: Angle<T>) -> Angle<T> {
         Angle {
-            sin: self.sin * o.cos - self.cos * o.sin,
-            cos: self.cos * o.cos + self.sin * o.sin,
+            sin: self.sin.mul_add(o.cos, -(self.cos * o.sin)),
+            cos: self.cos.mul_add(o.cos, self.sin * o.sin),
         }
     }
 
     /// The direction of (x, y) = (r cos θ, r sin θ), r > 0 (as `Dir::from_xy`).
     #[inline(always)]
     pub fn from_xy(x: T, y: T) -> Angle<T> {
-        let inv_r = T::splat(1.0) / (x * x + y * y).sqrt();
+        let inv_r = T::splat(1.0) / x.mul_add(x, y * y).sqrt();
         Angle {
             sin: y * inv_r,
             cos: x * inv_r,
@@ -229,24 +256,32 @@ impl<T: Real> Angle<T> {
     }
 }
 
-/// sin and cos of x₀ + d from those of x₀ by the third-order Taylor series (the generic twin
-/// of `units::sin_cos_near`, operation for operation): error below d⁴/24 for small d.
+/// sin d and cos d to third order: d − d³/6 and 1 − d²/2.
+#[inline(always)]
+fn sin_cos_small<T: Real>(d: T) -> (T, T) {
+    let d2 = d * d;
+    let cos_d = d2.mul_add(T::splat(-0.5), T::splat(1.0));
+    let sin_d = (d2 * d).mul_add(T::splat(-1.0 / 6.0), d);
+    (sin_d, cos_d)
+}
+
+/// sin and cos of x₀ + d from those of x₀ by the third-order Taylor series (angle addition
+/// with sin d ≈ d − d³/6, cos d ≈ 1 − d²/2, in fused multiply-adds): error below d⁴/24 for
+/// small d.
 #[inline(always)]
 pub fn sin_cos_near<T: Real>(a0: Angle<T>, d: T) -> Angle<T> {
-    let d2 = d * 0.5 * d;
-    let d3 = d2 * d * (1.0 / 3.0);
+    let (sin_d, cos_d) = sin_cos_small(d);
     Angle {
-        sin: a0.sin + a0.cos * d - a0.sin * d2 - a0.cos * d3,
-        cos: a0.cos - a0.sin * d - a0.cos * d2 + a0.sin * d3,
+        sin: a0.sin.mul_add(cos_d, a0.cos * sin_d),
+        cos: a0.cos.mul_add(cos_d, -(a0.sin * sin_d)),
     }
 }
 
 /// The cosine half of [`sin_cos_near`] (same operations, when only the cosine is read).
 #[inline(always)]
 pub fn cos_near<T: Real>(a0: Angle<T>, d: T) -> T {
-    let d2 = d * 0.5 * d;
-    let d3 = d2 * d * (1.0 / 3.0);
-    a0.cos - a0.sin * d - a0.cos * d2 + a0.sin * d3
+    let (sin_d, cos_d) = sin_cos_small(d);
+    a0.cos.mul_add(cos_d, -(a0.sin * sin_d))
 }
 
 /// sin/cos of `x` from the anchor (`anchor_rad`, its sin/cos) by [`sin_cos_near`] when
@@ -280,11 +315,12 @@ pub const ADVANCE_LIMIT_RAD: f64 = 1e-3;
 pub fn advance_angle<T: Real>(a: Angle<T>, d: T, exact: impl Fn() -> Angle<T>) -> Angle<T> {
     let d2 = d * d;
     // sin d = d (1 − d²/6 + d⁴/120), cos d = 1 − d²/2 + d⁴/24.
-    let sin_d = d * (d2 * (d2 * (1.0 / 120.0) + (-1.0 / 6.0)) + 1.0);
-    let cos_d = d2 * (d2 * (1.0 / 24.0) + (-0.5)) + 1.0;
+    let one = T::splat(1.0);
+    let sin_d = d * d2.mul_add(d2.mul_add(T::splat(1.0 / 120.0), T::splat(-1.0 / 6.0)), one);
+    let cos_d = d2.mul_add(d2.mul_add(T::splat(1.0 / 24.0), T::splat(-0.5)), one);
     let near = Angle {
-        sin: a.sin * cos_d + a.cos * sin_d,
-        cos: a.cos * cos_d - a.sin * sin_d,
+        sin: a.sin.mul_add(cos_d, a.cos * sin_d),
+        cos: a.cos.mul_add(cos_d, -(a.sin * sin_d)),
     };
     if d.abs().all(|v| v < ADVANCE_LIMIT_RAD) {
         near
@@ -301,24 +337,43 @@ pub fn advance_angle<T: Real>(a: Angle<T>, d: T, exact: impl Fn() -> Angle<T>) -
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::units::{dir_near, sin_cos_near as near_f64, Dir};
 
     #[test]
-    fn lanes_and_scalar_twins_give_the_units_module_bits() {
+    fn lanes_give_the_scalar_bits_and_the_expansions_stay_within_their_taylor_bounds_of_libm() {
         let x0s = [0.3, -1.2, 2.9, 0.0, 1.0, -3.0, 0.7, 1.5];
-        let ds = [1e-6, -3e-5, 1e-3, 2e-4, -1e-7, 5e-4, 0.3, -2e-3];
+        let ds = [1e-6, -3e-5, 9e-4, 2e-4, -1e-7, 5e-4, 0.3, -2e-3];
         for k in (0..x0s.len()).step_by(LANES) {
             let x0: [f64; LANES] = std::array::from_fn(|i| x0s[(k + i) % x0s.len()]);
             let d: [f64; LANES] = std::array::from_fn(|i| ds[(k + i) % ds.len()]);
             let a0 = Angle::<Lanes>::of_libm(Lanes(x0));
             let near = sin_cos_near(a0, Lanes(d));
             let far = angle_near(Lanes(x0), a0, Lanes(x0) + Lanes(d));
+            let adv = advance_angle(a0, Lanes(d), || Angle::of_libm(Lanes(x0) + Lanes(d)));
             for i in 0..LANES {
-                let (s, c) = near_f64(x0[i].sin(), x0[i].cos(), d[i]);
-                assert_eq!((near.sin.0[i], near.cos.0[i]), (s, c));
-                assert_eq!(cos_near(a0, Lanes(d)).0[i], c);
-                let r = dir_near(x0[i], Dir::of(x0[i]), x0[i] + d[i]);
-                assert_eq!((far.sin.0[i], far.cos.0[i]), (r.sin, r.cos));
+                // The block does what one run does, bit for bit.
+                let a1 = Angle::<f64>::of_libm(x0[i]);
+                let one = sin_cos_near(a1, d[i]);
+                assert_eq!((near.sin.0[i], near.cos.0[i]), (one.sin, one.cos));
+                assert_eq!(cos_near(a0, Lanes(d)).0[i], cos_near(a1, d[i]));
+                let one_far = angle_near(x0[i], a1, x0[i] + d[i]);
+                assert_eq!((far.sin.0[i], far.cos.0[i]), (one_far.sin, one_far.cos));
+                let one_adv = advance_angle(a1, d[i], || Angle::of_libm(x0[i] + d[i]));
+                assert_eq!((adv.sin.0[i], adv.cos.0[i]), (one_adv.sin, one_adv.cos));
+                // Against libm at x₀ + d: the third-order series within d⁴/24 (plus rounding),
+                // the fifth-order rotation within rounding, libm itself beyond their limits.
+                let (s, c) = (x0[i] + d[i]).sin_cos();
+                let taylor = d[i].powi(4) / 24.0 + 4e-16;
+                if d[i].abs() < 1e-3 {
+                    assert!((one.sin - s).abs() <= taylor && (one.cos - c).abs() <= taylor);
+                    assert!((one_far.sin - s).abs() <= taylor);
+                } else {
+                    assert_eq!((one_far.sin, one_far.cos), (s, c));
+                }
+                if d[i].abs() < ADVANCE_LIMIT_RAD {
+                    assert!((one_adv.sin - s).abs() <= 4e-16 && (one_adv.cos - c).abs() <= 4e-16);
+                } else {
+                    assert_eq!((one_adv.sin, one_adv.cos), (s, c));
+                }
             }
         }
     }

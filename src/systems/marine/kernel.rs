@@ -398,6 +398,41 @@ fn sensors_now<T: Real>(setups: &[RunSetup]) -> Sensors<T> {
     }
 }
 
+/// Each lane's sensor values for the coming `steps` steps and after them (`out[k]` before the
+/// k-th step, `out[steps]` at the output time that follows), drawn ahead from each run's own
+/// streams: every process draws in the order it did step by step, so the values are the same,
+/// and one lane's processes are advanced in one tight loop instead of once per step inside the
+/// kernel (a third of the tolerance study's time was the per-step draws and their gathering).
+fn draw_sensors_ahead<T: Real>(setups: &mut [RunSetup], steps: usize, out: &mut Vec<Sensors<T>>) {
+    let zero = T::splat(0.0);
+    out.clear();
+    out.resize(
+        steps + 1,
+        Sensors {
+            drift_alpha_rad_s: zero,
+            drift_beta_rad_s: zero,
+            log_gain: zero,
+            log_bias_m_s: zero,
+            log_noise_m_s: zero,
+        },
+    );
+    for (i, s) in setups.iter_mut().enumerate() {
+        let (gain, bias) = (s.log.gain(), s.log.bias_m_s());
+        for (k, o) in out.iter_mut().enumerate() {
+            o.drift_alpha_rad_s.set_lane(i, s.drift_alpha.value_rad_s());
+            o.drift_beta_rad_s.set_lane(i, s.drift_beta.value_rad_s());
+            o.log_gain.set_lane(i, gain);
+            o.log_bias_m_s.set_lane(i, bias);
+            o.log_noise_m_s.set_lane(i, s.log.noise_m_s());
+            if k < steps {
+                s.drift_alpha.step();
+                s.drift_beta.step();
+                s.log.step();
+            }
+        }
+    }
+}
+
 /// The body of [`integrate_block`] and of its copies compiled for wider vector units (a
 /// macro, so the right-hand side's closure is compiled inside each with its features).
 macro_rules! integrate_body {
@@ -458,16 +493,18 @@ macro_rules! integrate_body {
     let mut previous_heading: Vec<Option<Dir>> = vec![None; n];
     let mut step = 0usize;
     let mut n_failed = 0usize;
+    let mut sensors_ahead: Vec<Sensors<T>> = Vec::with_capacity(steps_per_out + 1);
     'outputs: for _ in 1..n_out {
+        draw_sensors_ahead(setups, steps_per_out, &mut sensors_ahead);
         for k in 0..steps_per_out {
             let t = step as f64 * h;
             // The first step of an output interval has the record's inputs (same state, same
             // sensors); the others carry the anchors over, re-anchored every few steps.
             if k > 0 {
                 si = if k % REANCHOR_STEPS == 0 {
-                    StepInputs::new(&x, sensors_now(setups), lat_err)
+                    StepInputs::new(&x, sensors_ahead[k], lat_err)
                 } else {
-                    StepInputs::advanced(&si, &x, sensors_now(setups), lat_err)
+                    StepInputs::advanced(&si, &x, sensors_ahead[k], lat_err)
                 };
             }
             if compass.cutout.is_some() {
@@ -499,14 +536,14 @@ macro_rules! integrate_body {
             );
             step += 1;
             let all_ok = state_in_domain(&x);
-            for (i, s) in setups.iter_mut().enumerate() {
-                s.drift_alpha.step();
-                s.drift_beta.step();
-                s.log.step();
-                if !all_ok && failed[i].is_none() {
+            if !all_ok {
+                for (i, failure) in failed.iter_mut().enumerate() {
+                    if failure.is_some() {
+                        continue;
+                    }
                     let xi: State<f64> = std::array::from_fn(|k| x[k].lane(i));
                     if let Err(e) = check_state(&xi, step as f64 * h) {
-                        failed[i] = Some(e);
+                        *failure = Some(e);
                         n_failed += 1;
                     }
                 }
@@ -515,7 +552,7 @@ macro_rules! integrate_body {
                 break 'outputs;
             }
         }
-        si = StepInputs::new(&x, sensors_now(setups), lat_err);
+        si = StepInputs::new(&x, sensors_ahead[steps_per_out], lat_err);
         record(
             &x,
             step as f64 * h,
@@ -628,7 +665,7 @@ pub(super) fn integrate_lanes(
                     integrate_avx512::<ALL_STATES>(grid, m, setups, x0, settle_t0_deg)
                 };
             }
-            if std::arch::is_x86_feature_detected!("avx2") {
+            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
                 return if plain {
                     integrate_avx2::<PLAIN_STATES>(grid, m, setups, x0, settle_t0_deg)
                 } else {
@@ -644,7 +681,7 @@ pub(super) fn integrate_lanes(
 /// The lane kernel with the vector unit's features: the same source in each (a macro, so the
 /// right-hand side's closures are compiled inside with the features).
 macro_rules! lane_kernel_for {
-    ($name:ident, $features:literal) => {
+    ($name:ident, $features:literal, $real:ty) => {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
         unsafe fn $name<const ACTIVE: u32>(
@@ -654,13 +691,51 @@ macro_rules! lane_kernel_for {
             x0: &[State<f64>],
             settle_t0_deg: &[f64],
         ) -> Vec<Result<RunSeries, RunFailure>> {
-            type T = Lanes;
+            type T = $real;
             integrate_body!(grid, m, setups, x0, settle_t0_deg)
         }
     };
 }
-lane_kernel_for!(integrate_avx2, "avx2");
-lane_kernel_for!(integrate_avx512, "avx512f,avx512dq,avx512vl,avx2");
+lane_kernel_for!(integrate_avx2, "avx2,fma", Lanes);
+lane_kernel_for!(integrate_avx512, "avx512f,avx512dq,avx512vl,avx2", Lanes);
+lane_kernel_for!(integrate_one_fma, "fma", f64);
+
+/// One run through the kernel (`T = f64`), compiled with FMA when the CPU has it: the kernel's
+/// fused multiply-adds are then one instruction each instead of a call of libm's `fma` (the
+/// same bits either way).
+pub(super) fn integrate_one(
+    grid: &StudyGrid,
+    m: &MarineConfig,
+    setup: &mut RunSetup,
+    x0: &State<f64>,
+    settle_t0_deg: f64,
+) -> Result<RunSeries, RunFailure> {
+    let setups = std::slice::from_mut(setup);
+    let (x0, settle) = (std::slice::from_ref(x0), &[settle_t0_deg][..]);
+    let mut out = {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("fma") {
+                let plain = moving_states(&setups[0].system.compass) == PLAIN_STATES;
+                // SAFETY: the CPU has the feature the function is compiled for.
+                unsafe {
+                    if plain {
+                        integrate_one_fma::<PLAIN_STATES>(grid, m, setups, x0, settle)
+                    } else {
+                        integrate_one_fma::<ALL_STATES>(grid, m, setups, x0, settle)
+                    }
+                }
+            } else {
+                integrate_block::<f64>(grid, m, setups, x0, settle)
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            integrate_block::<f64>(grid, m, setups, x0, settle)
+        }
+    };
+    out.pop().expect("one run")
+}
 
 /// Whether a law reads the latitude set on the compass (the electric variant, the speed-error
 /// corrector); without one its sin/cos is never computed.

@@ -355,15 +355,7 @@ pub fn simulate(
 ) -> Result<RunSeries, RunFailure> {
     let mut setup = draw_setup(grid, m, sampler)?;
     let (x0, settle_t0) = prepare(m, &setup)?;
-    kernel::integrate_block::<f64>(
-        grid,
-        m,
-        std::slice::from_mut(&mut setup),
-        &[x0],
-        &[settle_t0],
-    )
-    .pop()
-    .expect("one run")
+    kernel::integrate_one(grid, m, &mut setup, &x0, settle_t0)
 }
 
 /// Runs of the marine system stepped together in blocks of [`LANES`] (the last filled with
