@@ -18,66 +18,87 @@ pub mod sobol;
 /// the integer whose order is total_cmp's (the transform total_cmp applies per comparison),
 /// the integers are sorted, and mapped back.
 pub fn sort_total(values: &mut [f64]) {
-    fn key(x: f64) -> i64 {
-        let b = x.to_bits() as i64;
-        b ^ ((((b >> 63) as u64) >> 1) as i64)
-    }
-    fn value(k: i64) -> f64 {
-        // The transform is its own inverse (it leaves the sign bit alone).
-        f64::from_bits((k ^ ((((k >> 63) as u64) >> 1) as i64)) as u64)
-    }
-    let mut keys: Vec<i64> = values.iter().map(|x| key(*x)).collect();
-    if keys.len() >= RADIX_FROM {
-        radix_sort_i64(&mut keys);
-    } else {
+    if values.len() < RADIX_FROM {
+        let mut keys: Vec<i64> = values.iter().map(|x| total_key(*x)).collect();
         keys.sort_unstable();
+        for (v, k) in values.iter_mut().zip(keys) {
+            *v = total_value(k);
+        }
+        return;
     }
-    for (v, k) in values.iter_mut().zip(keys) {
-        *v = value(k);
+    // The per-time pass sorts thousands of samples of the same size on each thread: the
+    // buffers (keys, their copy, the digit counts) are kept per thread rather than allocated
+    // and zeroed per sort, which took as long as the sort itself.
+    thread_local! {
+        static SCRATCH: std::cell::RefCell<RadixScratch> = Default::default();
     }
+    SCRATCH.with(|s| radix_sort_total(values, &mut s.borrow_mut()));
+}
+
+/// The integer whose signed order is `f64::total_cmp`'s order of `x`.
+fn total_key(x: f64) -> i64 {
+    let b = x.to_bits() as i64;
+    b ^ ((((b >> 63) as u64) >> 1) as i64)
+}
+
+/// The inverse of [`total_key`] (the transform is its own inverse: it leaves the sign bit alone).
+fn total_value(k: i64) -> f64 {
+    f64::from_bits((k ^ ((((k >> 63) as u64) >> 1) as i64)) as u64)
 }
 
 /// From this many values [`sort_total`] sorts by radix (fewer passes over memory than
 /// comparisons; below it a comparison sort is as fast).
 const RADIX_FROM: usize = 256;
 
-/// Sorts integers ascending: least-significant-digit radix sort, six passes of 11 bits over
-/// the keys with the sign bit flipped (so unsigned order is signed order); a pass whose digit
-/// is the same for every key is skipped (the high digits of a sample of similar values).
-fn radix_sort_i64(keys: &mut Vec<i64>) {
-    const BITS: u32 = 11;
-    const PASSES: usize = 6;
-    const BUCKETS: usize = 1 << BITS;
-    let n = keys.len();
-    let flip = |k: i64| (k as u64) ^ (1 << 63);
-    let mut counts = vec![[0usize; BUCKETS]; PASSES];
-    for &k in keys.iter() {
-        let u = flip(k);
-        for (p, c) in counts.iter_mut().enumerate() {
-            c[((u >> (BITS as usize * p)) as usize) & (BUCKETS - 1)] += 1;
+/// Digit width and passes of the radix sort: six passes of 11 bits cover the 64-bit keys.
+const RADIX_BITS: usize = 11;
+const RADIX_PASSES: usize = 6;
+const RADIX_BUCKETS: usize = 1 << RADIX_BITS;
+
+#[derive(Default)]
+struct RadixScratch {
+    from: Vec<u64>,
+    to: Vec<u64>,
+    /// Per pass, the count of each digit, then the next slot of each digit.
+    counts: Vec<u32>,
+}
+
+/// Least-significant-digit radix sort of the keys with the sign bit flipped (so unsigned
+/// order is signed order); a pass whose digit is the same for every key is skipped (the high
+/// digits of a sample of similar values).
+fn radix_sort_total(values: &mut [f64], s: &mut RadixScratch) {
+    let n = values.len();
+    let RadixScratch { from, to, counts } = s;
+    from.clear();
+    from.extend(values.iter().map(|x| (total_key(*x) as u64) ^ (1 << 63)));
+    to.clear();
+    to.resize(n, 0);
+    counts.clear();
+    counts.resize(RADIX_PASSES * RADIX_BUCKETS, 0);
+    let digit = |u: u64, p: usize| ((u >> (RADIX_BITS * p)) as usize) & (RADIX_BUCKETS - 1);
+    for &u in from.iter() {
+        for (p, c) in counts.chunks_exact_mut(RADIX_BUCKETS).enumerate() {
+            c[digit(u, p)] += 1;
         }
     }
-    let mut from: Vec<u64> = keys.iter().map(|&k| flip(k)).collect();
-    let mut to = vec![0u64; n];
-    for (p, c) in counts.iter().enumerate() {
-        if c.iter().any(|&x| x == n) {
+    for (p, c) in counts.chunks_exact_mut(RADIX_BUCKETS).enumerate() {
+        // Every key has the first key's digit: nothing to move.
+        if c[digit(from[0], p)] as usize == n {
             continue;
         }
-        let mut start = [0usize; BUCKETS];
         let mut sum = 0;
-        for (s, &x) in start.iter_mut().zip(c.iter()) {
-            *s = sum;
-            sum += x;
+        for x in c.iter_mut() {
+            (*x, sum) = (sum, sum + *x);
         }
-        for &u in &from {
-            let d = ((u >> (BITS as usize * p)) as usize) & (BUCKETS - 1);
-            to[start[d]] = u;
-            start[d] += 1;
+        for &u in from.iter() {
+            let slot = &mut c[digit(u, p)];
+            to[*slot as usize] = u;
+            *slot += 1;
         }
-        std::mem::swap(&mut from, &mut to);
+        std::mem::swap(from, to);
     }
-    for (k, u) in keys.iter_mut().zip(from) {
-        *k = (u ^ (1 << 63)) as i64;
+    for (v, u) in values.iter_mut().zip(from.iter()) {
+        *v = total_value((u ^ (1 << 63)) as i64);
     }
 }
 
