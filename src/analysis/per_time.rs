@@ -7,12 +7,15 @@
 use super::data::{SeriesStore, Window, WINDOW_BYTES};
 use super::View;
 use crate::record::PositionPair;
-use crate::stats::circular::{circular_stats, sorted_abs_wrapped};
+use crate::stats::circular::{circular_stats, sorted_abs_wrapped, wrap_pi};
 use crate::stats::estimate::{Estimate, LEVEL};
+use crate::stats::merged::{abs_of_sorted, Merged};
 use crate::stats::normal::two_sided_z;
-use crate::stats::order::{interval_values, percentile_ranks, upper_tolerance_bound_sorted};
+use crate::stats::order::{
+    interval_values, percentile_ranks, upper_tolerance_bound_sorted, upper_tolerance_rank,
+};
 use crate::stats::position::{position_stats, PositionStats};
-use crate::stats::{percentile_sorted, SampleStats};
+use crate::stats::{percentile_at, SampleStats};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 
@@ -166,12 +169,12 @@ fn time_rows(
     headings: &[(usize, f64)],
 ) -> TimeRows {
     let t_s = view.times_s[k];
-    let mut buf = Vec::new();
     let mut stats = Vec::with_capacity(view.metrics.len());
     let mut ci = Vec::with_capacity(view.metrics.len());
+    // Each metric's values sorted, kept for the heading rows (a heading metric is a metric).
+    let mut sorted = Vec::with_capacity(view.metrics.len());
     for (m, metric) in view.metrics.iter().enumerate() {
-        buf.clear();
-        buf.extend_from_slice(w.at(m, k));
+        let mut buf = w.at(m, k).to_vec();
         stats.push(StatsRow {
             t_s,
             metric: metric.name.clone(),
@@ -179,6 +182,7 @@ fn time_rows(
         });
         // `buf` is now sorted: its finite values are the interval columns' sorted sample.
         ci.push(ci_row(t_s, &metric.name, &buf));
+        sorted.push(buf);
     }
     let position = pairs
         .iter()
@@ -194,7 +198,7 @@ fn time_rows(
         .collect();
     let heading = headings
         .iter()
-        .map(|&(m, to_rad)| heading_row(t_s, &view.metrics[m].name, w.at(m, k), to_rad))
+        .map(|&(m, to_rad)| heading_row(t_s, &view.metrics[m].name, w.at(m, k), &sorted[m], to_rad))
         .collect();
     (stats, ci, position, heading)
 }
@@ -210,35 +214,24 @@ fn position_of(north: &[f64], east: &[f64]) -> Option<PositionStats> {
     position_stats(&n, &e, LEVEL)
 }
 
-/// |x| sorted, from x sorted: the negative part reversed merged with the rest, O(n).
-fn sorted_abs(sorted: &[f64]) -> Vec<f64> {
-    let split = sorted.partition_point(|x| *x < 0.0);
-    let (mut i, mut j) = (split, split);
-    let mut out = Vec::with_capacity(sorted.len());
-    while i > 0 || j < sorted.len() {
-        let take_neg = j == sorted.len() || (i > 0 && -sorted[i - 1] <= sorted[j]);
-        if take_neg {
-            i -= 1;
-            out.push(-sorted[i]);
-        } else {
-            out.push(sorted[j]);
-            j += 1;
-        }
-    }
-    out
+/// The finite values of a sample sorted by `f64::total_cmp`: one contiguous run, between the
+/// negative NaNs and −∞ below and +∞ and the NaNs above.
+fn finite_part(sorted: &[f64]) -> &[f64] {
+    let lo = sorted.partition_point(|x| !x.is_finite() && x.is_sign_negative());
+    let hi = sorted.partition_point(|x| x.is_finite() || x.is_sign_negative());
+    &sorted[lo..hi]
 }
 
 /// The interval columns of one (time, metric) from its values sorted by `f64::total_cmp`
 /// (non-finite values are left out).
 fn ci_row(t_s: f64, metric: &str, sorted: &[f64]) -> CiRow {
     let z = two_sided_z(LEVEL);
-    let v: Vec<f64> = sorted.iter().copied().filter(|x| x.is_finite()).collect();
-    let a = sorted_abs(&v);
+    let v = finite_part(sorted);
     let n = v.len();
     let (mut pct_lo, mut pct_hi) = ([f64::NAN; 4], [f64::NAN; 4]);
     if n > 0 {
         for (i, p) in CI_PERCENTILES.iter().enumerate() {
-            (pct_lo[i], pct_hi[i]) = interval_values(&v, percentile_ranks(n, *p, LEVEL));
+            (pct_lo[i], pct_hi[i]) = interval_values(v, percentile_ranks(n, *p, LEVEL));
         }
     }
     let (mean, se) = if n > 1 {
@@ -249,6 +242,9 @@ fn ci_row(t_s: f64, metric: &str, sorted: &[f64]) -> CiRow {
     } else {
         (f64::NAN, f64::NAN)
     };
+    // |x| sorted is wanted for one order statistic only: read it off the merge of the two
+    // signs rather than build it.
+    let abs = abs_of_sorted(v);
     CiRow {
         t_s,
         metric: metric.to_string(),
@@ -258,12 +254,18 @@ fn ci_row(t_s: f64, metric: &str, sorted: &[f64]) -> CiRow {
         mean_hi: mean + z * se,
         pct_lo,
         pct_hi,
-        tol95_95: upper_tolerance_bound_sorted(&v, 0.95, 0.95),
-        abs_tol95_95: upper_tolerance_bound_sorted(&a, 0.95, 0.95),
+        tol95_95: upper_tolerance_bound_sorted(v, 0.95, 0.95),
+        abs_tol95_95: upper_tolerance_rank(n, 0.95, 0.95).map_or(f64::NAN, |k| abs.at(k - 1)),
     }
 }
 
-fn heading_row(t_s: f64, metric: &str, values: &[f64], to_rad: f64) -> HeadingRow {
+/// Below this |angle| (rad, under π) the wrapped magnitude |wrap(a)| is monotone on each sign
+/// of a, so the sorted magnitudes of a sample are a merge of its two signs' (see
+/// [`heading_row`]).
+const UNWRAPPED_BELOW_RAD: f64 = 3.0;
+
+/// `values` in run order, `sorted` the same sorted by `f64::total_cmp`.
+fn heading_row(t_s: f64, metric: &str, values: &[f64], sorted: &[f64], to_rad: f64) -> HeadingRow {
     let z = two_sided_z(LEVEL);
     let rad: Vec<f64> = values
         .iter()
@@ -272,17 +274,49 @@ fn heading_row(t_s: f64, metric: &str, values: &[f64], to_rad: f64) -> HeadingRo
         .collect();
     let n = rad.len();
     let c = circular_stats(&rad);
-    let abs = sorted_abs_wrapped(&rad);
     let d = 180.0 / std::f64::consts::PI;
+    // The magnitudes' order statistics. Within ±UNWRAPPED_BELOW_RAD, a ↦ |wrap(a)| is
+    // non-increasing for a < 0 and non-decreasing for a ≥ 0, and a = x·to_rad keeps the
+    // order of x: the sorted magnitudes are the merge of the negative part of `sorted`
+    // reversed and the rest, read a few values at a time. Otherwise (or for a wrapped sample)
+    // they are sorted as such.
+    let v = finite_part(sorted);
+    let unwrapped = v.len() == n
+        && v.first().is_none_or(|x| x * to_rad > -UNWRAPPED_BELOW_RAD)
+        && v.last().is_none_or(|x| x * to_rad < UNWRAPPED_BELOW_RAD);
+    let magnitude = |x: f64| wrap_pi(x * to_rad).abs();
+    let split = v.partition_point(|x| x * to_rad < 0.0);
+    let merged = Merged::new(
+        split,
+        |i| magnitude(v[split - 1 - i]),
+        v.len() - split,
+        |j| magnitude(v[split + j]),
+    );
+    let wrapped_sorted = if unwrapped {
+        Vec::new()
+    } else {
+        sorted_abs_wrapped(&rad)
+    };
+    let at = |i: usize| {
+        if unwrapped {
+            merged.at(i)
+        } else {
+            wrapped_sorted[i]
+        }
+    };
     let pct = |p: f64| {
         if n > 0 {
-            percentile_sorted(&abs, p) * d
+            percentile_at(n, p, at) * d
         } else {
             f64::NAN
         }
     };
     let (lo, hi) = if n > 0 {
-        interval_values(&abs, percentile_ranks(n, 0.95, LEVEL))
+        let r = percentile_ranks(n, 0.95, LEVEL);
+        (
+            r.lower.map_or(f64::NAN, |l| at(l - 1)),
+            r.upper.map_or(f64::NAN, |u| at(u - 1)),
+        )
     } else {
         (f64::NAN, f64::NAN)
     };
@@ -305,19 +339,77 @@ fn heading_row(t_s: f64, metric: &str, values: &[f64], to_rad: f64) -> HeadingRo
             hi: hi * d,
         },
         abs_p99_deg: pct(0.99),
-        abs_tol95_95_deg: upper_tolerance_bound_sorted(&abs, 0.95, 0.95) * d,
+        abs_tol95_95_deg: upper_tolerance_rank(n, 0.95, 0.95).map_or(f64::NAN, |k| at(k - 1)) * d,
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::stats::percentile_sorted;
 
     #[test]
-    fn sorted_abs_merges_both_signs() {
-        let v = [-3.0, -1.0, -0.5, 0.0, 0.7, 2.0];
-        assert_eq!(sorted_abs(&v), vec![0.0, 0.5, 0.7, 1.0, 2.0, 3.0]);
-        assert_eq!(sorted_abs(&[-2.0, -1.0]), vec![1.0, 2.0]);
-        assert!(sorted_abs(&[]).is_empty());
+    fn finite_part_drops_nans_and_infinities_of_both_signs() {
+        let mut v = vec![
+            f64::NAN,
+            -f64::NAN,
+            1.0,
+            f64::INFINITY,
+            -0.0,
+            f64::NEG_INFINITY,
+            -2.0,
+        ];
+        crate::stats::sort_total(&mut v);
+        let bits = |x: &[f64]| x.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(finite_part(&v)), bits(&[-2.0, -0.0, 1.0]));
+        assert!(finite_part(&[f64::NAN]).is_empty() && finite_part(&[]).is_empty());
+    }
+
+    #[test]
+    fn heading_magnitudes_from_the_merge_equal_the_sorted_wrapped_magnitudes() {
+        // Degrees within and beyond ±UNWRAPPED_BELOW_RAD, signed zeros, a NaN.
+        let mut s: u64 = 5;
+        for span_deg in [0.001, 1.0, 170.0, 171.9, 400.0] {
+            let mut values: Vec<f64> = (0..999)
+                .map(|_| {
+                    s = s
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0 * span_deg
+                })
+                .collect();
+            values.extend([0.0, -0.0, f64::NAN]);
+            let mut sorted = values.clone();
+            crate::stats::sort_total(&mut sorted);
+            let to_rad = std::f64::consts::PI / 180.0;
+            let got = heading_row(0.0, "h", &values, &sorted, to_rad);
+            let rad: Vec<f64> = values
+                .iter()
+                .map(|x| x * to_rad)
+                .filter(|x| x.is_finite())
+                .collect();
+            let abs = sorted_abs_wrapped(&rad);
+            let d = 180.0 / std::f64::consts::PI;
+            let r = percentile_ranks(abs.len(), 0.95, LEVEL);
+            let want = [
+                percentile_sorted(&abs, 0.5) * d,
+                percentile_sorted(&abs, 0.95) * d,
+                percentile_sorted(&abs, 0.99) * d,
+                abs[r.lower.unwrap() - 1] * d,
+                abs[r.upper.unwrap() - 1] * d,
+                upper_tolerance_bound_sorted(&abs, 0.95, 0.95) * d,
+            ];
+            let have = [
+                got.abs_p50_deg,
+                got.abs_p95_deg.value,
+                got.abs_p99_deg,
+                got.abs_p95_deg.lo,
+                got.abs_p95_deg.hi,
+                got.abs_tol95_95_deg,
+            ];
+            for (h, w) in have.iter().zip(&want) {
+                assert_eq!(h.to_bits(), w.to_bits(), "span {span_deg}°: {h} vs {w}");
+            }
+        }
     }
 }

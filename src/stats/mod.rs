@@ -7,6 +7,7 @@ pub mod binomial;
 pub mod circular;
 pub mod estimate;
 pub mod ks;
+pub mod merged;
 pub mod normal;
 pub mod order;
 pub mod position;
@@ -176,11 +177,18 @@ impl SampleStats {
 
 /// Type-7 percentile of sorted data: position p (n − 1), linear between neighbours.
 pub fn percentile_sorted(sorted: &[f64], p: f64) -> f64 {
-    let pos = p * (sorted.len() - 1) as f64;
+    percentile_at(sorted.len(), p, |i| sorted[i])
+}
+
+/// [`percentile_sorted`] of n sorted values read through `at` (0-based), for a sorted
+/// sequence that is not held as a slice (e.g. a [`merged::Merged`] one).
+pub fn percentile_at(n: usize, p: f64, at: impl Fn(usize) -> f64) -> f64 {
+    let pos = p * (n - 1) as f64;
     let lo = pos.floor() as usize;
-    let hi = (lo + 1).min(sorted.len() - 1);
+    let hi = (lo + 1).min(n - 1);
     let frac = pos - lo as f64;
-    sorted[lo] + frac * (sorted[hi] - sorted[lo])
+    let (a, b) = (at(lo), at(hi));
+    a + frac * (b - a)
 }
 
 #[cfg(test)]
