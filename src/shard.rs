@@ -584,17 +584,30 @@ pub fn check_chunks(out: &Path, m: &ShardManifest) -> Result<(), ShardError> {
     Ok(())
 }
 
+/// Chunk files read and decoded at once, in parallel, before their records are handed on in
+/// run order: a few MB held whatever the number of runs.
+const READ_AHEAD_CHUNKS: usize = 16;
+
 /// Hands the records of one shard's chunk files to `take`, a chunk at a time in run order
-/// (nothing is held beyond one chunk); names the missing chunks before reading any.
+/// (nothing is held beyond [`READ_AHEAD_CHUNKS`] chunks); names the missing chunks before
+/// reading any. The files of a batch are read and decoded on the thread pool.
 pub fn for_each_chunk(
     out: &Path,
     m: &ShardManifest,
     take: &mut dyn FnMut(Vec<RunRecord>) -> Result<(), ShardError>,
 ) -> Result<(), ShardError> {
+    use rayon::prelude::*;
     check_chunks(out, m)?;
     let dir = shard_dir(out, m.spec());
-    for c in &m.chunks() {
-        take(read_chunk(&chunk_path(&dir, c), m, c)?)?;
+    for batch in m.chunks().chunks(READ_AHEAD_CHUNKS) {
+        let records: Vec<_> = batch
+            .par_iter()
+            .map(|c| read_chunk(&chunk_path(&dir, c), m, c))
+            .collect();
+        // In order, so a bad chunk stops the reading where it did when read one by one.
+        for r in records {
+            take(r?)?;
+        }
     }
     Ok(())
 }

@@ -50,20 +50,27 @@ pub struct RunRow {
     pub outcome: Result<Vec<f64>, RunFailure>,
 }
 
-/// Values of one window of output times `k0..k0 + times`: `at(m, k)` is metric m at output
-/// time k over the good runs, in run order.
+/// Values of one window of output times `k0..k0 + times`: `column(m, k)` is metric m at
+/// output time k over the good runs, in run order. It holds each group's piece of the window
+/// as stored (`[time][metric][run of group]`), so a window of series held in memory is read
+/// without copying them.
 pub struct Window<'a> {
     pub k0: usize,
     pub times: usize,
     metrics: usize,
     runs: usize,
-    data: &'a [f64],
+    /// Per group: its runs and its values at the window's times.
+    pieces: Vec<(usize, &'a [f64])>,
 }
 
 impl Window<'_> {
-    pub fn at(&self, m: usize, k: usize) -> &[f64] {
-        let i = ((k - self.k0) * self.metrics + m) * self.runs;
-        &self.data[i..i + self.runs]
+    pub fn column(&self, m: usize, k: usize) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.runs);
+        let i = (k - self.k0) * self.metrics + m;
+        for &(g_runs, values) in &self.pieces {
+            out.extend_from_slice(&values[i * g_runs..(i + 1) * g_runs]);
+        }
+        out
     }
 
     pub fn ks(&self) -> std::ops::Range<usize> {
@@ -169,48 +176,51 @@ impl SeriesStore {
         (budget_bytes / per_time).clamp(1, self.times.max(1))
     }
 
-    /// Reads output times `k0..k1` of every group into `buf` (resized) as one window.
+    /// Output times `k0..k1` of every group as one window: the groups' own values when held
+    /// in memory, else read from the spill file into `buf` (resized).
     pub fn read_window<'a>(
-        &self,
+        &'a self,
         k0: usize,
         k1: usize,
         buf: &'a mut Vec<f64>,
     ) -> std::io::Result<Window<'a>> {
-        let (m, runs, times) = (self.metrics, self.runs(), k1 - k0);
-        buf.clear();
-        buf.resize(times * m * runs, 0.0);
-        let mut piece = Vec::new();
-        let mut offset_values = 0u64;
-        let mut first_run = 0;
-        for (g, &g_runs) in self.group_runs.iter().enumerate() {
-            // Times k0..k1 of a group: values [k0·m·g_runs, k1·m·g_runs), contiguous.
-            let (a, b) = (k0 * m * g_runs, k1 * m * g_runs);
-            let values: &[f64] = match &self.backing {
-                Backing::Memory(groups) => &groups[g][a..b],
-                Backing::File { file, .. } => {
-                    piece.resize(b - a, 0.0);
-                    let mut f = file.lock().expect("spill file lock");
+        let (m, times) = (self.metrics, k1 - k0);
+        // Times k0..k1 of a group: values [k0·m·g_runs, k1·m·g_runs), contiguous.
+        let range = |g_runs: usize| (k0 * m * g_runs, k1 * m * g_runs);
+        let pieces = match &self.backing {
+            Backing::Memory(groups) => self
+                .group_runs
+                .iter()
+                .zip(groups)
+                .map(|(&g_runs, values)| {
+                    let (a, b) = range(g_runs);
+                    (g_runs, &values[a..b])
+                })
+                .collect(),
+            Backing::File { file, .. } => {
+                buf.clear();
+                buf.resize(times * m * self.runs(), 0.0);
+                let mut f = file.lock().expect("spill file lock");
+                let (mut offset_values, mut rest) = (0u64, buf.as_mut_slice());
+                let mut pieces = Vec::with_capacity(self.group_runs.len());
+                for (g, &g_runs) in self.group_runs.iter().enumerate() {
+                    let (a, b) = range(g_runs);
+                    let (piece, tail) = rest.split_at_mut(b - a);
                     f.seek(SeekFrom::Start((offset_values + a as u64) * 8))?;
-                    f.read_exact(as_bytes_mut(&mut piece))?;
-                    &piece
+                    f.read_exact(as_bytes_mut(piece))?;
+                    pieces.push((g_runs, &*piece));
+                    rest = tail;
+                    offset_values += self.group_values(g) as u64;
                 }
-            };
-            for t in 0..times {
-                for mi in 0..m {
-                    let src = &values[(t * m + mi) * g_runs..(t * m + mi + 1) * g_runs];
-                    let dst = (t * m + mi) * runs + first_run;
-                    buf[dst..dst + g_runs].copy_from_slice(src);
-                }
+                pieces
             }
-            offset_values += self.group_values(g) as u64;
-            first_run += g_runs;
-        }
+        };
         Ok(Window {
             k0,
             times,
             metrics: m,
-            runs,
-            data: buf,
+            runs: self.runs(),
+            pieces,
         })
     }
 
@@ -218,7 +228,7 @@ impl SeriesStore {
     pub fn column(&self, m: usize, k: usize) -> std::io::Result<Vec<f64>> {
         let mut buf = Vec::new();
         let w = self.read_window(k, k + 1, &mut buf)?;
-        Ok(w.at(m, k).to_vec())
+        Ok(w.column(m, k))
     }
 }
 
@@ -276,6 +286,33 @@ impl StudyData {
         self.rows
             .iter()
             .filter_map(|r| r.outcome.as_ref().err().map(|e| (r.run, e)))
+    }
+}
+
+/// Output times per block of a group's transposition (a task of the thread pool).
+const FLUSH_TIMES: usize = 64;
+
+/// Writes times `k0..` of the runs' series into `block`, laid out `[time][metric][run]`
+/// (as many times as it holds).
+fn transpose(series: &[RunSeries], metrics: usize, k0: usize, block: &mut [f64]) {
+    let runs = series.len();
+    let times = block.len() / (metrics * runs);
+    // Eight runs at a time: each (time, metric) gets 8 neighbouring values (one cache line)
+    // while the 8 series are read in order.
+    for (b, eight) in series.chunks(8).enumerate() {
+        let j0 = 8 * b;
+        for mi in 0..metrics {
+            let rows: Vec<&[f64]> = eight
+                .iter()
+                .map(|s| &s.metrics[mi][k0..k0 + times])
+                .collect();
+            for k in 0..times {
+                let out = &mut block[(k * metrics + mi) * runs + j0..][..rows.len()];
+                for (o, row) in out.iter_mut().zip(&rows) {
+                    *o = row[k];
+                }
+            }
+        }
     }
 }
 
@@ -363,26 +400,19 @@ impl StudyDataBuilder {
 
     /// Moves the pending runs' series into a time-major group of the store.
     fn flush(&mut self) -> std::io::Result<()> {
+        use rayon::prelude::*;
         let runs = self.pending.len();
         if runs == 0 {
             return Ok(());
         }
         let (m, t) = (self.metrics, self.times);
         let mut values = vec![0.0; runs * m * t];
-        // Eight runs at a time: each (time, metric) gets 8 neighbouring values (one cache
-        // line) while the 8 series are read in order.
-        for (b, block) in self.pending.chunks(8).enumerate() {
-            let j0 = 8 * b;
-            for mi in 0..m {
-                let rows: Vec<&[f64]> = block.iter().map(|s| s.metrics[mi].as_slice()).collect();
-                for k in 0..t {
-                    let out = &mut values[(k * m + mi) * runs + j0..][..rows.len()];
-                    for (o, row) in out.iter_mut().zip(&rows) {
-                        *o = row[k];
-                    }
-                }
-            }
-        }
+        // Blocks of output times are contiguous in the group: transposed on the thread pool.
+        let pending = &self.pending;
+        values
+            .par_chunks_mut((FLUSH_TIMES * m * runs).max(1))
+            .enumerate()
+            .for_each(|(b, block)| transpose(pending, m, FLUSH_TIMES * b, block));
         self.pending.clear();
         self.store.add_group(runs, values)?;
         if let Some(path) = &self.spill {

@@ -149,9 +149,7 @@ pub fn per_time_tables_windowed(
             out.heading.extend(heading);
         }
         for &k in keep.iter().filter(|k| w.ks().contains(k)) {
-            let per_metric = (0..view.metrics.len())
-                .map(|m| w.at(m, k).to_vec())
-                .collect();
+            let per_metric = (0..view.metrics.len()).map(|m| w.column(m, k)).collect();
             out.slices.by_time.insert(k, per_metric);
         }
         k0 = k1;
@@ -171,10 +169,12 @@ fn time_rows(
     let t_s = view.times_s[k];
     let mut stats = Vec::with_capacity(view.metrics.len());
     let mut ci = Vec::with_capacity(view.metrics.len());
-    // Each metric's values sorted, kept for the heading rows (a heading metric is a metric).
+    // Each metric's values in run order and sorted, kept for the position and heading rows
+    // (their inputs are metrics).
+    let values: Vec<Vec<f64>> = (0..view.metrics.len()).map(|m| w.column(m, k)).collect();
     let mut sorted = Vec::with_capacity(view.metrics.len());
-    for (m, metric) in view.metrics.iter().enumerate() {
-        let mut buf = w.at(m, k).to_vec();
+    for (metric, v) in view.metrics.iter().zip(&values) {
+        let mut buf = v.clone();
         stats.push(StatsRow {
             t_s,
             metric: metric.name.clone(),
@@ -187,7 +187,7 @@ fn time_rows(
     let position = pairs
         .iter()
         .map(|pair| {
-            let stats = position_of(w.at(pair.north, k), w.at(pair.east, k));
+            let stats = position_of(&values[pair.north], &values[pair.east]);
             PositionRow {
                 t_s,
                 label: pair.label.clone(),
@@ -198,7 +198,7 @@ fn time_rows(
         .collect();
     let heading = headings
         .iter()
-        .map(|&(m, to_rad)| heading_row(t_s, &view.metrics[m].name, w.at(m, k), &sorted[m], to_rad))
+        .map(|&(m, to_rad)| heading_row(t_s, &view.metrics[m].name, &values[m], &sorted[m], to_rad))
         .collect();
     (stats, ci, position, heading)
 }
