@@ -14,7 +14,7 @@ use crate::stats::normal::two_sided_z;
 use crate::stats::order::{
     interval_values, percentile_ranks, upper_tolerance_bound_sorted, upper_tolerance_rank,
 };
-use crate::stats::position::{position_stats, PositionStats};
+use crate::stats::position::{position_stats, position_stats_sorted, radial, PositionStats};
 use crate::stats::{percentile_at, SampleStats};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -187,7 +187,8 @@ fn time_rows(
     let position = pairs
         .iter()
         .map(|pair| {
-            let stats = position_of(&values[pair.north], &values[pair.east]);
+            let stats =
+                position_of_sorted(&values[pair.north], &values[pair.east], &values, &sorted);
             PositionRow {
                 t_s,
                 label: pair.label.clone(),
@@ -205,13 +206,39 @@ fn time_rows(
 
 /// Position statistics over the runs where both north and east errors are finite.
 fn position_of(north: &[f64], east: &[f64]) -> Option<PositionStats> {
-    let (n, e): (Vec<f64>, Vec<f64>) = north
-        .iter()
-        .zip(east)
-        .filter(|(a, b)| a.is_finite() && b.is_finite())
-        .map(|(a, b)| (*a, *b))
-        .unzip();
-    position_stats(&n, &e, LEVEL)
+    position_of_sorted(north, east, &[], &[])
+}
+
+/// [`position_of`] given every metric's values in run order and sorted: when no run is left
+/// out and a metric is bit for bit the radial error √(N² + E²) (a system's position error
+/// usually is), its sorted values are the radial errors sorted, and need no sort of their own.
+fn position_of_sorted(
+    north: &[f64],
+    east: &[f64],
+    values: &[Vec<f64>],
+    sorted: &[Vec<f64>],
+) -> Option<PositionStats> {
+    let all_finite = north.iter().chain(east).all(|x| x.is_finite());
+    if !all_finite {
+        let (n, e): (Vec<f64>, Vec<f64>) = north
+            .iter()
+            .zip(east)
+            .filter(|(a, b)| a.is_finite() && b.is_finite())
+            .map(|(a, b)| (*a, *b))
+            .unzip();
+        return position_stats(&n, &e, LEVEL);
+    }
+    let r = radial(north, east);
+    let same =
+        |v: &[f64]| v.len() == r.len() && v.iter().zip(&r).all(|(a, b)| a.to_bits() == b.to_bits());
+    match values.iter().position(|v| same(v)) {
+        Some(m) => position_stats_sorted(north, east, &sorted[m], LEVEL),
+        None => {
+            let mut r = r;
+            crate::stats::sort_total(&mut r);
+            position_stats_sorted(north, east, &r, LEVEL)
+        }
+    }
 }
 
 /// The finite values of a sample sorted by `f64::total_cmp`: one contiguous run, between the

@@ -82,35 +82,21 @@ impl BivariateNormal {
     /// P = ∫ over u of φ_u(u) [Φ((√(r² − u²) − b)/σ₂) − Φ((−√(r² − u²) − b)/σ₂)] du, with
     /// u = r sin t to remove the square-root end points; composite Simpson in t.
     pub fn radial_cdf(&self, r: f64) -> f64 {
-        if r <= 0.0 {
-            return 0.0;
-        }
+        self.principal().radial_cdf(r)
+    }
+
+    /// The mean and spreads in principal axes, which every radial CDF of this fit uses.
+    fn principal(&self) -> Principal {
         let e = self.ellipse();
         let th = e.orientation_deg.to_radians();
         let (s, c) = th.sin_cos();
         // Unit vectors: major axis (c, s) in (north, east), minor (−s, c).
-        let a = self.mean_north * c + self.mean_east * s;
-        let b = -self.mean_north * s + self.mean_east * c;
-        let (s1, s2) = (e.major_1sigma, e.minor_1sigma);
-        if s1 <= 0.0 {
-            return if a.hypot(b) <= r { 1.0 } else { 0.0 };
+        Principal {
+            a: self.mean_north * c + self.mean_east * s,
+            b: -self.mean_north * s + self.mean_east * c,
+            s1: e.major_1sigma,
+            s2: e.minor_1sigma,
         }
-        let s2 = s2.max(1e-12 * s1);
-        // The integrand at angle t, from sin t and cos t.
-        let f = |st: f64, ct: f64| {
-            let u = r * st;
-            let w = r * ct.max(0.0);
-            let pu = normal::pdf((u - a) / s1) / s1;
-            pu * (normal::cdf((w - b) / s2) - normal::cdf((-w - b) / s2)) * w
-        };
-        // Gauss–Legendre on t ∈ [−π/2, π/2]; the nodes crowd towards the ends, where a
-        // large bias puts the integrand's peak. Their sin and cos are computed once.
-        let half = 0.5 * std::f64::consts::PI;
-        let sum: f64 = gauss_legendre_angles()
-            .iter()
-            .map(|&(w, st, ct)| w * f(st, ct))
-            .sum();
-        (sum * half).clamp(0.0, 1.0)
     }
 
     /// Radius holding probability p: secant iterations from `guess` (e.g. the empirical
@@ -121,7 +107,9 @@ impl BivariateNormal {
         if top <= 0.0 {
             return 0.0;
         }
-        let g = |r: f64| self.radial_cdf(r) - p;
+        // The principal axes once, not at each of the iterations' CDFs.
+        let axes = self.principal();
+        let g = |r: f64| axes.radial_cdf(r) - p;
         let tol = 1e-9 * top;
         let mut x0 = if guess > 0.0 && guess < top {
             guess
@@ -159,6 +147,43 @@ impl BivariateNormal {
 
     pub fn radial_quantile(&self, p: f64) -> f64 {
         self.radial_quantile_near(p, 0.0)
+    }
+}
+
+/// A fit in its principal axes: mean (a, b) along the major and minor axes, 1σ spreads.
+struct Principal {
+    a: f64,
+    b: f64,
+    s1: f64,
+    s2: f64,
+}
+
+impl Principal {
+    /// [`BivariateNormal::radial_cdf`].
+    fn radial_cdf(&self, r: f64) -> f64 {
+        if r <= 0.0 {
+            return 0.0;
+        }
+        let (a, b, s1) = (self.a, self.b, self.s1);
+        if s1 <= 0.0 {
+            return if a.hypot(b) <= r { 1.0 } else { 0.0 };
+        }
+        let s2 = self.s2.max(1e-12 * s1);
+        // The integrand at angle t, from sin t and cos t.
+        let f = |st: f64, ct: f64| {
+            let u = r * st;
+            let w = r * ct.max(0.0);
+            let pu = normal::pdf((u - a) / s1) / s1;
+            pu * (normal::cdf((w - b) / s2) - normal::cdf((-w - b) / s2)) * w
+        };
+        // Gauss–Legendre on t ∈ [−π/2, π/2]; the nodes crowd towards the ends, where a
+        // large bias puts the integrand's peak. Their sin and cos are computed once.
+        let half = 0.5 * std::f64::consts::PI;
+        let sum: f64 = gauss_legendre_angles()
+            .iter()
+            .map(|&(w, st, ct)| w * f(st, ct))
+            .sum();
+        (sum * half).clamp(0.0, 1.0)
     }
 }
 
@@ -235,16 +260,31 @@ pub struct PositionStats {
 }
 
 pub fn position_stats(north: &[f64], east: &[f64], level: f64) -> Option<PositionStats> {
+    let mut r = radial(north, east);
+    crate::stats::sort_total(&mut r);
+    position_stats_sorted(north, east, &r, level)
+}
+
+/// r = √(N² + E²) of each sample (`f64::hypot`), in sample order.
+pub fn radial(north: &[f64], east: &[f64]) -> Vec<f64> {
+    north.iter().zip(east).map(|(x, y)| x.hypot(*y)).collect()
+}
+
+/// [`position_stats`] given the radial errors ([`radial`]) already sorted by `f64::total_cmp`.
+pub fn position_stats_sorted(
+    north: &[f64],
+    east: &[f64],
+    r: &[f64],
+    level: f64,
+) -> Option<PositionStats> {
     let n = north.len();
     if n < 2 {
         return None;
     }
-    let mut r: Vec<f64> = north.iter().zip(east).map(|(x, y)| x.hypot(*y)).collect();
-    crate::stats::sort_total(&mut r);
     let pct = |p: f64| {
-        let (lo, hi) = percentile_ci_sorted(&r, p, level);
+        let (lo, hi) = percentile_ci_sorted(r, p, level);
         Interval {
-            value: percentile_sorted(&r, p),
+            value: percentile_sorted(r, p),
             lo,
             hi,
         }
@@ -266,8 +306,8 @@ pub fn position_stats(north: &[f64], east: &[f64], level: f64) -> Option<Positio
             hi: drms + z * se,
         },
         fit,
-        cep_normal: fit.radial_quantile_near(0.5, percentile_sorted(&r, 0.5)),
-        r95_normal: fit.radial_quantile_near(0.95, percentile_sorted(&r, 0.95)),
+        cep_normal: fit.radial_quantile_near(0.5, percentile_sorted(r, 0.5)),
+        r95_normal: fit.radial_quantile_near(0.95, percentile_sorted(r, 0.95)),
         drms_normal: fit.drms(),
         ellipse: fit.ellipse(),
     })
