@@ -175,13 +175,14 @@ fn time_rows(
     let mut sorted = Vec::with_capacity(view.metrics.len());
     for (metric, v) in view.metrics.iter().zip(&values) {
         let mut buf = v.clone();
+        let (s, squares) = SampleStats::of_with_squares(&mut buf);
         stats.push(StatsRow {
             t_s,
             metric: metric.name.clone(),
-            stats: SampleStats::of(&mut buf),
+            stats: s,
         });
         // `buf` is now sorted: its finite values are the interval columns' sorted sample.
-        ci.push(ci_row(t_s, &metric.name, &buf));
+        ci.push(ci_row(t_s, &metric.name, &buf, (s.mean, squares)));
         sorted.push(buf);
     }
     let position = pairs
@@ -250,8 +251,9 @@ fn finite_part(sorted: &[f64]) -> &[f64] {
 }
 
 /// The interval columns of one (time, metric) from its values sorted by `f64::total_cmp`
-/// (non-finite values are left out).
-fn ci_row(t_s: f64, metric: &str, sorted: &[f64]) -> CiRow {
+/// (non-finite values are left out) and the mean and sum of squared deviations of all of
+/// them ([`SampleStats::of_with_squares`]): the finite sample's own when every value is finite.
+fn ci_row(t_s: f64, metric: &str, sorted: &[f64], moments: (f64, f64)) -> CiRow {
     let z = two_sided_z(LEVEL);
     let v = finite_part(sorted);
     let n = v.len();
@@ -263,8 +265,13 @@ fn ci_row(t_s: f64, metric: &str, sorted: &[f64]) -> CiRow {
     }
     let (mean, se) = if n > 1 {
         let nf = n as f64;
-        let mean = v.iter().sum::<f64>() / nf;
-        let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (nf - 1.0);
+        let (mean, squares) = if n == sorted.len() {
+            moments
+        } else {
+            let mean = v.iter().sum::<f64>() / nf;
+            (mean, v.iter().map(|x| (x - mean).powi(2)).sum::<f64>())
+        };
+        let var = squares / (nf - 1.0);
         (mean, (var / nf).sqrt())
     } else {
         (f64::NAN, f64::NAN)

@@ -8,6 +8,7 @@ use crate::sampling::dist::Dist;
 use crate::stats::estimate::{Estimate, Sample, Statistic};
 use crate::stats::position::{self, PositionStats};
 use crate::stats::sensitivity;
+use rayon::prelude::*;
 
 /// Position statistics by name, as `summary.parquet` and the checks call them.
 pub const POSITION_STATISTICS: [&str; 13] = [
@@ -288,50 +289,58 @@ pub fn sensitivity_table(
         None => x,
     };
     let rows_ = &data.rows;
-    for (output, values) in per_run_columns(view, data) {
-        if output.role == Role::PassFlag {
-            continue;
-        }
-        let keep: Vec<usize> = (0..rows_.len())
-            .filter(|&i| {
-                values[i].is_finite()
-                    && view
-                        .inputs
-                        .iter()
-                        .all(|(_, id)| rows_[i].drawn.get(*id).is_some_and(|x| x.is_finite()))
-            })
-            .collect();
-        if keep.len() < 3 {
-            continue;
-        }
-        let y: Vec<f64> = keep.iter().map(|&i| values[i]).collect();
-        let x: Vec<Vec<f64>> = regressors
-            .iter()
-            .map(|r| {
-                keep.iter()
-                    .map(|&i| value(r, rows_[i].drawn[r.3]))
-                    .collect()
-            })
-            .collect();
-        let (sens, r2) = sensitivity::analyse(&names, &x, &y);
-        for s in sens {
-            let r = regressors
+    // Each output's regression is independent of the others': on the thread pool, rows
+    // gathered in output order.
+    let per_output: Vec<Vec<SensitivityRow>> = per_run_columns(view, data)
+        .into_par_iter()
+        .map(|(output, values)| {
+            let mut rows = Vec::new();
+            if output.role == Role::PassFlag {
+                return rows;
+            }
+            let keep: Vec<usize> = (0..rows_.len())
+                .filter(|&i| {
+                    values[i].is_finite()
+                        && view
+                            .inputs
+                            .iter()
+                            .all(|(_, id)| rows_[i].drawn.get(*id).is_some_and(|x| x.is_finite()))
+                })
+                .collect();
+            if keep.len() < 3 {
+                return rows;
+            }
+            let y: Vec<f64> = keep.iter().map(|&i| values[i]).collect();
+            let x: Vec<Vec<f64>> = regressors
                 .iter()
-                .find(|r| r.0 == s.input)
-                .expect("a regressor");
-            rows.push(SensitivityRow {
-                output: output.name.clone(),
-                parameter: r.1.to_string(),
-                transform: r.2,
-                input: s.input,
-                n: keep.len(),
-                spearman: s.spearman,
-                src: s.src,
-                r2,
-                rank: s.rank,
-            });
-        }
-    }
+                .map(|r| {
+                    keep.iter()
+                        .map(|&i| value(r, rows_[i].drawn[r.3]))
+                        .collect()
+                })
+                .collect();
+            let (sens, r2) = sensitivity::analyse(&names, &x, &y);
+            for s in sens {
+                let r = regressors
+                    .iter()
+                    .find(|r| r.0 == s.input)
+                    .expect("a regressor");
+                rows.push(SensitivityRow {
+                    output: output.name.clone(),
+                    parameter: r.1.to_string(),
+                    transform: r.2,
+                    input: s.input,
+                    n: keep.len(),
+                    spearman: s.spearman,
+                    src: s.src,
+                    r2,
+                    rank: s.rank,
+                });
+            }
+            rows
+        })
+        .collect();
+    rows.extend(per_output.into_iter().flatten());
     rows
 }
 

@@ -127,28 +127,37 @@ pub struct SampleStats {
 impl SampleStats {
     /// Sorts `values` in place and summarises them.
     pub fn of(values: &mut [f64]) -> SampleStats {
+        Self::of_with_squares(values).0
+    }
+
+    /// [`SampleStats::of`] with the sum of squared deviations from the mean that `std` comes
+    /// from (NaN when empty), for the intervals of the same sample.
+    pub fn of_with_squares(values: &mut [f64]) -> (SampleStats, f64) {
         sort_total(values);
         let n = values.len();
         if n == 0 {
             let nan = f64::NAN;
-            return SampleStats {
-                n,
-                mean: nan,
-                std: nan,
-                rms: nan,
-                min: nan,
-                max: nan,
-                p01: nan,
-                p05: nan,
-                p50: nan,
-                p95: nan,
-                p99: nan,
-            };
+            return (
+                SampleStats {
+                    n,
+                    mean: nan,
+                    std: nan,
+                    rms: nan,
+                    min: nan,
+                    max: nan,
+                    p01: nan,
+                    p05: nan,
+                    p50: nan,
+                    p95: nan,
+                    p99: nan,
+                },
+                nan,
+            );
         }
         let nf = n as f64;
         let mean = values.iter().sum::<f64>() / nf;
         let ss = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>();
-        SampleStats {
+        let stats = SampleStats {
             n,
             mean,
             std: if n > 1 {
@@ -164,7 +173,8 @@ impl SampleStats {
             p50: percentile_sorted(values, 0.50),
             p95: percentile_sorted(values, 0.95),
             p99: percentile_sorted(values, 0.99),
-        }
+        };
+        (stats, ss)
     }
 
     pub fn values(&self) -> [f64; 10] {
