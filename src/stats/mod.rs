@@ -7,6 +7,7 @@ pub mod binomial;
 pub mod circular;
 pub mod estimate;
 pub mod ks;
+pub mod merged;
 pub mod normal;
 pub mod order;
 pub mod position;
@@ -18,66 +19,87 @@ pub mod sobol;
 /// the integer whose order is total_cmp's (the transform total_cmp applies per comparison),
 /// the integers are sorted, and mapped back.
 pub fn sort_total(values: &mut [f64]) {
-    fn key(x: f64) -> i64 {
-        let b = x.to_bits() as i64;
-        b ^ ((((b >> 63) as u64) >> 1) as i64)
-    }
-    fn value(k: i64) -> f64 {
-        // The transform is its own inverse (it leaves the sign bit alone).
-        f64::from_bits((k ^ ((((k >> 63) as u64) >> 1) as i64)) as u64)
-    }
-    let mut keys: Vec<i64> = values.iter().map(|x| key(*x)).collect();
-    if keys.len() >= RADIX_FROM {
-        radix_sort_i64(&mut keys);
-    } else {
+    if values.len() < RADIX_FROM {
+        let mut keys: Vec<i64> = values.iter().map(|x| total_key(*x)).collect();
         keys.sort_unstable();
+        for (v, k) in values.iter_mut().zip(keys) {
+            *v = total_value(k);
+        }
+        return;
     }
-    for (v, k) in values.iter_mut().zip(keys) {
-        *v = value(k);
+    // The per-time pass sorts thousands of samples of the same size on each thread: the
+    // buffers (keys, their copy, the digit counts) are kept per thread rather than allocated
+    // and zeroed per sort, which took as long as the sort itself.
+    thread_local! {
+        static SCRATCH: std::cell::RefCell<RadixScratch> = Default::default();
     }
+    SCRATCH.with(|s| radix_sort_total(values, &mut s.borrow_mut()));
+}
+
+/// The integer whose signed order is `f64::total_cmp`'s order of `x`.
+fn total_key(x: f64) -> i64 {
+    let b = x.to_bits() as i64;
+    b ^ ((((b >> 63) as u64) >> 1) as i64)
+}
+
+/// The inverse of [`total_key`] (the transform is its own inverse: it leaves the sign bit alone).
+fn total_value(k: i64) -> f64 {
+    f64::from_bits((k ^ ((((k >> 63) as u64) >> 1) as i64)) as u64)
 }
 
 /// From this many values [`sort_total`] sorts by radix (fewer passes over memory than
 /// comparisons; below it a comparison sort is as fast).
 const RADIX_FROM: usize = 256;
 
-/// Sorts integers ascending: least-significant-digit radix sort, six passes of 11 bits over
-/// the keys with the sign bit flipped (so unsigned order is signed order); a pass whose digit
-/// is the same for every key is skipped (the high digits of a sample of similar values).
-fn radix_sort_i64(keys: &mut Vec<i64>) {
-    const BITS: u32 = 11;
-    const PASSES: usize = 6;
-    const BUCKETS: usize = 1 << BITS;
-    let n = keys.len();
-    let flip = |k: i64| (k as u64) ^ (1 << 63);
-    let mut counts = vec![[0usize; BUCKETS]; PASSES];
-    for &k in keys.iter() {
-        let u = flip(k);
-        for (p, c) in counts.iter_mut().enumerate() {
-            c[((u >> (BITS as usize * p)) as usize) & (BUCKETS - 1)] += 1;
+/// Digit width and passes of the radix sort: six passes of 11 bits cover the 64-bit keys.
+const RADIX_BITS: usize = 11;
+const RADIX_PASSES: usize = 6;
+const RADIX_BUCKETS: usize = 1 << RADIX_BITS;
+
+#[derive(Default)]
+struct RadixScratch {
+    from: Vec<u64>,
+    to: Vec<u64>,
+    /// Per pass, the count of each digit, then the next slot of each digit.
+    counts: Vec<u32>,
+}
+
+/// Least-significant-digit radix sort of the keys with the sign bit flipped (so unsigned
+/// order is signed order); a pass whose digit is the same for every key is skipped (the high
+/// digits of a sample of similar values).
+fn radix_sort_total(values: &mut [f64], s: &mut RadixScratch) {
+    let n = values.len();
+    let RadixScratch { from, to, counts } = s;
+    from.clear();
+    from.extend(values.iter().map(|x| (total_key(*x) as u64) ^ (1 << 63)));
+    to.clear();
+    to.resize(n, 0);
+    counts.clear();
+    counts.resize(RADIX_PASSES * RADIX_BUCKETS, 0);
+    let digit = |u: u64, p: usize| ((u >> (RADIX_BITS * p)) as usize) & (RADIX_BUCKETS - 1);
+    for &u in from.iter() {
+        for (p, c) in counts.chunks_exact_mut(RADIX_BUCKETS).enumerate() {
+            c[digit(u, p)] += 1;
         }
     }
-    let mut from: Vec<u64> = keys.iter().map(|&k| flip(k)).collect();
-    let mut to = vec![0u64; n];
-    for (p, c) in counts.iter().enumerate() {
-        if c.iter().any(|&x| x == n) {
+    for (p, c) in counts.chunks_exact_mut(RADIX_BUCKETS).enumerate() {
+        // Every key has the first key's digit: nothing to move.
+        if c[digit(from[0], p)] as usize == n {
             continue;
         }
-        let mut start = [0usize; BUCKETS];
         let mut sum = 0;
-        for (s, &x) in start.iter_mut().zip(c.iter()) {
-            *s = sum;
-            sum += x;
+        for x in c.iter_mut() {
+            (*x, sum) = (sum, sum + *x);
         }
-        for &u in &from {
-            let d = ((u >> (BITS as usize * p)) as usize) & (BUCKETS - 1);
-            to[start[d]] = u;
-            start[d] += 1;
+        for &u in from.iter() {
+            let slot = &mut c[digit(u, p)];
+            to[*slot as usize] = u;
+            *slot += 1;
         }
-        std::mem::swap(&mut from, &mut to);
+        std::mem::swap(from, to);
     }
-    for (k, u) in keys.iter_mut().zip(from) {
-        *k = (u ^ (1 << 63)) as i64;
+    for (v, u) in values.iter_mut().zip(from.iter()) {
+        *v = total_value((u ^ (1 << 63)) as i64);
     }
 }
 
@@ -105,28 +127,37 @@ pub struct SampleStats {
 impl SampleStats {
     /// Sorts `values` in place and summarises them.
     pub fn of(values: &mut [f64]) -> SampleStats {
+        Self::of_with_squares(values).0
+    }
+
+    /// [`SampleStats::of`] with the sum of squared deviations from the mean that `std` comes
+    /// from (NaN when empty), for the intervals of the same sample.
+    pub fn of_with_squares(values: &mut [f64]) -> (SampleStats, f64) {
         sort_total(values);
         let n = values.len();
         if n == 0 {
             let nan = f64::NAN;
-            return SampleStats {
-                n,
-                mean: nan,
-                std: nan,
-                rms: nan,
-                min: nan,
-                max: nan,
-                p01: nan,
-                p05: nan,
-                p50: nan,
-                p95: nan,
-                p99: nan,
-            };
+            return (
+                SampleStats {
+                    n,
+                    mean: nan,
+                    std: nan,
+                    rms: nan,
+                    min: nan,
+                    max: nan,
+                    p01: nan,
+                    p05: nan,
+                    p50: nan,
+                    p95: nan,
+                    p99: nan,
+                },
+                nan,
+            );
         }
         let nf = n as f64;
         let mean = values.iter().sum::<f64>() / nf;
         let ss = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>();
-        SampleStats {
+        let stats = SampleStats {
             n,
             mean,
             std: if n > 1 {
@@ -142,7 +173,8 @@ impl SampleStats {
             p50: percentile_sorted(values, 0.50),
             p95: percentile_sorted(values, 0.95),
             p99: percentile_sorted(values, 0.99),
-        }
+        };
+        (stats, ss)
     }
 
     pub fn values(&self) -> [f64; 10] {
@@ -155,11 +187,18 @@ impl SampleStats {
 
 /// Type-7 percentile of sorted data: position p (n − 1), linear between neighbours.
 pub fn percentile_sorted(sorted: &[f64], p: f64) -> f64 {
-    let pos = p * (sorted.len() - 1) as f64;
+    percentile_at(sorted.len(), p, |i| sorted[i])
+}
+
+/// [`percentile_sorted`] of n sorted values read through `at` (0-based), for a sorted
+/// sequence that is not held as a slice (e.g. a [`merged::Merged`] one).
+pub fn percentile_at(n: usize, p: f64, at: impl Fn(usize) -> f64) -> f64 {
+    let pos = p * (n - 1) as f64;
     let lo = pos.floor() as usize;
-    let hi = (lo + 1).min(sorted.len() - 1);
+    let hi = (lo + 1).min(n - 1);
     let frac = pos - lo as f64;
-    sorted[lo] + frac * (sorted[hi] - sorted[lo])
+    let (a, b) = (at(lo), at(hi));
+    a + frac * (b - a)
 }
 
 #[cfg(test)]
