@@ -49,6 +49,11 @@ pub fn spearman(x: &[f64], y: &[f64]) -> f64 {
 }
 
 fn standardise(v: &[f64]) -> Option<Vec<f64>> {
+    // A constant column has no z-scores. Its computed mean need not equal its value (the sum
+    // rounds), so the deviations' spread would be rounding noise rather than zero: say so first.
+    if v.iter().all(|x| *x == v[0]) {
+        return None;
+    }
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
     let s = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
@@ -135,5 +140,16 @@ mod tests {
     #[test]
     fn ties_get_average_ranks() {
         assert_eq!(ranks(&[3.0, 1.0, 3.0, 2.0]), vec![3.5, 1.0, 3.5, 2.0]);
+    }
+
+    #[test]
+    fn a_constant_output_has_no_regression_even_when_its_mean_rounds() {
+        // 24 equal values whose computed mean is not exactly the value: before the constant
+        // check, the deviations' spread was ~1e-14 and the "coefficients" rounding noise.
+        let v = 279.299783017281;
+        let y = vec![v; 24];
+        assert_ne!(y.iter().sum::<f64>() / 24.0, v, "the case this test is about");
+        let x: Vec<Vec<f64>> = vec![(0..24).map(|i| i as f64).collect()];
+        assert!(src(&x, &y).is_none());
     }
 }
