@@ -371,16 +371,20 @@ fn gather_compass<T: Real>(p: &[CompassParams]) -> CompassParams<T> {
 
 /// True when every lane's state passes `check_state` (finite, inside the model's domain):
 /// arithmetic over the block, so the lanes are looked at one by one only when one fails.
+/// Only the components in `ACTIVE` are looked at: the others keep the values they started with,
+/// which passed.
 #[inline(always)]
-fn state_in_domain<T: Real>(x: &State<T>) -> bool {
+fn state_in_domain<T: Real, const ACTIVE: u32>(x: &State<T>) -> bool {
     // v·0 is ±0 for a finite v and NaN for an infinite or NaN one.
     let mut finite = T::splat(0.0);
-    for v in x {
-        finite = finite + *v * 0.0;
+    for (i, v) in x.iter().enumerate() {
+        if ACTIVE & (1 << i) != 0 {
+            finite = finite + *v * 0.0;
+        }
     }
     let margin = |v: T, limit_deg: f64| v.abs() - limit_deg * RAD_PER_DEG;
     finite.all(|v| v == 0.0)
-        && margin(x[8], 60.0).all(|v| v <= 0.0)
+        && (ACTIVE & (1 << 8) == 0 || margin(x[8], 60.0).all(|v| v <= 0.0))
         && margin(x[1], 80.0).all(|v| v <= 0.0)
         && margin(x[3], 88.0).all(|v| v <= 0.0)
         && margin(x[5], 88.0).all(|v| v <= 0.0)
@@ -535,7 +539,7 @@ macro_rules! integrate_body {
                 },
             );
             step += 1;
-            let all_ok = state_in_domain(&x);
+            let all_ok = state_in_domain::<T, ACTIVE>(&x);
             if !all_ok {
                 for (i, failure) in failed.iter_mut().enumerate() {
                     if failure.is_some() {
