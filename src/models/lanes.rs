@@ -284,28 +284,18 @@ pub fn cos_near<T: Real>(a0: Angle<T>, d: T) -> T {
     a0.cos.mul_add(cos_d, -(a0.sin * sin_d))
 }
 
-/// sin/cos of `x` from the anchor (`anchor_rad`, its sin/cos) by [`sin_cos_near`] when
-/// |x − anchor| < 1e-3, else by libm (as `units::dir_near`, run by run).
+/// sin/cos of `x` from the anchor (`anchor_rad`, its sin/cos) by [`advance_angle`]'s
+/// rotation when |x − anchor| < [`ADVANCE_LIMIT_RAD`], else by libm (lane by lane).
 #[inline(always)]
 pub fn angle_near<T: Real>(anchor_rad: T, anchor: Angle<T>, x: T) -> Angle<T> {
-    let d = x - anchor_rad;
-    let near = sin_cos_near(anchor, d);
-    if d.abs().all(|v| v < 1e-3) {
-        near
-    } else {
-        let far = Angle::of_libm(x);
-        let close = |i: usize| d.lane(i).abs() < 1e-3;
-        Angle {
-            sin: T::select(close, near.sin, far.sin),
-            cos: T::select(close, near.cos, far.cos),
-        }
-    }
+    advance_angle(anchor, x - anchor_rad, || Angle::of_libm(x))
 }
 
 /// Largest step of an angle (rad) that [`advance_angle`] rotates through: the Taylor series it
-/// uses is cut after d⁵, so its truncation error d⁶/720 stays below 1.4·10⁻²¹ (far under half
-/// an ulp of 1).
-pub const ADVANCE_LIMIT_RAD: f64 = 1e-3;
+/// uses is cut after d⁵, so its truncation error d⁶/720 stays below 5.7·10⁻¹⁸ (a twentieth of
+/// half an ulp of 1). The compass's α moves up to ~10⁻³ rad in a 5-s step while it settles, so
+/// a smaller limit sent whole blocks to the fallback.
+pub const ADVANCE_LIMIT_RAD: f64 = 4e-3;
 
 /// sin/cos of a + d from those of a (angle addition), with sin d and cos d from their Taylor
 /// series to d⁵ and d⁴, exact to rounding for |d| < [`ADVANCE_LIMIT_RAD`]; a lane whose angle
@@ -341,7 +331,7 @@ mod tests {
     #[test]
     fn lanes_give_the_scalar_bits_and_the_expansions_stay_within_their_taylor_bounds_of_libm() {
         let x0s = [0.3, -1.2, 2.9, 0.0, 1.0, -3.0, 0.7, 1.5];
-        let ds = [1e-6, -3e-5, 9e-4, 2e-4, -1e-7, 5e-4, 0.3, -2e-3];
+        let ds = [1e-6, -3e-5, 9e-4, 2e-4, -1e-7, 3.9e-3, 0.3, -5e-3];
         for k in (0..x0s.len()).step_by(LANES) {
             let x0: [f64; LANES] = std::array::from_fn(|i| x0s[(k + i) % x0s.len()]);
             let d: [f64; LANES] = std::array::from_fn(|i| ds[(k + i) % ds.len()]);
@@ -359,20 +349,17 @@ mod tests {
                 assert_eq!((far.sin.0[i], far.cos.0[i]), (one_far.sin, one_far.cos));
                 let one_adv = advance_angle(a1, d[i], || Angle::of_libm(x0[i] + d[i]));
                 assert_eq!((adv.sin.0[i], adv.cos.0[i]), (one_adv.sin, one_adv.cos));
-                // Against libm at x₀ + d: the third-order series within d⁴/24 (plus rounding),
-                // the fifth-order rotation within rounding, libm itself beyond their limits.
+                // Against libm at x₀ + d: the third-order series within d⁴/24 + d⁵/120 (and rounding),
+                // the fifth-order rotation within rounding, libm itself beyond its limit.
                 let (s, c) = (x0[i] + d[i]).sin_cos();
-                let taylor = d[i].powi(4) / 24.0 + 4e-16;
-                if d[i].abs() < 1e-3 {
-                    assert!((one.sin - s).abs() <= taylor && (one.cos - c).abs() <= taylor);
-                    assert!((one_far.sin - s).abs() <= taylor);
-                } else {
-                    assert_eq!((one_far.sin, one_far.cos), (s, c));
-                }
-                if d[i].abs() < ADVANCE_LIMIT_RAD {
-                    assert!((one_adv.sin - s).abs() <= 4e-16 && (one_adv.cos - c).abs() <= 4e-16);
-                } else {
-                    assert_eq!((one_adv.sin, one_adv.cos), (s, c));
+                let taylor = d[i].powi(4) / 24.0 + d[i].abs().powi(5) / 120.0 + 4e-16;
+                assert!((one.sin - s).abs() <= taylor && (one.cos - c).abs() <= taylor);
+                for r in [one_far, one_adv] {
+                    if d[i].abs() < ADVANCE_LIMIT_RAD {
+                        assert!((r.sin - s).abs() <= 4e-16 && (r.cos - c).abs() <= 4e-16);
+                    } else {
+                        assert_eq!((r.sin, r.cos), (s, c));
+                    }
                 }
             }
         }
