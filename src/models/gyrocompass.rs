@@ -295,7 +295,9 @@ pub fn compass_rates<T: Real>(
                 level,
                 -p.pendulosity_n_m * gamma.sin * f_along * inv_g,
                 x.swing_rate_rad_s,
-                -sw.omega_rad_s * sw.omega_rad_s * inv_g
+                -sw.omega_rad_s
+                    * sw.omega_rad_s
+                    * inv_g
                     * (inp.f_up_m_s2 * gamma.sin + f_across * gamma.cos)
                     - sw.damping_ratio * 2.0 * sw.omega_rad_s * x.swing_rate_rad_s,
             )
@@ -372,7 +374,8 @@ pub fn compass_rates<T: Real>(
     // In fused multiply-adds: α̇ = u_U − tan β (u_E sin α + u_N cos α) + M_E/(H cos β) + d_α,
     // β̇ = u_N sin α − u_E cos α + M_U/H + d_β.
     let across_rate = fm.u_east_rad_s.mul_add(sa, fm.u_north_rad_s * ca);
-    let alpha_dot = (m_e * inv_h).mul_add(sec_b, (-(sb * sec_b)).mul_add(across_rate, fm.u_up_rad_s))
+    let alpha_dot = (m_e * inv_h)
+        .mul_add(sec_b, (-(sb * sec_b)).mul_add(across_rate, fm.u_up_rad_s))
         + inp.drift_alpha_rad_s;
     let beta_dot = fm.u_north_rad_s.mul_add(sa, -(fm.u_east_rad_s * ca))
         + m_u.mul_add(inv_h, inp.drift_beta_rad_s);

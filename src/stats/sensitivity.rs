@@ -148,7 +148,11 @@ mod tests {
         // check, the deviations' spread was ~1e-14 and the "coefficients" rounding noise.
         let v = 279.299783017281;
         let y = vec![v; 24];
-        assert_ne!(y.iter().sum::<f64>() / 24.0, v, "the case this test is about");
+        assert_ne!(
+            y.iter().sum::<f64>() / 24.0,
+            v,
+            "the case this test is about"
+        );
         let x: Vec<Vec<f64>> = vec![(0..24).map(|i| i as f64).collect()];
         assert!(src(&x, &y).is_none());
     }

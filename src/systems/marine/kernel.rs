@@ -86,28 +86,17 @@ impl<T: Real> StepInputs<T> {
     /// Anchors at `x`; `latitude_input_error_rad` only when a law reads the latitude input.
     #[inline(always)]
     pub fn new(x: &State<T>, s: Sensors<T>, latitude_input_error_rad: Option<T>) -> Self {
-        StepInputs {
-            drift_alpha_rad_s: s.drift_alpha_rad_s,
-            drift_beta_rad_s: s.drift_beta_rad_s,
-            log_gain: s.log_gain,
-            log_bias_m_s: s.log_bias_m_s,
-            log_noise_m_s: s.log_noise_m_s,
-            lat0_rad: x[3],
-            lat0: sin_cos(x[3]),
-            lat_input0: latitude_input_error_rad.map(|e| sin_cos(x[3] + e)),
-            dr_lat0_rad: x[5],
-            dr_lat0: sin_cos(x[5]),
-            alpha0_rad: x[0],
-            alpha0: sin_cos(x[0]),
-            beta0_rad: x[1],
-            beta0: sin_cos(x[1]),
-            damping_on: T::splat(1.0),
-        }
+        Self::with_anchors(
+            x,
+            s,
+            [sin_cos(x[3]), sin_cos(x[5]), sin_cos(x[0]), sin_cos(x[1])],
+            latitude_input_error_rad.map(|e| sin_cos(x[3] + e)),
+        )
     }
 
     /// The next step's inputs at `x`, the anchors carried over from `prev`'s by rotating each
     /// through its angle's change over the step ([`advance_angle`]) instead of taking a sin/cos
-    /// of its own (the polynomial's ~60 operations per angle become ~15). The caller re-anchors
+    /// of its own (the polynomial's ~60 operations per angle become ~17). The caller re-anchors
     /// with [`StepInputs::new`] every few steps, so rounding cannot accumulate.
     #[inline(always)]
     pub fn advanced(
@@ -117,6 +106,31 @@ impl<T: Real> StepInputs<T> {
         latitude_input_error_rad: Option<T>,
     ) -> Self {
         let d_lat = x[3] - prev.lat0_rad;
+        Self::with_anchors(
+            x,
+            s,
+            [
+                advance_angle(prev.lat0, d_lat, || sin_cos(x[3])),
+                advance_angle(prev.dr_lat0, x[5] - prev.dr_lat0_rad, || sin_cos(x[5])),
+                advance_angle(prev.alpha0, x[0] - prev.alpha0_rad, || sin_cos(x[0])),
+                advance_angle(prev.beta0, x[1] - prev.beta0_rad, || sin_cos(x[1])),
+            ],
+            // The latitude input moves with the latitude: the same change.
+            latitude_input_error_rad.map(|e| {
+                let a = prev.lat_input0.expect("anchored when a law reads it");
+                advance_angle(a, d_lat, || sin_cos(x[3] + e))
+            }),
+        )
+    }
+
+    /// The inputs from the sensors and the sin/cos of latitude, DR latitude, α and β at `x`.
+    #[inline(always)]
+    fn with_anchors(
+        x: &State<T>,
+        s: Sensors<T>,
+        [lat0, dr_lat0, alpha0, beta0]: [Angle<T>; 4],
+        lat_input0: Option<Angle<T>>,
+    ) -> Self {
         StepInputs {
             drift_alpha_rad_s: s.drift_alpha_rad_s,
             drift_beta_rad_s: s.drift_beta_rad_s,
@@ -124,18 +138,14 @@ impl<T: Real> StepInputs<T> {
             log_bias_m_s: s.log_bias_m_s,
             log_noise_m_s: s.log_noise_m_s,
             lat0_rad: x[3],
-            lat0: advance_angle(prev.lat0, d_lat, || sin_cos(x[3])),
-            // The latitude input moves with the latitude: the same change.
-            lat_input0: latitude_input_error_rad.map(|e| {
-                let a = prev.lat_input0.expect("anchored when a law reads it");
-                advance_angle(a, d_lat, || sin_cos(x[3] + e))
-            }),
+            lat0,
+            lat_input0,
             dr_lat0_rad: x[5],
-            dr_lat0: advance_angle(prev.dr_lat0, x[5] - prev.dr_lat0_rad, || sin_cos(x[5])),
+            dr_lat0,
             alpha0_rad: x[0],
-            alpha0: advance_angle(prev.alpha0, x[0] - prev.alpha0_rad, || sin_cos(x[0])),
+            alpha0,
             beta0_rad: x[1],
-            beta0: advance_angle(prev.beta0, x[1] - prev.beta0_rad, || sin_cos(x[1])),
+            beta0,
             damping_on: T::splat(1.0),
         }
     }
@@ -612,6 +622,18 @@ fn moving_states(p: &CompassParams) -> u32 {
     }
 }
 
+/// `$f::<PLAIN_STATES>(args)` when `$plain`, else `$f::<ALL_STATES>(args)`: the kernel copy for
+/// the study's moving state set (extra generic arguments follow the state set).
+macro_rules! for_state_set {
+    ($plain:expr, $f:ident $(<$t:ty>)? ($($arg:expr),*)) => {
+        if $plain {
+            $f::<PLAIN_STATES $(, $t)?>($($arg),*)
+        } else {
+            $f::<ALL_STATES $(, $t)?>($($arg),*)
+        }
+    };
+}
+
 /// Integrates `T::N` runs (the caller fills a short block with copies of a live run) from
 /// their drawn setups and prepared initial states `x0`: the metric series on the output grid
 /// and the summaries of each, or why it failed.
@@ -622,16 +644,13 @@ pub(super) fn integrate_block<T: Real>(
     x0: &[State<f64>],
     settle_t0_deg: &[f64],
 ) -> Vec<Result<RunSeries, RunFailure>> {
-    if moving_states(&setups[0].system.compass) == PLAIN_STATES {
-        integrate_states::<T, PLAIN_STATES>(grid, m, setups, x0, settle_t0_deg)
-    } else {
-        integrate_states::<T, ALL_STATES>(grid, m, setups, x0, settle_t0_deg)
-    }
+    let plain = moving_states(&setups[0].system.compass) == PLAIN_STATES;
+    for_state_set!(plain, integrate_states<T>(grid, m, setups, x0, settle_t0_deg))
 }
 
 /// [`integrate_block`] with the moving state components `ACTIVE` (a bit each).
 #[inline(always)]
-fn integrate_states<T: Real, const ACTIVE: u32>(
+fn integrate_states<const ACTIVE: u32, T: Real>(
     grid: &StudyGrid,
     m: &MarineConfig,
     setups: &mut [RunSetup],
@@ -663,18 +682,12 @@ pub(super) fn integrate_lanes(
         // SAFETY: the CPU has the features each function is compiled for.
         unsafe {
             if avx512 {
-                return if plain {
-                    integrate_avx512::<PLAIN_STATES>(grid, m, setups, x0, settle_t0_deg)
-                } else {
-                    integrate_avx512::<ALL_STATES>(grid, m, setups, x0, settle_t0_deg)
-                };
+                return for_state_set!(plain, integrate_avx512(grid, m, setups, x0, settle_t0_deg));
             }
-            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-                return if plain {
-                    integrate_avx2::<PLAIN_STATES>(grid, m, setups, x0, settle_t0_deg)
-                } else {
-                    integrate_avx2::<ALL_STATES>(grid, m, setups, x0, settle_t0_deg)
-                };
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                return for_state_set!(plain, integrate_avx2(grid, m, setups, x0, settle_t0_deg));
             }
         }
     }
@@ -716,29 +729,19 @@ pub(super) fn integrate_one(
 ) -> Result<RunSeries, RunFailure> {
     let setups = std::slice::from_mut(setup);
     let (x0, settle) = (std::slice::from_ref(x0), &[settle_t0_deg][..]);
-    let mut out = {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("fma") {
-                let plain = moving_states(&setups[0].system.compass) == PLAIN_STATES;
-                // SAFETY: the CPU has the feature the function is compiled for.
-                unsafe {
-                    if plain {
-                        integrate_one_fma::<PLAIN_STATES>(grid, m, setups, x0, settle)
-                    } else {
-                        integrate_one_fma::<ALL_STATES>(grid, m, setups, x0, settle)
-                    }
-                }
-            } else {
-                integrate_block::<f64>(grid, m, setups, x0, settle)
-            }
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("fma") {
+            let plain = moving_states(&setups[0].system.compass) == PLAIN_STATES;
+            // SAFETY: the CPU has the feature the function is compiled for.
+            let mut out =
+                unsafe { for_state_set!(plain, integrate_one_fma(grid, m, setups, x0, settle)) };
+            return out.pop().expect("one run");
         }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            integrate_block::<f64>(grid, m, setups, x0, settle)
-        }
-    };
-    out.pop().expect("one run")
+    }
+    integrate_block::<f64>(grid, m, setups, x0, settle)
+        .pop()
+        .expect("one run")
 }
 
 /// Whether a law reads the latitude set on the compass (the electric variant, the speed-error
