@@ -4,18 +4,18 @@
 
 use super::lanes::{Angle, Real};
 
-/// (φ̇_dr, λ̇_dr) in rad/s, from the indicated heading (as sin/cos) and cos φ_dr, for one run
-/// or a block of runs.
+/// (φ̇_dr, λ̇_dr) in rad/s, from the indicated heading (as sin/cos) and 1/cos φ_dr, for one
+/// run or a block of runs.
 #[inline(always)]
 pub fn dr_rates<T: Real>(
     radius_m: f64,
     log_speed_m_s: T,
     indicated_heading: Angle<T>,
-    cos_dr_latitude: T,
+    sec_dr_latitude: T,
 ) -> (T, T) {
     let v_over_r = log_speed_m_s * (1.0 / radius_m);
     (
         v_over_r * indicated_heading.cos,
-        v_over_r * indicated_heading.sin / cos_dr_latitude,
+        v_over_r * indicated_heading.sin * sec_dr_latitude,
     )
 }

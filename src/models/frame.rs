@@ -51,8 +51,6 @@ pub struct FrameMotion<T> {
     pub u_up_rad_s: T,
     pub f_north_m_s2: T,
     pub f_east_m_s2: T,
-    /// 1/cos φ, for whatever else divides by cos φ (one division serves them all).
-    pub sec_lat: T,
 }
 
 /// u_E = −V_N/R, u_N = Ω cos φ + V_E/R, u_U = Ω sin φ + (V_E/R) tan φ,
@@ -62,10 +60,10 @@ pub fn frame_motion<T: Real>(
     earth: &Earth,
     sin_lat: T,
     cos_lat: T,
+    sec_lat: T,
     g: &GroundRates<T>,
 ) -> FrameMotion<T> {
     let inv_r = 1.0 / earth.radius_m;
-    let sec_lat = T::splat(1.0) / cos_lat;
     let tan_lat = sin_lat * sec_lat;
     let transport_up = g.v_east_m_s * tan_lat * inv_r;
     let omega = T::splat(earth.rate_rad_s);
@@ -77,7 +75,6 @@ pub fn frame_motion<T: Real>(
         u_up_rad_s: sin_lat.mul_add(omega, transport_up),
         f_north_m_s2: coriolis.mul_add(g.v_east_m_s, g.a_north_m_s2),
         f_east_m_s2: (-coriolis).mul_add(g.v_north_m_s, g.a_east_m_s2),
-        sec_lat,
     }
 }
 
@@ -94,6 +91,7 @@ mod tests {
             &e,
             lat.sin(),
             lat.cos(),
+            1.0 / lat.cos(),
             &GroundRates::new(&e, vn, ve, an, ae),
         );
         assert_eq!(

@@ -190,6 +190,8 @@ pub struct CompassInputs<T = f64> {
     pub f_up_m_s2: T,
     /// 1 while the damping is on, 0 while the cut-out holds it off (this step).
     pub damping_on: T,
+    /// 1/cos β of the element's tilt (the caller shares one division among several secants).
+    pub sec_beta: T,
 }
 
 /// Rates of the state and the heading the compass shows.
@@ -271,11 +273,12 @@ pub fn compass_rates<T: Real>(
     let h = p.spin_momentum_n_m_s;
     let fm = &inp.frame;
     let (sa, ca) = (alpha.sin, alpha.cos);
-    let (sb, cb) = (beta.sin, beta.cos);
+    let sb = beta.sin;
+    let sec_b = inp.sec_beta;
     let g = earth.gravity_m_s2;
     // Reciprocals of what is divided by more than once or in every evaluation: the constants'
     // and the run's parameters' are loop-invariant (the compiler takes them out of the
-    // integration loop), so only 1/cos β is a division per evaluation.
+    // integration loop); 1/cos β comes with the inputs.
     let inv_g = 1.0 / g;
     let inv_r = 1.0 / earth.radius_m;
     let inv_h = T::splat(1.0) / h;
@@ -370,7 +373,6 @@ pub fn compass_rates<T: Real>(
             )
         }
     };
-    let sec_b = T::splat(1.0) / cb;
     // In fused multiply-adds: α̇ = u_U − tan β (u_E sin α + u_N cos α) + M_E/(H cos β) + d_α,
     // β̇ = u_N sin α − u_E cos α + M_U/H + d_β.
     let across_rate = fm.u_east_rad_s.mul_add(sa, fm.u_north_rad_s * ca);

@@ -185,7 +185,18 @@ pub(super) fn eval_with<T: Real>(
 ) -> Eval<T> {
     let d_lat = x[3] - inputs.lat0_rad;
     let lat = sin_cos_near(inputs.lat0, d_lat);
-    let frame = frame_motion(earth, lat.sin, lat.cos, &mo.ground);
+    let cos_dr_lat = cos_near(inputs.dr_lat0, x[5] - inputs.dr_lat0_rad);
+    let alpha = angle_near(inputs.alpha0_rad, inputs.alpha0, x[0]);
+    let beta = angle_near(inputs.beta0_rad, inputs.beta0, x[1]);
+    // One division for the two latitudes' secants (1/cos φ for tan φ and λ̇, 1/cos φ_dr for
+    // λ̇_dr; both cosines are ≥ cos 88°): a division costs as much as ~10 multiplications.
+    // 1/cos β has its own: it is on each stage's critical path (β → M_E/(H cos β) → α̇), which
+    // waiting for the latitudes would lengthen.
+    let inv_both = T::splat(1.0) / (lat.cos * cos_dr_lat);
+    let sec_lat = inv_both * cos_dr_lat;
+    let sec_dr_lat = inv_both * lat.cos;
+    let sec_beta = T::splat(1.0) / beta.cos;
+    let frame = frame_motion(earth, lat.sin, lat.cos, sec_lat, &mo.ground);
     // Read only by the electric variant and the speed-error corrector.
     let lat_in = match inputs.lat_input0 {
         Some(a) => sin_cos_near(a, d_lat),
@@ -194,7 +205,6 @@ pub(super) fn eval_with<T: Real>(
             cos: T::splat(f64::NAN),
         },
     };
-    let cos_dr_lat = cos_near(inputs.dr_lat0, x[5] - inputs.dr_lat0_rad);
     let log_speed_m_s = inputs.log_gain * mo.speed_m_s + inputs.log_bias_m_s + inputs.log_noise_m_s;
     let cin = CompassInputs {
         frame,
@@ -206,6 +216,7 @@ pub(super) fn eval_with<T: Real>(
         drift_beta_rad_s: inputs.drift_beta_rad_s,
         f_up_m_s2: mo.f_up_m_s2,
         damping_on: inputs.damping_on,
+        sec_beta,
     };
     let cs = CompassState {
         alpha_rad: x[0],
@@ -217,18 +228,16 @@ pub(super) fn eval_with<T: Real>(
         cutout_filter_m_s: x[11],
         correction_filtered_rad: x[12],
     };
-    let alpha = angle_near(inputs.alpha0_rad, inputs.alpha0, x[0]);
-    let beta = angle_near(inputs.beta0_rad, inputs.beta0, x[1]);
     let swing = compass.swing.map(|_| sin_cos(x[8]));
     let rates = compass_rates(compass, earth, &cs, alpha, beta, swing, &cin);
     let r = earth.radius_m;
-    let (dr_lat_dot, dr_lon_dot) = dr_rates(r, log_speed_m_s, rates.indicated_heading, cos_dr_lat);
+    let (dr_lat_dot, dr_lon_dot) = dr_rates(r, log_speed_m_s, rates.indicated_heading, sec_dr_lat);
     let dx = [
         rates.alpha_dot,
         rates.beta_dot,
         rates.level_filtered_dot,
         mo.v_north_over_r_rad_s,
-        mo.ground.v_east_over_r_rad_s * frame.sec_lat,
+        mo.ground.v_east_over_r_rad_s * sec_lat,
         dr_lat_dot,
         dr_lon_dot,
         mo.ground_speed_m_s,
