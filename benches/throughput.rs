@@ -11,10 +11,12 @@ use gyromc::study::{load_study, Overrides};
 use std::path::Path;
 use std::process::Command;
 
-/// (config, runs measured, runs in the accuracy check)
+/// (config, runs measured, runs in the accuracy check). The kernel does a run-step in tens of
+/// nanoseconds, so the runs are enough for a measurement of over a second: shorter ones
+/// scattered by ±15 % on a shared machine.
 const STUDIES: &[(&str, usize, usize)] = &[
-    ("configs/tolerance_study.toml", 400, 8),
-    ("configs/bench_linear.toml", 4000, 64),
+    ("configs/tolerance_study.toml", 1600, 8),
+    ("configs/bench_linear.toml", 16000, 64),
     ("configs/gyrotheodolite.toml", 4000, 64),
     ("configs/ishlinsky.toml", 100, 8),
     ("configs/bench_sea.toml", 32, 4),
