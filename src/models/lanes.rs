@@ -121,6 +121,8 @@ impl Real for Lanes {
     fn abs(self) -> Self {
         Lanes(self.0.map(f64::abs))
     }
+    // Indexed like `lane_op!`'s loops, the form the autovectoriser turns into one instruction.
+    #[allow(clippy::needless_range_loop)]
     #[inline(always)]
     fn mul_add(self, a: Self, b: Self) -> Self {
         let mut r = [0.0; LANES];
@@ -173,6 +175,7 @@ lane_op!(Mul, mul, *);
 lane_op!(Div, div, /);
 
 impl crate::integrate::StageSum for Lanes {
+    #[allow(clippy::needless_range_loop)]
     #[inline(always)]
     fn times_plus(self, c: f64, x: Self) -> Self {
         let mut r = [0.0; LANES];
