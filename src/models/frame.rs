@@ -1,8 +1,9 @@
 //! Rates of the local East-North-Up frame and the horizontal specific force on a moving
 //! vessel (seed 002 eqs. (4)–(6); README "Models and closed forms"), over [`Real`] so a block
-//! of runs evaluates them together. The same operations, in the same order, as
-//! `earth::frame_motion`; the parts that depend on the ground velocity only are computed once
-//! per motion time ([`GroundRates::new`]) instead of once per right-hand-side evaluation.
+//! of runs evaluates them together. The same equations as `earth::frame_motion`, with the
+//! products and sums fused and 1/cos φ from the caller (who shares the division), so the two
+//! agree to rounding; the parts that depend on the ground velocity only are computed once per
+//! motion time ([`GroundRates::new`]) instead of once per right-hand-side evaluation.
 
 use super::lanes::Real;
 use crate::earth::Earth;
@@ -83,32 +84,33 @@ mod tests {
     use super::*;
 
     #[test]
-    fn same_bits_as_earth_frame_motion() {
+    fn agrees_with_earth_frame_motion_to_rounding() {
         let e = Earth::default();
-        let (lat, vn, ve, an, ae) = (0.91_f64, 3.1, -7.4, 0.02, -0.05);
-        let a = crate::earth::frame_motion(&e, lat.sin(), lat.cos(), vn, ve, an, ae);
-        let b = frame_motion(
-            &e,
-            lat.sin(),
-            lat.cos(),
-            1.0 / lat.cos(),
-            &GroundRates::new(&e, vn, ve, an, ae),
-        );
-        assert_eq!(
-            [
-                a.u_east_rad_s,
-                a.u_north_rad_s,
-                a.u_up_rad_s,
-                a.f_north_m_s2,
-                a.f_east_m_s2
-            ],
-            [
-                b.u_east_rad_s,
-                b.u_north_rad_s,
-                b.u_up_rad_s,
-                b.f_north_m_s2,
-                b.f_east_m_s2
-            ]
-        );
+        for (lat, vn, ve, an, ae) in [
+            (0.91_f64, 3.1, -7.4, 0.02, -0.05),
+            (-1.2, -10.0, 0.3, -0.4, 0.0),
+            (0.0, 0.0, 12.0, 0.0, 0.3),
+        ] {
+            let a = crate::earth::frame_motion(&e, lat.sin(), lat.cos(), vn, ve, an, ae);
+            let b = frame_motion(
+                &e,
+                lat.sin(),
+                lat.cos(),
+                1.0 / lat.cos(),
+                &GroundRates::new(&e, vn, ve, an, ae),
+            );
+            let pairs = [
+                (a.u_east_rad_s, b.u_east_rad_s),
+                (a.u_north_rad_s, b.u_north_rad_s),
+                (a.u_up_rad_s, b.u_up_rad_s),
+                (a.f_north_m_s2, b.f_north_m_s2),
+                (a.f_east_m_s2, b.f_east_m_s2),
+            ];
+            for (x, y) in pairs {
+                // A few roundings apart: 4 ulps of the larger term involved.
+                let scale = x.abs().max(e.rate_rad_s).max(an.abs()).max(ae.abs());
+                assert!((x - y).abs() <= 4.0 * f64::EPSILON * scale, "{x} vs {y}");
+            }
+        }
     }
 }

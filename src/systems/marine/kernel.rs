@@ -6,8 +6,10 @@
 //!
 //! Per step: the time-only motion (hull, ground, seaway) at t, t + h/2, t + h, each once for
 //! the block and reused over a steady leg (`VoyageProfile::steady_until_s`); the sensor values
-//! and the sin/cos anchors of the slowly moving angles at the step start; four right-hand
-//! sides ([`eval_with`]); then each lane's noise and state check.
+//! (drawn an output interval ahead, [`draw_sensors_ahead`]) and the sin/cos anchors of the
+//! slowly moving angles at the step start (rotated on from the last step's,
+//! [`StepInputs::advanced`]); four right-hand sides ([`eval_with`]); then the state check.
+//! Compiled per vector unit and per set of moving states (`integrate_lanes`).
 
 use super::{check_state, summarise, RunSetup, RunSystem, N_METRICS, N_STATE};
 use crate::grid::StudyGrid;
@@ -49,7 +51,8 @@ pub(super) struct Motion<T> {
 }
 
 /// Sensor values held over one step, and the sin/cos anchors of the slowly moving angles at
-/// the step's start (the stages expand about them with `sin_cos_near`, exact to rounding).
+/// the step's start (the stages expand about them: `sin_cos_near` for the latitudes,
+/// `angle_near` for α and β, both exact to rounding for the changes within a step).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct StepInputs<T> {
     pub drift_alpha_rad_s: T,
