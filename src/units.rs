@@ -90,51 +90,17 @@ impl Dir {
     }
 }
 
-/// sin and cos of x₀ + d from those of x₀, by Taylor series to third order: for |d| ≤ 1e-3 the
-/// error is below d⁴/24 ≈ 4e-14. Latitudes move by ~1e-5 rad in an integration step, so this is
-/// exact to rounding and saves two trigonometric calls per right-hand-side evaluation.
-#[inline]
-pub fn sin_cos_near(sin0: f64, cos0: f64, d: f64) -> (f64, f64) {
-    let d2 = 0.5 * d * d;
-    let d3 = d2 * d * (1.0 / 3.0);
-    (
-        sin0 + cos0 * d - sin0 * d2 - cos0 * d3,
-        cos0 - sin0 * d - cos0 * d2 + sin0 * d3,
-    )
-}
-
-/// sin/cos of `x_rad` using those of a nearby `anchor_rad` when |x − anchor| < 1e-3 (error
-/// below 4e-14), else computed directly.
-#[inline]
-pub fn dir_near(anchor_rad: f64, anchor: Dir, x_rad: f64) -> Dir {
-    let d = x_rad - anchor_rad;
-    if d.abs() < 1e-3 {
-        let (sin, cos) = sin_cos_near(anchor.sin, anchor.cos, d);
-        Dir { sin, cos }
-    } else {
-        Dir::of(x_rad)
-    }
-}
-
 #[cfg(test)]
 mod dir_tests {
     use super::*;
 
     #[test]
-    fn dir_difference_and_near_expansion_are_exact_to_rounding() {
+    fn dir_difference_and_from_xy_are_exact_to_rounding() {
+        // (The near-anchor expansions are `models::lanes`'s, tested there against libm.)
         let (a, b) = (2.9, -3.0);
         let d = Dir::of(a).minus(Dir::of(b)).angle_rad();
         assert!((d - wrap_rad_pi(a - b)).abs() < 1e-14);
         let xy = Dir::from_xy(-3.0, 4.0);
         assert!((xy.sin - 0.8).abs() < 1e-15 && (xy.cos + 0.6).abs() < 1e-15);
-        let x0 = 1.1_f64;
-        for d in [1e-6, -3e-5, 1e-3] {
-            let (s, c) = sin_cos_near(x0.sin(), x0.cos(), d);
-            assert!((s - (x0 + d).sin()).abs() < 1e-13 && (c - (x0 + d).cos()).abs() < 1e-13);
-        }
-        for x in [x0 + 2e-4, x0 + 0.3] {
-            let near = dir_near(x0, Dir::of(x0), x);
-            assert!((near.sin - x.sin()).abs() < 1e-13 && (near.cos - x.cos()).abs() < 1e-13);
-        }
     }
 }
