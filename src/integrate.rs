@@ -56,7 +56,8 @@ impl StageSum for f64 {
     }
 }
 
-/// [`rk4_step`] with the right-hand side as an [`Rhs`], on the components whose bit is set in
+/// [`rk4_step`] with the right-hand side as an [`Rhs`] and the stage sums fused (one rounding
+/// each, so its last bits differ from [`rk4_step`]'s), on the components whose bit is set in
 /// `ACTIVE` only: the others are left as they are, which is what RK4 gives them when their rate
 /// is identically zero (x + 0 = x for every x but −0). A kernel whose switched-off laws' states
 /// never move says so at compile time and skips their stage sums (and the compiler the rates).

@@ -412,7 +412,10 @@ fn state_in_domain<T: Real, const ACTIVE: u32>(x: &State<T>) -> bool {
         && margin(x[5], 88.0).all(|v| v <= 0.0)
 }
 
-/// Each lane's sensor values over the coming step.
+/// Each lane's sensor values over the coming step (at t = 0; the steps take theirs from
+/// [`draw_sensors_ahead`], which gathers the same five values. Calling that with no step here
+/// instead measured 10 % slower on the linear study: the second call site changed how the
+/// kernel was compiled).
 #[inline(always)]
 fn sensors_now<T: Real>(setups: &[RunSetup]) -> Sensors<T> {
     Sensors {
@@ -685,9 +688,9 @@ pub(super) fn integrate_lanes(
     x0: &[State<f64>],
     settle_t0_deg: &[f64],
 ) -> Vec<Result<RunSeries, RunFailure>> {
-    let plain = moving_states(&setups[0].system.compass) == PLAIN_STATES;
     #[cfg(target_arch = "x86_64")]
     {
+        let plain = moving_states(&setups[0].system.compass) == PLAIN_STATES;
         let avx512 = std::arch::is_x86_feature_detected!("avx512f")
             && std::arch::is_x86_feature_detected!("avx512dq")
             && std::arch::is_x86_feature_detected!("avx512vl");
@@ -703,7 +706,6 @@ pub(super) fn integrate_lanes(
             }
         }
     }
-    let _ = plain;
     integrate_block::<Lanes>(grid, m, setups, x0, settle_t0_deg)
 }
 
