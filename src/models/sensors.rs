@@ -31,6 +31,11 @@ impl GaussMarkov {
         }
     }
 
+    /// True when [`GaussMarkov::step`] leaves the value as it is (no drive: σ = 0).
+    pub fn is_steady(&self) -> bool {
+        self.drive <= 0.0
+    }
+
     #[inline]
     pub fn step(&mut self, rng: &mut ChaCha8Rng) {
         if self.drive > 0.0 {
@@ -79,6 +84,12 @@ impl DriftProcess {
         self.bias_rad_s
     }
 
+    /// True when [`DriftProcess::step`] neither draws nor changes the value (no random walk,
+    /// no Gauss–Markov drive): the drift is its bias at every step.
+    pub fn is_steady(&self) -> bool {
+        self.walk_step_rad_s <= 0.0 && self.markov.is_steady()
+    }
+
     #[inline]
     pub fn step(&mut self) {
         if self.walk_step_rad_s > 0.0 {
@@ -124,6 +135,11 @@ impl SpeedLog {
     #[inline]
     pub fn bias_m_s(&self) -> f64 {
         self.bias_m_s
+    }
+
+    /// True when [`SpeedLog::step`] leaves the reading's noise as it is (no noise drive).
+    pub fn is_steady(&self) -> bool {
+        self.noise.is_steady()
     }
 
     /// The noise's value over the current step.

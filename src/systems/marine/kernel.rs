@@ -522,18 +522,30 @@ macro_rules! integrate_body {
     let mut previous_heading: Vec<Option<Dir>> = vec![None; n];
     let mut step = 0usize;
     let mut n_failed = 0usize;
+    // With every lane's sensors steady (biases only, no noise: each process's step changes
+    // nothing and draws nothing) their values are gathered once, not once per step: the
+    // gathering was a twentieth of the linear study's time.
+    let steady = setups.iter().all(RunSetup::sensors_steady);
     let mut sensors_ahead: Vec<Sensors<T>> = Vec::with_capacity(steps_per_out + 1);
+    if steady {
+        sensors_ahead.push(sensors_now(setups));
+    }
     'outputs: for _ in 1..n_out {
-        draw_sensors_ahead(setups, steps_per_out, &mut sensors_ahead);
+        if !steady {
+            draw_sensors_ahead(setups, steps_per_out, &mut sensors_ahead);
+        }
+        // Index into `sensors_ahead`: the k-th step's, or the one steady value.
+        let ahead = |k: usize| if steady { 0 } else { k };
         for k in 0..steps_per_out {
             let t = step as f64 * h;
             // The first step of an output interval has the record's inputs (same state, same
             // sensors); the others carry the anchors over, re-anchored every few steps.
             if k > 0 {
+                let sensors = sensors_ahead[ahead(k)];
                 si = if k % REANCHOR_STEPS == 0 {
-                    StepInputs::new(&x, sensors_ahead[k], lat_err)
+                    StepInputs::new(&x, sensors, lat_err)
                 } else {
-                    StepInputs::advanced(&si, &x, sensors_ahead[k], lat_err)
+                    StepInputs::advanced(&si, &x, sensors, lat_err)
                 };
             }
             if compass.cutout.is_some() {
@@ -581,7 +593,7 @@ macro_rules! integrate_body {
                 break 'outputs;
             }
         }
-        si = StepInputs::new(&x, sensors_ahead[steps_per_out], lat_err);
+        si = StepInputs::new(&x, sensors_ahead[ahead(steps_per_out)], lat_err);
         record(
             &x,
             step as f64 * h,

@@ -223,6 +223,14 @@ struct RunSetup {
     beta0_rad: f64,
 }
 
+impl RunSetup {
+    /// True when none of the run's sensor processes moves from step to step (drift biases and
+    /// a log without noise): the kernel then reads their values once.
+    fn sensors_steady(&self) -> bool {
+        self.drift_alpha.is_steady() && self.drift_beta.is_steady() && self.log.is_steady()
+    }
+}
+
 fn draw_setup(
     grid: &StudyGrid,
     m: &MarineConfig,
