@@ -75,13 +75,7 @@ fn sin_cos_reduced(x: f64) -> (f64, f64) {
 /// libm for the runs outside it.
 #[inline(always)]
 pub fn sin_cos<T: Real>(x: T) -> Angle<T> {
-    let mut s = x;
-    let mut c = x;
-    for i in 0..T::N {
-        let (si, ci) = sin_cos_reduced(x.lane(i));
-        s.set_lane(i, si);
-        c.set_lane(i, ci);
-    }
+    let (mut s, mut c) = x.map_pair(sin_cos_reduced);
     if !x.all(|v| v.abs() < FAST_LIMIT_RAD) {
         for i in 0..T::N {
             let v = x.lane(i);

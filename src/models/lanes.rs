@@ -51,6 +51,19 @@ pub trait Real:
     fn map(self, f: impl Fn(f64) -> f64) -> Self {
         Self::from_fn(|i| f(self.lane(i)))
     }
+    /// `f` applied to every run's value, its two results gathered apart (sin and cos by the
+    /// polynomial): lane by lane through `lane`/`set_lane`, which a register type overrides
+    /// with one store and two loads.
+    #[inline(always)]
+    fn map_pair(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
+        let (mut a, mut b) = (self, self);
+        for i in 0..Self::N {
+            let (u, v) = f(self.lane(i));
+            a.set_lane(i, u);
+            b.set_lane(i, v);
+        }
+        (a, b)
+    }
     /// True when `pred` holds for every run.
     #[inline]
     fn all(self, pred: impl Fn(f64) -> bool) -> bool {
@@ -224,14 +237,8 @@ impl<T: Real> Angle<T> {
     /// sin/cos of `a` with libm, run by run.
     #[inline]
     pub fn of_libm(a: T) -> Angle<T> {
-        let mut s = a;
-        let mut c = a;
-        for i in 0..T::N {
-            let (si, ci) = a.lane(i).sin_cos();
-            s.set_lane(i, si);
-            c.set_lane(i, ci);
-        }
-        Angle { sin: s, cos: c }
+        let (sin, cos) = a.map_pair(f64::sin_cos);
+        Angle { sin, cos }
     }
 
     /// The angle in (−π, π] (atan2, run by run).

@@ -6,5 +6,7 @@ pub mod fast_trig;
 pub mod frame;
 pub mod gyrocompass;
 pub mod lanes;
+#[cfg(target_arch = "x86_64")]
+pub mod lanes_avx512;
 pub mod sensors;
 pub mod spatial_gyrocompass;

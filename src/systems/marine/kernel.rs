@@ -432,27 +432,24 @@ fn sensors_now<T: Real>(setups: &[RunSetup]) -> Sensors<T> {
 /// streams: every process draws in the order it did step by step, so the values are the same,
 /// and one lane's processes are advanced in one tight loop instead of once per step inside the
 /// kernel (a third of the tolerance study's time was the per-step draws and their gathering).
-fn draw_sensors_ahead<T: Real>(setups: &mut [RunSetup], steps: usize, out: &mut Vec<Sensors<T>>) {
-    let zero = T::splat(0.0);
-    out.clear();
-    out.resize(
-        steps + 1,
-        Sensors {
-            drift_alpha_rad_s: zero,
-            drift_beta_rad_s: zero,
-            log_gain: zero,
-            log_bias_m_s: zero,
-            log_noise_m_s: zero,
-        },
-    );
+fn draw_sensors_ahead<T: Real>(
+    setups: &mut [RunSetup],
+    steps: usize,
+    scratch: &mut Vec<[[f64; LANES]; 5]>,
+    out: &mut Vec<Sensors<T>>,
+) {
+    // Drawn lane by lane into plain arrays, then gathered into the block's values (setting a
+    // register's lanes one at a time would store and reload it for every value).
+    scratch.clear();
+    scratch.resize(steps + 1, [[0.0; LANES]; 5]);
     for (i, s) in setups.iter_mut().enumerate() {
         let (gain, bias) = (s.log.gain(), s.log.bias_m_s());
-        for (k, o) in out.iter_mut().enumerate() {
-            o.drift_alpha_rad_s.set_lane(i, s.drift_alpha.value_rad_s());
-            o.drift_beta_rad_s.set_lane(i, s.drift_beta.value_rad_s());
-            o.log_gain.set_lane(i, gain);
-            o.log_bias_m_s.set_lane(i, bias);
-            o.log_noise_m_s.set_lane(i, s.log.noise_m_s());
+        for (k, o) in scratch.iter_mut().enumerate() {
+            o[0][i] = s.drift_alpha.value_rad_s();
+            o[1][i] = s.drift_beta.value_rad_s();
+            o[2][i] = gain;
+            o[3][i] = bias;
+            o[4][i] = s.log.noise_m_s();
             if k < steps {
                 s.drift_alpha.step();
                 s.drift_beta.step();
@@ -460,6 +457,14 @@ fn draw_sensors_ahead<T: Real>(setups: &mut [RunSetup], steps: usize, out: &mut 
             }
         }
     }
+    out.clear();
+    out.extend(scratch.iter().map(|o| Sensors {
+        drift_alpha_rad_s: T::from_fn(|i| o[0][i]),
+        drift_beta_rad_s: T::from_fn(|i| o[1][i]),
+        log_gain: T::from_fn(|i| o[2][i]),
+        log_bias_m_s: T::from_fn(|i| o[3][i]),
+        log_noise_m_s: T::from_fn(|i| o[4][i]),
+    }));
 }
 
 /// The body of [`integrate_block`] and of its copies compiled for wider vector units (a
@@ -527,12 +532,13 @@ macro_rules! integrate_body {
     // gathering was a twentieth of the linear study's time.
     let steady = setups.iter().all(RunSetup::sensors_steady);
     let mut sensors_ahead: Vec<Sensors<T>> = Vec::with_capacity(steps_per_out + 1);
+    let mut sensors_scratch = Vec::with_capacity(steps_per_out + 1);
     if steady {
         sensors_ahead.push(sensors_now(setups));
     }
     'outputs: for _ in 1..n_out {
         if !steady {
-            draw_sensors_ahead(setups, steps_per_out, &mut sensors_ahead);
+            draw_sensors_ahead(setups, steps_per_out, &mut sensors_scratch, &mut sensors_ahead);
         }
         // Index into `sensors_ahead`: the k-th step's, or the one steady value.
         let ahead = |k: usize| if steady { 0 } else { k };
@@ -551,6 +557,7 @@ macro_rules! integrate_body {
             if compass.cutout.is_some() {
                 let mo = *cache.at(&systems, t, &mut cursors);
                 let e = eval_with(&earth, &compass, &mo, &x, &si);
+                let mut damping_on = [1.0; LANES];
                 for i in 0..n {
                     let cp = cutouts[i].as_ref().expect("same laws in every lane");
                     let heading = e.rates.heading_raw.dir(i);
@@ -559,8 +566,9 @@ macro_rules! integrate_body {
                     previous_heading[i] = Some(heading);
                     let cut =
                         switches[i].update(cp, t, e.rates.log_acceleration_m_s2.lane(i), turn_rate);
-                    si.damping_on.set_lane(i, if cut { 0.0 } else { 1.0 });
+                    damping_on[i] = if cut { 0.0 } else { 1.0 };
                 }
+                si.damping_on = T::from_fn(|i| damping_on[i]);
             }
             rk4_step_rhs::<_, N_STATE, ACTIVE>(
                 &mut x,
@@ -740,7 +748,11 @@ macro_rules! lane_kernel_for {
     };
 }
 lane_kernel_for!(integrate_avx2, "avx2,fma", Lanes);
-lane_kernel_for!(integrate_avx512, "avx512f,avx512dq,avx512vl,avx2", Lanes);
+lane_kernel_for!(
+    integrate_avx512,
+    "avx512f,avx512dq,avx512vl,avx2",
+    crate::models::lanes_avx512::Lanes512
+);
 lane_kernel_for!(integrate_one_fma, "fma", f64);
 
 /// One run through the kernel (`T = f64`), compiled with FMA when the CPU has it: the kernel's

@@ -1,0 +1,151 @@
+//! [`Lanes512`]: a block of [`LANES`] runs held in one AVX-512 register, for the copy of the
+//! marine kernel compiled for AVX-512 (`systems::marine::kernel`). Its operations are the
+//! AVX-512 instructions themselves instead of [`Lanes`]'s element-wise loops, which the
+//! compiler has to find and merge into vector instructions: in a right-hand side as long as
+//! the kernel's it left parts scalar, and which parts changed with small edits elsewhere
+//! (an edit adding five multiply-adds made the kernel 25 % slower). Every operation is the
+//! element-wise IEEE one (add, subtract, multiply, divide, square root, fused multiply-add,
+//! sign flip), so a lane gives the bits [`Lanes`] and `f64` give.
+//!
+//! Only the AVX-512 kernel makes these values, after the CPU was found to have the features
+//! (`is_x86_feature_detected!`); on a CPU without them any operation would fault.
+
+use super::lanes::{Lanes, Real, LANES};
+use core::arch::x86_64::{
+    __m512d, _mm512_abs_pd, _mm512_add_pd, _mm512_div_pd, _mm512_fmadd_pd, _mm512_loadu_pd,
+    _mm512_mul_pd, _mm512_set1_pd, _mm512_sqrt_pd, _mm512_storeu_pd, _mm512_sub_pd,
+    _mm512_xor_pd,
+};
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// One value per run of a block, in one AVX-512 register.
+#[derive(Clone, Copy)]
+#[repr(transparent)]
+pub struct Lanes512(__m512d);
+
+impl Lanes512 {
+    #[inline(always)]
+    fn to_array(self) -> [f64; LANES] {
+        let mut a = [0.0; LANES];
+        // SAFETY: only the AVX-512 kernel makes a Lanes512 (module docs); `a` holds 8 f64.
+        unsafe { _mm512_storeu_pd(a.as_mut_ptr(), self.0) };
+        a
+    }
+
+    #[inline(always)]
+    fn of_array(a: [f64; LANES]) -> Self {
+        // SAFETY: as in `to_array`.
+        Lanes512(unsafe { _mm512_loadu_pd(a.as_ptr()) })
+    }
+}
+
+impl std::fmt::Debug for Lanes512 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        Lanes(self.to_array()).fmt(f)
+    }
+}
+
+impl Default for Lanes512 {
+    #[inline(always)]
+    fn default() -> Self {
+        Self::splat(0.0)
+    }
+}
+
+/// `$f` of the AVX-512 instruction `$op` on two registers (SAFETY of each use: module docs).
+macro_rules! lane512_op {
+    ($tr:ident, $f:ident, $op:ident) => {
+        impl $tr for Lanes512 {
+            type Output = Lanes512;
+            #[inline(always)]
+            fn $f(self, o: Lanes512) -> Lanes512 {
+                // SAFETY: only the AVX-512 kernel makes a Lanes512 (module docs).
+                Lanes512(unsafe { $op(self.0, o.0) })
+            }
+        }
+        impl $tr<f64> for Lanes512 {
+            type Output = Lanes512;
+            #[inline(always)]
+            fn $f(self, o: f64) -> Lanes512 {
+                self.$f(Lanes512::splat(o))
+            }
+        }
+    };
+}
+lane512_op!(Add, add, _mm512_add_pd);
+lane512_op!(Sub, sub, _mm512_sub_pd);
+lane512_op!(Mul, mul, _mm512_mul_pd);
+lane512_op!(Div, div, _mm512_div_pd);
+
+impl Neg for Lanes512 {
+    type Output = Lanes512;
+    /// The sign bit flipped, as `-v` does (0 − v would give +0 for +0).
+    #[inline(always)]
+    fn neg(self) -> Lanes512 {
+        // SAFETY: only the AVX-512 kernel makes a Lanes512 (module docs).
+        Lanes512(unsafe { _mm512_xor_pd(self.0, _mm512_set1_pd(-0.0)) })
+    }
+}
+
+impl crate::integrate::StageSum for Lanes512 {
+    #[inline(always)]
+    fn times_plus(self, c: f64, x: Self) -> Self {
+        self.mul_add(Self::splat(c), x)
+    }
+}
+
+impl Real for Lanes512 {
+    const N: usize = LANES;
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        // SAFETY: called by the AVX-512 kernel only (module docs).
+        Lanes512(unsafe { _mm512_set1_pd(v) })
+    }
+    #[inline(always)]
+    fn lane(&self, i: usize) -> f64 {
+        self.to_array()[i]
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, i: usize, v: f64) {
+        let mut a = self.to_array();
+        a[i] = v;
+        *self = Self::of_array(a);
+    }
+    #[inline(always)]
+    fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
+        Self::of_array(std::array::from_fn(f))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        // SAFETY: only the AVX-512 kernel makes a Lanes512 (module docs).
+        Lanes512(unsafe { _mm512_sqrt_pd(self.0) })
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        // SAFETY: as above.
+        Lanes512(unsafe { _mm512_abs_pd(self.0) })
+    }
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        // SAFETY: as above.
+        Lanes512(unsafe { _mm512_fmadd_pd(self.0, a.0, b.0) })
+    }
+    #[inline(always)]
+    fn map_pair(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
+        let x = self.to_array();
+        let (mut a, mut b) = ([0.0; LANES], [0.0; LANES]);
+        for i in 0..LANES {
+            (a[i], b[i]) = f(x[i]);
+        }
+        (Self::of_array(a), Self::of_array(b))
+    }
+    /// Without short-circuiting (one pass over the lanes).
+    #[inline(always)]
+    fn all(self, pred: impl Fn(f64) -> bool) -> bool {
+        let mut ok = true;
+        for v in self.to_array() {
+            ok &= pred(v);
+        }
+        ok
+    }
+}
