@@ -246,14 +246,19 @@ pub fn speed_corrected_heading<T: Real>(
     cos_lat_input: T,
 ) -> Angle<T> {
     let r_omega_cos = cos_lat_input * (earth.radius_m * earth.rate_rad_s);
-    let speed_error = |heading: Angle<T>| {
-        Angle::from_xy(
-            log_speed_m_s.mul_add(heading.sin, r_omega_cos),
-            log_speed_m_s * heading.cos,
-        )
-    };
-    let first_pass = heading_raw.minus(speed_error(heading_raw));
-    heading_raw.minus(speed_error(first_pass))
+    let first_pass = heading_raw.minus(speed_error(log_speed_m_s, r_omega_cos, heading_raw));
+    heading_raw.minus(speed_error(log_speed_m_s, r_omega_cos, first_pass))
+}
+
+/// δ̂ at the heading estimate ψ̂ (as sin/cos), given V̂ and RΩ cos φ̂. A function, not a
+/// closure, here and wherever the kernel computes: a closure is compiled on its own, without
+/// the AVX-512 kernel's target features, and every vector operation in it becomes a call.
+#[inline(always)]
+fn speed_error<T: Real>(log_speed_m_s: T, r_omega_cos: T, heading: Angle<T>) -> Angle<T> {
+    Angle::from_xy(
+        log_speed_m_s.mul_add(heading.sin, r_omega_cos),
+        log_speed_m_s * heading.cos,
+    )
 }
 
 /// Right-hand side of the precession equations with the variant's control torques
@@ -363,10 +368,11 @@ pub fn compass_rates<T: Real>(
             let sec_lat_hat = T::splat(1.0) / inp.cos_lat_input;
             let tan_lat_hat = inp.sin_lat_input * sec_lat_hat;
             let u_up_hat = inp.sin_lat_input * earth.rate_rad_s + v_east_hat * tan_lat_hat * inv_r;
-            let k_h = p.horizontal_gain_n_m.unwrap_or_else(|| {
+            let k_h = match p.horizontal_gain_n_m {
+                Some(k_h) => k_h,
                 // K_h = H g / (R Ω cos φ̂): Schuler tuning at the set latitude.
-                h * sec_lat_hat * (earth.gravity_m_s2 / (earth.radius_m * earth.rate_rad_s))
-            });
+                None => h * sec_lat_hat * (earth.gravity_m_s2 / (earth.radius_m * earth.rate_rad_s)),
+            };
             (
                 -k_h * level - h * u_up_hat,
                 -damping_on * p.vertical_gain_n_m * level - h * v_north_hat * inv_r,

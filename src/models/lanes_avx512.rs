@@ -12,9 +12,8 @@
 
 use super::lanes::{Lanes, Real, LANES};
 use core::arch::x86_64::{
-    __m512d, _mm512_abs_pd, _mm512_add_pd, _mm512_div_pd, _mm512_fmadd_pd, _mm512_loadu_pd,
-    _mm512_mul_pd, _mm512_set1_pd, _mm512_sqrt_pd, _mm512_storeu_pd, _mm512_sub_pd,
-    _mm512_xor_pd,
+    __m512d, _mm512_abs_pd, _mm512_add_pd, _mm512_div_pd, _mm512_fmadd_pd, _mm512_mul_pd,
+    _mm512_sqrt_pd, _mm512_sub_pd, _mm512_xor_pd,
 };
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -24,18 +23,19 @@ use std::ops::{Add, Div, Mul, Neg, Sub};
 pub struct Lanes512(__m512d);
 
 impl Lanes512 {
+    // Moves between the register and an array are bit casts, not the load/store intrinsics:
+    // an intrinsic is a function with AVX-512 enabled, a call wherever the compiler does not
+    // inline it (in a generic function compiled outside the kernel, say), and a cast is none.
     #[inline(always)]
     fn to_array(self) -> [f64; LANES] {
-        let mut a = [0.0; LANES];
-        // SAFETY: only the AVX-512 kernel makes a Lanes512 (module docs); `a` holds 8 f64.
-        unsafe { _mm512_storeu_pd(a.as_mut_ptr(), self.0) };
-        a
+        // SAFETY: __m512d is 8 f64 (64 bytes, any bits valid).
+        unsafe { std::mem::transmute::<__m512d, [f64; LANES]>(self.0) }
     }
 
     #[inline(always)]
     fn of_array(a: [f64; LANES]) -> Self {
         // SAFETY: as in `to_array`.
-        Lanes512(unsafe { _mm512_loadu_pd(a.as_ptr()) })
+        Lanes512(unsafe { std::mem::transmute::<[f64; LANES], __m512d>(a) })
     }
 }
 
@@ -83,7 +83,7 @@ impl Neg for Lanes512 {
     #[inline(always)]
     fn neg(self) -> Lanes512 {
         // SAFETY: only the AVX-512 kernel makes a Lanes512 (module docs).
-        Lanes512(unsafe { _mm512_xor_pd(self.0, _mm512_set1_pd(-0.0)) })
+        Lanes512(unsafe { _mm512_xor_pd(self.0, Self::splat(-0.0).0) })
     }
 }
 
@@ -98,18 +98,21 @@ impl Real for Lanes512 {
     const N: usize = LANES;
     #[inline(always)]
     fn splat(v: f64) -> Self {
-        // SAFETY: called by the AVX-512 kernel only (module docs).
-        Lanes512(unsafe { _mm512_set1_pd(v) })
+        Self::of_array([v; LANES])
     }
     #[inline(always)]
     fn lane(&self, i: usize) -> f64 {
-        self.to_array()[i]
+        assert!(i < LANES);
+        // SAFETY: as in `set_lane`.
+        unsafe { (self as *const Self as *const f64).add(i).read() }
     }
     #[inline(always)]
     fn set_lane(&mut self, i: usize, v: f64) {
-        let mut a = self.to_array();
-        a[i] = v;
-        *self = Self::of_array(a);
+        assert!(i < LANES);
+        // A store of the one value where the register's copy lives (a whole-register load,
+        // insert and store instead stalls on store forwarding when lanes are set one by one).
+        // SAFETY: `self` is 8 f64 and i < 8.
+        unsafe { (self as *mut Self as *mut f64).add(i).write(v) }
     }
     #[inline(always)]
     fn from_fn(f: impl FnMut(usize) -> f64) -> Self {

@@ -93,7 +93,10 @@ impl<T: Real> StepInputs<T> {
             x,
             s,
             [sin_cos(x[3]), sin_cos(x[5]), sin_cos(x[0]), sin_cos(x[1])],
-            latitude_input_error_rad.map(|e| sin_cos(x[3] + e)),
+            match latitude_input_error_rad {
+                Some(e) => Some(sin_cos(x[3] + e)),
+                None => None,
+            },
         )
     }
 
@@ -118,11 +121,13 @@ impl<T: Real> StepInputs<T> {
                 advance_angle(prev.alpha0, x[0] - prev.alpha0_rad, || sin_cos(x[0])),
                 advance_angle(prev.beta0, x[1] - prev.beta0_rad, || sin_cos(x[1])),
             ],
-            // The latitude input moves with the latitude: the same change.
-            latitude_input_error_rad.map(|e| {
-                let a = prev.lat_input0.expect("anchored when a law reads it");
-                advance_angle(a, d_lat, || sin_cos(x[3] + e))
-            }),
+            // The latitude input moves with the latitude: the same change. (Matches, not
+            // closures, on the kernel's path: see `speed_error` in models::gyrocompass.)
+            match (latitude_input_error_rad, prev.lat_input0) {
+                (Some(e), Some(a)) => Some(advance_angle(a, d_lat, || sin_cos(x[3] + e))),
+                (Some(_), None) => unreachable!("anchored when a law reads it"),
+                (None, _) => None,
+            },
         )
     }
 
@@ -231,7 +236,10 @@ pub(super) fn eval_with<T: Real>(
         cutout_filter_m_s: x[11],
         correction_filtered_rad: x[12],
     };
-    let swing = compass.swing.map(|_| sin_cos(x[8]));
+    let swing = match compass.swing {
+        Some(_) => Some(sin_cos(x[8])),
+        None => None,
+    };
     let rates = compass_rates(compass, earth, &cs, alpha, beta, swing, &cin);
     let r = earth.radius_m;
     let (dr_lat_dot, dr_lon_dot) = dr_rates(r, log_speed_m_s, rates.indicated_heading, sec_dr_lat);
@@ -254,6 +262,36 @@ pub(super) fn eval_with<T: Real>(
         dx,
         rates,
         true_heading: mo.true_heading,
+    }
+}
+
+/// Each live run's metrics at the output time `t_s` (a function the kernel inlines, not its
+/// closure: see `speed_error` in models::gyrocompass).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn record_outputs<T: Real>(
+    systems: &[RunSystem],
+    earth: &crate::earth::Earth,
+    compass: &CompassParams<T>,
+    r_nmi: f64,
+    x: &State<T>,
+    t_s: f64,
+    cursors: &mut [usize],
+    cache: &mut MotionCache<T>,
+    si: &StepInputs<T>,
+    failed: &[Option<RunFailure>],
+    metrics: &mut [Vec<Vec<f64>>],
+) {
+    let mo = *cache.at(systems, t_s, cursors);
+    let e = eval_with(earth, compass, &mo, x, si);
+    for i in (0..T::N).filter(|&i| failed[i].is_none()) {
+        let north_nmi = (x[5].lane(i) - x[3].lane(i)) * r_nmi;
+        let east_nmi = wrap_rad_pi(x[6].lane(i) - x[4].lane(i)) * r_nmi * x[3].lane(i).cos();
+        let out = &mut metrics[i];
+        out[0].push(heading_error_deg(&e, i));
+        out[1].push(north_nmi);
+        out[2].push(east_nmi);
+        out[3].push(north_nmi.hypot(east_nmi));
     }
 }
 
@@ -404,7 +442,10 @@ fn state_in_domain<T: Real, const ACTIVE: u32>(x: &State<T>) -> bool {
             finite = finite + *v * 0.0;
         }
     }
-    let margin = |v: T, limit_deg: f64| v.abs() - limit_deg * RAD_PER_DEG;
+    #[inline(always)]
+    fn margin<T: Real>(v: T, limit_deg: f64) -> T {
+        v.abs() - limit_deg * RAD_PER_DEG
+    }
     finite.all(|v| v == 0.0)
         && (ACTIVE & (1 << 8) == 0 || margin(x[8], 60.0).all(|v| v <= 0.0))
         && margin(x[1], 80.0).all(|v| v <= 0.0)
@@ -432,24 +473,27 @@ fn sensors_now<T: Real>(setups: &[RunSetup]) -> Sensors<T> {
 /// streams: every process draws in the order it did step by step, so the values are the same,
 /// and one lane's processes are advanced in one tight loop instead of once per step inside the
 /// kernel (a third of the tolerance study's time was the per-step draws and their gathering).
-fn draw_sensors_ahead<T: Real>(
-    setups: &mut [RunSetup],
-    steps: usize,
-    scratch: &mut Vec<[[f64; LANES]; 5]>,
-    out: &mut Vec<Sensors<T>>,
-) {
-    // Drawn lane by lane into plain arrays, then gathered into the block's values (setting a
-    // register's lanes one at a time would store and reload it for every value).
-    scratch.clear();
-    scratch.resize(steps + 1, [[0.0; LANES]; 5]);
+fn draw_sensors_ahead<T: Real>(setups: &mut [RunSetup], steps: usize, out: &mut Vec<Sensors<T>>) {
+    let zero = T::splat(0.0);
+    out.clear();
+    out.resize(
+        steps + 1,
+        Sensors {
+            drift_alpha_rad_s: zero,
+            drift_beta_rad_s: zero,
+            log_gain: zero,
+            log_bias_m_s: zero,
+            log_noise_m_s: zero,
+        },
+    );
     for (i, s) in setups.iter_mut().enumerate() {
         let (gain, bias) = (s.log.gain(), s.log.bias_m_s());
-        for (k, o) in scratch.iter_mut().enumerate() {
-            o[0][i] = s.drift_alpha.value_rad_s();
-            o[1][i] = s.drift_beta.value_rad_s();
-            o[2][i] = gain;
-            o[3][i] = bias;
-            o[4][i] = s.log.noise_m_s();
+        for (k, o) in out.iter_mut().enumerate() {
+            o.drift_alpha_rad_s.set_lane(i, s.drift_alpha.value_rad_s());
+            o.drift_beta_rad_s.set_lane(i, s.drift_beta.value_rad_s());
+            o.log_gain.set_lane(i, gain);
+            o.log_bias_m_s.set_lane(i, bias);
+            o.log_noise_m_s.set_lane(i, s.log.noise_m_s());
             if k < steps {
                 s.drift_alpha.step();
                 s.drift_beta.step();
@@ -457,14 +501,6 @@ fn draw_sensors_ahead<T: Real>(
             }
         }
     }
-    out.clear();
-    out.extend(scratch.iter().map(|o| Sensors {
-        drift_alpha_rad_s: T::from_fn(|i| o[0][i]),
-        drift_beta_rad_s: T::from_fn(|i| o[1][i]),
-        log_gain: T::from_fn(|i| o[2][i]),
-        log_bias_m_s: T::from_fn(|i| o[3][i]),
-        log_noise_m_s: T::from_fn(|i| o[4][i]),
-    }));
 }
 
 /// The body of [`integrate_block`] and of its copies compiled for wider vector units (a
@@ -498,17 +534,7 @@ macro_rules! integrate_body {
                   si: &StepInputs<T>,
                   failed: &[Option<RunFailure>],
                   metrics: &mut [Vec<Vec<f64>>]| {
-        let mo = *cache.at(&systems, t_s, cursors);
-        let e = eval_with(&earth, &compass, &mo, x, si);
-        for i in (0..n).filter(|&i| failed[i].is_none()) {
-            let north_nmi = (x[5].lane(i) - x[3].lane(i)) * r_nmi;
-            let east_nmi = wrap_rad_pi(x[6].lane(i) - x[4].lane(i)) * r_nmi * x[3].lane(i).cos();
-            let out = &mut metrics[i];
-            out[0].push(heading_error_deg(&e, i));
-            out[1].push(north_nmi);
-            out[2].push(east_nmi);
-            out[3].push(north_nmi.hypot(east_nmi));
-        }
+        record_outputs(&systems, &earth, &compass, r_nmi, x, t_s, cursors, cache, si, failed, metrics)
     };
     let mut si = StepInputs::new(&x, sensors_now(setups), lat_err);
     record(
@@ -532,13 +558,12 @@ macro_rules! integrate_body {
     // gathering was a twentieth of the linear study's time.
     let steady = setups.iter().all(RunSetup::sensors_steady);
     let mut sensors_ahead: Vec<Sensors<T>> = Vec::with_capacity(steps_per_out + 1);
-    let mut sensors_scratch = Vec::with_capacity(steps_per_out + 1);
     if steady {
         sensors_ahead.push(sensors_now(setups));
     }
     'outputs: for _ in 1..n_out {
         if !steady {
-            draw_sensors_ahead(setups, steps_per_out, &mut sensors_scratch, &mut sensors_ahead);
+            draw_sensors_ahead(setups, steps_per_out, &mut sensors_ahead);
         }
         // Index into `sensors_ahead`: the k-th step's, or the one steady value.
         let ahead = |k: usize| if steady { 0 } else { k };
