@@ -371,7 +371,9 @@ pub fn compass_rates<T: Real>(
             let k_h = match p.horizontal_gain_n_m {
                 Some(k_h) => k_h,
                 // K_h = H g / (R Ω cos φ̂): Schuler tuning at the set latitude.
-                None => h * sec_lat_hat * (earth.gravity_m_s2 / (earth.radius_m * earth.rate_rad_s)),
+                None => {
+                    h * sec_lat_hat * (earth.gravity_m_s2 / (earth.radius_m * earth.rate_rad_s))
+                }
             };
             (
                 -k_h * level - h * u_up_hat,

@@ -3,7 +3,8 @@
 //! does exactly the arithmetic it does alone (every operation is element-wise IEEE, nothing
 //! is reordered across or within lanes) and gives the same bits. `Lanes` is a plain array
 //! with element-wise loops: the compiler vectorises it (SSE2 everywhere, AVX2 in the copy of
-//! the kernel compiled for it, see `systems::marine::kernel`).
+//! the kernel compiled for it, see `systems::marine::kernel`); the AVX-512 copy uses
+//! `lanes_avx512::Lanes512`, the same [`Real`] over one AVX-512 register.
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 

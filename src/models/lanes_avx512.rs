@@ -152,3 +152,72 @@ impl Real for Lanes512 {
         ok
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every operation of a Lanes512 gives, lane by lane, the bits f64 gives (signed zeros,
+    /// infinities, NaN, subnormals among the inputs). Skipped (it returns at once) on a CPU
+    /// without AVX-512, where the kernel never makes a Lanes512.
+    #[test]
+    fn every_operation_gives_the_bits_of_f64_lane_by_lane() {
+        if !(is_x86_feature_detected!("avx512f") && is_x86_feature_detected!("avx512dq")) {
+            eprintln!("no AVX-512 on this CPU: Lanes512 is not used here, nothing to check");
+            return;
+        }
+        let xs = [
+            0.0,
+            -0.0,
+            1.5,
+            -2.25,
+            1e300,
+            -1e-310,
+            f64::INFINITY,
+            f64::NAN,
+            3.0,
+            0.1,
+            -7.5,
+            f64::NEG_INFINITY,
+            2.0,
+            1e-300,
+            -0.5,
+            6.0,
+        ];
+        let a: [f64; LANES] = std::array::from_fn(|i| xs[i]);
+        let b: [f64; LANES] = std::array::from_fn(|i| xs[LANES + i]);
+        let c: [f64; LANES] = std::array::from_fn(|i| xs[(3 * i + 1) % xs.len()]);
+        let (va, vb, vc) = (
+            Lanes512::of_array(a),
+            Lanes512::of_array(b),
+            Lanes512::of_array(c),
+        );
+        let same = |v: Lanes512, f: &dyn Fn(usize) -> f64, what: &str| {
+            for i in 0..LANES {
+                assert_eq!(v.lane(i).to_bits(), f(i).to_bits(), "{what}, lane {i}");
+            }
+        };
+        same(va + vb, &|i| a[i] + b[i], "add");
+        same(va - vb, &|i| a[i] - b[i], "sub");
+        same(va * vb, &|i| a[i] * b[i], "mul");
+        same(va / vb, &|i| a[i] / b[i], "div");
+        same(va + 0.3, &|i| a[i] + 0.3, "add f64");
+        same(va * -1.7, &|i| a[i] * -1.7, "mul f64");
+        same(-va, &|i| -a[i], "neg");
+        same(va.abs(), &|i| a[i].abs(), "abs");
+        same(va.sqrt(), &|i| a[i].sqrt(), "sqrt");
+        same(va.mul_add(vb, vc), &|i| a[i].mul_add(b[i], c[i]), "mul_add");
+        same(
+            crate::integrate::StageSum::times_plus(va, 0.25, vb),
+            &|i| a[i].mul_add(0.25, b[i]),
+            "times_plus",
+        );
+        let (s, co) = va.map_pair(|v| (v.sin(), v.cos()));
+        same(s, &|i| a[i].sin(), "map_pair sin");
+        same(co, &|i| a[i].cos(), "map_pair cos");
+        let mut v = va;
+        v.set_lane(3, 42.0);
+        same(v, &|i| if i == 3 { 42.0 } else { a[i] }, "set_lane");
+        assert!(vb.all(|x| !x.is_nan()) && !va.all(|x| !x.is_nan()));
+    }
+}

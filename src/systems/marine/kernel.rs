@@ -93,6 +93,8 @@ impl<T: Real> StepInputs<T> {
             x,
             s,
             [sin_cos(x[3]), sin_cos(x[5]), sin_cos(x[0]), sin_cos(x[1])],
+            // A match, not Option::map's closure: see `speed_error` in models::gyrocompass.
+            #[allow(clippy::manual_map)]
             match latitude_input_error_rad {
                 Some(e) => Some(sin_cos(x[3] + e)),
                 None => None,
@@ -236,6 +238,8 @@ pub(super) fn eval_with<T: Real>(
         cutout_filter_m_s: x[11],
         correction_filtered_rad: x[12],
     };
+    // A match, not Option::map's closure (as above).
+    #[allow(clippy::manual_map)]
     let swing = match compass.swing {
         Some(_) => Some(sin_cos(x[8])),
         None => None,
@@ -725,7 +729,11 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
 /// otherwise. Element-wise IEEE operations round the same on every unit: the bits do not
 /// depend on which one runs. With 8 lanes, AVX-512 holds a lane block in one register and has
 /// 32 of them: on this project's machine the linear study ran 1.5× as fast as with AVX2 and 4
-/// lanes (AVX2 with 8 lanes: as fast as with 4).
+/// lanes (AVX2 with 8 lanes: as fast as with 4), and 1.1× faster again on
+/// [`Lanes512`](crate::models::lanes_avx512::Lanes512) (the instructions themselves) than on
+/// the autovectorised [`Lanes`]. Two blocks stepped as one (16 runs, each operation issued
+/// for both registers, or the right-hand side evaluated half after half) spilled registers
+/// and ran 2.4× slower.
 pub(super) fn integrate_lanes(
     grid: &StudyGrid,
     m: &MarineConfig,
