@@ -246,16 +246,26 @@ pub fn speed_corrected_heading<T: Real>(
     cos_lat_input: T,
 ) -> Angle<T> {
     let r_omega_cos = cos_lat_input * (earth.radius_m * earth.rate_rad_s);
-    let first_pass = heading_raw.minus(speed_error(log_speed_m_s, r_omega_cos, heading_raw));
-    heading_raw.minus(speed_error(log_speed_m_s, r_omega_cos, first_pass))
+    let (x1, y1) = speed_error_xy(log_speed_m_s, r_omega_cos, heading_raw);
+    let inv_r1 = T::splat(1.0) / x1.mul_add(x1, y1 * y1).sqrt();
+    let first_error = Angle {
+        sin: y1 * inv_r1,
+        cos: x1 * inv_r1,
+    };
+    let first_pass = heading_raw.minus(first_error);
+    // The second pass's vector is within a few parts in 10³ of the first's length: its 1/r is
+    // refined from the first's instead of taken afresh.
+    let (x2, y2) = speed_error_xy(log_speed_m_s, r_omega_cos, first_pass);
+    heading_raw.minus(Angle::from_xy_near(x2, y2, inv_r1))
 }
 
-/// δ̂ at the heading estimate ψ̂ (as sin/cos), given V̂ and RΩ cos φ̂. A function, not a
-/// closure, here and wherever the kernel computes: a closure is compiled on its own, without
-/// the AVX-512 kernel's target features, and every vector operation in it becomes a call.
+/// (x, y) = (RΩ cos φ̂ + V̂ sin ψ̂, V̂ cos ψ̂), whose direction is δ̂ at the heading estimate ψ̂.
+/// A function, not a closure, here and wherever the kernel computes: a closure is compiled on
+/// its own, without the AVX-512 kernel's target features, and every vector operation in it
+/// becomes a call.
 #[inline(always)]
-fn speed_error<T: Real>(log_speed_m_s: T, r_omega_cos: T, heading: Angle<T>) -> Angle<T> {
-    Angle::from_xy(
+fn speed_error_xy<T: Real>(log_speed_m_s: T, r_omega_cos: T, heading: Angle<T>) -> (T, T) {
+    (
         log_speed_m_s.mul_add(heading.sin, r_omega_cos),
         log_speed_m_s * heading.cos,
     )

@@ -235,6 +235,20 @@ impl<T: Real> Angle<T> {
         }
     }
 
+    /// [`Angle::from_xy`] with 1/r refined from `inv_r0`, the 1/r of a nearby direction's
+    /// (x, y), by [`inverse_sqrt_near`] instead of a square root and a division: the two
+    /// passes of the speed-error corrector normalise vectors whose lengths differ by a few
+    /// parts in 10³, and the second pass's square root and division were a tenth of the
+    /// tolerance study's time.
+    #[inline(always)]
+    pub fn from_xy_near(x: T, y: T, inv_r0: T) -> Angle<T> {
+        let inv_r = inverse_sqrt_near(inv_r0, x.mul_add(x, y * y));
+        Angle {
+            sin: y * inv_r,
+            cos: x * inv_r,
+        }
+    }
+
     /// sin/cos of `a` with libm, run by run.
     #[inline]
     pub fn of_libm(a: T) -> Angle<T> {
@@ -335,9 +349,69 @@ pub fn advance_angle<T: Real>(a: Angle<T>, d: T, exact: impl Fn() -> Angle<T>) -
     }
 }
 
+/// Largest |1 − q·y₀²| that [`inverse_sqrt_near`] refines: its series is cut after e⁶, so the
+/// relative truncation error, (429/2048)·e⁷ ≈ 1.6·10⁻¹⁷, stays below a seventh of an ulp.
+pub const INVERSE_SQRT_LIMIT: f64 = 5e-3;
+
+/// 1/√q from y₀ ≈ 1/√q: with e = 1 − q·y₀², 1/√q = y₀ (1 − e)^(−1/2) = y₀ Σ C(2k, k) (e/4)^k
+/// = y₀ (1 + e/2 + 3e²/8 + 5e³/16 + 35e⁴/128 + 63e⁵/256 + 231e⁶/1024 + …), in fused
+/// multiply-adds (exact to rounding for |e| < [`INVERSE_SQRT_LIMIT`]; a lane further off takes
+/// 1/√q itself). An error in y₀ is corrected, not carried.
+#[inline(always)]
+pub fn inverse_sqrt_near<T: Real>(y0: T, q: T) -> T {
+    let e = (-(q * y0)).mul_add(y0, T::splat(1.0));
+    let c = |v: f64| T::splat(v);
+    let p = e.mul_add(c(231.0 / 1024.0), c(63.0 / 256.0));
+    let p = e.mul_add(p, c(35.0 / 128.0));
+    let p = e.mul_add(p, c(5.0 / 16.0));
+    let p = e.mul_add(p, c(3.0 / 8.0));
+    let p = e.mul_add(p, c(0.5));
+    let near = (y0 * e).mul_add(p, y0);
+    if e.abs().all(|v| v < INVERSE_SQRT_LIMIT) {
+        near
+    } else {
+        inverse_sqrt_far(near, e, q)
+    }
+}
+
+/// [`inverse_sqrt_near`]'s lanes beyond its limit computed directly, out of line (rare).
+#[cold]
+#[inline(never)]
+fn inverse_sqrt_far<T: Real>(near: T, e: T, q: T) -> T {
+    T::from_fn(|i| {
+        if e.lane(i).abs() < INVERSE_SQRT_LIMIT {
+            near.lane(i)
+        } else {
+            1.0 / q.lane(i).sqrt()
+        }
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn inverse_sqrt_near_is_one_over_the_root_to_an_ulp_and_exact_beyond_its_limit() {
+        let qs = [2.2e5, 5.4e4, 1.0, 0.37, 9.1e3, 4.0e5, 123.0, 7.7];
+        // y₀: 1/√ of a value off by `rel` (the corrector's first pass, a few 10⁻³ away).
+        let rel = [4e-3, -4.9e-3, 0.0, 1e-9, 2e-3, -1e-5, 0.02, -0.3];
+        let q: [f64; LANES] = std::array::from_fn(|i| qs[i % qs.len()]);
+        let y0: [f64; LANES] =
+            std::array::from_fn(|i| 1.0 / (q[i] * (1.0 + rel[i % rel.len()])).sqrt());
+        let r = inverse_sqrt_near(Lanes(y0), Lanes(q));
+        for i in 0..LANES {
+            let exact = 1.0 / q[i].sqrt();
+            // The block does what one run does, bit for bit.
+            assert_eq!(r.0[i], inverse_sqrt_near(y0[i], q[i]));
+            if (1.0 - q[i] * y0[i] * y0[i]).abs() < INVERSE_SQRT_LIMIT {
+                let rel_err = ((r.0[i] - exact) / exact).abs();
+                assert!(rel_err <= 3.4e-16, "q {}: {} vs {exact}", q[i], r.0[i]);
+            } else {
+                assert_eq!(r.0[i], exact);
+            }
+        }
+    }
 
     #[test]
     fn lanes_give_the_scalar_bits_and_the_expansions_stay_within_their_taylor_bounds_of_libm() {
