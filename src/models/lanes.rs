@@ -54,7 +54,7 @@ pub trait Real:
     }
     /// `f` applied to every run's value, its two results gathered apart (sin and cos by the
     /// polynomial): lane by lane through `lane`/`set_lane`, which a register type overrides
-    /// with one store and two loads.
+    /// to work on arrays and move them in and out whole.
     #[inline(always)]
     fn map_pair(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
         let (mut a, mut b) = (self, self);
@@ -360,12 +360,11 @@ pub const INVERSE_SQRT_LIMIT: f64 = 5e-3;
 #[inline(always)]
 pub fn inverse_sqrt_near<T: Real>(y0: T, q: T) -> T {
     let e = (-(q * y0)).mul_add(y0, T::splat(1.0));
-    let c = |v: f64| T::splat(v);
-    let p = e.mul_add(c(231.0 / 1024.0), c(63.0 / 256.0));
-    let p = e.mul_add(p, c(35.0 / 128.0));
-    let p = e.mul_add(p, c(5.0 / 16.0));
-    let p = e.mul_add(p, c(3.0 / 8.0));
-    let p = e.mul_add(p, c(0.5));
+    let p = e.mul_add(T::splat(231.0 / 1024.0), T::splat(63.0 / 256.0));
+    let p = e.mul_add(p, T::splat(35.0 / 128.0));
+    let p = e.mul_add(p, T::splat(5.0 / 16.0));
+    let p = e.mul_add(p, T::splat(3.0 / 8.0));
+    let p = e.mul_add(p, T::splat(0.5));
     let near = (y0 * e).mul_add(p, y0);
     if e.abs().all(|v| v < INVERSE_SQRT_LIMIT) {
         near

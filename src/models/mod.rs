@@ -6,7 +6,8 @@ pub mod fast_trig;
 pub mod frame;
 pub mod gyrocompass;
 pub mod lanes;
+// Crate-private: its arithmetic needs AVX-512, which only the kernel that uses it checks for.
 #[cfg(target_arch = "x86_64")]
-pub mod lanes_avx512;
+pub(crate) mod lanes_avx512;
 pub mod sensors;
 pub mod spatial_gyrocompass;

@@ -269,8 +269,8 @@ pub(super) fn eval_with<T: Real>(
     }
 }
 
-/// Each live run's metrics at the output time `t_s` (a function the kernel inlines, not its
-/// closure: see `speed_error` in models::gyrocompass).
+/// Each live run's metrics at the output time `t_s` (a function the kernel inlines, not a
+/// closure of its: see `speed_error` in models::gyrocompass).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn record_outputs<T: Real>(
@@ -531,17 +531,13 @@ macro_rules! integrate_body {
     let mut cursors = vec![0usize; n];
     let mut cache = MotionCache::<T>::new();
     let mut failed: Vec<Option<RunFailure>> = (0..n).map(|_| None).collect();
-    let record = |x: &State<T>,
-                  t_s: f64,
-                  cursors: &mut [usize],
-                  cache: &mut MotionCache<T>,
-                  si: &StepInputs<T>,
-                  failed: &[Option<RunFailure>],
-                  metrics: &mut [Vec<Vec<f64>>]| {
-        record_outputs(&systems, &earth, &compass, r_nmi, x, t_s, cursors, cache, si, failed, metrics)
-    };
     let mut si = StepInputs::new(&x, sensors_now(setups), lat_err);
-    record(
+    // (A function call, not a closure: see `speed_error` in models::gyrocompass.)
+    record_outputs(
+        &systems,
+        &earth,
+        &compass,
+        r_nmi,
         &x,
         0.0,
         &mut cursors,
@@ -631,7 +627,11 @@ macro_rules! integrate_body {
             }
         }
         si = StepInputs::new(&x, sensors_ahead[ahead(steps_per_out)], lat_err);
-        record(
+        record_outputs(
+            &systems,
+            &earth,
+            &compass,
+            r_nmi,
             &x,
             step as f64 * h,
             &mut cursors,
