@@ -8,9 +8,8 @@
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
-/// Runs stepped together in a block: 4 f64 fill one AVX2 register. (8 lanes, two AVX2
-/// registers per value, measured 8–10 % slower on the linear study: the right-hand side's
-/// many live values then spill more; 16 and 32 slower still.)
+/// Runs stepped together in a block: 8 f64 fill one AVX-512 register (two AVX2 registers,
+/// where AVX2 ran as fast as with 4 lanes). 16 lanes spilled registers and ran 2× slower.
 pub const LANES: usize = 8;
 
 /// One value per run of a block.

@@ -724,8 +724,9 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
     integrate_body!(grid, m, setups, x0, settle_t0_deg)
 }
 
-/// [`integrate_block`] for a block of [`Lanes`], compiled for AVX-512 or AVX2 when the CPU has
-/// it (chosen at run time, so a portable build still uses them) and for the baseline SSE2
+/// [`integrate_block`] for a block of [`LANES`] runs, compiled for AVX-512 (on
+/// [`Lanes512`](crate::models::lanes_avx512::Lanes512)) or AVX2 (on [`Lanes`]) when the CPU
+/// has it (chosen at run time, so a portable build still uses them) and for the baseline SSE2
 /// otherwise. Element-wise IEEE operations round the same on every unit: the bits do not
 /// depend on which one runs. With 8 lanes, AVX-512 holds a lane block in one register and has
 /// 32 of them: on this project's machine the linear study ran 1.5× as fast as with AVX2 and 4
@@ -763,7 +764,8 @@ pub(super) fn integrate_lanes(
 }
 
 /// The lane kernel with the vector unit's features: the same source in each (a macro, so the
-/// right-hand side's closures are compiled inside with the features).
+/// body's own closures are compiled inside with the features; a closure in a generic function
+/// the body calls is not, hence none on the kernel's path).
 macro_rules! lane_kernel_for {
     ($name:ident, $features:literal, $real:ty) => {
         #[cfg(target_arch = "x86_64")]
