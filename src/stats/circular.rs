@@ -4,8 +4,10 @@
 //! With C̄ = mean cos θ, S̄ = mean sin θ and R̄ = √(C̄² + S̄²) (mean resultant length):
 //! circular mean θ̄ = atan2(S̄, C̄); circular standard deviation √(−2 ln R̄) (Mardia & Jupp
 //! 2000, eq. 2.3.11; it tends to the ordinary σ for concentrated data); standard error of θ̄
-//! √(δ̂/n) with circular dispersion δ̂ = (1 − mean cos 2(θ − θ̄))/(2 R̄²) (Fisher 1993, §4.3).
+//! √(δ̂/n) with circular dispersion δ̂ = (1 − mean cos 2(θ − θ̄))/(2 R̄²) (Fisher 1993, §4.3),
+//! taken as mean sin²(θ − θ̄)/R̄² (the same quantity, as 1 − cos 2x = 2 sin² x).
 
+use crate::trig::sin_cos_each;
 use std::f64::consts::PI;
 
 /// Wraps an angle in radians to (−π, π].
@@ -43,19 +45,23 @@ pub fn circular_stats(angles_rad: &[f64]) -> CircularStats {
         };
     }
     let nf = n as f64;
-    let (s, c) = angles_rad.iter().fold((0.0, 0.0), |(s, c), a| {
-        let (sa, ca) = a.sin_cos();
-        (s + sa, c + ca)
-    });
-    let (s, c) = (s / nf, c / nf);
+    let (mut sin, mut cos) = (vec![0.0; n], vec![0.0; n]);
+    sin_cos_each(angles_rad, &mut sin, &mut cos);
+    let s = sin.iter().sum::<f64>() / nf;
+    let c = cos.iter().sum::<f64>() / nf;
     let r = (s * s + c * c).sqrt().min(1.0);
     let mean = s.atan2(c);
-    let c2 = angles_rad
+    // 1 − mean cos 2(θ − θ̄) = 2 · mean sin²(θ − θ̄), with sin(θ − θ̄) from the sines and
+    // cosines already taken: no second pass of cosines, and no cancellation of 1 against a
+    // mean near 1 for a concentrated sample.
+    let (sm, cm) = mean.sin_cos();
+    let spread = sin
         .iter()
-        .map(|a| (2.0 * (a - mean)).cos())
+        .zip(&cos)
+        .map(|(sa, ca)| (sa * cm - ca * sm).powi(2))
         .sum::<f64>()
         / nf;
-    let delta = (1.0 - c2) / (2.0 * r * r);
+    let delta = spread / (r * r);
     CircularStats {
         n,
         mean_rad: mean,

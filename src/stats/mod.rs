@@ -15,7 +15,7 @@ pub mod sensitivity;
 pub mod sobol;
 
 /// Sorts `values` in the order of `f64::total_cmp` (−NaN, −∞ … −0, +0 … +∞, NaN), the same
-/// result bit for bit, about twice as fast on the per-time samples: each value is mapped to
+/// result bit for bit, several times as fast on the per-time samples: each value is mapped to
 /// the integer whose order is total_cmp's (the transform total_cmp applies per comparison),
 /// the integers are sorted, and mapped back.
 pub fn sort_total(values: &mut [f64]) {
@@ -37,7 +37,7 @@ pub fn sort_total(values: &mut [f64]) {
 }
 
 /// The integer whose signed order is `f64::total_cmp`'s order of `x`.
-fn total_key(x: f64) -> i64 {
+pub(crate) fn total_key(x: f64) -> i64 {
     let b = x.to_bits() as i64;
     b ^ ((((b >> 63) as u64) >> 1) as i64)
 }
@@ -51,9 +51,10 @@ fn total_value(k: i64) -> f64 {
 /// comparisons; below it a comparison sort is as fast).
 const RADIX_FROM: usize = 256;
 
-/// Digit width and passes of the radix sort: six passes of 11 bits cover the 64-bit keys.
+/// Digit width and passes of the radix sort: two passes of 11 bits order the keys by a 22-bit
+/// bucket (see [`radix_sort_total`]).
 const RADIX_BITS: usize = 11;
-const RADIX_PASSES: usize = 6;
+const RADIX_PASSES: usize = 2;
 const RADIX_BUCKETS: usize = 1 << RADIX_BITS;
 
 #[derive(Default)]
@@ -64,19 +65,30 @@ struct RadixScratch {
     counts: Vec<u32>,
 }
 
-/// Least-significant-digit radix sort of the keys with the sign bit flipped (so unsigned
-/// order is signed order); a pass whose digit is the same for every key is skipped (the high
-/// digits of a sample of similar values).
+/// Radix sort of the keys with the sign bit flipped (so unsigned order is signed order), in
+/// two steps. First a least-significant-digit radix sort (two passes of 11 bits) by a bucket
+/// of each key: its offset above the sample's smallest key, shifted right until the largest
+/// offset fits in 22 bits, a monotone map of the keys. Then an insertion sort orders the keys
+/// within each bucket. A study's metric at one time spreads its thousands of values over
+/// millions of buckets, so few share one; the sort makes a third of the passes over memory
+/// of a radix sort of all 64 bits, and the bucket counts stay small enough to clear and sum
+/// in a fraction of a pass.
 fn radix_sort_total(values: &mut [f64], s: &mut RadixScratch) {
     let n = values.len();
     let RadixScratch { from, to, counts } = s;
     from.clear();
     from.extend(values.iter().map(|x| (total_key(*x) as u64) ^ (1 << 63)));
+    let (lo, hi) = from
+        .iter()
+        .fold((u64::MAX, 0), |(lo, hi), &u| (lo.min(u), hi.max(u)));
+    let span_bits = 64 - (hi - lo).leading_zeros() as usize;
+    let shift = span_bits.saturating_sub(RADIX_BITS * RADIX_PASSES);
+    let bucket = |u: u64| (u - lo) >> shift;
     to.clear();
     to.resize(n, 0);
     counts.clear();
     counts.resize(RADIX_PASSES * RADIX_BUCKETS, 0);
-    let digit = |u: u64, p: usize| ((u >> (RADIX_BITS * p)) as usize) & (RADIX_BUCKETS - 1);
+    let digit = |u: u64, p: usize| (bucket(u) >> (RADIX_BITS * p)) as usize & (RADIX_BUCKETS - 1);
     for &u in from.iter() {
         for (p, c) in counts.chunks_exact_mut(RADIX_BUCKETS).enumerate() {
             c[digit(u, p)] += 1;
@@ -97,6 +109,27 @@ fn radix_sort_total(values: &mut [f64], s: &mut RadixScratch) {
             *slot += 1;
         }
         std::mem::swap(from, to);
+    }
+    // Keys of one bucket may be out of order: an insertion sort, which moves each key past
+    // the larger keys of its own bucket only (a few, mostly none). Should a sample put many
+    // keys in one bucket (values clustered within a four-millionth of the sample's span of
+    // keys), a comparison sort of the nearly sorted keys finishes instead.
+    let mut moves = 0;
+    for i in 1..n {
+        let u = from[i];
+        if from[i - 1] > u {
+            let mut j = i;
+            while j > 0 && from[j - 1] > u {
+                from[j] = from[j - 1];
+                j -= 1;
+            }
+            from[j] = u;
+            moves += i - j;
+            if moves > 8 * n {
+                from.sort_unstable();
+                break;
+            }
+        }
     }
     for (v, u) in values.iter_mut().zip(from.iter()) {
         *v = total_value((u ^ (1 << 63)) as i64);
@@ -260,5 +293,27 @@ mod tests {
             sort_total(&mut v);
             assert_eq!(bits(&v), bits(&want), "n = {n}");
         }
+        // Many runs of keys sharing their high 32 bits (clusters a millionth wide around
+        // values of both signs), in shuffled order: every run sorted by its low bits.
+        let mut v: Vec<f64> = (0..3000)
+            .map(|i| {
+                let cluster = ((i * 7919) % 37) as f64 - 18.0;
+                cluster * 0.37 + ((i * 104729) % 101) as f64 * 1e-13
+            })
+            .collect();
+        let mut want = v.clone();
+        want.sort_by(f64::total_cmp);
+        sort_total(&mut v);
+        assert_eq!(bits(&v), bits(&want), "clusters");
+        // One far value and the rest within 1e-9 of each other: almost every key in one
+        // bucket, the comparison sort's path.
+        let mut v: Vec<f64> = (0..2000)
+            .map(|i| 1.0 + ((i * 7919) % 2000) as f64 * 1e-12)
+            .collect();
+        v.push(1e300);
+        let mut want = v.clone();
+        want.sort_by(f64::total_cmp);
+        sort_total(&mut v);
+        assert_eq!(bits(&v), bits(&want), "one bucket");
     }
 }

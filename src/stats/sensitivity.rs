@@ -8,17 +8,23 @@ use nalgebra::{DMatrix, DVector};
 
 /// Ranks 1…n, ties given their average rank.
 pub fn ranks(values: &[f64]) -> Vec<f64> {
-    let mut idx: Vec<usize> = (0..values.len()).collect();
-    idx.sort_unstable_by(|&a, &b| values[a].total_cmp(&values[b]));
+    // Sorted as (total-order key, index) pairs: the comparisons read the pairs in place
+    // rather than the values through the indices.
+    let mut order: Vec<(i64, usize)> = values
+        .iter()
+        .enumerate()
+        .map(|(i, x)| (super::total_key(*x), i))
+        .collect();
+    order.sort_unstable();
     let mut out = vec![0.0; values.len()];
     let mut i = 0;
-    while i < idx.len() {
+    while i < order.len() {
         let mut j = i;
-        while j + 1 < idx.len() && values[idx[j + 1]] == values[idx[i]] {
+        while j + 1 < order.len() && values[order[j + 1].1] == values[order[i].1] {
             j += 1;
         }
         let r = 0.5 * ((i + 1) + (j + 1)) as f64;
-        for &k in &idx[i..=j] {
+        for &(_, k) in &order[i..=j] {
             out[k] = r;
         }
         i = j + 1;
@@ -102,13 +108,15 @@ pub struct Sensitivity {
 /// of variance is SRC²), |ρ| where SRC is undefined, then by name for a stable order.
 pub fn analyse(names: &[String], inputs: &[Vec<f64>], y: &[f64]) -> (Vec<Sensitivity>, f64) {
     let (coef, r2) = src(inputs, y).unwrap_or((vec![f64::NAN; inputs.len()], f64::NAN));
+    // The output's ranks, once for every input.
+    let y_ranks = ranks(y);
     let mut rows: Vec<Sensitivity> = names
         .iter()
         .zip(inputs)
         .zip(coef)
         .map(|((name, x), c)| Sensitivity {
             input: name.clone(),
-            spearman: spearman(x, y),
+            spearman: pearson(&ranks(x), &y_ranks),
             src: c,
             rank: 0,
         })
