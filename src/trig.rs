@@ -71,10 +71,28 @@ pub fn sin_cos_reduced(x: f64) -> (f64, f64) {
 }
 
 /// sin and cos of each value of `x` into `sin` and `cos` (of `x`'s length): the polynomial,
-/// which the compiler vectorises over the slice, when every |x| < [`FAST_LIMIT_RAD`], else libm
-/// for each value. For the statistics' circular means over thousands of angles.
+/// which the compiler vectorises over the slice (in AVX-512 registers on a CPU that has them,
+/// the same bits), when every |x| < [`FAST_LIMIT_RAD`], else libm for each value. For the
+/// statistics' circular means over thousands of angles.
 pub fn sin_cos_each(x: &[f64], sin: &mut [f64], cos: &mut [f64]) {
     assert!(sin.len() == x.len() && cos.len() == x.len());
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU has AVX-512F, the one feature the function is compiled for.
+        unsafe { sin_cos_each_avx512(x, sin, cos) };
+        return;
+    }
+    sin_cos_each_in(x, sin, cos);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn sin_cos_each_avx512(x: &[f64], sin: &mut [f64], cos: &mut [f64]) {
+    sin_cos_each_in(x, sin, cos);
+}
+
+#[inline(always)]
+fn sin_cos_each_in(x: &[f64], sin: &mut [f64], cos: &mut [f64]) {
     if x.iter().all(|v| v.abs() < FAST_LIMIT_RAD) {
         for ((v, s), c) in x.iter().zip(sin.iter_mut()).zip(cos.iter_mut()) {
             (*s, *c) = sin_cos_reduced(*v);

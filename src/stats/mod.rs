@@ -188,7 +188,12 @@ impl SampleStats {
             );
         }
         let nf = n as f64;
-        let mean = values.iter().sum::<f64>() / nf;
+        // The sum and the sum of squares in one loop: two independent chains of additions
+        // (each in the order of its own loop before, so the same bits), not one after the other.
+        let (sum, squares) = values
+            .iter()
+            .fold((0.0, 0.0), |(sum, squares), v| (sum + v, squares + v * v));
+        let mean = sum / nf;
         let ss = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>();
         let stats = SampleStats {
             n,
@@ -198,7 +203,7 @@ impl SampleStats {
             } else {
                 f64::NAN
             },
-            rms: (values.iter().map(|v| v * v).sum::<f64>() / nf).sqrt(),
+            rms: (squares / nf).sqrt(),
             min: values[0],
             max: values[n - 1],
             p01: percentile_sorted(values, 0.01),

@@ -5,17 +5,8 @@
 /// ed., §6.2): fractional error below 1.2 × 10⁻⁷ everywhere, which is ample for probabilities
 /// that are compared with sampling errors of 10⁻³.
 pub fn erfc(x: f64) -> f64 {
-    let z = x.abs();
-    let t = 1.0 / (1.0 + 0.5 * z);
-    let poly = -z * z - 1.265_512_23
-        + t * (1.000_023_68
-            + t * (0.374_091_96
-                + t * (0.096_784_18
-                    + t * (-0.186_288_06
-                        + t * (0.278_868_07
-                            + t * (-1.135_203_98
-                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
-    let r = t * poly.exp();
+    let (t, exponent) = erfc_t_exponent(x);
+    let r = t * exponent.exp();
     if x >= 0.0 {
         r
     } else {
@@ -23,7 +14,102 @@ pub fn erfc(x: f64) -> f64 {
     }
 }
 
-/// Φ(x) = P(Z ≤ x) = erfc(−x/√2)/2.
+/// erfc(|x|) ≈ t · exp(exponent): the parts of [`erfc`] before its exponential.
+#[inline(always)]
+fn erfc_t_exponent(x: f64) -> (f64, f64) {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let exponent = -z * z - 1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98
+                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    (t, exponent)
+}
+
+/// [`erfc`] with [`exp_poly`] for its exponential: branch-free, so a loop over it vectorises.
+#[inline(always)]
+pub fn erfc_poly(x: f64) -> f64 {
+    let (t, exponent) = erfc_t_exponent(x);
+    let r = t * exp_poly(exponent);
+    if x >= 0.0 {
+        r
+    } else {
+        2.0 - r
+    }
+}
+
+/// [`cdf`] through [`erfc_poly`].
+#[inline(always)]
+pub fn cdf_poly(x: f64) -> f64 {
+    0.5 * erfc_poly(-x / std::f64::consts::SQRT_2)
+}
+
+/// [`pdf`] through [`exp_poly`].
+#[inline(always)]
+pub fn pdf_poly(x: f64) -> f64 {
+    exp_poly(-0.5 * x * x) / (2.0 * std::f64::consts::PI).sqrt()
+}
+
+/// ln 2 in two parts (fdlibm's): `LN2_HI` has 32 significant bits, so k · LN2_HI is exact for
+/// the |k| ≤ 1100 of every finite result.
+const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
+const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+/// 1.5 · 2⁵²: adding it rounds to an integer, kept in the low bits.
+const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
+/// Below this x, [`exp_poly`] returns 0 (e^x < 3 × 10⁻³⁰⁸).
+pub const EXP_POLY_MIN: f64 = -708.0;
+/// Above this x, [`exp_poly`] returns +∞ (libm's limit is 709.78).
+pub const EXP_POLY_MAX: f64 = 709.0;
+
+/// eˣ without a libm call or a branch, so a loop over it vectorises: x = k ln 2 + r with k the
+/// nearest integer to x/ln 2 (the `ROUND_MAGIC` trick) and |r| ≤ ln 2 / 2 (Cody–Waite, ln 2
+/// in two parts); eʳ by its Taylor series to r¹³ (truncation below (ln 2/2)¹⁴/14! ≈ 5e-18,
+/// under a twentieth of an ulp) in Horner's form; 2ᵏ put in the exponent bits. Within 2 ulp
+/// of libm's `exp` on [EXP_POLY_MIN, EXP_POLY_MAX] (the test checks 10⁶ points); 0 below,
+/// +∞ above, NaN for NaN.
+#[inline(always)]
+pub fn exp_poly(x: f64) -> f64 {
+    let xc = x.clamp(EXP_POLY_MIN, EXP_POLY_MAX);
+    let shifted = xc * std::f64::consts::LOG2_E + ROUND_MAGIC;
+    let k = shifted - ROUND_MAGIC;
+    // k as an integer: the magic constant's bits leave k in the low bits.
+    let ki = shifted.to_bits().wrapping_sub(ROUND_MAGIC.to_bits()) as i64;
+    let r = (xc - k * LN2_HI) - k * LN2_LO;
+    let mut p = 1.0 / 6_227_020_800.0; // 1/13!
+    for c in [
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ] {
+        p = p * r + c;
+    }
+    let scale = f64::from_bits(((ki + 1023) as u64) << 52);
+    let y = p * scale;
+    if x.is_nan() {
+        x
+    } else if x < EXP_POLY_MIN {
+        0.0
+    } else if x > EXP_POLY_MAX {
+        f64::INFINITY
+    } else {
+        y
+    }
+}
+
 pub fn cdf(x: f64) -> f64 {
     0.5 * erfc(-x / std::f64::consts::SQRT_2)
 }
@@ -103,5 +189,41 @@ mod tests {
         assert!((quantile(0.05) + 1.644_853_627).abs() < 1e-8);
         assert!((quantile(1e-6) + 4.753_424_309).abs() < 1e-6);
         assert!((two_sided_z(0.95) - 1.959_964).abs() < 1e-6);
+    }
+
+    #[test]
+    fn exp_poly_within_two_ulp_of_libm_over_a_million_points() {
+        // Oracle: libm's exp. Error in units in the last place of libm's value.
+        let ulps = |a: f64, b: f64| (a - b).abs() / (b * f64::EPSILON);
+        let mut worst: f64 = 0.0;
+        let mut seed = 0x9e37_79b9_u64;
+        for i in 0..1_000_000 {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+            // Half the points where the statistics use it (−40 … 1), half over the whole range.
+            let x = if i % 2 == 0 {
+                -40.0 + 41.0 * u
+            } else {
+                EXP_POLY_MIN + (EXP_POLY_MAX - EXP_POLY_MIN) * u
+            };
+            worst = worst.max(ulps(exp_poly(x), x.exp()));
+        }
+        assert!(worst <= 2.0, "worst {worst} ulp");
+        for x in [0.0, -0.0, 1e-300, -1e-20, 1.0, -1.0, EXP_POLY_MIN, EXP_POLY_MAX] {
+            assert!(ulps(exp_poly(x), x.exp()) <= 2.0, "x = {x}");
+        }
+        assert_eq!(exp_poly(0.0), 1.0);
+        assert_eq!(exp_poly(-800.0), 0.0);
+        assert_eq!(exp_poly(f64::NEG_INFINITY), 0.0);
+        assert_eq!(exp_poly(710.0), f64::INFINITY);
+        assert!(exp_poly(f64::NAN).is_nan());
+        // erfc and the normal pdf and cdf through it, against the libm forms.
+        for x in [-6.0, -2.5, -1.0, -0.3, 0.0, 0.3, 1.0, 2.5, 6.0, 12.0] {
+            assert!(ulps(erfc_poly(x), erfc(x)) <= 4.0, "erfc({x})");
+            assert!(ulps(pdf_poly(x), pdf(x)) <= 4.0, "pdf({x})");
+            assert!((cdf_poly(x) - cdf(x)).abs() <= 4.0 * f64::EPSILON, "cdf({x})");
+        }
     }
 }

@@ -169,30 +169,66 @@ impl Principal {
             return if a.hypot(b) <= r { 1.0 } else { 0.0 };
         }
         let s2 = self.s2.max(1e-12 * s1);
-        // The integrand at angle t, from sin t and cos t.
-        let f = |st: f64, ct: f64| {
-            let u = r * st;
-            let w = r * ct.max(0.0);
-            let pu = normal::pdf((u - a) / s1) / s1;
-            pu * (normal::cdf((w - b) / s2) - normal::cdf((-w - b) / s2)) * w
-        };
         // Gauss–Legendre on t ∈ [−π/2, π/2]; the nodes crowd towards the ends, where a
         // large bias puts the integrand's peak. Their sin and cos are computed once.
+        let mut terms = [0.0; GL_NODES];
+        integrand_terms(&mut terms, gauss_legendre_angles(), self, r, s2);
+        // Summed in node order.
+        let sum: f64 = terms.iter().sum();
         let half = 0.5 * std::f64::consts::PI;
-        let sum: f64 = gauss_legendre_angles()
-            .iter()
-            .map(|&(w, st, ct)| w * f(st, ct))
-            .sum();
         (sum * half).clamp(0.0, 1.0)
     }
 }
+
+/// The radial CDF's integrand times each node's weight: at angle t the density of the
+/// major-axis coordinate u = r sin t times the probability that the minor-axis coordinate lies
+/// within the chord ±w, w = r cos t (the substitution u = r sin t makes du = w dt). The
+/// exponentials are [`normal::exp_poly`]'s, so the loop over the nodes vectorises (in AVX-512
+/// registers on a CPU that has them, the same bits): the root-finding of CEP and R95 calls
+/// this some 6 times per quantile, two quantiles per time and position.
+fn integrand_terms(out: &mut [f64; GL_NODES], g: &GlAngles, p: &Principal, r: f64, s2: f64) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU has AVX-512F, the one feature the function is compiled for.
+        unsafe { integrand_terms_avx512(out, g, p, r, s2) };
+        return;
+    }
+    integrand_terms_in(out, g, p, r, s2);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn integrand_terms_avx512(
+    out: &mut [f64; GL_NODES],
+    g: &GlAngles,
+    p: &Principal,
+    r: f64,
+    s2: f64,
+) {
+    integrand_terms_in(out, g, p, r, s2);
+}
+
+#[inline(always)]
+fn integrand_terms_in(out: &mut [f64; GL_NODES], g: &GlAngles, p: &Principal, r: f64, s2: f64) {
+    let (a, b, s1) = (p.a, p.b, p.s1);
+    for i in 0..GL_NODES {
+        let u = r * g.sin[i];
+        let w = r * g.cos[i].max(0.0);
+        let pu = normal::pdf_poly((u - a) / s1) / s1;
+        out[i] = g.weight[i]
+            * (pu * (normal::cdf_poly((w - b) / s2) - normal::cdf_poly((-w - b) / s2)) * w);
+    }
+}
+
+/// Nodes of the radial CDF's quadrature.
+const GL_NODES: usize = 64;
 
 /// 64-point Gauss–Legendre nodes and weights on [−1, 1]: Newton on P₆₄ from the Chebyshev
 /// estimate cos(π(i − ¼)/(n + ½)) (Press et al., *Numerical Recipes*, §4.5 `gauleg`).
 fn gauss_legendre() -> &'static [(f64, f64)] {
     static NODES: OnceLock<Vec<(f64, f64)>> = OnceLock::new();
     NODES.get_or_init(|| {
-        const N: usize = 64;
+        const N: usize = GL_NODES;
         let mut out = Vec::with_capacity(N);
         for i in 1..=N {
             let mut x = (std::f64::consts::PI * (i as f64 - 0.25) / (N as f64 + 0.5)).cos();
@@ -218,19 +254,25 @@ fn gauss_legendre() -> &'static [(f64, f64)] {
     })
 }
 
-/// The Gauss–Legendre nodes mapped to angles t = (π/2)·x on [−π/2, π/2]: (weight, sin t,
-/// cos t), so the radial CDF, evaluated many times per time step, takes no sin/cos.
-fn gauss_legendre_angles() -> &'static [(f64, f64, f64)] {
-    static ANGLES: OnceLock<Vec<(f64, f64, f64)>> = OnceLock::new();
+/// The Gauss–Legendre nodes mapped to angles t = (π/2)·x on [−π/2, π/2], so the radial CDF,
+/// evaluated many times per output time, takes no sin/cos.
+struct GlAngles {
+    weight: [f64; GL_NODES],
+    sin: [f64; GL_NODES],
+    cos: [f64; GL_NODES],
+}
+
+fn gauss_legendre_angles() -> &'static GlAngles {
+    static ANGLES: OnceLock<GlAngles> = OnceLock::new();
     ANGLES.get_or_init(|| {
         let half = 0.5 * std::f64::consts::PI;
-        gauss_legendre()
-            .iter()
-            .map(|(x, w)| {
-                let (st, ct) = (half * x).sin_cos();
-                (*w, st, ct)
-            })
-            .collect()
+        let nodes = gauss_legendre();
+        assert_eq!(nodes.len(), GL_NODES);
+        GlAngles {
+            weight: std::array::from_fn(|i| nodes[i].1),
+            sin: std::array::from_fn(|i| (half * nodes[i].0).sin()),
+            cos: std::array::from_fn(|i| (half * nodes[i].0).cos()),
+        }
     })
 }
 
