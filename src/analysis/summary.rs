@@ -289,6 +289,23 @@ pub fn sensitivity_table(
         None => x,
     };
     let rows_ = &data.rows;
+    // The regressors over every run and their ranks, for the outputs every run gave (the
+    // usual case): ranked once rather than once per output.
+    let all_finite: Vec<usize> = (0..rows_.len())
+        .filter(|&i| {
+            view.inputs
+                .iter()
+                .all(|(_, id)| rows_[i].drawn.get(*id).is_some_and(|x| x.is_finite()))
+        })
+        .collect();
+    let columns = |keep: &[usize]| -> Vec<Vec<f64>> {
+        regressors
+            .iter()
+            .map(|r| keep.iter().map(|&i| value(r, rows_[i].drawn[r.3])).collect())
+            .collect()
+    };
+    let x_all = columns(&all_finite);
+    let x_all_ranks: Vec<Vec<f64>> = x_all.iter().map(|x| sensitivity::ranks(x)).collect();
     // Each output's regression is independent of the others': on the thread pool, rows
     // gathered in output order.
     let per_output: Vec<Vec<SensitivityRow>> = per_run_columns(view, data)
@@ -311,15 +328,11 @@ pub fn sensitivity_table(
                 return rows;
             }
             let y: Vec<f64> = keep.iter().map(|&i| values[i]).collect();
-            let x: Vec<Vec<f64>> = regressors
-                .iter()
-                .map(|r| {
-                    keep.iter()
-                        .map(|&i| value(r, rows_[i].drawn[r.3]))
-                        .collect()
-                })
-                .collect();
-            let (sens, r2) = sensitivity::analyse(&names, &x, &y);
+            let (sens, r2) = if keep == all_finite {
+                sensitivity::analyse_ranked(&names, &x_all, &x_all_ranks, &y)
+            } else {
+                sensitivity::analyse(&names, &columns(&keep), &y)
+            };
             for s in sens {
                 let r = regressors
                     .iter()

@@ -51,17 +51,17 @@ fn total_value(k: i64) -> f64 {
 /// comparisons; below it a comparison sort is as fast).
 const RADIX_FROM: usize = 256;
 
-/// Digit width and passes of the radix sort: two passes of 11 bits order the keys by a 22-bit
-/// bucket (see [`radix_sort_total`]).
+/// Digit width of the radix sort: two passes of 11 bits order the keys by a 22-bit bucket
+/// (see [`radix_sort_total`]).
 const RADIX_BITS: usize = 11;
-const RADIX_PASSES: usize = 2;
 const RADIX_BUCKETS: usize = 1 << RADIX_BITS;
+const RADIX_MASK: u64 = RADIX_BUCKETS as u64 - 1;
 
 #[derive(Default)]
 struct RadixScratch {
     from: Vec<u64>,
     to: Vec<u64>,
-    /// Per pass, the count of each digit, then the next slot of each digit.
+    /// The count of each digit of the two passes, then the next slot of each digit.
     counts: Vec<u32>,
 }
 
@@ -82,21 +82,24 @@ fn radix_sort_total(values: &mut [f64], s: &mut RadixScratch) {
         .iter()
         .fold((u64::MAX, 0), |(lo, hi), &u| (lo.min(u), hi.max(u)));
     let span_bits = 64 - (hi - lo).leading_zeros() as usize;
-    let shift = span_bits.saturating_sub(RADIX_BITS * RADIX_PASSES);
-    let bucket = |u: u64| (u - lo) >> shift;
+    let shift = span_bits.saturating_sub(2 * RADIX_BITS);
     to.clear();
     to.resize(n, 0);
     counts.clear();
-    counts.resize(RADIX_PASSES * RADIX_BUCKETS, 0);
-    let digit = |u: u64, p: usize| (bucket(u) >> (RADIX_BITS * p)) as usize & (RADIX_BUCKETS - 1);
+    counts.resize(2 * RADIX_BUCKETS, 0);
+    // Fixed-size halves, so the masked digits index them without bounds checks.
+    let (low, high) = counts.split_at_mut(RADIX_BUCKETS);
+    let low: &mut [u32; RADIX_BUCKETS] = low.try_into().expect("RADIX_BUCKETS counts");
+    let high: &mut [u32; RADIX_BUCKETS] = high.try_into().expect("RADIX_BUCKETS counts");
     for &u in from.iter() {
-        for (p, c) in counts.chunks_exact_mut(RADIX_BUCKETS).enumerate() {
-            c[digit(u, p)] += 1;
-        }
+        let b = (u - lo) >> shift;
+        low[(b & RADIX_MASK) as usize] += 1;
+        high[((b >> RADIX_BITS) & RADIX_MASK) as usize] += 1;
     }
-    for (p, c) in counts.chunks_exact_mut(RADIX_BUCKETS).enumerate() {
+    for (c, digit_shift) in [(low, 0), (high, RADIX_BITS)] {
+        let digit = |u: u64| ((((u - lo) >> shift) >> digit_shift) & RADIX_MASK) as usize;
         // Every key has the first key's digit: nothing to move.
-        if c[digit(from[0], p)] as usize == n {
+        if c[digit(from[0])] as usize == n {
             continue;
         }
         let mut sum = 0;
@@ -104,7 +107,7 @@ fn radix_sort_total(values: &mut [f64], s: &mut RadixScratch) {
             (*x, sum) = (sum, sum + *x);
         }
         for &u in from.iter() {
-            let slot = &mut c[digit(u, p)];
+            let slot = &mut c[digit(u)];
             to[*slot as usize] = u;
             *slot += 1;
         }

@@ -107,16 +107,28 @@ pub struct Sensitivity {
 /// Spearman and SRC of `y` against every input, in tornado order: by |SRC| (the linear share
 /// of variance is SRC²), |ρ| where SRC is undefined, then by name for a stable order.
 pub fn analyse(names: &[String], inputs: &[Vec<f64>], y: &[f64]) -> (Vec<Sensitivity>, f64) {
+    let input_ranks: Vec<Vec<f64>> = inputs.iter().map(|x| ranks(x)).collect();
+    analyse_ranked(names, inputs, &input_ranks, y)
+}
+
+/// [`analyse`] given each input's [`ranks`] (a study ranks its inputs once for all outputs
+/// that every run gave).
+pub fn analyse_ranked(
+    names: &[String],
+    inputs: &[Vec<f64>],
+    input_ranks: &[Vec<f64>],
+    y: &[f64],
+) -> (Vec<Sensitivity>, f64) {
     let (coef, r2) = src(inputs, y).unwrap_or((vec![f64::NAN; inputs.len()], f64::NAN));
     // The output's ranks, once for every input.
     let y_ranks = ranks(y);
     let mut rows: Vec<Sensitivity> = names
         .iter()
-        .zip(inputs)
+        .zip(input_ranks)
         .zip(coef)
-        .map(|((name, x), c)| Sensitivity {
+        .map(|((name, x_ranks), c)| Sensitivity {
             input: name.clone(),
-            spearman: pearson(&ranks(x), &y_ranks),
+            spearman: pearson(x_ranks, &y_ranks),
             src: c,
             rank: 0,
         })
