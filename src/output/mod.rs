@@ -223,23 +223,29 @@ pub fn write_frames(
     metadata: &[(String, String)],
     quantities: &Quantities,
 ) -> Result<BTreeMap<String, TableInfo>, OutputError> {
-    let mut tables = BTreeMap::new();
-    for (name, df) in frames.iter_mut() {
-        let path = dir.join(name.as_str());
-        let info = tables::table_info(df, quantities);
-        let units: BTreeMap<&str, &str> = info
-            .columns
-            .iter()
-            .filter_map(|c| c.unit.as_deref().map(|u| (c.name.as_str(), u)))
-            .collect();
-        let mut kv = metadata.to_vec();
-        kv.push((
-            "gyromc:column_units".to_string(),
-            serde_json::to_string(&units).expect("units serialise"),
-        ));
-        write::write_parquet(&path, df, kv)?;
-        tables.insert(name.clone(), info);
-    }
+    use rayon::prelude::*;
+    // The tables are independent files (each written under a temporary name, then renamed):
+    // encoded and compressed on the thread pool rather than one after another.
+    let written: Vec<(String, TableInfo)> = frames
+        .par_iter_mut()
+        .map(|(name, df)| {
+            let path = dir.join(name.as_str());
+            let info = tables::table_info(df, quantities);
+            let units: BTreeMap<&str, &str> = info
+                .columns
+                .iter()
+                .filter_map(|c| c.unit.as_deref().map(|u| (c.name.as_str(), u)))
+                .collect();
+            let mut kv = metadata.to_vec();
+            kv.push((
+                "gyromc:column_units".to_string(),
+                serde_json::to_string(&units).expect("units serialise"),
+            ));
+            write::write_parquet(&path, df, kv)?;
+            Ok((name.clone(), info))
+        })
+        .collect::<Result<_, OutputError>>()?;
+    let tables: BTreeMap<String, TableInfo> = written.into_iter().collect();
     if !frames.iter().any(|(n, _)| n == "checks.parquet") {
         // A stale table from an earlier run of a study that had checks would mislead.
         let _ = std::fs::remove_file(dir.join("checks.parquet"));
