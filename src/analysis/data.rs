@@ -92,6 +92,9 @@ pub struct SeriesStore {
     /// Runs per group (the last may have fewer).
     group_runs: Vec<usize>,
     backing: Backing,
+    /// (north, east, m): metric m is the radial error `north.hypot(east)` bit for bit in every
+    /// value held (see [`RadialCheck`]).
+    radial: Vec<(usize, usize, usize)>,
 }
 
 impl SeriesStore {
@@ -101,7 +104,17 @@ impl SeriesStore {
             times,
             group_runs: Vec::new(),
             backing: Backing::Memory(Vec::new()),
+            radial: Vec::new(),
         }
+    }
+
+    /// The metric that is the radial error of metrics `north` and `east` bit for bit in every
+    /// run and at every time, if the records showed one.
+    pub fn radial_metric(&self, north: usize, east: usize) -> Option<usize> {
+        self.radial
+            .iter()
+            .find(|(n, e, _)| (*n, *e) == (north, east))
+            .map(|(_, _, m)| *m)
     }
 
     /// Good runs held.
@@ -316,6 +329,28 @@ fn transpose(series: &[RunSeries], metrics: usize, k0: usize, block: &mut [f64])
     }
 }
 
+/// Which metric of the runs seen so far is a position pair's radial error √(N² + E²) bit for
+/// bit at every time: the per-time position statistics then take that metric's sorted values
+/// instead of checking it again at each time. Checked while the growth rate's radial errors
+/// (libm's hypot after the settling window) are at hand; before the window by
+/// [`super::is_radial`].
+#[derive(Debug, Clone, Copy)]
+struct RadialCheck {
+    north: usize,
+    east: usize,
+    metric: RadialMetric,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum RadialMetric {
+    /// No run seen yet.
+    Unknown,
+    /// Metric m in every run so far.
+    Is(usize),
+    /// Some run had no such metric.
+    Not,
+}
+
 /// Builds [`StudyData`] from records pushed in run order.
 pub struct StudyDataBuilder {
     metrics: usize,
@@ -326,6 +361,8 @@ pub struct StudyDataBuilder {
     rows: Vec<RunRow>,
     pending: Vec<RunSeries>,
     store: SeriesStore,
+    /// Per position pair with a growth column, which metric has been its radial error so far.
+    radial: Vec<RadialCheck>,
     spill: Option<PathBuf>,
     spill_above_bytes: usize,
 }
@@ -347,6 +384,7 @@ impl StudyDataBuilder {
             rows: Vec::new(),
             pending: Vec::with_capacity(GROUP_RUNS),
             store: SeriesStore::empty(view.metrics.len(), view.times_s.len()),
+            radial: Vec::new(),
             spill,
             spill_above_bytes: spill_above_bytes(),
         }
@@ -368,7 +406,10 @@ impl StudyDataBuilder {
         let outcome = match outcome {
             Ok(s) => {
                 let mut values = s.summary.clone();
-                values.extend(self.derived.iter().map(|k| self.derived_value(k, &s)));
+                for i in 0..self.derived.len() {
+                    let v = self.derived_value(i, &s);
+                    values.push(v);
+                }
                 self.pending.push(s);
                 if self.pending.len() == GROUP_RUNS {
                     self.flush()?;
@@ -385,14 +426,48 @@ impl StudyDataBuilder {
         Ok(())
     }
 
-    /// A derived per-run quantity of one run's series (see [`derived_ids`]).
-    fn derived_value(&self, kind: &DerivedKind, s: &RunSeries) -> f64 {
-        match kind {
+    /// Derived per-run quantity `i` of one run's series (see [`derived_ids`]). A growth rate
+    /// takes the radial error after the settling window; the same values, and the roots
+    /// before it, tell which metric is that radial error (see [`RadialCheck`]).
+    fn derived_value(&mut self, i: usize, s: &RunSeries) -> f64 {
+        match &self.derived[i] {
             DerivedKind::Final(m) => s.metrics[*m][self.times - 1],
             DerivedKind::Growth(pair) => {
+                let (north, east) = (&s.metrics[pair.north], &s.metrics[pair.east]);
                 let r: Vec<f64> = (self.first_settled..self.times)
-                    .map(|k| s.metrics[pair.north][k].hypot(s.metrics[pair.east][k]))
+                    .map(|k| north[k].hypot(east[k]))
                     .collect();
+                let (pn, pe) = (pair.north, pair.east);
+                let at = match self.radial.iter().position(|c| (c.north, c.east) == (pn, pe)) {
+                    Some(at) => at,
+                    None => {
+                        self.radial.push(RadialCheck {
+                            north: pn,
+                            east: pe,
+                            metric: RadialMetric::Unknown,
+                        });
+                        self.radial.len() - 1
+                    }
+                };
+                let first_settled = self.first_settled;
+                let is = |m: usize| {
+                    let v = &s.metrics[m];
+                    v.len() == north.len()
+                        && super::is_radial(&v[..first_settled], &north[..first_settled], &east[..first_settled])
+                        && v[first_settled..]
+                            .iter()
+                            .zip(&r)
+                            .all(|(a, b)| a.to_bits() == b.to_bits())
+                };
+                let check = &mut self.radial[at];
+                check.metric = match check.metric {
+                    RadialMetric::Unknown => match (0..s.metrics.len()).find(|&m| is(m)) {
+                        Some(m) => RadialMetric::Is(m),
+                        None => RadialMetric::Not,
+                    },
+                    RadialMetric::Is(m) if !is(m) => RadialMetric::Not,
+                    kept => kept,
+                };
                 growth_rate(&self.t_h, &r)
             }
         }
@@ -425,6 +500,14 @@ impl StudyDataBuilder {
 
     pub fn finish(mut self) -> std::io::Result<StudyData> {
         self.flush()?;
+        self.store.radial = self
+            .radial
+            .iter()
+            .filter_map(|c| match c.metric {
+                RadialMetric::Is(m) => Some((c.north, c.east, m)),
+                _ => None,
+            })
+            .collect();
         Ok(StudyData {
             rows: std::mem::take(&mut self.rows),
             series: std::mem::replace(&mut self.store, SeriesStore::empty(0, 0)),

@@ -100,6 +100,31 @@ pub enum DerivedKind {
     Growth(PositionPair),
 }
 
+/// Whether each value of `v` is the radial error √(N² + E²) of its run bit for bit, as libm's
+/// hypot gives it (a system's radial metric) or as the root of the sum of squares (the two
+/// differ by an ulp at most). hypot costs several times that root, which rounds to the same
+/// value for most points: the roots are taken a block at a time (vectorised), and hypot only
+/// where a value differs from its root.
+pub(crate) fn is_radial(v: &[f64], north: &[f64], east: &[f64]) -> bool {
+    const BLOCK: usize = 64;
+    if v.len() != north.len() || v.len() != east.len() {
+        return false;
+    }
+    let mut root = [0.0; BLOCK];
+    for ((vb, nb), eb) in v.chunks(BLOCK).zip(north.chunks(BLOCK)).zip(east.chunks(BLOCK)) {
+        for ((r, x), y) in root.iter_mut().zip(nb).zip(eb) {
+            *r = (x * x + y * y).sqrt();
+        }
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+        for (i, a) in vb.iter().enumerate() {
+            if !same(*a, root[i]) && !same(*a, nb[i].hypot(eb[i])) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
 /// `name` without its `_<unit>` suffix (the name itself when it has none).
 fn without_unit(name: &str, unit: Unit) -> &str {
     name.strip_suffix(unit.symbol())

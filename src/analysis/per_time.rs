@@ -125,7 +125,14 @@ pub fn per_time_tables_windowed(
     let step = series.window_times(window_bytes);
     let mut out = PerTimeTables::default();
     let mut buf = Vec::new();
-    let pairs = view.position_pairs();
+    let pairs: Vec<(PositionPair, Option<usize>)> = view
+        .position_pairs()
+        .into_iter()
+        .map(|p| {
+            let m = series.radial_metric(p.north, p.east);
+            (p, m)
+        })
+        .collect();
     let headings: Vec<(usize, f64)> = view
         .metrics
         .iter()
@@ -163,7 +170,7 @@ fn time_rows(
     view: &View,
     w: &Window,
     k: usize,
-    pairs: &[PositionPair],
+    pairs: &[(PositionPair, Option<usize>)],
     headings: &[(usize, f64)],
 ) -> TimeRows {
     let t_s = view.times_s[k];
@@ -187,9 +194,9 @@ fn time_rows(
     }
     let position = pairs
         .iter()
-        .map(|pair| {
-            let stats =
-                position_of_sorted(&values[pair.north], &values[pair.east], &values, &sorted);
+        .map(|(pair, radial_metric)| {
+            let (north, east) = (&values[pair.north], &values[pair.east]);
+            let stats = position_of_sorted(north, east, *radial_metric, &values, &sorted);
             PositionRow {
                 t_s,
                 label: pair.label.clone(),
@@ -207,15 +214,18 @@ fn time_rows(
 
 /// Position statistics over the runs where both north and east errors are finite.
 fn position_of(north: &[f64], east: &[f64]) -> Option<PositionStats> {
-    position_of_sorted(north, east, &[], &[])
+    position_of_sorted(north, east, None, &[], &[])
 }
 
 /// [`position_of`] given every metric's values in run order and sorted: when no run is left
 /// out and a metric is bit for bit the radial error √(N² + E²) (a system's position error
 /// usually is), its sorted values are the radial errors sorted, and need no sort of their own.
+/// `radial_metric`: a metric the records showed to be that radial error at every time (see
+/// `SeriesStore::radial_metric`), which needs no check here.
 fn position_of_sorted(
     north: &[f64],
     east: &[f64],
+    radial_metric: Option<usize>,
     values: &[Vec<f64>],
     sorted: &[Vec<f64>],
 ) -> Option<PositionStats> {
@@ -229,7 +239,8 @@ fn position_of_sorted(
             .unzip();
         return position_stats(&n, &e, LEVEL);
     }
-    match values.iter().position(|v| is_radial(v, north, east)) {
+    let known = radial_metric.filter(|m| *m < values.len());
+    match known.or_else(|| values.iter().position(|v| super::is_radial(v, north, east))) {
         Some(m) => position_stats_sorted(north, east, &sorted[m], LEVEL),
         None => {
             let mut r = radial(north, east);
@@ -237,31 +248,6 @@ fn position_of_sorted(
             position_stats_sorted(north, east, &r, LEVEL)
         }
     }
-}
-
-/// Whether each value of `v` is the radial error √(N² + E²) of its run bit for bit, as libm's
-/// hypot gives it (a system's radial metric) or as the root of the sum of squares (the two
-/// differ by an ulp at most). hypot costs several times that root, which rounds to the same
-/// value for most points: the roots are taken a block at a time (vectorised), and hypot only
-/// where a value differs from its root.
-fn is_radial(v: &[f64], north: &[f64], east: &[f64]) -> bool {
-    const BLOCK: usize = 64;
-    if v.len() != north.len() || v.len() != east.len() {
-        return false;
-    }
-    let mut root = [0.0; BLOCK];
-    for ((vb, nb), eb) in v.chunks(BLOCK).zip(north.chunks(BLOCK)).zip(east.chunks(BLOCK)) {
-        for ((r, x), y) in root.iter_mut().zip(nb).zip(eb) {
-            *r = (x * x + y * y).sqrt();
-        }
-        let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
-        for (i, a) in vb.iter().enumerate() {
-            if !same(*a, root[i]) && !same(*a, nb[i].hypot(eb[i])) {
-                return false;
-            }
-        }
-    }
-    true
 }
 
 /// The finite values of a sample sorted by `f64::total_cmp`: one contiguous run, between the

@@ -56,8 +56,8 @@ pub fn pdf_poly(x: f64) -> f64 {
 
 /// ln 2 in two parts (fdlibm's): `LN2_HI` has 32 significant bits, so k · LN2_HI is exact for
 /// the |k| ≤ 1100 of every finite result.
-const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
-const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
 /// 1.5 · 2⁵²: adding it rounds to an integer, kept in the low bits.
 const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
 /// Below this x, [`exp_poly`] returns 0 (e^x < 3 × 10⁻³⁰⁸).

@@ -211,11 +211,12 @@ unsafe fn integrand_terms_avx512(
 #[inline(always)]
 fn integrand_terms_in(out: &mut [f64; GL_NODES], g: &GlAngles, p: &Principal, r: f64, s2: f64) {
     let (a, b, s1) = (p.a, p.b, p.s1);
-    for i in 0..GL_NODES {
-        let u = r * g.sin[i];
-        let w = r * g.cos[i].max(0.0);
+    let nodes = g.weight.iter().zip(&g.sin).zip(&g.cos);
+    for (term, ((weight, sin_t), cos_t)) in out.iter_mut().zip(nodes) {
+        let u = r * sin_t;
+        let w = r * cos_t.max(0.0);
         let pu = normal::pdf_poly((u - a) / s1) / s1;
-        out[i] = g.weight[i]
+        *term = weight
             * (pu * (normal::cdf_poly((w - b) / s2) - normal::cdf_poly((-w - b) / s2)) * w);
     }
 }

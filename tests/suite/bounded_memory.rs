@@ -153,3 +153,71 @@ fn windowed_stats_equal_the_sample_statistics_of_each_full_column() {
     assert_eq!(t.position.len(), TIMES);
     assert_eq!(t.heading.len(), TIMES);
 }
+
+/// Records whose fourth metric is `north.hypot(east)` of the second and third, as a system
+/// writes its radial position error; `off` makes one value of run 2 at time 1 (before the
+/// settling window) larger by 10⁻¹² of itself: no longer the radial error there.
+fn radial_records(runs: usize, off: bool) -> Vec<RunRecord> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    (0..runs)
+        .map(|run| {
+            let mut metrics: Vec<Vec<f64>> = (0..3)
+                .map(|_| (0..TIMES).map(|_| rng.random_range(-5.0..5.0)).collect())
+                .collect();
+            let mut radial: Vec<f64> = (0..TIMES)
+                .map(|k| metrics[1][k].hypot(metrics[2][k]))
+                .collect();
+            if off && run == 2 {
+                radial[1] *= 1.0 + 1e-12;
+            }
+            metrics.push(radial);
+            RunRecord {
+                run,
+                drawn: vec![],
+                outcome: Ok(RunSeries {
+                    summary: vec![metrics[0][TIMES - 1]],
+                    metrics,
+                }),
+            }
+        })
+        .collect()
+}
+
+fn radial_view() -> View {
+    let mut v = view();
+    v.metrics
+        .push(MetricId::new("position_error_nmi", Unit::Nmi, Role::Distance));
+    v
+}
+
+#[test]
+fn radial_metric_found_from_the_records_gives_the_position_rows_of_sorted_hypot() {
+    // Oracle: stats::position::position_stats, which sorts N.hypot(E) itself, at every time.
+    let runs = 300;
+    let v = radial_view();
+    for off in [false, true] {
+        let records = radial_records(runs, off);
+        let data = StudyData::from_records(&v, &records);
+        assert_eq!(
+            data.series.radial_metric(1, 2),
+            (!off).then_some(3),
+            "slightly off: {off}"
+        );
+        let t = per_time_tables_windowed(&v, &data.series, &[], 1 << 20).unwrap();
+        assert_eq!(t.position.len(), TIMES);
+        for (k, row) in t.position.iter().enumerate() {
+            let column = |m: usize| -> Vec<f64> {
+                records
+                    .iter()
+                    .map(|r| r.outcome.as_ref().unwrap().metrics[m][k])
+                    .collect()
+            };
+            let want = gyromc::stats::position::position_stats(&column(1), &column(2), 0.95);
+            assert_eq!(
+                format!("{:?}", row.stats),
+                format!("{want:?}"),
+                "time {k}, slightly off: {off}"
+            );
+        }
+    }
+}
