@@ -5,8 +5,10 @@
 //! circular mean θ̄ = atan2(S̄, C̄); circular standard deviation √(−2 ln R̄) (Mardia & Jupp
 //! 2000, eq. 2.3.11; it tends to the ordinary σ for concentrated data); standard error of θ̄
 //! √(δ̂/n) with circular dispersion δ̂ = (1 − mean cos 2(θ − θ̄))/(2 R̄²) (Fisher 1993, §4.3),
-//! taken as mean sin²(θ − θ̄)/R̄² (the same quantity, as 1 − cos 2x = 2 sin² x).
+//! taken as mean sin²(θ − θ̄)/R̄² (the same quantity, as 1 − cos 2x = 2 sin² x); R̄ as
+//! mean cos(θ − θ̄), its distance from 1 summed term by term (see [`circular_stats`]).
 
+use super::{sum_by, sum_by_pairs};
 use crate::trig::sin_cos_each;
 use std::f64::consts::PI;
 
@@ -47,26 +49,31 @@ pub fn circular_stats(angles_rad: &[f64]) -> CircularStats {
     let nf = n as f64;
     let (mut sin, mut cos) = (vec![0.0; n], vec![0.0; n]);
     sin_cos_each(angles_rad, &mut sin, &mut cos);
-    let s = sin.iter().sum::<f64>() / nf;
-    let c = cos.iter().sum::<f64>() / nf;
-    let r = (s * s + c * c).sqrt().min(1.0);
+    let s = sum_by(&sin, |x| x) / nf;
+    let c = sum_by(&cos, |x| x) / nf;
     let mean = s.atan2(c);
-    // 1 − mean cos 2(θ − θ̄) = 2 · mean sin²(θ − θ̄), with sin(θ − θ̄) from the sines and
-    // cosines already taken: no second pass of cosines, and no cancellation of 1 against a
-    // mean near 1 for a concentrated sample.
+    // Each angle's deviation δ = θ − θ̄ by its sine and cosine, from the sines and cosines
+    // already taken. R̄ = mean cos δ, and 1 − R̄ = mean (1 − cos δ) with 1 − cos δ as
+    // sin²δ/(1 + cos δ): for a concentrated sample (R̄ within 10⁻⁶ of 1) this keeps the
+    // digits that 1 − √(S̄² + C̄²) cancels, on which the circular σ = √(−2 ln R̄) rests.
+    // Likewise 1 − mean cos 2δ = 2 · mean sin²δ for the dispersion.
     let (sm, cm) = mean.sin_cos();
-    let spread = sin
-        .iter()
-        .zip(&cos)
-        .map(|(sa, ca)| (sa * cm - ca * sm).powi(2))
-        .sum::<f64>()
-        / nf;
+    let one_minus_r = sum_by_pairs(&sin, &cos, |sa, ca| {
+        let (sd, cd) = (sa * cm - ca * sm, ca * cm + sa * sm);
+        if cd >= 0.0 {
+            sd * sd / (1.0 + cd)
+        } else {
+            1.0 - cd
+        }
+    }) / nf;
+    let r = (1.0 - one_minus_r).clamp(0.0, 1.0);
+    let spread = sum_by_pairs(&sin, &cos, |sa, ca| (sa * cm - ca * sm).powi(2)) / nf;
     let delta = spread / (r * r);
     CircularStats {
         n,
         mean_rad: mean,
         std_rad: if r > 0.0 {
-            (-2.0 * r.ln()).max(0.0).sqrt()
+            (-2.0 * (-one_minus_r).ln_1p()).max(0.0).sqrt()
         } else {
             f64::INFINITY
         },

@@ -139,6 +139,46 @@ fn radix_sort_total(values: &mut [f64], s: &mut RadixScratch) {
     }
 }
 
+/// Partial sums of [`sum_by`]: this many independent chains of additions.
+const SUM_LANES: usize = 8;
+
+/// Σ f(x) over `values`, in [`SUM_LANES`] interleaved partial sums (value i into lane i mod 8)
+/// added pairwise at the end. A single running sum is one chain of dependent additions, each
+/// waiting for the last (the per-time statistics spent a tenth of their time so); eight
+/// chains overlap, and the rounding error grows more slowly with n. The order depends on the
+/// values' order only, so a sample gives the same bits on any thread count or shard.
+#[inline(always)]
+pub fn sum_by(values: &[f64], f: impl Fn(f64) -> f64) -> f64 {
+    let mut acc = [0.0; SUM_LANES];
+    let mut chunks = values.chunks_exact(SUM_LANES);
+    for chunk in &mut chunks {
+        for (a, x) in acc.iter_mut().zip(chunk) {
+            *a += f(*x);
+        }
+    }
+    for (a, x) in acc.iter_mut().zip(chunks.remainder()) {
+        *a += f(*x);
+    }
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))
+}
+
+/// [`sum_by`] over pairs of two slices of one length.
+#[inline(always)]
+pub fn sum_by_pairs(a: &[f64], b: &[f64], f: impl Fn(f64, f64) -> f64) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let mut acc = [0.0; SUM_LANES];
+    let (mut ca, mut cb) = (a.chunks_exact(SUM_LANES), b.chunks_exact(SUM_LANES));
+    for (xa, xb) in (&mut ca).zip(&mut cb) {
+        for ((s, x), y) in acc.iter_mut().zip(xa).zip(xb) {
+            *s += f(*x, *y);
+        }
+    }
+    for ((s, x), y) in acc.iter_mut().zip(ca.remainder()).zip(cb.remainder()) {
+        *s += f(*x, *y);
+    }
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))
+}
+
 /// Statistic columns of `stats.parquet`, in order.
 pub const STAT_COLUMNS: [&str; 11] = [
     "n", "mean", "std", "rms", "min", "max", "p01", "p05", "p50", "p95", "p99",
@@ -191,13 +231,9 @@ impl SampleStats {
             );
         }
         let nf = n as f64;
-        // The sum and the sum of squares in one loop: two independent chains of additions
-        // (each in the order of its own loop before, so the same bits), not one after the other.
-        let (sum, squares) = values
-            .iter()
-            .fold((0.0, 0.0), |(sum, squares), v| (sum + v, squares + v * v));
-        let mean = sum / nf;
-        let ss = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>();
+        let mean = sum_by(values, |v| v) / nf;
+        let squares = sum_by(values, |v| v * v);
+        let ss = sum_by(values, |v| (v - mean).powi(2));
         let stats = SampleStats {
             n,
             mean,

@@ -8,8 +8,8 @@
 //! CEP = σ√(2 ln 2) = 1.1774σ, R95 = σ√(−2 ln 0.05) = 2.4477σ, DRMS = √2 σ.
 
 use super::normal;
-use super::order::{mean_ci, percentile_ci_sorted};
-use super::percentile_sorted;
+use super::order::percentile_ci_sorted;
+use super::{percentile_sorted, sum_by, sum_by_pairs};
 use std::sync::OnceLock;
 
 /// Error ellipse of the fitted normal: 1σ semi-axes and the azimuth of the major axis.
@@ -41,15 +41,12 @@ impl BivariateNormal {
     /// Sample mean and (n − 1) covariance.
     pub fn fit(north: &[f64], east: &[f64]) -> BivariateNormal {
         let n = north.len() as f64;
-        let mn = north.iter().sum::<f64>() / n;
-        let me = east.iter().sum::<f64>() / n;
+        let mn = sum_by(north, |x| x) / n;
+        let me = sum_by(east, |y| y) / n;
         let d = (n - 1.0).max(1.0);
-        let (mut vn, mut ve, mut c) = (0.0, 0.0, 0.0);
-        for (x, y) in north.iter().zip(east) {
-            vn += (x - mn) * (x - mn);
-            ve += (y - me) * (y - me);
-            c += (x - mn) * (y - me);
-        }
+        let vn = sum_by(north, |x| (x - mn) * (x - mn));
+        let ve = sum_by(east, |y| (y - me) * (y - me));
+        let c = sum_by_pairs(north, east, |x, y| (x - mn) * (y - me));
         BivariateNormal {
             mean_north: mn,
             mean_east: me,
@@ -332,8 +329,10 @@ pub fn position_stats_sorted(
             hi,
         }
     };
-    let r2: Vec<f64> = r.iter().map(|x| x * x).collect();
-    let (m2, se2, _, _) = mean_ci(&r2, level);
+    // Mean of r² and its standard error, as `order::mean_ci` gives them, without the r² sample.
+    let nf = n as f64;
+    let m2 = sum_by(r, |x| x * x) / nf;
+    let se2 = (sum_by(r, |x| (x * x - m2).powi(2)) / (nf - 1.0) / nf).sqrt();
     let drms = m2.sqrt();
     // d√m/dm = 1/(2√m).
     let z = normal::two_sided_z(level);
