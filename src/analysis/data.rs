@@ -438,7 +438,11 @@ impl StudyDataBuilder {
                     .map(|k| north[k].hypot(east[k]))
                     .collect();
                 let (pn, pe) = (pair.north, pair.east);
-                let at = match self.radial.iter().position(|c| (c.north, c.east) == (pn, pe)) {
+                let at = match self
+                    .radial
+                    .iter()
+                    .position(|c| (c.north, c.east) == (pn, pe))
+                {
                     Some(at) => at,
                     None => {
                         self.radial.push(RadialCheck {
@@ -453,7 +457,11 @@ impl StudyDataBuilder {
                 let is = |m: usize| {
                     let v = &s.metrics[m];
                     v.len() == north.len()
-                        && super::is_radial(&v[..first_settled], &north[..first_settled], &east[..first_settled])
+                        && super::is_radial(
+                            &v[..first_settled],
+                            &north[..first_settled],
+                            &east[..first_settled],
+                        )
                         && v[first_settled..]
                             .iter()
                             .zip(&r)

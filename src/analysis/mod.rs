@@ -111,7 +111,11 @@ pub(crate) fn is_radial(v: &[f64], north: &[f64], east: &[f64]) -> bool {
         return false;
     }
     let mut root = [0.0; BLOCK];
-    for ((vb, nb), eb) in v.chunks(BLOCK).zip(north.chunks(BLOCK)).zip(east.chunks(BLOCK)) {
+    for ((vb, nb), eb) in v
+        .chunks(BLOCK)
+        .zip(north.chunks(BLOCK))
+        .zip(east.chunks(BLOCK))
+    {
         for ((r, x), y) in root.iter_mut().zip(nb).zip(eb) {
             *r = (x * x + y * y).sqrt();
         }

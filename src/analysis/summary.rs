@@ -301,7 +301,11 @@ pub fn sensitivity_table(
     let columns = |keep: &[usize]| -> Vec<Vec<f64>> {
         regressors
             .iter()
-            .map(|r| keep.iter().map(|&i| value(r, rows_[i].drawn[r.3])).collect())
+            .map(|r| {
+                keep.iter()
+                    .map(|&i| value(r, rows_[i].drawn[r.3]))
+                    .collect()
+            })
             .collect()
     };
     let x_all = columns(&all_finite);

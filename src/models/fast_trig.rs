@@ -5,8 +5,8 @@
 //! beyond it, and for non-finite input, libm is used.
 
 use super::lanes::{Angle, Real};
-pub use crate::trig::FAST_LIMIT_RAD;
 use crate::trig::sin_cos_reduced;
+pub use crate::trig::FAST_LIMIT_RAD;
 
 /// sin and cos of every run's `x`: the polynomial when every |x| < [`FAST_LIMIT_RAD`], else
 /// libm for the runs outside it.

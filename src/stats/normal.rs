@@ -211,7 +211,16 @@ mod tests {
             worst = worst.max(ulps(exp_poly(x), x.exp()));
         }
         assert!(worst <= 2.0, "worst {worst} ulp");
-        for x in [0.0, -0.0, 1e-300, -1e-20, 1.0, -1.0, EXP_POLY_MIN, EXP_POLY_MAX] {
+        for x in [
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-20,
+            1.0,
+            -1.0,
+            EXP_POLY_MIN,
+            EXP_POLY_MAX,
+        ] {
             assert!(ulps(exp_poly(x), x.exp()) <= 2.0, "x = {x}");
         }
         assert_eq!(exp_poly(0.0), 1.0);
@@ -223,7 +232,10 @@ mod tests {
         for x in [-6.0, -2.5, -1.0, -0.3, 0.0, 0.3, 1.0, 2.5, 6.0, 12.0] {
             assert!(ulps(erfc_poly(x), erfc(x)) <= 4.0, "erfc({x})");
             assert!(ulps(pdf_poly(x), pdf(x)) <= 4.0, "pdf({x})");
-            assert!((cdf_poly(x) - cdf(x)).abs() <= 4.0 * f64::EPSILON, "cdf({x})");
+            assert!(
+                (cdf_poly(x) - cdf(x)).abs() <= 4.0 * f64::EPSILON,
+                "cdf({x})"
+            );
         }
     }
 }

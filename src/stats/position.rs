@@ -213,8 +213,8 @@ fn integrand_terms_in(out: &mut [f64; GL_NODES], g: &GlAngles, p: &Principal, r:
         let u = r * sin_t;
         let w = r * cos_t.max(0.0);
         let pu = normal::pdf_poly((u - a) / s1) / s1;
-        *term = weight
-            * (pu * (normal::cdf_poly((w - b) / s2) - normal::cdf_poly((-w - b) / s2)) * w);
+        *term =
+            weight * (pu * (normal::cdf_poly((w - b) / s2) - normal::cdf_poly((-w - b) / s2)) * w);
     }
 }
 

@@ -185,8 +185,11 @@ fn radial_records(runs: usize, off: bool) -> Vec<RunRecord> {
 
 fn radial_view() -> View {
     let mut v = view();
-    v.metrics
-        .push(MetricId::new("position_error_nmi", Unit::Nmi, Role::Distance));
+    v.metrics.push(MetricId::new(
+        "position_error_nmi",
+        Unit::Nmi,
+        Role::Distance,
+    ));
     v
 }
 
