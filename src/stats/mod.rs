@@ -337,8 +337,8 @@ mod tests {
             sort_total(&mut v);
             assert_eq!(bits(&v), bits(&want), "n = {n}");
         }
-        // Many runs of keys sharing their high 32 bits (clusters a millionth wide around
-        // values of both signs), in shuffled order: every run sorted by its low bits.
+        // Many clusters of near-equal values (10⁻¹¹ wide, around values of both signs) in
+        // shuffled order: keys sharing a bucket, put in order by the insertion pass.
         let mut v: Vec<f64> = (0..3000)
             .map(|i| {
                 let cluster = ((i * 7919) % 37) as f64 - 18.0;
