@@ -975,7 +975,7 @@ pub fn bench(study: &Study, runs: usize, threads: &[usize]) -> (Outcome, Printed
             };
             match load_study(&study.source, &overrides)
                 .map_err(|e| e.to_string())
-                .and_then(|whole| Ok((bench::phases(&whole, threads)?, whole)))
+                .and_then(|whole| Ok((bench::phases_median(&whole, threads)?, whole)))
             {
                 Ok((ph, whole)) => p
                     .stdout

@@ -249,11 +249,37 @@ pub fn phases(study: &Study, threads: usize) -> Result<crate::output::manifest::
     result
 }
 
-/// The phases as a Markdown table with each one's share of the whole.
+/// Whole runs [`phases_median`] takes the median of.
+pub const PHASE_REPEATS: usize = 3;
+
+/// Each phase's median over [`PHASE_REPEATS`] whole runs ([`phases`]): one run on a shared
+/// machine scatters by ±10 % in any phase.
+pub fn phases_median(
+    study: &Study,
+    threads: usize,
+) -> Result<crate::output::manifest::Phases, String> {
+    let runs = (0..PHASE_REPEATS)
+        .map(|_| phases(study, threads))
+        .collect::<Result<Vec<_>, _>>()?;
+    let median = |f: fn(&crate::output::manifest::Phases) -> f64| {
+        let mut v: Vec<f64> = runs.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    Ok(crate::output::manifest::Phases {
+        simulate_s: median(|p| p.simulate_s),
+        read_chunks_s: median(|p| p.read_chunks_s),
+        statistics_s: median(|p| p.statistics_s),
+        write_s: median(|p| p.write_s),
+    })
+}
+
+/// The phases (each the median of [`PHASE_REPEATS`] runs) as a Markdown table with each one's
+/// share of their sum, and the share of statistics and writing together.
 pub fn format_phases(study: &Study, threads: usize, p: &crate::output::manifest::Phases) -> String {
     let total = p.simulate_s + p.read_chunks_s + p.statistics_s + p.write_s;
     let mut out = format!(
-        "\nphases of a whole run of {} runs on {threads} threads (as `gyromc run`): {total:.2} s\n\n| phase | s | share |\n|---|---|---|\n",
+        "\nphases of a whole run of {} runs on {threads} threads (as `gyromc run`; each the median of {PHASE_REPEATS} runs): {total:.2} s\n\n| phase | s | share |\n|---|---|---|\n",
         study.runs
     );
     for (name, s) in [
@@ -270,5 +296,10 @@ pub fn format_phases(study: &Study, threads: usize, p: &crate::output::manifest:
             100.0 * s / total
         ));
     }
+    out.push_str(&format!(
+        "| statistics + write | {:.3} | {:.1} % |\n",
+        p.statistics_s + p.write_s,
+        100.0 * (p.statistics_s + p.write_s) / total
+    ));
     out
 }
