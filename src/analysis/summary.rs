@@ -289,8 +289,8 @@ pub fn sensitivity_table(
         None => x,
     };
     let rows_ = &data.rows;
-    // The regressors over every run and their ranks, for the outputs every run gave (the
-    // usual case): ranked once rather than once per output.
+    // The runs whose sampled inputs are all finite, the regressors over them and their ranks,
+    // for the outputs all of them gave (the usual case): ranked once rather than per output.
     let all_finite: Vec<usize> = (0..rows_.len())
         .filter(|&i| {
             view.inputs
@@ -319,14 +319,11 @@ pub fn sensitivity_table(
             if output.role == Role::PassFlag {
                 return rows;
             }
-            let keep: Vec<usize> = (0..rows_.len())
-                .filter(|&i| {
-                    values[i].is_finite()
-                        && view
-                            .inputs
-                            .iter()
-                            .all(|(_, id)| rows_[i].drawn.get(*id).is_some_and(|x| x.is_finite()))
-                })
+            // The runs whose inputs and this output are all finite.
+            let keep: Vec<usize> = all_finite
+                .iter()
+                .copied()
+                .filter(|&i| values[i].is_finite())
                 .collect();
             if keep.len() < 3 {
                 return rows;
