@@ -6,7 +6,9 @@
 //! GYROMC_BENCH_SCALE multiplies every run count (default 1); GYROMC_BENCH_ONLY=<substring>
 //! keeps only the studies whose file name contains it.
 
-use gyromc::bench::{accuracy, bench_study, format_accuracy, format_results, BenchResult};
+use gyromc::bench::{
+    accuracy, bench_study, format_accuracy, format_flops, format_results, kernel_flops, BenchResult,
+};
 use gyromc::study::{load_study, Overrides};
 use std::path::Path;
 use std::process::Command;
@@ -58,6 +60,13 @@ fn main() {
         let runs = ((runs as f64 * scale).round() as usize).max(1);
         let results = bench_study(&study, runs, &[1, 2]).expect("thread pool");
         print!("\n{}", format_results(&study, &results));
+        match kernel_flops(&study) {
+            Some(Ok(rates)) => print!("{}", format_flops(&rates, &results)),
+            Some(Err(e)) => println!("\nkernel flops not counted: {e}"),
+            None => println!(
+                "\nkernel flops: not counted (this system's kernel is not written over `Real`)"
+            ),
+        }
         match accuracy(&study, acc_runs, 2) {
             Ok(a) => print!("{}", format_accuracy(&study, &a)),
             Err(e) => println!("\naccuracy check not run: {e}"),

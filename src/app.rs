@@ -961,6 +961,9 @@ pub fn bench(study: &Study, runs: usize, threads: &[usize]) -> (Outcome, Printed
         Ok(results) => {
             let mut p = Printed::default();
             p.stdout.push_str(&bench::format_results(study, &results));
+            if let Some(Ok(rates)) = bench::kernel_flops(study) {
+                p.stdout.push_str(&bench::format_flops(&rates, &results));
+            }
             let threads = threads.iter().copied().max().unwrap_or(1);
             match bench::accuracy(study, 8, threads) {
                 Ok(a) => p.stdout.push_str(&bench::format_accuracy(study, &a)),

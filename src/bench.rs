@@ -303,3 +303,87 @@ pub fn format_phases(study: &Study, threads: usize, p: &crate::output::manifest:
     ));
     out
 }
+
+/// The kernel's floating-point operations per run-step, counted by stepping the study's first
+/// run on a counting number type (`models::flop_count`); None for a system whose kernel is not
+/// written over it (the gyro-theodolite; for Ishlinsky's study the count is its compass + DR
+/// part, not the navigator's own integrator).
+pub fn kernel_flops(study: &Study) -> Option<Result<KernelFlops, String>> {
+    let m = crate::systems::marine_config(&*study.system)?;
+    let scope = if study.system.name() == crate::systems::marine::KIND.name {
+        "the lane kernel's arithmetic; the voyage's and the seaway's motion, computed per run in plain f64, not counted"
+    } else {
+        "its compass + DR part only: the navigator's own integrator is not counted, so the share of peak below is a lower bound"
+    };
+    let mut drawn = vec![f64::NAN; study.params.len()];
+    let mut sampler =
+        crate::sampling::Sampler::with_plan(study.seed, 0, &mut drawn, &study.sampling);
+    Some(
+        crate::systems::marine::count_flops(&study.grid, m, &mut sampler)
+            .map(|(c, _run)| KernelFlops {
+                per_step: c.per(study.total_steps() as f64),
+                scope,
+            })
+            .map_err(|e| e.to_string()),
+    )
+}
+
+/// [`kernel_flops`]'s count per run-step and what it covers.
+#[derive(Debug, Clone, Copy)]
+pub struct KernelFlops {
+    pub per_step: crate::models::flop_count::FlopRates,
+    pub scope: &'static str,
+}
+
+/// One core's FP64 peak, GFLOP/s, and how it was made up: f64 lanes of the widest vector unit
+/// the CPU has × 2 FMA units (assumed: the CPU does not say) × 2 flops per FMA × the clock
+/// /proc/cpuinfo reports. None where the clock is not known.
+pub fn fp64_peak_per_core() -> Option<(f64, String)> {
+    let mhz: f64 = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()?
+        .lines()
+        .find(|l| l.starts_with("cpu MHz"))?
+        .split(':')
+        .nth(1)?
+        .trim()
+        .parse()
+        .ok()?;
+    #[cfg(target_arch = "x86_64")]
+    let (lanes, unit) = if std::arch::is_x86_feature_detected!("avx512f") {
+        (8.0, "AVX-512")
+    } else if std::arch::is_x86_feature_detected!("avx2") {
+        (4.0, "AVX2")
+    } else {
+        (2.0, "SSE2")
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let (lanes, unit) = (2.0, "128-bit");
+    let ghz = mhz / 1000.0;
+    Some((
+        lanes * 2.0 * 2.0 * ghz,
+        format!("{lanes} f64 lanes ({unit}) × 2 FMA units × 2 flops × {ghz:.2} GHz"),
+    ))
+}
+
+/// The counted operations and the 1-thread rate they give, as a fraction of one core's peak.
+pub fn format_flops(k: &KernelFlops, results: &[BenchResult]) -> String {
+    let r = &k.per_step;
+    let mut s = format!(
+        "\nkernel arithmetic per run-step, counted by stepping one run on a counting number type \
+         ({}; reciprocals of per-run constants that the compiler takes out of the loop are \
+         counted each time): {:.0} flops ({:.0} add/sub, {:.0} mul, {:.0} FMA counted as 2, \
+         {:.1} div, {:.1} sqrt; {:.2} libm calls)\n",
+        k.scope, r.flops, r.add_sub, r.mul, r.fma, r.div, r.sqrt, r.libm_calls
+    );
+    if let (Some(one), Some((peak, how))) = (
+        results.iter().find(|b| b.threads == 1),
+        fp64_peak_per_core(),
+    ) {
+        let gflops = r.flops * one.steps_per_cpu_s_per_thread / 1e9;
+        s += &format!(
+            "on 1 thread: {gflops:.1} GFLOP/s per CPU-second, {:.0} % of one core's FP64 peak of {peak:.0} GFLOP/s ({how})\n",
+            100.0 * gflops / peak
+        );
+    }
+    s
+}

@@ -3,6 +3,7 @@
 pub mod config;
 pub mod dead_reckoning;
 pub mod fast_trig;
+pub mod flop_count;
 pub mod frame;
 pub mod gyrocompass;
 pub mod lanes;

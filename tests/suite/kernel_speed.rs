@@ -104,3 +104,47 @@ fn a_block_of_runs_is_its_runs_one_by_one() {
         );
     }
 }
+
+/// The flop count `cargo bench` reports (`bench::kernel_flops`) is the kernel's own
+/// arithmetic: a run stepped on the counting number type gives the bits of the run itself;
+/// the count is per step (10× the steps on the same output grid: the same count per step to
+/// within the amortised per-output records); and it sees the structure of the right-hand
+/// side: the speed-error corrector takes one square root per RK4 stage (4 per step, plus the
+/// records' evaluations at output times), a study without it none.
+#[test]
+fn flop_count_is_the_kernels_arithmetic_per_step() {
+    use gyromc::sampling::Sampler;
+    let per_step = |study: &gyromc::study::Study| {
+        let m = gyromc::systems::marine_config(&*study.system).unwrap();
+        let mut drawn = vec![f64::NAN; study.params.len()];
+        let mut sampler = Sampler::with_plan(study.seed, 0, &mut drawn, &study.sampling);
+        let (counts, run) = gyromc::systems::marine::count_flops(&study.grid, m, &mut sampler)
+            .expect("run 0 reaches the kernel");
+        (counts.per(study.total_steps() as f64), run)
+    };
+    for (cfg, sqrt_per_step) in [
+        ("configs/bench_linear.toml", 0.0..=0.0),
+        ("configs/tolerance_study.toml", 4.0..=4.2),
+    ] {
+        let study = load_study(Path::new(cfg), &Overrides::default()).unwrap();
+        let (coarse, run) = per_step(&study);
+        assert_eq!(
+            run.unwrap().metrics,
+            simulate_run(&study, 0).outcome.unwrap().metrics,
+            "{cfg}: counted run differs from the run"
+        );
+        assert!(
+            sqrt_per_step.contains(&coarse.sqrt),
+            "{cfg}: {} square roots per step, expected {sqrt_per_step:?}",
+            coarse.sqrt
+        );
+        let (fine, _) = per_step(&with_finer_step(&study, 10.0).unwrap());
+        let rel = (fine.flops - coarse.flops).abs() / coarse.flops;
+        assert!(
+            coarse.flops > 100.0 && rel < 0.05,
+            "{cfg}: {} flops per step at the study's step, {} at a tenth of it",
+            coarse.flops,
+            fine.flops
+        );
+    }
+}

@@ -817,6 +817,30 @@ pub(super) fn integrate_one(
         .expect("one run")
 }
 
+/// One run through the kernel on [`Counted`](crate::models::flop_count::Counted) numbers: the
+/// floating-point operations the kernel does per run-step, averaged over the whole run (stages,
+/// anchors and their periodic re-anchoring, state checks, records), the same arithmetic as
+/// [`integrate_one`], so the run's results are its results (a test checks the bits).
+pub(super) fn count_flops(
+    grid: &StudyGrid,
+    m: &MarineConfig,
+    setup: &mut RunSetup,
+    x0: &State<f64>,
+    settle_t0_deg: f64,
+) -> (
+    crate::models::flop_count::FlopCounts,
+    Result<RunSeries, RunFailure>,
+) {
+    use crate::models::flop_count::{take_counts, Counted};
+    let setups = std::slice::from_mut(setup);
+    take_counts();
+    let run =
+        integrate_block::<Counted>(grid, m, setups, std::slice::from_ref(x0), &[settle_t0_deg])
+            .pop()
+            .expect("one run");
+    (take_counts(), run)
+}
+
 /// Whether a law reads the latitude set on the compass (the electric variant, the speed-error
 /// corrector); without one its sin/cos is never computed.
 pub(super) fn uses_latitude_input(p: &CompassParams) -> bool {

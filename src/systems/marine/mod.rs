@@ -366,6 +366,24 @@ pub fn simulate(
     kernel::integrate_one(grid, m, &mut setup, &x0, settle_t0)
 }
 
+/// The kernel's floating-point operations over one run drawn from `sampler` and the run's
+/// outcome (the same as [`simulate`]'s), or why the run did not reach the kernel.
+pub fn count_flops(
+    grid: &StudyGrid,
+    m: &MarineConfig,
+    sampler: &mut Sampler,
+) -> Result<
+    (
+        crate::models::flop_count::FlopCounts,
+        Result<RunSeries, RunFailure>,
+    ),
+    RunFailure,
+> {
+    let mut setup = draw_setup(grid, m, sampler)?;
+    let (x0, settle_t0) = prepare(m, &setup)?;
+    Ok(kernel::count_flops(grid, m, &mut setup, &x0, settle_t0))
+}
+
 /// Runs of the marine system stepped together in blocks of [`LANES`] (the last filled with
 /// copies of a live run, whose results are dropped): each run draws from its own streams in
 /// the order [`simulate`] does, and each gets the bits it gets alone.
