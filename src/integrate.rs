@@ -40,6 +40,14 @@ pub fn rk4_step<T, const N: usize>(
 /// steps a block of runs).
 pub trait Rhs<T, const N: usize> {
     fn rhs(&mut self, t: f64, x: &[T; N]) -> [T; N];
+
+    /// The first stage's evaluation, at the state the step starts from: a right-hand side that
+    /// expands about values taken there (the marine kernel's sin/cos anchors) may use them as
+    /// they are instead of expanding by zero. The same numbers as [`Rhs::rhs`].
+    #[inline(always)]
+    fn rhs_at_step_start(&mut self, t: f64, x: &[T; N]) -> [T; N] {
+        self.rhs(t, x)
+    }
 }
 
 /// What RK4's stage sums need of a state component: x + k·c in one rounding (a fused
@@ -72,7 +80,7 @@ pub fn rk4_step_rhs<T, const N: usize, const ACTIVE: u32>(
 {
     // The stage sums in fused multiply-adds: x + (h/2)k, and x + (h/6)(k₁ + k₄ + 2(k₂ + k₃)).
     let on = |i: usize| ACTIVE & (1 << i) != 0;
-    let k1 = f.rhs(t, x);
+    let k1 = f.rhs_at_step_start(t, x);
     let mut y = *x;
     for i in (0..N).filter(|&i| on(i)) {
         y[i] = k1[i].times_plus(0.5 * h, x[i]);

@@ -184,6 +184,61 @@ fn heading_error_deg<T: Real>(e: &Eval<T>, i: usize) -> f64 {
         / RAD_PER_DEG
 }
 
+/// The sin/cos of the slowly moving angles at one evaluation's state.
+#[derive(Clone, Copy)]
+struct StageAngles<T> {
+    lat: Angle<T>,
+    cos_dr_lat: T,
+    alpha: Angle<T>,
+    beta: Angle<T>,
+    /// The latitude input's; NaN when no law reads it.
+    lat_in: Angle<T>,
+}
+
+impl<T: Real> StageAngles<T> {
+    /// At `x`, expanded about the step's anchors (exact to rounding for the changes within a
+    /// step; `angle_near` falls back to libm beyond).
+    #[inline(always)]
+    fn near(x: &State<T>, inputs: &StepInputs<T>) -> Self {
+        let d_lat = x[3] - inputs.lat0_rad;
+        StageAngles {
+            lat: sin_cos_near(inputs.lat0, d_lat),
+            cos_dr_lat: cos_near(inputs.dr_lat0, x[5] - inputs.dr_lat0_rad),
+            alpha: angle_near(inputs.alpha0_rad, inputs.alpha0, x[0]),
+            beta: angle_near(inputs.beta0_rad, inputs.beta0, x[1]),
+            lat_in: match inputs.lat_input0 {
+                Some(a) => sin_cos_near(a, d_lat),
+                None => Self::no_latitude_input(),
+            },
+        }
+    }
+
+    /// At the state the anchors were taken at: the anchors themselves, which is what the
+    /// expansions give for a zero change (sin d = 0, cos d = 1: the same numbers), without the
+    /// ~50 operations of expanding by zero in each step's first stage.
+    #[inline(always)]
+    fn at_anchors(inputs: &StepInputs<T>) -> Self {
+        StageAngles {
+            lat: inputs.lat0,
+            cos_dr_lat: inputs.dr_lat0.cos,
+            alpha: inputs.alpha0,
+            beta: inputs.beta0,
+            lat_in: match inputs.lat_input0 {
+                Some(a) => a,
+                None => Self::no_latitude_input(),
+            },
+        }
+    }
+
+    #[inline(always)]
+    fn no_latitude_input() -> Angle<T> {
+        Angle {
+            sin: T::splat(f64::NAN),
+            cos: T::splat(f64::NAN),
+        }
+    }
+}
+
 /// The right-hand side of truth, compass and DR at the motion `mo` and state `x`.
 #[inline(always)]
 pub(super) fn eval_with<T: Real>(
@@ -193,11 +248,46 @@ pub(super) fn eval_with<T: Real>(
     x: &State<T>,
     inputs: &StepInputs<T>,
 ) -> Eval<T> {
-    let d_lat = x[3] - inputs.lat0_rad;
-    let lat = sin_cos_near(inputs.lat0, d_lat);
-    let cos_dr_lat = cos_near(inputs.dr_lat0, x[5] - inputs.dr_lat0_rad);
-    let alpha = angle_near(inputs.alpha0_rad, inputs.alpha0, x[0]);
-    let beta = angle_near(inputs.beta0_rad, inputs.beta0, x[1]);
+    eval_angles(earth, compass, mo, x, inputs, StageAngles::near(x, inputs))
+}
+
+/// [`eval_with`] at the state `inputs` was anchored at (a step's start, an output time): the
+/// same numbers, from the anchors as they are.
+#[inline(always)]
+fn eval_at_anchors<T: Real>(
+    earth: &crate::earth::Earth,
+    compass: &CompassParams<T>,
+    mo: &Motion<T>,
+    x: &State<T>,
+    inputs: &StepInputs<T>,
+) -> Eval<T> {
+    eval_angles(
+        earth,
+        compass,
+        mo,
+        x,
+        inputs,
+        StageAngles::at_anchors(inputs),
+    )
+}
+
+/// The right-hand side with the stage's sin/cos given.
+#[inline(always)]
+fn eval_angles<T: Real>(
+    earth: &crate::earth::Earth,
+    compass: &CompassParams<T>,
+    mo: &Motion<T>,
+    x: &State<T>,
+    inputs: &StepInputs<T>,
+    angles: StageAngles<T>,
+) -> Eval<T> {
+    let StageAngles {
+        lat,
+        cos_dr_lat,
+        alpha,
+        beta,
+        lat_in,
+    } = angles;
     // One division for the two latitudes' secants (1/cos φ for tan φ and λ̇, 1/cos φ_dr for
     // λ̇_dr; both cosines are ≥ cos 88°): a division costs as much as ~10 multiplications.
     // 1/cos β has its own: it is on each stage's critical path (β → M_E/(H cos β) → α̇), which
@@ -207,14 +297,6 @@ pub(super) fn eval_with<T: Real>(
     let sec_dr_lat = inv_both * lat.cos;
     let sec_beta = T::splat(1.0) / beta.cos;
     let frame = frame_motion(earth, lat.sin, lat.cos, sec_lat, &mo.ground);
-    // Read only by the electric variant and the speed-error corrector.
-    let lat_in = match inputs.lat_input0 {
-        Some(a) => sin_cos_near(a, d_lat),
-        None => Angle {
-            sin: T::splat(f64::NAN),
-            cos: T::splat(f64::NAN),
-        },
-    };
     let log_speed_m_s = inputs.log_gain * mo.speed_m_s + inputs.log_bias_m_s + inputs.log_noise_m_s;
     let cin = CompassInputs {
         frame,
@@ -287,7 +369,7 @@ fn record_outputs<T: Real>(
     metrics: &mut [Vec<Vec<f64>>],
 ) {
     let mo = *cache.at(systems, t_s, cursors);
-    let e = eval_with(earth, compass, &mo, x, si);
+    let e = eval_at_anchors(earth, compass, &mo, x, si);
     for i in (0..T::N).filter(|&i| failed[i].is_none()) {
         let north_nmi = (x[5].lane(i) - x[3].lane(i)) * r_nmi;
         let east_nmi = wrap_rad_pi(x[6].lane(i) - x[4].lane(i)) * r_nmi * x[3].lane(i).cos();
@@ -366,6 +448,13 @@ impl<T: Real> Rhs<T, N_STATE> for BlockRhs<'_, T> {
     fn rhs(&mut self, t: f64, x: &State<T>) -> State<T> {
         let mo = self.cache.at(self.systems, t, self.cursors);
         eval_with(self.earth, self.compass, mo, x, self.inputs).dx
+    }
+
+    /// The step's first stage is at the state its inputs were anchored at.
+    #[inline(always)]
+    fn rhs_at_step_start(&mut self, t: f64, x: &State<T>) -> State<T> {
+        let mo = self.cache.at(self.systems, t, self.cursors);
+        eval_at_anchors(self.earth, self.compass, mo, x, self.inputs).dx
     }
 }
 
@@ -581,7 +670,7 @@ macro_rules! integrate_body {
             }
             if compass.cutout.is_some() {
                 let mo = *cache.at(&systems, t, &mut cursors);
-                let e = eval_with(&earth, &compass, &mo, &x, &si);
+                let e = eval_at_anchors(&earth, &compass, &mo, &x, &si);
                 let mut damping_on = [1.0; LANES];
                 for i in 0..n {
                     let cp = cutouts[i].as_ref().expect("same laws in every lane");
