@@ -76,9 +76,14 @@ fn main() {
         }
     }
     if let Some((runs, r)) = linear {
-        match numpy_peer(runs) {
+        // The peer measured as often as gyromc's rows, its fastest kept (the same estimator).
+        let peer = (0..gyromc::bench::BENCH_REPEATS)
+            .map(|_| numpy_peer(runs))
+            .try_fold(0.0_f64, |best, p| p.map(|v| best.max(v)));
+        match peer {
             Ok(peer) => println!(
-                "\nNumPy peer (benches/peers/numpy_linear.py, {runs} runs, 1 process): {peer:.3e} run-steps/s; gyromc 1 thread {:.3e}: {:.1}× the peer\n",
+                "\nNumPy peer (benches/peers/numpy_linear.py, {runs} runs, 1 process, fastest of {}): {peer:.3e} run-steps/s; gyromc 1 thread {:.3e}: {:.1}× the peer\n",
+                gyromc::bench::BENCH_REPEATS,
                 r.steps_per_s,
                 r.steps_per_s / peer
             ),

@@ -52,7 +52,13 @@ pub fn process_cpu_s() -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-/// Runs the first `runs` runs of `study` once per thread count (after one warm-up run).
+/// Measurements per thread count of which [`bench_study`] keeps the fastest: on a machine
+/// shared with other work a single measurement scatters by ±10 % and more (other processes
+/// take the core for a while), and the fastest of a few is the one least disturbed.
+pub const BENCH_REPEATS: usize = 3;
+
+/// Runs the first `runs` runs of `study` [`BENCH_REPEATS`] times per thread count (after one
+/// warm-up run) and keeps the fastest measurement of each.
 pub fn bench_study(
     study: &Study,
     runs: usize,
@@ -64,19 +70,26 @@ pub fn bench_study(
     thread_counts
         .iter()
         .map(|&threads| {
-            let cpu0 = process_cpu_s();
-            let r = run_study(study, 0..runs, threads, &|| {})?;
-            let cpu_s = process_cpu_s() - cpu0;
-            Ok(BenchResult {
-                cpu_s,
-                steps_per_cpu_s_per_thread: runs as f64 * steps_per_run / cpu_s,
-                threads: r.threads,
-                runs,
-                wall_s: r.wall_s,
-                runs_per_s: runs as f64 / r.wall_s,
-                steps_per_s: runs as f64 * steps_per_run / r.wall_s,
-                peak_rss_kib: peak_rss_kib(),
-            })
+            let mut best: Option<BenchResult> = None;
+            for _ in 0..BENCH_REPEATS {
+                let cpu0 = process_cpu_s();
+                let r = run_study(study, 0..runs, threads, &|| {})?;
+                let cpu_s = process_cpu_s() - cpu0;
+                let m = BenchResult {
+                    cpu_s,
+                    steps_per_cpu_s_per_thread: runs as f64 * steps_per_run / cpu_s,
+                    threads: r.threads,
+                    runs,
+                    wall_s: r.wall_s,
+                    runs_per_s: runs as f64 / r.wall_s,
+                    steps_per_s: runs as f64 * steps_per_run / r.wall_s,
+                    peak_rss_kib: peak_rss_kib(),
+                };
+                if best.is_none_or(|b| m.wall_s < b.wall_s) {
+                    best = Some(m);
+                }
+            }
+            Ok(best.expect("at least one measurement"))
         })
         .collect()
 }
@@ -177,11 +190,12 @@ pub fn accuracy(study: &Study, runs: usize, threads: usize) -> Result<Accuracy, 
 /// A Markdown table of results.
 pub fn format_results(study: &Study, results: &[BenchResult]) -> String {
     let mut s = format!(
-        "study `{}`: {} steps of {} s per run ({} h)\n\n| threads | runs | wall (s) | runs/s | run-steps/s | CPU (s) | run-steps per CPU-s | peak RSS (MiB) |\n|---|---|---|---|---|---|---|---|\n",
+        "study `{}`: {} steps of {} s per run ({} h); each row the fastest of {} measurements\n\n| threads | runs | wall (s) | runs/s | run-steps/s | CPU (s) | run-steps per CPU-s | peak RSS (MiB) |\n|---|---|---|---|---|---|---|---|\n",
         study.name,
         study.total_steps(),
         study.grid.step_s,
-        study.grid.duration_s / 3600.0
+        study.grid.duration_s / 3600.0,
+        BENCH_REPEATS
     );
     for r in results {
         s += &format!(

@@ -206,7 +206,11 @@ fn check_validates_without_writing_and_bench_reports_throughput() {
                 .lines()
                 .filter(|l| l.starts_with("| 1 |") || l.starts_with("| 2 |"))
                 .count()
-                == 2,
+                == 2
+            && text.contains("flops")
+            // The peak needs the clock from /proc/cpuinfo.
+            && (gyromc::bench::fp64_peak_per_core().is_none()
+                || text.contains("of one core's FP64 peak")),
         "{text}"
     );
 }
