@@ -823,7 +823,9 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
 /// [`Lanes512`](crate::models::lanes_avx512::Lanes512) (the instructions themselves) than on
 /// the autovectorised [`Lanes`]. Two blocks stepped as one (16 runs, each operation issued
 /// for both registers, or the right-hand side evaluated half after half) spilled registers
-/// and ran 2.4× slower.
+/// and ran 2.4× slower; a `Real` over two AVX-512 registers with every operation written out
+/// (no closures) still ran 1.9× slower per run, with three times the spill stores and the
+/// divider stalling: one block already keeps the vector ports ~70 % busy (README, Performance).
 pub(super) fn integrate_lanes(
     grid: &StudyGrid,
     m: &MarineConfig,
