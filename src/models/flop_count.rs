@@ -67,11 +67,12 @@ pub fn take_counts() -> FlopCounts {
     COUNTS.with(|c| c.replace(FlopCounts::default()))
 }
 
+/// One more of the operation whose counter `field` picks.
 #[inline]
-fn count(f: impl FnOnce(&mut FlopCounts)) {
+fn count(field: fn(&mut FlopCounts) -> &mut u64) {
     COUNTS.with(|c| {
         let mut v = c.get();
-        f(&mut v);
+        *field(&mut v) += 1;
         c.set(v);
     });
 }
@@ -86,7 +87,7 @@ macro_rules! counted_op {
             type Output = Counted;
             #[inline]
             fn $f(self, o: Counted) -> Counted {
-                count(|c| c.$field += 1);
+                count(|c| &mut c.$field);
                 Counted(self.0 $op o.0)
             }
         }
@@ -94,7 +95,7 @@ macro_rules! counted_op {
             type Output = Counted;
             #[inline]
             fn $f(self, o: f64) -> Counted {
-                count(|c| c.$field += 1);
+                count(|c| &mut c.$field);
                 Counted(self.0 $op o)
             }
         }
@@ -135,22 +136,22 @@ impl Real for Counted {
         Counted(f(0))
     }
     fn sqrt(self) -> Self {
-        count(|c| c.sqrt += 1);
+        count(|c| &mut c.sqrt);
         Counted(self.0.sqrt())
     }
     fn abs(self) -> Self {
         Counted(self.0.abs())
     }
     fn mul_add(self, a: Self, b: Self) -> Self {
-        count(|c| c.fma += 1);
+        count(|c| &mut c.fma);
         Counted(self.0.mul_add(a.0, b.0))
     }
     fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        count(|c| c.libm_calls += 1);
+        count(|c| &mut c.libm_calls);
         Counted(f(self.0))
     }
     fn map_pair(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
-        count(|c| c.libm_calls += 1);
+        count(|c| &mut c.libm_calls);
         let (a, b) = f(self.0);
         (Counted(a), Counted(b))
     }

@@ -251,27 +251,9 @@ pub(super) fn eval_with<T: Real>(
     eval_angles(earth, compass, mo, x, inputs, StageAngles::near(x, inputs))
 }
 
-/// [`eval_with`] at the state `inputs` was anchored at (a step's start, an output time): the
-/// same numbers, from the anchors as they are.
-#[inline(always)]
-fn eval_at_anchors<T: Real>(
-    earth: &crate::earth::Earth,
-    compass: &CompassParams<T>,
-    mo: &Motion<T>,
-    x: &State<T>,
-    inputs: &StepInputs<T>,
-) -> Eval<T> {
-    eval_angles(
-        earth,
-        compass,
-        mo,
-        x,
-        inputs,
-        StageAngles::at_anchors(inputs),
-    )
-}
-
-/// The right-hand side with the stage's sin/cos given.
+/// The right-hand side with the stage's sin/cos given: [`StageAngles::near`] for any state,
+/// [`StageAngles::at_anchors`] at the state `inputs` was anchored at (a step's start, an output
+/// time).
 #[inline(always)]
 fn eval_angles<T: Real>(
     earth: &crate::earth::Earth,
@@ -369,7 +351,7 @@ fn record_outputs<T: Real>(
     metrics: &mut [Vec<Vec<f64>>],
 ) {
     let mo = *cache.at(systems, t_s, cursors);
-    let e = eval_at_anchors(earth, compass, &mo, x, si);
+    let e = eval_angles(earth, compass, &mo, x, si, StageAngles::at_anchors(si));
     for i in (0..T::N).filter(|&i| failed[i].is_none()) {
         let north_nmi = (x[5].lane(i) - x[3].lane(i)) * r_nmi;
         let east_nmi = wrap_rad_pi(x[6].lane(i) - x[4].lane(i)) * r_nmi * x[3].lane(i).cos();
@@ -454,7 +436,8 @@ impl<T: Real> Rhs<T, N_STATE> for BlockRhs<'_, T> {
     #[inline(always)]
     fn rhs_at_step_start(&mut self, t: f64, x: &State<T>) -> State<T> {
         let mo = self.cache.at(self.systems, t, self.cursors);
-        eval_at_anchors(self.earth, self.compass, mo, x, self.inputs).dx
+        let at = StageAngles::at_anchors(self.inputs);
+        eval_angles(self.earth, self.compass, mo, x, self.inputs, at).dx
     }
 }
 
@@ -670,7 +653,7 @@ macro_rules! integrate_body {
             }
             if compass.cutout.is_some() {
                 let mo = *cache.at(&systems, t, &mut cursors);
-                let e = eval_at_anchors(&earth, &compass, &mo, &x, &si);
+                let e = eval_angles(&earth, &compass, &mo, &x, &si, StageAngles::at_anchors(&si));
                 let mut damping_on = [1.0; LANES];
                 for i in 0..n {
                     let cp = cutouts[i].as_ref().expect("same laws in every lane");
