@@ -384,8 +384,8 @@ pub fn format_flops(k: &KernelFlops, results: &[BenchResult]) -> String {
     let r = &k.per_step;
     let mut s = format!(
         "\nkernel arithmetic per run-step, counted by stepping one run on a counting number type \
-         ({}; reciprocals of per-run constants that the compiler takes out of the loop are \
-         counted each time): {:.0} flops ({:.0} add/sub, {:.0} mul, {:.0} FMA counted as 2, \
+         ({}; at the source level, so it includes what the compiler drops or takes out of the \
+         loop, about 7 % on the linear study): {:.0} flops ({:.0} add/sub, {:.0} mul, {:.0} FMA counted as 2, \
          {:.1} div, {:.1} sqrt; {:.2} libm calls)\n",
         k.scope, r.flops, r.add_sub, r.mul, r.fma, r.div, r.sqrt, r.libm_calls
     );

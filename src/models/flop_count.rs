@@ -1,10 +1,12 @@
 //! A number that counts its own floating-point operations: the marine kernel is written once
-//! over [`Real`], so stepping one run on [`Counted`] instead of `f64` counts exactly the
-//! arithmetic the kernel does per run-step (the RK4 stages, the anchors and their rotations,
-//! the expansions, the state check, the records), with the same values as `f64` (each
-//! operation is the `f64` one). What the kernel reads as plain `f64` (the voyage's and the
-//! seaway's motion, the sensors' draws) is not counted. The benchmark turns the count into a
-//! rate and a fraction of the machine's FP64 peak.
+//! over [`Real`], so stepping one run on [`Counted`] instead of `f64` counts the arithmetic the
+//! kernel's source does per run-step (the RK4 stages, the anchors and their rotations, the
+//! expansions, the state check, the records), with the same values as `f64` (each operation
+//! is the `f64` one). The count is at the source level: a counted operation is never dropped,
+//! so it includes what the compiled kernel does not do (results nothing reads, operations on
+//! loop-invariant values; about 7 % on the linear study). What the kernel reads as plain `f64`
+//! (the voyage's and the seaway's motion, the sensors' draws) is not counted. The benchmark
+//! turns the count into a rate and a fraction of the machine's FP64 peak.
 
 use super::lanes::Real;
 use std::cell::Cell;
