@@ -8,7 +8,8 @@
 //! the block and reused over a steady leg (`VoyageProfile::steady_until_s`); the sensor values
 //! (drawn an output interval ahead, [`draw_sensors_ahead`]) and the sin/cos anchors of the
 //! slowly moving angles at the step start (rotated on from the last step's,
-//! [`StepInputs::advanced`]); four right-hand sides ([`eval_with`]); then the state check.
+//! [`StepInputs::advanced`]); four right-hand sides ([`eval_angles`]: the first with the
+//! anchors themselves, the others expanding about them); then the state check.
 //! Compiled per vector unit and per set of moving states (`integrate_lanes`).
 
 use super::{check_state, summarise, RunSetup, RunSystem, N_METRICS, N_STATE};
