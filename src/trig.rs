@@ -114,10 +114,7 @@ mod tests {
         let mut worst: f64 = 0.0;
         let mut seed = 0x1234_5678_u64;
         for i in 0..1_000_000 {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+            let u = crate::test_points::lcg_unit(&mut seed);
             // Half the points where the engine's angles live (|x| < 4), half out to 1e4.
             let span = if i % 2 == 0 { 4.0 } else { 1e4 };
             let x = (2.0 * u - 1.0) * span;

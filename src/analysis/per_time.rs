@@ -413,12 +413,7 @@ mod tests {
         let mut s: u64 = 5;
         for span_deg in [0.001, 1.0, 170.0, 171.9, 400.0] {
             let mut values: Vec<f64> = (0..999)
-                .map(|_| {
-                    s = s
-                        .wrapping_mul(6364136223846793005)
-                        .wrapping_add(1442695040888963407);
-                    ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0 * span_deg
-                })
+                .map(|_| (crate::test_points::lcg_unit(&mut s) - 0.5) * 2.0 * span_deg)
                 .collect();
             values.extend([0.0, -0.0, f64::NAN]);
             let mut sorted = values.clone();

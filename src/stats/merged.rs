@@ -95,12 +95,7 @@ mod tests {
     #[test]
     fn every_position_equals_the_built_merge_bit_for_bit() {
         let mut s: u64 = 11;
-        let mut next = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 40) as f64 / 1024.0 - 4096.0
-        };
+        let mut next = || (crate::test_points::lcg_next(&mut s) >> 40) as f64 / 1024.0 - 4096.0;
         for (na, nb) in [
             (0, 0),
             (0, 5),

@@ -314,10 +314,7 @@ mod tests {
         ];
         let mut s: u64 = 7;
         for _ in 0..3000 {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            v.push(f64::from_bits(s));
+            v.push(f64::from_bits(crate::test_points::lcg_next(&mut s)));
         }
         let mut want = v.clone();
         want.sort_by(f64::total_cmp);

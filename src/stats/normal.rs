@@ -198,10 +198,7 @@ mod tests {
         let mut worst: f64 = 0.0;
         let mut seed = 0x9e37_79b9_u64;
         for i in 0..1_000_000 {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+            let u = crate::test_points::lcg_unit(&mut seed);
             // Half the points where the statistics use it (−40 … 1), half over the whole range.
             let x = if i % 2 == 0 {
                 -40.0 + 41.0 * u
