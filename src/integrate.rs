@@ -35,6 +35,41 @@ pub fn rk4_step<T, const N: usize>(
     }
 }
 
+/// [`rk4_step`] for a step that ends on `t1` (= t + h up to rounding) where the right-hand side
+/// may jump: `f(t, left, x)` takes the limit from below at t1 when `left` (the last stage of a
+/// step ending on a breakpoint of its inputs: a turn's or speed change's start or end), the
+/// value from above everywhere else. With every breakpoint a step end, RK4 keeps its fourth
+/// order across piecewise-smooth inputs.
+#[inline(always)]
+pub fn rk4_step_to<T, const N: usize>(
+    x: &mut [T; N],
+    t: f64,
+    h: f64,
+    t1: f64,
+    left: bool,
+    f: &mut impl FnMut(f64, bool, &[T; N]) -> [T; N],
+) where
+    T: Copy + Add<Output = T> + Mul<f64, Output = T>,
+{
+    let k1 = f(t, false, x);
+    let mut y = *x;
+    for i in 0..N {
+        y[i] = x[i] + k1[i] * (0.5 * h);
+    }
+    let k2 = f(t + 0.5 * h, false, &y);
+    for i in 0..N {
+        y[i] = x[i] + k2[i] * (0.5 * h);
+    }
+    let k3 = f(t + 0.5 * h, false, &y);
+    for i in 0..N {
+        y[i] = x[i] + k3[i] * h;
+    }
+    let k4 = f(t1, left, &y);
+    for i in 0..N {
+        x[i] = x[i] + (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]) * (h / 6.0);
+    }
+}
+
 /// A right-hand side x' = f(t, x) whose evaluation is inlined into the step (a closure's body
 /// is a function of its own, compiled without the vector features of the function that
 /// steps a block of runs).
@@ -103,6 +138,47 @@ pub fn rk4_step_rhs<T, const N: usize, const ACTIVE: u32>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// x' = r(t) with r jumping from 0 to 1 at t = 1: stepping across the jump is first order
+    /// (the error halves with the step), ending a step on it with the rate before the jump in
+    /// the last stage integrates the ramp exactly (the oracle: x(2) = 1).
+    #[test]
+    fn a_step_ending_on_a_jump_with_the_left_limit_is_exact_where_straddling_it_is_first_order() {
+        let rate = |t: f64, left: bool| {
+            if t > 1.0 || (t == 1.0 && !left) {
+                1.0
+            } else {
+                0.0
+            }
+        };
+        let straddling = |steps: usize| {
+            let h = 2.0 / steps as f64;
+            let mut x = [0.0];
+            for i in 0..steps {
+                let t = 0.3 * h + i as f64 * h; // the jump inside a step
+                rk4_step(&mut x, t, h, &mut |t, _| [rate(t, false)]);
+            }
+            (x[0] - (2.0 + 0.3 * 2.0 / steps as f64 - 1.0)).abs()
+        };
+        let ratio = straddling(10) / straddling(20);
+        assert!(
+            ratio > 1.5 && ratio < 2.6,
+            "straddling a jump: error ratio {ratio}, expected ≈ 2"
+        );
+        let mut x = [0.0];
+        for (t, h, t1) in [(0.0, 1.0, 1.0), (1.0, 1.0, 2.0)] {
+            rk4_step_to(&mut x, t, h, t1, t1 == 1.0, &mut |t, left, _| {
+                [rate(t, left)]
+            });
+        }
+        assert!((x[0] - 1.0).abs() < 1e-15, "{}", x[0]);
+        // Without the left limit the first step sees the jump in its last stage: off by h/6.
+        let mut x = [0.0];
+        for (t, h, t1) in [(0.0, 1.0, 1.0), (1.0, 1.0, 2.0)] {
+            rk4_step_to(&mut x, t, h, t1, false, &mut |t, left, _| [rate(t, left)]);
+        }
+        assert!((x[0] - 1.0 - 1.0 / 6.0).abs() < 1e-15, "{}", x[0]);
+    }
 
     #[test]
     fn harmonic_oscillator_is_fourth_order() {

@@ -6,7 +6,7 @@ use crate::analysis::View;
 use crate::checks::{read_checks, resolve_checks, Check, CheckSpec};
 use crate::config::{ConfigError, ReadContext, Section};
 use crate::earth::Earth;
-use crate::grid::StudyGrid;
+use crate::grid::{StudyGrid, DEFAULT_NOISE_INTERVAL_S};
 use crate::sampling::plan::{cholesky, Method};
 use crate::sampling::{Domain, Param, SamplingPlan};
 use crate::systems::{System, SystemKind, REGISTRY};
@@ -249,6 +249,11 @@ fn read_study(
     let duration_s = s.f64_in("duration_h", None, Domain::POSITIVE)? * S_PER_H;
     let step_s = s.f64_in("step_s", Some(5.0), Domain::POSITIVE)?;
     let output_interval_s = s.f64_in("output_interval_s", Some(60.0), Domain::POSITIVE)?;
+    let noise_interval_s = s.f64_in(
+        "noise_interval_s",
+        Some(DEFAULT_NOISE_INTERVAL_S),
+        Domain::POSITIVE,
+    )?;
     let settling_window_s =
         s.f64_in("settling_window_h", Some(0.0), Domain::NON_NEGATIVE)? * S_PER_H;
     let max_failed_fraction =
@@ -324,6 +329,7 @@ fn read_study(
         duration_s,
         step_s,
         output_interval_s,
+        noise_interval_s,
         settling_window_s,
         earth,
     };

@@ -144,6 +144,9 @@ impl Real for Counted {
     fn abs(self) -> Self {
         Counted(self.0.abs())
     }
+    fn max(self, other: Self) -> Self {
+        Counted(self.0.max(other.0))
+    }
     fn mul_add(self, a: Self, b: Self) -> Self {
         count(|c| &mut c.fma);
         Counted(self.0.mul_add(a.0, b.0))

@@ -42,6 +42,8 @@ pub trait Real:
     fn from_fn(f: impl FnMut(usize) -> f64) -> Self;
     fn sqrt(self) -> Self;
     fn abs(self) -> Self;
+    /// The larger of the two in each lane (either when one is NaN: only used on finite values).
+    fn max(self, other: Self) -> Self;
     /// self·a + b rounded once (IEEE fused multiply-add: the same bits on every unit; one
     /// instruction where the kernel is compiled with FMA, libm's `fma` elsewhere).
     fn mul_add(self, a: Self, b: Self) -> Self;
@@ -103,6 +105,10 @@ impl Real for f64 {
         f64::abs(self)
     }
     #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        f64::max(self, other)
+    }
+    #[inline(always)]
     fn mul_add(self, a: Self, b: Self) -> Self {
         f64::mul_add(self, a, b)
     }
@@ -133,6 +139,10 @@ impl Real for Lanes {
     #[inline(always)]
     fn abs(self) -> Self {
         Lanes(self.0.map(f64::abs))
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        Lanes(std::array::from_fn(|i| self.0[i].max(other.0[i])))
     }
     // Indexed like `lane_op!`'s loops, the form the autovectoriser turns into one instruction.
     #[allow(clippy::needless_range_loop)]

@@ -12,8 +12,8 @@
 
 use super::lanes::{Lanes, Real, LANES};
 use core::arch::x86_64::{
-    __m512d, _mm512_abs_pd, _mm512_add_pd, _mm512_div_pd, _mm512_fmadd_pd, _mm512_mul_pd,
-    _mm512_sqrt_pd, _mm512_sub_pd, _mm512_xor_pd,
+    __m512d, _mm512_abs_pd, _mm512_add_pd, _mm512_div_pd, _mm512_fmadd_pd, _mm512_max_pd,
+    _mm512_mul_pd, _mm512_sqrt_pd, _mm512_sub_pd, _mm512_xor_pd,
 };
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -127,6 +127,11 @@ impl Real for Lanes512 {
     fn abs(self) -> Self {
         // SAFETY: as above.
         Lanes512(unsafe { _mm512_abs_pd(self.0) })
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        // SAFETY: as above.
+        Lanes512(unsafe { _mm512_max_pd(self.0, other.0) })
     }
     #[inline(always)]
     fn mul_add(self, a: Self, b: Self) -> Self {

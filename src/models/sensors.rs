@@ -1,12 +1,15 @@
-//! Stochastic sensor errors: gyro drift rates and the speed log. Each process is advanced once
-//! per integration step (held constant within the step) from its own random stream.
+//! Stochastic sensor errors: gyro drift rates and the speed log. Each process is drawn on its own
+//! grid of knots, one every noise interval (`study.noise_interval_s`), from its own random
+//! stream, and held constant between knots: its path is a function of (seed, stream, time) and
+//! not of the integration step, so halving the step changes only the integration error. The
+//! integrators end a step at every knot (a held value is then smooth within each step).
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 /// A first-order Gauss–Markov process with stationary std σ and correlation time τ, sampled
-/// exactly on a fixed step: x_{k+1} = e^{−Δt/τ} x_k + σ √(1 − e^{−2Δt/τ}) w_k.
+/// exactly at knots Δ apart: x_{k+1} = e^{−Δ/τ} x_k + σ √(1 − e^{−2Δ/τ}) w_k.
 #[derive(Debug, Clone)]
 pub struct GaussMarkov {
     pub value: f64,
@@ -16,8 +19,8 @@ pub struct GaussMarkov {
 
 impl GaussMarkov {
     /// Starts from the stationary distribution, so the process has no switch-on transient.
-    pub fn new(std: f64, tau_s: f64, step_s: f64, rng: &mut ChaCha8Rng) -> Self {
-        let decay = (-step_s / tau_s).exp();
+    pub fn new(std: f64, tau_s: f64, interval_s: f64, rng: &mut ChaCha8Rng) -> Self {
+        let decay = (-interval_s / tau_s).exp();
         let drive = std * (1.0 - decay * decay).sqrt();
         let value = if std > 0.0 {
             std * rng.sample::<f64, _>(StandardNormal)
@@ -56,20 +59,21 @@ pub struct DriftProcess {
 }
 
 impl DriftProcess {
-    /// `walk_intensity` in rad/s/√s: after time t the walk's std is intensity·√t.
+    /// `walk_intensity` in rad/s/√s: after time t the walk's std is intensity·√t (exactly at
+    /// the knots, `interval_s` apart).
     pub fn new(
         bias_rad_s: f64,
         walk_intensity: f64,
         markov_std_rad_s: f64,
         markov_tau_s: f64,
-        step_s: f64,
+        interval_s: f64,
         mut rng: ChaCha8Rng,
     ) -> Self {
-        let markov = GaussMarkov::new(markov_std_rad_s, markov_tau_s, step_s, &mut rng);
+        let markov = GaussMarkov::new(markov_std_rad_s, markov_tau_s, interval_s, &mut rng);
         DriftProcess {
             bias_rad_s,
             walk_rad_s: 0.0,
-            walk_step_rad_s: walk_intensity * step_s.sqrt(),
+            walk_step_rad_s: walk_intensity * interval_s.sqrt(),
             markov,
             rng,
         }
@@ -90,6 +94,7 @@ impl DriftProcess {
         self.walk_step_rad_s <= 0.0 && self.markov.is_steady()
     }
 
+    /// To the next knot.
     #[inline]
     pub fn step(&mut self) {
         if self.walk_step_rad_s > 0.0 {
@@ -114,10 +119,10 @@ impl SpeedLog {
         bias_m_s: f64,
         noise_std_m_s: f64,
         noise_tau_s: f64,
-        step_s: f64,
+        interval_s: f64,
         mut rng: ChaCha8Rng,
     ) -> Self {
-        let noise = GaussMarkov::new(noise_std_m_s, noise_tau_s, step_s, &mut rng);
+        let noise = GaussMarkov::new(noise_std_m_s, noise_tau_s, interval_s, &mut rng);
         SpeedLog {
             scale_factor,
             bias_m_s,
@@ -142,7 +147,7 @@ impl SpeedLog {
         self.noise.is_steady()
     }
 
-    /// The noise's value over the current step.
+    /// The noise's value until the next knot.
     #[inline]
     pub fn noise_m_s(&self) -> f64 {
         self.noise.value
@@ -153,6 +158,7 @@ impl SpeedLog {
         (1.0 + self.scale_factor) * water_speed_m_s + self.bias_m_s + self.noise.value
     }
 
+    /// To the next knot.
     #[inline]
     pub fn step(&mut self) {
         self.noise.step(&mut self.rng);

@@ -63,9 +63,19 @@ impl Segment {
         }
     }
 
-    fn at(&self, t_s: f64) -> HullMotion {
+    /// Motion at `t_s`; at a turn's or speed change's end, the rates after it (`left` false) or
+    /// before it (`left` true: the limit from below, what a step ending there integrates).
+    fn at(&self, t_s: f64, left: bool) -> HullMotion {
         let tau = t_s - self.start_s;
-        let turning = tau < self.turn_end_s - self.start_s;
+        let before = |end_s: f64| {
+            let duration = end_s - self.start_s;
+            if left {
+                tau <= duration
+            } else {
+                tau < duration
+            }
+        };
+        let turning = before(self.turn_end_s);
         let turn_t = tau.min(self.turn_end_s - self.start_s);
         let accel_t = tau.min(self.accel_end_s - self.start_s);
         let heading_rad = self.heading0_rad + self.heading_rate_rad_s * turn_t;
@@ -82,7 +92,7 @@ impl Segment {
                 0.0
             },
             speed_m_s: self.speed0_m_s + self.accel_m_s2 * accel_t,
-            accel_m_s2: if tau < self.accel_end_s - self.start_s {
+            accel_m_s2: if before(self.accel_end_s) {
                 self.accel_m_s2
             } else {
                 0.0
@@ -122,7 +132,7 @@ impl VoyageProfile {
             first.start_s,
         )];
         for leg in &legs[1..] {
-            let now = segments.last().expect("non-empty").at(leg.start_s);
+            let now = segments.last().expect("non-empty").at(leg.start_s, false);
             let dpsi = turn_angle(now.heading_rad, leg.course_rad, leg.turn);
             let dv = leg.speed_m_s - now.speed_m_s;
             segments.push(Segment::new(
@@ -162,7 +172,35 @@ impl VoyageProfile {
         while *cursor + 1 < self.segments.len() && self.segments[*cursor + 1].start_s <= t_s {
             *cursor += 1;
         }
-        self.segments[*cursor].at(t_s)
+        self.segments[*cursor].at(t_s, false)
+    }
+
+    /// Motion at `t_s` as the limit from below: at a breakpoint ([`VoyageProfile::breakpoints_s`])
+    /// the rates of the manoeuvre (or leg) that ends there, which is what an RK4 step ending at
+    /// the breakpoint must see in its last stage; elsewhere the same as [`VoyageProfile::at`].
+    /// Shares `at`'s cursor (times must not decrease).
+    #[inline]
+    pub fn at_left(&self, t_s: f64, cursor: &mut usize) -> HullMotion {
+        while *cursor + 1 < self.segments.len() && self.segments[*cursor + 1].start_s < t_s {
+            *cursor += 1;
+        }
+        self.segments[*cursor].at(t_s, true)
+    }
+
+    /// Every time in (0, `until_s`] at which the heading rate or the acceleration jumps: each
+    /// leg's start and the ends of its turn and speed change, sorted, each once. Between two of
+    /// them the motion is smooth (heading and speed linear in time), so an RK4 step that ends on
+    /// each keeps its fourth order.
+    pub fn breakpoints_s(&self, until_s: f64) -> Vec<f64> {
+        let mut v: Vec<f64> = self
+            .segments
+            .iter()
+            .flat_map(|s| [s.start_s, s.turn_end_s, s.accel_end_s])
+            .filter(|&t| t > 0.0 && t <= until_s)
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
     }
 }
 
@@ -200,6 +238,28 @@ mod tests {
         );
         assert_eq!(m.heading_rate_rad_s, 0.0);
         assert!((m.speed_m_s - 10.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn breakpoints_are_leg_starts_and_manoeuvre_ends_and_left_limits_take_the_rates_before() {
+        let legs = [
+            leg(0.0, 0.0, 5.0, TurnDirection::Shortest),
+            leg(100.0, 20.0, 10.0, TurnDirection::Shortest),
+            leg(500.0, 20.0, 10.0, TurnDirection::Shortest),
+        ];
+        let p = VoyageProfile::new(&legs, 1.0 * RAD_PER_DEG, 0.5);
+        // Leg 2: a 20-s turn and a 10-s speed change from t = 100 s; leg 3 changes nothing.
+        assert_eq!(p.breakpoints_s(1e9), vec![100.0, 110.0, 120.0, 500.0]);
+        assert_eq!(p.breakpoints_s(115.0), vec![100.0, 110.0]);
+        let mut c = 0;
+        assert_eq!(p.at_left(100.0, &mut c).heading_rate_rad_s, 0.0);
+        assert_eq!(p.at(100.0, &mut c).heading_rate_rad_s, RAD_PER_DEG);
+        assert_eq!(p.at_left(110.0, &mut c).accel_m_s2, 0.5);
+        assert_eq!(p.at(110.0, &mut c).accel_m_s2, 0.0);
+        assert_eq!(p.at_left(120.0, &mut c).heading_rate_rad_s, RAD_PER_DEG);
+        let after = p.at(120.0, &mut c);
+        assert_eq!(after.heading_rate_rad_s, 0.0);
+        assert!((after.heading_rad - 20.0 * RAD_PER_DEG).abs() < 1e-15);
     }
 
     #[test]

@@ -270,7 +270,7 @@ fn strict_gate_fails_an_inconclusive_pass_with_exit_3_and_more_runs_make_it_conc
     );
     assert_eq!(o.status.code(), Some(3), "{stdout}\n{stderr}");
     assert!(
-        stdout.contains("≤ 0.5 (strict): 0.0910") && stdout.contains("fails the strict gate"),
+        stdout.contains("≤ 0.5 (strict): 0.0909") && stdout.contains("fails the strict gate"),
         "{stdout}"
     );
     assert!(

@@ -17,7 +17,7 @@
 use super::IshlinskyConfig;
 use crate::earth::Earth;
 use crate::grid::StudyGrid;
-use crate::integrate::rk4_step;
+use crate::integrate::rk4_step_to;
 use crate::models::sensors::{DriftProcess, GaussMarkov};
 use crate::models::spatial_gyrocompass::{oscillation_rates, SensingElement};
 use crate::record::{RunFailure, RunSeries};
@@ -72,9 +72,14 @@ struct StepNoise {
 }
 
 impl Navigator {
-    fn truth(&self, t_s: f64, x: &State, cursor: &mut usize) -> Truth {
+    /// Truth at `t_s`; `left`: the limit from below at a breakpoint of the voyage.
+    fn truth(&self, t_s: f64, left: bool, x: &State, cursor: &mut usize) -> Truth {
         let e = &self.earth;
-        let hull = self.voyage.profile.at(t_s, cursor);
+        let hull = if left {
+            self.voyage.profile.at_left(t_s, cursor)
+        } else {
+            self.voyage.profile.at(t_s, cursor)
+        };
         let g = ground_motion(
             &hull,
             self.voyage.current_north_m_s,
@@ -120,10 +125,17 @@ impl Navigator {
         }
     }
 
-    fn rates(&self, t_s: f64, x: &State, cursor: &mut usize, noise: StepNoise) -> State {
+    fn rates(
+        &self,
+        t_s: f64,
+        left: bool,
+        x: &State,
+        cursor: &mut usize,
+        noise: StepNoise,
+    ) -> State {
         let e = &self.earth;
         let r = e.radius_m;
-        let truth = self.truth(t_s, x, cursor);
+        let truth = self.truth(t_s, left, x, cursor);
         let read = self.reading(&truth, x, noise);
         let (s_th, c_th) = read.theta_hat_rad.sin_cos();
         let (s_ph, c_ph) = x[3].sin_cos();
@@ -183,14 +195,14 @@ pub fn simulate(
     let mut drift = draw_drift(
         &n.directional_gyro,
         "process.ishlinsky.directional_gyro",
-        grid.step_s,
+        grid.noise_interval_s,
         sampler,
     )?;
     let mut sigma_rng = stream_rng(seed, "process.ishlinsky.sigma_noise", run);
     let mut sigma_noise = GaussMarkov::new(
         sampler.draw(&n.sigma_noise_arcsec)?,
         sampler.draw(&n.sigma_noise_tau_s)?,
-        grid.step_s,
+        grid.noise_interval_s,
         &mut sigma_rng,
     );
     let theta_init = [
@@ -226,7 +238,7 @@ pub fn simulate(
         theta_hat0_rad: 0.0,
     };
     let meridian0_error = sampler.draw(&n.meridian0_error_arcmin)?;
-    nav.theta0_rad = nav.truth(0.0, &x0, &mut 0).theta_rad;
+    nav.theta0_rad = nav.truth(0.0, false, &x0, &mut 0).theta_rad;
     nav.theta_hat0_rad = nav.theta0_rad + meridian0_error;
 
     let n_out = grid.output_count();
@@ -240,7 +252,7 @@ pub fn simulate(
                   noise: StepNoise,
                   metrics: &mut [Vec<f64>]|
      -> Result<(), RunFailure> {
-        let truth = nav.truth(t_s, x, cursor);
+        let truth = nav.truth(t_s, false, x, cursor);
         if nav.real.cos_sigma(truth.v_m_s * (1.0 - x[9])).is_none() {
             return Err(RunFailure::domain_left(format!(
                 "sensing element saturated (m a v / 2B ≥ 1) at t = {t_s} s, v = {:.1} m/s",
@@ -273,15 +285,52 @@ pub fn simulate(
     )?;
     let h = grid.step_s;
     let mut step = 0usize;
+    // Steps end on the voyage's breakpoints and on the noise knots (the processes' values are
+    // held between knots, whatever the step): see `StudyGrid::substep_end`.
+    let breakpoints_s = nav.voyage.profile.breakpoints_s(grid.duration_s);
+    let mut next_breakpoint = 0usize;
+    let noisy = !(drift.is_steady() && sigma_noise.is_steady());
+    let mut knot_now = 0u64;
+    let mut advance_noise_to = |t_s: f64, drift: &mut DriftProcess, sigma: &mut GaussMarkov| {
+        let knot = grid.noise_knot_index(t_s);
+        while knot_now < knot {
+            drift.step();
+            sigma.step(&mut sigma_rng);
+            knot_now += 1;
+        }
+    };
     for _ in 1..n_out {
         for _ in 0..grid.steps_per_output() {
-            let noise = noise_now(&drift, &sigma_noise);
-            rk4_step(&mut x, step as f64 * h, h, &mut |t, s| {
-                nav.rates(t, s, &mut cursor, noise)
-            });
+            let t = step as f64 * h;
+            let t_end = t + h;
+            let mut from_s = t;
+            loop {
+                let piece = grid.substep_end(
+                    from_s,
+                    t,
+                    h,
+                    t_end,
+                    breakpoints_s.get(next_breakpoint).copied(),
+                    noisy,
+                );
+                advance_noise_to(from_s, &mut drift, &mut sigma_noise);
+                let noise = noise_now(&drift, &sigma_noise);
+                rk4_step_to(
+                    &mut x,
+                    from_s,
+                    piece.h_s,
+                    piece.end_s,
+                    piece.at_breakpoint,
+                    &mut |t, left, s| nav.rates(t, left, s, &mut cursor, noise),
+                );
+                next_breakpoint += piece.at_breakpoint as usize;
+                from_s = piece.end_s;
+                if piece.end_s == t_end {
+                    break;
+                }
+            }
             step += 1;
-            drift.step();
-            sigma_noise.step(&mut sigma_rng);
+            advance_noise_to(step as f64 * h, &mut drift, &mut sigma_noise);
             if x.iter().any(|v| !v.is_finite()) {
                 return Err(RunFailure::non_finite(format!(
                     "navigator state became non-finite at t = {} s (sensing element saturated?)",

@@ -185,6 +185,78 @@ fn heading_error_deg<T: Real>(e: &Eval<T>, i: usize) -> f64 {
         / RAD_PER_DEG
 }
 
+/// 1 − cos of each run's heading error (indicated − true): rises with |error| up to 180°, so
+/// its largest value over the steps gives the largest |error| ([`versine_to_deg`]) with a few
+/// vector operations per step instead of an atan2 per run.
+#[inline(always)]
+fn heading_error_versine<T: Real>(e: &Eval<T>) -> T {
+    let (ind, tru) = (e.rates.indicated_heading, e.true_heading);
+    let cos_error = ind.cos.mul_add(tru.cos, ind.sin * tru.sin);
+    T::splat(1.0) - cos_error
+}
+
+/// Each lane's largest 1 − cos(heading error) over the solution: every step start is a sample,
+/// and a sample above both its neighbours (three step starts h apart, neither step split) is
+/// refined to the vertex of the parabola through the three, so a smooth peak between two steps
+/// is found to O(h³) instead of the O(h²) of its nearest sample. Sub-step starts (breakpoints,
+/// where the error has a corner) are samples without refinement.
+struct PeakTracker {
+    largest: [f64; LANES],
+    /// The last two step starts' samples (older first), and whether the step from each began
+    /// was split (then no parabola spans it).
+    older: [f64; LANES],
+    newer: [f64; LANES],
+    older_split: [bool; LANES],
+    newer_split: [bool; LANES],
+    /// Step starts seen so far (a parabola needs three).
+    seen: usize,
+}
+
+impl PeakTracker {
+    fn new() -> Self {
+        PeakTracker {
+            largest: [0.0; LANES],
+            older: [0.0; LANES],
+            newer: [0.0; LANES],
+            older_split: [true; LANES],
+            newer_split: [true; LANES],
+            seen: 0,
+        }
+    }
+
+    #[inline]
+    fn sample(&mut self, lane: usize, v: f64) {
+        self.largest[lane] = self.largest[lane].max(v);
+    }
+
+    /// The sample at a step's start, and which lanes split the step that starts there.
+    #[inline(always)]
+    fn step_start<T: Real>(&mut self, v: &T, split: &[bool; LANES]) {
+        for i in 0..T::N {
+            let (a, b, c) = (self.older[i], self.newer[i], v.lane(i));
+            let mut best = self.largest[i].max(c);
+            if self.seen >= 2 && !self.older_split[i] && !self.newer_split[i] && b >= a && b >= c {
+                // Vertex of the parabola through (−h, a), (0, b), (h, c).
+                let curvature = 2.0 * b - a - c;
+                if curvature > 0.0 {
+                    best = best.max(b + (c - a) * (c - a) / (8.0 * curvature));
+                }
+            }
+            self.largest[i] = best;
+            self.older[i] = b;
+            self.newer[i] = c;
+            self.older_split[i] = self.newer_split[i];
+            self.newer_split[i] = split[i];
+        }
+        self.seen += 1;
+    }
+}
+
+/// |angle| in degrees from 1 − cos(angle), to ~1e-16/|angle| rad.
+fn versine_to_deg(v: f64) -> f64 {
+    2.0 * (0.5 * v.clamp(0.0, 2.0)).sqrt().asin() / RAD_PER_DEG
+}
+
 /// The sin/cos of the slowly moving angles at one evaluation's state.
 #[derive(Clone, Copy)]
 struct StageAngles<T> {
@@ -399,7 +471,7 @@ impl<T: Real> MotionCache<T> {
                 let mut steady = f64::INFINITY;
                 let per: [Motion<f64>; LANES] = std::array::from_fn(|i| {
                     if i < T::N {
-                        let (m, until) = systems[i].motion_steady(t_s, &mut cursors[i]);
+                        let (m, until) = systems[i].motion_steady(t_s, false, &mut cursors[i]);
                         steady = steady.min(until);
                         m
                     } else {
@@ -424,6 +496,8 @@ struct BlockRhs<'a, T> {
     cache: &'a mut MotionCache<T>,
     cursors: &'a mut [usize],
     inputs: &'a StepInputs<T>,
+    /// [`heading_error_versine`] at the step's start, set by the first stage.
+    start_versine: T,
 }
 
 impl<T: Real> Rhs<T, N_STATE> for BlockRhs<'_, T> {
@@ -438,8 +512,88 @@ impl<T: Real> Rhs<T, N_STATE> for BlockRhs<'_, T> {
     fn rhs_at_step_start(&mut self, t: f64, x: &State<T>) -> State<T> {
         let mo = self.cache.at(self.systems, t, self.cursors);
         let at = StageAngles::at_anchors(self.inputs);
-        eval_angles(self.earth, self.compass, mo, x, self.inputs, at).dx
+        let e = eval_angles(self.earth, self.compass, mo, x, self.inputs, at);
+        self.start_versine = heading_error_versine(&e);
+        e.dx
     }
+}
+
+/// Every lane's motion at its own time (`left`: the limit from below, at a breakpoint the step
+/// ends on). Not cached: only the steps split at a breakpoint ask for it.
+#[inline(always)]
+fn motion_per_lane<T: Real>(
+    systems: &[RunSystem],
+    times_s: &[f64; LANES],
+    left: &[bool; LANES],
+    cursors: &mut [usize],
+) -> Motion<T> {
+    let mut per = [Motion::default(); LANES];
+    for i in 0..T::N {
+        per[i] = systems[i]
+            .motion_steady(times_s[i], left[i], &mut cursors[i])
+            .0;
+    }
+    gather_motion(&per)
+}
+
+/// One sub-step of a step split at breakpoints: RK4 in each lane from `t0_s[i]` over `h_s[i]`
+/// (0: the lane has reached the step's end and stays as it is, x + k·0 = x), the last stage at
+/// `t1_s[i]` as the limit from below where `left[i]` (a turn's or speed change's start or end:
+/// the motion's rates jump there, and the step must integrate the rates before the jump). The
+/// same operations, in the same order, as [`rk4_step_rhs`] with [`BlockRhs`], so a lane whose
+/// sub-step is the whole step gets the bits of an unsplit step. Returns
+/// [`heading_error_versine`] at the sub-step's start.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn rk4_substep<T: Real, const ACTIVE: u32>(
+    x: &mut State<T>,
+    t0_s: &[f64; LANES],
+    h_s: &[f64; LANES],
+    t1_s: &[f64; LANES],
+    left: &[bool; LANES],
+    systems: &[RunSystem],
+    earth: &crate::earth::Earth,
+    compass: &CompassParams<T>,
+    cursors: &mut [usize],
+    inputs: &StepInputs<T>,
+) -> T {
+    let on = |i: usize| ACTIVE & (1 << i) != 0;
+    let half = T::from_fn(|i| 0.5 * h_s[i]);
+    let full = T::from_fn(|i| h_s[i]);
+    let sixth = T::from_fn(|i| h_s[i] / 6.0);
+    let right = [false; LANES];
+    let mid_s: [f64; LANES] = std::array::from_fn(|i| t0_s[i] + 0.5 * h_s[i]);
+    let mo = motion_per_lane::<T>(systems, t0_s, &right, cursors);
+    let e = eval_angles(
+        earth,
+        compass,
+        &mo,
+        x,
+        inputs,
+        StageAngles::at_anchors(inputs),
+    );
+    let start_versine = heading_error_versine(&e);
+    let k1 = e.dx;
+    let mut y = *x;
+    for i in (0..N_STATE).filter(|&i| on(i)) {
+        y[i] = k1[i].mul_add(half, x[i]);
+    }
+    let mo = motion_per_lane::<T>(systems, &mid_s, &right, cursors);
+    let k2 = eval_with(earth, compass, &mo, &y, inputs).dx;
+    for i in (0..N_STATE).filter(|&i| on(i)) {
+        y[i] = k2[i].mul_add(half, x[i]);
+    }
+    let k3 = eval_with(earth, compass, &mo, &y, inputs).dx;
+    for i in (0..N_STATE).filter(|&i| on(i)) {
+        y[i] = k3[i].mul_add(full, x[i]);
+    }
+    let mo = motion_per_lane::<T>(systems, t1_s, left, cursors);
+    let k4 = eval_with(earth, compass, &mo, &y, inputs).dx;
+    for i in (0..N_STATE).filter(|&i| on(i)) {
+        let slope = (k2[i] + k3[i]).mul_add(T::splat(2.0), k1[i] + k4[i]);
+        x[i] = slope.mul_add(sixth, x[i]);
+    }
+    start_versine
 }
 
 /// A block's motion from each lane's.
@@ -545,16 +699,27 @@ fn sensors_now<T: Real>(setups: &[RunSetup]) -> Sensors<T> {
     }
 }
 
-/// Each lane's sensor values for the coming `steps` steps and after them (`out[k]` before the
-/// k-th step, `out[steps]` at the output time that follows), drawn ahead from each run's own
-/// streams: every process draws in the order it did step by step, so the values are the same,
-/// and one lane's processes are advanced in one tight loop instead of once per step inside the
+/// Each lane's sensor values over the noise intervals `first_knot..=last_knot` (`out[j −
+/// first_knot]` over [j·Δn, (j+1)·Δn), Δn the study's noise interval), drawn ahead from each
+/// run's own streams; `knot_now` is the interval the processes are at, and is left at
+/// `last_knot`. Every process draws once per knot in knot order, so its path does not depend on
+/// the step, and one lane's processes are advanced in one tight loop instead of inside the
 /// kernel (a third of the tolerance study's time was the per-step draws and their gathering).
-fn draw_sensors_ahead<T: Real>(setups: &mut [RunSetup], steps: usize, out: &mut Vec<Sensors<T>>) {
+fn draw_sensors_ahead<T: Real>(
+    setups: &mut [RunSetup],
+    knot_now: &mut u64,
+    first_knot: u64,
+    last_knot: u64,
+    out: &mut Vec<Sensors<T>>,
+) {
+    debug_assert!(*knot_now <= first_knot && first_knot <= last_knot);
+    let skip = first_knot - *knot_now;
+    let knots = (last_knot - first_knot) as usize;
+    *knot_now = last_knot;
     let zero = T::splat(0.0);
     out.clear();
     out.resize(
-        steps + 1,
+        knots + 1,
         Sensors {
             drift_alpha_rad_s: zero,
             drift_beta_rad_s: zero,
@@ -564,6 +729,11 @@ fn draw_sensors_ahead<T: Real>(setups: &mut [RunSetup], steps: usize, out: &mut 
         },
     );
     for (i, s) in setups.iter_mut().enumerate() {
+        for _ in 0..skip {
+            s.drift_alpha.step();
+            s.drift_beta.step();
+            s.log.step();
+        }
         let (gain, bias) = (s.log.gain(), s.log.bias_m_s());
         for (k, o) in out.iter_mut().enumerate() {
             o.drift_alpha_rad_s.set_lane(i, s.drift_alpha.value_rad_s());
@@ -571,7 +741,7 @@ fn draw_sensors_ahead<T: Real>(setups: &mut [RunSetup], steps: usize, out: &mut 
             o.log_gain.set_lane(i, gain);
             o.log_bias_m_s.set_lane(i, bias);
             o.log_noise_m_s.set_lane(i, s.log.noise_m_s());
-            if k < steps {
+            if k < knots {
                 s.drift_alpha.step();
                 s.drift_beta.step();
                 s.log.step();
@@ -634,18 +804,25 @@ macro_rules! integrate_body {
     if steady {
         sensors_ahead.push(sensors_now(setups));
     }
+    // The noise interval the sensor processes are at, and each lane's next breakpoint.
+    let mut knot_now = 0u64;
+    let mut next_breakpoint = vec![0usize; n];
+    // Largest |heading error| over the steps from the settling window on.
+    let mut peaks = PeakTracker::new();
     'outputs: for _ in 1..n_out {
+        let first_knot = grid.noise_knot_index(step as f64 * h);
         if !steady {
-            draw_sensors_ahead(setups, steps_per_out, &mut sensors_ahead);
+            let last_knot = grid.noise_knot_index((step + steps_per_out) as f64 * h);
+            draw_sensors_ahead(setups, &mut knot_now, first_knot, last_knot, &mut sensors_ahead);
         }
-        // Index into `sensors_ahead`: the k-th step's, or the one steady value.
-        let ahead = |k: usize| if steady { 0 } else { k };
+        // Index into `sensors_ahead` at time t: its noise interval's, or the one steady value.
+        let ahead = |t: f64| if steady { 0 } else { (grid.noise_knot_index(t) - first_knot) as usize };
         for k in 0..steps_per_out {
             let t = step as f64 * h;
             // The first step of an output interval has the record's inputs (same state, same
             // sensors); the others carry the anchors over, re-anchored every few steps.
             if k > 0 {
-                let sensors = sensors_ahead[ahead(k)];
+                let sensors = sensors_ahead[ahead(t)];
                 si = if k % REANCHOR_STEPS == 0 {
                     StepInputs::new(&x, sensors, lat_err)
                 } else {
@@ -668,19 +845,108 @@ macro_rules! integrate_body {
                 }
                 si.damping_on = T::from_fn(|i| damping_on[i]);
             }
-            rk4_step_rhs::<_, N_STATE, ACTIVE>(
-                &mut x,
-                t,
-                h,
-                &mut BlockRhs {
+            // The step ends on every breakpoint of a lane's voyage and every noise knot inside
+            // it: split into sub-steps there (each lane its own), else one step for the block.
+            let t_end = t + h;
+            let split = (!steady && grid.noise_knot_between(t, t_end).is_some())
+                || (0..n).any(|i| {
+                    systems[i]
+                        .breakpoints_s
+                        .get(next_breakpoint[i])
+                        .is_some_and(|&b| b <= t_end)
+                });
+            let (start_versine, split_lanes) = if split {
+                let mut lane_t = [t; LANES];
+                let mut done = [false; LANES];
+                let mut start_versine = T::splat(0.0);
+                let mut split_lanes = [false; LANES];
+                let mut first_round = true;
+                loop {
+                    let (mut t0, mut h_l, mut t1) = ([t_end; LANES], [0.0; LANES], [t_end; LANES]);
+                    let mut left = [false; LANES];
+                    let mut any = false;
+                    for i in (0..n).filter(|&i| !done[i]) {
+                        let piece = grid.substep_end(
+                            lane_t[i],
+                            t,
+                            h,
+                            t_end,
+                            systems[i].breakpoints_s.get(next_breakpoint[i]).copied(),
+                            !steady,
+                        );
+                        t0[i] = lane_t[i];
+                        h_l[i] = piece.h_s;
+                        t1[i] = piece.end_s;
+                        left[i] = piece.at_breakpoint;
+                        any = true;
+                    }
+                    if !any {
+                        break;
+                    }
+                    let inputs = if first_round {
+                        si
+                    } else {
+                        let mut sensors = sensors_ahead[0];
+                        if !steady {
+                            for i in 0..n {
+                                let a = &sensors_ahead[ahead(t0[i])];
+                                sensors.drift_alpha_rad_s.set_lane(i, a.drift_alpha_rad_s.lane(i));
+                                sensors.drift_beta_rad_s.set_lane(i, a.drift_beta_rad_s.lane(i));
+                                sensors.log_gain.set_lane(i, a.log_gain.lane(i));
+                                sensors.log_bias_m_s.set_lane(i, a.log_bias_m_s.lane(i));
+                                sensors.log_noise_m_s.set_lane(i, a.log_noise_m_s.lane(i));
+                            }
+                        }
+                        let mut fresh = StepInputs::new(&x, sensors, lat_err);
+                        fresh.damping_on = si.damping_on;
+                        fresh
+                    };
+                    let v = rk4_substep::<T, ACTIVE>(
+                        &mut x, &t0, &h_l, &t1, &left, &systems, &earth, &compass, &mut cursors,
+                        &inputs,
+                    );
+                    if first_round {
+                        start_versine = v;
+                    } else {
+                        // Each sub-step start inside the step is a sample of its own (where the
+                        // lane moved: a finished lane's value is the next step's).
+                        for i in (0..n).filter(|&i| h_l[i] > 0.0) {
+                            split_lanes[i] = true;
+                            if t >= grid.settling_window_s {
+                                peaks.sample(i, v.lane(i));
+                            }
+                        }
+                    }
+                    for i in 0..n {
+                        if left[i] {
+                            next_breakpoint[i] += 1;
+                            // A corner of the error at the step's end too: no parabola there.
+                            split_lanes[i] = true;
+                        }
+                        if h_l[i] > 0.0 || t1[i] == t_end {
+                            lane_t[i] = t1[i];
+                            done[i] |= t1[i] == t_end;
+                        }
+                    }
+                    first_round = false;
+                }
+                (start_versine, split_lanes)
+            } else {
+                let mut rhs = BlockRhs {
                     systems: &systems,
                     earth: &earth,
                     compass: &compass,
                     cache: &mut cache,
                     cursors: &mut cursors,
                     inputs: &si,
-                },
-            );
+                    start_versine: T::splat(0.0),
+                };
+                rk4_step_rhs::<_, N_STATE, ACTIVE>(&mut x, t, h, &mut rhs);
+                (rhs.start_versine, [false; LANES])
+            };
+            if t >= grid.settling_window_s {
+                peaks.step_start(&start_versine, &split_lanes);
+            }
             step += 1;
             let all_ok = state_in_domain::<T, ACTIVE>(&x);
             if !all_ok {
@@ -699,7 +965,7 @@ macro_rules! integrate_body {
                 break 'outputs;
             }
         }
-        si = StepInputs::new(&x, sensors_ahead[ahead(steps_per_out)], lat_err);
+        si = StepInputs::new(&x, sensors_ahead[ahead(step as f64 * h)], lat_err);
         record_outputs(
             &systems,
             &earth,
@@ -723,7 +989,13 @@ macro_rules! integrate_body {
             if let Some(e) = failed {
                 return Err(e);
             }
-            let mut summary = summarise(grid, &metrics, x[7].lane(i) / M_PER_NMI, settle_t0_deg[i]);
+            let mut summary = summarise(
+                grid,
+                &metrics,
+                versine_to_deg(peaks.largest[i]),
+                x[7].lane(i) / M_PER_NMI,
+                settle_t0_deg[i],
+            );
             if let Some(c) = &m.compliance {
                 summary.extend(compliance::evaluate(
                     c,

@@ -83,6 +83,9 @@ struct RunSystem {
     latitude_input_error_rad: f64,
     /// Ship motion in a seaway (None: calm water).
     sea: Option<SeaState>,
+    /// The voyage's breakpoints in (0, duration] ([`VoyageProfile::breakpoints_s`]): every RK4
+    /// step of this run ends on each of them.
+    breakpoints_s: std::sync::Arc<[f64]>,
 }
 
 /// State vector: α, β, s_f, φ, λ, φ_dr, λ_dr, distance over ground, γ, γ̇ (element swing), and
@@ -95,8 +98,13 @@ impl RunSystem {
     /// The time-only motion at `t_s`, and until when it stays the same (−∞ in a seaway or a
     /// manoeuvre; see `VoyageProfile::steady_until_s`).
     #[inline]
-    fn motion_steady(&self, t_s: f64, cursor: &mut usize) -> (Motion<f64>, f64) {
-        let hull = self.profile.at(t_s, cursor);
+    /// `left`: the limit from below at a breakpoint (a step's last stage there).
+    fn motion_steady(&self, t_s: f64, left: bool, cursor: &mut usize) -> (Motion<f64>, f64) {
+        let hull = if left {
+            self.profile.at_left(t_s, cursor)
+        } else {
+            self.profile.at(t_s, cursor)
+        };
         let g = ground_motion(&hull, self.current_north_m_s, self.current_east_m_s);
         // A seaway adds the lever-arm acceleration (resolved from the course frame into north
         // and east through the course) and yaws the hull about its course.
@@ -116,6 +124,8 @@ impl RunSystem {
                 true_heading = Dir::of(hull.heading_rad + m.yaw_rad);
                 f64::NEG_INFINITY
             }
+            // The limit from below at a breakpoint is not the motion that follows it.
+            None if left => f64::NEG_INFINITY,
             None => self.profile.steady_until_s(t_s, *cursor),
         };
         let (v_n, v_e) = (g.v_north_m_s, g.v_east_m_s);
@@ -134,7 +144,7 @@ impl RunSystem {
     }
 
     fn eval(&self, t_s: f64, x: &State, cursor: &mut usize, inputs: &StepInputs<f64>) -> Eval<f64> {
-        let (mo, _) = self.motion_steady(t_s, cursor);
+        let (mo, _) = self.motion_steady(t_s, false, cursor);
         eval_with(&self.earth, &self.compass, &mo, x, inputs)
     }
 
@@ -193,11 +203,12 @@ impl RunSystem {
     }
 }
 
-/// A gyro drift process with this run's parameters, its noise from the stream `stream_key`.
+/// A gyro drift process with this run's parameters, its noise from the stream `stream_key`,
+/// drawn every `interval_s` (the study's noise interval).
 pub(crate) fn draw_drift(
     d: &DriftConfig,
     stream_key: &str,
-    step_s: f64,
+    interval_s: f64,
     sampler: &mut Sampler,
 ) -> Result<DriftProcess, RunFailure> {
     Ok(DriftProcess::new(
@@ -205,7 +216,7 @@ pub(crate) fn draw_drift(
         sampler.draw(&d.random_walk_deg_h_sqrt_h)?,
         sampler.draw(&d.markov_std_deg_h)?,
         sampler.draw(&d.markov_tau_h)?,
-        step_s,
+        interval_s,
         stream_rng(sampler.study_seed(), stream_key, sampler.run()),
     ))
 }
@@ -298,10 +309,15 @@ fn draw_setup(
     let drift_alpha = draw_drift(
         &c.drift_azimuth,
         "process.drift_azimuth",
-        grid.step_s,
+        grid.noise_interval_s,
         sampler,
     )?;
-    let drift_beta = draw_drift(&c.drift_tilt, "process.drift_tilt", grid.step_s, sampler)?;
+    let drift_beta = draw_drift(
+        &c.drift_tilt,
+        "process.drift_tilt",
+        grid.noise_interval_s,
+        sampler,
+    )?;
     let alpha0_rad = sampler.draw(&c.alpha0_deg)?;
     let beta0_rad = sampler.draw(&c.beta0_arcmin)?;
     let latitude_input_error_rad = sampler.draw(&c.latitude_input_error_deg)?;
@@ -312,7 +328,7 @@ fn draw_setup(
         sampler.draw(&l.bias_kn)?,
         sampler.draw(&l.noise_std_kn)?,
         sampler.draw(&l.noise_tau_s)?,
-        grid.step_s,
+        grid.noise_interval_s,
         stream_rng(seed, "process.log_noise", run),
     );
     let voyage = draw_voyage(&m.vessel, &m.current, grid.duration_s, sampler)?;
@@ -334,6 +350,7 @@ fn draw_setup(
     let system = RunSystem {
         earth: grid.earth,
         compass,
+        breakpoints_s: voyage.profile.breakpoints_s(grid.duration_s).into(),
         profile: voyage.profile,
         current_north_m_s: voyage.current_north_m_s,
         current_east_m_s: voyage.current_east_m_s,
@@ -556,9 +573,12 @@ fn check_state(x: &State, t_s: f64) -> Result<(), RunFailure> {
     Ok(())
 }
 
+/// `step_max_abs_heading_error_deg`: the largest |heading error| at the step starts from the
+/// settling window on (the solution between output times: a peak between two outputs counts).
 fn summarise(
     grid: &StudyGrid,
     metrics: &[Vec<f64>],
+    step_max_abs_heading_error_deg: f64,
     distance_nmi: f64,
     settle_point_heading_error_t0_deg: f64,
 ) -> Vec<f64> {
@@ -567,7 +587,9 @@ fn summarise(
     let n = settled.len() as f64;
     let mean = settled.iter().sum::<f64>() / n;
     let rms = (settled.iter().map(|v| v * v).sum::<f64>() / n).sqrt();
-    let max_abs = settled.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let max_abs = settled
+        .iter()
+        .fold(step_max_abs_heading_error_deg, |m, v| m.max(v.abs()));
     let pos_max = metrics[3].iter().cloned().fold(0.0_f64, f64::max);
     vec![
         *metrics[0].last().expect("at least one output"),
