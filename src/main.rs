@@ -154,6 +154,16 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Numerical error of a study's answers: its first runs at step_s, step_s/2 and step_s/4
+    /// (same inputs, same noise paths), compared run by run per runs.parquet column. Exit 3 when
+    /// a quantity's largest difference between step_s and step_s/2 is above its tolerance.
+    VerifyStep {
+        #[command(flatten)]
+        study: StudyArgs,
+        /// Runs compared (default 16; --runs overrides).
+        #[arg(long, default_value_t = 16)]
+        sample: usize,
+    },
     /// Measure throughput (runs/s, integration steps/s) on 1 and 2 threads.
     Bench {
         #[command(flatten)]
@@ -221,6 +231,15 @@ fn main() -> ExitCode {
             Ok(s) => {
                 let runs = study.runs.unwrap_or(s.runs);
                 finish(app::bench(&s, runs, &threads))
+            }
+            Err(e) => finish(e),
+        },
+        Command::VerifyStep { study, sample } => match loaded(&study) {
+            Ok(mut s) => {
+                let runs = study.runs.unwrap_or(sample);
+                let v = gyromc::verify::verify_step(&mut s, runs);
+                print!("{}", v.render(&s));
+                ExitCode::from(if v.converged() { 0 } else { 3 })
             }
             Err(e) => finish(e),
         },

@@ -34,6 +34,7 @@ mod rolling_error;
 mod series_table;
 mod shards;
 mod statistics_hand_computed;
+mod step_convergence;
 mod theodolite_closed_forms;
 mod theodolite_config;
 mod theodolite_observation;

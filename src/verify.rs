@@ -1,0 +1,213 @@
+//! The numerical error of a study's answers (`gyromc verify-step`): a sample of its runs at the
+//! study's step h, at h/2 and at h/4, compared run by run. The runs draw the same inputs and the
+//! same noise paths at every step (the random processes are functions of the study seed, their
+//! stream and time, held over the study's noise interval; steps end on the voyage's
+//! breakpoints), so a difference between two steps is integration error and nothing else. With
+//! RK4 it falls 16× per halving where the answer is smooth in the step; the ratio of the two
+//! differences is the observed order.
+
+use crate::record::{Role, RunRecord, Unit};
+use crate::runner::{chunks, simulate_chunk, CHUNK_RUNS};
+use crate::study::Study;
+use rayon::prelude::*;
+
+/// How far apart two steps' values of one per-run quantity are, over the sampled runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QuantityStepError {
+    /// The `runs.parquet` column.
+    pub name: String,
+    pub unit: Unit,
+    /// max over runs of |q(h) − q(h/2)|, in the column's unit (for a pass flag: runs whose
+    /// verdict differs).
+    pub max_abs_h_vs_half: f64,
+    /// max over runs of |q(h/2) − q(h/4)|.
+    pub max_abs_half_vs_quarter: f64,
+    /// |p95(h) − p95(h/2)| over the sampled runs (the shift of a headline percentile).
+    pub p95_shift: f64,
+    /// What this report calls converged for the unit ([`tolerance`]).
+    pub tolerance: f64,
+}
+
+impl QuantityStepError {
+    /// log₂ of the fall of the largest difference from one halving to the next (4 for RK4 on a
+    /// smooth problem); None when both are at rounding level.
+    pub fn observed_order(&self) -> Option<f64> {
+        let (a, b) = (self.max_abs_h_vs_half, self.max_abs_half_vs_quarter);
+        (b > 0.0 && a > 1e-12 * self.tolerance.max(1.0)).then(|| (a / b).log2())
+    }
+
+    /// The step's error is within tolerance: Richardson's estimate of |q(h) − q(0)| is
+    /// |q(h) − q(h/2)|·16/15 for a fourth-order method; the plain difference is reported.
+    pub fn converged(&self) -> bool {
+        self.max_abs_h_vs_half <= self.tolerance
+    }
+}
+
+/// Largest per-run difference accepted as converged, per unit: 1e-3° of heading, 1e-3 nmi of
+/// position, 0.01″ of a theodolite's azimuth, the same angle in arcmin; 0 flips of a verdict.
+pub fn tolerance(unit: Unit) -> f64 {
+    match unit {
+        Unit::Deg => 1e-3,
+        Unit::Arcmin => 0.06,
+        Unit::Arcsec => 0.01,
+        Unit::Nmi | Unit::NmiPerH => 1e-3,
+        Unit::S => 0.1,
+        Unit::H => 0.1 / 3600.0,
+        Unit::Ppm => 0.1,
+        Unit::Flag => 0.0,
+    }
+}
+
+/// The study's numerical error: every summary column of its first `runs` runs at h, h/2, h/4.
+#[derive(Debug, Clone)]
+pub struct StepVerification {
+    pub step_s: f64,
+    pub runs: usize,
+    /// Runs that failed at one of the steps (left out of the comparison).
+    pub runs_failed: usize,
+    pub quantities: Vec<QuantityStepError>,
+}
+
+/// Runs the study's first `runs` runs at its step, half and a quarter of it (the study is
+/// given back as it came).
+pub fn verify_step(study: &mut Study, runs: usize) -> StepVerification {
+    let runs = runs.min(study.runs).max(1);
+    let step_s = study.grid.step_s;
+    let mut at_step = |divisor: f64| -> Vec<RunRecord> {
+        study.grid.step_s = step_s / divisor;
+        let s = &*study;
+        chunks(0..runs, CHUNK_RUNS)
+            .into_par_iter()
+            .flat_map_iter(|c| simulate_chunk(s, c))
+            .collect()
+    };
+    let (full, half, quarter) = (at_step(1.0), at_step(2.0), at_step(4.0));
+    study.grid.step_s = step_s;
+    let columns = study.system.summaries();
+    let mut kept: Vec<[&[f64]; 3]> = Vec::with_capacity(runs);
+    for ((a, b), c) in full.iter().zip(&half).zip(&quarter) {
+        if let (Ok(a), Ok(b), Ok(c)) = (&a.outcome, &b.outcome, &c.outcome) {
+            kept.push([&a.summary, &b.summary, &c.summary]);
+        }
+    }
+    let quantities = columns
+        .iter()
+        .enumerate()
+        .map(|(j, col)| {
+            let diff = |x: f64, y: f64| match col.role {
+                Role::AngleError => crate::units::wrap_deg_180(x - y).abs(),
+                _ if col.unit == Unit::Flag => ((x != y) as u8) as f64,
+                _ => (x - y).abs(),
+            };
+            let sum_or_max = |v: &mut dyn Iterator<Item = f64>| -> f64 {
+                if col.unit == Unit::Flag {
+                    v.sum()
+                } else {
+                    v.fold(0.0, f64::max)
+                }
+            };
+            let finite = |r: &[&[f64]; 3]| r.iter().all(|s| s[j].is_finite());
+            let rows: Vec<&[&[f64]; 3]> = kept.iter().filter(|r| finite(r)).collect();
+            let max_abs_h_vs_half = sum_or_max(&mut rows.iter().map(|r| diff(r[0][j], r[1][j])));
+            let max_abs_half_vs_quarter =
+                sum_or_max(&mut rows.iter().map(|r| diff(r[1][j], r[2][j])));
+            let p95 = |k: usize| percentile_95(rows.iter().map(|r| r[k][j]).collect());
+            QuantityStepError {
+                name: col.name.clone(),
+                unit: col.unit,
+                max_abs_h_vs_half,
+                max_abs_half_vs_quarter,
+                p95_shift: (p95(0) - p95(1)).abs(),
+                tolerance: tolerance(col.unit),
+            }
+        })
+        .collect();
+    StepVerification {
+        step_s,
+        runs,
+        runs_failed: full.len() - kept.len(),
+        quantities,
+    }
+}
+
+/// The 95th percentile by linear interpolation between order statistics (NaN for none).
+fn percentile_95(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let pos = 0.95 * (v.len() - 1) as f64;
+    let (lo, frac) = (pos.floor() as usize, pos.fract());
+    let hi = (lo + 1).min(v.len() - 1);
+    v[lo] + frac * (v[hi] - v[lo])
+}
+
+impl StepVerification {
+    /// True when every quantity is within its tolerance at the study's step.
+    pub fn converged(&self) -> bool {
+        self.quantities.iter().all(QuantityStepError::converged)
+    }
+
+    /// The table `gyromc verify-step` prints.
+    pub fn render(&self, study: &Study) -> String {
+        let mut out = format!(
+            "{}: numerical error of the per-run summaries at step_s = {} s ({} runs at h, h/2, h/4, same inputs and noise paths{})\n\n",
+            study.name,
+            self.step_s,
+            self.runs,
+            if self.runs_failed > 0 {
+                format!("; {} runs failed at some step and are left out", self.runs_failed)
+            } else {
+                String::new()
+            }
+        );
+        out.push_str(&format!(
+            "{:<44} {:>12} {:>12} {:>7} {:>12} {:>10}  verdict\n",
+            "quantity", "max|h−h/2|", "max|h/2−h/4|", "order", "Δp95", "tolerance"
+        ));
+        for q in &self.quantities {
+            let order = q
+                .observed_order()
+                .map_or("—".to_string(), |o| format!("{o:.1}"));
+            let (a, b, p) = if q.unit == Unit::Flag {
+                (
+                    format!("{} runs", q.max_abs_h_vs_half),
+                    format!("{} runs", q.max_abs_half_vs_quarter),
+                    "—".to_string(),
+                )
+            } else {
+                (
+                    format!("{:.2e}", q.max_abs_h_vs_half),
+                    format!("{:.2e}", q.max_abs_half_vs_quarter),
+                    format!("{:.2e}", q.p95_shift),
+                )
+            };
+            out.push_str(&format!(
+                "{:<44} {:>12} {:>12} {:>7} {:>12} {:>10.0e}  {}\n",
+                q.name,
+                a,
+                b,
+                order,
+                p,
+                q.tolerance,
+                if q.converged() {
+                    "converged"
+                } else {
+                    "NOT converged: lower study.step_s"
+                }
+            ));
+        }
+        out.push_str(&format!(
+            "\n{}\n",
+            if self.converged() {
+                format!(
+                    "every quantity is converged at step_s = {} s (per-run |q(h) − q(h/2)| within tolerance)",
+                    self.step_s
+                )
+            } else {
+                "some quantities are not converged at this step (exit 3)".to_string()
+            }
+        ));
+        out
+    }
+}
