@@ -135,3 +135,21 @@ fn heading_error_max_abs_does_not_depend_on_the_output_interval() {
         );
     }
 }
+
+/// The gyro-theodolite's turning points are read from a fixed time after the release, not from
+/// "the second step": the same sequence at any step, so the azimuth converges at RK4's order
+/// (within 0.01″ at the shipped 1 s) and no reversal jumps between steps.
+#[test]
+fn gyro_theodolite_reads_the_same_turning_points_at_any_step_azimuth_within_0_01_arcsec() {
+    let mut s = shipped("gyrotheodolite.toml", 48);
+    let v = verify_step(&mut s, 48);
+    assert_eq!(v.runs_failed, 0);
+    assert_within(&v, "azimuth_error_arcsec", 0.01);
+    for k in 1..=5 {
+        // 0.06′ = 1e-3°: a different turning point would move a reversal by tens of arcmin.
+        assert_within(&v, &format!("reversal_{k}_arcmin"), 0.06);
+        let q = quantity(&v, &format!("reversal_{k}_arcmin"));
+        assert!(q.max_abs_half_vs_quarter <= 0.06, "reversal_{k}: {q:?}");
+    }
+    assert_fourth_order(&v, "azimuth_error_arcsec", ROUNDING_LEVEL);
+}

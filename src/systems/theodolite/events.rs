@@ -81,6 +81,10 @@ pub struct Transit {
     pub rising: bool,
 }
 
+/// Time after the release during which the observer reads no turning point (the element is
+/// being unclamped; a swing released at rest turns at t = 0 with a rate that is rounding).
+pub const UNCLAMP_S: f64 = 10.0;
+
 /// Collects the events an observation needs, in time order, into buffers allocated once
 /// before the integration (nothing is allocated per step).
 pub struct EventLog {
@@ -125,28 +129,23 @@ impl EventLog {
 
     /// Looks at one integration step. A swing released at rest starts at a turning point
     /// whose α̇(0) is zero to rounding (its sign is noise), and the observer cannot read the
-    /// mark while the element is being unclamped: turning points in the first step after the
-    /// release (t0 = 0) are not read.
+    /// mark while the element is being unclamped: turning points in the first
+    /// [`UNCLAMP_S`] seconds after the release are not read. A time, not "the first step":
+    /// the turning points read are then the same at any step.
     #[inline]
     pub fn observe(&mut self, span: &StepSpan) {
         if self.complete() {
             return;
         }
-        if span.t0_s == 0.0 {
-            if let Some(zero) = self.scale_zero_rad {
-                self.push_transit(span.crossing(zero));
-            }
-            return;
-        }
+        let turn = span.turning_point().filter(|&(t_s, _)| t_s >= UNCLAMP_S);
         match self.scale_zero_rad {
             None => {
-                if let Some((t_s, alpha_rad)) = span.turning_point() {
+                if let Some((t_s, alpha_rad)) = turn {
                     self.turning.push(TurningPoint { t_s, alpha_rad });
                 }
             }
             Some(zero) => {
                 // A turning point and a transit can share a step; keep them in time order.
-                let turn = span.turning_point();
                 let cross = span.crossing(zero);
                 let turn_first = match (turn, cross) {
                     (Some((tt, _)), Some((tc, _))) => tt < tc,
