@@ -200,54 +200,63 @@ fn heading_error_versine<T: Real>(e: &Eval<T>) -> T {
 /// refined to the vertex of the parabola through the three, so a smooth peak between two steps
 /// is found to O(h³) instead of the O(h²) of its nearest sample. Sub-step starts (breakpoints,
 /// where the error has a corner) are samples without refinement.
-struct PeakTracker {
-    largest: [f64; LANES],
+struct PeakTracker<T> {
+    largest: T,
     /// The last two step starts' samples (older first), and whether the step from each began
     /// was split (then no parabola spans it).
-    older: [f64; LANES],
-    newer: [f64; LANES],
+    older: T,
+    newer: T,
     older_split: [bool; LANES],
     newer_split: [bool; LANES],
     /// Step starts seen so far (a parabola needs three).
     seen: usize,
 }
 
-impl PeakTracker {
+impl<T: Real> PeakTracker<T> {
     fn new() -> Self {
         PeakTracker {
-            largest: [0.0; LANES],
-            older: [0.0; LANES],
-            newer: [0.0; LANES],
+            largest: T::splat(0.0),
+            older: T::splat(0.0),
+            newer: T::splat(0.0),
             older_split: [true; LANES],
             newer_split: [true; LANES],
             seen: 0,
         }
     }
 
+    /// A sample inside a step (a sub-step's start).
     #[inline]
     fn sample(&mut self, lane: usize, v: f64) {
-        self.largest[lane] = self.largest[lane].max(v);
+        let best = self.largest.lane(lane).max(v);
+        self.largest.set_lane(lane, best);
     }
 
-    /// The sample at a step's start, and which lanes split the step that starts there.
+    /// The sample at a step's start, and which lanes split the step that starts there. Vector
+    /// operations per step; lane by lane only where the previous sample is above both
+    /// neighbours (a peak: a few times per run).
     #[inline(always)]
-    fn step_start<T: Real>(&mut self, v: &T, split: &[bool; LANES]) {
-        for i in 0..T::N {
-            let (a, b, c) = (self.older[i], self.newer[i], v.lane(i));
-            let mut best = self.largest[i].max(c);
-            if self.seen >= 2 && !self.older_split[i] && !self.newer_split[i] && b >= a && b >= c {
-                // Vertex of the parabola through (−h, a), (0, b), (h, c).
-                let curvature = 2.0 * b - a - c;
-                if curvature > 0.0 {
-                    best = best.max(b + (c - a) * (c - a) / (8.0 * curvature));
+    fn step_start(&mut self, c: &T, split: &[bool; LANES]) {
+        let (a, b) = (self.older, self.newer);
+        self.largest = self.largest.max(*c);
+        // min(b − a, b − c) ≥ 0 where b is a peak of the three.
+        let rise = (b - a).abs() - (b - a);
+        let fall = (b - *c).abs() - (b - *c);
+        if self.seen >= 2 && !(rise + fall).all(|v| v > 0.0) {
+            for i in 0..T::N {
+                let (a, b, c) = (a.lane(i), b.lane(i), c.lane(i));
+                if !self.older_split[i] && !self.newer_split[i] && b >= a && b >= c {
+                    // Vertex of the parabola through (−h, a), (0, b), (h, c).
+                    let curvature = 2.0 * b - a - c;
+                    if curvature > 0.0 {
+                        self.sample(i, b + (c - a) * (c - a) / (8.0 * curvature));
+                    }
                 }
             }
-            self.largest[i] = best;
-            self.older[i] = b;
-            self.newer[i] = c;
-            self.older_split[i] = self.newer_split[i];
-            self.newer_split[i] = split[i];
         }
+        self.older = b;
+        self.newer = *c;
+        self.older_split = self.newer_split;
+        self.newer_split = *split;
         self.seen += 1;
     }
 }
@@ -808,7 +817,15 @@ macro_rules! integrate_body {
     let mut knot_now = 0u64;
     let mut next_breakpoint = vec![0usize; n];
     // Largest |heading error| over the steps from the settling window on.
-    let mut peaks = PeakTracker::new();
+    let mut peaks = PeakTracker::<T>::new();
+    // The earliest next breakpoint of any lane, and the next noise knot after the step start.
+    let earliest_breakpoint = |next: &[usize]| {
+        (0..n)
+            .filter_map(|i| systems[i].breakpoints_s.get(next[i]).copied())
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut block_breakpoint_s = earliest_breakpoint(&next_breakpoint);
+    let mut next_knot_s = f64::NEG_INFINITY;
     'outputs: for _ in 1..n_out {
         let first_knot = grid.noise_knot_index(step as f64 * h);
         if !steady {
@@ -848,13 +865,11 @@ macro_rules! integrate_body {
             // The step ends on every breakpoint of a lane's voyage and every noise knot inside
             // it: split into sub-steps there (each lane its own), else one step for the block.
             let t_end = t + h;
-            let split = (!steady && grid.noise_knot_between(t, t_end).is_some())
-                || (0..n).any(|i| {
-                    systems[i]
-                        .breakpoints_s
-                        .get(next_breakpoint[i])
-                        .is_some_and(|&b| b <= t_end)
-                });
+            if !steady && next_knot_s <= t {
+                next_knot_s = (grid.noise_knot_index(t) + 1) as f64 * grid.noise_interval_s;
+            }
+            let split = block_breakpoint_s <= t_end
+                || (!steady && next_knot_s < t_end && grid.noise_knot_between(t, t_end).is_some());
             let (start_versine, split_lanes) = if split {
                 let mut lane_t = [t; LANES];
                 let mut done = [false; LANES];
@@ -930,6 +945,7 @@ macro_rules! integrate_body {
                     }
                     first_round = false;
                 }
+                block_breakpoint_s = earliest_breakpoint(&next_breakpoint);
                 (start_versine, split_lanes)
             } else {
                 let mut rhs = BlockRhs {
@@ -992,7 +1008,7 @@ macro_rules! integrate_body {
             let mut summary = summarise(
                 grid,
                 &metrics,
-                versine_to_deg(peaks.largest[i]),
+                versine_to_deg(peaks.largest.lane(i)),
                 x[7].lane(i) / M_PER_NMI,
                 settle_t0_deg[i],
             );
