@@ -125,11 +125,11 @@ pub fn run_design(
     // A whole sweep takes the directory; shards of one sweep run at once into it, each locking
     // only its own folders.
     let _lock = match opts.shard {
-        None => match take_out_dir(&d.studies[0], out, opts.force) {
+        None => match take_out_dir(&d.studies[0], out, opts.force, &["cells"]) {
             Ok(l) => Some(l),
             Err(e) => return e,
         },
-        Some(_) => match prepare_out_dir(&d.studies[0], out, opts.force) {
+        Some(_) => match prepare_out_dir(&d.studies[0], out, opts.force, &["cells"]) {
             Ok(()) => None,
             Err(e) => return e,
         },
@@ -138,7 +138,13 @@ pub fn run_design(
     // `--resume` continues from), cell after cell, each cell's chunks over all threads.
     let spec = opts.shard.unwrap_or(ShardSpec::WHOLE);
     for (k, study) in d.studies.iter().enumerate() {
-        let cell_out = design::cell_dir(out, k);
+        // The cell's folders must be gyromc's own, not links planted under --out.
+        let cell = format!("cell-{k}");
+        let cell_out = match output::safe::real_dirs_under(out, &["cells", cell.as_str()]) {
+            Ok(p) => p,
+            Err(e) => return (Outcome::BadInput, Printed::error(e)),
+        };
+        debug_assert_eq!(cell_out, design::cell_dir(out, k));
         if let Err((o, q)) = run_checkpointed(study, &cell_out, spec, threads, opts, on_run_done) {
             p.stderr.push_str(&q.stderr);
             return (o, p);
@@ -169,7 +175,12 @@ pub fn run_design(
     let result = design_summary(d, out, &runs, p);
     // The tables are written: the checkpoint is no longer needed.
     if result.0 != Outcome::Failed || out.join("manifest.json").exists() {
-        let _ = std::fs::remove_dir_all(design::cells_dir(out));
+        for k in 0..d.studies.len() {
+            let cell_out = design::cell_dir(out, k);
+            shard::remove_finished(&cell_out, spec);
+            output::safe::remove_dir_if_empty(&cell_out);
+        }
+        output::safe::remove_dir_if_empty(&design::cells_dir(out));
     }
     result
 }
@@ -362,31 +373,50 @@ pub fn check_memory(studies: &[&Study]) -> Result<(), (Outcome, Printed)> {
     Ok(())
 }
 
-/// Takes the results directory before computing: the lock (a second run into the same
-/// directory is refused), the check that it does not hold another study's results (unless
-/// `force`), and the removal of the old manifest and derived files with a write probe — so an
-/// unwritable `--out` fails now, not after the computation.
+/// Takes the results directory before computing: refuses a directory that is not gyromc's
+/// ([`output::owned::classify`]) before anything is written into it, then the lock (a second
+/// run into the same directory is refused), the check that it does not hold another study's
+/// results (unless `force`), and the removal of the old manifest and derived files with a
+/// write probe — so an unwritable `--out` fails now, not after the computation.
 pub fn take_out_dir(
     study: &Study,
     out: &Path,
     force: bool,
+    claims: &[&str],
 ) -> Result<output::write::DirLock, (Outcome, Printed)> {
+    output::owned::classify(out).map_err(output_error)?;
     let lock = output::write::DirLock::acquire(out).map_err(|e| match e {
-        output::write::LockError::Busy { .. } => (Outcome::BadInput, Printed::error(e)),
-        output::write::LockError::Output(e) => (Outcome::Failed, Printed::error(e)),
+        output::write::LockError::Output(e) => output_error(e),
+        _ => (Outcome::BadInput, Printed::error(e)),
     })?;
-    prepare_out_dir(study, out, force)?;
+    prepare_out_dir(study, out, force, claims)?;
     Ok(lock)
 }
 
+/// An output error as an outcome: a directory gyromc will not write is bad input (exit 2),
+/// anything else an I/O failure (exit 1).
+fn output_error(e: output::OutputError) -> (Outcome, Printed) {
+    match e {
+        output::OutputError::Refused { .. } => (Outcome::BadInput, Printed::error(e)),
+        _ => (Outcome::Failed, Printed::error(e)),
+    }
+}
+
 /// Refuses a directory holding another study's results (unless `force`), then removes its old
-/// manifest and derived files and probes it ([`output::write::prepare_dir`]). Shards call it
-/// without the directory's lock: they run at once into one directory, each locking its folder.
-fn prepare_out_dir(study: &Study, out: &Path, force: bool) -> Result<(), (Outcome, Printed)> {
+/// manifest and derived files and probes it ([`output::write::prepare_dir`]), claiming the
+/// working folders `claims` the run creates. Shards call it without the directory's lock: they
+/// run at once into one directory, each locking its folder.
+fn prepare_out_dir(
+    study: &Study,
+    out: &Path,
+    force: bool,
+    claims: &[&str],
+) -> Result<(), (Outcome, Printed)> {
+    output::owned::classify(out).map_err(output_error)?;
     if !force {
         refuse_other_study(study, out)?;
     }
-    output::write::prepare_dir(out).map_err(|e| (Outcome::Failed, Printed::error(e)))
+    output::write::prepare_dir(out, claims).map_err(output_error)
 }
 
 /// How `gyromc run` runs a study.
@@ -470,7 +500,7 @@ pub fn run(
     if let Err(e) = check_memory(&[study]) {
         return e;
     }
-    let _lock = match take_out_dir(study, out, opts.force) {
+    let _lock = match take_out_dir(study, out, opts.force, &["shards"]) {
         Ok(l) => l,
         Err(e) => return e,
     };
@@ -505,8 +535,7 @@ pub fn run(
         }
     };
     // The tables are written: the checkpoint is no longer needed.
-    let _ = std::fs::remove_dir_all(shard::shard_dir(out, spec));
-    let _ = std::fs::remove_dir(shard::shards_dir(out));
+    shard::remove_finished(out, spec);
     let (outcome, mut p) = run_summary(study, out, &data, computed, &written);
     p.stderr.insert_str(0, &notes.stderr);
     (outcome, p)
@@ -561,7 +590,7 @@ fn run_one_shard(
     mut p: Printed,
 ) -> (Outcome, Printed) {
     // Shards of one study run at once into one directory: each locks only its own folder.
-    if let Err(e) = prepare_out_dir(study, out, opts.force) {
+    if let Err(e) = prepare_out_dir(study, out, opts.force, &["shards"]) {
         return e;
     }
     let ran = match run_checkpointed(study, out, spec, threads, opts, on_run_done) {
@@ -666,7 +695,7 @@ pub fn merge(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printe
             output::GIT_COMMIT.unwrap_or("an unknown commit")
         ));
     }
-    let _lock = match take_out_dir(&study, dir, force) {
+    let _lock = match take_out_dir(&study, dir, force, &["shards"]) {
         Ok(l) => l,
         Err(e) => return e,
     };
@@ -766,7 +795,7 @@ fn merge_design(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Pri
             Err(e) => return shard_error(e),
         }
     }
-    let _lock = match take_out_dir(&d.studies[0], dir, force) {
+    let _lock = match take_out_dir(&d.studies[0], dir, force, &["cells"]) {
         Ok(l) => l,
         Err(e) => return e,
     };
@@ -915,6 +944,19 @@ pub fn report(
     opts: &crate::report::ReportOptions,
     csv: bool,
 ) -> (Outcome, Printed) {
+    for (flag, value, max) in [
+        ("--rel-half-width", opts.rel_half_width, 1.0),
+        ("--pass-half-width", opts.pass_half_width, 0.5),
+    ] {
+        if !(value > 0.0 && value <= max) {
+            return (
+                Outcome::BadInput,
+                Printed::error(format!(
+                    "{flag} {value}: expected a number in (0, {max}] (a target interval half-width)"
+                )),
+            );
+        }
+    }
     let start = std::time::Instant::now();
     match crate::report::write_report(results, opts, csv) {
         Ok(files) => {
@@ -957,9 +999,19 @@ pub fn compare(a: &Path, b: &Path, out: Option<&PathBuf>) -> (Outcome, Printed) 
 /// `gyromc bench`: throughput of the first `runs` runs on each thread count, and the accuracy of
 /// the step (8 runs against a 10× smaller step).
 pub fn bench(study: &Study, runs: usize, threads: &[usize]) -> (Outcome, Printed) {
+    // Capped like `run`'s: thousands of OS threads on a few cores measure nothing.
+    let mut notes = Printed::default();
+    let mut capped: Vec<usize> = Vec::new();
+    for &t in threads {
+        let t = self::threads(t, &mut notes);
+        if !capped.contains(&t) {
+            capped.push(t);
+        }
+    }
+    let threads = &capped[..];
     match bench::bench_study(study, runs, threads) {
         Ok(results) => {
-            let mut p = Printed::default();
+            let mut p = notes;
             p.stdout.push_str(&bench::format_results(study, &results));
             if let Some(Ok(rates)) = bench::kernel_flops(study) {
                 p.stdout.push_str(&bench::format_flops(&rates, &results));

@@ -165,15 +165,14 @@ impl SeriesStore {
 
     /// Moves the groups held in memory to a new file at `path`.
     fn spill_to(&mut self, path: &Path) -> std::io::Result<()> {
-        let mut f = File::options()
-            .read(true)
-            .write(true)
-            .create(true)
-            .truncate(true)
-            .open(path)?;
+        // A new file (never through a name planted as a link), removed again if the disk
+        // cannot take the series: a failed spill leaves nothing on a full disk.
+        let mut f = new_spill_file(path)?;
         if let Backing::Memory(groups) = &self.backing {
-            for g in groups {
-                f.write_all(as_bytes(g))?;
+            if let Err(e) = groups.iter().try_for_each(|g| f.write_all(as_bytes(g))) {
+                drop(f);
+                let _ = std::fs::remove_file(path);
+                return Err(e);
             }
         }
         self.backing = Backing::File {
@@ -250,6 +249,25 @@ impl Drop for SeriesStore {
         if let Backing::File { path, .. } = &self.backing {
             let _ = std::fs::remove_file(path);
         }
+    }
+}
+
+/// Creates the spill file with O_EXCL: a name left by a killed run, or a link planted there,
+/// is unlinked first (the link, never its target) rather than written through.
+fn new_spill_file(path: &Path) -> std::io::Result<File> {
+    let open = || {
+        File::options()
+            .read(true)
+            .write(true)
+            .create_new(true)
+            .open(path)
+    };
+    match open() {
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            std::fs::remove_file(path)?;
+            open()
+        }
+        other => other,
     }
 }
 

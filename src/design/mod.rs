@@ -243,7 +243,7 @@ pub fn write_design(
     runs: &[(StudyData, Computed)],
 ) -> Result<DesignWritten, OutputError> {
     let started = std::time::Instant::now();
-    output::write::prepare_dir(dir)?;
+    output::write::clear_for_tables(dir)?;
     let mut by_table: Vec<(String, Vec<DataFrame>)> = Vec::new();
     let mut per_cell = Vec::new();
     let mut cell_rows: Vec<(Vec<(String, f64)>, Vec<(String, String, f64)>)> = Vec::new();
@@ -303,7 +303,7 @@ pub fn write_design(
             allocation_frame(&allocation).map_err(polars_err(dir, "allocation.parquet"))?,
         ));
     } else {
-        let _ = std::fs::remove_file(dir.join("allocation.parquet"));
+        let _ = output::safe::remove_name(&dir.join("allocation.parquet"));
     }
     let base = &design.studies[0];
     let mut metadata = output::provenance(base, &quantities);

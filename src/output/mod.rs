@@ -4,7 +4,10 @@
 pub mod csv;
 pub mod frames;
 pub mod manifest;
+pub mod owned;
+pub mod safe;
 pub mod series;
+pub mod shell;
 pub mod tables;
 pub mod write;
 
@@ -224,6 +227,15 @@ pub fn write_frames(
     quantities: &Quantities,
 ) -> Result<BTreeMap<String, TableInfo>, OutputError> {
     use rayon::prelude::*;
+    // Claimed before they are created: a run killed while writing leaves only names its
+    // directory's marker lists.
+    owned::claim(
+        dir,
+        frames
+            .iter()
+            .map(|(n, _)| n.as_str())
+            .chain(["manifest.json"]),
+    )?;
     // The tables are independent files (each written under a temporary name, then renamed):
     // encoded and compressed on the thread pool rather than one after another.
     let written: Vec<(String, TableInfo)> = frames
@@ -248,7 +260,7 @@ pub fn write_frames(
     let tables: BTreeMap<String, TableInfo> = written.into_iter().collect();
     if !frames.iter().any(|(n, _)| n == "checks.parquet") {
         // A stale table from an earlier run of a study that had checks would mislead.
-        let _ = std::fs::remove_file(dir.join("checks.parquet"));
+        let _ = safe::remove_name(&dir.join("checks.parquet"));
     }
     Ok(tables)
 }
@@ -321,7 +333,7 @@ pub fn write_study(
     series: Option<series::SeriesWriter>,
 ) -> Result<Written, OutputError> {
     let started = std::time::Instant::now();
-    write::prepare_dir(dir)?;
+    write::clear_for_tables(dir)?;
     let StudyTables {
         mut frames,
         quantities,

@@ -8,7 +8,7 @@
 
 use super::manifest::{Quantities, TableInfo};
 use super::tables::{nullable, table_info};
-use super::write::OutputError;
+use super::write::{ErrorSlot, OutputError, Recording};
 use crate::record::RunRecord;
 use crate::study::Study;
 use polars::prelude::*;
@@ -24,7 +24,9 @@ pub const ROW_GROUP_ROWS: usize = 1 << 16;
 pub struct SeriesWriter {
     path: PathBuf,
     tmp: PathBuf,
-    writer: BatchedWriter<File>,
+    writer: BatchedWriter<Recording<File>>,
+    /// The first I/O error of the file (a full disk), which the encoder does not report.
+    io_error: ErrorSlot,
     /// Output-time indices written and their times.
     ks: Vec<usize>,
     times_s: Vec<f64>,
@@ -87,10 +89,12 @@ impl SeriesWriter {
         }
         let path = dir.join(SERIES_FILE);
         let tmp = dir.join(format!(".{SERIES_FILE}.partial"));
-        let file = File::create(&tmp).map_err(|source| OutputError::Io {
+        super::owned::claim(dir, [SERIES_FILE])?;
+        let file = super::safe::create_fresh(&tmp).map_err(|source| OutputError::Io {
             path: tmp.clone(),
             source,
         })?;
+        let (file, io_error) = Recording::new(file);
         let writer = ParquetWriter::new(file)
             .with_compression(ParquetCompression::Zstd(None))
             .with_key_value_metadata(Some(KeyValueMetadata::from_static(metadata)))
@@ -100,6 +104,7 @@ impl SeriesWriter {
             path,
             tmp,
             writer,
+            io_error,
             times_s: ks.iter().map(|&k| times_s[k]).collect(),
             ks,
             values: vec![Vec::new(); names.len()],
@@ -146,7 +151,7 @@ impl SeriesWriter {
         let df = DataFrame::new(n, cols).map_err(polars_err(&self.tmp))?;
         self.writer
             .write_batch(&df)
-            .map_err(polars_err(&self.tmp))?;
+            .map_err(|e| self.io_error.explain(&self.tmp, e))?;
         self.rows += n;
         Ok(())
     }
@@ -156,13 +161,20 @@ impl SeriesWriter {
     pub fn finish(mut self, quantities: &Quantities) -> Result<TableInfo, OutputError> {
         let result = (|| {
             self.flush()?;
-            self.writer.finish().map_err(polars_err(&self.tmp))?;
+            self.writer
+                .finish()
+                .map_err(|e| self.io_error.explain(&self.tmp, e))?;
             File::open(&self.tmp)
                 .and_then(|f| f.sync_all())
                 .map_err(|source| OutputError::Io {
                     path: self.tmp.clone(),
                     source,
                 })?;
+            // Listed again: preparing the directory for the tables dropped it with the
+            // derived files of the run before.
+            if let Some(dir) = self.path.parent() {
+                super::owned::claim(dir, [SERIES_FILE])?;
+            }
             std::fs::rename(&self.tmp, &self.path).map_err(|source| OutputError::Io {
                 path: self.path.clone(),
                 source,

@@ -8,6 +8,9 @@ use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use super::owned::{self, DirState};
+use super::safe;
+
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
     #[error("{path}: {source}")]
@@ -22,16 +25,20 @@ pub enum OutputError {
         #[source]
         source: PolarsError,
     },
+    /// A directory gyromc will not write (not its own, a file, a link): a usage problem.
+    #[error("{path}: {reason}")]
+    Refused { path: PathBuf, reason: String },
 }
 
-fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
+pub(crate) fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
     move |source| OutputError::Io {
         path: path.to_path_buf(),
         source,
     }
 }
 
-fn temp_path(path: &Path) -> PathBuf {
+/// The temporary name a file is written under before it is renamed to `path`.
+pub fn temp_path(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -56,7 +63,7 @@ fn write_renamed(
 ) -> Result<(), OutputError> {
     let tmp = temp_path(path);
     let result = (|| {
-        let mut file = File::create(&tmp).map_err(io_err(&tmp))?;
+        let mut file = safe::create_fresh(&tmp).map_err(io_err(&tmp))?;
         write(&mut file)?;
         if sync {
             file.sync_all().map_err(io_err(&tmp))?;
@@ -64,9 +71,84 @@ fn write_renamed(
         std::fs::rename(&tmp, path).map_err(io_err(path))
     })();
     if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+        let _ = safe::remove_name(&tmp);
     }
     result
+}
+
+/// A writer that keeps the first I/O error its inner writer returned. The Parquet encoder
+/// reports a failed write as "Invalid thrift: transport error"; the kept error says what the
+/// disk said ("No space left on device").
+pub struct Recording<W> {
+    inner: W,
+    first_error: std::sync::Arc<std::sync::Mutex<Option<std::io::Error>>>,
+}
+
+/// Where a [`Recording`] writer keeps its first error, readable after the writer moved on.
+#[derive(Clone, Default)]
+pub struct ErrorSlot(std::sync::Arc<std::sync::Mutex<Option<std::io::Error>>>);
+
+impl ErrorSlot {
+    /// The polars error `source` about `path` as an output error: the I/O error behind it
+    /// when the file returned one.
+    pub fn explain(&self, path: &Path, source: PolarsError) -> OutputError {
+        match self.0.lock().expect("error slot").take() {
+            Some(e) => io_err(path)(e),
+            None => OutputError::Polars {
+                path: path.to_path_buf(),
+                source,
+            },
+        }
+    }
+}
+
+impl<W> Recording<W> {
+    pub fn new(inner: W) -> (Recording<W>, ErrorSlot) {
+        let slot = ErrorSlot::default();
+        (
+            Recording {
+                inner,
+                first_error: slot.0.clone(),
+            },
+            slot,
+        )
+    }
+
+    fn keep(&self, e: &std::io::Error) {
+        let copy = match e.raw_os_error() {
+            Some(code) => std::io::Error::from_raw_os_error(code),
+            None => std::io::Error::new(e.kind(), e.to_string()),
+        };
+        self.first_error
+            .lock()
+            .expect("error slot")
+            .get_or_insert(copy);
+    }
+}
+
+impl<W: Write> Write for Recording<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.inner.write(buf).inspect_err(|e| self.keep(e))
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush().inspect_err(|e| self.keep(e))
+    }
+}
+
+/// Encodes `df` as Parquet into `out` (see [`write_parquet`]); errors are about `path`.
+fn encode_parquet<W: Write>(
+    out: W,
+    path: &Path,
+    df: &mut DataFrame,
+    metadata: Vec<(String, String)>,
+) -> Result<(), OutputError> {
+    let (out, slot) = Recording::new(out);
+    ParquetWriter::new(out)
+        .with_compression(ParquetCompression::Snappy)
+        .with_key_value_metadata(Some(KeyValueMetadata::from_static(metadata)))
+        .finish(df)
+        .map(|_| ())
+        .map_err(|source| slot.explain(path, source))
 }
 
 /// Writes `df` as Parquet with file-level key-value metadata `metadata`, Snappy-compressed:
@@ -77,17 +159,7 @@ pub fn write_parquet(
     df: &mut DataFrame,
     metadata: Vec<(String, String)>,
 ) -> Result<(), OutputError> {
-    write_atomic(path, |file| {
-        ParquetWriter::new(file)
-            .with_compression(ParquetCompression::Snappy)
-            .with_key_value_metadata(Some(KeyValueMetadata::from_static(metadata)))
-            .finish(df)
-            .map(|_| ())
-            .map_err(|source| OutputError::Polars {
-                path: path.to_path_buf(),
-                source,
-            })
-    })
+    write_atomic(path, |file| encode_parquet(file, path, df, metadata))
 }
 
 pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), OutputError> {
@@ -100,8 +172,8 @@ pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), OutputEr
 }
 
 /// Files gyromc writes into a results directory besides the tables it is about to write: a
-/// rerun removes them so that another study's report, CSV copies, plots or sweep tables never
-/// sit beside the new tables.
+/// rerun removes them (when the directory's marker lists them) so that another study's report,
+/// CSV copies, plots or sweep tables never sit beside the new tables.
 const DERIVED: [&str; 19] = [
     "series.parquet",
     "runs.csv",
@@ -124,32 +196,86 @@ const DERIVED: [&str; 19] = [
     "compare.parquet",
 ];
 
-/// Creates the results directory and removes a previous manifest (first, so that the
-/// directory does not look complete while this study is being written) and the derived files
-/// of an earlier run (report, CSV, plots, sweep tables). Called when a run starts, before any
-/// computing, so an unwritable directory fails at once.
-pub fn prepare_dir(dir: &Path) -> Result<(), OutputError> {
-    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    let remove = |p: &Path| match std::fs::remove_file(p) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(io_err(p)(e)),
+/// Takes the results directory `dir` for a run or a merge: refuses it unless it is new, empty
+/// or a gyromc results directory ([`owned::classify`]); removes the previous manifest (first,
+/// so that the directory does not look complete while this study is being written), the
+/// derived files of an earlier run (report, CSV, plots, sweep tables) and temporary files
+/// left by a killed one — only names the directory's marker lists; claims `claims` (working
+/// folders the caller creates) and probes that the directory takes a file. Called when a run
+/// starts, before any computing, so an unwritable directory fails at once.
+pub fn prepare_dir(dir: &Path, claims: &[&str]) -> Result<(), OutputError> {
+    clear_dir(dir, claims, true)
+}
+
+/// [`prepare_dir`] just before a finished study's tables are written: the same removals but
+/// for temporary files, which are now this run's own (the series being written).
+pub fn clear_for_tables(dir: &Path) -> Result<(), OutputError> {
+    clear_dir(dir, &[], false)
+}
+
+fn clear_dir(dir: &Path, claims: &[&str], stale_temps: bool) -> Result<(), OutputError> {
+    let mut owned = match owned::classify(dir)? {
+        DirState::New => Default::default(),
+        DirState::Results { owned } => owned,
     };
-    remove(&dir.join("manifest.json"))?;
-    // A spill file left by a killed run (its series are in the chunk files too).
-    remove(&dir.join(crate::analysis::data::SPILL_FILE))?;
-    for name in DERIVED {
-        remove(&dir.join(name))?;
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let remove = |name: &str| {
+        let p = dir.join(name);
+        safe::remove_name(&p).map_err(io_err(&p))
+    };
+    if owned.contains("manifest.json") {
+        remove("manifest.json")?;
     }
-    match std::fs::remove_dir_all(dir.join("plots")) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(io_err(&dir.join("plots"))(e)),
-    }?;
+    let mut removed = vec!["manifest.json".to_string()];
+    // A spill file left by a killed run (its series are in the chunk files too).
+    for name in std::iter::once(crate::analysis::data::SPILL_FILE).chain(DERIVED) {
+        if owned.contains(name) {
+            remove(name)?;
+            removed.push(name.to_string());
+        }
+    }
+    // Temporary files of a killed run: `.<name>.partial` of every name it claimed.
+    for name in owned.iter().filter(|n| stale_temps && !n.contains('/')) {
+        remove(&format!(".{name}.partial"))?;
+    }
+    if owned.contains("plots") {
+        remove_plots(dir, &owned)?;
+        removed.extend(owned.iter().filter(|n| n.starts_with("plots")).cloned());
+    }
+    owned.retain(|n| !removed.contains(n));
+    owned.insert(crate::analysis::data::SPILL_FILE.to_string());
+    owned.extend(claims.iter().map(|c| c.to_string()));
+    owned::write_marker(dir, &owned)?;
     // Probe: the directory must take a file now, not after the computation.
-    let probe = dir.join(".gyromc.probe");
-    std::fs::write(&probe, b"").map_err(io_err(&probe))?;
-    remove(&probe)
+    let probe = dir.join(format!(".gyromc.probe.{}", std::process::id()));
+    safe::create_fresh(&probe).map_err(io_err(&probe))?;
+    safe::remove_name(&probe).map_err(io_err(&probe))
+}
+
+/// Removes the figures a report wrote (those the marker lists) and `plots/` itself once
+/// empty; a link named `plots` is unlinked, never followed.
+fn remove_plots(dir: &Path, owned: &std::collections::BTreeSet<String>) -> Result<(), OutputError> {
+    let plots = dir.join("plots");
+    match safe::entry(&plots).map_err(io_err(&plots))? {
+        safe::Entry::Dir => {
+            for name in owned.iter().filter_map(|n| n.strip_prefix("plots/")) {
+                // A figure and its temporary files (the PNG's keeps its extension last).
+                let png_tmp = name
+                    .strip_suffix(".png")
+                    .map(|stem| format!(".{stem}.partial.png"));
+                let tmps = [Some(format!(".{name}.partial")), png_tmp];
+                for p in std::iter::once(plots.join(name))
+                    .chain(tmps.iter().flatten().map(|t| plots.join(t)))
+                {
+                    safe::remove_name(&p).map_err(io_err(&p))?;
+                }
+            }
+            safe::remove_dir_if_empty(&plots);
+            Ok(())
+        }
+        safe::Entry::Missing => Ok(()),
+        _ => safe::remove_name(&plots).map_err(io_err(&plots)),
+    }
 }
 
 /// The exclusive right to write a results directory: `.gyromc.lock` created with O_EXCL,
@@ -161,17 +287,47 @@ pub struct DirLock {
 
 #[derive(Debug, thiserror::Error)]
 pub enum LockError {
-    #[error("{dir}: another gyromc run (pid {pid}) is writing this directory; wait for it or choose another --out")]
-    Busy { dir: PathBuf, pid: String },
+    #[error("{dir}: another gyromc run (pid {pid}) is writing this directory; wait for it or choose another --out{hint}")]
+    Busy {
+        dir: PathBuf,
+        pid: String,
+        /// What to do if the pid is not a gyromc run (a pid reused after a crash).
+        hint: String,
+    },
+    /// The lock's name holds something that is not a lock file (a directory, a link).
+    #[error("{path}: {reason}")]
+    NotALock { path: PathBuf, reason: String },
     #[error(transparent)]
     Output(#[from] OutputError),
+}
+
+/// The name of a live process `pid` (`/proc/<pid>/comm`), when it is one.
+fn live_process(pid: &str) -> Option<String> {
+    let pid: u32 = pid.parse().ok()?;
+    let proc = Path::new("/proc").join(pid.to_string());
+    proc.exists().then(|| {
+        std::fs::read_to_string(proc.join("comm"))
+            .map(|c| c.trim().to_string())
+            .unwrap_or_else(|_| "unknown".into())
+    })
 }
 
 impl DirLock {
     pub fn acquire(dir: &Path) -> Result<DirLock, LockError> {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-        let path = dir.join(".gyromc.lock");
+        let path = dir.join(owned::LOCK);
+        let not_a_lock = |what: &str| LockError::NotALock {
+            path: path.clone(),
+            reason: format!(
+                "{what}, not gyromc's lock file; remove it (no gyromc run makes one) and run again"
+            ),
+        };
         for _ in 0..2 {
+            match safe::entry(&path).map_err(io_err(&path))? {
+                safe::Entry::Dir => return Err(not_a_lock("is a directory")),
+                safe::Entry::Link { .. } => return Err(not_a_lock("is a symbolic link")),
+                _ => {}
+            }
             match std::fs::OpenOptions::new()
                 .write(true)
                 .create_new(true)
@@ -191,12 +347,20 @@ impl DirLock {
                         .ok()
                         .and_then(|t| t.elapsed().ok())
                         .is_some_and(|age| age < std::time::Duration::from_secs(5));
+                    let process = live_process(&pid);
                     let alive = if pid.is_empty() {
                         young || !path.exists()
                     } else {
-                        Path::new("/proc").join(&pid).exists()
+                        process.is_some()
                     };
                     if alive && path.exists() {
+                        let hint = match process {
+                            Some(name) => format!(
+                                " (pid {pid} is `{name}`; if it is not a gyromc run writing here — a pid reused after a crash — remove {} and run again)",
+                                path.display()
+                            ),
+                            None => String::new(),
+                        };
                         return Err(LockError::Busy {
                             dir: dir.to_path_buf(),
                             pid: if pid.is_empty() {
@@ -204,6 +368,7 @@ impl DirLock {
                             } else {
                                 pid
                             },
+                            hint,
                         });
                     }
                     if !path.exists() {
@@ -211,7 +376,7 @@ impl DirLock {
                         continue;
                     }
                     // Stale (the writer was killed): take it over.
-                    let _ = std::fs::remove_file(&path);
+                    let _ = safe::remove_name(&path);
                 }
                 Err(e) => return Err(io_err(&path)(e).into()),
             }
@@ -219,6 +384,7 @@ impl DirLock {
         Err(LockError::Busy {
             dir: dir.to_path_buf(),
             pid: "unknown".into(),
+            hint: String::new(),
         })
     }
 }
@@ -247,4 +413,26 @@ pub fn write_bytes_unsynced(path: &Path, bytes: &[u8]) -> Result<(), OutputError
     write_renamed(path, false, |file| {
         file.write_all(bytes).map_err(io_err(path))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Found by filling a disk while `series.parquet` was written: the error said "Invalid
+    /// thrift: transport error". /dev/full fails every write with ENOSPC.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_full_disk_is_named_not_a_thrift_transport_error() {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let mut df =
+            polars::df!("x" => (0..100_000).map(|i| i as f64).collect::<Vec<_>>()).unwrap();
+        let e = encode_parquet(full, Path::new("t.parquet"), &mut df, Vec::new()).unwrap_err();
+        let text = e.to_string();
+        assert!(text.contains("No space left on device"), "{text}");
+        assert!(text.starts_with("t.parquet: "), "{text}");
+    }
 }

@@ -266,6 +266,16 @@ fn design_of(ra: &Results, rb: &Results) -> (Design, String) {
 pub fn compare_dirs(a: &Path, b: &Path) -> Result<CompareResult, ReportError> {
     let ra = Results::load(a)?;
     let rb = Results::load(b)?;
+    // A sweep's tables hold every cell's runs: pooled, they would compare a mixture.
+    for (dir, r) in [(a, &ra), (b, &rb)] {
+        if !r.manifest["sweep"].is_null() {
+            return Err(ReportError::Incomparable(format!(
+                "{} holds a sweep of {} cells; compare compares two single studies (run the cell to compare as a study of its own, or read the sweep's cell_differences.parquet)",
+                dir.display(),
+                r.manifest["sweep"]["cells"].as_array().map_or(0, |c| c.len())
+            )));
+        }
+    }
     let (sys_a, sys_b) = (system_name(&ra), system_name(&rb));
     if sys_a != sys_b {
         return Err(ReportError::Incomparable(format!(
@@ -428,10 +438,14 @@ impl CompareResult {
 
     /// compare.md and compare.parquet into `dir`.
     pub fn write(&self, dir: &Path) -> Result<(), ReportError> {
+        // Like a run's --out: a new or empty directory or a gyromc one, never another
+        // program's files.
+        crate::output::owned::classify(dir)?;
         std::fs::create_dir_all(dir).map_err(|e| ReportError::Bad {
             path: dir.to_path_buf(),
             message: e.to_string(),
         })?;
+        crate::output::owned::claim(dir, ["compare.parquet", "compare.md"])?;
         let path = dir.join("compare.parquet");
         let mut df = self.frame().map_err(|e| ReportError::Bad {
             path: path.clone(),

@@ -23,8 +23,20 @@ pub fn write_report(
     csv: bool,
 ) -> Result<Vec<PathBuf>, ReportError> {
     let results = Results::load(dir)?;
+    // Every name claimed in the directory's marker before it is written, so that a later run
+    // removes these files and only these; `plots/` must be gyromc's own folder, not a link.
+    let csv_names: Vec<String> = results
+        .tables()
+        .iter()
+        .map(|(name, _)| name.replace(".parquet", ".csv"))
+        .collect();
+    let mut claims = vec!["report.md", "report.html", "plots"];
+    if csv {
+        claims.extend(csv_names.iter().map(String::as_str));
+    }
+    crate::output::owned::claim(dir, claims)?;
     let plots_dir = dir.join("plots");
-    std::fs::create_dir_all(&plots_dir).map_err(|e| ReportError::Bad {
+    crate::output::safe::real_dir(&plots_dir).map_err(|e| ReportError::Bad {
         path: plots_dir.clone(),
         message: e.to_string(),
     })?;
@@ -40,6 +52,12 @@ pub fn write_report(
             written.push(dir.join(svg));
         }
     }
+    let figures: Vec<String> = written
+        .iter()
+        .filter_map(|p| p.strip_prefix(dir).ok())
+        .map(|p| p.to_string_lossy().replace('\\', "/"))
+        .collect();
+    crate::output::owned::claim_written(dir, figures.iter().map(String::as_str))?;
     let title = format!(
         "gyromc report: {}",
         results.manifest["study"].as_str().unwrap_or("")

@@ -44,8 +44,13 @@ macro_rules! both {
         register_font();
         let png = $dir.join(format!("{}.png", $stem));
         let svg = $dir.join(format!("{}.svg", $stem));
+        // The bitmap backend picks the format by the extension: `.png` last.
         let tmp: PathBuf = $dir.join(format!(".{}.partial.png", $stem));
         let r: Result<(), String> = (|| {
+            // Made here as a new file (a link planted under the name is replaced, never
+            // followed), then filled by the bitmap backend.
+            crate::output::safe::create_fresh(&tmp)
+                .map_err(|e| format!("{}: {e}", tmp.display()))?;
             {
                 let root = BitMapBackend::new(&tmp, $size).into_drawing_area();
                 $f(&root).map_err(|e| format!("{}: {e}", png.display()))?;
@@ -62,7 +67,7 @@ macro_rules! both {
             finish(&tmp, &png, &svg, &s)
         })();
         if r.is_err() {
-            let _ = std::fs::remove_file(&tmp);
+            let _ = crate::output::safe::remove_name(&tmp);
         }
         r.map(|_| (format!("{}.png", $stem), format!("{}.svg", $stem)))
     }};

@@ -174,7 +174,13 @@ fn an_unwritable_out_fails_before_computing() {
         file.to_str().unwrap(),
         "--quiet",
     ]);
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    // A file as --out is refused as bad input (exit 2) saying so, since issue 22.
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("is a file, not a directory"),
+        "{}",
+        stderr(&o)
+    );
     assert!(
         start.elapsed().as_secs_f64() < 5.0,
         "failed only after {:?}",
