@@ -30,7 +30,8 @@ fn stop_on_signals() -> Arc<AtomicBool> {
     stop
 }
 
-/// The command line that resumes a run (printed when it is stopped).
+/// The command line that resumes a run (printed when it is stopped): the binary as invoked,
+/// every word shell-quoted, so it can be pasted whatever the paths hold.
 fn resume_command(
     args: &StudyArgs,
     out: &std::path::Path,
@@ -38,28 +39,30 @@ fn resume_command(
     strict: bool,
     threads: usize,
 ) -> String {
-    let mut c = format!(
-        "gyromc run {} --out {}",
-        args.config.display(),
-        out.display()
-    );
+    let mut c: Vec<String> = vec![
+        gyromc::output::shell::gyromc_binary(),
+        "run".into(),
+        args.config.display().to_string(),
+        "--out".into(),
+        out.display().to_string(),
+    ];
     if let Some(r) = args.runs {
-        c.push_str(&format!(" --runs {r}"));
+        c.extend(["--runs".into(), r.to_string()]);
     }
     if let Some(s) = args.seed {
-        c.push_str(&format!(" --seed {s}"));
+        c.extend(["--seed".into(), s.to_string()]);
     }
     if threads > 0 {
-        c.push_str(&format!(" --threads {threads}"));
+        c.extend(["--threads".into(), threads.to_string()]);
     }
     if strict {
-        c.push_str(" --strict");
+        c.push("--strict".into());
     }
     if let Some(s) = shard {
-        c.push_str(&format!(" --shard {s}"));
+        c.extend(["--shard".into(), s.to_string()]);
     }
-    c.push_str(" --resume");
-    c
+    c.push("--resume".into());
+    gyromc::output::shell::command(&c)
 }
 
 #[derive(Parser)]

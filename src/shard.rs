@@ -8,7 +8,10 @@
 //! A chunk file (`chunk-<start>-<end>.bin`, little-endian) holds every record exactly: the run
 //! index, the drawn values, the status, the failure's kind and detail, the summaries and every
 //! metric series as raw f64 bits, framed by a header (magic, config hash, seed, run range) and
-//! an end mark, so a file of another study or a damaged file is recognised and re-run.
+//! an end mark, followed by the CRC-32 of everything before it: a file of another study or a
+//! damaged file (a flipped bit anywhere, a cut) is recognised on every read — `--resume` runs
+//! it again, `merge` refuses it naming the file and the command that recomputes it. The shard
+//! manifest carries a CRC-32 of its values too.
 
 use crate::analysis::data::{spill_above_bytes, SPILL_FILE};
 use crate::analysis::{StudyData, StudyDataBuilder};
@@ -23,7 +26,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-const MAGIC: &[u8; 8] = b"GYROMCK1";
+const MAGIC: &[u8; 8] = b"GYROMCK2";
+/// The magic of the first format, which had no checksum: recognised to say so.
+const MAGIC_V1: &[u8; 8] = b"GYROMCK1";
 const END: &[u8; 8] = b"GYROMEND";
 
 /// Shard `index` of `count` (`--shard I/N`, 0 ≤ I < N).
@@ -93,6 +98,25 @@ pub fn chunk_path(dir: &Path, runs: &Range<usize>) -> PathBuf {
     dir.join(format!("chunk-{:010}-{:010}.bin", runs.start, runs.end))
 }
 
+/// Whether `name` is one gyromc gives a chunk file (`chunk-<10 digits>-<10 digits>.bin`) or its
+/// temporary file: the only names, besides its manifest and lock, it removes from a shard's
+/// folder.
+pub fn is_chunk_name(name: &str) -> bool {
+    let name = name
+        .strip_prefix('.')
+        .and_then(|n| n.strip_suffix(".partial"))
+        .unwrap_or(name);
+    let Some(mid) = name
+        .strip_prefix("chunk-")
+        .and_then(|n| n.strip_suffix(".bin"))
+    else {
+        return false;
+    };
+    let digits = |d: &str| d.len() == 10 && d.bytes().all(|b| b.is_ascii_digit());
+    mid.split_once('-')
+        .is_some_and(|(a, b)| digits(a) && digits(b))
+}
+
 /// `DIR/shards/shard-I-of-N/manifest.json`: what the shard is (config hash, seed, version,
 /// N, I, run range, chunk size) and, once finished, that it is complete.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -120,6 +144,9 @@ pub struct ShardManifest {
     pub threads: usize,
     /// Computing time of the sessions that ran this shard's chunks, summed.
     pub wall_time_s: f64,
+    /// `crc32:<8 hex digits>` of the manifest's values ([`ShardManifest::checksum_of`]).
+    #[serde(default)]
+    pub checksum: String,
 }
 
 impl ShardManifest {
@@ -148,7 +175,19 @@ impl ShardManifest {
             runs_failed: None,
             threads: 0,
             wall_time_s: 0.0,
+            checksum: String::new(),
         }
+    }
+
+    /// The CRC-32 of the manifest's values as compact JSON with the checksum left empty: a
+    /// damaged manifest that still parses (a digit changed) is recognised.
+    pub fn checksum_of(&self) -> String {
+        let bare = ShardManifest {
+            checksum: String::new(),
+            ..self.clone()
+        };
+        let text = serde_json::to_string(&bare).expect("shard manifest serialises");
+        format!("crc32:{:08x}", crc32fast::hash(text.as_bytes()))
     }
 
     pub fn spec(&self) -> ShardSpec {
@@ -206,22 +245,44 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ShardError + '_ {
     }
 }
 
+/// The manifest of the shard folder `dir` (None when it has none), its checksum verified.
 pub fn read_manifest(dir: &Path) -> Result<Option<ShardManifest>, ShardError> {
     let path = dir.join("manifest.json");
-    match std::fs::read_to_string(&path) {
-        Ok(text) => serde_json::from_str(&text)
-            .map(Some)
-            .map_err(|e| ShardError::Corrupt {
-                path,
-                detail: e.to_string(),
-            }),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(io(&path)(e)),
+    let damaged = |detail: String| {
+        ShardError::Corrupt {
+        path: path.clone(),
+        detail: format!(
+            "damaged shard manifest ({detail}); rerun the shard with `{} run CONFIG --out OUT --shard I/N` (without --resume)",
+            output::shell::gyromc_binary()
+        ),
     }
+    };
+    let bytes = match std::fs::read(&path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(io(&path)(e)),
+    };
+    let m: ShardManifest = serde_json::from_slice(&bytes).map_err(|e| damaged(e.to_string()))?;
+    if m.checksum != m.checksum_of() {
+        return Err(damaged(if m.checksum.is_empty() {
+            "no checksum: written by an earlier gyromc, or its checksum line is damaged".into()
+        } else {
+            format!(
+                "checksum {} where its values give {}",
+                m.checksum,
+                m.checksum_of()
+            )
+        }));
+    }
+    Ok(Some(m))
 }
 
 fn write_manifest(dir: &Path, m: &ShardManifest) -> Result<(), ShardError> {
-    let json = serde_json::to_value(m).expect("shard manifest serialises");
+    let m = ShardManifest {
+        checksum: m.checksum_of(),
+        ..m.clone()
+    };
+    let json = serde_json::to_value(&m).expect("shard manifest serialises");
     Ok(output::write::write_json(
         &dir.join("manifest.json"),
         &json,
@@ -327,6 +388,8 @@ pub fn encode_chunk(hash: &str, seed: u64, runs: &Range<usize>, records: &[RunRe
         }
     }
     e.0.extend_from_slice(END);
+    let crc = crc32fast::hash(&e.0);
+    e.0.extend_from_slice(&crc.to_le_bytes());
     e.0
 }
 
@@ -337,10 +400,23 @@ pub fn decode_chunk(
     seed: u64,
     runs: &Range<usize>,
 ) -> Result<Vec<RunRecord>, String> {
-    let mut d = Dec { b: bytes, at: 0 };
-    if d.take(8)? != MAGIC {
-        return Err("not a gyromc chunk file".into());
+    if bytes.starts_with(MAGIC_V1) {
+        return Err("a chunk file of an earlier gyromc format, without a checksum".into());
     }
+    if !bytes.starts_with(MAGIC) {
+        return Err("not a gyromc chunk file (no header)".into());
+    }
+    let Some(body_len) = bytes.len().checked_sub(4) else {
+        return Err("truncated".into());
+    };
+    let (body, crc) = bytes.split_at(body_len);
+    let crc = u32::from_le_bytes(crc.try_into().expect("4 bytes"));
+    if crc32fast::hash(body) != crc {
+        return Err("checksum mismatch: the file is damaged (a changed byte, or cut short)".into());
+    }
+    let bytes = body;
+    let mut d = Dec { b: bytes, at: 0 };
+    d.take(8)?;
     let h = d.bytes()?;
     if h != hash.as_bytes() {
         return Err(format!(
@@ -406,6 +482,48 @@ fn read_chunk(
     })
 }
 
+/// The command that finishes or repairs shard `m` under `out`: runs its missing or damaged
+/// chunks again and keeps the valid ones (with the shard's runs and seed, which may have been
+/// given on the command line).
+pub fn resume_command(out: &Path, m: &ShardManifest) -> String {
+    output::shell::command(&[
+        output::shell::gyromc_binary(),
+        "run".into(),
+        m.config_file.clone(),
+        "--out".into(),
+        out.display().to_string(),
+        "--runs".into(),
+        m.runs.to_string(),
+        "--seed".into(),
+        m.seed.to_string(),
+        "--shard".into(),
+        m.spec().to_string(),
+        "--resume".into(),
+    ])
+}
+
+/// [`read_chunk`] for a merge: a damaged chunk is refused naming the file and the command
+/// that recomputes it.
+fn read_chunk_to_merge(
+    out: &Path,
+    path: &Path,
+    m: &ShardManifest,
+    runs: &Range<usize>,
+) -> Result<Vec<RunRecord>, ShardError> {
+    read_chunk(path, m, runs).map_err(|e| match e {
+        ShardError::Corrupt { path, detail } => ShardError::Corrupt {
+            detail: format!(
+                "damaged chunk of runs {}..{} ({detail}); recompute it with `{}`",
+                runs.start,
+                runs.end,
+                resume_command(out, m)
+            ),
+            path,
+        },
+        e => e,
+    })
+}
+
 // ---- running a shard ---------------------------------------------------------------------
 
 /// What a shard's session did.
@@ -443,10 +561,13 @@ pub fn run_shard(
     stop: &AtomicBool,
     on_run_done: &(dyn Fn() + Sync),
 ) -> Result<ShardRun, ShardError> {
-    let dir = shard_dir(out, spec);
+    // Real folders of gyromc's own: a link planted as `shards` or `shard-I-of-N` is refused,
+    // so no chunk is written or removed through it.
+    let dir = output::safe::real_dirs_under(out, &["shards", spec.dir_name().as_str()])
+        .map_err(|e| ShardError::Refused(e.to_string()))?;
     let _lock = output::write::DirLock::acquire(&dir).map_err(|e| match e {
-        output::write::LockError::Busy { .. } => ShardError::Refused(e.to_string()),
         output::write::LockError::Output(e) => ShardError::Output(e),
+        _ => ShardError::Refused(e.to_string()),
     })?;
     let mut manifest = ShardManifest::new(study, spec);
     let old = read_manifest(&dir).ok().flatten();
@@ -490,9 +611,8 @@ pub fn run_shard(
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let is_chunk = name.starts_with("chunk-") || name.starts_with(".chunk-");
-        if is_chunk && !kept_names.contains(&p) {
-            std::fs::remove_file(&p).map_err(io(&p))?;
+        if is_chunk_name(&name) && !kept_names.contains(&p) {
+            output::safe::remove_name(&p).map_err(io(&p))?;
         }
     }
     write_manifest(&dir, &manifest)?;
@@ -572,13 +692,11 @@ pub fn check_chunks(out: &Path, m: &ShardManifest) -> Result<(), ShardError> {
             String::new()
         };
         return Err(ShardError::Refused(format!(
-            "shard {}: {} of {} chunks missing ({shown}{more}); finish it with `gyromc run {} --out {} --shard {} --resume`",
+            "shard {}: {} of {} chunks missing ({shown}{more}); finish it with `{}`",
             m.spec(),
             missing.len(),
             chunks.len(),
-            m.config_file,
-            out.display(),
-            m.spec()
+            resume_command(out, m)
         )));
     }
     Ok(())
@@ -602,7 +720,7 @@ pub fn for_each_chunk(
     for batch in m.chunks().chunks(READ_AHEAD_CHUNKS) {
         let records: Vec<_> = batch
             .par_iter()
-            .map(|c| read_chunk(&chunk_path(&dir, c), m, c))
+            .map(|c| read_chunk_to_merge(out, &chunk_path(&dir, c), m, c))
             .collect();
         // In order, so a bad chunk stops the reading where it did when read one by one.
         for r in records {
@@ -684,7 +802,9 @@ pub fn find_shards(out: &Path) -> Result<ShardSet, ShardError> {
         )
     };
     if let Some(other) = manifests.iter().find(|m| !m.same_study(&first)) {
-        let what = if other.seed != first.seed {
+        let what = if other.study != first.study {
+            "different studies"
+        } else if other.seed != first.seed {
             "different seeds"
         } else if other.config_hash != first.config_hash || other.runs != first.runs {
             "different configs"
@@ -723,11 +843,18 @@ pub fn find_shards(out: &Path) -> Result<ShardSet, ShardError> {
             String::new()
         };
         return Err(ShardError::Refused(format!(
-            "{}: {} of {n} shards missing: {shown}{more} (run each with `gyromc run {} --out {} --shard I/{n}`)",
+            "{}: {} of {n} shards missing: {shown}{more} (run each with `{}`, I the shard's number)",
             root.display(),
             missing.len(),
-            first.config_file,
-            out.display()
+            output::shell::command(&[
+                output::shell::gyromc_binary(),
+                "run".into(),
+                first.config_file.clone(),
+                "--out".into(),
+                out.display().to_string(),
+                "--shard".into(),
+                format!("I/{n}"),
+            ])
         )));
     }
     Ok(ShardSet { manifests })
@@ -779,4 +906,46 @@ pub fn finished_manifest(out: &Path, spec: ShardSpec) -> Result<ShardManifest, S
         path: dir.join("manifest.json"),
         detail: "shard manifest vanished".into(),
     })
+}
+
+/// Removes a finished shard's folder: its chunk files, manifest and their temporary files —
+/// names gyromc gives them — then the folder, and `shards/`, when nothing else is left in
+/// them. A link is never followed; a file gyromc did not write stays where it is.
+pub fn remove_finished(out: &Path, spec: ShardSpec) {
+    let dir = shard_dir(out, spec);
+    if output::safe::entry(&dir).ok() == Some(output::safe::Entry::Dir) {
+        if let Ok(entries) = std::fs::read_dir(&dir) {
+            for e in entries.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if is_chunk_name(&name)
+                    || name == "manifest.json"
+                    || name == ".manifest.json.partial"
+                {
+                    let _ = output::safe::remove_name(&e.path());
+                }
+            }
+        }
+        output::safe::remove_dir_if_empty(&dir);
+    }
+    output::safe::remove_dir_if_empty(&shards_dir(out));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_chunk_names_of_gyromc_are_chunk_names() {
+        assert!(is_chunk_name("chunk-0000000000-0000000008.bin"));
+        assert!(is_chunk_name(".chunk-0000000000-0000000008.bin.partial"));
+        for n in [
+            "chunk-important.dat",
+            "chunk-0-8.bin",
+            "chunk-0000000000-0000000008.bin.bak",
+            ".chunk-0000000000-0000000008.bin",
+            "manifest.json",
+        ] {
+            assert!(!is_chunk_name(n), "{n}");
+        }
+    }
 }

@@ -61,7 +61,7 @@ fn assert_same_table(a: &DataFrame, b: &DataFrame, what: &str) {
 }
 
 /// Every table of a single-process run is in `b` and equal to `a`'s.
-fn assert_same_tables(a: &Path, b: &Path) {
+pub(crate) fn assert_same_tables(a: &Path, b: &Path) {
     let mut n = 0;
     for e in std::fs::read_dir(a).unwrap() {
         let p = e.unwrap().path();
@@ -297,8 +297,11 @@ fn merge_refuses_mixed_or_incomplete_shards_and_names_what_is_missing() {
     // not resumed into this build's shard either.
     let manifest = out.join("shards/shard-2-of-3/manifest.json");
     let text = std::fs::read_to_string(&manifest).unwrap();
-    let mut m: serde_json::Value = serde_json::from_str(&text).unwrap();
-    m["git_commit"] = serde_json::json!("0123456789abcdef0123456789abcdef01234567");
+    let mut m: gyromc::shard::ShardManifest = serde_json::from_str(&text).unwrap();
+    m.git_commit = Some("0123456789abcdef0123456789abcdef01234567".into());
+    // As that build would write it: with the checksum of its values (an edit without it is a
+    // damaged manifest).
+    m.checksum = m.checksum_of();
     std::fs::write(&manifest, serde_json::to_string(&m).unwrap()).unwrap();
     let o = gyromc(&["merge", s(&out)]);
     let e = String::from_utf8_lossy(&o.stderr);
@@ -415,7 +418,7 @@ fn sigint_and_sigterm_stop_at_a_chunk_boundary_and_print_the_resume_command() {
         assert!(e.contains("stopped: "), "{e}");
         let cmd = e
             .lines()
-            .find_map(|l| l.strip_prefix("resume with: gyromc "))
+            .find_map(|l| l.strip_prefix(&format!("resume with: {BIN} ")))
             .unwrap_or_else(|| panic!("no resume command: {e}"));
         assert!(cmd.ends_with("--resume"), "{cmd}");
         // Every chunk file that is there is whole (the stop waited for the running chunks).
