@@ -203,6 +203,16 @@ fn read_study(
     let name = s
         .opt_str("name")?
         .ok_or_else(|| s.error("name", "missing; expected a study name"))?;
+    // The length first: a name is echoed in errors only once it is known to be short.
+    if name.len() > MAX_NAME_CHARS {
+        return Err(s.error(
+            "name",
+            format!(
+                "expected at most {MAX_NAME_CHARS} characters (it names the results directory and its files), got {}",
+                name.len()
+            ),
+        ));
+    }
     if name.is_empty()
         || !name
             .chars()
@@ -214,30 +224,31 @@ fn read_study(
             format!("expected a directory-safe name (letters, digits, - _ .), got \"{name}\""),
         ));
     }
-    if name.len() > MAX_NAME_CHARS {
-        return Err(s.error(
-            "name",
-            format!(
-                "expected at most {MAX_NAME_CHARS} characters (it names the results directory and its files), got {}",
-                name.len()
-            ),
-        ));
-    }
     // File values are always read (and validated), then the command line overrides them.
     let file_runs = s.opt_u64("runs")?;
     let runs = match overrides.runs {
         Some(r) => r as u64,
         None => file_runs.ok_or_else(|| s.error("runs", "missing; expected a whole number ≥ 1"))?,
     };
+    let runs_error = |reason: String| match overrides.runs {
+        Some(r) => ConfigError::Flag {
+            file: ctx.file.to_path_buf(),
+            flag: "--runs".into(),
+            value: r.to_string(),
+            key: "study.runs".into(),
+            reason,
+        },
+        None => s.error("runs", reason),
+    };
     if runs == 0 {
-        return Err(s.error("runs", "expected a whole number ≥ 1, got 0"));
+        return Err(runs_error("expected a whole number ≥ 1, got 0".into()));
     }
     if runs > u64::from(u32::MAX) {
         // The `run` column of runs.parquet is a u32.
-        return Err(s.error(
-            "runs",
-            format!("expected at most {} runs, got {runs}", u32::MAX),
-        ));
+        return Err(runs_error(format!(
+            "expected at most {} runs, got {runs}",
+            u32::MAX
+        )));
     }
     let file_seed = s.opt_u64("seed")?;
     let seed = match overrides.seed {

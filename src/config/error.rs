@@ -18,6 +18,15 @@ pub enum ConfigError {
         key: String,
         reason: String,
     },
+    /// A command-line value that overrides the file's (`--runs 0`): the flag is to blame.
+    #[error("{file}: {flag} {value}: {reason} (given on the command line; it overrides the file's `{key}`)")]
+    Flag {
+        file: PathBuf,
+        flag: String,
+        value: String,
+        key: String,
+        reason: String,
+    },
     /// [`ConfigError::Invalid`] with the line and column (1-based) of the key in the file.
     #[error("{file}:{line}:{column}: `{key}`: {reason}")]
     Located {

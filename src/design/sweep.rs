@@ -130,6 +130,27 @@ pub fn read_sweep(
         if levels.is_empty() {
             return Err(v.error("levels", "expected at least one level, got an empty list"));
         }
+        // Two equal levels make two identical cells, whose differences are exactly 0.
+        if let Some((k, x)) = levels
+            .iter()
+            .enumerate()
+            .find(|(k, x)| levels[..*k].contains(x))
+        {
+            return Err(v.error(
+                "levels",
+                format!(
+                    "expected distinct levels, got {x} twice (level {k} repeats an earlier one)"
+                ),
+            ));
+        }
+        // Every cell runs the same timing, runs and seed: the manifest records one study
+        // section for the sweep, and cells of different lengths would not compare.
+        if let Some(key) = path.strip_prefix("study.") {
+            return Err(v.error(
+                "path",
+                format!("\"{path}\" cannot be swept: study.{key} is the same in every cell (sweep the instrument, vessel, sea or compliance keys; run studies of different timing, runs or seed as separate studies)"),
+            ));
+        }
         if variables.iter().any(|o: &Variable| o.path == path) {
             return Err(v.error("path", format!("\"{path}\" is swept twice")));
         }
@@ -298,6 +319,17 @@ pub fn set_path(root: &mut Table, path: &str, level: f64) -> Result<Option<f64>,
                     let old = t.get(*k).and_then(number);
                     t.insert(k.to_string(), Value::Float(level));
                     Ok(old)
+                }
+                Some(Value::Integer(old)) => {
+                    // A key the study reads as a whole number keeps its type.
+                    if level.fract() != 0.0 || level.abs() > 2f64.powi(53) {
+                        return Err(format!(
+                            "\"{path}\" is a whole number in the study file: expected whole-number levels, got {level}"
+                        ));
+                    }
+                    let was = *old as f64;
+                    *old = level as i64;
+                    Ok(Some(was))
                 }
                 Some(v) => {
                     let old = number(v).ok_or_else(|| format!("\"{path}\" is not a number"))?;

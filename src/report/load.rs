@@ -60,6 +60,62 @@ pub fn read_parquet(path: &Path) -> Result<DataFrame, ReportError> {
         })
 }
 
+/// Refuses a table that is not the one the manifest lists (replaced or copied in from
+/// elsewhere): its rows, column names and types must be the manifest's.
+fn match_manifest(
+    path: &Path,
+    df: &DataFrame,
+    listed: Option<&crate::output::manifest::TableInfo>,
+) -> Result<(), ReportError> {
+    let bad = |message: String| ReportError::Bad {
+        path: path.to_path_buf(),
+        message: format!(
+            "{message}; it is not the table manifest.json lists (rerun the study to get its tables)"
+        ),
+    };
+    let Some(info) = listed else {
+        return Err(bad("manifest.json does not list this table".into()));
+    };
+    if df.height() != info.rows {
+        return Err(bad(format!(
+            "{} rows where the manifest lists {}",
+            df.height(),
+            info.rows
+        )));
+    }
+    let have: Vec<(String, String)> = df
+        .columns()
+        .iter()
+        .map(|c| (c.name().to_string(), c.dtype().to_string()))
+        .collect();
+    let want: Vec<(String, String)> = info
+        .columns
+        .iter()
+        .map(|c| (c.name.clone(), c.dtype.clone()))
+        .collect();
+    if have != want {
+        let first = have
+            .iter()
+            .zip(&want)
+            .find(|(h, w)| h != w)
+            .map(|(h, w)| {
+                format!(
+                    "column `{}` ({}) where the manifest lists `{}` ({})",
+                    h.0, h.1, w.0, w.1
+                )
+            })
+            .unwrap_or_else(|| {
+                format!(
+                    "{} columns where the manifest lists {}",
+                    have.len(),
+                    want.len()
+                )
+            });
+        return Err(bad(first));
+    }
+    Ok(())
+}
+
 impl Results {
     pub fn load(dir: &Path) -> Result<Results, ReportError> {
         if !dir.is_dir() {
@@ -78,7 +134,12 @@ impl Results {
                 path: mpath.clone(),
                 message: format!("not a gyromc manifest: {e}"),
             })?;
-        let t = |name: &str| read_parquet(&dir.join(name));
+        let t = |name: &str| {
+            let path = dir.join(name);
+            let df = read_parquet(&path)?;
+            match_manifest(&path, &df, typed.tables.get(name))?;
+            Ok::<_, ReportError>(df)
+        };
         let checks_path = dir.join("checks.parquet");
         Ok(Results {
             dir: dir.to_path_buf(),
@@ -93,7 +154,7 @@ impl Results {
             convergence: t("convergence.parquet")?,
             sensitivity: t("sensitivity.parquet")?,
             checks: if checks_path.exists() {
-                Some(read_parquet(&checks_path)?)
+                Some(t("checks.parquet")?)
             } else {
                 None
             },

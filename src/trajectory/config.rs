@@ -80,7 +80,42 @@ pub struct CurrentConfig {
     pub drift_kn: Param,
 }
 
-pub(crate) fn read_vessel(v: &Section) -> Result<VesselConfig, ConfigError> {
+/// Shortest random leg, s: a leg (at least a tenth of `mean_leg_h`) must last a minute and
+/// outlast the largest manoeuvre it starts with.
+pub const MIN_RANDOM_LEG_S: f64 = 60.0;
+/// Most random legs a run may hold (the voyage is drawn before the run starts, in memory).
+pub const MAX_RANDOM_LEGS: f64 = 1e6;
+
+/// Refuses a `mean_leg_h` whose shortest legs (a tenth of the mean) are shorter than a minute
+/// or than the largest manoeuvre at the nominal turn rate and acceleration, or that would give
+/// a run of `duration_s` more than [`MAX_RANDOM_LEGS`] legs.
+fn check_random_legs(
+    r: &Section,
+    cfg: &RandomVoyageConfig,
+    turn_rate_rad_s: f64,
+    acceleration_m_s2: f64,
+    duration_s: f64,
+) -> Result<(), ConfigError> {
+    let turn_s = cfg.max_course_change_deg * RAD_PER_DEG / turn_rate_rad_s;
+    let speed_s = (cfg.speed_max_kn - cfg.speed_min_kn) * M_S_PER_KN / acceleration_m_s2;
+    let shortest_s = MIN_RANDOM_LEG_S.max(turn_s).max(speed_s);
+    let min_mean_h = 10.0 * shortest_s.max(duration_s / MAX_RANDOM_LEGS) / S_PER_H;
+    if !(cfg.mean_leg_h >= min_mean_h) {
+        return Err(r.error(
+            "mean_leg_h",
+            format!(
+                "expected at least {min_mean_h:.4} h, got {}: the shortest random leg (a tenth of the mean) must last {shortest_s:.0} s — a minute, a {:.0}° turn at vessel.turn_rate_deg_s and a {:.1} kn speed change at vessel.acceleration_m_s2 — and a run may have at most {MAX_RANDOM_LEGS:.0} legs",
+                cfg.mean_leg_h,
+                cfg.max_course_change_deg,
+                cfg.speed_max_kn - cfg.speed_min_kn
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Reads `[vessel]` of a study lasting `duration_s`.
+pub(crate) fn read_vessel(v: &Section, duration_s: f64) -> Result<VesselConfig, ConfigError> {
     let start_latitude_deg = v.param(
         "start_latitude_deg",
         None,
@@ -135,6 +170,13 @@ pub(crate) fn read_vessel(v: &Section) -> Result<VesselConfig, ConfigError> {
                     format!("expected ≥ speed_min_kn = {}", cfg.speed_min_kn),
                 ));
             }
+            check_random_legs(
+                &r,
+                &cfg,
+                turn_rate_deg_s.nominal_si(),
+                acceleration_m_s2.nominal_si(),
+                duration_s,
+            )?;
             r.finish()?;
             Some(cfg)
         }

@@ -228,37 +228,49 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
     p.to_str().unwrap().to_string()
 }
 
+/// A cell gives the rows of the study as written with its level (the same draws: common
+/// random numbers). Repeating a level in the sweep to show it is a config error since issue 22
+/// (two identical cells, differences of exactly 0), so the repeat is a study of its own.
 #[test]
-fn a_cell_repeated_with_identical_settings_gives_identical_rows_common_random_numbers() {
+fn a_cell_gives_the_rows_of_the_study_with_its_settings_common_random_numbers() {
     let dir = tmp("design_crn");
     let cfg = write(
         &dir,
         "crn.toml",
         &format!(
-            "{BASE}\n[sweep]\n[[sweep.variable]]\npath = \"compass.horizontal_damping_n_m_s.tol_pct\"\nlevels = [10.0, 20.0, 10.0]\n"
+            "{BASE}\n[sweep]\n[[sweep.variable]]\npath = \"compass.horizontal_damping_n_m_s.tol_pct\"\nlevels = [10.0, 20.0]\n"
         ),
     );
+    let plain = write(&dir, "plain.toml", BASE);
     let out = dir.join("out");
-    let o = gyromc(&[
-        "run",
-        &cfg,
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--runs",
-        "12",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let single = dir.join("single");
+    for (cfg, out) in [(&cfg, &out), (&plain, &single)] {
+        let o = gyromc(&[
+            "run",
+            cfg,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--runs",
+            "12",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
     let runs = read_parquet(&out.join("runs.parquet"));
-    assert_eq!(runs.height(), 36);
+    assert_eq!(runs.height(), 24);
     let cell = |c: u32| {
         let mask = runs.column("cell").unwrap().u32().unwrap().equal(c);
         runs.filter(&mask)
             .unwrap()
             .drop_many(["cell", "compass.horizontal_damping_n_m_s.tol_pct"])
     };
-    let (a, b, c) = (cell(0), cell(1), cell(2));
-    assert!(a.equals_missing(&c), "cells 0 and 2 (same settings) differ");
+    let (a, b) = (cell(0), cell(1));
+    let c = read_parquet(&single.join("runs.parquet"));
+    assert_eq!(a.get_column_names(), c.get_column_names());
+    assert!(
+        a.equals_missing(&c),
+        "cell 0 and the study with its settings differ"
+    );
     assert!(
         !a.equals_missing(&b),
         "cells 0 and 1 (10 % vs 20 %) are equal"
@@ -283,9 +295,9 @@ fn a_cell_repeated_with_identical_settings_gives_identical_rows_common_random_nu
         assert!(read_parquet(&out.join(t)).column("cell").is_ok(), "{t}");
     }
     let cells = read_parquet(&out.join("cells.parquet"));
-    assert_eq!(cells.height(), 3);
+    assert_eq!(cells.height(), 2);
     assert!(cells.column("heading_error_final_deg.mean_lo").is_ok());
-    // Paired differences between neighbouring levels (10 → 20 from cells 0 and 2).
+    // Paired differences between neighbouring levels (10 → 20 from cells 0 and 1).
     let diffs = read_parquet(&out.join("cell_differences.parquet"));
     assert!(diffs.height() > 0);
 }

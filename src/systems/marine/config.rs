@@ -38,7 +38,7 @@ impl MarineConfig {
 /// Reads the marine system's sections.
 pub fn read_marine(root: &Section, grid: &StudyGrid) -> Result<MarineConfig, ConfigError> {
     let compass = read_compass(&root.required_section("compass")?, grid.step_s)?;
-    let vessel = read_vessel(&root.required_section("vessel")?)?;
+    let vessel = read_vessel(&root.required_section("vessel")?, grid.duration_s)?;
     let log = read_log(root)?;
     let current = read_current(root)?;
     let sea = read_sea(root, grid.step_s)?;
@@ -53,6 +53,19 @@ pub fn read_marine(root: &Section, grid: &StudyGrid) -> Result<MarineConfig, Con
                 format!(
                     "expected at most {outputs} readings (the output times of a run), got {}",
                     c.settle_point_readings
+                ),
+            ));
+        }
+        // The dynamic window runs from its start to the study's end: a start at or past the
+        // end would clamp it to the last reading, and one sample would "pass".
+        let start_s = c.dynamic_window_start_h * 3600.0;
+        if start_s >= grid.duration_s {
+            return Err(root.error(
+                "compliance.dynamic_window_start_h",
+                format!(
+                    "expected less than study.duration_h = {} h (the window runs from it to the study's end), got {}",
+                    grid.duration_s / 3600.0,
+                    c.dynamic_window_start_h
                 ),
             ));
         }
