@@ -267,6 +267,38 @@ pub fn classify(dir: &Path) -> Result<DirState, OutputError> {
 mod tests {
     use super::*;
 
+    /// `--out /` deleted `/plots` and `/report.md`: the root is refused, read-only.
+    #[test]
+    fn the_root_directory_is_not_a_results_directory() {
+        let e = classify(Path::new("/")).unwrap_err();
+        assert!(matches!(e, OutputError::Refused { .. }), "{e}");
+        assert!(
+            e.to_string().contains("not a gyromc results directory"),
+            "{e}"
+        );
+    }
+
+    /// A results directory of an earlier gyromc (a manifest, no marker) is still gyromc's,
+    /// and only its manifest and the tables it lists are.
+    #[test]
+    fn an_earlier_versions_results_directory_owns_its_manifest_and_tables() {
+        let d = std::env::temp_dir().join(format!("gyromc-owned-legacy-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(
+            d.join("manifest.json"),
+            r#"{"tool": "gyromc", "tables": {"runs.parquet": {}, "../evil": {}}}"#,
+        )
+        .unwrap();
+        std::fs::write(d.join("notes.md"), "mine").unwrap();
+        let owned: BTreeSet<String> = ["manifest.json", "runs.parquet"].map(String::from).into();
+        assert_eq!(classify(&d).unwrap(), DirState::Results { owned });
+        // A manifest of another tool does not make it gyromc's.
+        std::fs::write(d.join("manifest.json"), r#"{"tool": "other"}"#).unwrap();
+        assert!(classify(&d).is_err());
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
     #[test]
     fn only_gyromc_file_names_count_as_owned() {
         for ok in [
