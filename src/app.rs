@@ -291,6 +291,9 @@ pub fn describe(s: &Study) -> Printed {
     for c in &s.checks {
         p.out(format!("  {}: {}", c.label(), c.describe()));
     }
+    if let Some(line) = random_voyage_bounds(s) {
+        p.out(line);
+    }
     // Distributions whose tails leave the parameter's domain: those draws fail their runs.
     let mut survive = 1.0;
     for par in s.sampled_params() {
@@ -315,6 +318,29 @@ pub fn describe(s: &Study) -> Printed {
         ));
     }
     p
+}
+
+/// What bounds a random voyage's legs (`[vessel.random_voyage]`, found in the resolved
+/// config whatever system holds it): the shortest leg and the most legs a run can have.
+fn random_voyage_bounds(s: &Study) -> Option<String> {
+    fn find(v: &serde_json::Value) -> Option<f64> {
+        match v {
+            serde_json::Value::Object(m) => m
+                .get("random_voyage")
+                .and_then(|r| r["mean_leg_h"].as_f64())
+                .or_else(|| m.values().find_map(find)),
+            serde_json::Value::Array(a) => a.iter().find_map(find),
+            _ => None,
+        }
+    }
+    let mean_leg_h = find(&serde_json::to_value(s).ok()?)?;
+    // Every random leg lasts at least a tenth of the mean (trajectory::random_voyage).
+    let shortest_h = 0.1 * mean_leg_h;
+    let most = (s.grid.duration_s / (shortest_h * 3600.0)).ceil() + 1.0;
+    Some(format!(
+        "  random voyage: legs of at least {shortest_h:.3} h (a tenth of mean_leg_h), at most {most:.0} legs a run (the limit is {:.0})",
+        crate::trajectory::config::MAX_RANDOM_LEGS
+    ))
 }
 
 /// Threads to use: `requested` (0 = all cores), capped at the machine's cores with a note.

@@ -69,6 +69,14 @@ fn random_voyage_legs_are_bounded_and_check_says_how() {
             && e.contains("at most 1000000 legs"),
         "{e}"
     );
+    // `check` of the shipped file states the bound: 24 h, legs of at least 0.4 h.
+    let o = gyromc(&["check", "configs/tolerance_study.toml"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("random voyage: legs of at least 0.400 h")
+            && out.contains("at most 61 legs a run (the limit is 1000000)"),
+        "{out}"
+    );
     // The run is refused as well, before anything is written.
     let out = dir.join("out");
     let o = gyromc(&["run", &cfg, "--runs", "8", "--quiet", "--out", s(&out)]);
