@@ -229,6 +229,16 @@ pub fn classify(dir: &Path) -> Result<DirState, OutputError> {
         }
         _ => {}
     }
+    // Listed before the marker is looked for: gyromc writes the marker before anything else
+    // it puts in a directory, so whatever another run (a shard starting at the same moment)
+    // added by the time of the listing, its marker is found below.
+    let mut others: Vec<String> = std::fs::read_dir(dir)
+        .map_err(io_err(dir))?
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        // gyromc's own lock, probe and marker do not make a directory someone else's.
+        .filter(|n| n != LOCK && !n.starts_with(".gyromc.probe") && !n.starts_with(MARKER))
+        .collect();
     if let Some(owned) = read_marker(dir) {
         // A marker of this version, together with what an older manifest proves.
         let mut owned = owned;
@@ -238,14 +248,6 @@ pub fn classify(dir: &Path) -> Result<DirState, OutputError> {
     if let Some(owned) = legacy_owned(dir) {
         return Ok(DirState::Results { owned });
     }
-    let mut others: Vec<String> = std::fs::read_dir(dir)
-        .map_err(io_err(dir))?
-        .flatten()
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        // gyromc's own lock, probe and marker (written by another run taking the directory
-        // since the marker was looked for) do not make it someone else's.
-        .filter(|n| n != LOCK && !n.starts_with(".gyromc.probe") && !n.starts_with(MARKER))
-        .collect();
     if others.is_empty() {
         return Ok(DirState::New);
     }

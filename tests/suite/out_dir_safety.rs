@@ -347,3 +347,56 @@ mod links {
         assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0);
     }
 }
+
+/// Shards of one study started at the same moment into one new directory: none may take the
+/// directory another shard is preparing for someone else's (each writes the marker before
+/// anything else), and the merge is the whole run.
+#[test]
+fn shards_started_at_once_into_a_new_directory_all_run() {
+    let dir = tmp("outdir_shards_at_once");
+    let whole = dir.join("whole");
+    assert!(gyromc(&[
+        "run",
+        "configs/smoke.toml",
+        "--runs",
+        "16",
+        "--quiet",
+        "--out",
+        s(&whole)
+    ])
+    .status
+    .success());
+    for trial in 0..4 {
+        let out = dir.join(format!("out{trial}"));
+        let outs: Vec<std::process::Output> = std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..4)
+                .map(|i| {
+                    let out = &out;
+                    scope.spawn(move || {
+                        let shard = format!("{i}/4");
+                        gyromc(&[
+                            "run",
+                            "configs/smoke.toml",
+                            "--runs",
+                            "16",
+                            "--quiet",
+                            "--threads",
+                            "1",
+                            "--shard",
+                            &shard,
+                            "--out",
+                            s(out),
+                        ])
+                    })
+                })
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        for o in &outs {
+            assert!(o.status.success(), "trial {trial}: {}", stderr(o));
+        }
+        let o = gyromc(&["merge", s(&out)]);
+        assert!(o.status.success(), "trial {trial}: {}", stderr(&o));
+        crate::shards::assert_same_tables(&whole, &out);
+    }
+}
