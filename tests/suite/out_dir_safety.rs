@@ -400,3 +400,38 @@ fn shards_started_at_once_into_a_new_directory_all_run() {
         crate::shards::assert_same_tables(&whole, &out);
     }
 }
+
+/// Reproducer: a run whose spill failed on a full disk left `.gyromc-series.spill` there. A
+/// file-size limit (ulimit -f, SIGXFSZ ignored) makes the spill's write fail the same way;
+/// the chunk files (188 kB each) still fit under it.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_failed_spill_removes_its_file() {
+    let out = tmp("outdir_spill_fails").join("out");
+    let o = std::process::Command::new("sh")
+        .args([
+            "-c",
+            "trap '' XFSZ; ulimit -f 1024; exec \"$0\" \"$@\"",
+            env!("CARGO_BIN_EXE_gyromc"),
+            "run",
+            "configs/smoke.toml",
+            "--runs",
+            "264",
+            "--quiet",
+            "--out",
+            s(&out),
+        ])
+        .env("GYROMC_SPILL_ABOVE_MB", "0")
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains(".gyromc-series.spill") && e.contains("File too large"),
+        "{e}"
+    );
+    assert!(
+        !out.join(".gyromc-series.spill").exists(),
+        "spill file left behind"
+    );
+}
