@@ -46,9 +46,27 @@ const KNOT_SLACK: f64 = 1e-9;
 
 impl StudyGrid {
     /// Index j of the noise interval [j·Δn, (j+1)·Δn) holding `t_s` (Δn = `noise_interval_s`).
+    /// A time within the slack of a knot counts as on it: k·step_s may land a rounding error
+    /// either side of j·Δn, and t/Δn itself rounds (beyond 2²⁴ knots by more than a fixed slack
+    /// would cover), so the nearest knot is taken when it is that close.
     #[inline]
     pub fn noise_knot_index(&self, t_s: f64) -> u64 {
-        (t_s / self.noise_interval_s + KNOT_SLACK).floor().max(0.0) as u64
+        let q = t_s / self.noise_interval_s;
+        let nearest = q.round();
+        let knot_slack_s = self.knot_slack_s(t_s);
+        let j = if (nearest * self.noise_interval_s - t_s).abs() <= knot_slack_s {
+            nearest
+        } else {
+            q.floor()
+        };
+        j.max(0.0) as u64
+    }
+
+    /// How close to a knot a time counts as on it: a billionth of the interval, or a few
+    /// rounding errors of the time itself, whichever is larger.
+    #[inline]
+    fn knot_slack_s(&self, t_s: f64) -> f64 {
+        (KNOT_SLACK * self.noise_interval_s).max(8.0 * f64::EPSILON * t_s.abs())
     }
 
     /// The first noise knot after `t_s` (strictly inside the interval it starts), if it falls
@@ -56,7 +74,7 @@ impl StudyGrid {
     #[inline]
     pub fn noise_knot_between(&self, t_s: f64, end_s: f64) -> Option<f64> {
         let knot = (self.noise_knot_index(t_s) + 1) as f64 * self.noise_interval_s;
-        (knot < end_s - KNOT_SLACK * self.noise_interval_s).then_some(knot)
+        (knot > t_s && knot < end_s - self.knot_slack_s(end_s)).then_some(knot)
     }
 
     /// Output times t = 0, Δ, 2Δ, …, duration.
@@ -136,4 +154,54 @@ pub fn check_period_resolved(
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(step_s: f64, noise_interval_s: f64) -> StudyGrid {
+        StudyGrid {
+            duration_s: 1e8,
+            step_s,
+            output_interval_s: step_s,
+            noise_interval_s,
+            settling_window_s: 0.0,
+            earth: Earth::default(),
+        }
+    }
+
+    /// Every knot time K·Δn is in interval K, and a step from it to the next knot finds no knot
+    /// between (the case that made a zero-length sub-step: Δn = 0.1 s, K = 20 975 724, where
+    /// t/Δn rounds to 20 975 723.999999996).
+    #[test]
+    fn knot_times_are_in_their_own_interval_up_to_1e8_knots() {
+        for dn in [0.01, 0.05, 0.075, 0.1, 0.2, 0.25, 0.3, 1.0, 3.0, 5.0, 7.0] {
+            let g = grid(dn, dn);
+            let mut k: u64 = 20_975_724;
+            let mut lcg: u64 = 1;
+            for _ in 0..20_000 {
+                let t = k as f64 * dn;
+                assert_eq!(g.noise_knot_index(t), k, "Δn = {dn}, knot {k}");
+                let next = (k + 1) as f64 * dn;
+                assert_eq!(g.noise_knot_between(t, next), None, "Δn = {dn}, knot {k}");
+                let half = g.noise_knot_between(t - 0.5 * dn, next);
+                assert_eq!(half, Some(t), "Δn = {dn}, knot {k}");
+                lcg = lcg
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                k = 1 + (lcg >> 11) % 100_000_000;
+            }
+        }
+    }
+
+    /// k·step_s a rounding error short of a knot counts as on it (0.3 s steps, 0.1-s knots).
+    #[test]
+    fn a_step_end_a_rounding_error_from_a_knot_is_on_it() {
+        let g = grid(0.1, 0.3);
+        let t = 3.0 * 0.1; // 0.30000000000000004
+        assert_eq!(g.noise_knot_index(t), 1);
+        assert_eq!(g.noise_knot_index(0.29999999999999993), 1);
+        assert_eq!(g.noise_knot_between(0.2, t), None);
+    }
 }

@@ -308,6 +308,16 @@ fn read_study(
             ),
         ));
     }
+    let knots = duration_s / noise_interval_s;
+    if knots > MAX_STEPS_PER_RUN {
+        return Err(s.error(
+            "noise_interval_s",
+            format!(
+                "a run of duration_h = {} h draws its noise {knots:.3e} times (and steps at least as often); expected at most {MAX_STEPS_PER_RUN:.0e} (raise noise_interval_s)",
+                duration_s / S_PER_H
+            ),
+        ));
+    }
     if outputs > MAX_OUTPUTS_PER_RUN {
         return Err(s.error(
             "output_interval_s",

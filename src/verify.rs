@@ -94,8 +94,14 @@ pub fn verify_step(study: &mut Study, runs: usize) -> StepVerification {
         .iter()
         .enumerate()
         .map(|(j, col)| {
+            // An angle's difference wrapped to (−180°, 180°] in the column's own unit.
+            let per_deg = match col.unit {
+                Unit::Arcmin => 60.0,
+                Unit::Arcsec => 3600.0,
+                _ => 1.0,
+            };
             let diff = |x: f64, y: f64| match col.role {
-                Role::AngleError => crate::units::wrap_deg_180(x - y).abs(),
+                Role::AngleError => (crate::units::wrap_deg_180((x - y) / per_deg) * per_deg).abs(),
                 _ if col.unit == Unit::Flag => ((x != y) as u8) as f64,
                 _ => (x - y).abs(),
             };

@@ -809,6 +809,8 @@ macro_rules! integrate_body {
     // nothing and draws nothing) their values are gathered once, not once per step: the
     // gathering was a twentieth of the linear study's time.
     let steady = setups.iter().all(RunSetup::sensors_steady);
+    // Which lanes' steps end on the noise knots: a run without noise steps as it does alone.
+    let lane_noisy: Vec<bool> = setups.iter().map(|s| !s.sensors_steady()).collect();
     let mut sensors_ahead: Vec<Sensors<T>> = Vec::with_capacity(steps_per_out + 1);
     if steady {
         sensors_ahead.push(sensors_now(setups));
@@ -887,7 +889,7 @@ macro_rules! integrate_body {
                             h,
                             t_end,
                             systems[i].breakpoints_s.get(next_breakpoint[i]).copied(),
-                            !steady,
+                            lane_noisy[i],
                         );
                         t0[i] = lane_t[i];
                         h_l[i] = piece.h_s;
