@@ -6,10 +6,14 @@
 //!
 //! Per step: the time-only motion (hull, ground, seaway) at t, t + h/2, t + h, each once for
 //! the block and reused over a steady leg (`VoyageProfile::steady_until_s`); the sensor values
-//! (drawn an output interval ahead, [`draw_sensors_ahead`]) and the sin/cos anchors of the
-//! slowly moving angles at the step start (rotated on from the last step's,
+//! (drawn per noise knot an output interval ahead, [`draw_sensors_ahead`]) and the sin/cos
+//! anchors of the slowly moving angles at the step start (rotated on from the last step's,
 //! [`StepInputs::advanced`]); four right-hand sides ([`eval_angles`]: the first with the
 //! anchors themselves, the others expanding about them); then the state check.
+//! A step that holds a lane's voyage breakpoint or a noise knot is split there, each lane into
+//! its own sub-steps ([`rk4_substep`], the motion's limit from below at a breakpoint), so the
+//! inputs are smooth inside every (sub-)step and RK4 keeps its fourth order; the step starts'
+//! heading errors feed the largest |error| ([`PeakTracker`]).
 //! Compiled per vector unit and per set of moving states (`integrate_lanes`).
 
 use super::{check_state, summarise, RunSetup, RunSystem, N_METRICS, N_STATE};
