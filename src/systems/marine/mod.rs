@@ -96,9 +96,9 @@ type State = kernel::State<f64>;
 
 impl RunSystem {
     /// The time-only motion at `t_s`, and until when it stays the same (−∞ in a seaway or a
-    /// manoeuvre; see `VoyageProfile::steady_until_s`).
+    /// manoeuvre; see `VoyageProfile::steady_until_s`). `left`: the limit from below at a
+    /// breakpoint (a step's last stage there).
     #[inline]
-    /// `left`: the limit from below at a breakpoint (a step's last stage there).
     fn motion_steady(&self, t_s: f64, left: bool, cursor: &mut usize) -> (Motion<f64>, f64) {
         let hull = if left {
             self.profile.at_left(t_s, cursor)
