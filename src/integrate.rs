@@ -14,25 +14,7 @@ pub fn rk4_step<T, const N: usize>(
 ) where
     T: Copy + Add<Output = T> + Mul<f64, Output = T>,
 {
-    // x + (h/2) k etc., written state-first so a block of runs can be the left operand
-    // (a product of two numbers does not depend on their order).
-    let k1 = f(t, x);
-    let mut y = *x;
-    for i in 0..N {
-        y[i] = x[i] + k1[i] * (0.5 * h);
-    }
-    let k2 = f(t + 0.5 * h, &y);
-    for i in 0..N {
-        y[i] = x[i] + k2[i] * (0.5 * h);
-    }
-    let k3 = f(t + 0.5 * h, &y);
-    for i in 0..N {
-        y[i] = x[i] + k3[i] * h;
-    }
-    let k4 = f(t + h, &y);
-    for i in 0..N {
-        x[i] = x[i] + (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]) * (h / 6.0);
-    }
+    rk4_step_to(x, t, h, t + h, false, &mut |t, _, y| f(t, y));
 }
 
 /// [`rk4_step`] for a step that ends on `t1` (= t + h up to rounding) where the right-hand side
@@ -51,6 +33,8 @@ pub fn rk4_step_to<T, const N: usize>(
 ) where
     T: Copy + Add<Output = T> + Mul<f64, Output = T>,
 {
+    // x + (h/2) k etc., written state-first so a block of runs can be the left operand
+    // (a product of two numbers does not depend on their order).
     let k1 = f(t, false, x);
     let mut y = *x;
     for i in 0..N {
