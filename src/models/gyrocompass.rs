@@ -58,13 +58,17 @@
 //!   point k V_N/(R Ω cos φ) (a residual, no transient); through K_v it would set off a swing,
 //!   which the damping cut-out prevents.
 //! * *Damping cut-out* (every damped variant). The damping term (C ṡ_f, D s or K_v s) is
-//!   switched off while the log-derived acceleration |dV̂/dt| (the log speed through its own
-//!   first-order differentiator of time constant τ_c) exceeds a threshold or the turn rate
-//!   from the heading |Δ(ψ − α)/Δt| (differenced over the last step) exceeds another, and back
-//!   on once neither has been exceeded for the hold time ([`CutoutSwitch`]). The switch is
-//!   decided at step boundaries only and held over the step, so RK4 never integrates across
-//!   a discontinuity of its own making; the oil vessel of the horizontal-damping variant keeps
-//!   following the level while cut out, so the damper comes back without a jolt.
+//!   switched off at the instant the log-derived acceleration |dV̂/dt| (the log speed through
+//!   its own first-order differentiator of time constant τ_c) or the turn rate of the raw
+//!   heading |d(ψ − α)/dt| exceeds its threshold, and back on exactly the hold time after the
+//!   last instant either did ([`CutoutSwitch`], [`cutout_excess`]). The kernel ends a step on
+//!   every switching instant: a threshold crossing inside a step is located by re-integrating
+//!   the step to the crossing (regula falsi, to 1e-7 s), a jump across a threshold (a turn's
+//!   start) switches at the breakpoint, and the release is a breakpoint of its own; so RK4
+//!   never integrates across a switch and keeps its order. An exceedance shorter than a step
+//!   that starts and ends below the thresholds is not seen. The oil vessel of the
+//!   horizontal-damping variant keeps following the level while cut out, so the damper comes
+//!   back without a jolt.
 //! * *Speed-error corrector lag*. The correction δ̂ of [`speed_corrected_heading`] reaches the
 //!   indication through a first-order lag of time constant τ_δ: δ̇_f = (δ̂ − δ_f)/τ_δ, the
 //!   indicated heading ψ − α − δ_f.
@@ -116,34 +120,101 @@ pub struct CutoutParams<T = f64> {
     pub filter_tau_s: T,
 }
 
-/// The cut-out's switch, advanced once per integration step (at its start) and held over it.
+/// How far a lane is over the cut-out's thresholds: max(|dV̂/dt|/a_th, |d(ψ − α)/dt|/r_th) − 1,
+/// positive while either is exceeded (strictly), from the log-derived acceleration and the
+/// rate of the raw heading ψ − α at one instant.
+#[inline(always)]
+pub fn cutout_excess<T: Real>(
+    p: &CutoutParams<T>,
+    log_acceleration_m_s2: T,
+    raw_heading_rate_rad_s: T,
+) -> T {
+    let a = log_acceleration_m_s2.abs() * (T::splat(1.0) / p.acceleration_threshold_m_s2);
+    let r = raw_heading_rate_rad_s.abs() * (T::splat(1.0) / p.turn_rate_threshold_rad_s);
+    a.max(r) - T::splat(1.0)
+}
+
+/// Where one run's cut-out is ([`CutoutSwitch`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum CutoutPhase {
+    /// Damping on, no threshold exceeded.
+    #[default]
+    On,
+    /// Damping off, a threshold exceeded now.
+    Exceeding,
+    /// Damping off, neither threshold exceeded since the given time minus the hold time: on
+    /// again at `release_s`.
+    Holding { release_s: f64 },
+}
+
+/// The cut-out's switch in continuous time: the damping goes off at the instant either
+/// threshold is exceeded ([`cutout_excess`] > 0) and comes back on exactly `hold_s` after the
+/// last instant one was. The kernel feeds it the excess at each (sub-)step's start (the limit
+/// from above, where the motion or the log noise may jump) with [`CutoutSwitch::observe`], and
+/// locates the crossings inside a step by re-integrating the step to them.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CutoutSwitch {
-    /// True: the damping is switched off.
-    pub cut: bool,
-    /// Last step start at which a threshold was exceeded.
-    pub last_exceeded_s: f64,
+    pub phase: CutoutPhase,
 }
 
 impl CutoutSwitch {
-    /// Cut out when either threshold is exceeded (strictly); back on at the first step start
-    /// at least `hold_s` after the last exceedance. Returns the state for the coming step.
-    pub fn update(
-        &mut self,
-        p: &CutoutParams,
-        t_s: f64,
-        acceleration_m_s2: f64,
-        turn_rate_rad_s: f64,
-    ) -> bool {
-        if acceleration_m_s2.abs() > p.acceleration_threshold_m_s2
-            || turn_rate_rad_s.abs() > p.turn_rate_threshold_rad_s
-        {
-            self.cut = true;
-            self.last_exceeded_s = t_s;
-        } else if self.cut && t_s - self.last_exceeded_s >= p.hold_s {
-            self.cut = false;
+    /// True while the damping is on.
+    pub fn damping_on(&self) -> bool {
+        self.phase == CutoutPhase::On
+    }
+
+    /// When a holding switch turns the damping back on.
+    pub fn release_s(&self) -> Option<f64> {
+        match self.phase {
+            CutoutPhase::Holding { release_s } => Some(release_s),
+            _ => None,
         }
-        self.cut
+    }
+
+    /// The excess at time `t_s` as the limit from above (a step's start): off when it is
+    /// positive, holding from `t_s` when it is not and was, on once the hold has run out.
+    /// Returns whether the damping is on from `t_s`.
+    pub fn observe(&mut self, t_s: f64, excess: f64, hold_s: f64) -> bool {
+        if let CutoutPhase::Holding { release_s } = self.phase {
+            if t_s >= release_s {
+                self.phase = CutoutPhase::On;
+            }
+        }
+        self.phase = match (self.phase, excess > 0.0) {
+            (_, true) => CutoutPhase::Exceeding,
+            (CutoutPhase::Exceeding, false) => CutoutPhase::Holding {
+                release_s: t_s + hold_s,
+            },
+            (phase, false) => phase,
+        };
+        self.damping_on()
+    }
+
+    /// Whether the excess at the end of a step, `end_excess`, means a crossing inside the step
+    /// that changes what the switch does: on → over a threshold, or exceeding → under both
+    /// (locate it, [`CutoutSwitch::crossed`]). A holding switch seeing an exceedance again
+    /// just goes back to exceeding (the damping is off either way), which this does.
+    pub fn crossing_inside(&mut self, end_excess: f64) -> bool {
+        match (self.phase, end_excess > 0.0) {
+            (CutoutPhase::On, true) | (CutoutPhase::Exceeding, false) => true,
+            (CutoutPhase::Holding { .. }, true) => {
+                self.phase = CutoutPhase::Exceeding;
+                false
+            }
+            _ => false,
+        }
+    }
+
+    /// The located crossing at `t_s` (the first instant found past it): on → exceeding, or
+    /// exceeding → holding until `t_s + hold_s`.
+    pub fn crossed(&mut self, t_s: f64, hold_s: f64) {
+        self.phase = match self.phase {
+            CutoutPhase::On => CutoutPhase::Exceeding,
+            CutoutPhase::Exceeding => CutoutPhase::Holding {
+                release_s: t_s + hold_s,
+            },
+            phase => phase,
+        };
     }
 }
 

@@ -53,6 +53,8 @@ impl AxisMotion {
 pub struct SeaMotion {
     /// Yaw of the hull about its course (adds to the ship's head).
     pub yaw_rad: f64,
+    /// Its rate.
+    pub yaw_rate_rad_s: f64,
     /// Acceleration of the compass in the level course frame (forward, starboard, down).
     pub accel_forward_m_s2: f64,
     pub accel_starboard_m_s2: f64,
@@ -118,6 +120,7 @@ impl SeaState {
         let a = r_ddot * self.lever_arm_frd_m;
         SeaMotion {
             yaw_rad: yaw,
+            yaw_rate_rad_s: yaw_rate,
             accel_forward_m_s2: a[0],
             accel_starboard_m_s2: a[1],
             accel_down_m_s2: a[2],

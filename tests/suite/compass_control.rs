@@ -3,7 +3,7 @@
 //! compensation; the cut-out's switch; the reference designs and the configs that use them.
 
 use crate::common::*;
-use gyromc::models::gyrocompass::{CutoutParams, CutoutSwitch};
+use gyromc::models::gyrocompass::{cutout_excess, CutoutParams, CutoutPhase, CutoutSwitch};
 use gyromc::runner::simulate_run;
 use gyromc::study::{load_study, parse_study, Overrides};
 use std::f64::consts::PI;
@@ -250,30 +250,44 @@ fn log_scale_error_under_compensation_and_cutout_adds_the_settle_point_minus_asi
 }
 
 #[test]
-fn cutout_switch_cuts_on_either_threshold_and_restores_after_exactly_the_hold_time() {
-    // Oracle: the switching rule as documented (strict thresholds, on again at the first step
-    // start ≥ hold after the last exceedance).
+fn cutout_switch_cuts_on_either_threshold_and_restores_exactly_the_hold_time_after_the_last_exceedance(
+) {
+    // Oracle: the switching rule as documented, in continuous time (strict thresholds; off at
+    // the instant one is exceeded, on again exactly `hold` after the last instant one was).
     let p = CutoutParams {
         acceleration_threshold_m_s2: 0.05,
         turn_rate_threshold_rad_s: 0.02,
         hold_s: 5.0,
         filter_tau_s: 1.0,
     };
+    let excess = |a: f64, r: f64| cutout_excess(&p, a, r);
+    assert_eq!(excess(0.05, 0.0), 0.0, "at a threshold is not over it");
+    assert!((excess(0.06, 0.01) - 0.2).abs() < 1e-12);
+    assert!((excess(0.0, -0.03) - 0.5).abs() < 1e-12);
     let mut s = CutoutSwitch::default();
-    let mut states = Vec::new();
-    for step in 0..20 {
-        let t = step as f64;
-        // acceleration over the threshold at t = 2, 3; turn rate at t = 8; exactly at it at 15.
-        let a = if (2..=3).contains(&step) { 0.06 } else { 0.0 };
-        let r = match step {
-            8 => -0.03,
-            15 => 0.02,
-            _ => 0.0,
-        };
-        states.push(s.update(&p, t, a, r));
-    }
-    let expected: Vec<bool> = (0..20).map(|i| (2..13).contains(&i)).collect();
-    assert_eq!(states, expected);
+    assert!(s.observe(0.0, excess(0.0, 0.0), p.hold_s));
+    // A jump over the acceleration threshold at a step's start: off from there.
+    assert!(!s.observe(2.0, excess(0.06, 0.0), p.hold_s));
+    // Under both at 3 s: held off until 8 s.
+    assert!(!s.observe(3.0, excess(0.0, 0.0), p.hold_s));
+    assert_eq!(s.release_s(), Some(8.0));
+    assert!(!s.observe(7.999, excess(0.0, 0.0), p.hold_s));
+    assert!(s.observe(8.0, excess(0.0, 0.0), p.hold_s));
+    // A crossing inside a step, located at 10.25 s: off; under both again at 11.5 s: held
+    // until 16.5 s; over a threshold again while holding: exceeding, nothing to locate.
+    assert!(s.crossing_inside(excess(0.0, -0.03)));
+    s.crossed(10.25, p.hold_s);
+    assert_eq!(s.phase, CutoutPhase::Exceeding);
+    assert!(
+        !s.crossing_inside(excess(0.07, 0.0)),
+        "still exceeding: no crossing"
+    );
+    assert!(s.crossing_inside(excess(0.0, 0.0)));
+    s.crossed(11.5, p.hold_s);
+    assert_eq!(s.phase, CutoutPhase::Holding { release_s: 16.5 });
+    assert!(!s.crossing_inside(excess(0.06, 0.0)));
+    assert_eq!(s.phase, CutoutPhase::Exceeding);
+    assert!(!s.damping_on());
 }
 
 /// The `[compass]` table of a TOML file.

@@ -24,15 +24,15 @@ use crate::models::dead_reckoning::dr_rates;
 use crate::models::fast_trig::sin_cos;
 use crate::models::frame::{frame_motion, GroundRates};
 use crate::models::gyrocompass::{
-    compass_rates, CompassInputs, CompassParams, CompassRates, CompassState, CutoutParams,
-    CutoutSwitch, SwingParams,
+    compass_rates, cutout_excess, CompassInputs, CompassParams, CompassRates, CompassState,
+    CutoutParams, CutoutSwitch, SwingParams,
 };
 use crate::models::lanes::{
     advance_angle, angle_near, cos_near, sin_cos_near, Angle, Lanes, Real, LANES,
 };
 use crate::record::{RunFailure, RunSeries};
 use crate::systems::marine::{compliance, MarineConfig};
-use crate::units::{wrap_rad_pi, Dir, M_PER_NMI, RAD_PER_DEG};
+use crate::units::{wrap_rad_pi, M_PER_NMI, RAD_PER_DEG};
 
 /// Steps between exact anchors (sin/cos of the slow angles by polynomial); in between, each
 /// step rotates the last step's anchors ([`StepInputs::advanced`]). Every output time is
@@ -50,6 +50,8 @@ pub(super) struct Motion<T> {
     pub ground: GroundRates<T>,
     pub f_up_m_s2: T,
     pub true_heading: Angle<T>,
+    /// ψ̇: the hull's turn rate plus the seaway's yaw rate.
+    pub heading_rate_rad_s: T,
     /// V_N/R (φ̇) and |V| (the distance run's rate).
     pub v_north_over_r_rad_s: T,
     pub ground_speed_m_s: T,
@@ -609,6 +611,149 @@ fn rk4_substep<T: Real, const ACTIVE: u32>(
     start_versine
 }
 
+/// Switchings of one lane's cut-out located inside one step at most; past them the switch
+/// keeps its state to the step's end (a guard against a threshold the damping's own switching
+/// crosses back and forth, as with a zero hold time).
+const MAX_SWITCHINGS_PER_STEP: u32 = 8;
+
+/// A located switching instant is within this of the true one (s).
+const CROSSING_TOLERANCE_S: f64 = 1e-7;
+
+/// [`cutout_excess`] at one evaluation: the log-derived acceleration and the rate of the raw
+/// heading, ψ̇ − α̇.
+#[inline(always)]
+fn excess_at<T: Real>(cp: &CutoutParams<T>, e: &Eval<T>, mo: &Motion<T>) -> T {
+    cutout_excess(
+        cp,
+        e.rates.log_acceleration_m_s2,
+        mo.heading_rate_rad_s - e.dx[0],
+    )
+}
+
+/// 1 where a lane's damping is on, 0 where its cut-out holds it off.
+#[inline]
+fn damping_of<T: Real>(switches: &[CutoutSwitch]) -> T {
+    T::from_fn(|i| if switches[i].damping_on() { 1.0 } else { 0.0 })
+}
+
+/// After a (sub-)step from `x_before` at `t0_s` over `h_s` (lanes in `moved`), with the cut-out's
+/// excess `start_excess` at its start and `end_excess` at its end: the lanes whose switch a
+/// crossing inside the step changes ([`CutoutSwitch::crossing_inside`]) have it located by
+/// regula falsi (Illinois), each trial a sub-step of its own from `x_before` with the same
+/// inputs, to [`CROSSING_TOLERANCE_S`], the bracket's end past the crossing taken. A switch
+/// going off, or coming back on before the step's end (a hold shorter than the rest of the
+/// step), puts the lane back to that instant: `x` holds the lane's state there and the result
+/// names the time, from which the caller steps on. A release after the step's end is the
+/// switch's own ([`CutoutSwitch::release_s`]), a breakpoint of a later step.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn cutout_crossings<T: Real, const ACTIVE: u32>(
+    x: &mut State<T>,
+    x_before: &State<T>,
+    t0_s: &[f64; LANES],
+    h_s: &[f64; LANES],
+    start_excess: &[f64; LANES],
+    end_excess: &T,
+    moved: &[bool; LANES],
+    switches: &mut [CutoutSwitch],
+    hold_s: &[f64],
+    systems: &[RunSystem],
+    earth: &crate::earth::Earth,
+    compass: &CompassParams<T>,
+    cursors: &mut [usize],
+    inputs: &StepInputs<T>,
+) -> [Option<f64>; LANES] {
+    let mut back = [None; LANES];
+    let n = T::N;
+    let mut locate = [false; LANES];
+    for i in (0..n).filter(|&i| moved[i]) {
+        locate[i] = switches[i].crossing_inside(end_excess.lane(i));
+    }
+    if !locate.iter().any(|&l| l) {
+        return back;
+    }
+    let cp = compass.cutout.as_ref().expect("called with a cut-out");
+    let right = [false; LANES];
+    // The state after a sub-step of `tau[i]` from each lane's start (0: where it was).
+    let trial = |tau: &[f64; LANES], cursors: &mut [usize]| {
+        let mut y = *x_before;
+        let t1: [f64; LANES] = std::array::from_fn(|i| t0_s[i] + tau[i]);
+        rk4_substep::<T, ACTIVE>(
+            &mut y, t0_s, tau, &t1, &right, systems, earth, compass, cursors, inputs,
+        );
+        (y, t1)
+    };
+    // Bracket [a, b] of the crossing in each lane: a before it, b past it (excess > 0 when the
+    // switch was on, ≤ 0 when it was exceeding); `side` for Illinois' halving.
+    let mut a = [0.0; LANES];
+    let mut b = *h_s;
+    let mut ga = *start_excess;
+    let mut gb: [f64; LANES] = std::array::from_fn(|i| end_excess.lane(i));
+    let up: [bool; LANES] = std::array::from_fn(|i| i < n && switches[i].damping_on());
+    let mut side = [0i8; LANES];
+    for _ in 0..64 {
+        let open: [bool; LANES] =
+            std::array::from_fn(|i| locate[i] && b[i] - a[i] > CROSSING_TOLERANCE_S);
+        if !open.iter().any(|&o| o) {
+            break;
+        }
+        let tau: [f64; LANES] = std::array::from_fn(|i| {
+            if !open[i] {
+                return 0.0;
+            }
+            let c = b[i] - gb[i] * (b[i] - a[i]) / (gb[i] - ga[i]);
+            if c > a[i] && c < b[i] {
+                c
+            } else {
+                0.5 * (a[i] + b[i])
+            }
+        });
+        let (y, t1) = trial(&tau, cursors);
+        let mo = motion_per_lane::<T>(systems, &t1, &right, cursors);
+        let g = excess_at(cp, &eval_with(earth, compass, &mo, &y, inputs), &mo);
+        for i in (0..n).filter(|&i| open[i]) {
+            let gc = g.lane(i);
+            let past = if up[i] { gc > 0.0 } else { gc <= 0.0 };
+            if past {
+                (b[i], gb[i]) = (tau[i], gc);
+                if side[i] == 1 {
+                    ga[i] *= 0.5;
+                }
+                side[i] = 1;
+            } else {
+                (a[i], ga[i]) = (tau[i], gc);
+                if side[i] == -1 {
+                    gb[i] *= 0.5;
+                }
+                side[i] = -1;
+            }
+        }
+    }
+    // Each lane's switching instant, and how far into the step it is put back (0: not).
+    let mut tau = [0.0; LANES];
+    for i in (0..n).filter(|&i| locate[i]) {
+        let t_cross = t0_s[i] + b[i];
+        let was_on = up[i];
+        switches[i].crossed(t_cross, hold_s[i]);
+        if was_on {
+            tau[i] = b[i];
+        } else if t_cross + hold_s[i] < t0_s[i] + h_s[i] {
+            tau[i] = t_cross + hold_s[i] - t0_s[i];
+        }
+    }
+    if tau.iter().all(|&v| v == 0.0) {
+        return back;
+    }
+    let (y, t1) = trial(&tau, cursors);
+    for i in (0..n).filter(|&i| tau[i] > 0.0) {
+        for k in 0..N_STATE {
+            x[k].set_lane(i, y[k].lane(i));
+        }
+        back[i] = Some(t1[i]);
+    }
+    back
+}
+
 /// A block's motion from each lane's.
 #[inline]
 fn gather_motion<T: Real>(per: &[Motion<f64>; LANES]) -> Motion<T> {
@@ -628,6 +773,7 @@ fn gather_motion<T: Real>(per: &[Motion<f64>; LANES]) -> Motion<T> {
             sin: f(|m| m.true_heading.sin),
             cos: f(|m| m.true_heading.cos),
         },
+        heading_rate_rad_s: f(|m| m.heading_rate_rad_s),
         v_north_over_r_rad_s: f(|m| m.v_north_over_r_rad_s),
         ground_speed_m_s: f(|m| m.ground_speed_m_s),
     }
@@ -802,11 +948,11 @@ macro_rules! integrate_body {
         &failed,
         &mut metrics,
     );
-    // Damping cut-out: decided at each step's start from the log-derived acceleration and the
-    // turn rate of the raw heading ψ − α differenced over the last step, held over the step.
-    let cutouts: Vec<Option<CutoutParams>> = systems.iter().map(|s| s.compass.cutout).collect();
+    // Damping cut-out: each lane's switch, and its hold time (module docs of
+    // models::gyrocompass, "Damping cut-out").
+    let hold_s: Vec<f64> =
+        systems.iter().map(|s| s.compass.cutout.map_or(0.0, |c| c.hold_s)).collect();
     let mut switches = vec![CutoutSwitch::default(); n];
-    let mut previous_heading: Vec<Option<Dir>> = vec![None; n];
     let mut step = 0usize;
     let mut n_failed = 0usize;
     // With every lane's sensors steady (biases only, no noise: each process's step changes
@@ -825,12 +971,13 @@ macro_rules! integrate_body {
     // Largest |heading error| over the steps from the settling window on.
     let mut peaks = PeakTracker::<T>::new();
     // The earliest next breakpoint of any lane, and the next noise knot after the step start.
-    let earliest_breakpoint = |next: &[usize]| {
+    let earliest_breakpoint = |next: &[usize], switches: &[CutoutSwitch]| {
         (0..n)
             .filter_map(|i| systems[i].breakpoints_s.get(next[i]).copied())
+            .chain(switches.iter().filter_map(CutoutSwitch::release_s))
             .fold(f64::INFINITY, f64::min)
     };
-    let mut block_breakpoint_s = earliest_breakpoint(&next_breakpoint);
+    let mut block_breakpoint_s = earliest_breakpoint(&next_breakpoint, &switches);
     let mut next_knot_s = f64::NEG_INFINITY;
     'outputs: for _ in 1..n_out {
         let first_knot = grid.noise_knot_index(step as f64 * h);
@@ -852,59 +999,94 @@ macro_rules! integrate_body {
                     StepInputs::advanced(&si, &x, sensors, lat_err)
                 };
             }
-            if compass.cutout.is_some() {
+            // The cut-out at the step's start (the limit from above: a turn's start switches
+            // here), and how far each lane is over its thresholds (a crossing's bracket).
+            let mut start_excess = [0.0; LANES];
+            if let Some(cp) = &compass.cutout {
                 let mo = *cache.at(&systems, t, &mut cursors);
                 let e = eval_angles(&earth, &compass, &mo, &x, &si, StageAngles::at_anchors(&si));
-                let mut damping_on = [1.0; LANES];
+                let g = excess_at(cp, &e, &mo);
                 for i in 0..n {
-                    let cp = cutouts[i].as_ref().expect("same laws in every lane");
-                    let heading = e.rates.heading_raw.dir(i);
-                    let turn_rate =
-                        previous_heading[i].map_or(0.0, |prev| heading.minus(prev).angle_rad() / h);
-                    previous_heading[i] = Some(heading);
-                    let cut =
-                        switches[i].update(cp, t, e.rates.log_acceleration_m_s2.lane(i), turn_rate);
-                    damping_on[i] = if cut { 0.0 } else { 1.0 };
+                    start_excess[i] = g.lane(i);
+                    switches[i].observe(t, g.lane(i), hold_s[i]);
                 }
-                si.damping_on = T::from_fn(|i| damping_on[i]);
+                si.damping_on = damping_of(&switches);
             }
-            // The step ends on every breakpoint of a lane's voyage and every noise knot inside
-            // it: split into sub-steps there (each lane its own), else one step for the block.
+            // The step ends on every breakpoint of a lane's voyage, every noise knot and every
+            // switching of its cut-out inside it: split into sub-steps there (each lane its
+            // own), else one step for the block.
             let t_end = t + h;
             if !steady && next_knot_s <= t {
                 next_knot_s = (grid.noise_knot_index(t) + 1) as f64 * grid.noise_interval_s;
             }
             let split = block_breakpoint_s <= t_end
                 || (!steady && next_knot_s < t_end && grid.noise_knot_between(t, t_end).is_some());
-            let (start_versine, split_lanes) = if split {
-                let mut lane_t = [t; LANES];
-                let mut done = [false; LANES];
-                let mut start_versine = T::splat(0.0);
-                let mut split_lanes = [false; LANES];
-                let mut first_round = true;
+            let mut lane_t = [t; LANES];
+            let mut done = [true; LANES];
+            let mut put_backs = [0u32; LANES];
+            let mut start_versine = T::splat(0.0);
+            let mut split_lanes = [false; LANES];
+            if split {
+                done[..n].fill(false);
+            } else {
+                let x_start = x;
+                let mut rhs = BlockRhs {
+                    systems: &systems,
+                    earth: &earth,
+                    compass: &compass,
+                    cache: &mut cache,
+                    cursors: &mut cursors,
+                    inputs: &si,
+                    start_versine: T::splat(0.0),
+                };
+                rk4_step_rhs::<_, N_STATE, ACTIVE>(&mut x, t, h, &mut rhs);
+                start_versine = rhs.start_versine;
+                if let Some(cp) = &compass.cutout {
+                    // A threshold crossed inside the step: the lane goes back to the crossing
+                    // and takes the rest of the step as sub-steps.
+                    let mo = *cache.at(&systems, t_end, &mut cursors);
+                    let g = excess_at(cp, &eval_with(&earth, &compass, &mo, &x, &si), &mo);
+                    let moved = [true; LANES];
+                    let back = cutout_crossings::<T, ACTIVE>(
+                        &mut x, &x_start, &[t; LANES], &[h; LANES], &start_excess, &g, &moved,
+                        &mut switches, &hold_s, &systems, &earth, &compass, &mut cursors, &si,
+                    );
+                    for i in 0..n {
+                        if let Some(t_back) = back[i] {
+                            lane_t[i] = t_back;
+                            done[i] = false;
+                            split_lanes[i] = true;
+                        }
+                    }
+                }
+            }
+            if done.iter().any(|d| !d) {
+                // Each round moves every lane not yet at the step's end by one sub-step.
+                let mut first_round = split;
                 loop {
                     let (mut t0, mut h_l, mut t1) = ([t_end; LANES], [0.0; LANES], [t_end; LANES]);
                     let mut left = [false; LANES];
                     let mut any = false;
                     for i in (0..n).filter(|&i| !done[i]) {
-                        let piece = grid.substep_end(
-                            lane_t[i],
-                            t,
-                            h,
-                            t_end,
-                            systems[i].breakpoints_s.get(next_breakpoint[i]).copied(),
-                            lane_noisy[i],
-                        );
+                        let voyage_breakpoint =
+                            systems[i].breakpoints_s.get(next_breakpoint[i]).copied();
+                        let release = switches[i].release_s().filter(|&r| r > lane_t[i]);
+                        let ends = match (voyage_breakpoint, release) {
+                            (Some(b), Some(r)) => Some(b.min(r)),
+                            (b, r) => b.or(r),
+                        };
+                        let piece = grid.substep_end(lane_t[i], t, h, t_end, ends, lane_noisy[i]);
                         t0[i] = lane_t[i];
                         h_l[i] = piece.h_s;
                         t1[i] = piece.end_s;
-                        left[i] = piece.at_breakpoint;
+                        // The motion's limit from below only at the voyage's own breakpoints.
+                        left[i] = piece.at_breakpoint && voyage_breakpoint == Some(piece.end_s);
                         any = true;
                     }
                     if !any {
                         break;
                     }
-                    let inputs = if first_round {
+                    let mut inputs = if first_round {
                         si
                     } else {
                         let mut sensors = sensors_ahead[0];
@@ -922,6 +1104,21 @@ macro_rules! integrate_body {
                         fresh.damping_on = si.damping_on;
                         fresh
                     };
+                    // The cut-out at each sub-step's start inside the step (a breakpoint, a knot,
+                    // a located crossing or a release: the limit from above).
+                    let mut round_excess = start_excess;
+                    if let (Some(cp), false) = (&compass.cutout, first_round) {
+                        let right = [false; LANES];
+                        let mo = motion_per_lane::<T>(&systems, &t0, &right, &mut cursors);
+                        let at = StageAngles::at_anchors(&inputs);
+                        let g = excess_at(cp, &eval_angles(&earth, &compass, &mo, &x, &inputs, at), &mo);
+                        for i in (0..n).filter(|&i| h_l[i] > 0.0) {
+                            round_excess[i] = g.lane(i);
+                            switches[i].observe(t0[i], g.lane(i), hold_s[i]);
+                        }
+                        inputs.damping_on = damping_of(&switches);
+                    }
+                    let x_before = x;
                     let v = rk4_substep::<T, ACTIVE>(
                         &mut x, &t0, &h_l, &t1, &left, &systems, &earth, &compass, &mut cursors,
                         &inputs,
@@ -938,7 +1135,27 @@ macro_rules! integrate_body {
                             }
                         }
                     }
+                    let mut back = [None; LANES];
+                    if let Some(cp) = &compass.cutout {
+                        let mo = motion_per_lane::<T>(&systems, &t1, &left, &mut cursors);
+                        let g = excess_at(cp, &eval_with(&earth, &compass, &mo, &x, &inputs), &mo);
+                        let moved: [bool; LANES] = std::array::from_fn(|i| {
+                            h_l[i] > 0.0 && put_backs[i] < MAX_SWITCHINGS_PER_STEP
+                        });
+                        back = cutout_crossings::<T, ACTIVE>(
+                            &mut x, &x_before, &t0, &h_l, &round_excess, &g, &moved,
+                            &mut switches, &hold_s, &systems, &earth, &compass, &mut cursors,
+                            &inputs,
+                        );
+                    }
                     for i in 0..n {
+                        if let Some(t_back) = back[i] {
+                            // Put back to a switching instant inside this sub-step.
+                            put_backs[i] += 1;
+                            lane_t[i] = t_back;
+                            split_lanes[i] = true;
+                            continue;
+                        }
                         if left[i] {
                             next_breakpoint[i] += 1;
                             // A corner of the error at the step's end too: no parabola there.
@@ -951,21 +1168,10 @@ macro_rules! integrate_body {
                     }
                     first_round = false;
                 }
-                block_breakpoint_s = earliest_breakpoint(&next_breakpoint);
-                (start_versine, split_lanes)
-            } else {
-                let mut rhs = BlockRhs {
-                    systems: &systems,
-                    earth: &earth,
-                    compass: &compass,
-                    cache: &mut cache,
-                    cursors: &mut cursors,
-                    inputs: &si,
-                    start_versine: T::splat(0.0),
-                };
-                rk4_step_rhs::<_, N_STATE, ACTIVE>(&mut x, t, h, &mut rhs);
-                (rhs.start_versine, [false; LANES])
-            };
+            }
+            if split || compass.cutout.is_some() {
+                block_breakpoint_s = earliest_breakpoint(&next_breakpoint, &switches);
+            }
             if t >= grid.settling_window_s {
                 peaks.step_start(&start_versine, &split_lanes);
             }

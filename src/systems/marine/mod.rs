@@ -108,11 +108,12 @@ impl RunSystem {
         let g = ground_motion(&hull, self.current_north_m_s, self.current_east_m_s);
         // A seaway adds the lever-arm acceleration (resolved from the course frame into north
         // and east through the course) and yaws the hull about its course.
-        let (mut a_north, mut a_east, mut f_up, mut true_heading) = (
+        let (mut a_north, mut a_east, mut f_up, mut true_heading, mut heading_rate) = (
             g.a_north_m_s2,
             g.a_east_m_s2,
             self.earth.gravity_m_s2,
             hull.heading,
+            hull.heading_rate_rad_s,
         );
         let steady_until_s = match &self.sea {
             Some(sea) => {
@@ -122,6 +123,7 @@ impl RunSystem {
                 a_east += m.accel_forward_m_s2 * c.sin + m.accel_starboard_m_s2 * c.cos;
                 f_up -= m.accel_down_m_s2;
                 true_heading = Dir::of(hull.heading_rad + m.yaw_rad);
+                heading_rate += m.yaw_rate_rad_s;
                 f64::NEG_INFINITY
             }
             // The limit from below at a breakpoint is not the motion that follows it.
@@ -137,6 +139,7 @@ impl RunSystem {
                 sin: true_heading.sin,
                 cos: true_heading.cos,
             },
+            heading_rate_rad_s: heading_rate,
             v_north_over_r_rad_s: v_n / self.earth.radius_m,
             ground_speed_m_s: (v_n * v_n + v_e * v_e).sqrt(),
         };
