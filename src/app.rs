@@ -58,7 +58,7 @@ impl Printed {
         self.stderr.push_str(line.as_ref());
         self.stderr.push('\n');
     }
-    fn error(e: impl std::fmt::Display) -> Printed {
+    pub fn error(e: impl std::fmt::Display) -> Printed {
         let mut p = Printed::default();
         p.err(format!("error: {e}"));
         p
@@ -567,6 +567,67 @@ pub fn run(
     (outcome, p)
 }
 
+/// `gyromc run --verify-step N`, after a whole study's tables are written: its first `runs`
+/// runs again at step_s/2 and step_s/4 ([`crate::verify`]), each quantity's numerical error set
+/// beside the narrowest 95 % interval of its statistics in `summary.parquet` (a warning where it
+/// is more than a tenth of it), and recorded in `manifest.json` as `numerical_error`.
+pub fn verify_run(study: &mut Study, out: &Path, runs: usize) -> (Outcome, Printed) {
+    let mut p = Printed::default();
+    let summary = match crate::report::load::read_parquet(&out.join("summary.parquet")) {
+        Ok(df) => crate::report::load::summary_rows(&df),
+        Err(e) => {
+            return (
+                Outcome::Failed,
+                Printed::error(format!("--verify-step: {e}")),
+            )
+        }
+    };
+    let intervals: Vec<crate::verify::Interval> = summary
+        .iter()
+        .filter(|r| r.t_s.is_none())
+        .filter_map(|r| {
+            Some(crate::verify::Interval {
+                quantity: &r.quantity,
+                statistic: &r.statistic,
+                lo: r.lo?,
+                hi: r.hi?,
+            })
+        })
+        .collect();
+    let v = crate::verify::verify_step(study, runs);
+    let beside = crate::verify::beside_statistics(&v, &intervals);
+    let (lines, warnings) = crate::verify::beside_lines(&v, &beside);
+    lines.into_iter().for_each(|l| p.out(l));
+    warnings.into_iter().for_each(|l| p.err(l));
+    // The manifest with the record added replaces the one written (atomically, under the
+    // directory's lock: the results stay complete throughout).
+    let _lock = match output::write::DirLock::acquire(out) {
+        Ok(l) => l,
+        Err(e) => return (Outcome::Failed, Printed::error(e)),
+    };
+    let path = out.join("manifest.json");
+    let mut manifest: serde_json::Value = match std::fs::read_to_string(&path)
+        .map_err(|e| e.to_string())
+        .and_then(|t| serde_json::from_str(&t).map_err(|e| e.to_string()))
+    {
+        Ok(m) => m,
+        Err(e) => {
+            return (
+                Outcome::Failed,
+                Printed::error(format!("--verify-step: reading {}: {e}", path.display())),
+            )
+        }
+    };
+    manifest["numerical_error"] = crate::verify::manifest_record(&v, &beside);
+    if let Err(e) = output::write::write_json(&path, &manifest) {
+        return (
+            Outcome::Failed,
+            Printed::error(format!("--verify-step: {e}")),
+        );
+    }
+    (Outcome::Success, p)
+}
+
 /// A finished shard `spec` under `out` streamed into [`StudyData`] (series spilled to a file
 /// beside the results beyond the in-memory limit shared by `stores` such stores), with how
 /// it was computed.
@@ -1044,7 +1105,11 @@ pub fn bench(study: &Study, runs: usize, threads: &[usize]) -> (Outcome, Printed
             }
             let threads = threads.iter().copied().max().unwrap_or(1);
             match bench::accuracy(study, 8, threads) {
-                Ok(a) => p.stdout.push_str(&bench::format_accuracy(study, &a)),
+                Ok(a) => {
+                    p.stdout.push_str(&bench::format_accuracy(study, &a));
+                    p.stdout
+                        .push_str(&bench::format_time_to_accuracy(study, &results, &a));
+                }
                 Err(e) => p
                     .stdout
                     .push_str(&format!("\naccuracy check not run: {e}\n")),

@@ -237,6 +237,53 @@ pub fn format_accuracy(study: &Study, a: &Accuracy) -> String {
     s
 }
 
+/// Per-run accuracy the time-to-accuracy line asks for: 1e-3° of heading, 1e-3 nmi of position.
+const TARGET_DEG: f64 = 1e-3;
+const TARGET_NMI: f64 = 1e-3;
+
+/// Time to a converged answer: the fastest measured wall time of the bench's runs on the most
+/// threads, with the accuracy the step reached (largest per-run |Δ| of the final heading and
+/// position errors against step/10, same noise paths). When the step misses 1e-3° or 1e-3 nmi,
+/// the step that would meet it and the time it would take, extrapolated at RK4's fourth order.
+pub fn format_time_to_accuracy(study: &Study, results: &[BenchResult], a: &Accuracy) -> String {
+    let Some(r) = results.iter().max_by_key(|r| r.threads) else {
+        return String::new();
+    };
+    let worst = |unit: &str| {
+        a.final_diff
+            .iter()
+            .filter(|(_, u, _)| u == unit)
+            .map(|(_, _, d)| *d)
+            .fold(0.0_f64, f64::max)
+    };
+    if !a
+        .final_diff
+        .iter()
+        .any(|(_, u, _)| u == "deg" || u == "nmi")
+    {
+        return String::new();
+    }
+    let (deg, nmi) = (worst("deg"), worst("nmi"));
+    // How much smaller a step each target needs (1 when met), at order 4.
+    let shrink = |err: f64, target: f64| (err / target).powf(0.25).max(1.0);
+    let factor = shrink(deg, TARGET_DEG).max(shrink(nmi, TARGET_NMI));
+    let mut s = format!(
+        "
+time to accuracy: {} runs on {} threads in {:.2} s at step {} s, per-run error {:.1e} deg and {:.1e} nmi (final values against step {} s)",
+        r.runs, r.threads, r.wall_s, study.grid.step_s, deg, nmi, a.fine_step_s
+    );
+    if factor > 1.0 {
+        s += &format!(
+            "; to reach {TARGET_DEG:e} deg and {TARGET_NMI:e} nmi: step ≈ {:.3} s, ≈ {:.1} s (extrapolated at order 4)\n",
+            study.grid.step_s / factor,
+            r.wall_s * factor
+        );
+    } else {
+        s += &format!(": within {TARGET_DEG:e} deg and {TARGET_NMI:e} nmi\n");
+    }
+    s
+}
+
 /// Wall time of each phase of a whole run through the path `gyromc run` takes: simulate into
 /// chunk files, read them back into the runs' rows and series store, compute every table,
 /// write the Parquet files (into a temporary directory, removed afterwards).

@@ -116,6 +116,11 @@ enum Command {
         /// Continue an interrupted run: keep the chunks already in OUT/shards/, run the rest.
         #[arg(long)]
         resume: bool,
+        /// After the tables: run the first RUNS runs again at step_s/2 and step_s/4, warn where
+        /// a quantity's numerical error is more than a tenth of its narrowest 95 % interval,
+        /// and record it in manifest.json (`numerical_error`). A study only, not a sweep or shard.
+        #[arg(long, value_name = "RUNS")]
+        verify_step: Option<usize>,
     },
     /// Merge the shards in a results directory (OUT/shards/) into the study's tables.
     Merge {
@@ -255,7 +260,14 @@ fn main() -> ExitCode {
             strict,
             shard,
             resume,
+            verify_step,
         } => match app::load_any(&study.config, &study.overrides()) {
+            Ok(Loaded::Study(_)) if verify_step.is_some() && shard.is_some() => finish((
+                Outcome::BadInput,
+                app::Printed::error(
+                    "--verify-step needs the whole study's tables: use it without --shard, or run `gyromc verify-step` on the config",
+                ),
+            )),
             Ok(Loaded::Study(mut s)) => {
                 if strict {
                     app::make_strict(&mut s);
@@ -274,8 +286,24 @@ fn main() -> ExitCode {
                 let bar = progress_bar(&s.name, runs, quiet);
                 let result = app::run(&s, &out, &opts, &|| bar.inc(1));
                 bar.finish_and_clear();
-                finish(result)
+                match (verify_step, shard, &result.0) {
+                    (Some(n), None, app::Outcome::Success | app::Outcome::CheckViolated) => {
+                        let (outcome, mut p) = result;
+                        let (v_outcome, v) = app::verify_run(&mut s, &out, n);
+                        p.stdout.push_str(&v.stdout);
+                        p.stderr.push_str(&v.stderr);
+                        let failed = matches!(v_outcome, app::Outcome::Failed);
+                        finish((if failed { v_outcome } else { outcome }, p))
+                    }
+                    _ => finish(result),
+                }
             }
+            Ok(Loaded::Design(_)) if verify_step.is_some() => finish((
+                Outcome::BadInput,
+                app::Printed::error(
+                    "--verify-step verifies a study, not a sweep: run `gyromc verify-step` on the sweep file (its first cell) or on a study",
+                ),
+            )),
             Ok(Loaded::Design(mut d)) => {
                 if strict {
                     d.studies.iter_mut().for_each(app::make_strict);

@@ -217,3 +217,134 @@ impl StepVerification {
         out
     }
 }
+
+/// One quantity's numerical error set beside its statistical one (`gyromc run --verify-step`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ErrorBeside {
+    pub name: String,
+    pub unit: Unit,
+    /// The largest per-run |q(h) − q(h/2)| over the sample: no statistic of the column (a mean,
+    /// any percentile) moves by more when every run moves by at most this. For a pass flag: the
+    /// fraction of sampled runs whose verdict flips.
+    pub numerical: f64,
+    /// The narrowest 95 % confidence half-width among the column's statistics in `summary`,
+    /// and which statistic it is (None: no interval, e.g. a constant column).
+    pub narrowest_half_width: Option<(f64, String)>,
+}
+
+impl ErrorBeside {
+    /// The numerical error is at most a tenth of the narrowest interval's half-width (or there
+    /// is no interval to compare with and the error is within [`tolerance`]).
+    pub fn negligible(&self) -> bool {
+        match &self.narrowest_half_width {
+            Some((w, _)) => self.numerical <= 0.1 * w,
+            None => self.numerical <= tolerance(self.unit),
+        }
+    }
+}
+
+/// One 95 % interval of a per-run quantity's statistic (a `summary.parquet` row without t_s).
+pub struct Interval<'a> {
+    pub quantity: &'a str,
+    pub statistic: &'a str,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// Each verified quantity beside the narrowest of its statistics' 95 % intervals.
+pub fn beside_statistics(v: &StepVerification, summary: &[Interval]) -> Vec<ErrorBeside> {
+    let compared = (v.runs - v.runs_failed).max(1) as f64;
+    v.quantities
+        .iter()
+        .map(|q| {
+            let narrowest_half_width = summary
+                .iter()
+                .filter(|r| r.quantity == q.name)
+                .filter_map(|r| {
+                    let w = 0.5 * (r.hi - r.lo);
+                    (w.is_finite() && w > 0.0).then(|| (w, r.statistic.to_string()))
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            let numerical = if q.unit == Unit::Flag {
+                q.max_abs_h_vs_half / compared
+            } else {
+                q.max_abs_h_vs_half
+            };
+            ErrorBeside {
+                name: q.name.clone(),
+                unit: q.unit,
+                numerical,
+                narrowest_half_width,
+            }
+        })
+        .collect()
+}
+
+/// What `manifest.json` records as `numerical_error`.
+pub fn manifest_record(v: &StepVerification, beside: &[ErrorBeside]) -> serde_json::Value {
+    let quantities: Vec<serde_json::Value> = v
+        .quantities
+        .iter()
+        .zip(beside)
+        .map(|(q, b)| {
+            serde_json::json!({
+                "name": q.name,
+                "unit": q.unit.symbol(),
+                "max_abs_h_vs_half": q.max_abs_h_vs_half,
+                "max_abs_half_vs_quarter": q.max_abs_half_vs_quarter,
+                "observed_order": q.observed_order(),
+                "tolerance": q.tolerance,
+                "narrowest_ci95_half_width": b.narrowest_half_width.as_ref().map(|w| w.0),
+                "narrowest_ci95_statistic": b.narrowest_half_width.as_ref().map(|w| w.1.clone()),
+                "negligible": b.negligible(),
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "method": "the first runs again at step_s/2 and step_s/4 with the same inputs and noise paths",
+        "step_s": v.step_s,
+        "runs_sampled": v.runs,
+        "runs_failed": v.runs_failed,
+        "quantities": quantities,
+    })
+}
+
+/// The lines `gyromc run --verify-step` prints: one summary line, and a warning for each
+/// quantity whose numerical error is more than a tenth of its narrowest interval.
+pub fn beside_lines(v: &StepVerification, beside: &[ErrorBeside]) -> (Vec<String>, Vec<String>) {
+    let loud: Vec<&ErrorBeside> = beside.iter().filter(|b| !b.negligible()).collect();
+    let out = vec![format!(
+        "numerical error (runs 0..{} again at step_s/2 and /4): {}",
+        v.runs,
+        if loud.is_empty() {
+            "every quantity within a tenth of its narrowest 95 % interval (manifest.json: numerical_error)".to_string()
+        } else {
+            format!(
+                "{} of {} quantities above a tenth of their 95 % interval",
+                loud.len(),
+                beside.len()
+            )
+        }
+    )];
+    let err = loud
+        .iter()
+        .map(|b| match &b.narrowest_half_width {
+            Some((w, stat)) => format!(
+                "warning: {}: numerical error {:.2e} {} at step_s = {} s is more than a tenth of the 95 % half-width of its {stat} ({w:.2e}): lower step_s (gyromc verify-step shows the order)",
+                b.name,
+                b.numerical,
+                b.unit.symbol(),
+                v.step_s
+            ),
+            None => format!(
+                "warning: {}: numerical error {:.2e} {} at step_s = {} s is above the tolerance {:.0e}: lower step_s",
+                b.name,
+                b.numerical,
+                b.unit.symbol(),
+                v.step_s,
+                tolerance(b.unit)
+            ),
+        })
+        .collect();
+    (out, err)
+}

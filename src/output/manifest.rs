@@ -38,6 +38,10 @@ pub struct Manifest {
     /// A sweep's design, variables, cells and specification (absent for a single study).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sweep: Option<serde_json::Value>,
+    /// `gyromc run --verify-step`: each quantity's largest per-run difference between step_s
+    /// and step_s/2 beside its narrowest 95 % interval (absent when not verified).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub numerical_error: Option<serde_json::Value>,
 }
 
 /// Wall time of a study's phases, in seconds.

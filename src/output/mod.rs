@@ -318,6 +318,7 @@ pub fn manifest(
         quantities,
         tables,
         sweep: None,
+        numerical_error: None,
     }
 }
 
