@@ -1,4 +1,4 @@
-//! `cargo bench`: the issue-11 benchmark. For each benchmark study: wall time, runs/s,
+//! `cargo bench`: the throughput benchmark. For each benchmark study: wall time, runs/s,
 //! run-steps/s and peak memory on 1 and 2 threads, and the accuracy of its step (largest per-run
 //! difference of each metric's final value against the same runs at a 10× smaller step); then
 //! the NumPy peer (benches/peers/numpy_linear.py) on the linear study side by side, with the

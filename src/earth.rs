@@ -1,5 +1,5 @@
 //! Earth constants, rates of the local East-North-Up frame and the specific force a pendulum
-//! feels on a moving vessel (README "Models and closed forms", vessel kinematics; seed 002
+//! feels on a moving vessel (README "Models and closed forms", vessel kinematics; Ishlinsky 1958
 //! eqs. (4)–(6)).
 
 /// Spherical-Earth constants (Ishlinsky's central field). All SI.
@@ -48,7 +48,7 @@ pub struct FrameMotion {
     pub f_east_m_s2: f64,
 }
 
-/// Frame rates and specific force (seed 002 eqs. (4)–(6); README "Models and closed forms"):
+/// Frame rates and specific force (Ishlinsky 1958 eqs. (4)–(6); README "Models and closed forms"):
 /// u_E = −V_N/R, u_N = Ω cos φ + V_E/R, u_U = Ω sin φ + (V_E/R) tan φ,
 /// f_N = V̇_N + (2Ω sin φ + V_E tan φ / R) V_E, f_E = V̇_E − (2Ω sin φ + V_E tan φ / R) V_N.
 #[inline]

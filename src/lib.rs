@@ -14,8 +14,9 @@
 //! ```text
 //! configs/*.toml ──study::load_study──▶ Study (validated; checks resolved; Params know path and unit)
 //!     │
-//!     ├─ runner::run_study: rayon over run indices, in chunks, records in run order
-//!     │     runner::simulate_run(study, i) ──▶ study.system.simulate(grid, sampler)
+//!     ├─ shard::run_shard ──▶ runner::run_chunk_list: rayon over chunks of run indices
+//!     │     (runner::run_study: the same in memory, for `gyromc bench` and tests)
+//!     │     runner::simulate_chunk(study, runs) ──▶ study.system.simulate_block(grid, samplers)
 //!     │       (systems::marine, systems::theodolite, systems::ishlinsky)
 //!     │       Sampler (stream of (seed, parameter path, i)) ──▶ instruments, voyage, sea state
 //!     │       trajectory ──▶ hull motion; earth ──▶ frame rates, specific force
@@ -31,6 +32,18 @@
 //! ```
 //!
 //! The models never see threads, files or progress; the runner never sees the physics.
+//!
+//! # References
+//!
+//! Comments cite the papers the models follow by author and year, with their equation numbers:
+//!
+//! - Wang 1986: Wang Hong-lan, *Analysis of the motion of a gyro-theodolite* (1986, in Chinese):
+//!   the tape-suspended pendulous gyro, `systems::theodolite`.
+//! - Guo 1985: Guo Su-yun, *Gyroscope principles and applications* (1985, in Chinese): frames and
+//!   gimbal rotations (ch. 1), the marine gyrocompass (ch. 6), `models::gyrocompass`.
+//! - Ishlinsky 1958: A. Yu. Ishlinsky, *On autonomous determination of the position of a moving
+//!   object by a spatial gyrocompass, a directional gyroscope and an integrating device* (1958,
+//!   in Russian): frame rates, the spatial gyrocompass, `systems::ishlinsky`.
 
 // low
 pub mod config;

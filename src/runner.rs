@@ -110,47 +110,6 @@ pub fn run_study(
     })
 }
 
-/// Runs every run of every study in `studies` (a sweep's cells) as one job on one pool: the
-/// (cell, run) pairs are spread over the threads together, so small cells do not leave cores
-/// idle. Returns one [`StudyRun`] per study, records in run order.
-pub fn run_cells(
-    studies: &[&Study],
-    threads: usize,
-    on_run_done: &(dyn Fn() + Sync),
-) -> Result<Vec<StudyRun>, rayon::ThreadPoolBuildError> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()?;
-    let start = Instant::now();
-    let jobs: Vec<(usize, usize)> = studies
-        .iter()
-        .enumerate()
-        .flat_map(|(c, s)| (0..s.runs).map(move |i| (c, i)))
-        .collect();
-    let mut records = pool
-        .install(|| {
-            jobs.par_iter()
-                .with_min_len(CHUNK_RUNS)
-                .map(|&(c, i)| {
-                    let r = simulate_run(studies[c], i);
-                    on_run_done();
-                    r
-                })
-                .collect::<Vec<_>>()
-        })
-        .into_iter();
-    let wall_s = start.elapsed().as_secs_f64();
-    let threads = pool.current_num_threads();
-    Ok(studies
-        .iter()
-        .map(|s| StudyRun {
-            records: records.by_ref().take(s.runs).collect(),
-            threads,
-            wall_s,
-        })
-        .collect())
-}
-
 /// What [`run_chunk_list`] did.
 pub struct ChunkRun {
     /// Chunks simulated and handed to `on_chunk` (and accepted by it).

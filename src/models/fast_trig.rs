@@ -1,7 +1,6 @@
 //! sin and cos of every lane of a block of runs by the polynomial of [`crate::trig`], so a
-//! block computes them in vector registers instead of one libm call per run (libm's `sincos`
-//! was 14–19 % of the linear study's time, for the step-start anchors of four or five angles
-//! per step). Error: within 2⁻⁵² (absolute) of libm's value for |x| < [`FAST_LIMIT_RAD`];
+//! block computes them in vector registers instead of one libm call per run (for the
+//! step-start anchors of four or five angles per step). Error: within 2⁻⁵² (absolute) of libm's value for |x| < [`FAST_LIMIT_RAD`];
 //! beyond it, and for non-finite input, libm is used.
 
 use super::lanes::{Angle, Real};

@@ -4,7 +4,7 @@
 //! expansions, the state check, the records), with the same values as `f64` (each operation
 //! is the `f64` one). The count is at the source level: a counted operation is never dropped,
 //! so it includes what the compiled kernel does not do (results nothing reads, operations on
-//! loop-invariant values; about 7 % on the linear study). What the kernel reads as plain `f64`
+//! loop-invariant values). What the kernel reads as plain `f64`
 //! (the voyage's and the seaway's motion, the sensors' draws) is not counted. The benchmark
 //! turns the count into a rate and a fraction of the machine's FP64 peak.
 

@@ -1,11 +1,11 @@
-//! Marine pendulous gyrocompass, precession model (README "Models and closed forms"; seed 001
-//! ch. 6; the structure of seed 000 eqs. (2.6)/(3.1)).
+//! Marine pendulous gyrocompass, precession model (README "Models and closed forms"; Guo 1985
+//! ch. 6; the structure of Wang 1986 eqs. (2.6)/(3.1)).
 //!
 //! α is the azimuth of the north end of the spin axis from the meridian, positive east; β its
 //! tilt above the horizon, positive up. With the spin axis ŝ = (sin α cos β, cos α cos β, sin β)
 //! in East-North-Up and the frame rate u = (u_E, u_N, u_U), the gyro keeps its direction in
 //! inertial space except for the torque, so in the local frame H ṡ = M⊥ − H u × ŝ. Resolved on
-//! e_α = (cos α, −sin α, 0) and e_β = ∂ŝ/∂β this is, before any small-angle step (as seed 000
+//! e_α = (cos α, −sin α, 0) and e_β = ∂ŝ/∂β this is, before any small-angle step (as Wang 1986
 //! writes its precession equations before linearising):
 //!
 //! ```text
@@ -18,7 +18,7 @@
 //! α̇ = u_U − u_N β + M_E/H + d_α, β̇ = u_N α − u_E + M_U/H + d_β.
 //! The pendulum (or level) sees s = sin β + (f_N cos α + f_E sin α)/g, i.e. β + f_N/g.
 //!
-//! **Rolling error** (seed 001 §6-9; README "Models and closed forms"): a single-gyro element
+//! **Rolling error** (Guo 1985 §6-9; README "Models and closed forms"): a single-gyro element
 //! can also swing as a pendulum about its own spin axis, where the rotor gives no gyroscopic
 //! stiffness. With the swing angle γ (mass displaced towards e_α), the pendulum vector
 //! d = l (sin γ e_α − cos γ e_up) and the specific force f = (f_∥ along the spin axis's
@@ -37,7 +37,7 @@
 //! roll periods (∝ T⁻⁴). A twin-gyro element is stiff about the spin axis (γ ≡ 0) and has none.
 //! With γ = 0 and f_U = g the level is the linear model's s, so on a calm sea the two agree.
 //!
-//! **Manoeuvre control laws** (README "Models and closed forms", "ballistic deflection"; seed 001
+//! **Manoeuvre control laws** (README "Models and closed forms", "ballistic deflection"; Guo 1985
 //! ch. 6, the ballistic errors of the first and second kind). Three optional laws, each off
 //! unless its config section or key is given:
 //!
@@ -272,7 +272,7 @@ fn speed_error_xy<T: Real>(log_speed_m_s: T, r_omega_cos: T, heading: Angle<T>) 
 }
 
 /// Right-hand side of the precession equations with the variant's control torques
-/// (README "Models and closed forms", the variants table; seed 001 ch. 6). `alpha` and `beta`
+/// (README "Models and closed forms", the variants table; Guo 1985 ch. 6). `alpha` and `beta`
 /// are the sin/cos of `x.alpha_rad` and `x.beta_rad` (the caller may have them cheaper than a
 /// trigonometric call); `swing` those of `x.swing_rad` when the element swings.
 #[inline(always)]

@@ -8,8 +8,8 @@
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
-/// Runs stepped together in a block: 8 f64 fill one AVX-512 register (two AVX2 registers,
-/// where AVX2 ran as fast as with 4 lanes). 16 lanes spilled registers and ran 2× slower.
+/// Runs stepped together in a block: 8 f64 fill one AVX-512 register (two AVX2 registers).
+/// A block of 16 would not fit the kernel's working set in the 32 AVX-512 registers.
 pub const LANES: usize = 8;
 
 /// One value per run of a block.
@@ -247,8 +247,7 @@ impl<T: Real> Angle<T> {
     /// [`Angle::from_xy`] with 1/r refined from `inv_r0`, the 1/r of a nearby direction's
     /// (x, y), by [`inverse_sqrt_near`] instead of a square root and a division: the two
     /// passes of the speed-error corrector normalise vectors whose lengths differ by a few
-    /// parts in 10³, and the second pass's square root and division were a tenth of the
-    /// tolerance study's time.
+    /// parts in 10³, so a short series about the first's 1/r replaces them.
     #[inline(always)]
     pub fn from_xy_near(x: T, y: T, inv_r0: T) -> Angle<T> {
         let inv_r = inverse_sqrt_near(inv_r0, x.mul_add(x, y * y));
@@ -277,15 +276,6 @@ impl<T: Real> Angle<T> {
         crate::units::Dir {
             sin: self.sin.lane(i),
             cos: self.cos.lane(i),
-        }
-    }
-
-    /// A block's angles from one `Dir` per run.
-    #[inline]
-    pub fn from_dirs(d: impl Fn(usize) -> crate::units::Dir) -> Angle<T> {
-        Angle {
-            sin: T::from_fn(|i| d(i).sin),
-            cos: T::from_fn(|i| d(i).cos),
         }
     }
 }

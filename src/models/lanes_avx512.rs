@@ -2,10 +2,10 @@
 //! marine kernel compiled for AVX-512 (`systems::marine::kernel`). Its operations are the
 //! AVX-512 instructions themselves instead of [`Lanes`]'s element-wise loops, which the
 //! compiler has to find and merge into vector instructions: in a right-hand side as long as
-//! the kernel's it left parts scalar, and which parts changed with small edits elsewhere
-//! (an edit adding five multiply-adds made the kernel 25 % slower). Every operation is the
-//! element-wise IEEE one (add, subtract, multiply, divide, square root, fused multiply-add,
-//! sign flip), so a lane gives the bits [`Lanes`] and `f64` give.
+//! the kernel's it can leave parts scalar, and which parts depends on unrelated edits
+//! elsewhere. Every operation is the element-wise IEEE one (add, subtract, multiply, divide,
+//! square root, fused multiply-add, sign flip), so a lane gives the bits [`Lanes`] and `f64`
+//! give.
 //!
 //! Only the AVX-512 kernel makes these values, after the CPU was found to have the features
 //! (`is_x86_feature_detected!`); on a CPU without them any operation would fault.

@@ -153,11 +153,6 @@ impl SpeedLog {
         self.noise.value
     }
 
-    #[inline]
-    pub fn reading_m_s(&self, water_speed_m_s: f64) -> f64 {
-        (1.0 + self.scale_factor) * water_speed_m_s + self.bias_m_s + self.noise.value
-    }
-
     /// To the next knot.
     #[inline]
     pub fn step(&mut self) {

@@ -1,9 +1,9 @@
 //! Ishlinsky's spatial (two-gyro) gyrocompass, its sensing element and its small oscillations
-//! about the Darboux trihedron (seed 002, eq. (1) and section 9°).
+//! about the Darboux trihedron (Ishlinsky 1958, eq. (1) and section 9°).
 //!
 //! The element carries two gyros of angular momentum B each, their spin axes at ±σ from the
 //! element's y axis; mass m, centre of gravity a below the suspension point. Ideally
-//! 2B cos σ = m a v (seed 002, eq. (1)), v the speed of the suspension point relative to the
+//! 2B cos σ = m a v (Ishlinsky 1958, eq. (1)), v the speed of the suspension point relative to the
 //! non-rotating sphere S, so σ measures v.
 //!
 //! Non-ideal initial conditions (9°): the element oscillates about the Darboux trihedron. In
@@ -16,8 +16,8 @@
 //! ```
 //!
 //! whose modes are e^{−iΩt} e^{±iω_s t}: frequencies ω_s ∓ Ω, ω_s = √(g/R), Ω = U sin φ at rest
-//! (seed 002, 9°). θ₃ enters the azimuth fed to the integrator fully; χ changes the indicated
-//! speed to v (1 − χ). Tilts barely affect the azimuth (second order), as the seed notes.
+//! (Ishlinsky 1958, 9°). θ₃ enters the azimuth fed to the integrator fully; χ changes the indicated
+//! speed to v (1 − χ). Tilts barely affect the azimuth (second order), as Ishlinsky notes.
 
 /// Sensing-element constants: B (N·m·s), m (kg), a (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -28,16 +28,11 @@ pub struct SensingElement {
 }
 
 impl SensingElement {
-    /// cos σ = m a v / (2B) (seed 002, eq. (1)); `None` when v is beyond the element's range.
+    /// cos σ = m a v / (2B) (Ishlinsky 1958, eq. (1)); `None` when v is beyond the element's range.
     #[inline]
     pub fn cos_sigma(&self, speed_m_s: f64) -> Option<f64> {
         let c = self.mass_kg * self.arm_m * speed_m_s / (2.0 * self.gyro_momentum_n_m_s);
         (c.abs() < 1.0).then_some(c)
-    }
-
-    /// The half-angle σ the element takes at speed v.
-    pub fn sigma_rad(&self, speed_m_s: f64) -> Option<f64> {
-        self.cos_sigma(speed_m_s).map(f64::acos)
     }
 
     /// The speed an instrument built to these constants infers from σ: v = 2B cos σ/(m a).

@@ -4,7 +4,7 @@
 //!
 //! Axes are the ship's FRD frame (x forward, y starboard, z down). The hull's attitude relative
 //! to the level course frame is R = R_z(yaw) R_y(pitch) R_x(roll) (roll positive starboard
-//! down, pitch bow up, yaw to starboard), the construction of seed 001 §1-3's gimbal rotation
+//! down, pitch bow up, yaw to starboard), the construction of Guo 1985 §1-3's gimbal rotation
 //! matrices. A point at body position r moves as R(t) r, so its acceleration is R̈ r: the
 //! Euler (angular acceleration) and centripetal terms together, computed exactly from the
 //! analytic angle, rate and acceleration of each axis.

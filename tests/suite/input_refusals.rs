@@ -1,4 +1,4 @@
-//! Issue 22, clear errors: inputs that were accepted and misled (or hung) are refused, each
+//! Clear errors: inputs that were accepted and misled (or hung) are refused, each
 //! with what is wrong and what to do — a config error names file, key and expected value.
 
 use crate::common::{gyromc, read_parquet, tmp};

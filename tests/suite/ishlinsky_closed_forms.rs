@@ -1,4 +1,4 @@
-//! Ishlinsky's navigator (seed 002, eqs. (1), (13), 9°) against first-order closed forms.
+//! Ishlinsky's navigator (Ishlinsky 1958, eqs. (1), (13), 9°) against first-order closed forms.
 //! At rest the velocity relative to the non-rotating sphere is R U cos φ due east (ϑ = 0,
 //! v/R = U cos φ); the linearised (13) then has exact solutions, and the short-horizon forms
 //! of README "Models and closed forms" are their first terms (valid while U t ≪ 1: within 1 % up to 50 min, the

@@ -22,7 +22,7 @@ mod fuzz_loader;
 mod gyrocompass_closed_forms;
 mod input_refusals;
 mod ishlinsky_closed_forms;
-mod kernel_speed;
+mod kernel_allocations;
 mod lanes_equal_runs;
 mod layering;
 mod navstats_intervals;

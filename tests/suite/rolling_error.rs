@@ -1,4 +1,4 @@
-//! The rolling (intercardinal) error of seed 001 §6-9 comes out of the physics of the element's
+//! The rolling (intercardinal) error of Guo 1985 §6-9 comes out of the physics of the element's
 //! swing about its spin axis, not from a formula. A single-gyro, liquid-damped compass at rest
 //! at 45° N rolls 1° at 8 s with the compass 10 m above the roll axis (lateral acceleration
 //! 0.11 m/s²); its swing period about the spin axis is 4 s. The rolling error is the mean

@@ -1,4 +1,4 @@
-//! The gyro-theodolite's swing against the closed forms of seed 000: periods (2.10), (3.5),
+//! The gyro-theodolite's swing against the closed forms of Wang 1986: periods (2.10), (3.5),
 //! (4.11) with their exact frequencies, the decrement exp(μT) with the exact μ, the
 //! equilibrium tilt β* of (2.9), the ellipse ratio, and full vs linearised equations.
 
@@ -43,20 +43,20 @@ fn period_of_each_model_matches_2_10_3_5_4_11_within_0_1_pct() {
                 );
             }
         }
-        // The seed's approximate (3.5), 2π√(H/(ωc(aP + D_B))), drops the (aP/H)(D_B/H) term
+        // Wang's approximate (3.5), 2π√(H/(ωc(aP + D_B))), drops the (aP/H)(D_B/H) term
         // that carries the torsion: it misses the 1/√(1 + λ) shortening (1.2 % at λ = 0.025).
         let (alpha, _) = swing("torsion", "full", lat, "release_offset_deg = 0.5");
         let measured = period_from_crossings_s(&alpha, 0.0, 1.0);
-        let seed_approx = 2.0 * PI * (H / (wc(lat) * (PA + d))).sqrt();
+        let wang_approx = 2.0 * PI * (H / (wc(lat) * (PA + d))).sqrt();
         assert!(
-            seed_approx / measured - 1.0 > 0.01,
-            "{lat}°: seed's approximate (3.5) {seed_approx:.2} s vs {measured:.2} s"
+            wang_approx / measured - 1.0 > 0.01,
+            "{lat}°: Wang's approximate (3.5) {wang_approx:.2} s vs {measured:.2} s"
         );
     }
 }
 
 #[test]
-fn successive_amplitude_ratio_matches_exp_mu_t_with_the_exact_mu_not_the_seeds() {
+fn successive_amplitude_ratio_matches_exp_mu_t_with_the_exact_mu_not_wangs() {
     let lat = 40.0;
     let d = torsion_for_lambda(0.025, lat);
     for f_opposite in [1.02, 1.1] {
@@ -77,7 +77,7 @@ fn successive_amplitude_ratio_matches_exp_mu_t_with_the_exact_mu_not_the_seeds()
             let st = study(&text);
             let u = reversals_arcmin(&st, &run0(&st)); // centre of swing is 0 (A₀ = 0)
             for w in u.windows(3) {
-                // Same side, one period apart: exp(μT) (seed: f = exp(μT)).
+                // Same side, one period apart: exp(μT) (Wang: f = exp(μT)).
                 let ln_same = (w[0] / w[2]).ln();
                 assert!(
                     (ln_same / (mu * period) - 1.0).abs() < 1e-3,
@@ -87,8 +87,8 @@ fn successive_amplitude_ratio_matches_exp_mu_t_with_the_exact_mu_not_the_seeds()
                 // Opposite sides, half a period apart: exp(μT/2).
                 let ln_opp = (-w[0] / w[1]).ln();
                 assert!((ln_opp / (0.5 * mu * period) - 1.0).abs() < 1e-3);
-                // The seed's μ = (n/H) ωc of (4.9) would predict a decay 10⁴ times weaker.
-                assert!(ln_same > 1e4 * seed_mu(lat, n) * period);
+                // Wang's μ = (n/H) ωc of (4.9) would predict a decay 10⁴ times weaker.
+                assert!(ln_same > 1e4 * wang_mu(lat, n) * period);
             }
         }
     }
@@ -123,7 +123,7 @@ fn ellipse_ratio_is_wc_over_k_and_with_torsion_the_corrected_j1() {
     let d = torsion_for_lambda(0.025, lat);
     let (alpha, beta) = swing("gravity", "full", lat, "release_offset_deg = 0.5");
     let j = (centre_and_half_range(&beta).1 * ARCSEC) / (centre_and_half_range(&alpha).1 * ARCMIN);
-    let closed = wc(lat) / k_gravity(lat); // seed (2.9): j = ωc/k
+    let closed = wc(lat) / k_gravity(lat); // Wang (2.9): j = ωc/k
     assert!(
         (j / closed - 1.0).abs() < 2e-3,
         "j {j:.6e} vs ωc/k {closed:.6e}"
@@ -133,14 +133,14 @@ fn ellipse_ratio_is_wc_over_k_and_with_torsion_the_corrected_j1() {
     let j1 = (centre_and_half_range(&beta).1 * ARCSEC) / (centre_and_half_range(&alpha).1 * ARCMIN);
     // β̇ = (ωc + D_B/H) α, so b₁/c₁ = (ωc + D_B/H)/k₁ = √((ωc + D_B/H)/(ωc + aP/H)).
     let corrected = ((wc(lat) + d / H) / (wc(lat) + PA / H)).sqrt();
-    let seed_j1 = wc(lat) / k1_torsion(lat, d); // seed (3.4), off by 1 + λ
+    let wang_j1 = wc(lat) / k1_torsion(lat, d); // Wang (3.4), off by 1 + λ
     assert!(
         (j1 / corrected - 1.0).abs() < 2e-3,
         "j₁ {j1:.6e} vs corrected {corrected:.6e}"
     );
     assert!(
-        j1 / seed_j1 - 1.0 > 0.02,
-        "j₁ {j1:.6e} vs seed's {seed_j1:.6e}"
+        j1 / wang_j1 - 1.0 > 0.02,
+        "j₁ {j1:.6e} vs Wang's {wang_j1:.6e}"
     );
 }
 

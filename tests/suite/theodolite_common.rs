@@ -1,5 +1,5 @@
-//! Helpers of the gyro-theodolite tests: study text, runs, and the seed's closed forms written
-//! out independently of the engine (seed 000; README "Models and closed forms", "Gyro-theodolite").
+//! Helpers of the gyro-theodolite tests: study text, runs, and Wang's closed forms written
+//! out independently of the engine (Wang 1986; README "Models and closed forms", "Gyro-theodolite").
 #![allow(dead_code)]
 
 // The shared helpers (study parsing, single runs) live in the suite's `common` module.
@@ -30,17 +30,17 @@ pub fn torsion_for_lambda(lambda: f64, lat_deg: f64) -> f64 {
     lambda * H * wc(lat_deg)
 }
 
-/// Seed (2.8): k = √((ωc + aP/H) ωc).
+/// Wang's (2.8): k = √((ωc + aP/H) ωc).
 pub fn k_gravity(lat_deg: f64) -> f64 {
     ((wc(lat_deg) + PA / H) * wc(lat_deg)).sqrt()
 }
 
-/// Seed (3.3): k₁ = √((ωc + D_B/H)(ωc + aP/H)).
+/// Wang's (3.3): k₁ = √((ωc + D_B/H)(ωc + aP/H)).
 pub fn k1_torsion(lat_deg: f64, d: f64) -> f64 {
     ((wc(lat_deg) + d / H) * (wc(lat_deg) + PA / H)).sqrt()
 }
 
-/// Exact damped frequency and decay rate of the seed's eliminated linear equation
+/// Exact damped frequency and decay rate of Wang's eliminated linear equation
 /// (1 + n²/H²) α̈ + (n/H)(2ωc + D_B/H + Pa/H) α̇ + (ωc + D_B/H)(ωc + Pa/H) α = 0.
 pub fn damped(lat_deg: f64, d: f64, n: f64) -> (f64, f64) {
     let nu = n / H;
@@ -51,8 +51,8 @@ pub fn damped(lat_deg: f64, d: f64, n: f64) -> (f64, f64) {
     ((k / m - mu * mu).sqrt(), mu)
 }
 
-/// The seed's simplified μ of (4.9): (n/H) Ω cos φ.
-pub fn seed_mu(lat_deg: f64, n: f64) -> f64 {
+/// Wang's simplified μ of (4.9): (n/H) Ω cos φ.
+pub fn wang_mu(lat_deg: f64, n: f64) -> f64 {
     n / H * wc(lat_deg)
 }
 
@@ -64,7 +64,7 @@ pub fn damping_for_ratio(f: f64, lat_deg: f64, d: f64) -> f64 {
     2.0 * mu * H / (2.0 * wc(lat_deg) + d / H + PA / H)
 }
 
-/// Seed (2.9): β* = ωs/(ωc + aP/H).
+/// Wang's (2.9): β* = ωs/(ωc + aP/H).
 pub fn beta_star(lat_deg: f64) -> f64 {
     ws(lat_deg) / (wc(lat_deg) + PA / H)
 }

@@ -1,4 +1,4 @@
-//! Ishlinsky's autonomous positioning (seed 002) as a system under test: a spatial gyrocompass
+//! Ishlinsky's autonomous positioning (Ishlinsky 1958) as a system under test: a spatial gyrocompass
 //! measures v through σ (eq. (1)), a directional gyro gives the azimuth α (eq. (12)), and an
 //! integrating device solves eqs. (13) for φ, ϑ, λ. On each sampled voyage the marine
 //! gyrocompass + dead reckoning runs too, so the two navigators are compared on the same

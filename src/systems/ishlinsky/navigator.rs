@@ -1,6 +1,6 @@
 //! One run of Ishlinsky's navigator along the run's voyage: truth from the trajectory, the
 //! instruments' readings with their errors, and the integrating device solving eqs. (13) of
-//! seed 002:
+//! Ishlinsky 1958:
 //!
 //! ```text
 //!   dφ/dt = (v/R) sin ϑ,   dϑ/dt = dα/dt − (v/R) cos ϑ tan φ,   dλ/dt = v cos ϑ/(R cos φ) − U
@@ -150,7 +150,7 @@ impl Navigator {
             truth.v_north_m_s / r,
             truth.v_east_m_s / (r * x[0].cos()),
             truth.u_zeta_rad_s,
-            // seed 002, eqs. (13), with dϑ̂/dt through P̂:
+            // Ishlinsky 1958, eqs. (13), with dϑ̂/dt through P̂:
             v_over_r * s_th,
             v_over_r * c_th / c_ph - e.rate_rad_s,
             v_over_r * c_th * s_ph / c_ph,

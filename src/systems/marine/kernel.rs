@@ -98,7 +98,7 @@ impl<T: Real> StepInputs<T> {
             x,
             s,
             [sin_cos(x[3]), sin_cos(x[5]), sin_cos(x[0]), sin_cos(x[1])],
-            // A match, not Option::map's closure: see `speed_error` in models::gyrocompass.
+            // A match, not Option::map's closure: see `speed_error_xy` in models::gyrocompass.
             #[allow(clippy::manual_map)]
             match latitude_input_error_rad {
                 Some(e) => Some(sin_cos(x[3] + e)),
@@ -129,7 +129,7 @@ impl<T: Real> StepInputs<T> {
                 advance_angle(prev.beta0, x[1] - prev.beta0_rad, || sin_cos(x[1])),
             ],
             // The latitude input moves with the latitude: the same change. (Matches, not
-            // closures, on the kernel's path: see `speed_error` in models::gyrocompass.)
+            // closures, on the kernel's path: see `speed_error_xy` in models::gyrocompass.)
             match (latitude_input_error_rad, prev.lat_input0) {
                 (Some(e), Some(a)) => Some(advance_angle(a, d_lat, || sin_cos(x[3] + e))),
                 (Some(_), None) => unreachable!("anchored when a law reads it"),
@@ -420,7 +420,7 @@ fn eval_angles<T: Real>(
 }
 
 /// Each live run's metrics at the output time `t_s` (a function the kernel inlines, not a
-/// closure of its: see `speed_error` in models::gyrocompass).
+/// closure of its: see `speed_error_xy` in models::gyrocompass).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn record_outputs<T: Real>(
@@ -698,9 +698,8 @@ fn state_in_domain<T: Real, const ACTIVE: u32>(x: &State<T>) -> bool {
 }
 
 /// Each lane's sensor values over the coming step (at t = 0; the steps take theirs from
-/// [`draw_sensors_ahead`], which gathers the same five values. Calling that with no step here
-/// instead measured 10 % slower on the linear study: the second call site changed how the
-/// kernel was compiled).
+/// [`draw_sensors_ahead`], which gathers the same five values; not a call of it, since a second
+/// call site changes how the compiler inlines it into the kernel).
 #[inline(always)]
 fn sensors_now<T: Real>(setups: &[RunSetup]) -> Sensors<T> {
     Sensors {
@@ -717,7 +716,7 @@ fn sensors_now<T: Real>(setups: &[RunSetup]) -> Sensors<T> {
 /// run's own streams; `knot_now` is the interval the processes are at, and is left at
 /// `last_knot`. Every process draws once per knot in knot order, so its path does not depend on
 /// the step, and one lane's processes are advanced in one tight loop instead of inside the
-/// kernel (a third of the tolerance study's time was the per-step draws and their gathering).
+/// kernel (per-step draws and their gathering would be paid at every step of every lane).
 fn draw_sensors_ahead<T: Real>(
     setups: &mut [RunSetup],
     knot_now: &mut u64,
@@ -788,7 +787,7 @@ macro_rules! integrate_body {
     let mut cache = MotionCache::<T>::new();
     let mut failed: Vec<Option<RunFailure>> = (0..n).map(|_| None).collect();
     let mut si = StepInputs::new(&x, sensors_now(setups), lat_err);
-    // (A function call, not a closure: see `speed_error` in models::gyrocompass.)
+    // (A function call, not a closure: see `speed_error_xy` in models::gyrocompass.)
     record_outputs(
         &systems,
         &earth,
@@ -810,8 +809,7 @@ macro_rules! integrate_body {
     let mut step = 0usize;
     let mut n_failed = 0usize;
     // With every lane's sensors steady (biases only, no noise: each process's step changes
-    // nothing and draws nothing) their values are gathered once, not once per step: the
-    // gathering was a twentieth of the linear study's time.
+    // nothing and draws nothing) their values are gathered once, not once per step.
     let steady = setups.iter().all(RunSetup::sensors_steady);
     // Which lanes' steps end on the noise knots: a run without noise steps as it does alone.
     let lane_noisy: Vec<bool> = setups.iter().map(|s| !s.sensors_steady()).collect();
@@ -1096,14 +1094,10 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
 /// has it (chosen at run time, so a portable build still uses them) and for the baseline SSE2
 /// otherwise. Element-wise IEEE operations round the same on every unit: the bits do not
 /// depend on which one runs. With 8 lanes, AVX-512 holds a lane block in one register and has
-/// 32 of them: on this project's machine the linear study ran 1.5× as fast as with AVX2 and 4
-/// lanes (AVX2 with 8 lanes: as fast as with 4), and 1.1× faster again on
-/// [`Lanes512`](crate::models::lanes_avx512::Lanes512) (the instructions themselves) than on
-/// the autovectorised [`Lanes`]. Two blocks stepped as one (16 runs, each operation issued
-/// for both registers, or the right-hand side evaluated half after half) spilled registers
-/// and ran 2.4× slower; a `Real` over two AVX-512 registers with every operation written out
-/// (no closures) still ran 1.9× slower per run, with three times the spill stores and the
-/// divider stalling: one block already keeps the vector ports ~70 % busy (README, Performance).
+/// 32 of them, so a block's state and the right-hand side's temporaries stay in registers;
+/// [`Lanes512`](crate::models::lanes_avx512::Lanes512) issues the instructions themselves
+/// instead of relying on the autovectoriser. A wider block (two registers a value) does not
+/// fit the register file and spills.
 pub(super) fn integrate_lanes(
     grid: &StudyGrid,
     m: &MarineConfig,

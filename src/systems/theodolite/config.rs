@@ -19,15 +19,15 @@ pub const RAD_PER_ARCSEC: f64 = RAD_PER_ARCMIN / 60.0;
 /// RK4 needs the swing resolved: at least this many steps per period.
 pub const STEPS_PER_PERIOD_MIN: f64 = 50.0;
 
-/// Which torques act (seed 000 sections 2, 3, 4).
+/// Which torques act (Wang 1986 sections 2, 3, 4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Model {
-    /// Gravity torque only, seed (2.6).
+    /// Gravity torque only, Wang (2.6).
     Gravity,
-    /// Gravity and tape torsion, seed (3.1).
+    /// Gravity and tape torsion, Wang (3.1).
     Torsion,
-    /// Gravity, tape torsion and air damping, seed (4.3).
+    /// Gravity, tape torsion and air damping, Wang (4.3).
     Damped,
 }
 

@@ -1,19 +1,19 @@
-//! Precession equations of the tape-suspended pendulous gyro (seed 000) in the engine frame,
+//! Precession equations of the tape-suspended pendulous gyro (Wang 1986) in the engine frame,
 //! and the closed forms of their linearisation.
 //!
 //! # Frames and the sign mapping
 //!
-//! The seed's oriented frame is ξ₀ east, η₀ north, ζ₀ up; its Résal frame Oxyz follows from
+//! Wang's oriented frame is ξ₀ east, η₀ north, ζ₀ up; its Résal frame Oxyz follows from
 //! a rotation α about ζ₀ and then β about x, so the spin axis is
-//! y = (−sin α cos β, cos α cos β, sin β): the seed's **α > 0 turns the north end WEST**, and
+//! y = (−sin α cos β, cos α cos β, sin β): Wang's **α > 0 turns the north end WEST**, and
 //! β > 0 raises it. The engine (like the marine compass; README "Models and closed forms")
 //! measures azimuth **positive EAST**, so everywhere here
 //!
 //! ```text
-//! α_engine = −α_seed,   β_engine = β_seed,   A₀_engine = −A₀_seed.
+//! α_engine = −α_Wang,   β_engine = β_Wang,   A₀_engine = −A₀_Wang.
 //! ```
 //!
-//! The seed's labels in (2.7) are swapped (Ω × H y = −HΩ_z x + HΩ_x z, so HΩ_x balances the
+//! Wang's labels in (2.7) are swapped (Ω × H y = −HΩ_z x + HΩ_x z, so HΩ_x balances the
 //! z torque and −HΩ_z the x torque); its equations (2.6), (3.1) and (4.3) pair them correctly,
 //! and those are what is implemented.
 //!
@@ -29,12 +29,12 @@
 //! ```
 //!
 //! with ωc = Ω cos φ, ωs = Ω sin φ. Both equations are linear in the rates, so they are solved
-//! for α̇, β̇ exactly (determinant n² + H² cos β). The linearised form is seed eq. (4.4)
+//! for α̇, β̇ exactly (determinant n² + H² cos β). The linearised form is Wang's eq. (4.4)
 //! (sin α → α, cos α → 1, sin β → β, cos β → 1), solved the same way.
 
 use serde::Serialize;
 
-/// Which form of the seed's equations to integrate.
+/// Which form of Wang's equations to integrate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Equations {
@@ -85,7 +85,7 @@ impl Gyro {
         }
     }
 
-    /// (α̇, β̇) of seed eq. (4.3) (`Full`) or (4.4) (`Linear`), engine frame; see the module doc.
+    /// (α̇, β̇) of Wang's eq. (4.3) (`Full`) or (4.4) (`Linear`), engine frame; see the module doc.
     #[inline]
     pub fn rates(&self, eq: Equations, alpha: f64, beta: f64) -> [f64; 2] {
         let (sa, ca, sb, cb) = match eq {
@@ -97,7 +97,7 @@ impl Gyro {
             Equations::Linear => (alpha, 1.0, beta, 1.0),
         };
         let (h, n) = (self.h_n_m_s, self.n_n_m_s_rad);
-        // Right-hand sides of the x and z equations (seed (4.3), engine frame).
+        // Right-hand sides of the x and z equations (Wang (4.3), engine frame).
         let r1 = h * self.wc_rad_s * sa + self.d_n_m_rad * (alpha - self.tape_zero_rad);
         let r2 = h * self.ws_rad_s * cb - (h * self.wc_rad_s * ca + self.pa_n_m) * sb;
         // [−n  H; H cos β  n] (α̇, β̇)ᵀ = (r1, r2)ᵀ
@@ -113,7 +113,7 @@ impl Gyro {
         self.d_n_m_rad / (self.h_n_m_s * self.wc_rad_s)
     }
 
-    /// The linear swing's closed forms (seed (2.9), (3.3), (4.4) eliminated exactly).
+    /// The linear swing's closed forms (Wang (2.9), (3.3), (4.4) eliminated exactly).
     pub fn linear_swing(&self) -> LinearSwing {
         let h = self.h_n_m_s;
         let a = self.wc_rad_s + self.d_n_m_rad / h; // ωc + D_B/H
@@ -121,20 +121,20 @@ impl Gyro {
         let nu = self.n_n_m_s_rad / h; // n/H
                                        // Seed, unnumbered equation after (4.8): exact elimination of (4.4),
                                        // (1 + n²/H²) α̈ + (n/H)(2ωc + D_B/H + Pa/H) α̇ + (ωc + D_B/H)(ωc + Pa/H) α = 0.
-        let k1_sq = a * p; // seed (3.3)
+        let k1_sq = a * p; // Wang (3.3)
         let omega0_sq = k1_sq / (1.0 + nu * nu);
         let mu = nu * (a + p) / (2.0 * (1.0 + nu * nu));
         let damped_sq = omega0_sq - mu * mu;
         LinearSwing {
             k1_rad_s: k1_sq.sqrt(),
             mu_per_s: mu,
-            seed_mu_per_s: nu * self.wc_rad_s, // seed (4.9): μ = (n/H) Ω cos φ
+            wang_mu_per_s: nu * self.wc_rad_s, // Wang (4.9): μ = (n/H) Ω cos φ
             damped_rad_s: if damped_sq > 0.0 {
                 damped_sq.sqrt()
             } else {
                 f64::NAN
             },
-            beta_star_rad: self.ws_rad_s / p, // seed (2.9)
+            beta_star_rad: self.ws_rad_s / p, // Wang (2.9)
             alpha_star_rad: self.d_n_m_rad * self.tape_zero_rad / (h * a), // (Hωc + D_B)α* = D_B A₀
             ellipse_ratio: (a / p).sqrt(),
         }
@@ -162,36 +162,31 @@ impl Gyro {
     }
 }
 
-/// Closed forms of the linearised swing (seed (4.4) eliminated exactly).
+/// Closed forms of the linearised swing (Wang (4.4) eliminated exactly).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearSwing {
-    /// k₁ = √((ωc + D_B/H)(ωc + Pa/H)), seed (3.3); k of (2.8) when D_B = 0.
+    /// k₁ = √((ωc + D_B/H)(ωc + Pa/H)), Wang (3.3); k of (2.8) when D_B = 0.
     pub k1_rad_s: f64,
     /// Exact decay rate of the eliminated equation: μ = (n/H)(2ωc + D_B/H + Pa/H)/(2(1 + n²/H²)).
     pub mu_per_s: f64,
-    /// The seed's simplified μ = (n/H) Ω cos φ of (4.9), kept for comparison only: it drops the
+    /// Wang's simplified μ = (n/H) Ω cos φ of (4.9), kept for comparison only: it drops the
     /// dominant (n/H)(Pa/H) term and is ~(Pa/H)/(2ωc) ≈ 10⁴ times too small.
-    pub seed_mu_per_s: f64,
+    pub wang_mu_per_s: f64,
     /// Damped frequency √(k₁²/(1 + n²/H²) − μ²) (the exact form of (4.11)); NaN if overdamped.
     pub damped_rad_s: f64,
-    /// Equilibrium tilt β* = ωs/(ωc + Pa/H), seed (2.9).
+    /// Equilibrium tilt β* = ωs/(ωc + Pa/H), Wang (2.9).
     pub beta_star_rad: f64,
     /// Centre of swing with the tape zero off north: α* = D_B A₀/(Hωc + D_B).
     pub alpha_star_rad: f64,
     /// Ellipse axis ratio b/c = √((ωc + D_B/H)/(ωc + Pa/H)); = ωc/k of (2.9) when D_B = 0.
-    /// (The seed's j₁ = ωc/k₁ of (3.4) is wrong with torsion: β̇ = (ωc + D_B/H)α.)
+    /// (Wang's j₁ = ωc/k₁ of (3.4) is wrong with torsion: β̇ = (ωc + D_B/H)α.)
     pub ellipse_ratio: f64,
 }
 
 impl LinearSwing {
-    /// Swing period 2π/ω_d (seed (2.10), (3.5), (4.11) with their exact frequencies).
+    /// Swing period 2π/ω_d (Wang (2.10), (3.5), (4.11) with their exact frequencies).
     pub fn period_s(&self) -> f64 {
         std::f64::consts::TAU / self.damped_rad_s
-    }
-
-    /// Ratio of successive same-side amplitudes, exp(μT) (seed: f = exp(μT)).
-    pub fn same_side_ratio(&self) -> f64 {
-        (self.mu_per_s * self.period_s()).exp()
     }
 
     /// Free amplitude of the linear swing released at (α₀, β₀): √(x₀² + (ẋ₀/ω)²) with
@@ -227,13 +222,13 @@ mod tests {
     }
 
     #[test]
-    fn engine_rates_are_the_seeds_with_alpha_mirrored() {
-        // Seed (4.3) in the seed's own frame (α west +), solved for its rates:
+    fn engine_rates_are_wangs_with_alpha_mirrored() {
+        // Wang's (4.3) in Wang's own frame (α west +), solved for its rates:
         //   H β̇ + n α̇ = −D_B(α − A₀) − H ωc sin α
         //   H cos β α̇ − n β̇ = (H ωc cos α + P·a) sin β − H ωs cos β
         let g = gyro(4e-7, 2e-5, 0.01);
         let (h, n) = (g.h_n_m_s, g.n_n_m_s_rad);
-        let seed = |al: f64, be: f64, a0: f64| {
+        let wang = |al: f64, be: f64, a0: f64| {
             let q1 = -g.d_n_m_rad * (al - a0) - h * g.wc_rad_s * al.sin();
             let q2 = (h * g.wc_rad_s * al.cos() + g.pa_n_m) * be.sin() - h * g.ws_rad_s * be.cos();
             let det = n * n + h * h * be.cos();
@@ -241,7 +236,7 @@ mod tests {
         };
         for (al, be) in [(0.3, 0.002), (-0.05, -1e-4), (1.2, 0.01)] {
             let e = g.rates(Equations::Full, al, be);
-            let s = seed(-al, be, -g.tape_zero_rad);
+            let s = wang(-al, be, -g.tape_zero_rad);
             assert!(
                 (e[0] + s[0]).abs() < 1e-15 && (e[1] - s[1]).abs() < 1e-15,
                 "{e:?} {s:?}"
@@ -254,7 +249,7 @@ mod tests {
     }
 
     #[test]
-    fn rates_solve_both_seed_equations() {
+    fn rates_solve_both_of_wangs_equations() {
         // Put the solved rates back into (4.3), engine frame.
         let g = gyro(4e-7, 2e-5, 0.01);
         let (al, be) = (0.3_f64, 0.002_f64);

@@ -1,19 +1,19 @@
-//! Tape-suspended gyro-theodolite north finding (seed 000, Wang Hong-lan 1986), the second
+//! Tape-suspended gyro-theodolite north finding (Wang Hong-lan 1986, *Analysis of the motion of a gyro-theodolite*), the second
 //! system under test.
 //!
 //! A pendulous gyro hangs from a thin metal tape inside a theodolite at rest at latitude φ.
 //! Earth rotation and the pendulous moment make its spin axis swing about the meridian with a
 //! period of minutes; the observer reads the swing and computes north. Each run draws the
 //! instrument (H, P·a, tape torsion D_B, air damping n, tape zero A₀), the site latitude, the
-//! release and the observer's errors, integrates the seed's precession equations with RK4,
+//! release and the observer's errors, integrates Wang's precession equations with RK4,
 //! lets the observer reduce what they read, and reports the azimuth error of the computed
-//! north (true north is 0 in the engine frame; azimuth is positive **east**, the seed's α is
+//! north (true north is 0 in the engine frame; azimuth is positive **east**, Wang's α is
 //! positive west: see [`dynamics`] for the sign mapping and the equations).
 //!
 //! | file | one job |
 //! |---|---|
 //! | [`config`] | `[theodolite]`, `[observation]` → validated config; nominal grid checks |
-//! | [`dynamics`] | seed eqs. (4.3) full / (4.4) linear in the engine frame; closed forms |
+//! | [`dynamics`] | Wang's eq. (4.3) full / (4.4) linear in the engine frame; closed forms |
 //! | [`events`] | turning points and scale-zero transits inside a step (Hermite cubic) |
 //! | [`observation`] | Schuler mean, transit formula, set layouts, torsion correction |
 //! | `run` | one run: draw, integrate, record α(t), β(t), reduce, summarise |
