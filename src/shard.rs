@@ -707,7 +707,7 @@ pub fn check_chunks(out: &Path, m: &ShardManifest) -> Result<(), ShardError> {
 const READ_AHEAD_CHUNKS: usize = 16;
 
 /// Hands the records of one shard's chunk files to `take`, a chunk at a time in run order
-/// (nothing is held beyond [`READ_AHEAD_CHUNKS`] chunks); names the missing chunks before
+/// (nothing is held beyond `READ_AHEAD_CHUNKS` chunks); names the missing chunks before
 /// reading any. The files of a batch are read and decoded on the thread pool.
 pub fn for_each_chunk(
     out: &Path,

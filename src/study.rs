@@ -44,6 +44,7 @@ pub struct Study {
     pub params: Vec<Param>,
 }
 
+#[allow(clippy::borrowed_box)] // serde's `serialize_with` hands over `&` of the field's type
 fn serialize_system<S: serde::Serializer>(
     system: &Box<dyn System>,
     s: S,
@@ -408,6 +409,7 @@ fn read_sampling(root: &Section) -> Result<SamplingSpec, ConfigError> {
                 format!("expected a {n} × {n} matrix (one row and column per parameter)"),
             ));
         }
+        #[allow(clippy::needless_range_loop)] // compares m[i][j] with m[j][i]: indices read best
         for i in 0..n {
             if (m[i][i] - 1.0).abs() > 1e-12 {
                 return Err(c.error(

@@ -272,12 +272,12 @@ fn new_spill_file(path: &Path) -> std::io::Result<File> {
 }
 
 fn as_bytes(v: &[f64]) -> &[u8] {
-    // f64 has no padding and every bit pattern is a valid u8 sequence.
+    // SAFETY: f64 has no padding and every bit pattern is a valid u8 sequence; same length.
     unsafe { std::slice::from_raw_parts(v.as_ptr().cast::<u8>(), std::mem::size_of_val(v)) }
 }
 
 fn as_bytes_mut(v: &mut [f64]) -> &mut [u8] {
-    // Every bit pattern of 8 bytes is a valid f64 (the file holds what `as_bytes` wrote).
+    // SAFETY: every bit pattern of 8 bytes is a valid f64 (the file holds what `as_bytes` wrote).
     unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<u8>(), std::mem::size_of_val(v)) }
 }
 

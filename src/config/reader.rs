@@ -523,6 +523,14 @@ fn is_near(a: &str, b: &str) -> bool {
     prev[b.len()] <= 2
 }
 
+fn quoted_list(items: &[&str]) -> String {
+    items
+        .iter()
+        .map(|s| format!("\"{s}\""))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 #[cfg(test)]
 mod near_tests {
     use super::is_near;
@@ -535,12 +543,4 @@ mod near_tests {
         assert!(!is_near("runs", "seed"));
         assert!(!is_near("bias_kn", "noise_std_kn"));
     }
-}
-
-fn quoted_list(items: &[&str]) -> String {
-    items
-        .iter()
-        .map(|s| format!("\"{s}\""))
-        .collect::<Vec<_>>()
-        .join(", ")
 }

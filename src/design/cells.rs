@@ -64,8 +64,14 @@ pub fn cell_statistics(q: &CellQuantities) -> Vec<CellValue> {
     out
 }
 
+/// One check's verdict in `cells.parquet`: (`check.<label>.verdict`, "pass"/"FAIL", value).
+pub type CellCheck = (String, String, f64);
+
+/// One cell's row of `cells.parquet`: its statistics and its checks' verdicts.
+pub type CellRow = (Vec<CellValue>, Vec<CellCheck>);
+
 /// Check verdicts of one cell: (`check.<label>.verdict`, "pass"/"FAIL"), and the value.
-pub fn cell_checks(results: &[CheckResult]) -> Vec<(String, String, f64)> {
+pub fn cell_checks(results: &[CheckResult]) -> Vec<CellCheck> {
     results
         .iter()
         .map(|r| {

@@ -39,6 +39,7 @@ pub fn cell_dir(out: &Path, k: usize) -> std::path::PathBuf {
 
 /// A study file read: one study, or a sweep of cells.
 #[derive(Debug)]
+#[allow(clippy::large_enum_variant)] // one value per command, matched once: a box buys nothing
 pub enum Loaded {
     Study(Study),
     Design(Design),
@@ -246,7 +247,7 @@ pub fn write_design(
     output::write::clear_for_tables(dir)?;
     let mut by_table: Vec<(String, Vec<DataFrame>)> = Vec::new();
     let mut per_cell = Vec::new();
-    let mut cell_rows: Vec<(Vec<(String, f64)>, Vec<(String, String, f64)>)> = Vec::new();
+    let mut cell_rows: Vec<cells::CellRow> = Vec::new();
     let mut verdicts = Vec::new();
     let mut quantities = Quantities::default();
     for ((study, (data, _)), c) in design.studies.iter().zip(runs).zip(&design.cells) {
@@ -344,7 +345,7 @@ pub fn write_design(
 fn cells_frame(
     design: &Design,
     runs: &[(StudyData, Computed)],
-    rows: &[(Vec<(String, f64)>, Vec<(String, String, f64)>)],
+    rows: &[cells::CellRow],
     verdicts: &[Option<CellVerdict>],
 ) -> PolarsResult<DataFrame> {
     let n = design.cells.len();

@@ -48,7 +48,7 @@ fn figure(files: (String, String), alt: String, caption: String) -> Block {
 pub fn figures(
     r: &Results,
     rows: &[Row],
-    sens: &[(String, f64, Vec<(String, f64, f64)>)],
+    sens: &[super::ranking::Sensitivity],
     plots_dir: &Path,
 ) -> Result<Vec<(Place, Block)>, String> {
     let mut out = Vec::new();
@@ -115,7 +115,7 @@ pub fn figures(
         if r.runs.column(col).is_err() {
             continue;
         }
-        let mut v: Vec<f64> = f64s(&r.runs, &col)
+        let mut v: Vec<f64> = f64s(&r.runs, col)
             .into_iter()
             .flatten()
             .filter(|x| x.is_finite())

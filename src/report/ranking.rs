@@ -4,8 +4,11 @@
 use super::doc::{interval, num, opt, Block};
 use super::load::{f64s, strs, summary_rows, Results};
 
-/// (output, R², [(input, SRC, ρ)] in rank order) from sensitivity.parquet.
-pub fn sensitivity_by_output(r: &Results) -> Vec<(String, f64, Vec<(String, f64, f64)>)> {
+/// One output's sensitivities: (output, R², [(input, SRC, ρ)] in rank order).
+pub type Sensitivity = (String, f64, Vec<(String, f64, f64)>);
+
+/// Every output's [`Sensitivity`] from sensitivity.parquet.
+pub fn sensitivity_by_output(r: &Results) -> Vec<Sensitivity> {
     let df = &r.sensitivity;
     let (out, inp, src, rho, r2) = (
         strs(df, "output"),
@@ -14,7 +17,7 @@ pub fn sensitivity_by_output(r: &Results) -> Vec<(String, f64, Vec<(String, f64,
         f64s(df, "spearman"),
         f64s(df, "r2"),
     );
-    let mut res: Vec<(String, f64, Vec<(String, f64, f64)>)> = Vec::new();
+    let mut res: Vec<Sensitivity> = Vec::new();
     for i in 0..df.height() {
         if res.last().is_none_or(|l| l.0 != out[i]) {
             res.push((out[i].clone(), r2[i].unwrap_or(f64::NAN), Vec::new()));
@@ -28,10 +31,7 @@ pub fn sensitivity_by_output(r: &Results) -> Vec<(String, f64, Vec<(String, f64,
     res
 }
 
-pub fn sensitivity_section(
-    r: &Results,
-    blocks: &mut Vec<Block>,
-) -> Vec<(String, f64, Vec<(String, f64, f64)>)> {
+pub fn sensitivity_section(r: &Results, blocks: &mut Vec<Block>) -> Vec<Sensitivity> {
     let by = sensitivity_by_output(r);
     blocks.push(Block::Heading(2, "Sensitivity ranking".into()));
     if by.is_empty() {

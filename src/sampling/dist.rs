@@ -127,10 +127,13 @@ impl Dist {
     pub fn support(&self) -> (f64, f64) {
         match *self {
             Dist::Fixed { value } => (value, value),
-            Dist::Normal { std, mean } if std == 0.0 => (mean, mean),
+            Dist::Normal { std: 0.0, mean } => (mean, mean),
             Dist::Normal { .. } => (f64::NEG_INFINITY, f64::INFINITY),
             Dist::Uniform { low, high } | Dist::TruncatedNormal { low, high, .. } => (low, high),
-            Dist::Lognormal { median, sigma_ln } if sigma_ln == 0.0 => (median, median),
+            Dist::Lognormal {
+                median,
+                sigma_ln: 0.0,
+            } => (median, median),
             Dist::Lognormal { .. } => (0.0, f64::INFINITY),
         }
     }

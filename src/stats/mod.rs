@@ -142,10 +142,9 @@ fn radix_sort_total(values: &mut [f64], s: &mut RadixScratch) {
 /// Partial sums of [`sum_by`]: this many independent chains of additions.
 const SUM_LANES: usize = 8;
 
-/// Σ f(x) over `values`, in [`SUM_LANES`] interleaved partial sums (value i into lane i mod 8)
-/// added pairwise at the end. A single running sum is one chain of dependent additions, each
-/// waiting for the last (the per-time statistics spent a tenth of their time so); eight
-/// chains overlap, and the rounding error grows more slowly with n. The order depends on the
+/// Σ f(x) over `values`, in eight interleaved partial sums (value i into lane i mod 8) added
+/// pairwise at the end. A single running sum is one chain of dependent additions, each
+/// waiting for the last; eight chains overlap, and the rounding error grows more slowly with n. The order depends on the
 /// values' order only, so a sample gives the same bits on any thread count or shard.
 #[inline(always)]
 pub fn sum_by(values: &[f64], f: impl Fn(f64) -> f64) -> f64 {

@@ -100,7 +100,8 @@ fn check_random_legs(
     let speed_s = (cfg.speed_max_kn - cfg.speed_min_kn) * M_S_PER_KN / acceleration_m_s2;
     let shortest_s = MIN_RANDOM_LEG_S.max(turn_s).max(speed_s);
     let min_mean_h = 10.0 * shortest_s.max(duration_s / MAX_RANDOM_LEGS) / S_PER_H;
-    if !(cfg.mean_leg_h >= min_mean_h) {
+    let long_enough = cfg.mean_leg_h >= min_mean_h; // false for NaN: refused too
+    if !long_enough {
         return Err(r.error(
             "mean_leg_h",
             format!(

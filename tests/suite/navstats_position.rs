@@ -35,7 +35,11 @@ fn circular_normal_cep_r95_drms_match_1_1774_2_4477_1_4142_sigma() {
     // Empirical: within 1 % (5 standard errors).
     assert!(rel(s.cep.value, 1.1774) < 0.01, "CEP {}", s.cep.value);
     assert!(rel(s.r95.value, 2.4477) < 0.01, "R95 {}", s.r95.value);
-    assert!(rel(s.drms.value, 1.4142) < 0.01, "DRMS {}", s.drms.value);
+    assert!(
+        rel(s.drms.value, std::f64::consts::SQRT_2) < 0.01,
+        "DRMS {}",
+        s.drms.value
+    );
     // Fitted normal: the covariance is estimated to 0.3 %, so the radii to 0.5 %.
     assert!(
         rel(s.cep_normal, 1.1774) < 0.005,
@@ -48,7 +52,7 @@ fn circular_normal_cep_r95_drms_match_1_1774_2_4477_1_4142_sigma() {
         s.r95_normal
     );
     assert!(
-        rel(s.drms_normal, 1.4142) < 0.005,
+        rel(s.drms_normal, std::f64::consts::SQRT_2) < 0.005,
         "DRMS fit {}",
         s.drms_normal
     );
@@ -114,7 +118,7 @@ fn elliptical_biased_normal_fitted_radii_match_a_large_sample_and_its_ellipse() 
     assert!((s.fit.mean_north - 1.0).abs() < 0.02 && (s.fit.mean_east + 0.5).abs() < 0.02);
     // Empirical and fitted differ from the circular-normal rule: CEP/DRMS is not 1.1774/1.4142.
     assert!(
-        (s.cep.value / s.drms.value - 1.1774 / 1.4142).abs() > 0.02,
+        (s.cep.value / s.drms.value - 1.1774 / std::f64::consts::SQRT_2).abs() > 0.02,
         "{}",
         s.cep.value / s.drms.value
     );
