@@ -1,6 +1,7 @@
 //! The `gyromc` command line: parse arguments, call the library (`gyromc::app`), print what it
 //! returns, map its one outcome to one exit code (0 success, 1 failed runs beyond the allowance
-//! or an I/O error, 2 bad command line or config, 3 a `[[check]]` of the study violated).
+//! or an I/O error, 2 bad command line or config, 3 a `[[check]]` of the study violated, 130
+//! stopped by a signal, resumable).
 
 use clap::{Parser, Subcommand};
 use gyromc::app::{self, Outcome, Printed};
