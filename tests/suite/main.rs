@@ -19,6 +19,7 @@ mod design_studies;
 mod faults;
 mod fourth_system;
 mod fuzz_loader;
+mod golden_tables;
 mod gyrocompass_closed_forms;
 mod input_refusals;
 mod ishlinsky_closed_forms;
