@@ -1,4 +1,4 @@
-//! The integration loop does not allocate (issue 11): a counting global allocator (this test
+//! The integration loop does not allocate: a counting global allocator (this test
 //! binary's allocator; it counts per thread, so parallel tests do not disturb it) sees the same
 //! number of allocations for a run at a study's step and at a 10× smaller step, i.e. for 10×
 //! as many RK4 steps with the same output grid, for one run and for a block of runs stepped
@@ -18,17 +18,22 @@ thread_local! {
     static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
 }
 
+// SAFETY: every call is passed on unchanged to the system allocator, which upholds the
+// contract; counting touches only a thread-local cell and never allocates.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        System.alloc(layout)
+        // SAFETY: the caller's guarantees for `layout` are the ones `System.alloc` needs.
+        unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
+        // SAFETY: `ptr` came from `System` with `layout` (every allocation here is System's).
+        unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        System.realloc(ptr, layout, new_size)
+        // SAFETY: as for `dealloc`; `new_size` is the caller's, valid for `layout`'s alignment.
+        unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
 
