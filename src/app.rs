@@ -77,7 +77,7 @@ pub fn load_any(config: &Path, overrides: &Overrides) -> Result<Loaded, (Outcome
 
 /// `gyromc check` on a sweep: its cells.
 pub fn describe_design(d: &Design) -> Printed {
-    let mut p = describe(&d.studies[0]);
+    let mut p = describe_swept(&d.studies[0], &d.sweep.variables);
     p.out(format!(
         "  sweep ({}): {} cells × {} runs = {} runs",
         match d.sweep.design {
@@ -266,23 +266,48 @@ fn design_summary(
 
 /// `gyromc check`: what a valid study resolves to.
 pub fn describe(s: &Study) -> Printed {
+    describe_swept(s, &[])
+}
+
+/// [`describe`] of a sweep's first cell: a parameter a sweep variable sets shows its levels,
+/// not the first cell's value.
+fn describe_swept(s: &Study, swept: &[design::sweep::Variable]) -> Printed {
     let mut p = Printed::default();
     p.out(format!(
-        "{}: study `{}` is valid: {} system, {} runs, {} h, {} steps per run, {} sampled parameters",
+        "{}: study `{}` is valid: {} system, {} runs, {} h, {} steps per run, {}",
         s.source.display(),
         s.name,
         s.system.name(),
         s.runs,
         s.grid.duration_s / 3600.0,
         s.total_steps(),
-        s.sampled_params().len()
+        plural(s.sampled_params().len(), "sampled parameter")
     ));
     p.out(format!(
         "  needs about {:.1} MB of memory and {:.1} MB of disk under --out while it runs",
         s.memory_estimate_bytes() / 1e6,
         s.disk_estimate_bytes() / 1e6
     ));
-    for par in s.sampled_params() {
+    let config = serde_json::to_value(s).expect("study serialises");
+    let as_written = s.inputs_as_written();
+    p.out("  what is simulated:");
+    for [item, value] in crate::report::simulated::simulated_rows(&config, &as_written) {
+        p.out(format!("    {item}: {}", value.replace('`', "")));
+    }
+    for v in swept {
+        let levels: Vec<String> = v.levels.iter().map(|x| x.to_string()).collect();
+        p.out(format!(
+            "  {} swept over {{{}}} (one level per cell)",
+            v.path,
+            levels.join(", ")
+        ));
+    }
+    let is_swept = |path: &str| {
+        swept
+            .iter()
+            .any(|v| v.path == path || v.path.starts_with(&format!("{path}.")))
+    };
+    for par in s.sampled_params().into_iter().filter(|q| !is_swept(&q.path)) {
         match &par.written {
             Some(w) => p.out(format!("  {} ~ {w} = {}", par.path, par.dist)),
             None => p.out(format!("  {} ~ {}", par.path, par.dist)),
@@ -290,6 +315,9 @@ pub fn describe(s: &Study) -> Printed {
     }
     for c in &s.checks {
         p.out(format!("  {}: {}", c.label(), c.describe()));
+    }
+    for line in specification_lines(s) {
+        p.out(line);
     }
     if let Some(line) = random_voyage_bounds(s) {
         p.out(line);
@@ -318,6 +346,26 @@ pub fn describe(s: &Study) -> Printed {
         ));
     }
     p
+}
+
+/// "1 sampled parameter", "3 sampled parameters".
+pub fn plural(n: usize, what: &str) -> String {
+    format!("{n} {what}{}", if n == 1 { "" } else { "s" })
+}
+
+/// One line per `[[specification]]`: its name, what a run must meet and its column.
+fn specification_lines(s: &Study) -> Vec<String> {
+    s.specifications
+        .iter()
+        .map(|sp| {
+            format!(
+                "  specification {}: per run {} (column {})",
+                sp.name,
+                sp.limit.describe(&sp.quantity),
+                sp.column()
+            )
+        })
+        .collect()
 }
 
 /// What bounds a random voyage's legs (`[vessel.random_voyage]`, found in the resolved
@@ -863,6 +911,9 @@ pub fn run_summary(
         out.display()
     ));
     for line in headline(study, &data.rows) {
+        p.out(line);
+    }
+    for line in specification_lines(study) {
         p.out(line);
     }
     for line in pass_probabilities(&written.summary) {

@@ -39,6 +39,14 @@ impl Unit {
         }
     }
 
+    /// The unit as a reader writes it (`nmi/h`; the symbol that ends column names otherwise).
+    pub fn display(self) -> &'static str {
+        match self {
+            Unit::NmiPerH => "nmi/h",
+            other => other.symbol(),
+        }
+    }
+
     /// Radians per unit for an angle unit; None otherwise.
     pub fn rad_per_unit(self) -> Option<f64> {
         match self {
@@ -194,6 +202,17 @@ impl FailureKind {
             FailureKind::NonFiniteState => "non_finite_state",
             FailureKind::DomainLeft => "domain_left",
             FailureKind::NoMeasurement => "no_measurement",
+        }
+    }
+
+    /// What usually avoids a failure of this kind (the report's failures section).
+    pub fn remedy(self) -> &'static str {
+        match self {
+            FailureKind::ImpossibleDraw => "a distribution reaches outside its parameter's domain (e.g. a normal H whose tail goes below 0): truncate it (`truncated_normal`, or `tol_abs`/`tol_pct`) or narrow it; `gyromc check` names the parameter and predicts the fraction of runs lost",
+            FailureKind::StepTooLong => "the RK4 step resolves fewer than 50 steps of a natural period of the sampled instrument: lower `study.step_s` (or keep the sampled K, H away from the short-period end)",
+            FailureKind::NonFiniteState => "the state became NaN or infinite: lower `study.step_s`, and check the magnitudes of the sampled parameters",
+            FailureKind::DomainLeft => "the state left the model's domain (an element toppled, the vessel too near a pole, a sensor saturated; the reason says which): keep the voyage below |φ| = 88°, or the initial offsets and sea state within the linear model's range",
+            FailureKind::NoMeasurement => "the run could not produce what the system measures (no swing to observe, an event not found): lengthen the run or the observation, or widen what is searched",
         }
     }
 }

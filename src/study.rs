@@ -1,14 +1,16 @@
 //! A study from its file: `[study]`, `[earth]`, the system's sections (read by the system
-//! named in `study.system`, from a registry) and `[[check]]` gates, all validated. A [`Study`]
-//! that exists is valid: its checks are resolved against its system's quantities.
+//! named in `study.system`, from a registry), `[[specification]]`s and `[[check]]` gates, all
+//! validated. A [`Study`] that exists is valid: its specifications and checks are resolved
+//! against its system's quantities.
 
-use crate::analysis::View;
+use crate::analysis::{per_run_ids, VerdictColumn, View};
 use crate::checks::{read_checks, resolve_checks, Check, CheckSpec};
 use crate::config::{ConfigError, ReadContext, Section};
 use crate::earth::Earth;
 use crate::grid::{StudyGrid, DEFAULT_NOISE_INTERVAL_S};
 use crate::sampling::plan::{cholesky, Method};
 use crate::sampling::{Domain, Param, SamplingPlan};
+use crate::spec::{read_specifications, resolve_specifications, StudySpecification};
 use crate::systems::{System, SystemKind, REGISTRY};
 use crate::units::*;
 use serde::Serialize;
@@ -37,6 +39,10 @@ pub struct Study {
     pub system: Box<dyn System>,
     /// `[[check]]` gates evaluated after the run, resolved against the system.
     pub checks: Vec<Check>,
+    /// `[[specification]]`s: each a `pass_<name>` column of `runs.parquet` (absent from the
+    /// manifest when there are none, so the config hash of a study without any is unchanged).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub specifications: Vec<StudySpecification>,
     /// How the random parameters are sampled (`[sampling]`: method, correlated groups).
     pub sampling: SamplingPlan,
     /// Every numeric parameter, in the order the config was read; `Param::id` indexes it.
@@ -66,8 +72,34 @@ impl Study {
         self.params.iter().filter(|p| p.is_random()).collect()
     }
 
+    /// Parameters the file writes as a tolerance, as written, by path.
+    pub fn inputs_as_written(&self) -> std::collections::BTreeMap<String, String> {
+        self.params
+            .iter()
+            .filter_map(|p| p.written.as_ref().map(|w| (p.path.clone(), w.clone())))
+            .collect()
+    }
+
     /// What the analysis needs to know of this study.
     pub fn view(&self) -> View {
+        let mut view = self.view_without_verdicts();
+        let per_run = per_run_ids(&view);
+        view.verdicts = self
+            .specifications
+            .iter()
+            .map(|s| VerdictColumn {
+                column: s.column(),
+                quantity: per_run
+                    .iter()
+                    .position(|m| m.name == s.quantity)
+                    .expect("specification quantities are resolved at load"),
+                limit: s.limit,
+            })
+            .collect();
+        view
+    }
+
+    fn view_without_verdicts(&self) -> View {
         View {
             metrics: self.system.metrics(),
             summaries: self.system.summaries(),
@@ -78,6 +110,7 @@ impl Study {
                 .iter()
                 .map(|p| (p.path.clone(), p.id))
                 .collect(),
+            verdicts: Vec::new(),
         }
     }
 }
@@ -181,6 +214,7 @@ pub fn parse_study_table(
     let ctx = ReadContext::new(file);
     let root = Section::root(&ctx, &table);
     let (mut study, check_specs) = read_study(&ctx, &root, overrides, registry)?;
+    let specifications = read_specifications(&root)?;
     let sampling = read_sampling(&root)?;
     root.finish()?;
     study.params = ctx.params.into_inner();
@@ -189,6 +223,12 @@ pub fn parse_study_table(
         // `runs` is Saltelli's base N: the design evaluates N (d + 2) runs.
         study.runs = n * (d + 2);
     }
+    resolve_specifications(
+        &specifications,
+        &per_run_ids(&study.view_without_verdicts()),
+        file,
+    )?;
+    study.specifications = specifications;
     study.checks = resolve_checks(check_specs, &study.view(), &study.grid, file)?;
     Ok(study)
 }
@@ -366,6 +406,7 @@ fn read_study(
             series_interval_s,
             system,
             checks: Vec::new(),
+            specifications: Vec::new(),
             sampling: SamplingPlan::default(),
             params: Vec::new(),
         },

@@ -425,7 +425,7 @@ impl StudyDataBuilder {
             Ok(s) => {
                 let mut values = s.summary.clone();
                 for i in 0..self.derived.len() {
-                    let v = self.derived_value(i, &s);
+                    let v = self.derived_value(i, &s, &values);
                     values.push(v);
                 }
                 self.pending.push(s);
@@ -447,9 +447,17 @@ impl StudyDataBuilder {
     /// Derived per-run quantity `i` of one run's series (see [`derived_ids`]). A growth rate
     /// takes the radial error after the settling window; the same values, and the roots
     /// before it, tell which metric is that radial error (see [`RadialCheck`]).
-    fn derived_value(&mut self, i: usize, s: &RunSeries) -> f64 {
+    /// `before` holds the run's per-run quantities so far (a verdict judges one of them).
+    fn derived_value(&mut self, i: usize, s: &RunSeries, before: &[f64]) -> f64 {
         match &self.derived[i] {
             DerivedKind::Final(m) => s.metrics[*m][self.times - 1],
+            DerivedKind::Verdict { quantity, limit } => {
+                if limit.passes(before[*quantity]) {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
             DerivedKind::Growth(pair) => {
                 let (north, east) = (&s.metrics[pair.north], &s.metrics[pair.east]);
                 let r: Vec<f64> = (self.first_settled..self.times)

@@ -11,6 +11,7 @@ pub mod per_time;
 pub mod summary;
 
 use crate::record::{position_pairs, MetricId, PositionPair, Role, Unit};
+use crate::spec::SpecLimit;
 pub use data::{RunRow, StudyData, StudyDataBuilder};
 pub use per_time::{
     per_time_tables, per_time_tables_windowed, CiRow, HeadingRow, PerTimeTables, PositionRow,
@@ -30,6 +31,18 @@ pub struct View {
     pub settling_window_s: f64,
     /// Sampled inputs: (config path with unit, index into `RunRecord::drawn`).
     pub inputs: Vec<(String, usize)>,
+    /// The study's `[[specification]]` verdicts, the last per-run quantities.
+    pub verdicts: Vec<VerdictColumn>,
+}
+
+/// A `[[specification]]`'s verdict: column `pass_<name>` is true when per-run quantity
+/// `quantity` (an index into the per-run quantities that come before the verdicts) meets
+/// `limit`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VerdictColumn {
+    pub column: String,
+    pub quantity: usize,
+    pub limit: SpecLimit,
 }
 
 impl View {
@@ -46,7 +59,8 @@ impl View {
 /// Per-run quantities derived from the series, appended to `runs.parquet`: for each position
 /// pair the final north and east errors (`…_final_nmi`, unless the system already has that
 /// column) and the least-squares growth rate of the radial error after the settling window
-/// (`<position without unit>_growth_nmi_h`). Identities only; [`derived_per_run`] has the values.
+/// (`<position without unit>_growth_nmi_h`), then the verdict of each `[[specification]]`
+/// (`pass_<name>`). Identities only; [`derived_per_run`] has the values.
 pub fn derived_ids(view: &View) -> Vec<(MetricId, DerivedKind)> {
     let mut out = Vec::new();
     let summary_names: Vec<&str> = view.summaries.iter().map(|m| m.name.as_str()).collect();
@@ -88,6 +102,15 @@ pub fn derived_ids(view: &View) -> Vec<(MetricId, DerivedKind)> {
             ));
         }
     }
+    for v in &view.verdicts {
+        out.push((
+            MetricId::new(v.column.clone(), Unit::Flag, Role::PassFlag),
+            DerivedKind::Verdict {
+                quantity: v.quantity,
+                limit: v.limit,
+            },
+        ));
+    }
     out
 }
 
@@ -98,6 +121,8 @@ pub enum DerivedKind {
     Final(usize),
     /// The growth rate of the pair's radial error after the settling window.
     Growth(PositionPair),
+    /// 1 when per-run quantity `quantity` meets `limit`, else 0 (a specification's verdict).
+    Verdict { quantity: usize, limit: SpecLimit },
 }
 
 /// Whether each value of `v` is the radial error √(N² + E²) of its run bit for bit, as libm's

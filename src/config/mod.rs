@@ -6,4 +6,4 @@ mod error;
 mod reader;
 
 pub use error::ConfigError;
-pub use reader::{ReadContext, Section};
+pub use reader::{is_near, ReadContext, Section};

@@ -499,7 +499,7 @@ impl<'a> Section<'a> {
 
 /// Two keys a typing slip apart: equal but for underscores and case, or at most two edits
 /// (insert, delete, substitute) apart when both are longer than four characters.
-fn is_near(a: &str, b: &str) -> bool {
+pub fn is_near(a: &str, b: &str) -> bool {
     if a == b {
         return false;
     }

@@ -1,4 +1,4 @@
-//! Marine pendulous gyrocompass, precession model (README "Models and closed forms"; seed 001
+//! Marine pendulous gyrocompass, precession model (docs/models.md; seed 001
 //! ch. 6; the structure of seed 000 eqs. (2.6)/(3.1)).
 //!
 //! α is the azimuth of the north end of the spin axis from the meridian, positive east; β its
@@ -14,11 +14,11 @@
 //! ```
 //!
 //! M_E is the torque about e_α (the east axis when α = 0), M_U about e_β (the vertical). For
-//! small angles this is the linear model of README "Models and closed forms",
+//! small angles this is the linear model of docs/models.md,
 //! α̇ = u_U − u_N β + M_E/H + d_α, β̇ = u_N α − u_E + M_U/H + d_β.
 //! The pendulum (or level) sees s = sin β + (f_N cos α + f_E sin α)/g, i.e. β + f_N/g.
 //!
-//! **Rolling error** (seed 001 §6-9; README "Models and closed forms"): a single-gyro element
+//! **Rolling error** (seed 001 §6-9; docs/models.md): a single-gyro element
 //! can also swing as a pendulum about its own spin axis, where the rotor gives no gyroscopic
 //! stiffness. With the swing angle γ (mass displaced towards e_α), the pendulum vector
 //! d = l (sin γ e_α − cos γ e_up) and the specific force f = (f_∥ along the spin axis's
@@ -37,7 +37,7 @@
 //! roll periods (∝ T⁻⁴). A twin-gyro element is stiff about the spin axis (γ ≡ 0) and has none.
 //! With γ = 0 and f_U = g the level is the linear model's s, so on a calm sea the two agree.
 //!
-//! **Manoeuvre control laws** (README "Models and closed forms", "ballistic deflection"; seed 001
+//! **Manoeuvre control laws** (docs/models.md, "ballistic deflection"; seed 001
 //! ch. 6, the ballistic errors of the first and second kind). Three optional laws, each off
 //! unless its config section or key is given:
 //!
@@ -224,17 +224,20 @@ pub struct CompassRates<T = f64> {
 }
 
 impl CompassParams<f64> {
-    /// Undamped natural period 2π/√(u_N(u_N + K/H)) at rest at latitude φ (README "Models and
-    /// closed forms").
+    /// Undamped natural period 2π/√(u_N(u_N + K/H)) at rest at latitude φ
+    /// (docs/models.md).
     pub fn undamped_period_s(&self, earth: &Earth, latitude_rad: f64) -> f64 {
-        let u_n = earth.rate_rad_s * latitude_rad.cos();
-        2.0 * std::f64::consts::PI
-            / (u_n * (u_n + self.pendulosity_n_m / self.spin_momentum_n_m_s)).sqrt()
+        super::compass_figures::undamped_period_s(
+            earth,
+            self.spin_momentum_n_m_s,
+            self.pendulosity_n_m,
+            latitude_rad,
+        )
     }
 }
 
 /// Heading after the automatic speed-error correction: ψ_raw − δ̂ with
-/// tan δ̂ = V̂ cos ψ̂ / (RΩ cos φ̂ + V̂ sin ψ̂) (README "Models and closed forms", speed error),
+/// tan δ̂ = V̂ cos ψ̂ / (RΩ cos φ̂ + V̂ sin ψ̂) (docs/models.md, speed error),
 /// where ψ̂ should be the true heading. The compass only knows its own reading ψ_raw = ψ + δ, so
 /// the corrector solves ψ̂ = ψ_raw − δ̂(ψ̂) by fixed-point iteration; two passes leave an error of
 /// order δ·(V/RΩ)² (≈ 10⁻⁴ ° at 20 kn). Angles are kept as sin/cos: no trigonometric call.
@@ -272,7 +275,7 @@ fn speed_error_xy<T: Real>(log_speed_m_s: T, r_omega_cos: T, heading: Angle<T>) 
 }
 
 /// Right-hand side of the precession equations with the variant's control torques
-/// (README "Models and closed forms", the variants table; seed 001 ch. 6). `alpha` and `beta`
+/// (docs/models.md, the variants table; seed 001 ch. 6). `alpha` and `beta`
 /// are the sin/cos of `x.alpha_rad` and `x.beta_rad` (the caller may have them cheaper than a
 /// trigonometric call); `swing` those of `x.swing_rad` when the element swings.
 #[inline(always)]

@@ -1,5 +1,6 @@
 //! Instrument models. Each exposes its parameters, state and right-hand side; none knows about
 //! threads, files or progress.
+pub mod compass_figures;
 pub mod config;
 pub mod dead_reckoning;
 pub mod fast_trig;

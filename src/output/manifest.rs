@@ -27,6 +27,10 @@ pub struct Manifest {
     pub created_unix_s: u64,
     /// The study as resolved (every default filled in, config units).
     pub resolved_config: serde_json::Value,
+    /// Parameters the file writes as a tolerance (`{ nominal = 0.2111, tol_pct = 2.0 }`), as
+    /// written, by path (`resolved_config` has the distribution each resolves to).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub inputs_as_written: BTreeMap<String, String>,
     /// [`config_hash`] of `resolved_config`; also in every Parquet file's metadata.
     #[serde(default)]
     pub config_hash: Option<String>,

@@ -314,6 +314,7 @@ pub fn manifest(
         phases_s: None,
         created_unix_s,
         resolved_config: serde_json::to_value(study).expect("study serialises"),
+        inputs_as_written: study.inputs_as_written(),
         config_hash: Some(config_hash(study)),
         quantities,
         tables,

@@ -6,6 +6,48 @@ use super::load::{f64s, strs, Results, Row};
 use super::options::ReportOptions;
 use crate::stats::order::runs_for_half_width;
 
+/// What a verdict column judges: a `[[specification]]`'s quantity and limit, or a
+/// `[compliance]` criterion with its limit as configured.
+pub fn criterion(r: &Results, column: &str) -> String {
+    let c = &r.manifest["resolved_config"];
+    if let Some(s) = c["specifications"]
+        .as_array()
+        .and_then(|a| a.iter().find(|s| s["name"].as_str().map(|n| format!("pass_{n}")).as_deref() == Some(column)))
+    {
+        return super::simulated::spec_text(s)
+            .trim_end_matches(&format!(" (column `{column}`)"))
+            .to_string();
+    }
+    let k = &c["system"]["compliance"];
+    let x = |key: &str| k[key].as_f64().map(num);
+    let text = match column {
+        "pass_settle_time" => x("settle_time_max_h").map(|l| format!("`settled_time_h` ≤ {l}")),
+        "pass_settle_point_error" => x("settle_point_error_max_deg_sec_lat")
+            .map(|l| format!("|`settle_point_error_deg`| ≤ {l}° sec φ")),
+        "pass_settle_point_rms" => x("settle_point_rms_max_deg_sec_lat")
+            .map(|l| format!("`settle_point_rms_deg` < {l}° sec φ")),
+        "pass_dynamic_error" => {
+            let parts: Vec<String> = [
+                x("dynamic_error_max_deg").map(|l| format!("{l}°")),
+                x("dynamic_error_max_deg_sec_lat").map(|l| format!("{l}° sec φ")),
+            ]
+            .into_iter()
+            .flatten()
+            .collect();
+            (!parts.is_empty()).then(|| {
+                format!(
+                    "`dynamic_error_max_deg` ≤ {} (from {} h)",
+                    parts.join(" and "),
+                    x("dynamic_window_start_h").unwrap_or_else(|| "0".into())
+                )
+            })
+        }
+        "pass_all" => Some("every `[compliance]` criterion passes".into()),
+        _ => None,
+    };
+    text.unwrap_or_else(|| "—".into())
+}
+
 pub fn compliance_section(
     r: &Results,
     rows: &[Row],
@@ -38,6 +80,7 @@ pub fn compliance_section(
                 };
                 vec![
                     format!("`{}`", p.quantity),
+                    criterion(r, &p.quantity),
                     opt(p.value),
                     interval(p.lo, p.hi),
                     format!("{} of {}", k.map_or("—".into(), |k| k.to_string()), p.n),
@@ -49,6 +92,7 @@ pub fn compliance_section(
         blocks.push(Block::Table {
             header: [
                 "verdict column",
+                "a run passes when",
                 "pass probability",
                 "95 % CI (Clopper–Pearson)",
                 "passes",

@@ -5,7 +5,9 @@
 use super::doc::{interval, num, opt, Block};
 use super::load::{get, summary_rows, value, Results, Row};
 use super::options::ReportOptions;
+use super::simulated::{param_text, params, simulated_rows};
 use crate::stats::order::runs_for_half_width;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 fn ci(rows: &[Row], q: &str, stat: &str) -> String {
@@ -17,43 +19,6 @@ fn s(x: &serde_json::Value) -> String {
         serde_json::Value::String(s) => s.clone(),
         serde_json::Value::Null => "—".into(),
         other => other.to_string(),
-    }
-}
-
-/// Sampled inputs of the resolved config: every object with a `path` and a non-fixed `dist`.
-fn sampled(v: &serde_json::Value, out: &mut Vec<(String, String)>) {
-    match v {
-        serde_json::Value::Object(m) => {
-            if let (Some(path), Some(dist)) =
-                (m.get("path"), m.get("dist").and_then(|d| d.as_str()))
-            {
-                if dist != "fixed" {
-                    let f = |k: &str| m.get(k).and_then(|x| x.as_f64()).map_or("?".into(), num);
-                    let d = match dist {
-                        "normal" => format!("normal, mean {}, σ {}", f("mean"), f("std")),
-                        "uniform" => format!("uniform on [{}, {}]", f("low"), f("high")),
-                        "truncated_normal" => format!(
-                            "normal, mean {}, σ {}, truncated to [{}, {}]",
-                            f("mean"),
-                            f("std"),
-                            f("low"),
-                            f("high")
-                        ),
-                        "lognormal" => {
-                            format!("lognormal, median {}, σ_ln {}", f("median"), f("sigma_ln"))
-                        }
-                        other => other.to_string(),
-                    };
-                    out.push((s(path), d));
-                }
-                return;
-            }
-            for x in m.values() {
-                sampled(x, out);
-            }
-        }
-        serde_json::Value::Array(a) => a.iter().for_each(|x| sampled(x, out)),
-        _ => {}
     }
 }
 
@@ -92,8 +57,34 @@ fn study_section(r: &Results, blocks: &mut Vec<Block>) {
         header: vec!["item".into(), "value".into()],
         rows,
     });
-    let mut inputs = Vec::new();
-    sampled(c, &mut inputs);
+    let as_written: BTreeMap<String, String> =
+        serde_json::from_value(m["inputs_as_written"].clone()).unwrap_or_default();
+    blocks.push(Block::Heading(3, "What was simulated".into()));
+    blocks.push(Block::Table {
+        header: vec!["item".into(), "value (config units)".into()],
+        rows: simulated_rows(c, &as_written)
+            .into_iter()
+            .map(|r| r.to_vec())
+            .collect(),
+    });
+    let swept = swept_variables(&m["sweep"]);
+    let mut all = Vec::new();
+    params(c, &mut all);
+    let inputs: Vec<Vec<String>> = all
+        .iter()
+        .filter_map(|p| {
+            let path = p["path"].as_str()?;
+            let by_cell: Vec<String> = swept
+                .iter()
+                .filter(|(v, _)| v == path || v.starts_with(&format!("{path}.")))
+                .map(|(v, levels)| format!("swept: `{v}` ∈ {{{levels}}} by cell"))
+                .collect();
+            if !by_cell.is_empty() {
+                return Some(vec![format!("`{path}`"), by_cell.join("; ")]);
+            }
+            (p["dist"] != "fixed").then(|| vec![format!("`{path}`"), param_text(p, &as_written)])
+        })
+        .collect();
     if !inputs.is_empty() {
         blocks.push(Block::Heading(
             3,
@@ -101,12 +92,28 @@ fn study_section(r: &Results, blocks: &mut Vec<Block>) {
         ));
         blocks.push(Block::Table {
             header: vec!["parameter".into(), "distribution (config units)".into()],
-            rows: inputs
-                .into_iter()
-                .map(|(p, d)| vec![format!("`{p}`"), d])
-                .collect(),
+            rows: inputs,
         });
     }
+}
+
+/// A sweep's variables (path, levels as text) from the manifest's `sweep` (none for a study).
+fn swept_variables(sweep: &serde_json::Value) -> Vec<(String, String)> {
+    sweep["variables"]
+        .as_array()
+        .map(|vs| {
+            vs.iter()
+                .filter_map(|v| {
+                    let levels: Vec<String> = v["levels"]
+                        .as_array()?
+                        .iter()
+                        .filter_map(|x| x.as_f64().map(num))
+                        .collect();
+                    Some((v["path"].as_str()?.to_string(), levels.join(", ")))
+                })
+                .collect()
+        })
+        .unwrap_or_default()
 }
 
 fn key_statistics(rows: &[Row], opts: &ReportOptions, blocks: &mut Vec<Block>) {
@@ -252,7 +259,9 @@ fn position_section(results: &Results, rows: &[Row], blocks: &mut Vec<Block>) {
     let mut labels: Vec<(String, f64)> = Vec::new();
     for r in rows.iter().filter(|r| r.statistic == "cep") {
         if let Some(t) = r.t_s {
-            labels.push((r.quantity.clone(), t));
+            if super::figures::position_moves(rows, &r.quantity) {
+                labels.push((r.quantity.clone(), t));
+            }
         }
     }
     if labels.is_empty() {
@@ -324,6 +333,7 @@ pub fn build(r: &Results, opts: &ReportOptions, plots_dir: &Path) -> Result<Vec<
         format!("gyromc report: {}", s(&r.manifest["study"])),
     )];
     study_section(r, &mut b);
+    super::failures::failures_section(r, &mut b);
     if let Some(t) = super::design::SweepTables::load(&r.dir).map_err(|e| e.to_string())? {
         b.extend(super::design::sections(r, &t, plots_dir)?);
         return Ok(b);

@@ -165,7 +165,8 @@ pub fn figures(
             .unzip();
         let q = pair.label.as_str();
         let g = |s: &str| value(rows, q, s).unwrap_or(f64::NAN);
-        if north.is_empty() || !g("cep").is_finite() {
+        // A vessel that does not move has no position error to show.
+        if north.is_empty() || !g("cep").is_finite() || !position_moves(rows, q) {
             continue;
         }
         let o = plots::ScatterOverlay {
@@ -225,4 +226,10 @@ pub fn figures(
         ));
     }
     Ok(out)
+}
+
+/// Whether a position's errors are not all zero at the end (its R95 is above 0): a study on a
+/// vessel at rest has none, and the report leaves its position section and scatter out.
+pub fn position_moves(rows: &[Row], label: &str) -> bool {
+    value(rows, label, "r95").is_some_and(|r| r > 0.0)
 }

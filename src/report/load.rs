@@ -166,7 +166,7 @@ impl Results {
     }
 
     /// A quantity's label and unit for captions and axes: "heading_error_deg" → ("heading
-    /// error", "deg"), from the unit the manifest records.
+    /// error", "deg"), from the unit the manifest records, written as a reader writes it ("nmi/h").
     pub fn split_name(&self, name: &str) -> (String, String) {
         match self.find(name) {
             Some(id) => {
@@ -175,7 +175,7 @@ impl Results {
                     .strip_suffix(unit)
                     .and_then(|h| h.strip_suffix('_'))
                     .unwrap_or(name);
-                (head.replace('_', " "), unit.to_string())
+                (head.replace('_', " "), id.unit.display().to_string())
             }
             None => (name.replace('_', " "), String::new()),
         }

@@ -5,11 +5,13 @@ pub mod compliance;
 pub mod content;
 pub mod design;
 pub mod doc;
+pub mod failures;
 pub mod figures;
 pub mod load;
 pub mod options;
 pub mod plots;
 pub mod ranking;
+pub mod simulated;
 
 pub use load::{ReportError, Results};
 pub use options::ReportOptions;

@@ -27,6 +27,7 @@ fn view() -> View {
         times_s: (0..TIMES).map(|k| 60.0 * k as f64).collect(),
         settling_window_s: 600.0,
         inputs: vec![],
+        verdicts: Vec::new(),
     }
 }
 

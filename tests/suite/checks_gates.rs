@@ -189,6 +189,7 @@ fn synthetic_view() -> View {
         times_s: vec![0.0, 60.0],
         settling_window_s: 0.0,
         inputs: vec![("compass.x".into(), 0)],
+        verdicts: Vec::new(),
     }
 }
 

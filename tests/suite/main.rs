@@ -36,6 +36,7 @@ mod reproducibility;
 mod rolling_error;
 mod series_table;
 mod shards;
+mod specifications;
 mod statistics_hand_computed;
 mod step_convergence;
 mod theodolite_closed_forms;

@@ -13,6 +13,7 @@ fn stats_over_runs(records: &[RunRecord], times_s: &[f64]) -> Vec<StatsRow> {
         times_s: times_s.to_vec(),
         settling_window_s: 0.0,
         inputs: vec![],
+        verdicts: Vec::new(),
     };
     let data = StudyData::from_records(&view, records);
     per_time_tables(&view, &data.series, &[]).unwrap().stats
