@@ -113,3 +113,22 @@ pub fn read_parquet(path: &Path) -> DataFrame {
         .finish()
         .unwrap()
 }
+
+/// `GYROMC_REQUIRE_TOOLS=1` (set by `.ci/run`): a test whose external tool is missing fails.
+pub const REQUIRE_TOOLS_ENV: &str = "GYROMC_REQUIRE_TOOLS";
+
+/// A test part that needs an external tool (headless Chromium, python3 with polars) found it
+/// missing: with [`REQUIRE_TOOLS_ENV`] = 1 the test fails; otherwise the skip is written to the
+/// process's stderr directly, past libtest's capture, so that `cargo test` shows it beside
+/// the `ok` of a test that did not do everything it says.
+pub fn tool_missing(what: &str, why: &str) {
+    use std::io::Write;
+    let message = format!("SKIPPED {what}: {why}");
+    if std::env::var(REQUIRE_TOOLS_ENV).is_ok_and(|v| v == "1") {
+        panic!("{message} ({REQUIRE_TOOLS_ENV}=1: a missing tool is a failure)");
+    }
+    let _ = writeln!(
+        std::io::stderr(),
+        "{message} (set {REQUIRE_TOOLS_ENV}=1 to make this a failure)"
+    );
+}

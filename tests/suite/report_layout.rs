@@ -4,9 +4,10 @@
 //! (read from the SVG twins). With Debian's headless Chromium (`apt-get install chromium`):
 //! at a 1280-px window the page is no wider than the window (wide tables scroll in their own
 //! box), no interval cell wraps, and a screenshot is written for a person to look at. Without
-//! Chromium that part is skipped with the reason printed.
+//! Chromium that part fails under `GYROMC_REQUIRE_TOOLS=1` (as `.ci/run` sets it) and is
+//! otherwise skipped, the reason printed past the test harness's capture.
 
-use crate::common::{gyromc, tmp};
+use crate::common::{gyromc, tmp, tool_missing};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -143,7 +144,10 @@ fn browser_layout(results: &Path) {
             .output()
             .is_ok_and(|o| o.status.success())
     }) else {
-        eprintln!("SKIPPED browser layout check: no chromium on PATH (apt-get install chromium)");
+        tool_missing(
+            "browser layout check",
+            "no chromium on PATH (apt-get install chromium)",
+        );
         return;
     };
     // A copy of the report with a probe that writes its measurements into the DOM.
