@@ -1,5 +1,5 @@
 //! Earth constants, rates of the local East-North-Up frame and the specific force a pendulum
-//! feels on a moving vessel (README "Models and closed forms", vessel kinematics; seed 002
+//! feels on a moving vessel (docs/models.md, vessel kinematics; seed 002
 //! eqs. (4)–(6)).
 
 /// Spherical-Earth constants (Ishlinsky's central field). All SI.
@@ -30,7 +30,7 @@ impl Earth {
     }
 
     /// Pendulosity K that Schuler-tunes a compass of spin momentum H at latitude φ:
-    /// K = H g / (R Ω cos φ) (README "Models and closed forms", ballistic deflection).
+    /// K = H g / (R Ω cos φ) (docs/models.md, ballistic deflection).
     pub fn schuler_pendulosity_n_m(&self, spin_momentum_n_m_s: f64, latitude_rad: f64) -> f64 {
         spin_momentum_n_m_s * self.gravity_m_s2
             / (self.radius_m * self.rate_rad_s * latitude_rad.cos())
@@ -48,7 +48,7 @@ pub struct FrameMotion {
     pub f_east_m_s2: f64,
 }
 
-/// Frame rates and specific force (seed 002 eqs. (4)–(6); README "Models and closed forms"):
+/// Frame rates and specific force (seed 002 eqs. (4)–(6); docs/models.md):
 /// u_E = −V_N/R, u_N = Ω cos φ + V_E/R, u_U = Ω sin φ + (V_E/R) tan φ,
 /// f_N = V̇_N + (2Ω sin φ + V_E tan φ / R) V_E, f_E = V̇_E − (2Ω sin φ + V_E tan φ / R) V_N.
 #[inline]

@@ -534,7 +534,7 @@ pub struct ShardRun {
     pub chunks: usize,
     /// Chunks whose files a `--resume` kept.
     pub reused: usize,
-    /// Chunks run and written in this session.
+    /// Chunks run and written by this process (not reused from an earlier one).
     pub ran: usize,
     /// Stopped by a signal at a chunk boundary before every chunk was done.
     pub stopped: bool,

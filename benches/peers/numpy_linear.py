@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""NumPy peer of configs/bench_linear.toml (issue 11): what an engineer would write instead of
+"""NumPy peer of configs/bench_linear.toml: what an engineer would write instead of
 gyromc. The same vertical-damping gyrocompass + dead-reckoning equations as gyromc's marine
 kernel (src/models/gyrocompass.rs, src/earth.rs, src/models/dead_reckoning.rs) on the study's
 straight leg with a perfect log, integrated with the same fixed-step RK4 at the same step,

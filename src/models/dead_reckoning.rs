@@ -1,5 +1,5 @@
 //! Dead reckoning from the compass heading and the log's speed through the water, without
-//! knowledge of the current (README "Models and closed forms", dead reckoning):
+//! knowledge of the current (docs/models.md, dead reckoning):
 //! φ̇_dr = V_log cos ψ_ind / R, λ̇_dr = V_log sin ψ_ind / (R cos φ_dr).
 
 use super::lanes::{Angle, Real};

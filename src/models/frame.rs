@@ -1,5 +1,5 @@
 //! Rates of the local East-North-Up frame and the horizontal specific force on a moving
-//! vessel (seed 002 eqs. (4)–(6); README "Models and closed forms"), over [`Real`] so a block
+//! vessel (seed 002 eqs. (4)–(6); docs/models.md), over [`Real`] so a block
 //! of runs evaluates them together. The same equations as `earth::frame_motion`, with the
 //! products and sums fused and 1/cos φ from the caller (who shares the division), so the two
 //! agree to rounding; the parts that depend on the ground velocity only are computed once per

@@ -1,4 +1,4 @@
-//! DataFrames of the analysis tables (see README "Output"): `stats_ci`, `position_stats`,
+//! DataFrames of the analysis tables (see docs/tables.md): `stats_ci`, `position_stats`,
 //! `heading_stats`, `summary`, `convergence`, `sensitivity`. NaN becomes null, as in
 //! `tables.rs`.
 

@@ -1,4 +1,4 @@
-//! Issue 22, chunk integrity: every chunk file carries a CRC-32 and every shard manifest a
+//! Chunk integrity: every chunk file carries a CRC-32 and every shard manifest a
 //! checksum of its values, verified on every read. `merge` refuses a damaged chunk naming the
 //! file and the `--resume` command that recomputes it; `run --resume` recomputes it. The fault
 //! injection damages chunk files and manifests at random (bit flips in the header, body and

@@ -198,7 +198,7 @@ fn log_scale_error_under_compensation_and_cutout_adds_the_settle_point_minus_asi
     // A log reading (1 + k) V: the compensation subtracts (1 + k) a/g, leaving −k a/g in s_c.
     // Through K_h (first kind) it deflects α by k ΔV/(R Ω cos φ), which for a Schuler-tuned
     // electric compass is exactly its new settle point sin α* = k V_N/(R Ω cos φ) (its V̂_N
-    // torquer reads k V_N too much; README "Models and closed forms", electric). Through K_v
+    // torquer reads k V_N too much; docs/models.md, electric). Through K_v
     // (second kind) it would move β by (K_v/H) k ΔV/g and set off a Schuler swing; the cut-out
     // keeps K_v off during the change. Oracle: from the end of the speed change on, the run with
     // scale error k minus the same run with an exact log (which holds what the filter lag and
@@ -337,7 +337,7 @@ fn pass_count(config: &str, runs: usize) -> usize {
 #[test]
 fn hsc_design_passes_the_a821_manoeuvres_that_the_liquid_damped_and_uncompensated_designs_fail() {
     // Oracle: the A.821 limits (±2° speed change, ±3° turn) as the configs' pass_all applies
-    // them; 12 runs each (the full 200-run numbers are in the README's compliance table).
+    // them; 12 runs each (the full 200-run numbers are in docs/models.md's compliance table).
     for scenario in ["a821_speed_change", "a821_turn"] {
         let pass =
             |design: &str| pass_count(&format!("configs/compliance_{scenario}{design}.toml"), 12);

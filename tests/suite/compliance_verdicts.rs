@@ -1,4 +1,4 @@
-//! Type-approval quantities against hand-built heading-error series (README "Models and closed forms", performance
+//! Type-approval quantities against hand-built heading-error series (docs/models.md, performance
 //! standards), and the pass-probability interval against known binomial cases.
 
 use gyromc::stats::binomial::clopper_pearson;

@@ -1,4 +1,4 @@
-//! Dead reckoning against README "Models and closed forms": a constant heading error δ gives a cross-track error of
+//! Dead reckoning against docs/models.md: a constant heading error δ gives a cross-track error of
 //! distance × sin δ; a log scale-factor error k gives an along-track error of k × distance.
 
 use crate::common::*;

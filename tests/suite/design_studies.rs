@@ -229,7 +229,7 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
 }
 
 /// A cell gives the rows of the study as written with its level (the same draws: common
-/// random numbers). Repeating a level in the sweep to show it is a config error since issue 22
+/// random numbers). Repeating a level in the sweep to show it is a config error
 /// (two identical cells, differences of exactly 0), so the repeat is a study of its own.
 #[test]
 fn a_cell_gives_the_rows_of_the_study_with_its_settings_common_random_numbers() {

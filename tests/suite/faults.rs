@@ -174,7 +174,7 @@ fn an_unwritable_out_fails_before_computing() {
         file.to_str().unwrap(),
         "--quiet",
     ]);
-    // A file as --out is refused as bad input (exit 2) saying so, since issue 22.
+    // A file as --out is refused as bad input (exit 2) saying so.
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("is a file, not a directory"),

@@ -1,4 +1,4 @@
-//! The marine pendulous gyrocompass against the closed forms of README "Models and closed forms", dispersions off.
+//! The marine pendulous gyrocompass against the closed forms of docs/models.md, dispersions off.
 
 use crate::common::*;
 use std::f64::consts::PI;
@@ -33,7 +33,7 @@ fn undamped_period_matches_two_pi_over_sqrt_un_un_plus_k_over_h_at_three_latitud
 }
 
 fn compass_horizontal(lat: f64, k: f64, zeta: f64, lag_s: f64, extra: &str) -> String {
-    // 2ζω_n = C u_N / H (README "Models and closed forms")
+    // 2ζω_n = C u_N / H (docs/models.md)
     let c = 2.0 * zeta * omega_n(lat, k) * H / u_north(lat);
     format!(
         "[compass]\nvariant = \"horizontal_damping\"\nspin_momentum_n_m_s = {H}\npendulosity_n_m = {k}\nhorizontal_damping_n_m_s = {c}\ndamping_lag_s = {lag_s}\n{extra}\n"
@@ -41,7 +41,7 @@ fn compass_horizontal(lat: f64, k: f64, zeta: f64, lag_s: f64, extra: &str) -> S
 }
 
 fn compass_vertical(lat: f64, k: f64, zeta: f64, extra: &str) -> String {
-    // 2ζω_n = D / H (README "Models and closed forms")
+    // 2ζω_n = D / H (docs/models.md)
     let d = 2.0 * zeta * omega_n(lat, k) * H;
     format!("[compass]\nvariant = \"vertical_damping\"\nspin_momentum_n_m_s = {H}\npendulosity_n_m = {k}\nvertical_damping_n_m = {d}\n{extra}\n")
 }
@@ -238,7 +238,7 @@ fn tilt_drift_leaves_azimuth_error_minus_d_beta_over_omega_cos_phi() {
             "lat {lat}°: α = {alpha_arcmin:.3}′ vs −d_β/(Ω cos φ) = {alpha_closed_arcmin:.3}′"
         );
     }
-    // 0.01°/h at 45° is 3.2′ (README "Models and closed forms").
+    // 0.01°/h at 45° is 3.2′ (docs/models.md).
     let check =
         (0.01_f64.to_radians() / 3600.0 / (e.rate_rad_s * 0.5_f64.sqrt())).to_degrees() * 60.0;
     assert!((check - 3.24).abs() < 0.01);

@@ -1,4 +1,4 @@
-//! Issue 22, clear errors: inputs that were accepted and misled (or hung) are refused, each
+//! Clear errors: inputs that were accepted and misled (or hung) are refused, each
 //! with what is wrong and what to do — a config error names file, key and expected value.
 
 use crate::common::{gyromc, read_parquet, tmp};
@@ -342,10 +342,11 @@ fn compare_refuses_a_sweep() {
     }
 }
 
-/// The README and reference.toml said |φ| < 89°; the code enforces (−88°, 88°).
+/// The key reference (docs/config.md) and reference.toml give the latitude limit the code
+/// enforces, (−88°, 88°).
 #[test]
 fn the_documented_latitude_limit_is_the_one_the_code_enforces() {
-    let readme = std::fs::read_to_string("README.md").unwrap();
+    let readme = std::fs::read_to_string("docs/config.md").unwrap();
     let row = readme
         .lines()
         .find(|l| l.contains("`start_latitude_deg` [P]"))

@@ -1,7 +1,7 @@
 //! Ishlinsky's navigator (seed 002, eqs. (1), (13), 9°) against first-order closed forms.
 //! At rest the velocity relative to the non-rotating sphere is R U cos φ due east (ϑ = 0,
 //! v/R = U cos φ); the linearised (13) then has exact solutions, and the short-horizon forms
-//! of README "Models and closed forms" are their first terms (valid while U t ≪ 1: within 1 % up to 50 min, the
+//! of docs/models.md are their first terms (valid while U t ≪ 1: within 1 % up to 50 min, the
 //! horizon these tests use; sin(Ut)/(Ut) is 1.1 % off at 1 h).
 
 use crate::common::*;
@@ -121,7 +121,7 @@ fn constant_gyro_drift_gives_meridian_error_eps_t_and_latitude_error_v_over_r_ep
             dphi[k]
         );
         if t <= 3000.0 {
-            // README "Models and closed forms"'s short-horizon forms δϑ = ε t, δφ = (v/R) ε t²/2.
+            // docs/models.md's short-horizon forms δϑ = ε t, δφ = (v/R) ε t²/2.
             let theta_lin = (eps * t).to_degrees() * 60.0;
             let dphi_lin = u() * lat.cos() * eps * t * t / 2.0 * r_nmi;
             assert!(

@@ -1,4 +1,4 @@
-//! The integration loop does not allocate (issue 11): a counting global allocator (this test
+//! The integration loop does not allocate: a counting global allocator (this test
 //! binary's allocator; it counts per thread, so parallel tests do not disturb it) sees the same
 //! number of allocations for a run at a study's step and at a 10× smaller step, i.e. for 10×
 //! as many RK4 steps with the same output grid, for one run and for a block of runs stepped

@@ -1,4 +1,4 @@
-//! Issue 22, output-directory safety: `run`, `run --shard` and `merge` remove only files gyromc
+//! Output-directory safety: `run`, `run --shard` and `merge` remove only files gyromc
 //! can prove it wrote (listed in the directory's `.gyromc-owned` marker), refuse a non-empty
 //! directory that is not a gyromc results directory (exit 2, with or without --force), and never
 //! write or delete through a symbolic link planted in the directory.

@@ -1,11 +1,12 @@
-//! The README's "Reading the tables from Python" examples, run for real: the two Python
-//! blocks (polars, DuckDB) are taken from README.md and run with `python3` in a directory
-//! holding `results/smoke_checks` (all nine tables). The blocks assert what they read (every
-//! table present and non-empty, the config hash in the metadata equal to the manifest's), so
-//! a README that no longer matches the tables fails here. Skips, saying why, when `python3`
-//! or its polars/duckdb/pyarrow packages are missing.
+//! The "Reading the tables from Python" examples of docs/tables.md (the README links to them),
+//! run for real: the two Python blocks (polars, DuckDB) are taken from the file and run with
+//! `python3` in a directory holding `results/smoke_checks` (all nine tables). The blocks
+//! assert what they read (every table present and non-empty, the config hash in the metadata
+//! equal to the manifest's), so a document that no longer matches the tables fails here.
+//! Without `python3` or its polars/duckdb/pyarrow packages the test fails under
+//! `GYROMC_REQUIRE_TOOLS=1` and otherwise prints that it skipped.
 
-use crate::common::{gyromc, tmp};
+use crate::common::{gyromc, tmp, tool_missing};
 use std::process::Command;
 
 fn python_blocks(readme: &str) -> Vec<(String, String)> {
@@ -27,9 +28,9 @@ fn python_blocks(readme: &str) -> Vec<(String, String)> {
 
 #[test]
 fn readme_polars_and_duckdb_examples_query_every_table_including_dotted_columns() {
-    let readme = std::fs::read_to_string("README.md").unwrap();
+    let readme = std::fs::read_to_string("docs/tables.md").unwrap();
     let blocks = python_blocks(&readme);
-    assert_eq!(blocks.len(), 2, "the README's polars and DuckDB blocks");
+    assert_eq!(blocks.len(), 2, "docs/tables.md's polars and DuckDB blocks");
     assert!(
         blocks[1].1.contains("\"compass.pendulosity_n_m\""),
         "SQL quotes dotted names"
@@ -40,17 +41,20 @@ fn readme_polars_and_duckdb_examples_query_every_table_including_dotted_columns(
     match probe {
         Ok(o) if o.status.success() => {}
         Ok(o) => {
-            eprintln!(
-                "SKIPPED readme tables: python3 lacks polars/duckdb/pyarrow ({})",
-                String::from_utf8_lossy(&o.stderr)
-                    .lines()
-                    .last()
-                    .unwrap_or("")
+            tool_missing(
+                "readme tables",
+                &format!(
+                    "python3 lacks polars/duckdb/pyarrow ({})",
+                    String::from_utf8_lossy(&o.stderr)
+                        .lines()
+                        .last()
+                        .unwrap_or("")
+                ),
             );
             return;
         }
         Err(e) => {
-            eprintln!("SKIPPED readme tables: no python3 ({e})");
+            tool_missing("readme tables", &format!("no python3 ({e})"));
             return;
         }
     }

@@ -1,5 +1,5 @@
 //! Helpers of the gyro-theodolite tests: study text, runs, and the seed's closed forms written
-//! out independently of the engine (seed 000; README "Models and closed forms", "Gyro-theodolite").
+//! out independently of the engine (seed 000; docs/models.md, "Gyro-theodolite").
 #![allow(dead_code)]
 
 // The shared helpers (study parsing, single runs) live in the suite's `common` module.

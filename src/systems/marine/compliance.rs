@@ -1,6 +1,6 @@
 //! Type-approval quantities of a gyrocompass computed from its heading-error readings
-//! (IMO A.424(XI)/ISO 8728, IMO A.821(19), ISO 22090-1; see README "Models and closed
-//! forms", "Performance standards").
+//! (IMO A.424(XI)/ISO 8728, IMO A.821(19), ISO 22090-1; see docs/models.md, "Performance
+//! standards").
 //! Readings are the heading error sampled every `dt_s` from t = 0.
 
 use crate::config::{ConfigError, Section};

@@ -6,7 +6,7 @@
 //! The seed's oriented frame is ξ₀ east, η₀ north, ζ₀ up; its Résal frame Oxyz follows from
 //! a rotation α about ζ₀ and then β about x, so the spin axis is
 //! y = (−sin α cos β, cos α cos β, sin β): the seed's **α > 0 turns the north end WEST**, and
-//! β > 0 raises it. The engine (like the marine compass; README "Models and closed forms")
+//! β > 0 raises it. The engine (like the marine compass; docs/models.md)
 //! measures azimuth **positive EAST**, so everywhere here
 //!
 //! ```text

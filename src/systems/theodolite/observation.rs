@@ -67,7 +67,7 @@ pub enum TransitFormula {
     Linear,
 }
 
-/// Schuler mean of three successive reversal points (README "Models and closed forms",
+/// Schuler mean of three successive reversal points (docs/models.md,
 /// gyro-theodolite, field practice).
 pub fn schuler_mean(u1: f64, u2: f64, u3: f64) -> f64 {
     0.25 * (u1 + 2.0 * u2 + u3)
