@@ -289,18 +289,25 @@ fn describe_swept(s: &Study, swept: &[design::sweep::Variable]) -> Printed {
         s.disk_estimate_bytes() / 1e6
     ));
     let config = serde_json::to_value(s).expect("study serialises");
-    let as_written = s.inputs_as_written();
+    let levels: Vec<(String, String)> = swept
+        .iter()
+        .map(|v| {
+            let l: Vec<String> = v.levels.iter().map(|x| x.to_string()).collect();
+            (v.path.clone(), l.join(", "))
+        })
+        .collect();
+    let as_written =
+        crate::report::simulated::mark_swept(&config, &s.inputs_as_written(), &levels);
     p.out("  what is simulated:");
     for [item, value] in crate::report::simulated::simulated_rows(&config, &as_written) {
-        p.out(format!("    {item}: {}", value.replace('`', "")));
-    }
-    for v in swept {
-        let levels: Vec<String> = v.levels.iter().map(|x| x.to_string()).collect();
         p.out(format!(
-            "  {} swept over {{{}}} (one level per cell)",
-            v.path,
-            levels.join(", ")
+            "    {}: {}",
+            item.replace('`', ""),
+            value.replace('`', "")
         ));
+    }
+    for (path, levels) in &levels {
+        p.out(format!("  {path} swept over {{{levels}}} (one level per cell)"));
     }
     let is_swept = |path: &str| {
         swept
@@ -315,9 +322,6 @@ fn describe_swept(s: &Study, swept: &[design::sweep::Variable]) -> Printed {
     }
     for c in &s.checks {
         p.out(format!("  {}: {}", c.label(), c.describe()));
-    }
-    for line in specification_lines(s) {
-        p.out(line);
     }
     if let Some(line) = random_voyage_bounds(s) {
         p.out(line);

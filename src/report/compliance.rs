@@ -4,6 +4,7 @@
 use super::doc::{interval, num, opt, Block};
 use super::load::{f64s, strs, Results, Row};
 use super::options::ReportOptions;
+use crate::sampling::dist::display_number;
 use crate::stats::order::runs_for_half_width;
 
 /// What a verdict column judges: a `[[specification]]`'s quantity and limit, or a
@@ -19,7 +20,7 @@ pub fn criterion(r: &Results, column: &str) -> String {
             .to_string();
     }
     let k = &c["system"]["compliance"];
-    let x = |key: &str| k[key].as_f64().map(num);
+    let x = |key: &str| k[key].as_f64().map(display_number);
     let text = match column {
         "pass_settle_time" => x("settle_time_max_h").map(|l| format!("`settled_time_h` ≤ {l}")),
         "pass_settle_point_error" => x("settle_point_error_max_deg_sec_lat")

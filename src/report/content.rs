@@ -5,7 +5,8 @@
 use super::doc::{interval, num, opt, Block};
 use super::load::{get, summary_rows, value, Results, Row};
 use super::options::ReportOptions;
-use super::simulated::{param_text, params, simulated_rows};
+use super::simulated::{mark_swept, param_text, params, simulated_rows, SWEPT};
+use crate::sampling::dist::display_number;
 use crate::stats::order::runs_for_half_width;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -57,8 +58,12 @@ fn study_section(r: &Results, blocks: &mut Vec<Block>) {
         header: vec!["item".into(), "value".into()],
         rows,
     });
-    let as_written: BTreeMap<String, String> =
-        serde_json::from_value(m["inputs_as_written"].clone()).unwrap_or_default();
+    let swept = swept_variables(&m["sweep"]);
+    let as_written: BTreeMap<String, String> = mark_swept(
+        c,
+        &serde_json::from_value(m["inputs_as_written"].clone()).unwrap_or_default(),
+        &swept,
+    );
     blocks.push(Block::Heading(3, "What was simulated".into()));
     blocks.push(Block::Table {
         header: vec!["item".into(), "value (config units)".into()],
@@ -67,22 +72,15 @@ fn study_section(r: &Results, blocks: &mut Vec<Block>) {
             .map(|r| r.to_vec())
             .collect(),
     });
-    let swept = swept_variables(&m["sweep"]);
     let mut all = Vec::new();
     params(c, &mut all);
     let inputs: Vec<Vec<String>> = all
         .iter()
         .filter_map(|p| {
             let path = p["path"].as_str()?;
-            let by_cell: Vec<String> = swept
-                .iter()
-                .filter(|(v, _)| v == path || v.starts_with(&format!("{path}.")))
-                .map(|(v, levels)| format!("swept: `{v}` ∈ {{{levels}}} by cell"))
-                .collect();
-            if !by_cell.is_empty() {
-                return Some(vec![format!("`{path}`"), by_cell.join("; ")]);
-            }
-            (p["dist"] != "fixed").then(|| vec![format!("`{path}`"), param_text(p, &as_written)])
+            let swept = as_written.get(path).is_some_and(|w| w.starts_with(SWEPT));
+            (swept || p["dist"] != "fixed")
+                .then(|| vec![format!("`{path}`"), param_text(p, &as_written)])
         })
         .collect();
     if !inputs.is_empty() {
@@ -107,7 +105,7 @@ fn swept_variables(sweep: &serde_json::Value) -> Vec<(String, String)> {
                     let levels: Vec<String> = v["levels"]
                         .as_array()?
                         .iter()
-                        .filter_map(|x| x.as_f64().map(num))
+                        .filter_map(|x| x.as_f64().map(display_number))
                         .collect();
                     Some((v["path"].as_str()?.to_string(), levels.join(", ")))
                 })
@@ -323,6 +321,43 @@ fn position_section(results: &Results, rows: &[Row], blocks: &mut Vec<Block>) {
     }
 }
 
+/// The report's opening paragraph: how many runs, how many failed, and every verdict's pass
+/// probability with its interval and what it judges.
+fn summary_paragraph(r: &Results, rows: &[Row]) -> String {
+    let m = &r.manifest;
+    let c = &m["resolved_config"];
+    let mut text = format!(
+        "{} runs of {} h of the `{}` system (config `{}`), {} failed.",
+        s(&m["runs"]),
+        c["duration_s"].as_f64().map_or("—".into(), |x| num(x / 3600.0)),
+        s(&c["system"]["system"]),
+        s(&m["config_file"]),
+        s(&m["runs_failed"]),
+    );
+    let verdicts: Vec<String> = rows
+        .iter()
+        .filter(|x| x.statistic == "pass_probability")
+        .map(|x| {
+            format!(
+                "`{}` ({}): {} {}",
+                x.quantity,
+                super::compliance::criterion(r, &x.quantity),
+                opt(x.value),
+                interval(x.lo, x.hi)
+            )
+        })
+        .collect();
+    // A sweep's verdicts are per cell, in its design sections.
+    if !verdicts.is_empty() && !m["sweep"].is_object() {
+        text.push_str(&format!(
+            " Pass probabilities with their 95 % Clopper–Pearson intervals: {}.",
+            verdicts.join("; ")
+        ));
+    }
+    text.push_str(" What was simulated is in the next section; every table is listed at the end.");
+    text
+}
+
 /// The whole document; draws the figures into `plots_dir` on the way.
 use super::figures::Place;
 
@@ -332,6 +367,7 @@ pub fn build(r: &Results, opts: &ReportOptions, plots_dir: &Path) -> Result<Vec<
         1,
         format!("gyromc report: {}", s(&r.manifest["study"])),
     )];
+    b.push(Block::Paragraph(summary_paragraph(r, &rows)));
     study_section(r, &mut b);
     super::failures::failures_section(r, &mut b);
     if let Some(t) = super::design::SweepTables::load(&r.dir).map_err(|e| e.to_string())? {
@@ -351,6 +387,7 @@ pub fn build(r: &Results, opts: &ReportOptions, plots_dir: &Path) -> Result<Vec<
     heading_section(&rows, &mut b);
     place(&mut b, Place::Heading);
     super::compliance::compliance_section(r, &rows, opts, &mut b);
+    place(&mut b, Place::Compliance);
     super::ranking::sensitivity_section(r, &mut b);
     place(&mut b, Place::Sensitivity);
     super::ranking::convergence_section(r, &mut b);

@@ -142,10 +142,10 @@ fn inline(s: &str) -> String {
 
 /// Tables scroll inside their own box (`.tw`) when wider than the text column, so the page
 /// never gets a horizontal scrollbar; number and interval cells (`td.n`) do not wrap, so an
-/// interval "[a, b]" stays on one line; text cells may.
+/// interval "[a, b]" stays on one line, and stand right-aligned; text cells wrap, left-aligned.
 const STYLE: &str = "body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;max-width:1150px;margin:2em auto;padding:0 1em;color:#222}\
 .tw{overflow-x:auto;max-width:100%;margin:0.5em 0 1.5em}\
-table{border-collapse:collapse;font-size:0.85em}th,td{border:1px solid #bbb;padding:3px 7px;text-align:right}td.n{white-space:nowrap}\
+table{border-collapse:collapse;font-size:0.85em}th,td{border:1px solid #bbb;padding:3px 7px;text-align:left}td.n{white-space:nowrap;text-align:right}\
 th{background:#eee;white-space:normal;vertical-align:bottom}td:first-child,th:first-child{text-align:left}\
 figure{margin:1em 0 2em}img{max-width:100%;height:auto}\
 figcaption{color:#444;font-size:0.9em;max-width:60em}code{background:#f3f3f3;padding:0 3px}";

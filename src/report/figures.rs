@@ -17,6 +17,8 @@ pub enum Place {
     Position,
     /// In the heading (angle-error) section.
     Heading,
+    /// In the compliance section: the quantities runs are judged on, with their limits.
+    Compliance,
     /// In the sensitivity ranking.
     Sensitivity,
 }
@@ -111,6 +113,13 @@ pub fn figures(
             hist.push(q.name.clone());
         }
     }
+    // And every quantity a run is judged on, with its limits drawn.
+    let judged = judged_limits(r);
+    for (q, _) in &judged {
+        if !hist.contains(q) {
+            hist.push(q.clone());
+        }
+    }
     for col in &hist {
         if r.runs.column(col).is_err() {
             continue;
@@ -133,19 +142,44 @@ pub fn figures(
             Some(m) => format!("final_{m}"),
             None => format!("hist_{col}"),
         };
+        let limits: Vec<f64> = judged
+            .iter()
+            .filter(|(q, _)| q == col)
+            .flat_map(|(_, l)| l.iter().copied())
+            .collect();
         let files = plots::hist_cdf(
             plots_dir,
             &stem,
             &format!("{name}: distribution over runs"),
             &format!("{name} ({unit})"),
             &v,
+            &limits,
         )?;
         out.push((
-            place_of(r, col),
+            if limits.is_empty() {
+                place_of(r, col)
+            } else {
+                Place::Compliance
+            },
             figure(
                 files,
                 format!("Histogram and cumulative distribution of {name} ({unit}) over {} runs", v.len()),
-                format!("`{col}` (runs.parquet): runs per bin on the left; on the right the fraction of runs at or below each value, with the median and p95 marked."),
+                format!(
+                    "`{col}` (runs.parquet): runs per bin on the left; on the right the fraction of runs at or below each value, with the median and p95 marked{}.",
+                    if limits.is_empty() {
+                        String::new()
+                    } else {
+                        format!(
+                            ", and in orange the limit{} a run is judged against ({})",
+                            if limits.len() == 1 { "" } else { "s" },
+                            limits
+                                .iter()
+                                .map(|l| crate::sampling::dist::display_number(*l))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )
+                    }
+                ),
             ),
         ));
     }
@@ -232,4 +266,48 @@ pub fn figures(
 /// vessel at rest has none, and the report leaves its position section and scatter out.
 pub fn position_moves(rows: &[Row], label: &str) -> bool {
     value(rows, label, "r95").is_some_and(|r| r > 0.0)
+}
+
+/// The per-run quantities a run is judged on and their limits, in the quantity's unit: each
+/// `[[specification]]`'s, and the `[compliance]` limits (those per sec φ at the start latitude).
+pub fn judged_limits(r: &Results) -> Vec<(String, Vec<f64>)> {
+    let c = &r.manifest["resolved_config"];
+    let mut out = Vec::new();
+    for s in c["specifications"].as_array().into_iter().flatten() {
+        let (Some(q), l) = (s["quantity"].as_str(), &s["limit"]) else {
+            continue;
+        };
+        let limits = if let Some(x) = l["abs_below"].as_f64() {
+            vec![-x, x]
+        } else {
+            l["below"].as_f64().or(l["above"].as_f64()).into_iter().collect()
+        };
+        out.push((q.to_string(), limits));
+    }
+    let k = &c["system"]["compliance"];
+    if k.is_object() {
+        let lat = super::simulated::nominal(&c["system"]["vessel"]["start_latitude_deg"]);
+        let sec = lat.map_or(f64::NAN, |l| 1.0 / l.to_radians().cos());
+        let x = |key: &str| k[key].as_f64();
+        if let Some(l) = x("settle_time_max_h") {
+            out.push(("settled_time_h".into(), vec![l]));
+        }
+        if let Some(l) = x("settle_point_error_max_deg_sec_lat") {
+            out.push(("settle_point_error_deg".into(), vec![-l * sec, l * sec]));
+        }
+        if let Some(l) = x("settle_point_rms_max_deg_sec_lat") {
+            out.push(("settle_point_rms_deg".into(), vec![l * sec]));
+        }
+        let dynamic = [
+            x("dynamic_error_max_deg"),
+            x("dynamic_error_max_deg_sec_lat").map(|l| l * sec),
+        ]
+        .into_iter()
+        .flatten()
+        .fold(f64::INFINITY, f64::min);
+        if dynamic.is_finite() {
+            out.push(("dynamic_error_max_deg".into(), vec![dynamic]));
+        }
+    }
+    out
 }

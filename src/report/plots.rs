@@ -18,6 +18,8 @@ const BAND: RGBColor = RGBColor(66, 133, 244);
 const MEAN: RGBColor = RGBColor(200, 40, 40);
 const MEDIAN: RGBColor = RGBColor(20, 20, 20);
 const P99: RGBColor = RGBColor(120, 120, 120);
+/// A limit a quantity is judged against.
+const LIMIT: RGBColor = RGBColor(230, 120, 0);
 
 type Res = Result<(), Box<dyn Error>>;
 
@@ -245,6 +247,7 @@ fn hist_cdf_chart<DB: DrawingBackend>(
     title: &str,
     x_desc: &str,
     sorted: &[f64],
+    limits: &[f64],
 ) -> Res
 where
     DB::ErrorType: 'static,
@@ -262,7 +265,11 @@ where
         _ => (0.0, 1.0),
     };
     let w = (hi - lo) / bins as f64;
-    let (x0, x1) = (lo - w, hi + w);
+    // The axis also reaches every limit a run is judged against, so that each is drawn.
+    let (x0, x1) = limits
+        .iter()
+        .filter(|l| l.is_finite())
+        .fold((lo - w, hi + w), |(a, b), l| (a.min(l - w), b.max(l + w)));
     let mut counts = vec![0usize; bins];
     for v in sorted {
         let i = (((v - lo) / w) as usize).min(bins - 1);
@@ -315,6 +322,18 @@ where
             .filter(|(_, c)| **c > 0)
             .map(|(i, c)| Rectangle::new(bar(i, *c), RGBColor(30, 70, 140).stroke_width(1))),
     )?;
+    for (i, l) in limits.iter().filter(|l| l.is_finite()).enumerate() {
+        let s = h.draw_series(LineSeries::new(
+            [(*l, 0.0), (*l, top)],
+            LIMIT.stroke_width(2),
+        ))?;
+        if i == 0 {
+            s.label("limit")
+                .legend(|(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], LIMIT.stroke_width(2))
+                });
+        }
+    }
     legend(&mut h, SeriesLabelPosition::UpperRight)?;
 
     let mut c = ChartBuilder::on(&panels[1])
@@ -348,19 +367,30 @@ where
             &format!("{label} = {}", super::doc::num(q)),
         )?;
     }
+    for l in limits.iter().filter(|l| l.is_finite()) {
+        let passing = sorted.iter().filter(|v| *v <= l).count() as f64 / n as f64;
+        line(
+            &mut c,
+            vec![(*l, 0.0), (*l, 1.0)],
+            LIMIT.stroke_width(2),
+            &format!("limit {}: {:.1} % of runs ≤ it", tick(l), 100.0 * passing),
+        )?;
+    }
     legend(&mut c, SeriesLabelPosition::LowerRight)
 }
 
-/// Histogram and empirical CDF side by side of one per-run quantity (sorted, finite).
+/// Histogram and empirical CDF side by side of one per-run quantity (sorted, finite), with a
+/// vertical line at each limit the runs are judged against (none: `&[]`).
 pub fn hist_cdf(
     dir: &Path,
     stem: &str,
     title: &str,
     x_desc: &str,
     sorted: &[f64],
+    limits: &[f64],
 ) -> Result<(String, String), String> {
     both!(dir, stem, (1200, 560), |root: &DrawingArea<_, _>| {
-        hist_cdf_chart(root, title, x_desc, sorted)
+        hist_cdf_chart(root, title, x_desc, sorted, limits)
     })
 }
 

@@ -49,6 +49,8 @@ pub fn sensitivity_section(
         .filter(|&i| !transform[i].is_empty())
         .map(|i| format!("`{}`", param[i]))
         .collect();
+    // Each periodic input once (the table has its rows per output, interleaved).
+    periodic.sort();
     periodic.dedup();
     if !periodic.is_empty() {
         blocks.push(Block::Paragraph(format!(

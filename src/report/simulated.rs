@@ -4,6 +4,7 @@
 //! it as a table and `gyromc check` prints it, so both say the same.
 
 use super::doc::num;
+use crate::sampling::dist::display_number;
 use crate::earth::Earth;
 use crate::models::compass_figures::{CompassFigures, Damping, SCHULER_FLAG_FRACTION};
 use serde_json::Value;
@@ -12,7 +13,7 @@ use std::collections::BTreeMap;
 /// A parameter of the resolved config (`{ path, dist, … }`) as a reader wants it: a fixed
 /// value, or its distribution (and the tolerance as the file writes it, when it does).
 pub fn param_text(p: &Value, as_written: &BTreeMap<String, String>) -> String {
-    let f = |k: &str| p[k].as_f64().map_or("?".into(), num);
+    let f = |k: &str| p[k].as_f64().map_or("?".into(), display_number);
     let dist = p["dist"].as_str().unwrap_or("");
     let text = match dist {
         "fixed" => return f("value"),
@@ -30,9 +31,40 @@ pub fn param_text(p: &Value, as_written: &BTreeMap<String, String>) -> String {
         other => other.to_string(),
     };
     match p["path"].as_str().and_then(|path| as_written.get(path)) {
+        Some(w) if w.starts_with(SWEPT) => w.clone(),
         Some(w) => format!("{w} = {text}"),
         None => text,
     }
+}
+
+/// How a swept parameter's entry of `as_written` begins: it stands for the parameter's value
+/// (which differs by cell) instead of the first cell's distribution.
+pub const SWEPT: &str = "swept by cell: ";
+
+/// `as_written` with every parameter a sweep variable sets marked [`SWEPT`] with the levels
+/// (`variables`: path and levels as text).
+pub fn mark_swept(
+    config: &Value,
+    as_written: &BTreeMap<String, String>,
+    variables: &[(String, String)],
+) -> BTreeMap<String, String> {
+    let mut out = as_written.clone();
+    let mut all = Vec::new();
+    params(config, &mut all);
+    for p in &all {
+        let Some(path) = p["path"].as_str() else {
+            continue;
+        };
+        let by_cell: Vec<String> = variables
+            .iter()
+            .filter(|(v, _)| v == path || v.starts_with(&format!("{path}.")))
+            .map(|(v, levels)| format!("`{v}` ∈ {{{levels}}}"))
+            .collect();
+        if !by_cell.is_empty() {
+            out.insert(path.to_string(), format!("{SWEPT}{}", by_cell.join("; ")));
+        }
+    }
+    out
 }
 
 /// The centre of a parameter's distribution (its value when fixed), config units.
@@ -70,7 +102,9 @@ fn on_off(x: &Value) -> &'static str {
 }
 
 /// Rows (item, value) saying what the study simulates. `config` is the resolved config;
-/// `as_written` the tolerances as the file writes them, by path.
+/// `as_written` the tolerances as the file writes them, by path. A sweep's resolved config is
+/// its first cell's: a parameter that a swept variable sets (the variable's path is the
+/// parameter's or begins with it) is entered in `as_written` as "swept: …" by the caller.
 pub fn simulated_rows(config: &Value, as_written: &BTreeMap<String, String>) -> Vec<[String; 2]> {
     let sys = &config["system"];
     let mut rows: Vec<[String; 2]> = Vec::new();
@@ -87,25 +121,30 @@ pub fn simulated_rows(config: &Value, as_written: &BTreeMap<String, String>) -> 
         "numerics",
         format!(
             "RK4 step {} s, outputs every {} s, noise drawn every {} s, {} h per run, settling window {} h",
-            config["step_s"].as_f64().map_or("?".into(), num),
-            config["output_interval_s"].as_f64().map_or("?".into(), num),
-            config["noise_interval_s"].as_f64().map_or("?".into(), num),
-            config["duration_s"].as_f64().map_or("?".into(), |s| num(s / 3600.0)),
-            config["settling_window_s"].as_f64().map_or("?".into(), |s| num(s / 3600.0)),
+            config["step_s"].as_f64().map_or("?".into(), display_number),
+            config["output_interval_s"].as_f64().map_or("?".into(), display_number),
+            config["noise_interval_s"].as_f64().map_or("?".into(), display_number),
+            config["duration_s"].as_f64().map_or("?".into(), |s| display_number(s / 3600.0)),
+            config["settling_window_s"].as_f64().map_or("?".into(), |s| display_number(s / 3600.0)),
         ),
     );
     let c = &sys["compliance"];
     if c.is_object() {
-        let lim = |k: &str, what: &str| c[k].as_f64().map(|x| format!("{what} {}", num(x)));
+        let lim = |k: &str, what: &dyn Fn(String) -> String| {
+            c[k].as_f64().map(|x| what(display_number(x)))
+        };
         let judged: Vec<String> = [
-            lim("settle_time_max_h", "settled within (h)"),
-            lim(
-                "settle_point_error_max_deg_sec_lat",
-                "|settle-point error| ≤ (° sec φ)",
-            ),
-            lim("settle_point_rms_max_deg_sec_lat", "RMS about it < (° sec φ)"),
-            lim("dynamic_error_max_deg", "dynamic error ≤ (°)"),
-            lim("dynamic_error_max_deg_sec_lat", "dynamic error ≤ (° sec φ)"),
+            lim("settle_time_max_h", &|x| format!("settled within {x} h")),
+            lim("settle_point_error_max_deg_sec_lat", &|x| {
+                format!("|settle-point error| ≤ {x}° sec φ")
+            }),
+            lim("settle_point_rms_max_deg_sec_lat", &|x| {
+                format!("RMS about it < {x}° sec φ")
+            }),
+            lim("dynamic_error_max_deg", &|x| format!("dynamic error ≤ {x}°")),
+            lim("dynamic_error_max_deg_sec_lat", &|x| {
+                format!("dynamic error ≤ {x}° sec φ")
+            }),
         ]
         .into_iter()
         .flatten()
@@ -115,11 +154,11 @@ pub fn simulated_rows(config: &Value, as_written: &BTreeMap<String, String>) -> 
             format!(
                 "{}; settled = three readings {} min apart within {}°, searched from {} h; settle point = mean of {} readings {} min apart",
                 if judged.is_empty() { "none (quantities only)".to_string() } else { judged.join(", ") },
-                c["settle_reading_interval_min"].as_f64().map_or("?".into(), num),
-                c["settle_band_deg"].as_f64().map_or("?".into(), num),
-                c["settle_search_start_h"].as_f64().map_or("?".into(), num),
+                c["settle_reading_interval_min"].as_f64().map_or("?".into(), display_number),
+                c["settle_band_deg"].as_f64().map_or("?".into(), display_number),
+                c["settle_search_start_h"].as_f64().map_or("?".into(), display_number),
                 c["settle_point_readings"],
-                c["settle_point_interval_min"].as_f64().map_or("?".into(), num),
+                c["settle_point_interval_min"].as_f64().map_or("?".into(), display_number),
             ),
         );
     }
@@ -139,11 +178,11 @@ pub fn spec_text(s: &Value) -> String {
     let q = s["quantity"].as_str().unwrap_or("?");
     let lim = &s["limit"];
     let cond = if let Some(x) = lim["below"].as_f64() {
-        format!("`{q}` ≤ {}", num(x))
+        format!("`{q}` ≤ {}", display_number(x))
     } else if let Some(x) = lim["above"].as_f64() {
-        format!("`{q}` ≥ {}", num(x))
+        format!("`{q}` ≥ {}", display_number(x))
     } else if let Some(x) = lim["abs_below"].as_f64() {
-        format!("|`{q}`| ≤ {}", num(x))
+        format!("|`{q}`| ≤ {}", display_number(x))
     } else {
         format!("`{q}`")
     };
@@ -221,7 +260,7 @@ fn marine_rows(
         let f = CompassFigures::at(&earth, h, k, d, lat.to_radians());
         let tuning = if f.off_tuning() {
             format!(
-                "**not Schuler-tuned**: K is {:+.1} % off H g/(R Ω cos φ) = {} N·m (more than {} %), so course and speed changes leave ballistic transients",
+                "⚠ not Schuler-tuned: K is {:+.1} % off H g/(R Ω cos φ) = {} N·m (more than {} %), so course and speed changes leave ballistic transients",
                 100.0 * f.schuler_offset,
                 num(f.schuler_pendulosity_n_m),
                 100.0 * SCHULER_FLAG_FRACTION
@@ -229,7 +268,7 @@ fn marine_rows(
         } else {
             format!(
                 "Schuler-tuned at {}° (K within {:+.1} % of H g/(R Ω cos φ) = {} N·m)",
-                num(lat),
+                display_number(lat),
                 100.0 * f.schuler_offset,
                 num(f.schuler_pendulosity_n_m)
             )
@@ -238,7 +277,7 @@ fn marine_rows(
             "derived (nominal values, at rest)",
             format!(
                 "at φ = {}°: undamped period {} min, ζ = {}, decrement {} (successive opposite-side swings); {tuning}",
-                num(lat),
+                display_number(lat),
                 num(f.period_s / 60.0),
                 num(f.zeta),
                 f.decrement.map_or("— (overdamped)".into(), num),
@@ -274,10 +313,10 @@ fn marine_rows(
     let random = r.is_object().then(|| {
         format!(
             "then random legs: exponential durations of mean {} h, course changes uniform within ±{}°, speeds uniform on [{}, {}] kn",
-            r["mean_leg_h"].as_f64().map_or("?".into(), num),
-            r["max_course_change_deg"].as_f64().map_or("?".into(), num),
-            r["speed_min_kn"].as_f64().map_or("?".into(), num),
-            r["speed_max_kn"].as_f64().map_or("?".into(), num),
+            r["mean_leg_h"].as_f64().map_or("?".into(), display_number),
+            r["max_course_change_deg"].as_f64().map_or("?".into(), display_number),
+            r["speed_min_kn"].as_f64().map_or("?".into(), display_number),
+            r["speed_max_kn"].as_f64().map_or("?".into(), display_number),
         )
     });
     let voyage: Vec<String> = legs.into_iter().chain(random).collect();

@@ -107,6 +107,26 @@ pub fn gyromc(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
+/// `gyromc run CONFIG --runs RUNS --out OUT --quiet`, asserting that it succeeded (exit 0).
+pub fn run_quiet(config: &Path, runs: usize, out: &Path) -> std::process::Output {
+    let o = gyromc(&[
+        "run",
+        config.to_str().unwrap(),
+        "--runs",
+        &runs.to_string(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(
+        o.status.success(),
+        "{}: {}",
+        config.display(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
 /// Reads a Parquet table the binary wrote.
 pub fn read_parquet(path: &Path) -> DataFrame {
     ParquetReader::new(std::fs::File::open(path).unwrap())

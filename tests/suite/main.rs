@@ -43,3 +43,4 @@ mod theodolite_closed_forms;
 mod theodolite_config;
 mod theodolite_observation;
 mod typed_records;
+mod what_was_simulated;

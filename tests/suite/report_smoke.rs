@@ -232,12 +232,22 @@ fn pass_probabilities_are_printed_by_run_and_tabled_by_report() {
     let o = gyromc(&["report", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
-    let (_, rows) = md_table(&md, "## Compliance");
+    let (header, rows) = md_table(&md, "## Compliance");
+    assert_eq!(header[1], "a run passes when");
     assert_eq!(rows.len(), pass.len());
     for r in rows {
         let p = r[0].trim_matches('`');
-        same(&r[1], summary_value(&summary, p, "pass_probability"));
-        assert!(r[2].starts_with('['), "{}", r[2]);
+        // What the verdict judges, from the study's [compliance] limits.
+        let judged = match p {
+            "pass_settle_time" => "`settled_time_h` ≤ 6",
+            "pass_settle_point_error" => "\\|`settle_point_error_deg`\\| ≤ 0.75° sec φ",
+            "pass_settle_point_rms" => "`settle_point_rms_deg` < 0.25° sec φ",
+            "pass_all" => "every `[compliance]` criterion passes",
+            other => panic!("unexpected verdict {other}"),
+        };
+        assert_eq!(r[1], judged);
+        same(&r[2], summary_value(&summary, p, "pass_probability"));
+        assert!(r[3].starts_with('['), "{}", r[3]);
     }
 }
 

@@ -3,7 +3,7 @@
 //! Clopper–Pearson interval in `summary.parquet`, the run's printout and the report; bad
 //! entries are refused naming the file, the key and what was expected.
 
-use crate::common::{gyromc, read_parquet, tmp};
+use crate::common::{gyromc, read_parquet, run_quiet, tmp};
 use gyromc::stats::binomial::clopper_pearson;
 use gyromc::study::{parse_study, Overrides};
 use polars::prelude::*;
@@ -14,29 +14,33 @@ fn smoke_with(extra: &str) -> String {
     format!("{text}\n{extra}")
 }
 
+// Limits near the smoke study's medians (max |error| ≈ 6.6°, |final error| ≈ 0.05°), so that
+// each splits the runs.
 const DYNAMIC: &str = r#"
 [[specification]]
-name = "heading_within_1"
+name = "heading_within_6_6"
 quantity = "heading_error_max_abs_deg"
-below = 1.0
+below = 6.6
 
 [[specification]]
-name = "final_within_half"
+name = "final_within_0_05"
 quantity = "heading_error_final_deg"
-abs_below = 0.5
+abs_below = 0.05
 "#;
 
 fn bools(df: &DataFrame, name: &str) -> Vec<Option<bool>> {
-    df.column(name)
+    let ca = df
+        .column(name)
         .unwrap_or_else(|_| panic!("no column {name}"))
         .bool()
         .unwrap_or_else(|_| panic!("{name} is not Boolean"))
-        .into_iter()
-        .collect()
+        .clone();
+    (0..ca.len()).map(|i| ca.get(i)).collect()
 }
 
 fn f64s(df: &DataFrame, name: &str) -> Vec<Option<f64>> {
-    df.column(name).unwrap().f64().unwrap().into_iter().collect()
+    let ca = df.column(name).unwrap().f64().unwrap().clone();
+    (0..ca.len()).map(|i| ca.get(i)).collect()
 }
 
 #[test]
@@ -48,29 +52,20 @@ fn pass_column_is_true_exactly_when_the_quantity_meets_its_limit_and_its_probabi
     let config = dir.join("spec.toml");
     std::fs::write(&config, smoke_with(DYNAMIC)).unwrap();
     let out = dir.join("out");
-    let o = gyromc(&[
-        "run",
-        config.to_str().unwrap(),
-        "--runs",
-        "40",
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = run_quiet(&config, 40, &out);
     let stdout = String::from_utf8_lossy(&o.stdout);
     let runs = read_parquet(&out.join("runs.parquet"));
     let summary = read_parquet(&out.join("summary.parquet"));
     for (column, quantity, passes) in [
         (
-            "pass_heading_within_1",
+            "pass_heading_within_6_6",
             "heading_error_max_abs_deg",
-            (|v: f64| v <= 1.0) as fn(f64) -> bool,
+            (|v: f64| v <= 6.6) as fn(f64) -> bool,
         ),
         (
-            "pass_final_within_half",
+            "pass_final_within_0_05",
             "heading_error_final_deg",
-            |v: f64| v.abs() <= 0.5,
+            (|v: f64| v.abs() <= 0.05) as fn(f64) -> bool,
         ),
     ] {
         let flags = bools(&runs, column);
@@ -102,14 +97,14 @@ fn pass_column_is_true_exactly_when_the_quantity_meets_its_limit_and_its_probabi
         );
     }
     assert!(
-        stdout.contains("specification heading_within_1: per run heading_error_max_abs_deg ≤ 1"),
+        stdout.contains("specification heading_within_6_6: per run heading_error_max_abs_deg ≤ 6.6"),
         "{stdout}"
     );
     let o = gyromc(&["report", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
-        md.contains("`pass_heading_within_1`") && md.contains("|`heading_error_final_deg`| ≤ 0.5"),
+        md.contains("`pass_heading_within_6_6`") && md.contains("|`heading_error_final_deg`| ≤ 0.05"),
         "{md}"
     );
 }
@@ -210,22 +205,13 @@ fn flagship_study_judges_settle_point_and_dynamic_error_and_check_says_what_it_s
         "Schuler-tuned at 60°",
         "leg 1: course",
         "then random legs: exponential durations of mean 4 h",
-        "|settle-point error| ≤ (° sec φ) 0.75",
+        "settled within 6 h, |settle-point error| ≤ 0.75° sec φ",
         "compass.pendulosity_n_m ~ { nominal = 0.2111, tol_pct = 2.0 }",
     ] {
         assert!(out.contains(words), "missing \"{words}\" in\n{out}");
     }
     let dir = tmp("specifications_flagship");
-    let o = gyromc(&[
-        "run",
-        "configs/tolerance_study.toml",
-        "--runs",
-        "24",
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run_quiet(Path::new("configs/tolerance_study.toml"), 24, &dir);
     let runs = read_parquet(&dir.join("runs.parquet"));
     for c in [
         "pass_settle_time",
@@ -239,5 +225,27 @@ fn flagship_study_judges_settle_point_and_dynamic_error_and_check_says_what_it_s
     for v in f64s(&runs, "settled_time_h") {
         let v = v.unwrap();
         assert!(v.is_finite() && v < 10.0 - 3.0, "settled at {v} h");
+    }
+    // The report shows each judged quantity's distribution with its limits, in the
+    // compliance section: ±0.75° sec 60° = ±1.5° for the settle point, 3° for the voyage.
+    let o = gyromc(&["report", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    let compliance = &md[md.find("## Compliance").unwrap()..md.find("## Sensitivity").unwrap()];
+    for (plot, limits) in [
+        ("hist_settle_point_error_deg", "(-1.5, 1.5)"),
+        ("hist_heading_error_max_abs_deg", "(3)"),
+        ("hist_settled_time_h", "(6)"),
+    ] {
+        let at = compliance
+            .find(&format!("](plots/{plot}.png)"))
+            .unwrap_or_else(|| panic!("no {plot} in the compliance section:\n{compliance}"));
+        let caption = &compliance[at..compliance[at..].find("([SVG]").unwrap() + at];
+        assert!(
+            caption.contains(&format!("judged against {limits}")),
+            "{caption}"
+        );
+        let svg = std::fs::read_to_string(dir.join(format!("plots/{plot}.svg"))).unwrap();
+        assert!(svg.contains("% of runs ≤ it"), "{plot}: no limit in the legend");
     }
 }
