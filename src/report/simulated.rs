@@ -109,14 +109,28 @@ pub fn simulated_rows(config: &Value, as_written: &BTreeMap<String, String>) -> 
     let sys = &config["system"];
     let mut rows: Vec<[String; 2]> = Vec::new();
     let mut row = |a: &str, b: String| rows.push([a.to_string(), b]);
-    if sys["system"].as_str() == Some("marine_gyrocompass") {
-        marine_rows(config, as_written, &mut row);
-    } else {
-        row(
-            "system",
-            format!("`{}`", sys["system"].as_str().unwrap_or("?")),
-        );
+    // The marine sections: the system's own, or those Ishlinsky's navigator runs beside.
+    let name = sys["system"].as_str().unwrap_or("?");
+    let marine = match name {
+        "marine_gyrocompass" => Some(sys),
+        _ if sys["marine"].is_object() => Some(&sys["marine"]),
+        _ => None,
+    };
+    match marine {
+        Some(m) => marine_rows(config, m, as_written, &mut row),
+        None => row("system", format!("`{name}`")),
     }
+    // Every other section of the system as written: the gyro-theodolite's, the navigator's.
+    if let Some(sections) = sys.as_object() {
+        for (key, section) in sections {
+            if key != "marine" && marine.is_none_or(|m| !std::ptr::eq(m, sys)) {
+                if let Some(text) = section_text(section, as_written) {
+                    row(key, text);
+                }
+            }
+        }
+    }
+    let sys = marine.unwrap_or(sys);
     row(
         "numerics",
         format!(
@@ -192,12 +206,30 @@ pub fn spec_text(s: &Value) -> String {
     )
 }
 
+/// A section's entries, "key value" each: parameters as [`param_text`] gives them, settings
+/// as written; absent (null) ones left out. None for a value that is not a section.
+fn section_text(section: &Value, as_written: &BTreeMap<String, String>) -> Option<String> {
+    let entries = section.as_object()?;
+    let parts: Vec<String> = entries
+        .iter()
+        .filter_map(|(k, v)| match v {
+            Value::Null => None,
+            Value::Object(m) if m.contains_key("dist") => Some(format!("{k} {}", param_text(v, as_written))),
+            Value::Object(_) => section_text(v, as_written).map(|s| format!("{k} ({s})")),
+            Value::String(s) => Some(format!("{k} {s}")),
+            other => Some(format!("{k} {other}")),
+        })
+        .collect();
+    Some(parts.join(", "))
+}
+
+/// `sys`: the marine sections (`compass`, `vessel`, `current`, `log`, `sea`).
 fn marine_rows(
     config: &Value,
+    sys: &Value,
     as_written: &BTreeMap<String, String>,
     row: &mut dyn FnMut(&str, String),
 ) {
-    let sys = &config["system"];
     let c = &sys["compass"];
     let v = &sys["vessel"];
     let p = |x: &Value| param_text(x, as_written);

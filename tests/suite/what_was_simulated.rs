@@ -124,3 +124,25 @@ fn a_report_counts_failed_runs_by_kind_with_their_reasons_and_a_remedy() {
     assert!(row.contains("compass.spin_momentum_n_m_s"), "{row}");
     assert!(row.contains("truncate it"), "{row}");
 }
+
+#[test]
+fn check_of_the_theodolite_and_the_navigator_lists_their_own_sections() {
+    let o = gyromc(&["check", "configs/gyrotheodolite.toml"]);
+    let out = stdout(&o);
+    assert!(
+        out.contains(
+            "    theodolite: air_damping_n_m_s_rad"
+        ) && out.contains(
+            "spin_momentum_n_m_s { nominal = 0.3, tol_pct = 1.0 } = uniform on [0.297, 0.303]"
+        ) && out.contains("    observation: "),
+        "{out}"
+    );
+    let o = gyromc(&["check", "configs/ishlinsky.toml"]);
+    let out = stdout(&o);
+    assert!(
+        out.contains("    instrument: marine gyrocompass, horizontal_damping")
+            && out.contains("    navigator: ")
+            && out.contains("directional_gyro ("),
+        "{out}"
+    );
+}
