@@ -5,7 +5,10 @@
 use super::doc::{interval, num, opt, Block};
 use super::load::{get, summary_rows, value, Results, Row};
 use super::options::ReportOptions;
+use super::simulated::{mark_swept, param_text, params, simulated_rows, SWEPT};
+use crate::sampling::dist::display_number;
 use crate::stats::order::runs_for_half_width;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 fn ci(rows: &[Row], q: &str, stat: &str) -> String {
@@ -17,43 +20,6 @@ fn s(x: &serde_json::Value) -> String {
         serde_json::Value::String(s) => s.clone(),
         serde_json::Value::Null => "—".into(),
         other => other.to_string(),
-    }
-}
-
-/// Sampled inputs of the resolved config: every object with a `path` and a non-fixed `dist`.
-fn sampled(v: &serde_json::Value, out: &mut Vec<(String, String)>) {
-    match v {
-        serde_json::Value::Object(m) => {
-            if let (Some(path), Some(dist)) =
-                (m.get("path"), m.get("dist").and_then(|d| d.as_str()))
-            {
-                if dist != "fixed" {
-                    let f = |k: &str| m.get(k).and_then(|x| x.as_f64()).map_or("?".into(), num);
-                    let d = match dist {
-                        "normal" => format!("normal, mean {}, σ {}", f("mean"), f("std")),
-                        "uniform" => format!("uniform on [{}, {}]", f("low"), f("high")),
-                        "truncated_normal" => format!(
-                            "normal, mean {}, σ {}, truncated to [{}, {}]",
-                            f("mean"),
-                            f("std"),
-                            f("low"),
-                            f("high")
-                        ),
-                        "lognormal" => {
-                            format!("lognormal, median {}, σ_ln {}", f("median"), f("sigma_ln"))
-                        }
-                        other => other.to_string(),
-                    };
-                    out.push((s(path), d));
-                }
-                return;
-            }
-            for x in m.values() {
-                sampled(x, out);
-            }
-        }
-        serde_json::Value::Array(a) => a.iter().for_each(|x| sampled(x, out)),
-        _ => {}
     }
 }
 
@@ -92,8 +58,31 @@ fn study_section(r: &Results, blocks: &mut Vec<Block>) {
         header: vec!["item".into(), "value".into()],
         rows,
     });
-    let mut inputs = Vec::new();
-    sampled(c, &mut inputs);
+    let swept = swept_variables(&m["sweep"]);
+    let as_written: BTreeMap<String, String> = mark_swept(
+        c,
+        &serde_json::from_value(m["inputs_as_written"].clone()).unwrap_or_default(),
+        &swept,
+    );
+    blocks.push(Block::Heading(3, "What was simulated".into()));
+    blocks.push(Block::Table {
+        header: vec!["item".into(), "value (config units)".into()],
+        rows: simulated_rows(c, &as_written)
+            .into_iter()
+            .map(|r| r.to_vec())
+            .collect(),
+    });
+    let mut all = Vec::new();
+    params(c, &mut all);
+    let inputs: Vec<Vec<String>> = all
+        .iter()
+        .filter_map(|p| {
+            let path = p["path"].as_str()?;
+            let swept = as_written.get(path).is_some_and(|w| w.starts_with(SWEPT));
+            (swept || p["dist"] != "fixed")
+                .then(|| vec![format!("`{path}`"), param_text(p, &as_written)])
+        })
+        .collect();
     if !inputs.is_empty() {
         blocks.push(Block::Heading(
             3,
@@ -101,12 +90,28 @@ fn study_section(r: &Results, blocks: &mut Vec<Block>) {
         ));
         blocks.push(Block::Table {
             header: vec!["parameter".into(), "distribution (config units)".into()],
-            rows: inputs
-                .into_iter()
-                .map(|(p, d)| vec![format!("`{p}`"), d])
-                .collect(),
+            rows: inputs,
         });
     }
+}
+
+/// A sweep's variables (path, levels as text) from the manifest's `sweep` (none for a study).
+fn swept_variables(sweep: &serde_json::Value) -> Vec<(String, String)> {
+    sweep["variables"]
+        .as_array()
+        .map(|vs| {
+            vs.iter()
+                .filter_map(|v| {
+                    let levels: Vec<String> = v["levels"]
+                        .as_array()?
+                        .iter()
+                        .filter_map(|x| x.as_f64().map(display_number))
+                        .collect();
+                    Some((v["path"].as_str()?.to_string(), levels.join(", ")))
+                })
+                .collect()
+        })
+        .unwrap_or_default()
 }
 
 fn key_statistics(rows: &[Row], opts: &ReportOptions, blocks: &mut Vec<Block>) {
@@ -252,7 +257,9 @@ fn position_section(results: &Results, rows: &[Row], blocks: &mut Vec<Block>) {
     let mut labels: Vec<(String, f64)> = Vec::new();
     for r in rows.iter().filter(|r| r.statistic == "cep") {
         if let Some(t) = r.t_s {
-            labels.push((r.quantity.clone(), t));
+            if super::figures::position_moves(rows, &r.quantity) {
+                labels.push((r.quantity.clone(), t));
+            }
         }
     }
     if labels.is_empty() {
@@ -314,6 +321,43 @@ fn position_section(results: &Results, rows: &[Row], blocks: &mut Vec<Block>) {
     }
 }
 
+/// The report's opening paragraph: how many runs, how many failed, and every verdict's pass
+/// probability with its interval and what it judges.
+fn summary_paragraph(r: &Results, rows: &[Row]) -> String {
+    let m = &r.manifest;
+    let c = &m["resolved_config"];
+    let mut text = format!(
+        "{} runs of {} h of the `{}` system (config `{}`), {} failed.",
+        s(&m["runs"]),
+        c["duration_s"].as_f64().map_or("—".into(), |x| num(x / 3600.0)),
+        s(&c["system"]["system"]),
+        s(&m["config_file"]),
+        s(&m["runs_failed"]),
+    );
+    let verdicts: Vec<String> = rows
+        .iter()
+        .filter(|x| x.statistic == "pass_probability")
+        .map(|x| {
+            format!(
+                "`{}` ({}): {} {}",
+                x.quantity,
+                super::compliance::criterion(r, &x.quantity),
+                opt(x.value),
+                interval(x.lo, x.hi)
+            )
+        })
+        .collect();
+    // A sweep's verdicts are per cell, in its design sections.
+    if !verdicts.is_empty() && !m["sweep"].is_object() {
+        text.push_str(&format!(
+            " Pass probabilities with their 95 % Clopper–Pearson intervals: {}.",
+            verdicts.join("; ")
+        ));
+    }
+    text.push_str(" What was simulated is in the next section; every table is listed at the end.");
+    text
+}
+
 /// The whole document; draws the figures into `plots_dir` on the way.
 use super::figures::Place;
 
@@ -323,7 +367,9 @@ pub fn build(r: &Results, opts: &ReportOptions, plots_dir: &Path) -> Result<Vec<
         1,
         format!("gyromc report: {}", s(&r.manifest["study"])),
     )];
+    b.push(Block::Paragraph(summary_paragraph(r, &rows)));
     study_section(r, &mut b);
+    super::failures::failures_section(r, &mut b);
     if let Some(t) = super::design::SweepTables::load(&r.dir).map_err(|e| e.to_string())? {
         b.extend(super::design::sections(r, &t, plots_dir)?);
         return Ok(b);
@@ -341,6 +387,7 @@ pub fn build(r: &Results, opts: &ReportOptions, plots_dir: &Path) -> Result<Vec<
     heading_section(&rows, &mut b);
     place(&mut b, Place::Heading);
     super::compliance::compliance_section(r, &rows, opts, &mut b);
+    place(&mut b, Place::Compliance);
     super::ranking::sensitivity_section(r, &mut b);
     place(&mut b, Place::Sensitivity);
     super::ranking::convergence_section(r, &mut b);

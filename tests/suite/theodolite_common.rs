@@ -1,5 +1,5 @@
 //! Helpers of the gyro-theodolite tests: study text, runs, and Wang's closed forms written
-//! out independently of the engine (Wang 1986; README "Models and closed forms", "Gyro-theodolite").
+//! out independently of the engine (Wang 1986; docs/models.md, "Gyro-theodolite").
 #![allow(dead_code)]
 
 // The shared helpers (study parsing, single runs) live in the suite's `common` module.
