@@ -296,8 +296,7 @@ fn describe_swept(s: &Study, swept: &[design::sweep::Variable]) -> Printed {
             (v.path.clone(), l.join(", "))
         })
         .collect();
-    let as_written =
-        crate::report::simulated::mark_swept(&config, &s.inputs_as_written(), &levels);
+    let as_written = crate::report::simulated::mark_swept(&config, &s.inputs_as_written(), &levels);
     p.out("  what is simulated:");
     for [item, value] in crate::report::simulated::simulated_rows(&config, &as_written) {
         p.out(format!(
@@ -307,14 +306,20 @@ fn describe_swept(s: &Study, swept: &[design::sweep::Variable]) -> Printed {
         ));
     }
     for (path, levels) in &levels {
-        p.out(format!("  {path} swept over {{{levels}}} (one level per cell)"));
+        p.out(format!(
+            "  {path} swept over {{{levels}}} (one level per cell)"
+        ));
     }
     let is_swept = |path: &str| {
         swept
             .iter()
             .any(|v| v.path == path || v.path.starts_with(&format!("{path}.")))
     };
-    for par in s.sampled_params().into_iter().filter(|q| !is_swept(&q.path)) {
+    for par in s
+        .sampled_params()
+        .into_iter()
+        .filter(|q| !is_swept(&q.path))
+    {
         match &par.written {
             Some(w) => p.out(format!("  {} ~ {w} = {}", par.path, par.dist)),
             None => p.out(format!("  {} ~ {}", par.path, par.dist)),

@@ -91,7 +91,11 @@ mod tests {
         let h = 5.0;
         let k = e.schuler_pendulosity_n_m(h, lat);
         let f = CompassFigures::at(&e, h, k, Damping::Horizontal(136.0), lat);
-        assert!((f.period_s / 60.0 - 84.4).abs() < 0.1, "{}", f.period_s / 60.0);
+        assert!(
+            (f.period_s / 60.0 - 84.4).abs() < 0.1,
+            "{}",
+            f.period_s / 60.0
+        );
         let u_n = e.rate_rad_s * lat.cos();
         let omega = std::f64::consts::TAU / f.period_s;
         assert!((2.0 * f.zeta * omega - 136.0 * u_n / h).abs() < 1e-12);

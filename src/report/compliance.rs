@@ -11,10 +11,10 @@ use crate::stats::order::runs_for_half_width;
 /// `[compliance]` criterion with its limit as configured.
 pub fn criterion(r: &Results, column: &str) -> String {
     let c = &r.manifest["resolved_config"];
-    if let Some(s) = c["specifications"]
-        .as_array()
-        .and_then(|a| a.iter().find(|s| s["name"].as_str().map(|n| format!("pass_{n}")).as_deref() == Some(column)))
-    {
+    if let Some(s) = c["specifications"].as_array().and_then(|a| {
+        a.iter()
+            .find(|s| s["name"].as_str().map(|n| format!("pass_{n}")).as_deref() == Some(column))
+    }) {
         return super::simulated::spec_text(s)
             .trim_end_matches(&format!(" (column `{column}`)"))
             .to_string();

@@ -329,7 +329,9 @@ fn summary_paragraph(r: &Results, rows: &[Row]) -> String {
     let mut text = format!(
         "{} runs of {} h of the `{}` system (config `{}`), {} failed.",
         s(&m["runs"]),
-        c["duration_s"].as_f64().map_or("—".into(), |x| num(x / 3600.0)),
+        c["duration_s"]
+            .as_f64()
+            .map_or("—".into(), |x| num(x / 3600.0)),
         s(&c["system"]["system"]),
         s(&m["config_file"]),
         s(&m["runs_failed"]),

@@ -280,7 +280,11 @@ pub fn judged_limits(r: &Results) -> Vec<(String, Vec<f64>)> {
         let limits = if let Some(x) = l["abs_below"].as_f64() {
             vec![-x, x]
         } else {
-            l["below"].as_f64().or(l["above"].as_f64()).into_iter().collect()
+            l["below"]
+                .as_f64()
+                .or(l["above"].as_f64())
+                .into_iter()
+                .collect()
         };
         out.push((q.to_string(), limits));
     }

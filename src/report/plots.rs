@@ -328,10 +328,9 @@ where
             LIMIT.stroke_width(2),
         ))?;
         if i == 0 {
-            s.label("limit")
-                .legend(|(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], LIMIT.stroke_width(2))
-                });
+            s.label("limit").legend(|(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], LIMIT.stroke_width(2))
+            });
         }
     }
     legend(&mut h, SeriesLabelPosition::UpperRight)?;

@@ -4,9 +4,9 @@
 //! it as a table and `gyromc check` prints it, so both say the same.
 
 use super::doc::num;
-use crate::sampling::dist::display_number;
 use crate::earth::Earth;
 use crate::models::compass_figures::{CompassFigures, Damping, SCHULER_FLAG_FRACTION};
+use crate::sampling::dist::display_number;
 use serde_json::Value;
 use std::collections::BTreeMap;
 
@@ -155,7 +155,9 @@ pub fn simulated_rows(config: &Value, as_written: &BTreeMap<String, String>) -> 
             lim("settle_point_rms_max_deg_sec_lat", &|x| {
                 format!("RMS about it < {x}° sec φ")
             }),
-            lim("dynamic_error_max_deg", &|x| format!("dynamic error ≤ {x}°")),
+            lim("dynamic_error_max_deg", &|x| {
+                format!("dynamic error ≤ {x}°")
+            }),
             lim("dynamic_error_max_deg_sec_lat", &|x| {
                 format!("dynamic error ≤ {x}° sec φ")
             }),
@@ -214,7 +216,9 @@ fn section_text(section: &Value, as_written: &BTreeMap<String, String>) -> Optio
         .iter()
         .filter_map(|(k, v)| match v {
             Value::Null => None,
-            Value::Object(m) if m.contains_key("dist") => Some(format!("{k} {}", param_text(v, as_written))),
+            Value::Object(m) if m.contains_key("dist") => {
+                Some(format!("{k} {}", param_text(v, as_written)))
+            }
             Value::Object(_) => section_text(v, as_written).map(|s| format!("{k} ({s})")),
             Value::String(s) => Some(format!("{k} {s}")),
             other => Some(format!("{k} {other}")),
@@ -277,9 +281,8 @@ fn marine_rows(
     let lat = nominal(&v["start_latitude_deg"]);
     let h = nominal(&c["spin_momentum_n_m_s"]);
     let k = match variant {
-        "electric" => nominal(&c["horizontal_gain_n_m"]).or_else(|| {
-            Some(earth.schuler_pendulosity_n_m(h?, lat?.to_radians()))
-        }),
+        "electric" => nominal(&c["horizontal_gain_n_m"])
+            .or_else(|| Some(earth.schuler_pendulosity_n_m(h?, lat?.to_radians()))),
         _ => nominal(&c["pendulosity_n_m"]),
     };
     let damping = match variant {

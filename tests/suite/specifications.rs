@@ -97,14 +97,16 @@ fn pass_column_is_true_exactly_when_the_quantity_meets_its_limit_and_its_probabi
         );
     }
     assert!(
-        stdout.contains("specification heading_within_6_6: per run heading_error_max_abs_deg ≤ 6.6"),
+        stdout
+            .contains("specification heading_within_6_6: per run heading_error_max_abs_deg ≤ 6.6"),
         "{stdout}"
     );
     let o = gyromc(&["report", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
-        md.contains("`pass_heading_within_6_6`") && md.contains("|`heading_error_final_deg`| ≤ 0.05"),
+        md.contains("`pass_heading_within_6_6`")
+            && md.contains("|`heading_error_final_deg`| ≤ 0.05"),
         "{md}"
     );
 }
@@ -151,12 +153,15 @@ fn bad_specifications_name_file_key_and_expected_value() {
             .expect_err(body)
             .to_string();
         assert!(
-            e.starts_with("configs/x.toml:") && e.contains(&format!("`{key}")) && e.contains(reason),
+            e.starts_with("configs/x.toml:")
+                && e.contains(&format!("`{key}"))
+                && e.contains(reason),
             "{body}\n→ {e}"
         );
     }
     // Two specifications of one name, and a name whose column exists already.
-    let twice = "[[specification]]\nname = \"a\"\nquantity = \"heading_error_final_deg\"\nbelow = 1.0\n";
+    let twice =
+        "[[specification]]\nname = \"a\"\nquantity = \"heading_error_final_deg\"\nbelow = 1.0\n";
     let e = parse_study(
         &smoke_with(&format!("{twice}{twice}")),
         Path::new("x.toml"),
@@ -246,6 +251,9 @@ fn flagship_study_judges_settle_point_and_dynamic_error_and_check_says_what_it_s
             "{caption}"
         );
         let svg = std::fs::read_to_string(dir.join(format!("plots/{plot}.svg"))).unwrap();
-        assert!(svg.contains("% of runs ≤ it"), "{plot}: no limit in the legend");
+        assert!(
+            svg.contains("% of runs ≤ it"),
+            "{plot}: no limit in the legend"
+        );
     }
 }

@@ -54,8 +54,14 @@ fn check_gives_the_schuler_period_and_flags_a_pendulosity_tuned_for_another_lati
     ] {
         assert!(out.contains(words), "missing \"{words}\" in\n{out}");
     }
-    assert_eq!(gyromc::app::plural(1, "sampled parameter"), "1 sampled parameter");
-    assert_eq!(gyromc::app::plural(3, "sampled parameter"), "3 sampled parameters");
+    assert_eq!(
+        gyromc::app::plural(1, "sampled parameter"),
+        "1 sampled parameter"
+    );
+    assert_eq!(
+        gyromc::app::plural(3, "sampled parameter"),
+        "3 sampled parameters"
+    );
 }
 
 #[test]
@@ -107,8 +113,7 @@ fn a_report_counts_failed_runs_by_kind_with_their_reasons_and_a_remedy() {
     let out = dir.join("out");
     run_quiet(&cfg, 40, &out);
     let manifest: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
     let impossible = manifest["failures_by_kind"]["impossible_draw"]
         .as_u64()
         .expect("some impossible draws");
@@ -130,11 +135,11 @@ fn check_of_the_theodolite_and_the_navigator_lists_their_own_sections() {
     let o = gyromc(&["check", "configs/gyrotheodolite.toml"]);
     let out = stdout(&o);
     assert!(
-        out.contains(
-            "    theodolite: air_damping_n_m_s_rad"
-        ) && out.contains(
-            "spin_momentum_n_m_s { nominal = 0.3, tol_pct = 1.0 } = uniform on [0.297, 0.303]"
-        ) && out.contains("    observation: "),
+        out.contains("    theodolite: air_damping_n_m_s_rad")
+            && out.contains(
+                "spin_momentum_n_m_s { nominal = 0.3, tol_pct = 1.0 } = uniform on [0.297, 0.303]"
+            )
+            && out.contains("    observation: "),
         "{out}"
     );
     let o = gyromc(&["check", "configs/ishlinsky.toml"]);
