@@ -60,7 +60,7 @@ impl View {
 /// pair the final north and east errors (`…_final_nmi`, unless the system already has that
 /// column) and the least-squares growth rate of the radial error after the settling window
 /// (`<position without unit>_growth_nmi_h`), then the verdict of each `[[specification]]`
-/// (`pass_<name>`). Identities only; [`derived_per_run`] has the values.
+/// (`pass_<name>`). Identities only; [`StudyDataBuilder`] computes the values.
 pub fn derived_ids(view: &View) -> Vec<(MetricId, DerivedKind)> {
     let mut out = Vec::new();
     let summary_names: Vec<&str> = view.summaries.iter().map(|m| m.name.as_str()).collect();
