@@ -736,7 +736,11 @@ fn cutout_crossings<T: Real, const ACTIVE: u32>(
         let was_on = up[i];
         switches[i].crossed(t_cross, hold_s[i]);
         if was_on {
-            tau[i] = b[i];
+            // A crossing at the sub-step's very end needs no put-back: the sub-step already
+            // ends there, with the motion's limit from below a re-integration would not take.
+            if b[i] < h_s[i] {
+                tau[i] = b[i];
+            }
         } else if t_cross + hold_s[i] < t0_s[i] + h_s[i] {
             tau[i] = t_cross + hold_s[i] - t0_s[i];
         }
