@@ -11,6 +11,7 @@ use crate::record::{failures_by_kind, RunRecord};
 use crate::shard::{self, ShardError, ShardSpec};
 use crate::stats::SampleStats;
 use crate::study::{load_study, Overrides, Study};
+use crate::verify::auto_step::StepChoice;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
@@ -628,14 +629,82 @@ pub fn run(
 /// runs again at step_s/2 and step_s/4 ([`crate::verify`]), each quantity's numerical error set
 /// beside the narrowest 95 % interval of its statistics in `summary.parquet` (a warning where it
 /// is more than a tenth of it), and recorded in `manifest.json` as `numerical_error`.
-pub fn verify_run(study: &mut Study, out: &Path, runs: usize) -> (Outcome, Printed) {
+pub fn verify_run(
+    study: &mut Study,
+    out: &Path,
+    runs: usize,
+    choice: Option<&StepChoice>,
+) -> (Outcome, Printed) {
+    let v = crate::verify::verify_step(study, runs);
+    record_numerical_error(out, &v, choice)
+}
+
+/// `study.step_s = "auto"`: the step its pilot runs choose ([`crate::verify::auto_step`]),
+/// set in `study` and printed into `p`; None (nothing changed) for a step given in seconds.
+pub fn choose_step(study: &mut Study, p: &mut Printed) -> Option<StepChoice> {
+    let choice = crate::verify::auto_step::choose_step(study)?;
+    let (line, warning) = choice.lines(&study.name);
+    p.out(line);
+    if let Some(w) = warning {
+        p.err(w);
+    }
+    Some(choice)
+}
+
+/// [`choose_step`] for every cell of a sweep with `step_s = "auto"` (each cell its own pilot:
+/// its levels may need another step), summarised in one line: the steps chosen and how many
+/// cells chose each. Nothing for a sweep whose step is given.
+pub fn choose_cell_steps(cells: &mut [Study]) -> Printed {
+    let mut p = Printed::default();
+    let mut chosen: Vec<(f64, usize)> = Vec::new();
+    let mut not_converged = 0;
+    for cell in cells.iter_mut() {
+        let Some(c) = crate::verify::auto_step::choose_step(cell) else {
+            return p;
+        };
+        not_converged += usize::from(!c.converged);
+        match chosen.iter_mut().find(|(s, _)| *s == c.chosen_s) {
+            Some((_, n)) => *n += 1,
+            None => chosen.push((c.chosen_s, 1)),
+        }
+    }
+    chosen.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let steps: Vec<String> = chosen
+        .iter()
+        .map(|(s, n)| format!("{s} s in {}", plural(*n, "cell")))
+        .collect();
+    p.out(format!(
+        "step_s = auto (each cell's runs 0..{} at h and h/2): {}",
+        cells[0]
+            .auto_step
+            .map_or(0, |a| a.pilot_runs.min(cells[0].runs)),
+        steps.join(", ")
+    ));
+    if not_converged > 0 {
+        p.err(format!(
+            "warning: step_s = auto: {} not converged at the smallest step tried (lower study.auto_step_smallest_s, or see gyromc verify-step)",
+            plural(not_converged, "cell")
+        ));
+    }
+    p
+}
+
+/// A verification `v` of the study written in `out` set beside its statistics (printed, with a
+/// warning per quantity above a tenth of its narrowest interval) and recorded in
+/// `manifest.json` as `numerical_error`, with the automatic step's `step_choice` when there is
+/// one.
+pub fn record_numerical_error(
+    out: &Path,
+    v: &crate::verify::StepVerification,
+    choice: Option<&StepChoice>,
+) -> (Outcome, Printed) {
     let mut p = Printed::default();
     let summary = match crate::report::load::read_parquet(&out.join("summary.parquet")) {
         Ok(df) => crate::report::load::summary_rows(&df),
         Err(e) => {
             return (
                 Outcome::Failed,
-                Printed::error(format!("--verify-step: {e}")),
+                Printed::error(format!("recording the numerical error: {e}")),
             )
         }
     };
@@ -651,9 +720,8 @@ pub fn verify_run(study: &mut Study, out: &Path, runs: usize) -> (Outcome, Print
             })
         })
         .collect();
-    let v = crate::verify::verify_step(study, runs);
-    let beside = crate::verify::beside_statistics(&v, &intervals);
-    let (lines, warnings) = crate::verify::beside_lines(&v, &beside);
+    let beside = crate::verify::beside_statistics(v, &intervals);
+    let (lines, warnings) = crate::verify::beside_lines(v, &beside);
     lines.into_iter().for_each(|l| p.out(l));
     warnings.into_iter().for_each(|l| p.err(l));
     // The manifest with the record added replaces the one written (atomically, under the
@@ -671,15 +739,21 @@ pub fn verify_run(study: &mut Study, out: &Path, runs: usize) -> (Outcome, Print
         Err(e) => {
             return (
                 Outcome::Failed,
-                Printed::error(format!("--verify-step: reading {}: {e}", path.display())),
+                Printed::error(format!(
+                    "recording the numerical error: reading {}: {e}",
+                    path.display()
+                )),
             )
         }
     };
-    manifest["numerical_error"] = crate::verify::manifest_record(&v, &beside);
+    manifest["numerical_error"] = crate::verify::manifest_record(v, &beside);
+    if let Some(c) = choice {
+        manifest["step_choice"] = c.manifest_record();
+    }
     if let Err(e) = output::write::write_json(&path, &manifest) {
         return (
             Outcome::Failed,
-            Printed::error(format!("--verify-step: {e}")),
+            Printed::error(format!("recording the numerical error: {e}")),
         );
     }
     (Outcome::Success, p)
@@ -815,6 +889,10 @@ pub fn merge(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printe
             return (o, p);
         }
     };
+    // The shards ran at the step the pilot chose; it chooses the same again (the pilot's runs
+    // give the same bits on any machine and thread count).
+    let mut chose = Printed::default();
+    let choice = choose_step(&mut study, &mut chose);
     if !matches_shards(&mut study, &first.config_hash) {
         return (
             Outcome::BadInput,
@@ -867,13 +945,25 @@ pub fn merge(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printe
     p.stdout.insert_str(
         0,
         &format!(
-            "merged {} shards of {} runs from {}\n",
+            "{}merged {} shards of {} runs from {}\n",
+            chose.stdout,
             set.manifests.len(),
             first.runs,
             shard::shards_dir(dir).display()
         ),
     );
     p.stderr.insert_str(0, &notes.stderr);
+    p.stderr.insert_str(0, &chose.stderr);
+    // The record takes the directory's lock itself.
+    drop(_lock);
+    if let Some(c) = &choice {
+        let (v_outcome, v) = record_numerical_error(dir, &c.verification, Some(c));
+        p.stdout.push_str(&v.stdout);
+        p.stderr.push_str(&v.stderr);
+        if matches!(v_outcome, Outcome::Failed) {
+            return (v_outcome, p);
+        }
+    }
     (outcome, p)
 }
 
@@ -912,6 +1002,7 @@ fn merge_design(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Pri
         }
         Err(e) => return e,
     };
+    let chose = choose_cell_steps(&mut d.studies);
     let mut runs = Vec::with_capacity(d.studies.len());
     for k in 0..d.studies.len() {
         let cell_out = design::cell_dir(dir, k);
@@ -943,7 +1034,7 @@ fn merge_design(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Pri
         Ok(l) => l,
         Err(e) => return e,
     };
-    let mut p = Printed::default();
+    let mut p = chose;
     p.out(format!(
         "merged the shards of {} cells from {}",
         d.cells.len(),

@@ -24,6 +24,45 @@ pub struct StudyGrid {
     pub earth: Earth,
 }
 
+/// `study.step_s = "auto"`: the step is the largest of `largest_s`, `largest_s`/2, `largest_s`/4,
+/// … down to `smallest_s` at which the study's first `pilot_runs` runs agree with half the
+/// step, run by run, within the per-unit tolerances of `gyromc verify-step` (chosen before
+/// the study runs: [`crate::verify::auto_step`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AutoStep {
+    /// The first step tried: a whole fraction of the output interval no longer than the
+    /// noise interval (or `study.auto_step_largest_s`), and no longer than the system's
+    /// periods admit ([`STEPS_PER_SHORTEST_PERIOD`] steps per period).
+    pub largest_s: f64,
+    /// The last step tried (`study.auto_step_smallest_s`, default `largest_s`/1024); a study
+    /// not converged there runs at it, with a warning.
+    pub smallest_s: f64,
+    /// Runs 0..`pilot_runs` decide (`study.auto_step_runs`).
+    pub pilot_runs: usize,
+}
+
+impl AutoStep {
+    /// The steps tried, longest first, each half the one before.
+    pub fn ladder(&self) -> Vec<f64> {
+        let mut out = vec![self.largest_s];
+        loop {
+            let next = out[out.len() - 1] / 2.0;
+            if next < self.smallest_s * (1.0 - 1e-9) {
+                return out;
+            }
+            out.push(next);
+        }
+    }
+}
+
+/// The longest whole fraction output_interval_s/m (m = 1, 2, …) that is at most `at_most_s`.
+pub fn whole_fraction_at_most(output_interval_s: f64, at_most_s: f64) -> f64 {
+    let m = (output_interval_s / at_most_s * (1.0 - 1e-12))
+        .ceil()
+        .max(1.0);
+    output_interval_s / m
+}
+
 /// One piece of a step split at breakpoints and noise knots ([`StudyGrid::substep_end`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Substep {
@@ -159,6 +198,24 @@ pub fn check_period_resolved(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn auto_step_ladder_halves_from_the_largest_to_the_smallest() {
+        let plan = AutoStep {
+            largest_s: 5.0,
+            smallest_s: 0.625,
+            pilot_runs: 16,
+        };
+        assert_eq!(plan.ladder(), vec![5.0, 2.5, 1.25, 0.625]);
+    }
+
+    #[test]
+    fn whole_fraction_divides_the_output_interval() {
+        assert_eq!(whole_fraction_at_most(60.0, 5.0), 5.0);
+        assert_eq!(whole_fraction_at_most(60.0, 7.0), 6.0);
+        assert_eq!(whole_fraction_at_most(60.0, 100.0), 60.0);
+        assert_eq!(whole_fraction_at_most(2.0, 0.3), 2.0 / 7.0);
+    }
 
     fn grid(step_s: f64, noise_interval_s: f64) -> StudyGrid {
         StudyGrid {

@@ -237,7 +237,11 @@ fn main() -> ExitCode {
         Command::Compare { a, b, out } => finish(app::compare(&a, &b, out.as_ref())),
         Command::Merge { dir, config, force } => finish(app::merge(&dir, config.as_deref(), force)),
         Command::Bench { study, threads } => match loaded(&study) {
-            Ok(s) => {
+            Ok(mut s) => {
+                let mut chose = app::Printed::default();
+                app::choose_step(&mut s, &mut chose);
+                print!("{}", chose.stdout);
+                eprint!("{}", chose.stderr);
                 let runs = study.runs.unwrap_or(s.runs);
                 finish(app::bench(&s, runs, &threads))
             }
@@ -245,6 +249,10 @@ fn main() -> ExitCode {
         },
         Command::VerifyStep { study, sample } => match loaded(&study) {
             Ok(mut s) => {
+                let mut chose = app::Printed::default();
+                app::choose_step(&mut s, &mut chose);
+                print!("{}", chose.stdout);
+                eprint!("{}", chose.stderr);
                 let runs = study.runs.unwrap_or(sample);
                 let v = gyromc::verify::verify_step(&mut s, runs);
                 print!("{}", v.render(&s));
@@ -273,6 +281,9 @@ fn main() -> ExitCode {
                 if strict {
                     app::make_strict(&mut s);
                 }
+                let mut chose = app::Printed::default();
+                let choice = app::choose_step(&mut s, &mut chose);
+                eprint!("{}", chose.stderr);
                 let out = out.unwrap_or_else(|| PathBuf::from("results").join(&s.name));
                 let stop = stop_on_signals();
                 let opts = app::RunOptions {
@@ -287,16 +298,27 @@ fn main() -> ExitCode {
                 let bar = progress_bar(&s.name, runs, quiet);
                 let result = app::run(&s, &out, &opts, &|| bar.inc(1));
                 bar.finish_and_clear();
-                match (verify_step, shard, &result.0) {
-                    (Some(n), None, app::Outcome::Success | app::Outcome::CheckViolated) => {
-                        let (outcome, mut p) = result;
-                        let (v_outcome, v) = app::verify_run(&mut s, &out, n);
+                let (outcome, mut p) = result;
+                p.stdout.insert_str(0, &chose.stdout);
+                let ran = matches!(outcome, app::Outcome::Success | app::Outcome::CheckViolated);
+                // The numerical error beside the statistics: from --verify-step's runs, else
+                // from the automatic step's pilot (a shard has no tables to set it beside).
+                let recorded = match (verify_step, &choice, shard) {
+                    _ if !ran || shard.is_some() => None,
+                    (Some(n), _, _) => Some(app::verify_run(&mut s, &out, n, choice.as_ref())),
+                    (None, Some(c), _) => {
+                        Some(app::record_numerical_error(&out, &c.verification, Some(c)))
+                    }
+                    (None, None, _) => None,
+                };
+                match recorded {
+                    Some((v_outcome, v)) => {
                         p.stdout.push_str(&v.stdout);
                         p.stderr.push_str(&v.stderr);
                         let failed = matches!(v_outcome, app::Outcome::Failed);
                         finish((if failed { v_outcome } else { outcome }, p))
                     }
-                    _ => finish(result),
+                    None => finish((outcome, p)),
                 }
             }
             Ok(Loaded::Design(_)) if verify_step.is_some() => finish((
@@ -309,6 +331,8 @@ fn main() -> ExitCode {
                 if strict {
                     d.studies.iter_mut().for_each(app::make_strict);
                 }
+                let chose = app::choose_cell_steps(&mut d.studies);
+                eprint!("{}", chose.stderr);
                 let name = d.studies[0].name.clone();
                 let out = out.unwrap_or_else(|| PathBuf::from("results").join(&name));
                 let stop = stop_on_signals();
@@ -326,9 +350,10 @@ fn main() -> ExitCode {
                     .map(|s| shard.map_or(s.runs, |sh| sh.range(s.runs).len()))
                     .sum();
                 let bar = progress_bar(&name, runs, quiet);
-                let result = app::run_design(&d, &out, &opts, &|| bar.inc(1));
+                let (outcome, mut p) = app::run_design(&d, &out, &opts, &|| bar.inc(1));
                 bar.finish_and_clear();
-                finish(result)
+                p.stdout.insert_str(0, &chose.stdout);
+                finish((outcome, p))
             }
             Err(e) => finish(e),
         },

@@ -7,7 +7,7 @@ use crate::analysis::{per_run_ids, VerdictColumn, View};
 use crate::checks::{read_checks, resolve_checks, Check, CheckSpec};
 use crate::config::{ConfigError, ReadContext, Section};
 use crate::earth::Earth;
-use crate::grid::{StudyGrid, DEFAULT_NOISE_INTERVAL_S};
+use crate::grid::{whole_fraction_at_most, AutoStep, StudyGrid, DEFAULT_NOISE_INTERVAL_S};
 use crate::sampling::plan::{cholesky, Method};
 use crate::sampling::{Domain, Param, SamplingPlan};
 use crate::spec::{read_specifications, resolve_specifications, StudySpecification};
@@ -28,6 +28,11 @@ pub struct Study {
     /// Time grid and Earth (flattened into the manifest's resolved config).
     #[serde(flatten)]
     pub grid: StudyGrid,
+    /// `study.step_s = "auto"`: how the step is chosen before the study runs (`grid.step_s`
+    /// then holds the choice; until then the largest step to try). Absent for a given step,
+    /// so the config hash of such a study is unchanged.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub auto_step: Option<AutoStep>,
     /// Fraction of runs allowed to fail before the exit code becomes 1.
     pub max_failed_fraction: f64,
     /// `study.series_interval_s`: write every run's series at this interval to
@@ -299,13 +304,17 @@ fn read_study(
         }
     };
     let duration_s = s.f64_in("duration_h", None, Domain::POSITIVE)? * S_PER_H;
-    let step_s = s.f64_in("step_s", Some(5.0), Domain::POSITIVE)?;
     let output_interval_s = s.f64_in("output_interval_s", Some(60.0), Domain::POSITIVE)?;
     let noise_interval_s = s.f64_in(
         "noise_interval_s",
         Some(DEFAULT_NOISE_INTERVAL_S),
         Domain::POSITIVE,
     )?;
+    let mut auto_step = read_auto_step(&s, output_interval_s, noise_interval_s)?;
+    let step_s = match &auto_step {
+        Some(plan) => plan.largest_s,
+        None => s.f64_in("step_s", Some(5.0), Domain::POSITIVE)?,
+    };
     let settling_window_s =
         s.f64_in("settling_window_h", Some(0.0), Domain::NON_NEGATIVE)? * S_PER_H;
     let max_failed_fraction =
@@ -338,6 +347,13 @@ fn read_study(
             "duration_h",
             format!("expected a whole multiple of output_interval_s = {output_interval_s} s, got {duration_s} s"),
         ));
+    }
+    if let Some(plan) = &mut auto_step {
+        // No step tried takes more steps per run than a given step may.
+        plan.smallest_s = plan
+            .smallest_s
+            .max(duration_s / MAX_STEPS_PER_RUN)
+            .min(plan.largest_s);
     }
     let steps = duration_s / step_s;
     if steps > MAX_STEPS_PER_RUN {
@@ -387,7 +403,7 @@ fn read_study(
         }
     };
     let check_specs = read_checks(root)?;
-    let grid = StudyGrid {
+    let mut grid = StudyGrid {
         duration_s,
         step_s,
         output_interval_s,
@@ -395,7 +411,12 @@ fn read_study(
         settling_window_s,
         earth,
     };
-    let system = (registry[system_kind].read)(root, &grid)?;
+    let system = match &mut auto_step {
+        None => (registry[system_kind].read)(root, &grid)?,
+        Some(plan) => {
+            read_at_longest_admitted_step(ctx, root, &registry[system_kind], &mut grid, plan)?
+        }
+    };
     Ok((
         Study {
             source: ctx.file.clone(),
@@ -403,6 +424,7 @@ fn read_study(
             runs: runs as usize,
             seed,
             grid,
+            auto_step,
             max_failed_fraction,
             series_interval_s,
             system,
@@ -413,6 +435,108 @@ fn read_study(
         },
         check_specs,
     ))
+}
+
+/// Default `study.auto_step_runs`: runs 0..16 decide the automatic step.
+pub const DEFAULT_AUTO_STEP_RUNS: u64 = 16;
+
+/// Halvings below the largest step an automatic step tries by default (1024× shorter).
+const DEFAULT_AUTO_STEP_HALVINGS: i32 = 10;
+
+/// `study.step_s = "auto"` and its options (`auto_step_largest_s`, `auto_step_smallest_s`,
+/// `auto_step_runs`, allowed only with it); None for a step given in seconds.
+fn read_auto_step(
+    s: &Section,
+    output_interval_s: f64,
+    noise_interval_s: f64,
+) -> Result<Option<AutoStep>, ConfigError> {
+    const OPTIONS: [&str; 3] = [
+        "auto_step_largest_s",
+        "auto_step_smallest_s",
+        "auto_step_runs",
+    ];
+    let auto = match s.opt_str("step_s") {
+        Ok(Some("auto")) => true,
+        Ok(Some(other)) => {
+            return Err(s.error(
+                "step_s",
+                format!("expected a step in seconds or \"auto\", got \"{other}\""),
+            ))
+        }
+        _ => false,
+    };
+    if !auto {
+        return match OPTIONS.iter().find(|k| s.has(k)) {
+            Some(k) => Err(s.error(
+                k,
+                "applies only with step_s = \"auto\" (the step is given in seconds here)",
+            )),
+            None => Ok(None),
+        };
+    }
+    // Steps end on noise knots, so no step is longer than the noise interval; every step
+    // divides the output interval.
+    let bound_s = noise_interval_s.min(output_interval_s);
+    let largest_s = match s.opt_f64("auto_step_largest_s")? {
+        Some(x) if x > 0.0 => whole_fraction_at_most(output_interval_s, x.min(bound_s)),
+        Some(x) => {
+            return Err(s.error(
+                "auto_step_largest_s",
+                format!("expected a positive number of seconds, got {x}"),
+            ))
+        }
+        None => whole_fraction_at_most(output_interval_s, bound_s),
+    };
+    let smallest_s = s.f64_in(
+        "auto_step_smallest_s",
+        Some(largest_s * 2f64.powi(-DEFAULT_AUTO_STEP_HALVINGS)),
+        Domain::POSITIVE,
+    )?;
+    if smallest_s > largest_s {
+        return Err(s.error(
+            "auto_step_smallest_s",
+            format!("expected at most the largest step tried, {largest_s} s, got {smallest_s} s"),
+        ));
+    }
+    let pilot_runs = s
+        .opt_u64("auto_step_runs")?
+        .unwrap_or(DEFAULT_AUTO_STEP_RUNS);
+    if pilot_runs == 0 {
+        return Err(s.error("auto_step_runs", "expected a whole number ≥ 1, got 0"));
+    }
+    Ok(Some(AutoStep {
+        largest_s,
+        smallest_s,
+        pilot_runs: pilot_runs as usize,
+    }))
+}
+
+/// The system read at the longest step of `plan`'s ladder its reader admits (its sea-state,
+/// swing and lag periods need enough steps each): `plan.largest_s` and `grid.step_s` become
+/// that step. A config error at every step is the error at the smallest (an error that has
+/// nothing to do with the step is the same at all of them).
+fn read_at_longest_admitted_step(
+    ctx: &ReadContext,
+    root: &Section,
+    kind: &SystemKind,
+    grid: &mut StudyGrid,
+    plan: &mut AutoStep,
+) -> Result<Box<dyn System>, ConfigError> {
+    let params_before = ctx.params.borrow().len();
+    let mut last_error = None;
+    for step_s in plan.ladder() {
+        // A failed reading's parameters are forgotten: ids index the parameters kept.
+        ctx.params.borrow_mut().truncate(params_before);
+        grid.step_s = step_s;
+        match (kind.read)(root, grid) {
+            Ok(system) => {
+                plan.largest_s = step_s;
+                return Ok(system);
+            }
+            Err(e) => last_error = Some(e),
+        }
+    }
+    Err(last_error.expect("a ladder has at least one step"))
 }
 
 /// `[sampling]` as written: the method and the correlation groups (paths, matrix, key path).

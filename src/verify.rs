@@ -6,6 +6,8 @@
 //! RK4 it falls 16× per halving where the answer is smooth in the step; the ratio of the two
 //! differences is the observed order.
 
+pub mod auto_step;
+
 use crate::record::{Role, RunRecord, Unit};
 use crate::runner::{chunks, simulate_chunk, CHUNK_RUNS};
 use crate::study::Study;
@@ -73,19 +75,34 @@ pub struct StepVerification {
 pub fn verify_step(study: &mut Study, runs: usize) -> StepVerification {
     let runs = runs.min(study.runs).max(1);
     let step_s = study.grid.step_s;
-    let mut at_step = |divisor: f64| -> Vec<RunRecord> {
-        study.grid.step_s = step_s / divisor;
-        let s = &*study;
-        chunks(0..runs, CHUNK_RUNS)
-            .into_par_iter()
-            .flat_map_iter(|c| simulate_chunk(s, c))
-            .collect()
-    };
-    let (full, half, quarter) = (at_step(1.0), at_step(2.0), at_step(4.0));
+    let full = simulate_at(study, runs, step_s);
+    let half = simulate_at(study, runs, step_s / 2.0);
+    let quarter = simulate_at(study, runs, step_s / 4.0);
+    compare_steps(study, step_s, [&full, &half, &quarter])
+}
+
+/// The study's first `runs` runs at `step_s` (same inputs and noise paths at any step; the
+/// study's own step is given back as it came).
+pub fn simulate_at(study: &mut Study, runs: usize, step_s: f64) -> Vec<RunRecord> {
+    let own_step_s = study.grid.step_s;
     study.grid.step_s = step_s;
+    let s = &*study;
+    let records = chunks(0..runs, CHUNK_RUNS)
+        .into_par_iter()
+        .flat_map_iter(|c| simulate_chunk(s, c))
+        .collect();
+    study.grid.step_s = own_step_s;
+    records
+}
+
+/// Every summary column of the same runs at `step_s`, half and a quarter of it
+/// (`records` in that order), compared run by run.
+pub fn compare_steps(study: &Study, step_s: f64, records: [&[RunRecord]; 3]) -> StepVerification {
+    let [full, half, quarter] = records;
+    let runs = full.len();
     let columns = study.system.summaries();
     let mut kept: Vec<[&[f64]; 3]> = Vec::with_capacity(runs);
-    for ((a, b), c) in full.iter().zip(&half).zip(&quarter) {
+    for ((a, b), c) in full.iter().zip(half).zip(quarter) {
         if let (Ok(a), Ok(b), Ok(c)) = (&a.outcome, &b.outcome, &c.outcome) {
             kept.push([&a.summary, &b.summary, &c.summary]);
         }

@@ -131,11 +131,23 @@ pub fn simulated_rows(config: &Value, as_written: &BTreeMap<String, String>) -> 
         }
     }
     let sys = marine.unwrap_or(sys);
+    let step = config["step_s"].as_f64().map_or("?".into(), display_number);
+    let auto = &config["auto_step"];
+    let step = match (auto["largest_s"].as_f64(), auto["smallest_s"].as_f64()) {
+        // Before the run `step_s` is the first step to try; after it, the one chosen.
+        (Some(largest), Some(smallest)) => format!(
+            "{step} s (step_s = auto: the longest of {} s, its halves, … ≥ {} s at which runs 0..{} agree with half the step; before a run, the first to try)",
+            display_number(largest),
+            display_number(smallest),
+            auto["pilot_runs"].as_u64().unwrap_or(0)
+        ),
+        _ => format!("{step} s"),
+    };
     row(
         "numerics",
         format!(
-            "RK4 step {} s, outputs every {} s, noise drawn every {} s, {} h per run, settling window {} h",
-            config["step_s"].as_f64().map_or("?".into(), display_number),
+            "RK4 step {}, outputs every {} s, noise drawn every {} s, {} h per run, settling window {} h",
+            step,
             config["output_interval_s"].as_f64().map_or("?".into(), display_number),
             config["noise_interval_s"].as_f64().map_or("?".into(), display_number),
             config["duration_s"].as_f64().map_or("?".into(), |s| display_number(s / 3600.0)),

@@ -324,3 +324,233 @@ fn verify_step_warns_when_the_numerical_error_exceeds_a_tenth_of_the_narrowest_i
         warnings[0]
     );
 }
+
+/// The smoke study's text with `step_s = "auto"` and the given `[study]` keys added.
+fn smoke_auto_text(extra: &str) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/smoke.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let given = text
+        .lines()
+        .find(|l| l.starts_with("step_s = "))
+        .expect("smoke.toml gives step_s")
+        .to_string();
+    text.replace(&given, &format!("step_s = \"auto\"\n{extra}"))
+}
+
+fn smoke_auto(extra: &str, runs: usize) -> Study {
+    gyromc::study::parse_study(
+        &smoke_auto_text(extra),
+        Path::new("smoke_auto.toml"),
+        &Overrides {
+            runs: Some(runs),
+            ..Overrides::default()
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// `step_s = "auto"`: the longest step of the ladder whose pilot agrees with half of it. The
+/// oracle is Richardson's: for RK4 |q(h) − q(0)| ≈ 16/15 |q(h) − q(h/2)|, so the chosen step's
+/// error against a step 16× shorter (same inputs and noise paths) is within the tolerance
+/// (1e-3° of heading, 1e-3 nmi of position; × 1.2 for the third-order extremum), and the step
+/// twice as long, which the ladder rejected, is not.
+#[test]
+fn auto_step_is_the_longest_step_within_tolerance_of_half_of_it_and_of_a_16x_shorter_step_richardson(
+) {
+    use gyromc::record::Unit;
+    use gyromc::verify::auto_step::choose_step;
+    use gyromc::verify::{compare_steps, simulate_at};
+    // Noise drawn every minute (the log noise's 60-s correlation time and the 60-s damping lag
+    // make a minute's step too long): the ladder starts at 60 s.
+    let mut s = smoke_auto("noise_interval_s = 60.0\nauto_step_runs = 8", 8);
+    let plan = s.auto_step.expect("auto step plan");
+    assert_eq!(plan.largest_s, 60.0);
+    let c = choose_step(&mut s).expect("a choice");
+    assert!(c.converged, "{:?}", c.tried);
+    assert_eq!(s.grid.step_s, c.chosen_s);
+    assert!(c.chosen_s < 60.0, "60 s accepted: {:?}", c.tried);
+    let (last, rejected) = c.tried.split_last().unwrap();
+    assert!(last.accepted && last.step_s == c.chosen_s);
+    for t in rejected {
+        let w = t.worst.as_ref().unwrap();
+        assert!(!t.accepted && (w.2 > w.3 || t.failures_differ > 0), "{t:?}");
+    }
+    let h = c.chosen_s;
+    let at = |s: &mut Study, step: f64| simulate_at(s, 8, step);
+    let (coarse, chosen, half, fine) = (
+        at(&mut s, 2.0 * h),
+        at(&mut s, h),
+        at(&mut s, h / 2.0),
+        at(&mut s, h / 16.0),
+    );
+    // Against a step 16× shorter: the chosen step's true error is within tolerance.
+    let truth = compare_steps(&s, h, [&chosen, &fine, &fine]);
+    for q in truth.quantities.iter().filter(|q| q.unit != Unit::Flag) {
+        assert!(
+            q.max_abs_h_vs_half <= 1.2 * q.tolerance,
+            "{}: |q({h} s) − q({} s)| = {:.3e}, tolerance {:.0e}",
+            q.name,
+            h / 16.0,
+            q.max_abs_h_vs_half,
+            q.tolerance
+        );
+    }
+    // The step twice as long is not within tolerance of the chosen one.
+    let longer = compare_steps(&s, 2.0 * h, [&coarse, &chosen, &half]);
+    assert!(
+        longer
+            .quantities
+            .iter()
+            .any(|q| q.unit != Unit::Flag && q.max_abs_h_vs_half > q.tolerance),
+        "{:?}",
+        longer.quantities
+    );
+    // The recorded verification is the pilot's h, h/2, h/4.
+    assert_eq!(c.verification.step_s, h);
+    assert!(
+        c.verification.converged()
+            || c.verification
+                .quantities
+                .iter()
+                .all(|q| q.unit == Unit::Flag || q.converged())
+    );
+}
+
+/// The ladder starts at the longest step the system's reader admits: a sea state's 4-s roll
+/// (±10 %: 3.6 s) needs 40 steps per period, so a ladder from 0.6 s starts at 0.075 s.
+#[test]
+fn auto_step_starts_at_the_longest_step_the_sea_state_periods_admit() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/bench_sea.toml");
+    let text = std::fs::read_to_string(path)
+        .unwrap()
+        .replace(
+            "step_s = 0.075",
+            "step_s = \"auto\"\nauto_step_largest_s = 0.6",
+        )
+        .replace("noise_interval_s = 0.075", "noise_interval_s = 0.6");
+    let s = gyromc::study::parse_study(
+        &text,
+        Path::new("bench_sea_auto.toml"),
+        &Overrides::default(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let plan = s.auto_step.unwrap();
+    assert_eq!(plan.largest_s, 0.075, "{plan:?}");
+    assert_eq!(s.grid.step_s, 0.075);
+    // The parameters were read once (a rejected reading's are forgotten).
+    let paths: Vec<&str> = s.params.iter().map(|p| p.path.as_str()).collect();
+    let mut unique = paths.clone();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(unique.len(), paths.len(), "{paths:?}");
+}
+
+/// A config error names the key and what was expected.
+#[test]
+fn auto_step_options_are_refused_with_the_key_and_the_expected_value() {
+    let parse = |text: &str| {
+        gyromc::study::parse_study(text, Path::new("bad.toml"), &Overrides::default())
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default()
+    };
+    let word = parse(&smoke_auto_text("").replace("step_s = \"auto\"", "step_s = \"fast\""));
+    assert!(
+        word.contains("study.step_s") && word.contains("\"auto\""),
+        "{word}"
+    );
+    let given = parse(
+        &std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/smoke.toml"))
+            .unwrap()
+            .replace("[study]\n", "[study]\nauto_step_runs = 4\n"),
+    );
+    assert!(
+        given.contains("study.auto_step_runs") && given.contains("only with step_s = \"auto\""),
+        "{given}"
+    );
+    let zero = parse(&smoke_auto_text("auto_step_runs = 0"));
+    assert!(zero.contains("study.auto_step_runs"), "{zero}");
+    let inverted = parse(&smoke_auto_text("auto_step_smallest_s = 10.0"));
+    assert!(
+        inverted.contains("study.auto_step_smallest_s") && inverted.contains("at most"),
+        "{inverted}"
+    );
+}
+
+/// `gyromc run` with an automatic step: the choice printed and recorded in the manifest (the
+/// resolved config's step is the chosen one, with the pilot's numerical error), and the same
+/// tables from two shards and a merge (each shard's pilot chooses the same step).
+#[test]
+fn run_with_auto_step_records_the_choice_and_shards_merge_to_the_same_tables() {
+    use crate::common::{gyromc, read_parquet, tmp};
+    let dir = tmp("run_auto_step");
+    let config = dir.join("smoke_auto.toml");
+    std::fs::write(&config, smoke_auto_text("auto_step_runs = 4")).unwrap();
+    let whole = dir.join("whole");
+    let args = |out: &std::path::Path, extra: &[&str]| {
+        let mut a: Vec<String> = [
+            "run",
+            config.to_str().unwrap(),
+            "--runs",
+            "12",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    let run = |a: Vec<String>| {
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        let o = gyromc(&a);
+        assert!(
+            o.status.success(),
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let stdout = run(args(&whole, &[]));
+    assert!(
+        stdout.contains("step_s = auto → 5 s, from runs 0..4"),
+        "{stdout}"
+    );
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(whole.join("manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        m["resolved_config"]["step_s"], 5.0,
+        "{}",
+        m["resolved_config"]
+    );
+    assert_eq!(m["resolved_config"]["auto_step"]["largest_s"], 5.0);
+    assert_eq!(m["step_choice"]["step_s"], 5.0);
+    assert_eq!(m["step_choice"]["converged"], true);
+    assert_eq!(m["numerical_error"]["step_s"], 5.0);
+    assert_eq!(m["numerical_error"]["runs_sampled"], 4);
+    let sharded = dir.join("sharded");
+    run(args(&sharded, &["--shard", "0/2"]));
+    run(args(&sharded, &["--shard", "1/2"]));
+    let merged = gyromc(&["merge", sharded.to_str().unwrap()]);
+    assert!(
+        merged.status.success(),
+        "{}",
+        String::from_utf8_lossy(&merged.stderr)
+    );
+    for table in [
+        "runs.parquet",
+        "summary.parquet",
+        "stats.parquet",
+        "position_stats.parquet",
+    ] {
+        assert_eq!(
+            read_parquet(&whole.join(table)),
+            read_parquet(&sharded.join(table)),
+            "{table}: merged shards differ from the whole run"
+        );
+    }
+}
