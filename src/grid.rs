@@ -212,7 +212,7 @@ mod tests {
     #[test]
     fn whole_fraction_divides_the_output_interval() {
         assert_eq!(whole_fraction_at_most(60.0, 5.0), 5.0);
-        assert_eq!(whole_fraction_at_most(60.0, 7.0), 6.0);
+        assert_eq!(whole_fraction_at_most(60.0, 7.0), 60.0 / 9.0); // 60/8 = 7.5 is too long
         assert_eq!(whole_fraction_at_most(60.0, 100.0), 60.0);
         assert_eq!(whole_fraction_at_most(2.0, 0.3), 2.0 / 7.0);
     }
