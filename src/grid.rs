@@ -22,6 +22,10 @@ pub struct StudyGrid {
     /// Per-run summaries and growth rates use the series from this time on.
     pub settling_window_s: f64,
     pub earth: Earth,
+    /// The step is chosen by the accuracy it reaches (`step_s = "auto"`): the period checks
+    /// then ask a fifth of the steps per period ([`StudyGrid::steps_per_period_min`]).
+    #[serde(skip)]
+    pub step_by_accuracy: bool,
 }
 
 /// `study.step_s = "auto"`: the step is the largest of `largest_s`, `largest_s`/2, `largest_s`/4,
@@ -84,6 +88,18 @@ fn default_noise_interval_s() -> f64 {
 const KNOT_SLACK: f64 = 1e-9;
 
 impl StudyGrid {
+    /// The fewest steps per period a check asks: `given` (e.g. [`STEPS_PER_SHORTEST_PERIOD`])
+    /// for a step given in seconds, a rule of thumb for accuracy; a fifth of it when the step is
+    /// chosen by the accuracy it measurably reaches, which leaves the rule only to keep RK4 well
+    /// inside its stability limit (ωh < 2√2 for an undamped oscillator, 2.2 steps per period).
+    pub fn steps_per_period_min(&self, given: f64) -> f64 {
+        if self.step_by_accuracy {
+            given / 5.0
+        } else {
+            given
+        }
+    }
+
     /// Index j of the noise interval [j·Δn, (j+1)·Δn) holding `t_s` (Δn = `noise_interval_s`).
     /// A time within the slack of a knot counts as on it: k·step_s may land a rounding error
     /// either side of j·Δn, and t/Δn itself rounds (beyond 2²⁴ knots by more than a fixed slack
@@ -175,20 +191,24 @@ impl StudyGrid {
     }
 }
 
-/// A config error at `key` unless `step_s` gives a period of `period_s` at least
-/// [`STEPS_PER_SHORTEST_PERIOD`] steps.
+/// A config error at `key` unless the grid's step gives a period of `period_s` at least
+/// [`STEPS_PER_SHORTEST_PERIOD`] steps ([`StudyGrid::steps_per_period_min`]).
 pub fn check_period_resolved(
     s: &crate::config::Section,
     key: &str,
     period_s: f64,
-    step_s: f64,
+    grid: &StudyGrid,
 ) -> Result<(), crate::config::ConfigError> {
-    if step_s * STEPS_PER_SHORTEST_PERIOD > period_s {
+    let (step_s, steps) = (
+        grid.step_s,
+        grid.steps_per_period_min(STEPS_PER_SHORTEST_PERIOD),
+    );
+    if step_s * steps > period_s {
         return Err(s.error(
             key,
             format!(
-                "a period of {period_s} s needs study.step_s ≤ {:.4} s ({STEPS_PER_SHORTEST_PERIOD} steps per period); got step_s = {step_s} s",
-                period_s / STEPS_PER_SHORTEST_PERIOD
+                "a period of {period_s} s needs study.step_s ≤ {:.4} s ({steps} steps per period); got step_s = {step_s} s",
+                period_s / steps
             ),
         ));
     }
@@ -225,6 +245,7 @@ mod tests {
             noise_interval_s,
             settling_window_s: 0.0,
             earth: Earth::default(),
+            step_by_accuracy: false,
         }
     }
 

@@ -410,6 +410,7 @@ fn read_study(
         noise_interval_s,
         settling_window_s,
         earth,
+        step_by_accuracy: auto_step.is_some(),
     };
     let system = match &mut auto_step {
         None => (registry[system_kind].read)(root, &grid)?,

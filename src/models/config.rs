@@ -2,7 +2,7 @@
 //! element swing), gyro drifts and the speed log (`[log]`).
 
 use crate::config::{ConfigError, Section};
-use crate::grid::check_period_resolved;
+use crate::grid::{check_period_resolved, StudyGrid};
 use crate::sampling::{Domain, Param};
 use crate::units::*;
 use serde::Serialize;
@@ -152,7 +152,8 @@ pub(crate) fn read_drift(parent: &Section, key: &str) -> Result<DriftConfig, Con
     Ok(d)
 }
 
-pub(crate) fn read_compass(c: &Section, step_s: f64) -> Result<CompassConfig, ConfigError> {
+pub(crate) fn read_compass(c: &Section, grid: &StudyGrid) -> Result<CompassConfig, ConfigError> {
+    let step_s = grid.step_s;
     let variant = CompassVariant::ALL[c.choice("variant", &CompassVariant::NAMES, None)?];
     let need =
         |key: &str, want: bool, to_si: f64, domain: Domain| -> Result<Option<Param>, ConfigError> {
@@ -268,7 +269,7 @@ pub(crate) fn read_compass(c: &Section, step_s: f64) -> Result<CompassConfig, Co
     };
     let acceleration_compensation = read_acceleration_compensation(c, variant, step_s)?;
     let damping_cutout = read_damping_cutout(c, variant, step_s)?;
-    let element_swing = read_swing(c, step_s)?;
+    let element_swing = read_swing(c, grid)?;
     let twin_gyro = c.opt_bool("twin_gyro")?.unwrap_or(false);
     if variant == Electric && element_swing.is_some() {
         return Err(c.error(
@@ -418,7 +419,10 @@ pub(crate) fn read_log(root: &Section) -> Result<LogConfig, ConfigError> {
 }
 
 /// `[compass.element_swing]`: the single-gyro element's swing about its spin axis.
-pub(crate) fn read_swing(c: &Section, step_s: f64) -> Result<Option<SwingConfig>, ConfigError> {
+pub(crate) fn read_swing(
+    c: &Section,
+    grid: &StudyGrid,
+) -> Result<Option<SwingConfig>, ConfigError> {
     let Some(s) = c.opt_section("element_swing")? else {
         return Ok(None);
     };
@@ -427,7 +431,7 @@ pub(crate) fn read_swing(c: &Section, step_s: f64) -> Result<Option<SwingConfig>
         &s,
         "period_s",
         period_s.dist.support().0.max(period_s.nominal_si() * 0.5),
-        step_s,
+        grid,
     )?;
     let cfg = SwingConfig {
         period_s,

@@ -2,7 +2,7 @@
 //! and random voyage), the current (`[current]`) and the sea state (`[sea]`).
 
 use crate::config::{ConfigError, Section};
-use crate::grid::check_period_resolved;
+use crate::grid::{check_period_resolved, StudyGrid};
 use crate::sampling::{Domain, Param};
 use crate::units::*;
 use serde::Serialize;
@@ -218,7 +218,7 @@ pub(crate) fn read_current(root: &Section) -> Result<CurrentConfig, ConfigError>
 fn read_harmonics(
     sea: &Section,
     key: &str,
-    step_s: f64,
+    grid: &StudyGrid,
 ) -> Result<Vec<HarmonicConfig>, ConfigError> {
     let mut out = Vec::new();
     for h in sea.array_of_sections(key)? {
@@ -229,7 +229,7 @@ fn read_harmonics(
             lo if lo.is_finite() && lo > 0.0 => lo,
             _ => 0.5 * period_s.nominal_si(),
         };
-        check_period_resolved(&h, "period_s", shortest, step_s)?;
+        check_period_resolved(&h, "period_s", shortest, grid)?;
         out.push(HarmonicConfig {
             amplitude_deg: h.param(
                 "amplitude_deg",
@@ -246,7 +246,7 @@ fn read_harmonics(
 }
 
 /// `[sea]`: harmonics `[[sea.roll]]`, `[[sea.pitch]]`, `[[sea.yaw]]`, `[sea.irregular]`, lever arm.
-pub(crate) fn read_sea(root: &Section, step_s: f64) -> Result<Option<SeaConfig>, ConfigError> {
+pub(crate) fn read_sea(root: &Section, grid: &StudyGrid) -> Result<Option<SeaConfig>, ConfigError> {
     let Some(s) = root.opt_section("sea")? else {
         return Ok(None);
     };
@@ -255,12 +255,7 @@ pub(crate) fn read_sea(root: &Section, step_s: f64) -> Result<Option<SeaConfig>,
         Some(i) => {
             let peak_period_s = i.param("peak_period_s", None, 1.0, Domain::POSITIVE)?;
             // The spectrum reaches 3 ω_p: its shortest component has a third of the peak period.
-            check_period_resolved(
-                &i,
-                "peak_period_s",
-                peak_period_s.nominal_si() / 3.0,
-                step_s,
-            )?;
+            check_period_resolved(&i, "peak_period_s", peak_period_s.nominal_si() / 3.0, grid)?;
             let components = i.opt_u64("components")?.unwrap_or(30) as usize;
             if !(4..=500).contains(&components) {
                 return Err(i.error(
@@ -307,9 +302,9 @@ pub(crate) fn read_sea(root: &Section, step_s: f64) -> Result<Option<SeaConfig>,
             1.0,
             Domain::closed(-100.0, 100.0),
         )?,
-        roll: read_harmonics(&s, "roll", step_s)?,
-        pitch: read_harmonics(&s, "pitch", step_s)?,
-        yaw: read_harmonics(&s, "yaw", step_s)?,
+        roll: read_harmonics(&s, "roll", grid)?,
+        pitch: read_harmonics(&s, "pitch", grid)?,
+        yaw: read_harmonics(&s, "yaw", grid)?,
         irregular,
     };
     s.finish()?;

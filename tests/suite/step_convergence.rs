@@ -416,33 +416,47 @@ fn auto_step_is_the_longest_step_within_tolerance_of_half_of_it_and_of_a_16x_sho
     );
 }
 
-/// The ladder starts at the longest step the system's reader admits: a sea state's 4-s roll
-/// (±10 %: 3.6 s) needs 40 steps per period, so a ladder from 0.6 s starts at 0.075 s.
+/// The ladder starts at the longest step the system's reader admits. A step given in seconds
+/// must give every sea and swing period 40 steps; a step chosen by accuracy a fifth of that (the
+/// pilot measures the error; 8 steps keep RK4 far inside its stability limit of 2.2). The
+/// element's 4-s swing (±10 %: 3.6 s) admits 0.45 s, so a ladder from 0.6 s starts at 0.3 s,
+/// where a given 0.3-s step is refused.
 #[test]
-fn auto_step_starts_at_the_longest_step_the_sea_state_periods_admit() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/bench_sea.toml");
-    let text = std::fs::read_to_string(path)
-        .unwrap()
-        .replace(
-            "step_s = 0.075",
-            "step_s = \"auto\"\nauto_step_largest_s = 0.6",
-        )
-        .replace("noise_interval_s = 0.075", "noise_interval_s = 0.6");
+fn auto_step_starts_at_the_longest_step_the_swing_and_sea_periods_admit_at_8_steps_per_period() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/compliance_a821_rolling.toml");
+    let shipped = std::fs::read_to_string(path).unwrap();
+    let with_step = |step: &str| {
+        shipped
+            .replace("step_s = 0.075", &format!("step_s = {step}"))
+            .replace("noise_interval_s = 0.075", "noise_interval_s = 0.6")
+    };
     let s = gyromc::study::parse_study(
-        &text,
-        Path::new("bench_sea_auto.toml"),
+        &with_step("\"auto\"\nauto_step_largest_s = 0.6"),
+        Path::new("rolling_auto.toml"),
         &Overrides::default(),
     )
     .unwrap_or_else(|e| panic!("{e}"));
     let plan = s.auto_step.unwrap();
-    assert_eq!(plan.largest_s, 0.075, "{plan:?}");
-    assert_eq!(s.grid.step_s, 0.075);
+    assert_eq!(plan.largest_s, 0.3, "{plan:?}");
+    assert_eq!(s.grid.step_s, 0.3);
     // The parameters were read once (a rejected reading's are forgotten).
     let paths: Vec<&str> = s.params.iter().map(|p| p.path.as_str()).collect();
     let mut unique = paths.clone();
     unique.sort();
     unique.dedup();
     assert_eq!(unique.len(), paths.len(), "{paths:?}");
+    let given = gyromc::study::parse_study(
+        &with_step("0.3"),
+        Path::new("rolling_0.3.toml"),
+        &Overrides::default(),
+    )
+    .err()
+    .map(|e| e.to_string())
+    .unwrap_or_default();
+    assert!(
+        given.contains("element_swing.period_s") && given.contains("40 steps per period"),
+        "{given}"
+    );
 }
 
 /// A config error names the key and what was expected.

@@ -37,11 +37,11 @@ impl MarineConfig {
 
 /// Reads the marine system's sections.
 pub fn read_marine(root: &Section, grid: &StudyGrid) -> Result<MarineConfig, ConfigError> {
-    let compass = read_compass(&root.required_section("compass")?, grid.step_s)?;
+    let compass = read_compass(&root.required_section("compass")?, grid)?;
     let vessel = read_vessel(&root.required_section("vessel")?, grid.duration_s)?;
     let log = read_log(root)?;
     let current = read_current(root)?;
-    let sea = read_sea(root, grid.step_s)?;
+    let sea = read_sea(root, grid)?;
     let compliance = read_compliance(root, grid.output_interval_s)?;
     if let Some(c) = &compliance {
         // Each run lists the readings' indices: more readings than output times cannot be

@@ -276,10 +276,11 @@ fn draw_setup(
             (Some(_), true) | (None, _) => None,
             (Some(sw), false) => {
                 let period_s = sampler.draw(&sw.period_s)?;
-                if period_s < STEPS_PER_SHORTEST_PERIOD * grid.step_s {
+                let steps = grid.steps_per_period_min(STEPS_PER_SHORTEST_PERIOD);
+                if period_s < steps * grid.step_s {
                     return Err(RunFailure::step_too_long(format!(
                         "sampled compass.element_swing.period_s = {period_s} s needs study.step_s ≤ {} s",
-                        period_s / STEPS_PER_SHORTEST_PERIOD
+                        period_s / steps
                     )));
                 }
                 Some(SwingParams {
@@ -342,14 +343,15 @@ fn draw_setup(
         .map(|cfg| draw_sea(cfg, sampler))
         .transpose()?;
     if let Some(shortest) = sea.as_ref().and_then(|s| s.shortest_period_s()) {
-        if shortest < STEPS_PER_SHORTEST_PERIOD * grid.step_s {
+        let steps = grid.steps_per_period_min(STEPS_PER_SHORTEST_PERIOD);
+        if shortest < steps * grid.step_s {
             return Err(RunFailure::step_too_long(format!(
                 "sampled sea motion has a {shortest:.2} s period; study.step_s must be ≤ {:.4} s",
-                shortest / STEPS_PER_SHORTEST_PERIOD
+                shortest / steps
             )));
         }
     }
-    check_step_resolves_period(&compass, &grid.earth, lat0, grid.step_s)?;
+    check_step_resolves_period(&compass, grid, lat0)?;
     let system = RunSystem {
         earth: grid.earth,
         compass,
@@ -508,11 +510,11 @@ fn prepare(m: &MarineConfig, setup: &RunSetup) -> Result<(State, f64), RunFailur
 /// numbers that look like a compass but are integration error.
 fn check_step_resolves_period(
     p: &CompassParams,
-    earth: &Earth,
+    grid: &StudyGrid,
     lat_rad: f64,
-    step_s: f64,
 ) -> Result<(), RunFailure> {
-    const STEPS_PER_PERIOD_MIN: f64 = 50.0;
+    let (earth, step_s) = (&grid.earth, grid.step_s);
+    let steps = grid.steps_per_period_min(50.0);
     let k = match p.variant {
         CompassVariant::Electric => p
             .horizontal_gain_n_m
@@ -524,10 +526,10 @@ fn check_step_resolves_period(
         ..*p
     };
     let period_s = probe.undamped_period_s(earth, lat_rad);
-    if step_s * STEPS_PER_PERIOD_MIN > period_s {
+    if step_s * steps > period_s {
         return Err(RunFailure::step_too_long(format!(
             "natural period {period_s:.1} s (from the sampled H and K) needs study.step_s ≤ {:.2} s, got {step_s} s",
-            period_s / STEPS_PER_PERIOD_MIN
+            period_s / steps
         )));
     }
     Ok(())

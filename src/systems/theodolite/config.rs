@@ -285,12 +285,13 @@ fn check_nominal(
         ));
     }
     let period_s = swing.period_s();
-    if grid.step_s * STEPS_PER_PERIOD_MIN > period_s {
+    let steps = grid.steps_per_period_min(STEPS_PER_PERIOD_MIN);
+    if grid.step_s * steps > period_s {
         return Err(root.error(
             "study.step_s",
             format!(
-                "the nominal swing period {period_s:.1} s (from theodolite.*) needs study.step_s ≤ {:.2} s ({STEPS_PER_PERIOD_MIN} steps per period), got {} s",
-                period_s / STEPS_PER_PERIOD_MIN,
+                "the nominal swing period {period_s:.1} s (from theodolite.*) needs study.step_s ≤ {:.2} s ({steps} steps per period), got {} s",
+                period_s / steps,
                 grid.step_s
             ),
         ));

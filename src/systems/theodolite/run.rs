@@ -63,10 +63,11 @@ fn draw_setup(
         ));
     }
     let period_s = swing.period_s();
-    if grid.step_s * STEPS_PER_PERIOD_MIN > period_s {
+    let steps = grid.steps_per_period_min(STEPS_PER_PERIOD_MIN);
+    if grid.step_s * steps > period_s {
         return Err(RunFailure::step_too_long(format!(
             "swing period {period_s:.1} s (from the sampled H, P·a, D_B, n and latitude) needs study.step_s ≤ {:.2} s, got {} s",
-            period_s / STEPS_PER_PERIOD_MIN,
+            period_s / steps,
             grid.step_s
         )));
     }
