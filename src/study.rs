@@ -5,7 +5,7 @@
 
 use crate::analysis::{per_run_ids, VerdictColumn, View};
 use crate::checks::{read_checks, resolve_checks, Check, CheckSpec};
-use crate::config::{ConfigError, ReadContext, Section};
+use crate::config::{resolve_designs, ConfigError, DesignInclude, ReadContext, Section};
 use crate::earth::Earth;
 use crate::grid::{StudyGrid, DEFAULT_NOISE_INTERVAL_S};
 use crate::sampling::plan::{cholesky, Method};
@@ -48,6 +48,11 @@ pub struct Study {
     /// Every numeric parameter, in the order the config was read; `Param::id` indexes it.
     #[serde(skip)]
     pub params: Vec<Param>,
+    /// The design files a section named (`[compass] design = …`), with their text: the
+    /// system's section above is already the resolved one. Absent when there are none, so the
+    /// config hash of a study without any is unchanged.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub designs: Vec<DesignInclude>,
 }
 
 #[allow(clippy::borrowed_box)] // serde's `serialize_with` hands over `&` of the field's type
@@ -205,8 +210,23 @@ pub fn parse_study_with(
     parse_study_table(table, file, overrides, registry).map_err(|e| e.located(text))
 }
 
-/// [`parse_study_with`] on a parsed TOML table (a sweep's cell is one).
+/// [`parse_study_with`] on a parsed TOML table (a sweep's cell is one). A section's `design`
+/// key is resolved first (`crate::config::include`); an error about a key a design file wrote
+/// names that file.
 pub fn parse_study_table(
+    mut table: toml::Table,
+    file: &Path,
+    overrides: &Overrides,
+    registry: &[SystemKind],
+) -> Result<Study, ConfigError> {
+    let (designs, origins) = resolve_designs(&mut table, file)?;
+    let mut study =
+        parse_resolved(table, file, overrides, registry).map_err(|e| origins.attribute(e))?;
+    study.designs = designs;
+    Ok(study)
+}
+
+fn parse_resolved(
     table: toml::Table,
     file: &Path,
     overrides: &Overrides,
@@ -410,6 +430,7 @@ fn read_study(
             specifications: Vec::new(),
             sampling: SamplingPlan::default(),
             params: Vec::new(),
+            designs: Vec::new(),
         },
         check_specs,
     ))
