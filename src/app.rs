@@ -292,7 +292,7 @@ fn describe_swept(s: &Study, swept: &[design::sweep::Variable]) -> Printed {
     let levels: Vec<(String, String)> = swept
         .iter()
         .map(|v| {
-            let l: Vec<String> = v.levels.iter().map(|x| x.to_string()).collect();
+            let l: Vec<String> = v.levels.iter().map(|x| v.label(*x)).collect();
             (v.path.clone(), l.join(", "))
         })
         .collect();

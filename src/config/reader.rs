@@ -94,6 +94,16 @@ impl<'a> Section<'a> {
         self.table.get(key)
     }
 
+    /// The value at `key` as written, without reading it (a reader that looks before it reads).
+    pub fn raw(&self, key: &str) -> Option<&'a Value> {
+        self.table.get(key)
+    }
+
+    /// The file this section is read from.
+    pub fn file(&self) -> &Path {
+        &self.ctx.file
+    }
+
     pub fn has(&self, key: &str) -> bool {
         self.table.contains_key(key)
     }

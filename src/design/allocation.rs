@@ -10,6 +10,9 @@
 //! required_probability = 0.95
 //! ```
 //!
+//! A variable over strings (designs) has no order: it is not allocated, but its lines are (the
+//! largest tolerance per design).
+//!
 //! Between the last level that meets it and the first that does not, the level is
 //! interpolated linearly in the lower bound. A level whose point estimate meets the
 //! requirement but whose lower bound does not is undecided at this number of runs; the row
@@ -97,6 +100,10 @@ pub fn allocate(
     let req = spec.required_probability;
     let mut out = Vec::new();
     for (j, v) in sweep.variables.iter().enumerate() {
+        // Strings (designs) have no order: no largest level to look for along them.
+        if v.is_categorical() {
+            continue;
+        }
         // Lines: groups of cells equal in every other coordinate (one-at-a-time: the cells
         // varying j).
         let mut lines: Vec<Vec<usize>> = Vec::new();
@@ -123,7 +130,7 @@ pub fn allocate(
                 .iter()
                 .enumerate()
                 .filter(|(k, _)| *k != j)
-                .map(|(k, o)| format!("{} = {}", o.path, cells[line[0]].values[k]))
+                .map(|(k, o)| format!("{} = {}", o.path, o.label(cells[line[0]].values[k])))
                 .collect::<Vec<_>>()
                 .join(", ");
             let levels: Vec<f64> = line.iter().map(|c| cells[*c].values[j]).collect();
@@ -198,7 +205,9 @@ mod tests {
                 path: "x.tol_pct".into(),
                 levels: levels.to_vec(),
                 as_written: None,
+                strings: None,
             }],
+            file: std::path::PathBuf::new(),
         };
         let c = s.cells();
         (s, c)

@@ -90,8 +90,12 @@ pub struct CellDifference {
     pub cell_a: usize,
     pub cell_b: usize,
     pub variable: String,
+    /// The two levels (NaN for a variable over strings, whose levels are in the labels).
     pub level_a: f64,
     pub level_b: f64,
+    /// The two levels as the tables label them (`hsc_electric` for a design file).
+    pub label_a: String,
+    pub label_b: String,
     pub quantity: String,
     /// `mean` (of the quantity) or `probability` (of a pass flag).
     pub statistic: &'static str,
@@ -148,12 +152,19 @@ pub fn differences(
                 .map(|(x, y)| y - x)
                 .collect();
             let (m, _, lo, hi) = mean_ci(&d, LEVEL);
+            let var = &sweep.variables[j];
+            let level = |c: usize| match var.is_categorical() {
+                true => f64::NAN,
+                false => cells[c].values[j],
+            };
             out.push(CellDifference {
                 cell_a: a,
                 cell_b: b,
                 variable: sweep.variables[j].path.clone(),
-                level_a: cells[a].values[j],
-                level_b: cells[b].values[j],
+                level_a: level(a),
+                level_b: level(b),
+                label_a: var.label(cells[a].values[j]),
+                label_b: var.label(cells[b].values[j]),
                 quantity: id.name.clone(),
                 statistic: if id.role == Role::PassFlag {
                     "probability"

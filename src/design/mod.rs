@@ -114,15 +114,32 @@ fn parse_text(
                     describe(&sweep, c)
                 ),
             })?;
+        let in_cell = |reason: String| {
+            format!(
+                "in sweep cell {} ({}): {reason}",
+                c.cell,
+                describe(&sweep, c)
+            )
+        };
         let study = parse_study_table(t, file, overrides, registry).map_err(|e| match e {
             ConfigError::Invalid { file, key, reason } => ConfigError::Invalid {
                 file,
                 key,
-                reason: format!(
-                    "in sweep cell {} ({}): {reason}",
-                    c.cell,
-                    describe(&sweep, c)
-                ),
+                reason: in_cell(reason),
+            },
+            // An error in a design file the cell names (located in that file).
+            ConfigError::Located {
+                file,
+                line,
+                column,
+                key,
+                reason,
+            } => ConfigError::Located {
+                file,
+                line,
+                column,
+                key,
+                reason: in_cell(reason),
             },
             other => other,
         })?;
@@ -169,7 +186,7 @@ fn describe(sweep: &SweepConfig, c: &CellCoords) -> String {
         .variables
         .iter()
         .zip(&c.values)
-        .map(|(v, x)| format!("{} = {x}", v.path))
+        .map(|(v, x)| format!("{} = {}", v.path, v.label(*x)))
         .collect::<Vec<_>>()
         .join(", ")
 }
@@ -193,7 +210,11 @@ fn add_cell_columns(df: &mut DataFrame, design: &Design, c: &CellCoords) -> Pola
         } else {
             v.path.clone()
         };
-        df.insert_column(1 + k, Column::new(name.into(), vec![*x; h]))?;
+        let column = match v.is_categorical() {
+            true => Column::new(name.into(), vec![v.label(*x); h]),
+            false => Column::new(name.into(), vec![*x; h]),
+        };
+        df.insert_column(1 + k, column)?;
     }
     Ok(())
 }
@@ -333,6 +354,17 @@ pub fn write_design(
         "runs_per_cell": base.runs,
         "specification": design.specification,
     }));
+    // The design files the cells name (`compass.design` swept or written): each cell's, with
+    // its text, since the manifest's resolved config is the first cell's.
+    if design.studies.iter().any(|s| !s.designs.is_empty()) {
+        if let Some(sweep) = manifest.sweep.as_mut() {
+            sweep["cell_designs"] = serde_json::json!(design
+                .studies
+                .iter()
+                .map(|s| &s.designs)
+                .collect::<Vec<_>>());
+        }
+    }
     let json = serde_json::to_value(&manifest).expect("manifest serialises");
     output::write::write_json(&dir.join("manifest.json"), &json)?;
     Ok(DesignWritten {
@@ -358,10 +390,20 @@ fn cells_frame(
             .collect::<Vec<_>>(),
     )];
     for (k, v) in design.sweep.variables.iter().enumerate() {
-        cols.push(Column::new(
-            v.path.as_str().into(),
-            design.cells.iter().map(|c| c.values[k]).collect::<Vec<_>>(),
-        ));
+        cols.push(match v.is_categorical() {
+            true => Column::new(
+                v.path.as_str().into(),
+                design
+                    .cells
+                    .iter()
+                    .map(|c| v.label(c.values[k]))
+                    .collect::<Vec<_>>(),
+            ),
+            false => Column::new(
+                v.path.as_str().into(),
+                design.cells.iter().map(|c| c.values[k]).collect::<Vec<_>>(),
+            ),
+        });
     }
     cols.push(Column::new(
         "runs".into(),
@@ -439,13 +481,15 @@ fn differences_frame(d: &[CellDifference]) -> PolarsResult<DataFrame> {
                 "variable".into(),
                 d.iter().map(|r| r.variable.as_str()).collect::<Vec<_>>(),
             ),
+            Column::new("level_a".into(), nullable(d.iter().map(|r| r.level_a))),
+            Column::new("level_b".into(), nullable(d.iter().map(|r| r.level_b))),
             Column::new(
-                "level_a".into(),
-                d.iter().map(|r| r.level_a).collect::<Vec<_>>(),
+                "label_a".into(),
+                d.iter().map(|r| r.label_a.as_str()).collect::<Vec<_>>(),
             ),
             Column::new(
-                "level_b".into(),
-                d.iter().map(|r| r.level_b).collect::<Vec<_>>(),
+                "label_b".into(),
+                d.iter().map(|r| r.label_b.as_str()).collect::<Vec<_>>(),
             ),
             Column::new(
                 "quantity".into(),

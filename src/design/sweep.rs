@@ -14,10 +14,21 @@
 //! count = 4
 //! ```
 //!
+//! A variable may also take strings: a design file (`path = "compass.design"`, `levels =
+//! ["designs/liquid_damped.toml", "designs/hsc_electric.toml"]`, each resolved relative to the
+//! study file) or a choice such as `compass.variant`. Its cells are labelled by the string (a
+//! design by its file stem, `hsc_electric`); it has no order, so the allocation passes over it.
+//! A key a design writes (`compass.pendulosity_n_m.tol_pct`) can be swept as if the study wrote
+//! it: each cell takes it from its own design and sets the level.
+//!
 //! A cell is the study file with each swept key set to the cell's level, read and validated
-//! like any study: a level a parameter cannot take is a config error naming the cell.
+//! like any study: a level a parameter cannot take is a config error naming the cell. Run i of
+//! every cell draws the same random inputs whatever its design (common random numbers: a
+//! parameter's stream is keyed by its path, which a design does not change).
 
+use crate::config::include::{design_table, DESIGN_SECTIONS};
 use crate::config::{ConfigError, Section};
+use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
 /// Most cells a sweep may have (and most levels of one variable): every cell is a full study,
@@ -38,15 +49,52 @@ pub enum DesignKind {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Variable {
     pub path: String,
+    /// The levels; for a variable over strings, their indices 0, 1, … into `strings`.
     pub levels: Vec<f64>,
-    /// The value the study file writes at `path` (None when the file gives none).
+    /// The value the study file writes at `path` (None when the file gives none; for strings,
+    /// its index when it is one of the levels).
     pub as_written: Option<f64>,
+    /// The levels of a variable over strings, as written (None for a numeric variable).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strings: Option<Vec<String>>,
+}
+
+impl Variable {
+    /// How a cell's value of this variable reads in tables and messages: the number, or the
+    /// string (a design file by its stem: `designs/hsc_electric.toml` → `hsc_electric`).
+    pub fn label(&self, value: f64) -> String {
+        match &self.strings {
+            None => format!("{value}"),
+            Some(s) if value.is_finite() && value >= 0.0 && (value as usize) < s.len() => {
+                label_of(&s[value as usize])
+            }
+            Some(_) => "(as written)".into(),
+        }
+    }
+
+    pub fn is_categorical(&self) -> bool {
+        self.strings.is_some()
+    }
+}
+
+/// A string level's label: a `.toml` path by its file stem, anything else as written.
+pub fn label_of(level: &str) -> String {
+    match level.strip_suffix(".toml") {
+        Some(_) => Path::new(level)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| level.to_string()),
+        None => level.to_string(),
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SweepConfig {
     pub design: DesignKind,
     pub variables: Vec<Variable>,
+    /// The study file (string levels that are design files are relative to its folder).
+    #[serde(skip)]
+    pub file: PathBuf,
 }
 
 /// One cell: its index and the value of every variable in it.
@@ -84,7 +132,23 @@ pub fn read_sweep(
                 )
             })?
             .to_string();
+        let strings = match v.raw("levels") {
+            Some(Value::Array(a)) if a.first().is_some_and(Value::is_str) => {
+                let l = v.opt_strings("levels")?.unwrap_or_default();
+                if v.has("from") {
+                    return Err(v.error(
+                        "from",
+                        "give either `levels` or `from`/`to`/`count`, not both",
+                    ));
+                }
+                Some(l)
+            }
+            _ => None,
+        };
         let levels = match (v.has("levels"), v.has("from")) {
+            (true, false) if strings.is_some() => (0..strings.as_ref().map_or(0, Vec::len))
+                .map(|k| k as f64)
+                .collect(),
             (true, false) => v.f64_list("levels")?,
             (false, true) => {
                 let from = v.f64_in("from", None, crate::sampling::Domain::ANY)?;
@@ -131,6 +195,25 @@ pub fn read_sweep(
             return Err(v.error("levels", "expected at least one level, got an empty list"));
         }
         // Two equal levels make two identical cells, whose differences are exactly 0.
+        if let Some((k, x)) = strings
+            .iter()
+            .flatten()
+            .enumerate()
+            .find(|(k, x)| strings.as_ref().is_some_and(|s| s[..*k].contains(x)))
+        {
+            return Err(v.error(
+                "levels",
+                format!(
+                    "expected distinct levels, got \"{x}\" twice (level {k} repeats an earlier one)"
+                ),
+            ));
+        }
+        if levels.len() > MAX_CELLS {
+            return Err(v.error(
+                "levels",
+                format!("expected at most {MAX_CELLS} levels (a sweep has at most {MAX_CELLS} cells), got {}", levels.len()),
+            ));
+        }
         if let Some((k, x)) = levels
             .iter()
             .enumerate()
@@ -159,9 +242,20 @@ pub fn read_sweep(
         // `x.std` turns a number `x` into a normal distribution, which has no `x.tol_pct`).
         let mut probe = table.clone();
         probe.remove("sweep");
-        let as_written =
-            set_path(&mut probe, &path, levels[0]).map_err(|reason| v.error("path", reason))?;
-        set_path(&mut cumulative, &path, levels[0]).map_err(|reason| {
+        let file = v.file();
+        let as_written = match &strings {
+            Some(s) => set_string(&mut probe, &path, &s[0]).map(|old| {
+                old.and_then(|o| s.iter().position(|x| *x == o))
+                    .map(|k| k as f64)
+            }),
+            None => set_level(&mut probe, &path, levels[0], file),
+        }
+        .map_err(|reason| v.error("path", reason))?;
+        match &strings {
+            Some(s) => set_string(&mut cumulative, &path, &s[0]).map(|_| None),
+            None => set_level(&mut cumulative, &path, levels[0], file),
+        }
+        .map_err(|reason| {
             v.error(
                 "path",
                 format!(
@@ -175,6 +269,7 @@ pub fn read_sweep(
             path,
             levels,
             as_written,
+            strings,
         });
     }
     if variables.is_empty() {
@@ -211,7 +306,14 @@ pub fn read_sweep(
     }
     let spec = super::spec::read_specification(&s)?;
     s.finish()?;
-    Ok(Some((SweepConfig { design, variables }, spec)))
+    Ok(Some((
+        SweepConfig {
+            design,
+            variables,
+            file: s.file().to_path_buf(),
+        },
+        spec,
+    )))
 }
 
 impl SweepConfig {
@@ -260,16 +362,83 @@ impl SweepConfig {
     /// The study file of one cell: `table` without `[sweep]`, every variable set to its value.
     /// An error (the variable's index and the reason) when a path does not take its value;
     /// [`read_sweep`] checks that every path does.
+    /// Strings (a design) are set first, so that a numeric variable sets a key of the cell's
+    /// own design.
     pub fn cell_table(&self, table: &Table, cell: &CellCoords) -> Result<Table, (usize, String)> {
         let mut t = table.clone();
         t.remove("sweep");
-        for (k, (v, value)) in self.variables.iter().zip(&cell.values).enumerate() {
-            if value.is_finite() {
-                set_path(&mut t, &v.path, *value).map_err(|reason| (k, reason))?;
+        let vars = || self.variables.iter().zip(&cell.values).enumerate();
+        for (k, (v, value)) in vars() {
+            if let (Some(s), true) = (&v.strings, value.is_finite()) {
+                set_string(&mut t, &v.path, &s[*value as usize]).map_err(|reason| (k, reason))?;
+            }
+        }
+        for (k, (v, value)) in vars() {
+            if v.strings.is_none() && value.is_finite() {
+                set_level(&mut t, &v.path, *value, &self.file).map_err(|reason| (k, reason))?;
             }
         }
         Ok(t)
     }
+}
+
+/// Sets a string at a dotted key path the study file writes as a string; returns the string
+/// written there before.
+pub fn set_string(root: &mut Table, path: &str, level: &str) -> Result<Option<String>, String> {
+    let (parent, key) = match path.rsplit_once('.') {
+        Some((p, k)) => (Some(p), k),
+        None => (None, path),
+    };
+    let mut table = root;
+    if let Some(parent) = parent {
+        for seg in parent.split('.') {
+            table = match table.get_mut(seg) {
+                Some(Value::Table(t)) => t,
+                _ => {
+                    return Err(format!(
+                        "the study file has no table \"{parent}\" (of \"{path}\"): a string level is set at a key of a table (such as compass.design)"
+                    ))
+                }
+            };
+        }
+    }
+    match table.get_mut(key) {
+        Some(Value::String(old)) => Ok(Some(std::mem::replace(old, level.to_string()))),
+        Some(v) => Err(format!(
+            "\"{path}\" is {} in the study file: string levels need a string there",
+            v.type_str()
+        )),
+        None => Err(format!(
+            "the study file has no key \"{path}\" (a swept key must be written in the file: write the first level there)"
+        )),
+    }
+}
+
+/// [`set_path`], where a key the study takes from a design (`[compass] design = …`) and does
+/// not write itself is first copied from the design into the study's section (which changes
+/// nothing: the study's keys override the design's) and then set.
+pub fn set_level(
+    root: &mut Table,
+    path: &str,
+    level: f64,
+    file: &Path,
+) -> Result<Option<f64>, String> {
+    for section in DESIGN_SECTIONS {
+        let Some(rest) = path.strip_prefix(section).and_then(|r| r.strip_prefix('.')) else {
+            continue;
+        };
+        let key = rest.split(['.', '[']).next().unwrap_or(rest);
+        let needs = matches!(root.get(section), Some(Value::Table(t)) if t.contains_key("design") && !t.contains_key(key));
+        if !needs {
+            continue;
+        }
+        if let Some(v) = design_table(root, section, file).and_then(|d| d.get(key).cloned()) {
+            if let Some(Value::Table(t)) = root.get_mut(section) {
+                t.insert(key.to_string(), v);
+            }
+        }
+    }
+    set_path(root, path, level)
 }
 
 /// Where a parameter given as a table keeps its value: the key a sweep of the parameter
@@ -427,13 +596,16 @@ mod tests {
                     path: "a".into(),
                     levels: vec![1.0, 2.0],
                     as_written: None,
+                    strings: None,
                 },
                 Variable {
                     path: "b".into(),
                     levels: vec![10.0, 20.0, 30.0],
                     as_written: None,
+                    strings: None,
                 },
             ],
+            file: PathBuf::new(),
         };
         let c = s.cells();
         assert_eq!(c.len(), 6);
@@ -446,13 +618,16 @@ mod tests {
                     path: "a".into(),
                     levels: vec![1.0, 2.0],
                     as_written: Some(1.5),
+                    strings: None,
                 },
                 Variable {
                     path: "b".into(),
                     levels: vec![10.0],
                     as_written: Some(15.0),
+                    strings: None,
                 },
             ],
+            file: PathBuf::new(),
         };
         let c = o.cells();
         assert_eq!(c.len(), 3);

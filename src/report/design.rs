@@ -58,6 +58,17 @@ pub fn sections(r: &Results, t: &SweepTables, plots_dir: &Path) -> Result<Vec<Bl
     )));
     let cell = f64s(&t.cells, "cell");
     let coords: Vec<Vec<Option<f64>>> = variables.iter().map(|v| f64s(&t.cells, v)).collect();
+    // A variable over strings (a design) is a string column: its labels as they are.
+    let shown: Vec<Vec<String>> = variables
+        .iter()
+        .zip(&coords)
+        .map(
+            |(v, c)| match t.cells.column(v).map(|c| c.dtype().is_string()) {
+                Ok(true) => strs(&t.cells, v),
+                _ => c.iter().map(|x| num(x.unwrap_or(f64::NAN))).collect(),
+            },
+        )
+        .collect();
     let mut header = vec!["cell".to_string()];
     header.extend(variables.iter().map(|v| format!("`{v}`")));
     let (p, lo, hi) = match &quantity {
@@ -77,7 +88,7 @@ pub fn sections(r: &Results, t: &SweepTables, plots_dir: &Path) -> Result<Vec<Bl
     let rows = (0..t.cells.height())
         .map(|i| {
             let mut row = vec![cell[i].map_or("—".into(), |c| format!("{c:.0}"))];
-            row.extend(coords.iter().map(|c| num(c[i].unwrap_or(f64::NAN))));
+            row.extend(shown.iter().map(|c| c[i].clone()));
             if quantity.is_some() {
                 row.push(num(p[i].unwrap_or(f64::NAN)));
                 row.push(interval(lo[i], hi[i]));
@@ -176,14 +187,15 @@ pub fn sections(r: &Results, t: &SweepTables, plots_dir: &Path) -> Result<Vec<Bl
             });
         }
         // Pass probability against the first variable's level, a series per other cell line.
-        if !variables.is_empty() && !p.is_empty() {
+        // (Not over a variable of strings: its levels have no axis.)
+        if !variables.is_empty() && !p.is_empty() && coords[0].iter().all(Option::is_some) {
             let mut series: Vec<LevelSeries> = Vec::new();
             for i in 0..t.cells.height() {
                 let rest: Vec<String> = variables
                     .iter()
                     .enumerate()
                     .skip(1)
-                    .map(|(k, v)| format!("{v} = {}", num(coords[k][i].unwrap_or(f64::NAN))))
+                    .map(|(k, v)| format!("{v} = {}", shown[k][i]))
                     .collect();
                 let label = if rest.is_empty() {
                     q.clone()
@@ -214,7 +226,7 @@ pub fn sections(r: &Results, t: &SweepTables, plots_dir: &Path) -> Result<Vec<Bl
                 &series,
                 required,
             )?;
-            if variables.len() == 2 {
+            if variables.len() == 2 && coords[1].iter().all(Option::is_some) {
                 let cells: Vec<(f64, f64, f64, f64)> = (0..t.cells.height())
                     .map(|i| {
                         (

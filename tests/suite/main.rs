@@ -15,6 +15,7 @@ mod compliance_verdicts;
 mod config_errors;
 mod configs_parse;
 mod dead_reckoning_closed_forms;
+mod design_references;
 mod design_studies;
 mod faults;
 mod fourth_system;
