@@ -21,6 +21,34 @@ pub fn study(text: &str) -> Study {
         .unwrap_or_else(|e| panic!("{e}\n{text}"))
 }
 
+/// The study of the cell of a shipped sweep over `compass.design` whose design is `design` (the
+/// design file's stem, as the sweep's tables label it).
+pub fn design_cell(config: &Path, design: &str, overrides: &Overrides) -> Study {
+    match gyromc::design::load(config, overrides).unwrap_or_else(|e| panic!("{e}")) {
+        gyromc::design::Loaded::Design(mut d) => {
+            let want = format!("compass.design = {design}");
+            let k = d
+                .cells
+                .iter()
+                .position(|c| d.describe_cell(c) == want)
+                .unwrap_or_else(|| panic!("{}: no cell {want}", config.display()));
+            d.studies.swap_remove(k)
+        }
+        gyromc::design::Loaded::Study(_) => panic!("{}: not a sweep", config.display()),
+    }
+}
+
+/// A shipped study: `configs/x.toml`, or `configs/x.toml#design` for the cell of a sweep over
+/// `compass.design` whose design is `design` ([`design_cell`]).
+pub fn shipped_study(spec: &str, overrides: &Overrides) -> Study {
+    match spec.split_once('#') {
+        Some((config, design)) => design_cell(Path::new(config), design, overrides),
+        None => {
+            gyromc::study::load_study(Path::new(spec), overrides).unwrap_or_else(|e| panic!("{e}"))
+        }
+    }
+}
+
 /// Runs sample 0 of a study and returns its series (panics if the run failed).
 pub fn run0(study: &Study) -> RunSeries {
     simulate_run(study, 0)

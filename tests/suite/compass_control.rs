@@ -291,55 +291,82 @@ fn cutout_switch_cuts_on_either_threshold_and_restores_exactly_the_hold_time_aft
 }
 
 /// The `[compass]` table of a TOML file.
-fn compass_table(path: &Path) -> toml::Value {
+fn compass_table(path: &Path) -> Option<toml::Value> {
     let text = std::fs::read_to_string(path).unwrap();
     let root: toml::Table = text.parse().unwrap();
-    root["compass"].clone()
+    root.get("compass").cloned()
 }
 
+const DESIGNS: [&str; 4] = [
+    "liquid_damped",
+    "liquid_damped_cutout",
+    "electric_uncompensated",
+    "hsc_electric",
+];
+
+/// The manoeuvre scenarios, each one file sweeping the designs.
+const SCENARIOS: [&str; 3] = [
+    "configs/compliance_a821_speed_change.toml",
+    "configs/compliance_a821_turn.toml",
+    "configs/compliance_iso22090_speed_change_20kn.toml",
+];
+
 #[test]
-fn compliance_configs_carry_their_designs_compass_table_verbatim_and_every_design_is_a_study() {
-    let mut n_designs = 0;
+fn every_design_is_a_study_no_config_copies_a_designs_compass_table_and_each_scenario_sweeps_all_four(
+) {
+    let mut designs = Vec::new();
     for entry in std::fs::read_dir("configs/designs").unwrap() {
         let path = entry.unwrap().path();
         load_study(&path, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
-        n_designs += 1;
+        designs.push((path.clone(), compass_table(&path).unwrap()));
     }
-    assert!(n_designs >= 2);
-    let mut n_configs = 0;
+    assert_eq!(designs.len(), DESIGNS.len());
+    // Oracle: a design is named, never copied (its [compass] table written out again).
     for entry in std::fs::read_dir("configs").unwrap() {
         let path = entry.unwrap().path();
-        let text = std::fs::read_to_string(&path).unwrap_or_default();
-        let Some(line) = text.lines().find(|l| l.starts_with("# design: designs/")) else {
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let Some(compass) = compass_table(&path) else {
             continue;
         };
-        let design = line["# design: ".len()..]
-            .split_whitespace()
-            .next()
-            .unwrap();
-        let design_path = Path::new("configs").join(design);
-        assert_eq!(
-            compass_table(&path),
-            compass_table(&design_path),
-            "{}: [compass] differs from {}",
-            path.display(),
-            design_path.display()
-        );
-        n_configs += 1;
+        for (design, table) in &designs {
+            assert_ne!(
+                &compass,
+                table,
+                "{} copies the [compass] table of {}: name it (`design = …`) instead",
+                path.display(),
+                design.display()
+            );
+        }
     }
-    assert!(n_configs >= 12, "only {n_configs} configs name a design");
-    for name in ["compliance_a821_speed_change", "compliance_a821_turn"] {
-        let text = std::fs::read_to_string(format!("configs/{name}.toml")).unwrap();
-        assert!(
-            text.contains("# design: designs/hsc_electric.toml"),
-            "{name}"
-        );
+    for scenario in SCENARIOS {
+        let cells: Vec<String> =
+            match gyromc::design::load(Path::new(scenario), &Overrides::default())
+                .unwrap_or_else(|e| panic!("{e}"))
+            {
+                gyromc::design::Loaded::Design(d) => {
+                    // Every cell is its design's [compass] table, resolved: the design's text is
+                    // recorded with it.
+                    for (c, s) in d.cells.iter().zip(&d.studies) {
+                        assert_eq!(s.designs.len(), 1, "{scenario} cell {}", c.cell);
+                        assert!(s.designs[0].content.contains("[compass]"));
+                    }
+                    d.cells.iter().map(|c| d.describe_cell(c)).collect()
+                }
+                _ => panic!("{scenario}: expected a sweep over the designs"),
+            };
+        let want: Vec<String> = DESIGNS
+            .iter()
+            .map(|d| format!("compass.design = {d}"))
+            .collect();
+        assert_eq!(cells, want, "{scenario}");
     }
 }
 
-/// pass_all of the first `runs` runs of a shipped config.
-fn pass_count(config: &str, runs: usize) -> usize {
-    let s = load_study(Path::new(config), &Overrides::default()).unwrap();
+/// pass_all of the first `runs` runs of a design's cell of a shipped scenario.
+fn pass_count(scenario: &str, design: &str, runs: usize) -> usize {
+    let s = design_cell(Path::new(scenario), design, &Overrides::default());
     (0..runs)
         .filter(|&r| {
             let series = simulate_run(&s, r).outcome.unwrap();
@@ -352,17 +379,12 @@ fn pass_count(config: &str, runs: usize) -> usize {
 fn hsc_design_passes_the_a821_manoeuvres_that_the_liquid_damped_and_uncompensated_designs_fail() {
     // Oracle: the A.821 limits (±2° speed change, ±3° turn) as the configs' pass_all applies
     // them; 12 runs each (the full 200-run numbers are in docs/models.md's compliance table).
-    for scenario in ["a821_speed_change", "a821_turn"] {
-        let pass =
-            |design: &str| pass_count(&format!("configs/compliance_{scenario}{design}.toml"), 12);
-        assert_eq!(pass(""), 12, "{scenario}: HSC design");
+    for scenario in &SCENARIOS[..2] {
+        let pass = |design: &str| pass_count(scenario, design, 12);
+        assert_eq!(pass("hsc_electric"), 12, "{scenario}: HSC design");
+        assert_eq!(pass("liquid_damped"), 0, "{scenario}: liquid-damped design");
         assert_eq!(
-            pass("_liquid_damped"),
-            0,
-            "{scenario}: liquid-damped design"
-        );
-        assert_eq!(
-            pass("_electric_uncompensated"),
+            pass("electric_uncompensated"),
             0,
             "{scenario}: uncompensated design"
         );

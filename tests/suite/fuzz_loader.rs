@@ -658,8 +658,12 @@ fn apply(text: &str, m: &Mutation, paths: &[String]) -> String {
 fn assert_names_file(e: &gyromc::config::ConfigError, file: &Path, text: &str) {
     let msg = e.to_string();
     let name = file.display().to_string();
+    // An error about a key a design file wrote names that design (configs/designs/…).
+    let designs = file.parent().unwrap_or(Path::new("")).join("designs/");
+    let designs = designs.display().to_string();
+    let named = |n: &str| msg.starts_with(n) && msg.len() > n.len() + 2;
     assert!(
-        msg.starts_with(&name) && msg.len() > name.len() + 2,
+        named(&name) || named(&designs),
         "error does not name the file {name}: {msg:?}\n--- config ---\n{text}"
     );
     if let Some(key) = e.key() {
@@ -731,7 +735,8 @@ fn fuzz_loader_mutated_shipped_configs_never_panic() {
         for m in &c.mutations {
             text = apply(&text, m, &shipped.numeric_paths);
         }
-        let file = Path::new("fuzz").join(&shipped.name);
+        // The shipped path itself: a design a config names is found relative to it.
+        let file = Path::new(&shipped.name).to_path_buf();
         let overrides = Overrides {
             runs: c.runs,
             seed: c.seed,

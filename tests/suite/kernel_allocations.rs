@@ -52,11 +52,11 @@ fn ten_times_the_steps_allocate_nothing_more() {
         "configs/bench_linear.toml",
         "configs/tolerance_study.toml",
         "configs/bench_sea.toml",
-        "configs/compliance_a821_turn_liquid_damped_cutout.toml",
+        "configs/compliance_a821_turn.toml#liquid_damped_cutout",
         "configs/gyrotheodolite.toml",
         "configs/ishlinsky.toml",
     ] {
-        let study = load_study(Path::new(cfg), &Overrides::default()).unwrap();
+        let study = crate::common::shipped_study(cfg, &Overrides::default());
         let fine = with_finer_step(&study, 10.0).unwrap();
         let steps = (
             study.system.steps_per_run(&study.grid),

@@ -8,8 +8,7 @@
 use crate::common::study;
 use gyromc::record::RunRecord;
 use gyromc::runner::{run_study, simulate_chunk, simulate_run};
-use gyromc::study::{load_study, Overrides, Study};
-use std::path::Path;
+use gyromc::study::{Overrides, Study};
 
 /// A run's outcome as bits: metric series and summaries, or the failure's kind and detail.
 type OutcomeBits = Result<(Vec<Vec<u64>>, Vec<u64>), String>;
@@ -36,7 +35,7 @@ fn assert_block_equals_one_by_one(s: &Study, runs: std::ops::Range<usize>, what:
 }
 
 fn shipped(cfg: &str) -> Study {
-    load_study(Path::new(cfg), &Overrides::default()).unwrap()
+    crate::common::shipped_study(cfg, &Overrides::default())
 }
 
 #[test]
@@ -48,9 +47,9 @@ fn blocks_of_any_size_equal_their_runs_one_by_one_for_every_marine_law() {
         "configs/bench_linear.toml",
         "configs/tolerance_study.toml",
         "configs/smoke.toml",
-        "configs/compliance_a821_turn_liquid_damped_cutout.toml",
-        "configs/compliance_iso22090_speed_change_20kn_hsc_electric.toml",
-        "configs/compliance_a821_speed_change_electric_uncompensated.toml",
+        "configs/compliance_a821_turn.toml#liquid_damped_cutout",
+        "configs/compliance_iso22090_speed_change_20kn.toml#hsc_electric",
+        "configs/compliance_a821_speed_change.toml#electric_uncompensated",
         "configs/compliance_a424_settling.toml",
         "configs/reference.toml",
     ] {

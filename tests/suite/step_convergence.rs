@@ -4,7 +4,7 @@
 //! one between h/2 and h/4 (≥ 11×, order ≥ 3.5, is asked), and the difference at the shipped
 //! step is within the accuracy (1e-3° of heading, 1e-3 nmi of position).
 
-use gyromc::study::{load_study, Overrides, Study};
+use gyromc::study::{Overrides, Study};
 use gyromc::verify::{verify_step, StepVerification};
 use std::path::Path;
 
@@ -12,14 +12,13 @@ fn shipped(config: &str, runs: usize) -> Study {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("configs")
         .join(config);
-    load_study(
-        &path,
+    crate::common::shipped_study(
+        path.to_str().unwrap(),
         &Overrides {
             runs: Some(runs),
             ..Overrides::default()
         },
     )
-    .unwrap_or_else(|e| panic!("{config}: {e}"))
 }
 
 fn quantity<'a>(v: &'a StepVerification, name: &str) -> &'a gyromc::verify::QuantityStepError {
@@ -93,9 +92,9 @@ fn tolerance_study_with_noise_is_fourth_order_rk4_ratio_16_and_within_1e_3_deg_a
 #[test]
 fn damping_cutout_studies_switch_at_located_instants_and_are_within_1e_3_deg_at_their_step() {
     for (config, runs) in [
-        ("compliance_a821_speed_change_liquid_damped_cutout.toml", 12),
-        ("compliance_a821_turn_liquid_damped_cutout.toml", 4),
-        ("compliance_a821_speed_change.toml", 12),
+        ("compliance_a821_speed_change.toml#liquid_damped_cutout", 12),
+        ("compliance_a821_turn.toml#liquid_damped_cutout", 4),
+        ("compliance_a821_speed_change.toml#hsc_electric", 12),
     ] {
         let mut s = shipped(config, runs);
         let v = verify_step(&mut s, runs);
