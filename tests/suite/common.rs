@@ -49,6 +49,32 @@ pub fn shipped_study(spec: &str, overrides: &Overrides) -> Study {
     }
 }
 
+/// A shipped study's file: `configs/x.toml` itself, or for `configs/x.toml#design` the sweep's
+/// cell of that design written as a study file of its own (the scenario without `[sweep]`,
+/// `compass.design` the design's absolute path), for code that re-reads a study from its file.
+pub fn shipped_study_file(spec: &str) -> PathBuf {
+    let Some((config, design)) = spec.split_once('#') else {
+        return PathBuf::from(spec);
+    };
+    let mut t: toml::Table = std::fs::read_to_string(config).unwrap().parse().unwrap();
+    t.remove("sweep");
+    let designs = Path::new(config)
+        .parent()
+        .unwrap()
+        .canonicalize()
+        .unwrap()
+        .join("designs");
+    let path = designs.join(format!("{design}.toml")).display().to_string();
+    t["compass"]
+        .as_table_mut()
+        .unwrap()
+        .insert("design".into(), toml::Value::String(path));
+    let stem = Path::new(config).file_stem().unwrap().to_string_lossy();
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{stem}-{design}.toml"));
+    std::fs::write(&out, toml::to_string(&t).unwrap()).unwrap();
+    out
+}
+
 /// Runs sample 0 of a study and returns its series (panics if the run failed).
 pub fn run0(study: &Study) -> RunSeries {
     simulate_run(study, 0)

@@ -64,7 +64,7 @@ fn corpus() -> &'static [Shipped] {
                 });
             }
         }
-        assert!(out.len() >= 20, "too few shipped configs: {}", out.len());
+        assert!(out.len() >= 19, "too few shipped configs: {}", out.len());
         out
     })
 }

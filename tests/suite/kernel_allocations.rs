@@ -56,7 +56,9 @@ fn ten_times_the_steps_allocate_nothing_more() {
         "configs/gyrotheodolite.toml",
         "configs/ishlinsky.toml",
     ] {
-        let study = crate::common::shipped_study(cfg, &Overrides::default());
+        // `with_finer_step` re-reads the study from its file: a sweep's cell as a file.
+        let file = crate::common::shipped_study_file(cfg);
+        let study = load_study(&file, &Overrides::default()).unwrap();
         let fine = with_finer_step(&study, 10.0).unwrap();
         let steps = (
             study.system.steps_per_run(&study.grid),
