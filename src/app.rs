@@ -213,6 +213,19 @@ fn design_summary(
         runs.first().map_or(0, |(_, c)| c.threads),
         out.display()
     ));
+    if d.specification.is_none() {
+        // Without a specification: each cell's overall verdict (a compliance scenario's
+        // pass probability per design).
+        for (c, v) in d.cells.iter().zip(&written.pass_all) {
+            if let Some([p_all, lo, hi]) = v {
+                p.out(format!(
+                    "    cell {} ({}): pass_all P = {p_all:.4} (95 % CI {lo:.4} … {hi:.4})",
+                    c.cell,
+                    d.describe_cell(c)
+                ));
+            }
+        }
+    }
     if let Some(spec) = &d.specification {
         p.out(format!(
             "  specification: {} {} with P ≥ {} (95 % lower bound)",

@@ -194,6 +194,9 @@ fn describe(sweep: &SweepConfig, c: &CellCoords) -> String {
 /// What a finished sweep wrote, for the command line.
 pub struct DesignWritten {
     pub verdicts: Vec<Option<CellVerdict>>,
+    /// Each cell's `pass_all` probability with its 95 % Clopper–Pearson interval (None for a
+    /// system without pass flags): a compliance scenario's verdict per design.
+    pub pass_all: Vec<Option<[f64; 3]>>,
     pub allocation: Vec<AllocationRow>,
     pub failed: usize,
 }
@@ -367,8 +370,20 @@ pub fn write_design(
     }
     let json = serde_json::to_value(&manifest).expect("manifest serialises");
     output::write::write_json(&dir.join("manifest.json"), &json)?;
+    let pass_all = cell_rows
+        .iter()
+        .map(|(stats, _)| {
+            let get = |n: &str| stats.iter().find(|(k, _)| k == n).map(|(_, v)| *v);
+            Some([
+                get("pass_all.probability")?,
+                get("pass_all.probability_lo")?,
+                get("pass_all.probability_hi")?,
+            ])
+        })
+        .collect();
     Ok(DesignWritten {
         verdicts,
+        pass_all,
         allocation,
         failed: failures.len(),
     })

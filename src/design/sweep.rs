@@ -244,7 +244,7 @@ pub fn read_sweep(
         probe.remove("sweep");
         let file = v.file();
         let as_written = match &strings {
-            Some(s) => set_string(&mut probe, &path, &s[0]).map(|old| {
+            Some(s) => set_string(&mut probe, &path, &s[0], file).map(|old| {
                 old.and_then(|o| s.iter().position(|x| *x == o))
                     .map(|k| k as f64)
             }),
@@ -252,7 +252,7 @@ pub fn read_sweep(
         }
         .map_err(|reason| v.error("path", reason))?;
         match &strings {
-            Some(s) => set_string(&mut cumulative, &path, &s[0]).map(|_| None),
+            Some(s) => set_string(&mut cumulative, &path, &s[0], file).map(|_| None),
             None => set_level(&mut cumulative, &path, levels[0], file),
         }
         .map_err(|reason| {
@@ -370,7 +370,8 @@ impl SweepConfig {
         let vars = || self.variables.iter().zip(&cell.values).enumerate();
         for (k, (v, value)) in vars() {
             if let (Some(s), true) = (&v.strings, value.is_finite()) {
-                set_string(&mut t, &v.path, &s[*value as usize]).map_err(|reason| (k, reason))?;
+                set_string(&mut t, &v.path, &s[*value as usize], &self.file)
+                    .map_err(|reason| (k, reason))?;
             }
         }
         for (k, (v, value)) in vars() {
@@ -382,9 +383,15 @@ impl SweepConfig {
     }
 }
 
-/// Sets a string at a dotted key path the study file writes as a string; returns the string
-/// written there before.
-pub fn set_string(root: &mut Table, path: &str, level: &str) -> Result<Option<String>, String> {
+/// Sets a string at a dotted key path the study file (or the design it names) writes as a
+/// string; returns the string written there before.
+pub fn set_string(
+    root: &mut Table,
+    path: &str,
+    level: &str,
+    file: &Path,
+) -> Result<Option<String>, String> {
+    take_from_design(root, path, file);
     let (parent, key) = match path.rsplit_once('.') {
         Some((p, k)) => (Some(p), k),
         None => (None, path),
@@ -415,14 +422,21 @@ pub fn set_string(root: &mut Table, path: &str, level: &str) -> Result<Option<St
 }
 
 /// [`set_path`], where a key the study takes from a design (`[compass] design = …`) and does
-/// not write itself is first copied from the design into the study's section (which changes
-/// nothing: the study's keys override the design's) and then set.
+/// not write itself is first copied from the design ([`take_from_design`]) and then set.
 pub fn set_level(
     root: &mut Table,
     path: &str,
     level: f64,
     file: &Path,
 ) -> Result<Option<f64>, String> {
+    take_from_design(root, path, file);
+    set_path(root, path, level)
+}
+
+/// Copies the key of `path` from the design the section names into the study's section when
+/// the study does not write it (which changes nothing: the study's keys override the
+/// design's), so that a sweep can set it.
+pub fn take_from_design(root: &mut Table, path: &str, file: &Path) {
     for section in DESIGN_SECTIONS {
         let Some(rest) = path.strip_prefix(section).and_then(|r| r.strip_prefix('.')) else {
             continue;
@@ -438,7 +452,6 @@ pub fn set_level(
             }
         }
     }
-    set_path(root, path, level)
 }
 
 /// Where a parameter given as a table keeps its value: the key a sweep of the parameter

@@ -329,6 +329,13 @@ fn a_sweep_over_strings_sets_each_string_and_a_numeric_variable_sets_a_key_its_d
     let state =
         |s: &Study| serde_json::to_value(s).unwrap()["system"]["compass"]["initial_state"].clone();
     assert_ne!(state(&x.studies[0]), state(&x.studies[1]));
+    // A string the design writes and the study does not: taken from the design, then set.
+    let x = load(
+        "initial_named.toml",
+        format!("{STUDY}\n[compass]\ndesign = \"designs/a.toml\"\n{VESSEL}\n[sweep]\n[[sweep.variable]]\npath = \"compass.initial_state\"\nlevels = [\"settled\", \"absolute\"]\n"),
+    )
+    .unwrap();
+    assert_ne!(state(&x.studies[0]), state(&x.studies[1]));
     // Designs × a tolerance both designs write: each cell takes the key from its own design
     // (B's oil lag stays 120 s) and sets the level.
     let x = load(
