@@ -21,6 +21,60 @@ pub fn study(text: &str) -> Study {
         .unwrap_or_else(|e| panic!("{e}\n{text}"))
 }
 
+/// The study of the cell of a shipped sweep over `compass.design` whose design is `design` (the
+/// design file's stem, as the sweep's tables label it).
+pub fn design_cell(config: &Path, design: &str, overrides: &Overrides) -> Study {
+    match gyromc::design::load(config, overrides).unwrap_or_else(|e| panic!("{e}")) {
+        gyromc::design::Loaded::Design(mut d) => {
+            let want = format!("compass.design = {design}");
+            let k = d
+                .cells
+                .iter()
+                .position(|c| d.describe_cell(c) == want)
+                .unwrap_or_else(|| panic!("{}: no cell {want}", config.display()));
+            d.studies.swap_remove(k)
+        }
+        gyromc::design::Loaded::Study(_) => panic!("{}: not a sweep", config.display()),
+    }
+}
+
+/// A shipped study: `configs/x.toml`, or `configs/x.toml#design` for the cell of a sweep over
+/// `compass.design` whose design is `design` ([`design_cell`]).
+pub fn shipped_study(spec: &str, overrides: &Overrides) -> Study {
+    match spec.split_once('#') {
+        Some((config, design)) => design_cell(Path::new(config), design, overrides),
+        None => {
+            gyromc::study::load_study(Path::new(spec), overrides).unwrap_or_else(|e| panic!("{e}"))
+        }
+    }
+}
+
+/// A shipped study's file: `configs/x.toml` itself, or for `configs/x.toml#design` the sweep's
+/// cell of that design written as a study file of its own (the scenario without `[sweep]`,
+/// `compass.design` the design's absolute path), for code that re-reads a study from its file.
+pub fn shipped_study_file(spec: &str) -> PathBuf {
+    let Some((config, design)) = spec.split_once('#') else {
+        return PathBuf::from(spec);
+    };
+    let mut t: toml::Table = std::fs::read_to_string(config).unwrap().parse().unwrap();
+    t.remove("sweep");
+    let designs = Path::new(config)
+        .parent()
+        .unwrap()
+        .canonicalize()
+        .unwrap()
+        .join("designs");
+    let path = designs.join(format!("{design}.toml")).display().to_string();
+    t["compass"]
+        .as_table_mut()
+        .unwrap()
+        .insert("design".into(), toml::Value::String(path));
+    let stem = Path::new(config).file_stem().unwrap().to_string_lossy();
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{stem}-{design}.toml"));
+    std::fs::write(&out, toml::to_string(&t).unwrap()).unwrap();
+    out
+}
+
 /// Runs sample 0 of a study and returns its series (panics if the run failed).
 pub fn run0(study: &Study) -> RunSeries {
     simulate_run(study, 0)
