@@ -120,6 +120,10 @@ pub fn run_design(
     if let Err(e) = check_memory(&studies) {
         return e;
     }
+    let spec = opts.shard.unwrap_or(ShardSpec::WHOLE);
+    if let Err(e) = check_disk_for_run(&studies, out, spec, opts.shard.is_none()) {
+        return e;
+    }
     let mut p = Printed::default();
     let threads = self::threads(opts.threads, &mut p);
     // A whole sweep takes the directory; shards of one sweep run at once into it, each locking
@@ -136,7 +140,6 @@ pub fn run_design(
     };
     // Every cell's runs go through chunk files under `out/cells/cell-<k>/` (the checkpoint
     // `--resume` continues from), cell after cell, each cell's chunks over all threads.
-    let spec = opts.shard.unwrap_or(ShardSpec::WHOLE);
     for (k, study) in d.studies.iter().enumerate() {
         // The cell's folders must be gyromc's own, not links planted under --out.
         let cell = format!("cell-{k}");
@@ -456,6 +459,56 @@ pub fn check_memory(studies: &[&Study]) -> Result<(), (Outcome, Printed)> {
     Ok(())
 }
 
+/// Refuses to start (exit 2) when the filesystem under `out` has less free space than the
+/// runs of `spec` of `studies` (a study, or a sweep's cells) take while they run
+/// ([`Study::disk_estimate_bytes`]: chunk files, and with `tables` the tables beside them),
+/// less what an earlier run of them already left there (a resumed run keeps it; a fresh one
+/// removes it first).
+pub fn check_disk_for_run(
+    studies: &[&Study],
+    out: &Path,
+    spec: ShardSpec,
+    tables: bool,
+) -> Result<(), (Outcome, Printed)> {
+    let mut need = 0.0;
+    let mut runs = 0;
+    for (k, s) in studies.iter().enumerate() {
+        let shard_runs = spec.range(s.runs).len();
+        runs += shard_runs;
+        need += shard_runs as f64 * s.chunk_bytes_per_run();
+        if tables {
+            need += s.tables_bytes_estimate();
+        }
+        let dir = if studies.len() > 1 {
+            design::cell_dir(out, k)
+        } else {
+            out.to_path_buf()
+        };
+        need -= output::space::bytes_under(&shard::shard_dir(&dir, spec)) as f64;
+    }
+    let doing = format!("`gyromc run` of {}", plural(runs, "run"));
+    output::space::check_free(
+        out,
+        need,
+        &doing,
+        "free space, choose an --out on a larger filesystem, run fewer runs (--runs), or run it as shards (--shard I/N) on machines with their own disks",
+    )
+    .map_err(|e| (Outcome::BadInput, Printed::error(e)))
+}
+
+/// Refuses a merge (exit 2) when the filesystem under `out` cannot take the tables of
+/// `studies` (the chunk files are already there; the tables read the series from them).
+pub fn check_disk_for_merge(studies: &[&Study], out: &Path) -> Result<(), (Outcome, Printed)> {
+    let need = studies.iter().map(|s| s.tables_bytes_estimate()).sum();
+    output::space::check_free(
+        out,
+        need,
+        "`gyromc merge`",
+        "free space beside the shards (their chunk files stay until the tables are written)",
+    )
+    .map_err(|e| (Outcome::BadInput, Printed::error(e)))
+}
+
 /// Takes the results directory before computing: refuses a directory that is not gyromc's
 /// ([`output::owned::classify`]) before anything is written into it, then the lock (a second
 /// run into the same directory is refused), the check that it does not hold another study's
@@ -577,6 +630,10 @@ pub fn run(
 ) -> (Outcome, Printed) {
     let mut notes = Printed::default();
     let threads = self::threads(opts.threads, &mut notes);
+    let spec = opts.shard.unwrap_or(ShardSpec::WHOLE);
+    if let Err(e) = check_disk_for_run(&[study], out, spec, opts.shard.is_none()) {
+        return e;
+    }
     if let Some(spec) = opts.shard {
         return run_one_shard(study, out, spec, threads, opts, on_run_done, notes);
     }
@@ -587,7 +644,6 @@ pub fn run(
         Ok(l) => l,
         Err(e) => return e,
     };
-    let spec = ShardSpec::WHOLE;
     let ran = match run_checkpointed(study, out, spec, threads, opts, on_run_done) {
         Ok(r) => r,
         Err(e) => return e,
@@ -839,6 +895,9 @@ pub fn merge(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Printe
             output::GIT_COMMIT.unwrap_or("an unknown commit")
         ));
     }
+    if let Err(e) = check_disk_for_merge(&[&study], dir) {
+        return e;
+    }
     let _lock = match take_out_dir(&study, dir, force, &["shards"]) {
         Ok(l) => l,
         Err(e) => return e,
@@ -912,6 +971,9 @@ fn merge_design(dir: &Path, config: Option<&Path>, force: bool) -> (Outcome, Pri
         }
         Err(e) => return e,
     };
+    if let Err(e) = check_disk_for_merge(&d.studies.iter().collect::<Vec<_>>(), dir) {
+        return e;
+    }
     let mut runs = Vec::with_capacity(d.studies.len());
     for k in 0..d.studies.len() {
         let cell_out = design::cell_dir(dir, k);

@@ -13,7 +13,7 @@
 //! it again, `merge` refuses it naming the file and the command that recomputes it. The shard
 //! manifest carries a CRC-32 of its values too.
 
-use crate::analysis::data::{spill_above_bytes, SPILL_FILE};
+use crate::analysis::data::{spill_above_bytes, ChunkSeries};
 use crate::analysis::{StudyData, StudyDataBuilder};
 use crate::output::{self, Computed, OutputError};
 use crate::record::{FailureKind, RunFailure, RunRecord, RunSeries};
@@ -400,6 +400,17 @@ pub fn decode_chunk(
     seed: u64,
     runs: &Range<usize>,
 ) -> Result<Vec<RunRecord>, String> {
+    decode_chunk_located(bytes, hash, seed, runs).map(|(records, _)| records)
+}
+
+/// [`decode_chunk`] with where the bytes hold each good run's series: the offset of the first
+/// value of every metric, run after run ([`ChunkSeries::starts`]).
+pub fn decode_chunk_located(
+    bytes: &[u8],
+    hash: &str,
+    seed: u64,
+    runs: &Range<usize>,
+) -> Result<(Vec<RunRecord>, Vec<u64>), String> {
     if bytes.starts_with(MAGIC_V1) {
         return Err("a chunk file of an earlier gyromc format, without a checksum".into());
     }
@@ -436,6 +447,7 @@ pub fn decode_chunk(
         return Err(format!("{n} records for {} runs", runs.len()));
     }
     let mut out = Vec::with_capacity(n);
+    let mut starts = Vec::new();
     for i in runs.clone() {
         let run = d.u64()? as usize;
         if run != i {
@@ -446,7 +458,13 @@ pub fn decode_chunk(
             0 => {
                 let summary = d.f64s()?;
                 let m = d.len(8)?;
-                let metrics = (0..m).map(|_| d.f64s()).collect::<Result<Vec<_>, _>>()?;
+                let metrics = (0..m)
+                    .map(|_| {
+                        // The values follow their count.
+                        starts.push(d.at as u64 + 8);
+                        d.f64s()
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
                 Ok(RunSeries { metrics, summary })
             }
             1 => {
@@ -467,7 +485,7 @@ pub fn decode_chunk(
     if d.take(8)? != END || d.at != bytes.len() {
         return Err("no end mark".into());
     }
-    Ok(out)
+    Ok((out, starts))
 }
 
 fn read_chunk(
@@ -475,11 +493,28 @@ fn read_chunk(
     m: &ShardManifest,
     runs: &Range<usize>,
 ) -> Result<Vec<RunRecord>, ShardError> {
+    read_chunk_located(path, m, runs).map(|(records, _)| records)
+}
+
+/// [`read_chunk`] with where the file holds the good runs' series.
+fn read_chunk_located(
+    path: &Path,
+    m: &ShardManifest,
+    runs: &Range<usize>,
+) -> Result<(Vec<RunRecord>, ChunkSeries), ShardError> {
     let bytes = std::fs::read(path).map_err(io(path))?;
-    decode_chunk(&bytes, &m.config_hash, m.seed, runs).map_err(|detail| ShardError::Corrupt {
+    let (records, starts) =
+        decode_chunk_located(&bytes, &m.config_hash, m.seed, runs).map_err(|detail| {
+            ShardError::Corrupt {
+                path: path.to_path_buf(),
+                detail,
+            }
+        })?;
+    let chunk = ChunkSeries {
         path: path.to_path_buf(),
-        detail,
-    })
+        starts,
+    };
+    Ok((records, chunk))
 }
 
 /// The command that finishes or repairs shard `m` under `out`: runs its missing or damaged
@@ -509,8 +544,8 @@ fn read_chunk_to_merge(
     path: &Path,
     m: &ShardManifest,
     runs: &Range<usize>,
-) -> Result<Vec<RunRecord>, ShardError> {
-    read_chunk(path, m, runs).map_err(|e| match e {
+) -> Result<(Vec<RunRecord>, ChunkSeries), ShardError> {
+    read_chunk_located(path, m, runs).map_err(|e| match e {
         ShardError::Corrupt { path, detail } => ShardError::Corrupt {
             detail: format!(
                 "damaged chunk of runs {}..{} ({detail}); recompute it with `{}`",
@@ -707,12 +742,13 @@ pub fn check_chunks(out: &Path, m: &ShardManifest) -> Result<(), ShardError> {
 const READ_AHEAD_CHUNKS: usize = 16;
 
 /// Hands the records of one shard's chunk files to `take`, a chunk at a time in run order
-/// (nothing is held beyond `READ_AHEAD_CHUNKS` chunks); names the missing chunks before
-/// reading any. The files of a batch are read and decoded on the thread pool.
+/// (nothing is held beyond `READ_AHEAD_CHUNKS` chunks), with where the file holds their
+/// series; names the missing chunks before reading any. The files of a batch are read and
+/// decoded on the thread pool.
 pub fn for_each_chunk(
     out: &Path,
     m: &ShardManifest,
-    take: &mut dyn FnMut(Vec<RunRecord>) -> Result<(), ShardError>,
+    take: &mut dyn FnMut(Vec<RunRecord>, ChunkSeries) -> Result<(), ShardError>,
 ) -> Result<(), ShardError> {
     use rayon::prelude::*;
     check_chunks(out, m)?;
@@ -724,7 +760,8 @@ pub fn for_each_chunk(
             .collect();
         // In order, so a bad chunk stops the reading where it did when read one by one.
         for r in records {
-            take(r?)?;
+            let (records, chunk) = r?;
+            take(records, chunk)?;
         }
     }
     Ok(())
@@ -861,9 +898,11 @@ pub fn find_shards(out: &Path) -> Result<ShardSet, ShardError> {
 }
 
 /// A study's runs from the chunk files of `manifests` (shards in run order), streamed into
-/// [`StudyData`]: one chunk of records in memory at a time, the series spilled to
-/// `out/`[`SPILL_FILE`] beyond the in-memory limit divided by `stores` (how many such stores
-/// are held at once: a sweep's cells). The set is checked complete first. `each_chunk` sees
+/// [`StudyData`]: one chunk of records in memory at a time. The series are held in memory when
+/// they fit in the in-memory limit divided by `stores` (how many such stores are held at
+/// once: a sweep's cells), else read from the chunk files a window of output times at a time
+/// (so they are on disk once, and the chunk files must stay until the tables are written).
+/// The set is checked complete first. `each_chunk` sees
 /// every chunk's records first (e.g. to write the per-run series). Also returns how the runs
 /// were computed: the most threads a shard used, the shards' computing time summed, and the
 /// time this reading took.
@@ -878,19 +917,21 @@ pub fn study_data(
     for m in manifests {
         check_chunks(out, m)?;
     }
-    let spill = out.join(SPILL_FILE);
-    let mut data = StudyDataBuilder::new(&study.view(), Some(spill.clone()))
-        .spill_above(spill_above_bytes() / stores.max(1));
+    let runs: usize = manifests.iter().map(|m| m.run_end - m.run_start).sum();
+    let in_memory =
+        runs as f64 * study.series_bytes_per_run() <= (spill_above_bytes() / stores.max(1)) as f64;
+    let mut data = StudyDataBuilder::new(&study.view(), None);
+    if !in_memory {
+        data = data.series_in_chunk_files();
+    }
     for m in manifests {
-        for_each_chunk(out, m, &mut |block| {
+        for_each_chunk(out, m, &mut |block, chunk| {
             each_chunk(&block)?;
-            for r in block {
-                data.push(r).map_err(io(&spill))?;
-            }
-            Ok(())
+            let path = chunk.path.clone();
+            data.push_chunk(block, chunk).map_err(io(&path))
         })?;
     }
-    let data = data.finish().map_err(io(&spill))?;
+    let data = data.finish().map_err(io(out))?;
     let computed = Computed {
         threads: manifests.iter().map(|m| m.threads).max().unwrap_or(1),
         wall_s: manifests.iter().map(|m| m.wall_time_s).sum(),

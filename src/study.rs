@@ -128,17 +128,16 @@ pub const MAX_OUTPUTS_PER_RUN: f64 = 1e7;
 pub const MAX_LHS_STRATA: f64 = 2.5e8;
 
 impl Study {
-    /// Bytes of one run's series on the output grid: what its chunk file and the spill file
-    /// hold for it.
+    /// Bytes of one run's series on the output grid: what its chunk file holds of it.
     pub fn series_bytes_per_run(&self) -> f64 {
         self.system.metrics().len() as f64 * self.grid.output_count() as f64 * 8.0
     }
 
     /// Memory `gyromc run` / `gyromc merge` need, in bytes. The series stream through chunk
-    /// files into a store that spills to disk beyond a fixed size and is read a window of
-    /// output times at a time, so only the per-run rows (drawn values and per-run quantities,
-    /// with their copies in `runs.parquet`'s frame) grow with the runs; the rest is a bounded
-    /// working set: the series held before spilling, one window, a group of runs being
+    /// files into a store held in memory up to a fixed size (beyond it, read back from the
+    /// chunk files) a window of output times at a time, so only the per-run rows (drawn values
+    /// and per-run quantities, with their copies in `runs.parquet`'s frame) grow with the runs;
+    /// the rest is a bounded working set: the series held, one window, a group of runs being
     /// transposed, and the per-time tables. Measured on the 24-h tolerance study: 149 MB peak
     /// at 2 000 runs, 151 MB at 20 000 runs.
     pub fn memory_estimate_bytes(&self) -> f64 {
@@ -163,10 +162,34 @@ impl Study {
     }
 
     /// Disk a run takes under its results directory while it runs: every run's chunk file
-    /// and, beyond the in-memory limit, the spill file (both removed when the tables are
-    /// written).
+    /// (the only copy of the series: the tables read them from there; removed once the tables
+    /// are written) and the tables written beside them. Measured on the 24-h tolerance study at
+    /// 20 000 runs: see docs/performance.md.
     pub fn disk_estimate_bytes(&self) -> f64 {
-        2.0 * self.runs as f64 * (self.series_bytes_per_run() + 64.0)
+        self.runs as f64 * self.chunk_bytes_per_run() + self.tables_bytes_estimate()
+    }
+
+    /// Bytes of one run's record in its chunk file: the series, the drawn values and
+    /// summaries with their counts, and a share of the file's header and of the filesystem's
+    /// last partly used block (4 kB per file of 8 runs).
+    pub fn chunk_bytes_per_run(&self) -> f64 {
+        let values = self.params.len() + self.system.summaries().len();
+        let counts = 4 + self.system.metrics().len();
+        self.series_bytes_per_run() + 8.0 * (values + counts) as f64 + 1.0 + 520.0
+    }
+
+    /// Bytes of the tables a run or a merge writes (`runs.parquet` and the per-time tables,
+    /// about a tenth of them again as the CSV-free rest, plus `series.parquet` when
+    /// `study.series_interval_s` asks for it): an upper estimate, Parquet compresses them.
+    pub fn tables_bytes_estimate(&self) -> f64 {
+        let per_run = 8.0 * (self.params.len() + 2 * self.system.summaries().len() + 8) as f64;
+        let metrics = self.system.metrics().len() as f64;
+        let per_time = self.grid.output_count() as f64 * metrics * 600.0;
+        let series = self.series_interval_s.map_or(0.0, |every| {
+            let rows = (self.grid.duration_s / every).floor() + 1.0;
+            rows * (12.0 + 8.0 * metrics)
+        });
+        1.1 * (self.runs as f64 * (per_run + series) + per_time) + 1e6
     }
 }
 

@@ -3,12 +3,15 @@
 //! [`SeriesStore`], read a window of output times at a time.
 //!
 //! Records arrive in run order, a block at a time ([`StudyDataBuilder::push`]), straight from
-//! the kernel or from chunk files, and are dropped once taken apart: the series go into groups
-//! of [`GROUP_RUNS`] runs laid out time-major (`[time][metric][run]`), held in memory while
-//! they are small and spilled to a file beside the results beyond [`SPILL_ABOVE_BYTES`]. A
-//! window of output times then reads one contiguous piece of every group, so every per-time
-//! statistic stays exact (the same values in the same run order as a study held in memory)
-//! while memory stays at a few tens of MB whatever the number of runs.
+//! the kernel or from chunk files, and are dropped once taken apart. A study whose series fit
+//! in [`SPILL_ABOVE_BYTES`] keeps them in memory, in groups of [`GROUP_RUNS`] runs laid out
+//! time-major (`[time][metric][run]`); a larger one read from chunk files keeps only where
+//! each chunk file holds its runs' series ([`ChunkSeries`]) and reads a window of output times
+//! straight from the chunk files, so the series are on disk once (the chunk files, the
+//! checkpoint) instead of twice. Records pushed without a chunk file are spilled to a file
+//! beside the results beyond the limit. Either way every per-time statistic stays exact (the
+//! same values in the same run order as a study held in memory) while memory stays at a few
+//! tens of MB whatever the number of runs.
 
 use super::{derived_ids, DerivedKind, View};
 use crate::record::{RunFailure, RunRecord, RunSeries};
@@ -83,6 +86,48 @@ enum Backing {
     Memory(Vec<Vec<f64>>),
     /// Groups one after the other in a file (removed when the store is dropped).
     File { file: Mutex<File>, path: PathBuf },
+    /// Each group's series where a chunk file holds them (the files stay; their owner removes
+    /// them once the tables are written).
+    Chunks(Vec<ChunkSeries>),
+}
+
+/// Where a chunk file holds the series of its good runs: one group of the store. The series
+/// are run-major there (`[run][metric][time]`, little-endian f64), so a window of output
+/// times is one read of `times` values per run and metric.
+#[derive(Debug, Clone)]
+pub struct ChunkSeries {
+    pub path: PathBuf,
+    /// Byte offset of the first value (output time 0) of metric m of the chunk's j-th good
+    /// run at `[j * metrics + m]`.
+    pub starts: Vec<u64>,
+}
+
+impl ChunkSeries {
+    /// Output times `k0..k0 + times` of the chunk's series into `piece`, laid out like a
+    /// group in memory (`[time][metric][run of chunk]`).
+    fn read_window(&self, metrics: usize, k0: usize, piece: &mut [f64]) -> std::io::Result<()> {
+        use std::os::unix::fs::FileExt;
+        let context = |e: std::io::Error| {
+            std::io::Error::new(e.kind(), format!("{}: {e}", self.path.display()))
+        };
+        let runs = self.starts.len() / metrics.max(1);
+        if runs == 0 {
+            return Ok(());
+        }
+        let times = piece.len() / (metrics * runs);
+        let f = File::open(&self.path).map_err(context)?;
+        let mut raw = vec![0u8; times * 8];
+        for (i, &start) in self.starts.iter().enumerate() {
+            let (j, m) = (i / metrics, i % metrics);
+            f.read_exact_at(&mut raw, start + 8 * k0 as u64)
+                .map_err(context)?;
+            for (k, b) in raw.chunks_exact(8).enumerate() {
+                piece[(k * metrics + m) * runs + j] =
+                    f64::from_le_bytes(b.try_into().expect("8 bytes"));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The good runs' series, in run order, in groups laid out `[time][metric][run of group]`.
@@ -126,16 +171,22 @@ impl SeriesStore {
         self.times
     }
 
-    /// Whether the series are in a spill file (else in memory).
+    /// Whether the series are in a spill file (else in memory or in chunk files).
     pub fn spilled(&self) -> bool {
         matches!(self.backing, Backing::File { .. })
     }
 
-    /// The spill file, when the series are in one (what an I/O error is about).
+    /// Whether the series are read from the chunk files they came from.
+    pub fn in_chunk_files(&self) -> bool {
+        matches!(self.backing, Backing::Chunks(_))
+    }
+
+    /// The spill file, when the series are in one (what an I/O error is about; an error
+    /// reading a chunk file names that file itself).
     pub fn path(&self) -> Option<&Path> {
         match &self.backing {
             Backing::File { path, .. } => Some(path),
-            Backing::Memory(_) => None,
+            Backing::Memory(_) | Backing::Chunks(_) => None,
         }
     }
 
@@ -146,7 +197,7 @@ impl SeriesStore {
     fn held_bytes(&self) -> usize {
         match &self.backing {
             Backing::Memory(groups) => groups.iter().map(|g| g.len() * 8).sum(),
-            Backing::File { .. } => 0,
+            Backing::File { .. } | Backing::Chunks(_) => 0,
         }
     }
 
@@ -159,6 +210,7 @@ impl SeriesStore {
                 f.seek(SeekFrom::End(0))?;
                 f.write_all(as_bytes(&values))?;
             }
+            Backing::Chunks(_) => unreachable!("a store of chunk files takes chunks only"),
         }
         Ok(())
     }
@@ -225,6 +277,29 @@ impl SeriesStore {
                     offset_values += self.group_values(g) as u64;
                 }
                 pieces
+            }
+            Backing::Chunks(chunks) => {
+                use rayon::prelude::*;
+                buf.clear();
+                buf.resize(times * m * self.runs(), 0.0);
+                let mut parts: Vec<&'a mut [f64]> = Vec::with_capacity(chunks.len());
+                let mut rest = buf.as_mut_slice();
+                for &g_runs in &self.group_runs {
+                    let (piece, tail) = rest.split_at_mut(times * m * g_runs);
+                    parts.push(piece);
+                    rest = tail;
+                }
+                // Chunk files read on the thread pool: from the page cache, a few hundred
+                // bytes per run and metric.
+                parts
+                    .par_iter_mut()
+                    .zip(chunks)
+                    .try_for_each(|(piece, c)| c.read_window(m, k0, piece))?;
+                self.group_runs
+                    .iter()
+                    .zip(parts)
+                    .map(|(&g_runs, piece)| -> (usize, &'a [f64]) { (g_runs, piece) })
+                    .collect()
             }
         };
         Ok(Window {
@@ -385,6 +460,12 @@ pub struct StudyDataBuilder {
     spill_above_bytes: usize,
 }
 
+/// Whether a record's series all hold `times` values (what a window read from a chunk file
+/// assumes).
+fn full_length(s: &RunSeries, times: usize) -> bool {
+    s.metrics.iter().all(|m| m.len() == times)
+}
+
 impl StudyDataBuilder {
     /// `spill`: the file to move the series to once they exceed [`SPILL_ABOVE_BYTES`] (None:
     /// keep them in memory).
@@ -414,34 +495,93 @@ impl StudyDataBuilder {
         self
     }
 
+    /// Series read from the chunk files they arrive from ([`StudyDataBuilder::push_chunk`])
+    /// instead of held or spilled.
+    pub fn series_in_chunk_files(mut self) -> StudyDataBuilder {
+        self.store.backing = Backing::Chunks(Vec::new());
+        self
+    }
+
     /// Takes one record apart (records must come in run order).
     pub fn push(&mut self, record: RunRecord) -> std::io::Result<()> {
+        assert!(
+            !self.store.in_chunk_files(),
+            "a store of chunk files takes chunks"
+        );
+        if let Some(s) = self.take_apart(record) {
+            self.pending.push(s);
+            if self.pending.len() == GROUP_RUNS {
+                self.flush()?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Takes a chunk file's records apart (chunks must come in run order); `chunk` says where
+    /// the file holds the good runs' series. A store not of chunk files takes the records
+    /// as [`StudyDataBuilder::push`] does.
+    pub fn push_chunk(
+        &mut self,
+        records: Vec<RunRecord>,
+        chunk: ChunkSeries,
+    ) -> std::io::Result<()> {
+        if !self.store.in_chunk_files() {
+            return records.into_iter().try_for_each(|r| self.push(r));
+        }
+        let mut good = 0;
+        for r in records {
+            if let Some(s) = self.take_apart(r) {
+                if s.metrics.len() != self.metrics || !full_length(&s, self.times) {
+                    return Err(std::io::Error::new(
+                        std::io::ErrorKind::InvalidData,
+                        format!(
+                            "a run's series do not have {} metrics of {} output times",
+                            self.metrics, self.times
+                        ),
+                    ));
+                }
+                good += 1;
+            }
+        }
+        assert_eq!(
+            chunk.starts.len(),
+            good * self.metrics,
+            "one start per series"
+        );
+        if good > 0 {
+            self.store.group_runs.push(good);
+            if let Backing::Chunks(chunks) = &mut self.store.backing {
+                chunks.push(chunk);
+            }
+        }
+        Ok(())
+    }
+
+    /// Keeps a record's row (its per-run quantities computed from its series) and hands back
+    /// its series if it succeeded.
+    fn take_apart(&mut self, record: RunRecord) -> Option<RunSeries> {
         let RunRecord {
             run,
             drawn,
             outcome,
         } = record;
-        let outcome = match outcome {
+        let (outcome, series) = match outcome {
             Ok(s) => {
                 let mut values = s.summary.clone();
                 for i in 0..self.derived.len() {
                     let v = self.derived_value(i, &s, &values);
                     values.push(v);
                 }
-                self.pending.push(s);
-                if self.pending.len() == GROUP_RUNS {
-                    self.flush()?;
-                }
-                Ok(values)
+                (Ok(values), Some(s))
             }
-            Err(e) => Err(e),
+            Err(e) => (Err(e), None),
         };
         self.rows.push(RunRow {
             run,
             drawn,
             outcome,
         });
-        Ok(())
+        series
     }
 
     /// Derived per-run quantity `i` of one run's series (see [`derived_ids`]). A growth rate

@@ -8,6 +8,7 @@ pub mod owned;
 pub mod safe;
 pub mod series;
 pub mod shell;
+pub mod space;
 pub mod tables;
 pub mod write;
 

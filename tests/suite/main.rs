@@ -16,6 +16,7 @@ mod config_errors;
 mod configs_parse;
 mod dead_reckoning_closed_forms;
 mod design_studies;
+mod disk_space;
 mod faults;
 mod fourth_system;
 mod fuzz_loader;

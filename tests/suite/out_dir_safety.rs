@@ -401,17 +401,18 @@ fn shards_started_at_once_into_a_new_directory_all_run() {
     }
 }
 
-/// Reproducer: a run whose spill failed on a full disk left `.gyromc-series.spill` there. A
-/// file-size limit (ulimit -f, SIGXFSZ ignored) makes the spill's write fail the same way;
-/// the chunk files (188 kB each) still fit under it.
+/// Reproducer (first seen with the spill file the series once went through): a write that
+/// failed on a full disk left its file behind. A file-size limit (ulimit -f, SIGXFSZ ignored)
+/// makes every chunk file's write (188 kB) fail the same way: the run fails naming the file
+/// and the disk's error, and leaves no temporary chunk and nothing that looks complete.
 #[cfg(target_os = "linux")]
 #[test]
-fn a_failed_spill_removes_its_file() {
-    let out = tmp("outdir_spill_fails").join("out");
+fn a_failed_chunk_write_leaves_nothing_that_looks_complete() {
+    let out = tmp("outdir_write_fails").join("out");
     let o = std::process::Command::new("sh")
         .args([
             "-c",
-            "trap '' XFSZ; ulimit -f 1024; exec \"$0\" \"$@\"",
+            "trap '' XFSZ; ulimit -f 100; exec \"$0\" \"$@\"",
             env!("CARGO_BIN_EXE_gyromc"),
             "run",
             "configs/smoke.toml",
@@ -421,17 +422,17 @@ fn a_failed_spill_removes_its_file() {
             "--out",
             s(&out),
         ])
-        .env("GYROMC_SPILL_ABOVE_MB", "0")
         .output()
         .unwrap();
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
-    assert!(
-        e.contains(".gyromc-series.spill") && e.contains("File too large"),
-        "{e}"
-    );
-    assert!(
-        !out.join(".gyromc-series.spill").exists(),
-        "spill file left behind"
-    );
+    assert!(e.contains("chunk-") && e.contains("File too large"), "{e}");
+    assert!(!out.join("manifest.json").exists(), "looks complete: {e}");
+    let shard = out.join("shards/shard-0-of-1");
+    let partial: Vec<_> = std::fs::read_dir(&shard)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".partial"))
+        .collect();
+    assert!(partial.is_empty(), "left behind: {partial:?}");
 }

@@ -445,7 +445,8 @@ fn sigint_and_sigterm_stop_at_a_chunk_boundary_and_print_the_resume_command() {
     }
 }
 
-/// Runs the binary with the series spilled to a file at once (`GYROMC_SPILL_ABOVE_MB=0`).
+/// Runs the binary with no series held in memory (`GYROMC_SPILL_ABOVE_MB=0`): the tables
+/// read them back from the chunk files a window of output times at a time.
 fn gyromc_spilling(args: &[&str]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_gyromc"))
         .args(args)
@@ -456,18 +457,19 @@ fn gyromc_spilling(args: &[&str]) -> std::process::Output {
 
 #[test]
 fn spilled_series_give_the_tables_of_series_in_memory_for_a_run_and_a_merge() {
-    // 300 runs: two groups of the series store, both written to the spill file and read back a
-    // window at a time; the tables equal the default run's (series in memory) bit for bit.
+    // 300 runs: 38 chunk files, their series read back from them a window at a time (no
+    // second copy in a spill file); the tables equal the default run's (series in memory) bit
+    // for bit.
     let whole = reference("spill_reference", 300);
     let dir = tmp("spill_run");
     let out = dir.join("spilled");
     ok(&gyromc_spilling(&run_args(s(&out), "300")));
     assert_same_tables(&whole, &out);
     assert!(
-        !out.join(".gyromc-series.spill").exists(),
-        "the spill file is removed once the tables are written"
+        !out.join(".gyromc-series.spill").exists() && !out.join("shards").exists(),
+        "no spill file, and the chunk files are removed once the tables are written"
     );
-    // Three shards merged through the spill file.
+    // Three shards merged, the series read from their chunk files.
     let merged = dir.join("merged");
     for i in 0..3 {
         let shard = format!("{i}/3");
