@@ -491,7 +491,7 @@ pub fn check_disk_for_run(
         out,
         need,
         &doing,
-        "free space, choose an --out on a larger filesystem, run fewer runs (--runs), or run it as shards (--shard I/N) on machines with their own disks",
+        "free some space, choose an --out on a larger filesystem, run fewer runs (--runs), or run it as shards (--shard I/N) on machines with their own disks",
     )
     .map_err(|e| (Outcome::BadInput, Printed::error(e)))
 }
@@ -630,14 +630,17 @@ pub fn run(
 ) -> (Outcome, Printed) {
     let mut notes = Printed::default();
     let threads = self::threads(opts.threads, &mut notes);
-    let spec = opts.shard.unwrap_or(ShardSpec::WHOLE);
-    if let Err(e) = check_disk_for_run(&[study], out, spec, opts.shard.is_none()) {
-        return e;
-    }
     if let Some(spec) = opts.shard {
+        if let Err(e) = check_disk_for_run(&[study], out, spec, false) {
+            return e;
+        }
         return run_one_shard(study, out, spec, threads, opts, on_run_done, notes);
     }
     if let Err(e) = check_memory(&[study]) {
+        return e;
+    }
+    let spec = ShardSpec::WHOLE;
+    if let Err(e) = check_disk_for_run(&[study], out, spec, true) {
         return e;
     }
     let _lock = match take_out_dir(study, out, opts.force, &["shards"]) {

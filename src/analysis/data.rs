@@ -235,7 +235,15 @@ impl SeriesStore {
     }
 
     /// Output times per window so that a window takes about `budget_bytes` (at least one).
+    /// A window read from chunk files costs one read per run and metric, so it takes up to
+    /// the in-memory limit instead: the memory a study just under the limit holds anyway
+    /// (on the 24-h tolerance study at 20 000 runs, 7 windows instead of 28).
     pub fn window_times(&self, budget_bytes: usize) -> usize {
+        let budget_bytes = if self.in_chunk_files() {
+            budget_bytes.max(spill_above_bytes())
+        } else {
+            budget_bytes
+        };
         let per_time = (self.metrics * self.runs() * 8).max(1);
         (budget_bytes / per_time).clamp(1, self.times.max(1))
     }
