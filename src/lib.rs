@@ -23,7 +23,7 @@
 //!     │       models::* right-hand sides, integrate::rk4_step
 //!     │       ──▶ record::RunRecord (drawn values, series + summaries | RunFailure)
 //!     ├─ shard: each chunk of records to a chunk file; streamed back in run order into
-//!     │  analysis::StudyData (per-run rows + time-major series store, spilled beyond 128 MB)
+//!     │  analysis::StudyData (per-run rows + series store: in memory to 128 MB, else the chunk files)
 //!     ├─ analysis: per-time statistics in one windowed pass, intervals, CEP/R95, circular
 //!     │  statistics, summary, convergence, sensitivity — chosen by each quantity's record::Role
 //!     ├─ checks: [[check]] gates evaluated on the rows and kept time slices

@@ -2,7 +2,8 @@
 //! interval columns, position and heading statistics over time, in one pass over the series a
 //! window of output times at a time), the per-study summary, convergence in N and
 //! sensitivities ([`summary`]). It reads a study's runs as [`StudyData`] (per-run rows plus
-//! the good runs' series, in memory or spilled to a file) and quantities' identities (a
+//! the good runs' series, in memory, spilled to a file or read from chunk files) and
+//! quantities' identities (a
 //! [`View`]), so tests can feed it synthetic records; what it computes for a quantity follows
 //! from the quantity's [`Role`].
 
