@@ -17,6 +17,7 @@ mod configs_parse;
 mod dead_reckoning_closed_forms;
 mod design_references;
 mod design_studies;
+mod disk_space;
 mod faults;
 mod fourth_system;
 mod fuzz_loader;
