@@ -208,6 +208,17 @@ fn emit(printed: &Printed) {
         .write_all(printed.stderr.as_bytes());
 }
 
+/// `study.step_s = "auto"`: the step chosen and set ([`app::choose_step`]), its line printed
+/// at once (before the study's own output); None for a step given in seconds.
+fn choose_step_now(
+    study: &mut gyromc::study::Study,
+) -> Option<gyromc::verify::auto_step::StepChoice> {
+    let mut p = Printed::default();
+    let choice = app::choose_step(study, &mut p);
+    emit(&p);
+    choice
+}
+
 fn finish((outcome, printed): (Outcome, Printed)) -> ExitCode {
     emit(&printed);
     ExitCode::from(outcome.exit_code())
@@ -238,10 +249,7 @@ fn main() -> ExitCode {
         Command::Merge { dir, config, force } => finish(app::merge(&dir, config.as_deref(), force)),
         Command::Bench { study, threads } => match loaded(&study) {
             Ok(mut s) => {
-                let mut chose = app::Printed::default();
-                app::choose_step(&mut s, &mut chose);
-                print!("{}", chose.stdout);
-                eprint!("{}", chose.stderr);
+                choose_step_now(&mut s);
                 let runs = study.runs.unwrap_or(s.runs);
                 finish(app::bench(&s, runs, &threads))
             }
@@ -249,10 +257,7 @@ fn main() -> ExitCode {
         },
         Command::VerifyStep { study, sample } => match loaded(&study) {
             Ok(mut s) => {
-                let mut chose = app::Printed::default();
-                app::choose_step(&mut s, &mut chose);
-                print!("{}", chose.stdout);
-                eprint!("{}", chose.stderr);
+                choose_step_now(&mut s);
                 let runs = study.runs.unwrap_or(sample);
                 let v = gyromc::verify::verify_step(&mut s, runs);
                 print!("{}", v.render(&s));
@@ -281,9 +286,7 @@ fn main() -> ExitCode {
                 if strict {
                     app::make_strict(&mut s);
                 }
-                let mut chose = app::Printed::default();
-                let choice = app::choose_step(&mut s, &mut chose);
-                eprint!("{}", chose.stderr);
+                let choice = choose_step_now(&mut s);
                 let out = out.unwrap_or_else(|| PathBuf::from("results").join(&s.name));
                 let stop = stop_on_signals();
                 let opts = app::RunOptions {
@@ -299,7 +302,6 @@ fn main() -> ExitCode {
                 let result = app::run(&s, &out, &opts, &|| bar.inc(1));
                 bar.finish_and_clear();
                 let (outcome, mut p) = result;
-                p.stdout.insert_str(0, &chose.stdout);
                 let ran = matches!(outcome, app::Outcome::Success | app::Outcome::CheckViolated);
                 // The numerical error beside the statistics: from --verify-step's runs, else
                 // from the automatic step's pilot (a shard has no tables to set it beside).
@@ -331,8 +333,7 @@ fn main() -> ExitCode {
                 if strict {
                     d.studies.iter_mut().for_each(app::make_strict);
                 }
-                let chose = app::choose_cell_steps(&mut d.studies);
-                eprint!("{}", chose.stderr);
+                emit(&app::choose_cell_steps(&mut d.studies));
                 let name = d.studies[0].name.clone();
                 let out = out.unwrap_or_else(|| PathBuf::from("results").join(&name));
                 let stop = stop_on_signals();
@@ -350,10 +351,9 @@ fn main() -> ExitCode {
                     .map(|s| shard.map_or(s.runs, |sh| sh.range(s.runs).len()))
                     .sum();
                 let bar = progress_bar(&name, runs, quiet);
-                let (outcome, mut p) = app::run_design(&d, &out, &opts, &|| bar.inc(1));
+                let result = app::run_design(&d, &out, &opts, &|| bar.inc(1));
                 bar.finish_and_clear();
-                p.stdout.insert_str(0, &chose.stdout);
-                finish((outcome, p))
+                finish(result)
             }
             Err(e) => finish(e),
         },
