@@ -366,24 +366,19 @@ pub fn format_phases(study: &Study, threads: usize, p: &crate::output::manifest:
 }
 
 /// The kernel's floating-point operations per run-step, counted by stepping the study's first
-/// run on a counting number type (`models::flop_count`); None for a system whose kernel is not
+/// run on a counting number type (`simd::flop_count`); None for a system whose kernel is not
 /// written over it (the gyro-theodolite; for Ishlinsky's study the count is its compass + DR
 /// part, not the navigator's own integrator).
 pub fn kernel_flops(study: &Study) -> Option<Result<KernelFlops, String>> {
-    let m = crate::systems::marine_config(&*study.system)?;
-    let scope = if study.system.name() == crate::systems::marine::KIND.name {
-        "the lane kernel's arithmetic; the voyage's and the seaway's motion, computed per run in plain f64, not counted"
-    } else {
-        "its compass + DR part only: the navigator's own integrator is not counted, so the share of peak below is a lower bound"
-    };
     let mut drawn = vec![f64::NAN; study.params.len()];
     let mut sampler =
         crate::sampling::Sampler::with_plan(study.seed, 0, &mut drawn, &study.sampling);
+    let count = study.system.count_flops(&study.grid, &mut sampler)?;
     Some(
-        crate::systems::marine::count_flops(&study.grid, m, &mut sampler)
-            .map(|(c, _run)| KernelFlops {
-                per_step: c.per(study.total_steps() as f64),
-                scope,
+        count
+            .map(|c| KernelFlops {
+                per_step: c.counts.per(study.total_steps() as f64),
+                scope: c.scope,
             })
             .map_err(|e| e.to_string()),
     )
@@ -392,7 +387,7 @@ pub fn kernel_flops(study: &Study) -> Option<Result<KernelFlops, String>> {
 /// [`kernel_flops`]'s count per run-step and what it covers.
 #[derive(Debug, Clone, Copy)]
 pub struct KernelFlops {
-    pub per_step: crate::models::flop_count::FlopRates,
+    pub per_step: crate::simd::flop_count::FlopRates,
     pub scope: &'static str,
 }
 
@@ -409,16 +404,13 @@ pub fn fp64_peak_per_core() -> Option<(f64, String)> {
         .trim()
         .parse()
         .ok()?;
-    #[cfg(target_arch = "x86_64")]
-    let (lanes, unit) = if std::arch::is_x86_feature_detected!("avx512f") {
-        (8.0, "AVX-512")
-    } else if std::arch::is_x86_feature_detected!("avx2") {
-        (4.0, "AVX2")
-    } else {
-        (2.0, "SSE2")
+    // The kernel path's vector width (a forced GYROMC_KERNEL counts: it is what runs).
+    let (lanes, unit) = match crate::simd::dispatch::kernel_path() {
+        crate::simd::KernelPath::Avx512 => (8.0, "AVX-512"),
+        crate::simd::KernelPath::Avx2 => (4.0, "AVX2"),
+        crate::simd::KernelPath::Portable if cfg!(target_arch = "x86_64") => (2.0, "SSE2"),
+        crate::simd::KernelPath::Portable => (2.0, "128-bit"),
     };
-    #[cfg(not(target_arch = "x86_64"))]
-    let (lanes, unit) = (2.0, "128-bit");
     let ghz = mhz / 1000.0;
     Some((
         lanes * 2.0 * 2.0 * ghz,

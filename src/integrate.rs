@@ -3,7 +3,7 @@
 use std::ops::{Add, Mul};
 
 /// Advances `x` from `t` by `h` with x' = f(t, x). The state's components are numbers or
-/// blocks of numbers (`models::lanes::Lanes`, one per run): the operations are the same, so a
+/// blocks of numbers (`simd::lanes::Lanes`, one per run): the operations are the same, so a
 /// run stepped in a block gets the bits it gets alone.
 #[inline(always)]
 pub fn rk4_step<T, const N: usize>(

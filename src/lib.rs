@@ -7,7 +7,7 @@
 //!
 //! | layer | modules | what they hold |
 //! |---|---|---|
-//! | low | `units`, `earth`, `integrate`, `config`, `sampling`, `stats`, `trig`, `grid`, `record`, `spec`, `test_points` | units and conversions, the Earth model, RK4, the path-aware TOML reader, distributions and per-run streams, pure numerics, polynomial sin and cos, the time grid, a run's quantities/series/failures, what a run must meet (a per-run quantity against a limit), unit tests' reproducible input points (test builds only) |
+//! | low | `units`, `earth`, `integrate`, `config`, `sampling`, `stats`, `simd`, `grid`, `record`, `spec`, `test_points` | units and conversions, the Earth model, RK4, the path-aware TOML reader, distributions and per-run streams, pure numerics, numbers a block of runs wide (the portable, AVX2 and AVX-512 kernel paths, polynomial sin and cos, counted operations), the time grid, a run's quantities/series/failures, what a run must meet (a per-run quantity against a limit), unit tests' reproducible input points (test builds only) |
 //! | middle | `models`, `trajectory`, `systems` | instrument models, vessel motion and sea state (each with its config schema and reader), the systems under test behind `systems::System` |
 //! | high | `study`, `runner`, `analysis`, `checks`, `output`, `design`, `shard`, `report`, `app`, `bench`, `verify` | a study from its file, the parallel runner, statistics over runs, `[[check]]` gates, tables and manifest, sweeps of design cells and tolerance allocation, shards and chunk files (merge, resume), report and compare, what a command does and its exit code, the numerical error of the answers (runs at h, h/2, h/4) |
 //!
@@ -52,11 +52,11 @@ pub mod grid;
 pub mod integrate;
 pub mod record;
 pub mod sampling;
+pub mod simd;
 pub mod spec;
 pub mod stats;
 #[cfg(test)]
 pub(crate) mod test_points;
-pub mod trig;
 pub mod units;
 // middle
 pub mod models;

@@ -226,6 +226,11 @@ fn finish((outcome, printed): (Outcome, Printed)) -> ExitCode {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // A bad GYROMC_KERNEL is bad input, refused before any work.
+    if let Err(e) = gyromc::simd::dispatch::path_from_env() {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
     let loaded = |args: &StudyArgs| app::load(&args.config, &args.overrides());
     match cli.command {
         Command::Check { study } => match app::load_any(&study.config, &study.overrides()) {

@@ -96,7 +96,7 @@ mod dir_tests {
 
     #[test]
     fn dir_difference_and_from_xy_are_exact_to_rounding() {
-        // (The near-anchor expansions are `models::lanes`'s, tested there against libm.)
+        // (The near-anchor expansions are `simd::lanes`'s, tested there against libm.)
         let (a, b) = (2.9, -3.0);
         let d = Dir::of(a).minus(Dir::of(b)).angle_rad();
         assert!((d - wrap_rad_pi(a - b)).abs() < 1e-14);

@@ -2,7 +2,7 @@
 //! knowledge of the current (docs/models.md, dead reckoning):
 //! φ̇_dr = V_log cos ψ_ind / R, λ̇_dr = V_log sin ψ_ind / (R cos φ_dr).
 
-use super::lanes::{Angle, Real};
+use crate::simd::lanes::{Angle, Real};
 
 /// (φ̇_dr, λ̇_dr) in rad/s, from the indicated heading (as sin/cos) and 1/cos φ_dr, for one
 /// run or a block of runs.

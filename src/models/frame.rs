@@ -5,8 +5,8 @@
 //! agree to rounding; the parts that depend on the ground velocity only are computed once per
 //! motion time ([`GroundRates::new`]) instead of once per right-hand-side evaluation.
 
-use super::lanes::Real;
 use crate::earth::Earth;
+use crate::simd::lanes::Real;
 
 /// Ground velocity and acceleration at one instant, with the velocity's share of the frame
 /// rates (u_E = −V_N/R and V_E/R), which do not depend on the state.

@@ -75,10 +75,10 @@
 
 use super::config::CompassVariant;
 use super::frame::FrameMotion;
-use super::lanes::{Angle, Real};
 use crate::earth::Earth;
+use crate::simd::lanes::{Angle, Real};
 
-/// Compass parameters of one run (`T = f64`) or of a block of runs ([`super::lanes::Lanes`]),
+/// Compass parameters of one run (`T = f64`) or of a block of runs ([`crate::simd::Lanes`]),
 /// SI. Which laws are on (the `Option`s, the variant) is the study's, the same for every run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CompassParams<T = f64> {

@@ -9,7 +9,7 @@
 //! mean cos(θ − θ̄), its distance from 1 summed term by term (see [`circular_stats`]).
 
 use super::{sum_by, sum_by_pairs};
-use crate::trig::sin_cos_each;
+use crate::simd::poly_trig::sin_cos_each;
 use std::f64::consts::PI;
 
 /// Wraps an angle in radians to (−π, π].

@@ -180,29 +180,29 @@ impl Principal {
 /// The radial CDF's integrand times each node's weight: at angle t the density of the
 /// major-axis coordinate u = r sin t times the probability that the minor-axis coordinate lies
 /// within the chord ±w, w = r cos t (the substitution u = r sin t makes du = w dt). The
-/// exponentials are [`normal::exp_poly`]'s, so the loop over the nodes vectorises (in AVX-512
-/// registers on a CPU that has them, the same bits): the root-finding of CEP and R95 calls
+/// exponentials are [`normal::exp_poly`]'s, so the loop over the nodes vectorises (compiled per
+/// kernel path, the same bits on each): the root-finding of CEP and R95 calls
 /// this some 6 times per quantile, two quantiles per time and position.
 fn integrand_terms(out: &mut [f64; GL_NODES], g: &GlAngles, p: &Principal, r: f64, s2: f64) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f") {
-        // SAFETY: the CPU has AVX-512F, the one feature the function is compiled for.
-        unsafe { integrand_terms_avx512(out, g, p, r, s2) };
-        return;
-    }
-    integrand_terms_in(out, g, p, r, s2);
+    crate::simd::dispatch(IntegrandTerms { out, g, p, r, s2 });
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn integrand_terms_avx512(
-    out: &mut [f64; GL_NODES],
-    g: &GlAngles,
-    p: &Principal,
+/// [`integrand_terms`]'s loop, compiled per kernel path (on `f64` whatever the path's block
+/// type).
+struct IntegrandTerms<'a> {
+    out: &'a mut [f64; GL_NODES],
+    g: &'a GlAngles,
+    p: &'a Principal,
     r: f64,
     s2: f64,
-) {
-    integrand_terms_in(out, g, p, r, s2);
+}
+
+impl crate::simd::PerPath for IntegrandTerms<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<T: crate::simd::Real>(self) {
+        integrand_terms_in(self.out, self.g, self.p, self.r, self.s2);
+    }
 }
 
 #[inline(always)]

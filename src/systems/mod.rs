@@ -57,6 +57,17 @@ pub trait System: std::fmt::Debug + Send + Sync {
     /// The resolved config of its sections, for the manifest.
     fn config_json(&self) -> serde_json::Value;
 
+    /// The kernel's floating-point operations over the run drawn from `sampler`, counted on a
+    /// counting number type (for `gyromc bench`'s share of the CPU's peak), and what the count
+    /// covers. None (the default) for a system whose kernel is not written over that type.
+    fn count_flops(
+        &self,
+        _grid: &StudyGrid,
+        _sampler: &mut Sampler,
+    ) -> Option<Result<FlopCount, RunFailure>> {
+        None
+    }
+
     /// The system as `Any`, so callers that know the concrete system (tests, a system that
     /// wraps another) can reach its config.
     fn as_any(&self) -> &dyn std::any::Any;
@@ -70,6 +81,14 @@ pub trait System: std::fmt::Debug + Send + Sync {
     fn summary_names(&self) -> Vec<String> {
         self.summaries().into_iter().map(|m| m.name).collect()
     }
+}
+
+/// [`System::count_flops`]'s count over one run and what it covers.
+#[derive(Debug, Clone, Copy)]
+pub struct FlopCount {
+    pub counts: crate::simd::flop_count::FlopCounts,
+    /// What is counted and what is not, for the benchmark's printout.
+    pub scope: &'static str,
 }
 
 /// Reads a system's sections from the study file's root.

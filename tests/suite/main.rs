@@ -26,6 +26,7 @@ mod gyrocompass_closed_forms;
 mod input_refusals;
 mod ishlinsky_closed_forms;
 mod kernel_allocations;
+mod kernel_paths;
 mod lanes_equal_runs;
 mod layering;
 mod navstats_intervals;

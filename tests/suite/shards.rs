@@ -32,7 +32,7 @@ fn ok(o: &std::process::Output) -> String {
 
 /// Two tables equal exactly: same columns in the same order, same rows, floats bit for bit
 /// (NaN equals NaN), other columns value for value.
-fn assert_same_table(a: &DataFrame, b: &DataFrame, what: &str) {
+pub(crate) fn assert_same_table(a: &DataFrame, b: &DataFrame, what: &str) {
     assert_eq!(
         a.get_column_names(),
         b.get_column_names(),

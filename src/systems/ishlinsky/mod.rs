@@ -178,6 +178,17 @@ impl System for IshlinskyConfig {
     fn simulate(&self, grid: &StudyGrid, sampler: &mut Sampler) -> Result<RunSeries, RunFailure> {
         simulate(grid, self, sampler)
     }
+    fn count_flops(
+        &self,
+        grid: &StudyGrid,
+        sampler: &mut Sampler,
+    ) -> Option<Result<crate::systems::FlopCount, RunFailure>> {
+        let scope = "its compass + DR part only: the navigator's own integrator is not counted, so the share of peak below is a lower bound";
+        Some(
+            crate::systems::marine::count_flops(grid, &self.marine, sampler)
+                .map(|(counts, _run)| crate::systems::FlopCount { counts, scope }),
+        )
+    }
     fn as_any(&self) -> &dyn std::any::Any {
         self
     }

@@ -16,21 +16,20 @@
 //! heading errors feed the largest |error| ([`PeakTracker`]).
 //! Compiled per vector unit and per set of moving states (`integrate_lanes`).
 
+use super::state_index::*;
 use super::{check_state, summarise, RunSetup, RunSystem, N_METRICS, N_STATE};
 use crate::grid::StudyGrid;
 use crate::integrate::{rk4_step_rhs, Rhs};
 use crate::models::config::CompassVariant;
 use crate::models::dead_reckoning::dr_rates;
-use crate::models::fast_trig::sin_cos;
 use crate::models::frame::{frame_motion, GroundRates};
 use crate::models::gyrocompass::{
     compass_rates, cutout_excess, CompassInputs, CompassParams, CompassRates, CompassState,
     CutoutParams, CutoutSwitch, SwingParams,
 };
-use crate::models::lanes::{
-    advance_angle, angle_near, cos_near, sin_cos_near, Angle, Lanes, Real, LANES,
-};
 use crate::record::{RunFailure, RunSeries};
+use crate::simd::fast_trig::sin_cos;
+use crate::simd::lanes::{advance_angle, angle_near, cos_near, sin_cos_near, Angle, Real, LANES};
 use crate::systems::marine::{compliance, MarineConfig};
 use crate::units::{wrap_rad_pi, M_PER_NMI, RAD_PER_DEG};
 
@@ -99,11 +98,16 @@ impl<T: Real> StepInputs<T> {
         Self::with_anchors(
             x,
             s,
-            [sin_cos(x[3]), sin_cos(x[5]), sin_cos(x[0]), sin_cos(x[1])],
+            [
+                sin_cos(x[LAT]),
+                sin_cos(x[DR_LAT]),
+                sin_cos(x[ALPHA]),
+                sin_cos(x[BETA]),
+            ],
             // A match, not Option::map's closure: see `speed_error_xy` in models::gyrocompass.
             #[allow(clippy::manual_map)]
             match latitude_input_error_rad {
-                Some(e) => Some(sin_cos(x[3] + e)),
+                Some(e) => Some(sin_cos(x[LAT] + e)),
                 None => None,
             },
         )
@@ -120,20 +124,24 @@ impl<T: Real> StepInputs<T> {
         s: Sensors<T>,
         latitude_input_error_rad: Option<T>,
     ) -> Self {
-        let d_lat = x[3] - prev.lat0_rad;
+        let d_lat = x[LAT] - prev.lat0_rad;
         Self::with_anchors(
             x,
             s,
             [
-                advance_angle(prev.lat0, d_lat, || sin_cos(x[3])),
-                advance_angle(prev.dr_lat0, x[5] - prev.dr_lat0_rad, || sin_cos(x[5])),
-                advance_angle(prev.alpha0, x[0] - prev.alpha0_rad, || sin_cos(x[0])),
-                advance_angle(prev.beta0, x[1] - prev.beta0_rad, || sin_cos(x[1])),
+                advance_angle(prev.lat0, d_lat, || sin_cos(x[LAT])),
+                advance_angle(prev.dr_lat0, x[DR_LAT] - prev.dr_lat0_rad, || {
+                    sin_cos(x[DR_LAT])
+                }),
+                advance_angle(prev.alpha0, x[ALPHA] - prev.alpha0_rad, || {
+                    sin_cos(x[ALPHA])
+                }),
+                advance_angle(prev.beta0, x[BETA] - prev.beta0_rad, || sin_cos(x[BETA])),
             ],
             // The latitude input moves with the latitude: the same change. (Matches, not
             // closures, on the kernel's path: see `speed_error_xy` in models::gyrocompass.)
             match (latitude_input_error_rad, prev.lat_input0) {
-                (Some(e), Some(a)) => Some(advance_angle(a, d_lat, || sin_cos(x[3] + e))),
+                (Some(e), Some(a)) => Some(advance_angle(a, d_lat, || sin_cos(x[LAT] + e))),
                 (Some(_), None) => unreachable!("anchored when a law reads it"),
                 (None, _) => None,
             },
@@ -154,14 +162,14 @@ impl<T: Real> StepInputs<T> {
             log_gain: s.log_gain,
             log_bias_m_s: s.log_bias_m_s,
             log_noise_m_s: s.log_noise_m_s,
-            lat0_rad: x[3],
+            lat0_rad: x[LAT],
             lat0,
             lat_input0,
-            dr_lat0_rad: x[5],
+            dr_lat0_rad: x[DR_LAT],
             dr_lat0,
-            alpha0_rad: x[0],
+            alpha0_rad: x[ALPHA],
             alpha0,
-            beta0_rad: x[1],
+            beta0_rad: x[BETA],
             beta0,
             damping_on: T::splat(1.0),
         }
@@ -288,12 +296,12 @@ impl<T: Real> StageAngles<T> {
     /// step; `angle_near` falls back to libm beyond).
     #[inline(always)]
     fn near(x: &State<T>, inputs: &StepInputs<T>) -> Self {
-        let d_lat = x[3] - inputs.lat0_rad;
+        let d_lat = x[LAT] - inputs.lat0_rad;
         StageAngles {
             lat: sin_cos_near(inputs.lat0, d_lat),
-            cos_dr_lat: cos_near(inputs.dr_lat0, x[5] - inputs.dr_lat0_rad),
-            alpha: angle_near(inputs.alpha0_rad, inputs.alpha0, x[0]),
-            beta: angle_near(inputs.beta0_rad, inputs.beta0, x[1]),
+            cos_dr_lat: cos_near(inputs.dr_lat0, x[DR_LAT] - inputs.dr_lat0_rad),
+            alpha: angle_near(inputs.alpha0_rad, inputs.alpha0, x[ALPHA]),
+            beta: angle_near(inputs.beta0_rad, inputs.beta0, x[BETA]),
             lat_in: match inputs.lat_input0 {
                 Some(a) => sin_cos_near(a, d_lat),
                 None => Self::no_latitude_input(),
@@ -381,19 +389,19 @@ fn eval_angles<T: Real>(
         sec_beta,
     };
     let cs = CompassState {
-        alpha_rad: x[0],
-        beta_rad: x[1],
-        level_filtered_rad: x[2],
-        swing_rad: x[8],
-        swing_rate_rad_s: x[9],
-        comp_filter_m_s: x[10],
-        cutout_filter_m_s: x[11],
-        correction_filtered_rad: x[12],
+        alpha_rad: x[ALPHA],
+        beta_rad: x[BETA],
+        level_filtered_rad: x[LEVEL_FILTERED],
+        swing_rad: x[SWING],
+        swing_rate_rad_s: x[SWING_RATE],
+        comp_filter_m_s: x[COMP_FILTER],
+        cutout_filter_m_s: x[CUTOUT_FILTER],
+        correction_filtered_rad: x[CORRECTION],
     };
     // A match, not Option::map's closure (as above).
     #[allow(clippy::manual_map)]
     let swing = match compass.swing {
-        Some(_) => Some(sin_cos(x[8])),
+        Some(_) => Some(sin_cos(x[SWING])),
         None => None,
     };
     let rates = compass_rates(compass, earth, &cs, alpha, beta, swing, &cin);
@@ -441,8 +449,9 @@ fn record_outputs<T: Real>(
     let mo = *cache.at(systems, t_s, cursors);
     let e = eval_angles(earth, compass, &mo, x, si, StageAngles::at_anchors(si));
     for i in (0..T::N).filter(|&i| failed[i].is_none()) {
-        let north_nmi = (x[5].lane(i) - x[3].lane(i)) * r_nmi;
-        let east_nmi = wrap_rad_pi(x[6].lane(i) - x[4].lane(i)) * r_nmi * x[3].lane(i).cos();
+        let north_nmi = (x[DR_LAT].lane(i) - x[LAT].lane(i)) * r_nmi;
+        let east_nmi =
+            wrap_rad_pi(x[DR_LON].lane(i) - x[LON].lane(i)) * r_nmi * x[LAT].lane(i).cos();
         let out = &mut metrics[i];
         out[0].push(heading_error_deg(&e, i));
         out[1].push(north_nmi);
@@ -626,7 +635,7 @@ fn excess_at<T: Real>(cp: &CutoutParams<T>, e: &Eval<T>, mo: &Motion<T>) -> T {
     cutout_excess(
         cp,
         e.rates.log_acceleration_m_s2,
-        mo.heading_rate_rad_s - e.dx[0],
+        mo.heading_rate_rad_s - e.dx[ALPHA],
     )
 }
 
@@ -841,10 +850,10 @@ fn state_in_domain<T: Real, const ACTIVE: u32>(x: &State<T>) -> bool {
         v.abs() - limit_deg * RAD_PER_DEG
     }
     finite.all(|v| v == 0.0)
-        && (ACTIVE & (1 << 8) == 0 || margin(x[8], 60.0).all(|v| v <= 0.0))
-        && margin(x[1], 80.0).all(|v| v <= 0.0)
-        && margin(x[3], 88.0).all(|v| v <= 0.0)
-        && margin(x[5], 88.0).all(|v| v <= 0.0)
+        && (ACTIVE & (1 << SWING) == 0 || margin(x[SWING], 60.0).all(|v| v <= 0.0))
+        && margin(x[BETA], 80.0).all(|v| v <= 0.0)
+        && margin(x[LAT], 88.0).all(|v| v <= 0.0)
+        && margin(x[DR_LAT], 88.0).all(|v| v <= 0.0)
 }
 
 /// Each lane's sensor values over the coming step (at t = 0; the steps take theirs from
@@ -912,11 +921,18 @@ fn draw_sensors_ahead<T: Real>(
     }
 }
 
-/// The body of [`integrate_block`] and of its copies compiled for wider vector units (a
-/// macro, so the right-hand side's closure is compiled inside each with its features).
-macro_rules! integrate_body {
-    ($grid:ident, $m:ident, $setups:ident, $x0:ident, $settle_t0_deg:ident) => {{
-        let (grid, m, setups, x0, settle_t0_deg) = ($grid, $m, $setups, $x0, $settle_t0_deg);
+/// [`integrate_block`] with the moving state components `ACTIVE` (a bit each): the kernel's
+/// body, inlined into each kernel path's copy ([`crate::simd::dispatch`]), so it is compiled
+/// with that path's instructions. Its closures hold no arithmetic on `T` (they would be
+/// compiled apart, without them).
+#[inline(always)]
+fn integrate_states<const ACTIVE: u32, T: Real>(
+    grid: &StudyGrid,
+    m: &MarineConfig,
+    setups: &mut [RunSetup],
+    x0: &[State<f64>],
+    settle_t0_deg: &[f64],
+) -> Vec<Result<RunSeries, RunFailure>> {
     let n = T::N;
     assert!(setups.len() == n && x0.len() == n);
     let systems: Vec<RunSystem> = setups.iter().map(|s| s.system.clone()).collect();
@@ -953,8 +969,10 @@ macro_rules! integrate_body {
     );
     // Damping cut-out: each lane's switch, and its hold time (module docs of
     // models::gyrocompass, "Damping cut-out").
-    let hold_s: Vec<f64> =
-        systems.iter().map(|s| s.compass.cutout.map_or(0.0, |c| c.hold_s)).collect();
+    let hold_s: Vec<f64> = systems
+        .iter()
+        .map(|s| s.compass.cutout.map_or(0.0, |c| c.hold_s))
+        .collect();
     let mut switches = vec![CutoutSwitch::default(); n];
     let mut step = 0usize;
     let mut n_failed = 0usize;
@@ -985,10 +1003,22 @@ macro_rules! integrate_body {
         let first_knot = grid.noise_knot_index(step as f64 * h);
         if !steady {
             let last_knot = grid.noise_knot_index((step + steps_per_out) as f64 * h);
-            draw_sensors_ahead(setups, &mut knot_now, first_knot, last_knot, &mut sensors_ahead);
+            draw_sensors_ahead(
+                setups,
+                &mut knot_now,
+                first_knot,
+                last_knot,
+                &mut sensors_ahead,
+            );
         }
         // Index into `sensors_ahead` at time t: its noise interval's, or the one steady value.
-        let ahead = |t: f64| if steady { 0 } else { (grid.noise_knot_index(t) - first_knot) as usize };
+        let ahead = |t: f64| {
+            if steady {
+                0
+            } else {
+                (grid.noise_knot_index(t) - first_knot) as usize
+            }
+        };
         for k in 0..steps_per_out {
             let t = step as f64 * h;
             // The first step of an output interval has the record's inputs (same state, same
@@ -1050,8 +1080,20 @@ macro_rules! integrate_body {
                     let g = excess_at(cp, &eval_with(&earth, &compass, &mo, &x, &si), &mo);
                     let moved = [true; LANES];
                     let back = cutout_crossings::<T, ACTIVE>(
-                        &mut x, &x_start, &[t; LANES], &[h; LANES], &start_excess, &g, &moved,
-                        &mut switches, &hold_s, &systems, &earth, &compass, &mut cursors, &si,
+                        &mut x,
+                        &x_start,
+                        &[t; LANES],
+                        &[h; LANES],
+                        &start_excess,
+                        &g,
+                        &moved,
+                        &mut switches,
+                        &hold_s,
+                        &systems,
+                        &earth,
+                        &compass,
+                        &mut cursors,
+                        &si,
                     );
                     for i in 0..n {
                         if let Some(t_back) = back[i] {
@@ -1095,8 +1137,12 @@ macro_rules! integrate_body {
                         if !steady {
                             for i in 0..n {
                                 let a = &sensors_ahead[ahead(t0[i])];
-                                sensors.drift_alpha_rad_s.set_lane(i, a.drift_alpha_rad_s.lane(i));
-                                sensors.drift_beta_rad_s.set_lane(i, a.drift_beta_rad_s.lane(i));
+                                sensors
+                                    .drift_alpha_rad_s
+                                    .set_lane(i, a.drift_alpha_rad_s.lane(i));
+                                sensors
+                                    .drift_beta_rad_s
+                                    .set_lane(i, a.drift_beta_rad_s.lane(i));
                                 sensors.log_gain.set_lane(i, a.log_gain.lane(i));
                                 sensors.log_bias_m_s.set_lane(i, a.log_bias_m_s.lane(i));
                                 sensors.log_noise_m_s.set_lane(i, a.log_noise_m_s.lane(i));
@@ -1113,7 +1159,11 @@ macro_rules! integrate_body {
                         let right = [false; LANES];
                         let mo = motion_per_lane::<T>(&systems, &t0, &right, &mut cursors);
                         let at = StageAngles::at_anchors(&inputs);
-                        let g = excess_at(cp, &eval_angles(&earth, &compass, &mo, &x, &inputs, at), &mo);
+                        let g = excess_at(
+                            cp,
+                            &eval_angles(&earth, &compass, &mo, &x, &inputs, at),
+                            &mo,
+                        );
                         for i in (0..n).filter(|&i| h_l[i] > 0.0) {
                             round_excess[i] = g.lane(i);
                             switches[i].observe(t0[i], g.lane(i), hold_s[i]);
@@ -1122,7 +1172,15 @@ macro_rules! integrate_body {
                     }
                     let x_before = x;
                     let v = rk4_substep::<T, ACTIVE>(
-                        &mut x, &t0, &h_l, &t1, &left, &systems, &earth, &compass, &mut cursors,
+                        &mut x,
+                        &t0,
+                        &h_l,
+                        &t1,
+                        &left,
+                        &systems,
+                        &earth,
+                        &compass,
+                        &mut cursors,
                         &inputs,
                     );
                     if first_round {
@@ -1145,8 +1203,19 @@ macro_rules! integrate_body {
                             h_l[i] > 0.0 && put_backs[i] < MAX_SWITCHINGS_PER_STEP
                         });
                         back = cutout_crossings::<T, ACTIVE>(
-                            &mut x, &x_before, &t0, &h_l, &round_excess, &g, &moved,
-                            &mut switches, &hold_s, &systems, &earth, &compass, &mut cursors,
+                            &mut x,
+                            &x_before,
+                            &t0,
+                            &h_l,
+                            &round_excess,
+                            &g,
+                            &moved,
+                            &mut switches,
+                            &hold_s,
+                            &systems,
+                            &earth,
+                            &compass,
+                            &mut cursors,
                             &inputs,
                         );
                     }
@@ -1223,7 +1292,7 @@ macro_rules! integrate_body {
                 grid,
                 &metrics,
                 versine_to_deg(peaks.largest.lane(i)),
-                x[7].lane(i) / M_PER_NMI,
+                x[DISTANCE].lane(i) / M_PER_NMI,
                 settle_t0_deg[i],
             );
             if let Some(c) = &m.compliance {
@@ -1231,13 +1300,12 @@ macro_rules! integrate_body {
                     c,
                     &metrics[0],
                     grid.output_interval_s,
-                    x0[i][3],
+                    x0[i][LAT],
                 ));
             }
             Ok(RunSeries { metrics, summary })
         })
         .collect()
-    }};
 }
 
 /// Every state component integrated (the general kernel).
@@ -1245,7 +1313,7 @@ const ALL_STATES: u32 = (1 << N_STATE) - 1;
 /// α, β, s_f, the truth and DR positions and the distance run: the states that move when
 /// none of the element's swing, the acceleration compensation, the damping cut-out and the
 /// corrector lag is on ([`moving_states`]); the others keep their (rest) values.
-const PLAIN_STATES: u32 = (1 << 8) - 1;
+const PLAIN_STATES: u32 = (1 << SWING) - 1;
 
 /// Which state components move under the study's laws: a kernel is compiled for each set
 /// ([`PLAIN_STATES`], [`ALL_STATES`]), the plain one skipping the idle components' stage sums.
@@ -1287,27 +1355,14 @@ pub(super) fn integrate_block<T: Real>(
     for_state_set!(plain, integrate_states<T>(grid, m, setups, x0, settle_t0_deg))
 }
 
-/// [`integrate_block`] with the moving state components `ACTIVE` (a bit each).
-#[inline(always)]
-fn integrate_states<const ACTIVE: u32, T: Real>(
-    grid: &StudyGrid,
-    m: &MarineConfig,
-    setups: &mut [RunSetup],
-    x0: &[State<f64>],
-    settle_t0_deg: &[f64],
-) -> Vec<Result<RunSeries, RunFailure>> {
-    integrate_body!(grid, m, setups, x0, settle_t0_deg)
-}
-
-/// [`integrate_block`] for a block of [`LANES`] runs, compiled for AVX-512 (on
-/// [`Lanes512`](crate::models::lanes_avx512::Lanes512)) or AVX2 (on [`Lanes`]) when the CPU
-/// has it (chosen at run time, so a portable build still uses them) and for the baseline SSE2
-/// otherwise. Element-wise IEEE operations round the same on every unit: the bits do not
-/// depend on which one runs. With 8 lanes, AVX-512 holds a lane block in one register and has
-/// 32 of them, so a block's state and the right-hand side's temporaries stay in registers;
-/// [`Lanes512`](crate::models::lanes_avx512::Lanes512) issues the instructions themselves
-/// instead of relying on the autovectoriser. A wider block (two registers a value) does not
-/// fit the register file and spills.
+/// [`integrate_block`] for a block of [`LANES`] runs on the process's kernel path
+/// ([`crate::simd::dispatch`]: AVX-512, AVX2 or the portable baseline, chosen at run time, so a
+/// portable build still uses the wide units). Element-wise IEEE operations round the same on
+/// every unit: the bits do not depend on the path. With 8 lanes, AVX-512 holds a lane block in
+/// one register and has 32 of them, so a block's state and the right-hand side's temporaries
+/// stay in registers; its block type issues the instructions themselves instead of relying on
+/// the autovectoriser. A wider block (two registers a value) does not fit the register file
+/// and spills.
 pub(super) fn integrate_lanes(
     grid: &StudyGrid,
     m: &MarineConfig,
@@ -1315,57 +1370,19 @@ pub(super) fn integrate_lanes(
     x0: &[State<f64>],
     settle_t0_deg: &[f64],
 ) -> Vec<Result<RunSeries, RunFailure>> {
-    #[cfg(target_arch = "x86_64")]
-    {
-        let plain = moving_states(&setups[0].system.compass) == PLAIN_STATES;
-        let avx512 = std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("avx512dq")
-            && std::arch::is_x86_feature_detected!("avx512vl");
-        // SAFETY: the CPU has the features each function is compiled for.
-        unsafe {
-            if avx512 {
-                return for_state_set!(plain, integrate_avx512(grid, m, setups, x0, settle_t0_deg));
-            }
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                return for_state_set!(plain, integrate_avx2(grid, m, setups, x0, settle_t0_deg));
-            }
-        }
-    }
-    integrate_block::<Lanes>(grid, m, setups, x0, settle_t0_deg)
+    crate::simd::dispatch(LaneBlock {
+        grid,
+        m,
+        setups,
+        x0,
+        settle_t0_deg,
+        one_run: false,
+    })
 }
 
-/// The lane kernel with the vector unit's features: the same source in each (a macro, so the
-/// body's own closures are compiled inside with the features; a closure in a generic function
-/// the body calls is not, hence none on the kernel's path).
-macro_rules! lane_kernel_for {
-    ($name:ident, $features:literal, $real:ty) => {
-        #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = $features)]
-        unsafe fn $name<const ACTIVE: u32>(
-            grid: &StudyGrid,
-            m: &MarineConfig,
-            setups: &mut [RunSetup],
-            x0: &[State<f64>],
-            settle_t0_deg: &[f64],
-        ) -> Vec<Result<RunSeries, RunFailure>> {
-            type T = $real;
-            integrate_body!(grid, m, setups, x0, settle_t0_deg)
-        }
-    };
-}
-lane_kernel_for!(integrate_avx2, "avx2,fma", Lanes);
-lane_kernel_for!(
-    integrate_avx512,
-    "avx512f,avx512dq,avx512vl,avx2",
-    crate::models::lanes_avx512::Lanes512
-);
-lane_kernel_for!(integrate_one_fma, "fma", f64);
-
-/// One run through the kernel (`T = f64`), compiled with FMA when the CPU has it: the kernel's
-/// fused multiply-adds are then one instruction each instead of a call of libm's `fma` (the
-/// same bits either way).
+/// One run through the kernel (`T = f64`), compiled for the process's kernel path: with FMA
+/// the kernel's fused multiply-adds are one instruction each instead of a call of libm's `fma`
+/// (the same bits either way).
 pub(super) fn integrate_one(
     grid: &StudyGrid,
     m: &MarineConfig,
@@ -1375,22 +1392,50 @@ pub(super) fn integrate_one(
 ) -> Result<RunSeries, RunFailure> {
     let setups = std::slice::from_mut(setup);
     let (x0, settle) = (std::slice::from_ref(x0), &[settle_t0_deg][..]);
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("fma") {
-            let plain = moving_states(&setups[0].system.compass) == PLAIN_STATES;
-            // SAFETY: the CPU has the feature the function is compiled for.
-            let mut out =
-                unsafe { for_state_set!(plain, integrate_one_fma(grid, m, setups, x0, settle)) };
-            return out.pop().expect("one run");
-        }
-    }
-    integrate_block::<f64>(grid, m, setups, x0, settle)
-        .pop()
-        .expect("one run")
+    let block = LaneBlock {
+        grid,
+        m,
+        setups,
+        x0,
+        settle_t0_deg: settle,
+        one_run: true,
+    };
+    crate::simd::dispatch(block).pop().expect("one run")
 }
 
-/// One run through the kernel on [`Counted`](crate::models::flop_count::Counted) numbers: the
+/// The kernel's arguments, run on a kernel path: a block on the path's block type, or one run
+/// on `f64` (`one_run`).
+struct LaneBlock<'a> {
+    grid: &'a StudyGrid,
+    m: &'a MarineConfig,
+    setups: &'a mut [RunSetup],
+    x0: &'a [State<f64>],
+    settle_t0_deg: &'a [f64],
+    one_run: bool,
+}
+
+impl crate::simd::PerPath for LaneBlock<'_> {
+    type Output = Vec<Result<RunSeries, RunFailure>>;
+    #[inline(always)]
+    fn run<T: Real>(self) -> Self::Output {
+        let Self {
+            grid,
+            m,
+            setups,
+            x0,
+            settle_t0_deg,
+            one_run,
+        } = self;
+        let plain = moving_states(&setups[0].system.compass) == PLAIN_STATES;
+        if one_run {
+            for_state_set!(plain, integrate_states<f64>(grid, m, setups, x0, settle_t0_deg))
+        } else {
+            for_state_set!(plain, integrate_states<T>(grid, m, setups, x0, settle_t0_deg))
+        }
+    }
+}
+
+/// One run through the kernel on [`Counted`](crate::simd::flop_count::Counted) numbers: the
 /// floating-point operations the kernel does per run-step, averaged over the whole run (stages,
 /// anchors and their periodic re-anchoring, state checks, records), the same arithmetic as
 /// [`integrate_one`], so the run's results are its results (a test checks the bits).
@@ -1401,10 +1446,10 @@ pub(super) fn count_flops(
     x0: &State<f64>,
     settle_t0_deg: f64,
 ) -> (
-    crate::models::flop_count::FlopCounts,
+    crate::simd::flop_count::FlopCounts,
     Result<RunSeries, RunFailure>,
 ) {
-    use crate::models::flop_count::{take_counts, Counted};
+    use crate::simd::flop_count::{take_counts, Counted};
     let setups = std::slice::from_mut(setup);
     take_counts();
     let run =

@@ -6,10 +6,10 @@ use crate::grid::{StudyGrid, STEPS_PER_SHORTEST_PERIOD};
 use crate::models::config::{CompassVariant, DriftConfig, InitialState};
 use crate::models::frame::GroundRates;
 use crate::models::gyrocompass::{CompassParams, CutoutParams, SwingParams};
-use crate::models::lanes::{Angle, LANES};
 use crate::models::sensors::{DriftProcess, SpeedLog};
 use crate::record::{MetricId, Role, RunFailure, RunSeries, Unit};
 use crate::sampling::{stream_rng, ImpossibleDraw, Param, Sampler};
+use crate::simd::lanes::{Angle, LANES};
 use crate::trajectory::sea_state::SeaState;
 use crate::trajectory::{draw_sea, draw_voyage, ground_motion, VoyageProfile};
 use crate::units::*;
@@ -92,6 +92,38 @@ struct RunSystem {
 /// the control laws' filters: y of the acceleration compensation's differentiator, y of the
 /// cut-out's differentiator, δ_f of the speed-error corrector lag (constant when the law is off).
 const N_STATE: usize = 13;
+
+/// Where each component sits in the state vector ([`N_STATE`] of them, in this order).
+mod state_index {
+    /// α, the element's azimuth off the meridian (rad).
+    pub const ALPHA: usize = 0;
+    /// β, the spin axis's elevation (rad).
+    pub const BETA: usize = 1;
+    /// s_f, the level seen through the damper's lag (rad).
+    pub const LEVEL_FILTERED: usize = 2;
+    /// φ, the true latitude (rad).
+    pub const LAT: usize = 3;
+    /// λ, the true longitude (rad).
+    pub const LON: usize = 4;
+    /// φ_dr, the dead-reckoned latitude (rad).
+    pub const DR_LAT: usize = 5;
+    /// λ_dr, the dead-reckoned longitude (rad).
+    pub const DR_LON: usize = 6;
+    /// Distance run over ground (m).
+    pub const DISTANCE: usize = 7;
+    /// γ, the element's swing about its spin axis (rad); the components from here on move
+    /// only under the laws that have them.
+    pub const SWING: usize = 8;
+    /// γ̇ (rad/s).
+    pub const SWING_RATE: usize = 9;
+    /// y of the acceleration compensation's differentiator (m/s).
+    pub const COMP_FILTER: usize = 10;
+    /// y of the damping cut-out's differentiator (m/s).
+    pub const CUTOUT_FILTER: usize = 11;
+    /// δ_f of the speed-error corrector's lag (rad).
+    pub const CORRECTION: usize = 12;
+}
+use state_index::*;
 type State = kernel::State<f64>;
 
 impl RunSystem {
@@ -161,9 +193,9 @@ impl RunSystem {
         {
             return e;
         }
-        x[10] = e.rates.comp_filter_input_m_s;
-        x[11] = e.rates.cutout_filter_input_m_s;
-        x[12] = e.rates.correction_rad;
+        x[COMP_FILTER] = e.rates.comp_filter_input_m_s;
+        x[CUTOUT_FILTER] = e.rates.cutout_filter_input_m_s;
+        x[CORRECTION] = e.rates.correction_rad;
         self.eval(0.0, x, &mut 0, inputs)
     }
 
@@ -396,7 +428,7 @@ pub fn count_flops(
     sampler: &mut Sampler,
 ) -> Result<
     (
-        crate::models::flop_count::FlopCounts,
+        crate::simd::flop_count::FlopCounts,
         Result<RunSeries, RunFailure>,
     ),
     RunFailure,
@@ -492,13 +524,13 @@ fn prepare(m: &MarineConfig, setup: &RunSetup) -> Result<(State, f64), RunFailur
     };
     if *settled {
         let c = settle0.map_err(RunFailure::no_measurement)?;
-        x0[0] = c[0] + alpha0_rad;
-        x0[1] = c[1] + beta0_rad;
-        x0[2] = c[2];
+        x0[ALPHA] = c[0] + alpha0_rad;
+        x0[BETA] = c[1] + beta0_rad;
+        x0[LEVEL_FILTERED] = c[2];
     } else if m.compass.variant == CompassVariant::HorizontalDamping {
         // The damper starts at rest with the element.
         let e = system.eval(0.0, &x0, &mut 0, &bias_inputs);
-        x0[2] = e.rates.level_rad;
+        x0[LEVEL_FILTERED] = e.rates.level_rad;
     }
     // The control laws' filters start at rest (a no-op without them).
     system.eval_filters_at_rest(&mut x0, &bias_inputs);
@@ -558,19 +590,19 @@ fn check_state(x: &State, t_s: f64) -> Result<(), RunFailure> {
             NAMES[i]
         )));
     }
-    if x[8].abs() > 60.0 * RAD_PER_DEG {
+    if x[SWING].abs() > 60.0 * RAD_PER_DEG {
         return Err(RunFailure::domain_left(format!(
             "element swing γ = {:.1}° exceeds 60° at t = {t_s} s",
-            x[8] / RAD_PER_DEG
+            x[SWING] / RAD_PER_DEG
         )));
     }
-    if x[1].abs() > 80.0 * RAD_PER_DEG {
+    if x[BETA].abs() > 80.0 * RAD_PER_DEG {
         return Err(RunFailure::domain_left(format!(
             "spin-axis tilt beta = {:.1}° exceeds 80° at t = {t_s} s (compass toppled)",
-            x[1] / RAD_PER_DEG
+            x[BETA] / RAD_PER_DEG
         )));
     }
-    if x[3].abs() > 88.0 * RAD_PER_DEG || x[5].abs() > 88.0 * RAD_PER_DEG {
+    if x[LAT].abs() > 88.0 * RAD_PER_DEG || x[DR_LAT].abs() > 88.0 * RAD_PER_DEG {
         return Err(RunFailure::domain_left(format!(
             "vessel or DR position within 2° of a pole at t = {t_s} s"
         )));
@@ -619,17 +651,17 @@ mod tests {
         ];
         assert!(check_state(&good, 1.0).is_ok());
         let mut nan = good;
-        nan[0] = f64::NAN;
+        nan[ALPHA] = f64::NAN;
         assert!(check_state(&nan, 5.0)
             .unwrap_err()
             .detail
             .contains("`alpha` became non-finite at t = 5 s"));
         let mut toppled = good;
-        toppled[1] = 1.5;
+        toppled[BETA] = 1.5;
         let e = check_state(&toppled, 5.0).unwrap_err();
         assert!(e.detail.contains("toppled") && e.kind == crate::record::FailureKind::DomainLeft);
         let mut pole = good;
-        pole[3] = 1.56;
+        pole[LAT] = 1.56;
         assert!(check_state(&pole, 5.0).unwrap_err().detail.contains("pole"));
     }
 }

@@ -43,6 +43,17 @@ impl System for MarineGyrocompass {
     ) -> Vec<Result<RunSeries, RunFailure>> {
         simulate_block(grid, &self.0, samplers)
     }
+    fn count_flops(
+        &self,
+        grid: &StudyGrid,
+        sampler: &mut Sampler,
+    ) -> Option<Result<crate::systems::FlopCount, RunFailure>> {
+        let scope = "the lane kernel's arithmetic; the voyage's and the seaway's motion, computed per run in plain f64, not counted";
+        Some(
+            super::count_flops(grid, &self.0, sampler)
+                .map(|(counts, _run)| crate::systems::FlopCount { counts, scope }),
+        )
+    }
     fn as_any(&self) -> &dyn std::any::Any {
         self
     }

@@ -1,5 +1,5 @@
-//! [`Lanes512`]: a block of [`LANES`] runs held in one AVX-512 register, for the copy of the
-//! marine kernel compiled for AVX-512 (`systems::marine::kernel`). Its operations are the
+//! [`Lanes512`]: a block of [`LANES`] runs held in one AVX-512 register, the block type of the
+//! AVX-512 kernel path ([`mod@super::dispatch`]). Its operations are the
 //! AVX-512 instructions themselves instead of [`Lanes`]'s element-wise loops, which the
 //! compiler has to find and merge into vector instructions: in a right-hand side as long as
 //! the kernel's it can leave parts scalar, and which parts depends on unrelated edits
@@ -7,8 +7,10 @@
 //! square root, fused multiply-add, sign flip), so a lane gives the bits [`Lanes`] and `f64`
 //! give.
 //!
-//! Only the AVX-512 kernel makes these values, after the CPU was found to have the features
-//! (`is_x86_feature_detected!`); on a CPU without them any operation would fault.
+//! On a CPU without AVX-512 any operation would fault. The type is private to `simd`: its
+//! values are made only in the AVX-512 copy of a [`super::PerPath`] body, which
+//! [`super::dispatch()`] calls only with an [`super::dispatch::Avx512`] token, made only after
+//! the CPU was found to have the features.
 
 use super::lanes::{Lanes, Real, LANES};
 use core::arch::x86_64::{
@@ -20,7 +22,7 @@ use std::ops::{Add, Div, Mul, Neg, Sub};
 /// One value per run of a block, in one AVX-512 register.
 #[derive(Clone, Copy)]
 #[repr(transparent)]
-pub struct Lanes512(__m512d);
+pub(super) struct Lanes512(__m512d);
 
 impl Lanes512 {
     // Moves between the register and an array are bit casts, not the load/store intrinsics:
@@ -59,7 +61,7 @@ macro_rules! lane512_op {
             type Output = Lanes512;
             #[inline(always)]
             fn $f(self, o: Lanes512) -> Lanes512 {
-                // SAFETY: only the AVX-512 kernel makes a Lanes512 (module docs).
+                // SAFETY: a Lanes512 exists only where the CPU has AVX-512 (module docs).
                 Lanes512(unsafe { $op(self.0, o.0) })
             }
         }
@@ -82,7 +84,7 @@ impl Neg for Lanes512 {
     /// The sign bit flipped, as `-v` does (0 − v would give +0 for +0).
     #[inline(always)]
     fn neg(self) -> Lanes512 {
-        // SAFETY: only the AVX-512 kernel makes a Lanes512 (module docs).
+        // SAFETY: a Lanes512 exists only where the CPU has AVX-512 (module docs).
         Lanes512(unsafe { _mm512_xor_pd(self.0, Self::splat(-0.0).0) })
     }
 }
@@ -120,7 +122,7 @@ impl Real for Lanes512 {
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
-        // SAFETY: only the AVX-512 kernel makes a Lanes512 (module docs).
+        // SAFETY: a Lanes512 exists only where the CPU has AVX-512 (module docs).
         Lanes512(unsafe { _mm512_sqrt_pd(self.0) })
     }
     #[inline(always)]
@@ -164,10 +166,10 @@ mod tests {
 
     /// Every operation of a Lanes512 gives, lane by lane, the bits f64 gives (signed zeros,
     /// infinities, NaN, subnormals among the inputs). Skipped (it returns at once) on a CPU
-    /// without AVX-512, where the kernel never makes a Lanes512.
+    /// without AVX-512, where no Lanes512 is made.
     #[test]
     fn every_operation_gives_the_bits_of_f64_lane_by_lane() {
-        if !(is_x86_feature_detected!("avx512f") && is_x86_feature_detected!("avx512dq")) {
+        if super::super::dispatch::Avx512::detect().is_none() {
             eprintln!("no AVX-512 on this CPU: Lanes512 is not used here, nothing to check");
             return;
         }

@@ -1,11 +1,11 @@
-//! sin and cos of every lane of a block of runs by the polynomial of [`crate::trig`], so a
+//! sin and cos of every lane of a block of runs by the polynomial of [`crate::simd::poly_trig`], so a
 //! block computes them in vector registers instead of one libm call per run (for the
 //! step-start anchors of four or five angles per step). Error: within 2⁻⁵² (absolute) of libm's value for |x| < [`FAST_LIMIT_RAD`];
 //! beyond it, and for non-finite input, libm is used.
 
 use super::lanes::{Angle, Real};
-use crate::trig::sin_cos_reduced;
-pub use crate::trig::FAST_LIMIT_RAD;
+use crate::simd::poly_trig::sin_cos_reduced;
+pub use crate::simd::poly_trig::FAST_LIMIT_RAD;
 
 /// sin and cos of every run's `x`: the polynomial when every |x| < [`FAST_LIMIT_RAD`], else
 /// libm for the runs outside it.
@@ -28,7 +28,7 @@ pub fn sin_cos<T: Real>(x: T) -> Angle<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::lanes::{Lanes, LANES};
+    use crate::simd::lanes::{Lanes, LANES};
 
     #[test]
     fn large_and_non_finite_angles_fall_back_to_libm() {

@@ -4,7 +4,7 @@
 //! is reordered across or within lanes) and gives the same bits. `Lanes` is a plain array
 //! with element-wise loops: the compiler vectorises it (SSE2 everywhere, AVX2 in the copy of
 //! the kernel compiled for it, see `systems::marine::kernel`); the AVX-512 copy uses
-//! `lanes_avx512::Lanes512`, the same [`Real`] over one AVX-512 register.
+//! an AVX-512 register type, the same [`Real`] (see [`mod@super::dispatch`]).
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 

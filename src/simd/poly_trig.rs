@@ -1,5 +1,5 @@
 //! sin and cos by a branch-free polynomial, which the compiler can put in vector registers:
-//! the engine's blocks of runs ([`crate::models::fast_trig`]) and the statistics' sums over
+//! the engine's blocks of runs ([`crate::simd::fast_trig`]) and the statistics' sums over
 //! thousands of angles use it instead of one libm call per value.
 //!
 //! Method (Cody & Waite reduction, Taylor kernels): k = nearest integer to x·2/π, found with
@@ -71,35 +71,35 @@ pub fn sin_cos_reduced(x: f64) -> (f64, f64) {
 }
 
 /// sin and cos of each value of `x` into `sin` and `cos` (of `x`'s length): the polynomial,
-/// which the compiler vectorises over the slice (in AVX-512 registers on a CPU that has them,
-/// the same bits), when every |x| < [`FAST_LIMIT_RAD`], else libm for each value. For the
-/// statistics' circular means over thousands of angles.
+/// which the compiler vectorises over the slice (compiled per kernel path, the same bits on
+/// each), when every |x| < [`FAST_LIMIT_RAD`], else libm for each value. For the statistics'
+/// circular means over thousands of angles.
 pub fn sin_cos_each(x: &[f64], sin: &mut [f64], cos: &mut [f64]) {
     assert!(sin.len() == x.len() && cos.len() == x.len());
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f") {
-        // SAFETY: the CPU has AVX-512F, the one feature the function is compiled for.
-        unsafe { sin_cos_each_avx512(x, sin, cos) };
-        return;
-    }
-    sin_cos_each_in(x, sin, cos);
+    super::dispatch(SinCosEach { x, sin, cos });
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn sin_cos_each_avx512(x: &[f64], sin: &mut [f64], cos: &mut [f64]) {
-    sin_cos_each_in(x, sin, cos);
+/// [`sin_cos_each`]'s loop, compiled per kernel path (it works on `f64` slices whatever the
+/// path's block type).
+struct SinCosEach<'a> {
+    x: &'a [f64],
+    sin: &'a mut [f64],
+    cos: &'a mut [f64],
 }
 
-#[inline(always)]
-fn sin_cos_each_in(x: &[f64], sin: &mut [f64], cos: &mut [f64]) {
-    if x.iter().all(|v| v.abs() < FAST_LIMIT_RAD) {
-        for ((v, s), c) in x.iter().zip(sin.iter_mut()).zip(cos.iter_mut()) {
-            (*s, *c) = sin_cos_reduced(*v);
-        }
-    } else {
-        for ((v, s), c) in x.iter().zip(sin.iter_mut()).zip(cos.iter_mut()) {
-            (*s, *c) = v.sin_cos();
+impl super::PerPath for SinCosEach<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<T: super::Real>(self) {
+        let Self { x, sin, cos } = self;
+        if x.iter().all(|v| v.abs() < FAST_LIMIT_RAD) {
+            for ((v, s), c) in x.iter().zip(sin.iter_mut()).zip(cos.iter_mut()) {
+                (*s, *c) = sin_cos_reduced(*v);
+            }
+        } else {
+            for ((v, s), c) in x.iter().zip(sin.iter_mut()).zip(cos.iter_mut()) {
+                (*s, *c) = v.sin_cos();
+            }
         }
     }
 }
