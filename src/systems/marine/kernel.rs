@@ -17,7 +17,7 @@
 //! Compiled per vector unit and per set of moving states (`integrate_lanes`).
 
 use super::state_index::*;
-use super::{check_state, summarise, RunSetup, RunSystem, N_METRICS, N_STATE};
+use super::{check_state, summarise, DrawnRun, RunSetup, N_METRICS, N_STATE};
 use crate::grid::StudyGrid;
 use crate::integrate::{rk4_step_rhs, Rhs};
 use crate::models::config::CompassVariant;
@@ -434,7 +434,7 @@ fn eval_angles<T: Real>(
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn record_outputs<T: Real>(
-    systems: &[RunSystem],
+    systems: &[DrawnRun],
     earth: &crate::earth::Earth,
     compass: &CompassParams<T>,
     r_nmi: f64,
@@ -479,7 +479,7 @@ impl<T: Real> MotionCache<T> {
     }
 
     #[inline(always)]
-    fn at(&mut self, systems: &[RunSystem], t_s: f64, cursors: &mut [usize]) -> &Motion<T> {
+    fn at(&mut self, systems: &[DrawnRun], t_s: f64, cursors: &mut [usize]) -> &Motion<T> {
         let fresh = t_s == self.t_s || (t_s > self.t_s && t_s < self.steady_until_s);
         if !fresh || self.motion.is_none() {
             self.refresh(systems, t_s, cursors);
@@ -489,7 +489,7 @@ impl<T: Real> MotionCache<T> {
 
     /// Every lane's motion at `t_s`, kept.
     #[inline(never)]
-    fn refresh(&mut self, systems: &[RunSystem], t_s: f64, cursors: &mut [usize]) -> Motion<T> {
+    fn refresh(&mut self, systems: &[DrawnRun], t_s: f64, cursors: &mut [usize]) -> Motion<T> {
         {
             {
                 let mut steady = f64::INFINITY;
@@ -514,7 +514,7 @@ impl<T: Real> MotionCache<T> {
 
 /// The block's right-hand side over one step (its inputs held).
 struct BlockRhs<'a, T> {
-    systems: &'a [RunSystem],
+    systems: &'a [DrawnRun],
     earth: &'a crate::earth::Earth,
     compass: &'a CompassParams<T>,
     cache: &'a mut MotionCache<T>,
@@ -546,7 +546,7 @@ impl<T: Real> Rhs<T, N_STATE> for BlockRhs<'_, T> {
 /// ends on). Not cached: only the steps split at a breakpoint ask for it.
 #[inline(always)]
 fn motion_per_lane<T: Real>(
-    systems: &[RunSystem],
+    systems: &[DrawnRun],
     times_s: &[f64; LANES],
     left: &[bool; LANES],
     cursors: &mut [usize],
@@ -575,7 +575,7 @@ fn rk4_substep<T: Real, const ACTIVE: u32>(
     h_s: &[f64; LANES],
     t1_s: &[f64; LANES],
     left: &[bool; LANES],
-    systems: &[RunSystem],
+    systems: &[DrawnRun],
     earth: &crate::earth::Earth,
     compass: &CompassParams<T>,
     cursors: &mut [usize],
@@ -666,7 +666,7 @@ fn cutout_crossings<T: Real, const ACTIVE: u32>(
     moved: &[bool; LANES],
     switches: &mut [CutoutSwitch],
     hold_s: &[f64],
-    systems: &[RunSystem],
+    systems: &[DrawnRun],
     earth: &crate::earth::Earth,
     compass: &CompassParams<T>,
     cursors: &mut [usize],
@@ -935,7 +935,7 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
 ) -> Vec<Result<RunSeries, RunFailure>> {
     let n = T::N;
     assert!(setups.len() == n && x0.len() == n);
-    let systems: Vec<RunSystem> = setups.iter().map(|s| s.system.clone()).collect();
+    let systems: Vec<DrawnRun> = setups.iter().map(|s| s.system.clone()).collect();
     let earth = systems[0].earth;
     let compass: CompassParams<T> =
         gather_compass(&systems.iter().map(|s| s.compass).collect::<Vec<_>>());

@@ -72,9 +72,9 @@ pub fn summaries(m: &MarineConfig) -> Vec<MetricId> {
     v
 }
 
-/// Everything fixed for one run, SI.
+/// Everything fixed for one run once its inputs are drawn (parameters, voyage, sea), SI.
 #[derive(Debug, Clone)]
-struct RunSystem {
+struct DrawnRun {
     earth: Earth,
     compass: CompassParams,
     profile: VoyageProfile,
@@ -126,7 +126,7 @@ mod state_index {
 use state_index::*;
 type State = kernel::State<f64>;
 
-impl RunSystem {
+impl DrawnRun {
     /// The time-only motion at `t_s`, and until when it stays the same (−∞ in a seaway or a
     /// manoeuvre; see `VoyageProfile::steady_until_s`). `left`: the limit from below at a
     /// breakpoint (a step's last stage there).
@@ -259,7 +259,7 @@ pub(crate) fn draw_drift(
 /// Everything a run needs, drawn; a draw that fails becomes the run's failure.
 #[derive(Clone)]
 struct RunSetup {
-    system: RunSystem,
+    system: DrawnRun,
     x0: State,
     drift_alpha: DriftProcess,
     drift_beta: DriftProcess,
@@ -384,7 +384,7 @@ fn draw_setup(
         }
     }
     check_step_resolves_period(&compass, grid, lat0)?;
-    let system = RunSystem {
+    let system = DrawnRun {
         earth: grid.earth,
         compass,
         breakpoints_s: voyage.profile.breakpoints_s(grid.duration_s).into(),
