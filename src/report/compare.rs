@@ -10,14 +10,30 @@
 //! side on its own. Bootstraps use 1 000 resamples from a fixed-seed ChaCha8 stream, so the
 //! table is reproducible. Fewer than two values (pairs) give no interval ("—").
 //!
+//! **Pass flags** (`pass_*`) are compared as proportions, never by percentiles or KS
+//! ([`super::compare_proportions`]): Newcombe intervals of p_B − p_A, McNemar's exact test
+//! when paired, Fisher's otherwise.
+//!
+//! **Many quantities at once.** Each row carries a test (KS for a numeric quantity, the exact
+//! test for a pass flag); with m tests, about 0.05 m of them fall below 0.05 by sampling error
+//! alone, so the p-values are also given Holm-adjusted over the m tests
+//! ([`crate::stats::multiplicity::holm`]), and the table says how many were tested.
+//!
+//! **Over time**: the p95 envelope of every metric and the CEP of every position, B − A at
+//! each common output time ([`super::compare_times`]).
+//!
 //! Two results of different systems, or without a per-run quantity in common, are not
 //! comparable: [`ReportError::Incomparable`]. Both directories must be complete (a
 //! `manifest.json` and every table), as for `report`.
 
+use super::compare_proportions::{compare_flag_pairs, compare_flags, ProportionComparison};
+use super::compare_times::{time_differences, TimeDiff};
 use super::doc::{interval, num, opt, to_markdown, Block};
 use super::load::{f64s, strs, ReportError, Results};
+use crate::record::Role;
 use crate::stats::estimate::LEVEL;
 use crate::stats::ks::ks_two_sample;
+use crate::stats::multiplicity::{holm, tests_counted};
 use crate::stats::normal::two_sided_z;
 use crate::stats::percentile_sorted;
 use polars::prelude::*;
@@ -63,6 +79,9 @@ pub struct Comparison {
     pub diff_p95: (f64, f64, f64),
     pub ks_d: f64,
     pub ks_p: f64,
+    /// `ks_p` Holm-adjusted over every test of the comparison (the raw p until
+    /// [`compare_dirs`] adjusts it).
+    pub ks_p_holm: f64,
 }
 
 pub struct CompareResult {
@@ -71,7 +90,14 @@ pub struct CompareResult {
     pub design: Design,
     /// Why this design: the seeds and run sets the manifests show.
     pub design_reason: String,
+    /// The numeric per-run quantities.
     pub rows: Vec<Comparison>,
+    /// The pass flags, compared as proportions.
+    pub proportions: Vec<ProportionComparison>,
+    /// Per-time differences of the p95 envelopes and CEPs.
+    pub times: Vec<TimeDiff>,
+    /// Tests the Holm adjustment counted (KS and exact tests with a p-value).
+    pub tests: usize,
 }
 
 fn mean_var(v: &[f64]) -> (f64, f64) {
@@ -155,6 +181,7 @@ pub fn compare_samples(quantity: &str, a: &[f64], b: &[f64], seed: u64) -> Compa
         diff_p95: (pb - pa, blo, bhi),
         ks_d,
         ks_p,
+        ks_p_holm: ks_p,
     }
 }
 
@@ -204,6 +231,7 @@ pub fn compare_paired(quantity: &str, pairs: &[(f64, f64)], seed: u64) -> Compar
         diff_p95: (pb - pa, blo, bhi),
         ks_d,
         ks_p,
+        ks_p_holm: ks_p,
     }
 }
 
@@ -300,7 +328,39 @@ pub fn compare_dirs(a: &Path, b: &Path) -> Result<CompareResult, ReportError> {
         )));
     }
     let (design, design_reason) = design_of(&ra, &rb);
-    let rows = names
+    let is_flag = |name: &String| {
+        ra.quantities
+            .per_run
+            .iter()
+            .any(|q| &q.name == name && q.role == Role::PassFlag)
+    };
+    let (flags, names): (Vec<String>, Vec<String>) = names.into_iter().partition(is_flag);
+    let mut proportions: Vec<ProportionComparison> = flags
+        .iter()
+        .filter_map(|name| {
+            let (va, vb) = (by_run(&ra, name), by_run(&rb, name));
+            let pass = |x: f64| x != 0.0;
+            match design {
+                Design::Paired => {
+                    let pairs: Vec<(bool, bool)> = va
+                        .iter()
+                        .filter_map(|(run, x)| {
+                            let y = vb.iter().find(|(r, _)| r == run)?.1?;
+                            Some((pass((*x)?), pass(y)))
+                        })
+                        .collect();
+                    compare_flag_pairs(name, &pairs)
+                }
+                Design::Unpaired => {
+                    let f = |v: &[(u32, Option<f64>)]| {
+                        v.iter().filter_map(|p| p.1.map(pass)).collect::<Vec<_>>()
+                    };
+                    compare_flags(name, &f(&va), &f(&vb))
+                }
+            }
+        })
+        .collect();
+    let mut rows: Vec<Comparison> = names
         .iter()
         .enumerate()
         .map(|(i, name)| {
@@ -324,12 +384,29 @@ pub fn compare_dirs(a: &Path, b: &Path) -> Result<CompareResult, ReportError> {
             }
         })
         .collect();
+    // Holm over every test of the comparison: the KS tests of the numeric quantities and the
+    // exact tests of the pass flags.
+    let raw: Vec<f64> = rows
+        .iter()
+        .map(|c| c.ks_p)
+        .chain(proportions.iter().map(|c| c.p_value))
+        .collect();
+    let adjusted = holm(&raw);
+    for (c, p) in rows.iter_mut().zip(&adjusted) {
+        c.ks_p_holm = *p;
+    }
+    for (c, p) in proportions.iter_mut().zip(&adjusted[rows.len()..]) {
+        c.p_adjusted = *p;
+    }
     Ok(CompareResult {
         a: a.to_path_buf(),
         b: b.to_path_buf(),
         design,
         design_reason,
         rows,
+        proportions,
+        times: time_differences(&ra, &rb),
+        tests: tests_counted(&raw),
     })
 }
 
@@ -357,8 +434,9 @@ impl CompareResult {
             "95 % CI (bootstrap)",
             "KS D",
             "KS p",
+            "KS p (Holm)",
         ];
-        let rows = self
+        let rows: Vec<Vec<String>> = self
             .rows
             .iter()
             .map(|c| {
@@ -378,14 +456,101 @@ impl CompareResult {
                     interval(finite(c.diff_p95.1), finite(c.diff_p95.2)),
                     num(c.ks_d),
                     opt(finite(c.ks_p)),
+                    opt(finite(c.ks_p_holm)),
+                ]
+            })
+            .collect();
+        let mut blocks = vec![
+            Block::Heading(1, "gyromc compare".into()),
+            Block::Paragraph(format!("A = `{}`, B = `{}`. Differences are B − A over the runs that succeeded; an interval excluding 0, or an adjusted p below 0.05, marks a difference larger than sampling error. \"—\": too few runs for an interval.", self.a.display(), self.b.display())),
+            Block::Paragraph(format!("Design: {}.", self.design_reason)),
+        ];
+        if self.tests > 1 {
+            blocks.push(Block::Paragraph(format!(
+                "**{} quantities tested at once** ({} KS tests, {} tests of pass probabilities): with no difference at all, each still falls below p = 0.05 one time in twenty, so the p-values are also shown adjusted by Holm's step-down method (Holm 1979), which keeps the chance of flagging any unchanged quantity at 5 %. Read the adjusted p.",
+                self.tests,
+                self.rows.iter().filter(|c| c.ks_p.is_finite()).count(),
+                self.proportions.len(),
+            )));
+        }
+        if !rows.is_empty() {
+            blocks.push(Block::Table {
+                header: header.iter().map(|s| s.to_string()).collect(),
+                rows,
+            });
+        }
+        blocks.extend(self.proportion_blocks());
+        blocks.extend(super::compare_times::blocks(&self.times));
+        blocks
+    }
+
+    /// The pass flags' table: proportions with Wilson intervals, the Newcombe interval of the
+    /// difference and the exact test.
+    fn proportion_blocks(&self) -> Vec<Block> {
+        if self.proportions.is_empty() {
+            return Vec::new();
+        }
+        let paired = self.design == Design::Paired;
+        let method = if paired {
+            "Newcombe's interval for paired proportions (method 10 of Newcombe 1998, \"Improved confidence intervals for the difference between binomial proportions based on paired data\") and McNemar's exact test on the discordant pairs (runs that pass in one study and fail in the other)"
+        } else {
+            "Newcombe's hybrid score interval (method 10 of Newcombe 1998, \"Interval estimation for the difference between independent proportions\") and Fisher's exact test"
+        };
+        let header: Vec<String> = [
+            "quantity",
+            if paired { "pairs" } else { "n A / n B" },
+            "P(pass) A [95 % Wilson]",
+            "P(pass) B [95 % Wilson]",
+            "Δ (B − A)",
+            "95 % CI (Newcombe)",
+            if paired {
+                "test (B only / A only)"
+            } else {
+                "test"
+            },
+            "p",
+            "p (Holm)",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let rows = self
+            .proportions
+            .iter()
+            .map(|c| {
+                vec![
+                    format!("`{}`", c.quantity),
+                    if c.paired {
+                        c.n_a.to_string()
+                    } else {
+                        format!("{} / {}", c.n_a, c.n_b)
+                    },
+                    format!(
+                        "{} {}",
+                        num(c.p_a()),
+                        interval(Some(c.ci_a.0), Some(c.ci_a.1))
+                    ),
+                    format!(
+                        "{} {}",
+                        num(c.p_b()),
+                        interval(Some(c.ci_b.0), Some(c.ci_b.1))
+                    ),
+                    num(c.diff.0),
+                    interval(Some(c.diff.1), Some(c.diff.2)),
+                    if c.paired {
+                        format!("{} ({} / {})", c.test_name(), c.b_only, c.a_only)
+                    } else {
+                        c.test_name().to_string()
+                    },
+                    num(c.p_value),
+                    num(c.p_adjusted),
                 ]
             })
             .collect();
         vec![
-            Block::Heading(1, "gyromc compare".into()),
-            Block::Paragraph(format!("A = `{}`, B = `{}`. Differences are B − A over the runs that succeeded; an interval excluding 0, or a KS p below 0.05, marks a difference larger than sampling error. \"—\": too few runs for an interval.", self.a.display(), self.b.display())),
-            Block::Paragraph(format!("Design: {}.", self.design_reason)),
-            Block::Table { header: header.iter().map(|s| s.to_string()).collect(), rows },
+            Block::Heading(2, "Pass probabilities".into()),
+            Block::Paragraph(format!("Pass flags compared as proportions (a percentile or a KS test of a pass/fail column says nothing): the fraction of runs that pass, with its Wilson interval, and the difference with {method}.")),
+            Block::Table { header, rows },
         ]
     }
 
@@ -393,50 +558,93 @@ impl CompareResult {
         to_markdown(&self.blocks())
     }
 
+    /// compare.parquet: one row per quantity, the numeric quantities (`kind` "numeric", test
+    /// KS) then the pass flags (`kind` "proportion": means are pass probabilities, `diff_mean`
+    /// the difference with its Newcombe interval, no p95 or KS).
     pub fn frame(&self) -> PolarsResult<DataFrame> {
-        let f = |g: &dyn Fn(&Comparison) -> f64| -> Vec<Option<f64>> {
-            self.rows.iter().map(|c| finite(g(c))).collect()
+        let (nr, np) = (self.rows.len(), self.proportions.len());
+        let both = |g: &dyn Fn(&Comparison) -> f64, h: &dyn Fn(&ProportionComparison) -> f64| {
+            self.rows
+                .iter()
+                .map(|c| finite(g(c)))
+                .chain(self.proportions.iter().map(|c| finite(h(c))))
+                .collect::<Vec<Option<f64>>>()
         };
-        let u = |g: &dyn Fn(&Comparison) -> usize| -> Vec<u32> {
-            self.rows.iter().map(|c| g(c) as u32).collect()
+        let numeric = |g: &dyn Fn(&Comparison) -> f64| both(g, &|_| f64::NAN);
+        let count = |g: &dyn Fn(&Comparison) -> usize, h: &dyn Fn(&ProportionComparison) -> u64| {
+            self.rows
+                .iter()
+                .map(|c| g(c) as u32)
+                .chain(self.proportions.iter().map(|c| h(c) as u32))
+                .collect::<Vec<u32>>()
         };
+        let text = |g: &dyn Fn(&Comparison) -> String,
+                    h: &dyn Fn(&ProportionComparison) -> String| {
+            self.rows
+                .iter()
+                .map(g)
+                .chain(self.proportions.iter().map(h))
+                .collect::<Vec<String>>()
+        };
+        let passes = |h: &dyn Fn(&ProportionComparison) -> u64| {
+            std::iter::repeat_n(None, nr)
+                .chain(self.proportions.iter().map(|c| Some(h(c) as u32)))
+                .collect::<Vec<Option<u32>>>()
+        };
+        let pairs = |c: &ProportionComparison| if c.paired { c.n_a } else { 0 };
         DataFrame::new(
-            self.rows.len(),
+            nr + np,
             vec![
                 Column::new(
                     "quantity".into(),
-                    self.rows
-                        .iter()
-                        .map(|c| c.quantity.as_str())
-                        .collect::<Vec<_>>(),
+                    text(&|c| c.quantity.clone(), &|c| c.quantity.clone()),
+                ),
+                Column::new(
+                    "kind".into(),
+                    text(&|_| "numeric".into(), &|_| "proportion".into()),
                 ),
                 Column::new(
                     "design".into(),
-                    self.rows
-                        .iter()
-                        .map(|c| c.design.name())
-                        .collect::<Vec<_>>(),
+                    text(&|c| c.design.name().into(), &|_| self.design.name().into()),
                 ),
-                Column::new("n_a".into(), u(&|c| c.n_a)),
-                Column::new("n_b".into(), u(&|c| c.n_b)),
-                Column::new("n_pairs".into(), u(&|c| c.n_pairs)),
-                Column::new("mean_a".into(), f(&|c| c.mean_a)),
-                Column::new("mean_b".into(), f(&|c| c.mean_b)),
-                Column::new("diff_mean".into(), f(&|c| c.diff_mean.0)),
-                Column::new("diff_mean_lo".into(), f(&|c| c.diff_mean.1)),
-                Column::new("diff_mean_hi".into(), f(&|c| c.diff_mean.2)),
-                Column::new("p95_a".into(), f(&|c| c.p95_a)),
-                Column::new("p95_b".into(), f(&|c| c.p95_b)),
-                Column::new("diff_p95".into(), f(&|c| c.diff_p95.0)),
-                Column::new("diff_p95_lo".into(), f(&|c| c.diff_p95.1)),
-                Column::new("diff_p95_hi".into(), f(&|c| c.diff_p95.2)),
-                Column::new("ks_d".into(), f(&|c| c.ks_d)),
-                Column::new("ks_p".into(), f(&|c| c.ks_p)),
+                Column::new("n_a".into(), count(&|c| c.n_a, &|c| c.n_a)),
+                Column::new("n_b".into(), count(&|c| c.n_b, &|c| c.n_b)),
+                Column::new("n_pairs".into(), count(&|c| c.n_pairs, &pairs)),
+                Column::new("passes_a".into(), passes(&|c| c.passes_a)),
+                Column::new("passes_b".into(), passes(&|c| c.passes_b)),
+                Column::new("mean_a".into(), both(&|c| c.mean_a, &|c| c.p_a())),
+                Column::new("mean_a_lo".into(), both(&|_| f64::NAN, &|c| c.ci_a.0)),
+                Column::new("mean_a_hi".into(), both(&|_| f64::NAN, &|c| c.ci_a.1)),
+                Column::new("mean_b".into(), both(&|c| c.mean_b, &|c| c.p_b())),
+                Column::new("mean_b_lo".into(), both(&|_| f64::NAN, &|c| c.ci_b.0)),
+                Column::new("mean_b_hi".into(), both(&|_| f64::NAN, &|c| c.ci_b.1)),
+                Column::new("diff_mean".into(), both(&|c| c.diff_mean.0, &|c| c.diff.0)),
+                Column::new(
+                    "diff_mean_lo".into(),
+                    both(&|c| c.diff_mean.1, &|c| c.diff.1),
+                ),
+                Column::new(
+                    "diff_mean_hi".into(),
+                    both(&|c| c.diff_mean.2, &|c| c.diff.2),
+                ),
+                Column::new("p95_a".into(), numeric(&|c| c.p95_a)),
+                Column::new("p95_b".into(), numeric(&|c| c.p95_b)),
+                Column::new("diff_p95".into(), numeric(&|c| c.diff_p95.0)),
+                Column::new("diff_p95_lo".into(), numeric(&|c| c.diff_p95.1)),
+                Column::new("diff_p95_hi".into(), numeric(&|c| c.diff_p95.2)),
+                Column::new("ks_d".into(), numeric(&|c| c.ks_d)),
+                Column::new("ks_p".into(), numeric(&|c| c.ks_p)),
+                Column::new(
+                    "test".into(),
+                    text(&|_| "KS".into(), &|c| c.test_name().into()),
+                ),
+                Column::new("p_value".into(), both(&|c| c.ks_p, &|c| c.p_value)),
+                Column::new("p_holm".into(), both(&|c| c.ks_p_holm, &|c| c.p_adjusted)),
             ],
         )
     }
 
-    /// compare.md and compare.parquet into `dir`.
+    /// compare.md, compare.parquet and compare_times.parquet into `dir`.
     pub fn write(&self, dir: &Path) -> Result<(), ReportError> {
         // Like a run's --out: a new or empty directory or a gyromc one, never another
         // program's files.
@@ -445,9 +653,18 @@ impl CompareResult {
             path: dir.to_path_buf(),
             message: e.to_string(),
         })?;
-        crate::output::owned::claim(dir, ["compare.parquet", "compare.md"])?;
+        crate::output::owned::claim(
+            dir,
+            ["compare.parquet", "compare_times.parquet", "compare.md"],
+        )?;
         let path = dir.join("compare.parquet");
         let mut df = self.frame().map_err(|e| ReportError::Bad {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+        crate::output::write::write_parquet(&path, &mut df, Vec::new())?;
+        let path = dir.join("compare_times.parquet");
+        let mut df = super::compare_times::frame(&self.times).map_err(|e| ReportError::Bad {
             path: path.clone(),
             message: e.to_string(),
         })?;

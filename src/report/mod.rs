@@ -1,6 +1,8 @@
 //! Reports and comparisons of results directories: `gyromc report` (Markdown, HTML, plots,
 //! CSV) and `gyromc compare`. They read what `output` wrote, never the engine's records.
 pub mod compare;
+pub mod compare_proportions;
+pub mod compare_times;
 pub mod compliance;
 pub mod content;
 pub mod design;

@@ -1,5 +1,5 @@
 //! Pure numerics on samples (no knowledge of studies or records): summaries, order statistics
-//! and their intervals, circular statistics, bivariate-normal position statistics, KS, SRC and
+//! and their intervals, circular statistics, bivariate-normal position statistics, KS, comparisons of proportions and multiplicity adjustment, SRC and
 //! Spearman sensitivities, Sobol indices. Percentiles interpolate linearly between order statistics (Hyndman–Fan type 7, the default
 //! of NumPy and of polars' `quantile(…, "linear")`).
 
@@ -8,9 +8,11 @@ pub mod circular;
 pub mod estimate;
 pub mod ks;
 pub mod merged;
+pub mod multiplicity;
 pub mod normal;
 pub mod order;
 pub mod position;
+pub mod proportions;
 pub mod sensitivity;
 pub mod sobol;
 
