@@ -229,9 +229,17 @@ pub struct SensitivityRow {
     pub transform: Option<&'static str>,
     pub n: usize,
     pub spearman: f64,
+    /// 95 % interval of ρ (Fisher z).
+    pub spearman_lo: f64,
+    pub spearman_hi: f64,
     pub src: f64,
+    /// 95 % interval of SRC (± 1.96 HC3 standard errors).
+    pub src_lo: f64,
+    pub src_hi: f64,
     pub r2: f64,
     pub rank: usize,
+    /// Both intervals cover 0: not distinguishable from noise at this number of runs.
+    pub noise: bool,
 }
 
 /// Span (in the parameter's unit) from which a degree-valued input counts as periodic.
@@ -256,8 +264,9 @@ pub fn is_periodic_input(path: &str, dist: &Dist) -> bool {
     span >= PERIODIC_SPAN_DEG
 }
 
-/// Spearman ρ, SRC and R² of every per-run quantity (pass verdicts excepted) on every sampled
-/// input, over the good runs where the output is finite; rows in tornado order per output.
+/// Spearman ρ, SRC and R² of every per-run quantity (pass verdicts and constant outputs
+/// excepted: nothing varies to rank) on every sampled input, over the good runs where the
+/// output is finite; rows in tornado order per output, each measure with its 95 % interval.
 /// Inputs whose path is in `periodic` (see [`is_periodic_input`]) enter the regression as two
 /// regressors, sin and cos of the angle in degrees: a linear term in an angle that wraps at
 /// 360° would rank a harmless full-circle input by the artefact of where the circle is cut.
@@ -329,6 +338,9 @@ pub fn sensitivity_table(
                 return rows;
             }
             let y: Vec<f64> = keep.iter().map(|&i| values[i]).collect();
+            if y.iter().all(|v| *v == y[0]) {
+                return rows;
+            }
             let (sens, r2) = if keep == all_finite {
                 sensitivity::analyse_ranked(&names, &x_all, &x_all_ranks, &y)
             } else {
@@ -340,13 +352,18 @@ pub fn sensitivity_table(
                     .find(|r| r.0 == s.input)
                     .expect("a regressor");
                 rows.push(SensitivityRow {
+                    noise: s.is_noise(),
                     output: output.name.clone(),
                     parameter: r.1.to_string(),
                     transform: r.2,
                     input: s.input,
                     n: keep.len(),
                     spearman: s.spearman,
+                    spearman_lo: s.spearman_ci.0,
+                    spearman_hi: s.spearman_ci.1,
                     src: s.src,
+                    src_lo: s.src_ci.0,
+                    src_hi: s.src_ci.1,
                     r2,
                     rank: s.rank,
                 });

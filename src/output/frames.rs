@@ -184,7 +184,8 @@ pub fn summary_frame(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
     frame(rows.len(), keys, values)
 }
 
-/// `sensitivity.parquet`: output, input, n, spearman, src, r2, rank (1 = largest |SRC|).
+/// `sensitivity.parquet`: output, input, n, spearman and src with their 95 % intervals, r2,
+/// rank (1 = largest |SRC|), noise (both intervals cover 0).
 pub fn sensitivity_frame(rows: &[SensitivityRow]) -> PolarsResult<DataFrame> {
     let keys = vec![
         Column::new(
@@ -215,13 +216,21 @@ pub fn sensitivity_frame(rows: &[SensitivityRow]) -> PolarsResult<DataFrame> {
         keys,
         vec![
             ("spearman", col(rows, |r| r.spearman)),
+            ("spearman_lo", col(rows, |r| r.spearman_lo)),
+            ("spearman_hi", col(rows, |r| r.spearman_hi)),
             ("src", col(rows, |r| r.src)),
+            ("src_lo", col(rows, |r| r.src_lo)),
+            ("src_hi", col(rows, |r| r.src_hi)),
             ("r2", col(rows, |r| r.r2)),
         ],
     )?;
     df.with_column(Column::new(
         "rank".into(),
         rows.iter().map(|r| r.rank as u32).collect::<Vec<_>>(),
+    ))?;
+    df.with_column(Column::new(
+        "noise".into(),
+        rows.iter().map(|r| r.noise).collect::<Vec<_>>(),
     ))?;
     Ok(df)
 }

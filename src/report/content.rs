@@ -7,7 +7,6 @@ use super::load::{get, summary_rows, value, Results, Row};
 use super::options::ReportOptions;
 use super::simulated::{mark_swept, param_text, params, simulated_rows, SWEPT};
 use crate::sampling::dist::display_number;
-use crate::stats::order::runs_for_half_width;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -114,13 +113,13 @@ fn swept_variables(sweep: &serde_json::Value) -> Vec<(String, String)> {
         .unwrap_or_default()
 }
 
-fn key_statistics(rows: &[Row], opts: &ReportOptions, blocks: &mut Vec<Block>) {
+fn key_statistics(r: &Results, rows: &[Row], opts: &ReportOptions, blocks: &mut Vec<Block>) {
     blocks.push(Block::Heading(
         2,
         "Key statistics of the per-run quantities".into(),
     ));
     blocks.push(Block::Paragraph(
-        "Over the runs that succeeded. Mean intervals are mean ± 1.96 s/√n; percentile intervals are distribution-free, from order statistics (the number of runs below the true p-quantile is Binomial(n, p)); **95/95 bound** is the Wilks one-sided tolerance bound: at least 95 % of all runs lie below it with 95 % confidence (the largest of 59 runs already is one). **Runs for ±X %** is how many runs would make the p95 interval's half-width X % of p95 (intervals narrow as 1/√n).".into(),
+        "Over the runs that succeeded. Mean intervals are mean ± 1.96 s/√n; percentile intervals are distribution-free, from order statistics (the number of runs below the true p-quantile is Binomial(n, p)); **95/95 bound** is the Wilks one-sided tolerance bound: at least 95 % of all runs lie below it with 95 % confidence (the largest of 59 runs already is one). **Runs for ±X %** is how many runs would make the p95's 95 % interval ±X % of p95, from the estimator's variance p(1 − p)/(n f²) with the density f at p95 estimated from these runs (Hall–Sheather bandwidth), and never fewer than 72, the fewest runs for which the p95 has a distribution-free interval. The estimate is itself uncertain (by up to a factor of 2 at 200 runs).".into(),
     ));
     let mut quantities: Vec<&str> = Vec::new();
     for r in rows
@@ -174,13 +173,7 @@ fn key_statistics(rows: &[Row], opts: &ReportOptions, blocks: &mut Vec<Block>) {
     let tail_rows = quantities
         .iter()
         .map(|q| {
-            let p95 = get(rows, q, "p95");
-            let needed = p95.and_then(|r| match (r.value, r.lo, r.hi) {
-                (Some(v), Some(lo), Some(hi)) => {
-                    runs_for_half_width(r.n, 0.5 * (hi - lo), opts.rel_half_width * v.abs())
-                }
-                _ => None,
-            });
+            let needed = super::ranking::runs_for_p95(r, q, opts.rel_half_width);
             vec![
                 format!("`{q}`"),
                 opt(value(rows, q, "p95")),
@@ -382,7 +375,7 @@ pub fn build(r: &Results, opts: &ReportOptions, plots_dir: &Path) -> Result<Vec<
     let place = |b: &mut Vec<Block>, p: Place| {
         b.extend(figs.iter().filter(|(q, _)| *q == p).map(|(_, f)| f.clone()))
     };
-    key_statistics(&rows, opts, &mut b);
+    key_statistics(r, &rows, opts, &mut b);
     place(&mut b, Place::Quantities);
     position_section(r, &rows, &mut b);
     place(&mut b, Place::Position);

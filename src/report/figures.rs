@@ -232,10 +232,15 @@ pub fn figures(
         ));
     }
     for (o, r2, v) in sens {
-        let top: Vec<&(String, f64, f64)> = v.iter().take(10).collect();
-        let names: Vec<String> = top.iter().map(|x| x.0.clone()).collect();
-        let src: Vec<f64> = top.iter().map(|x| x.1).collect();
-        let rho: Vec<f64> = top.iter().map(|x| x.2).collect();
+        let bars: Vec<plots::TornadoBar> = v
+            .iter()
+            .take(10)
+            .map(|x| plots::TornadoBar {
+                name: x.input.clone(),
+                src: (x.src, x.src_ci.0, x.src_ci.1),
+                rho: (x.rho, x.rho_ci.0, x.rho_ci.1),
+            })
+            .collect();
         let (name, unit) = r.split_name(o);
         let label = if unit.is_empty() {
             name
@@ -246,16 +251,14 @@ pub fn figures(
             plots_dir,
             &format!("tornado_{o}"),
             &format!("Sensitivity of {label}, R² = {}", num(*r2)),
-            &names,
-            &src,
-            &rho,
+            &bars,
         )?;
         out.push((
             Place::Sensitivity,
             figure(
                 files,
-                format!("Bar chart of the {} inputs with the largest effect on {label}", names.len()),
-                format!("`{o}`: bars are the standardised regression coefficients (SRC), dots Spearman ρ; inputs by |SRC|, largest at the top."),
+                format!("Bar chart of the {} inputs with the largest effect on {label}", bars.len()),
+                format!("`{o}`: bars are the standardised regression coefficients (SRC), dots Spearman ρ, whiskers their 95 % intervals; inputs by |SRC|, largest at the top. Hollow bars and rings: the interval covers 0, not distinguishable from noise."),
             ),
         ));
     }

@@ -540,25 +540,36 @@ pub fn scatter(
     )
 }
 
+/// One input's row of a tornado chart: SRC and Spearman ρ as (value, lo, hi) of their 95 %
+/// intervals (NaN where undefined).
+pub struct TornadoBar {
+    pub name: String,
+    pub src: (f64, f64, f64),
+    pub rho: (f64, f64, f64),
+}
+
+/// An interval that holds 0: the bar or dot is drawn hollow (not distinguishable from noise).
+fn holds_zero(v: (f64, f64, f64)) -> bool {
+    v.1 <= 0.0 && 0.0 <= v.2
+}
+
 fn tornado_chart<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
-    names: &[String],
-    src: &[f64],
-    rho: &[f64],
+    bars: &[TornadoBar],
 ) -> Res
 where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
-    let k = names.len().max(1) as i32;
-    let m = src
+    let k = bars.len().max(1) as i32;
+    let m = bars
         .iter()
-        .chain(rho)
+        .flat_map(|b| [b.src.0, b.src.1, b.src.2, b.rho.0, b.rho.1, b.rho.2])
         .filter(|v| v.is_finite())
         .map(|v| v.abs())
         .fold(0.0, f64::max)
-        .max(0.05)
+        .clamp(0.05, 1.0)
         * 1.1;
     let mut chart = ChartBuilder::on(root)
         .caption(title, text(22))
@@ -575,48 +586,90 @@ where
         .axis_desc_style(text(18))
         .y_labels(k as usize)
         .y_label_formatter(&|v| match v {
-            SegmentValue::CenterOf(i) => {
-                names.get((k - 1 - i) as usize).cloned().unwrap_or_default()
-            }
+            SegmentValue::CenterOf(i) => bars
+                .get((k - 1 - i) as usize)
+                .map(|b| b.name.clone())
+                .unwrap_or_default(),
             _ => String::new(),
         })
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
-    // Largest effect at the top: rank 1 goes to segment k − 1.
+    let clip = |x: f64| x.clamp(-m, m);
+    // Largest effect at the top: rank 1 goes to segment k − 1. A bar whose interval holds 0
+    // is an outline only, so that noise does not read as a finding.
     chart
         .draw_series(
-            src.iter()
+            bars.iter()
                 .enumerate()
-                .filter(|(_, v)| v.is_finite())
-                .map(|(i, v)| {
+                .filter(|(_, b)| b.src.0.is_finite())
+                .map(|(i, b)| {
                     let seg = k - 1 - i as i32;
+                    let style = if holds_zero(b.src) {
+                        BAND.stroke_width(2)
+                    } else {
+                        BAND.mix(0.75).filled()
+                    };
                     let mut r = Rectangle::new(
                         [
                             (0.0, SegmentValue::Exact(seg)),
-                            (*v, SegmentValue::Exact(seg + 1)),
+                            (b.src.0, SegmentValue::Exact(seg + 1)),
                         ],
-                        BAND.mix(0.75).filled(),
+                        style,
                     );
                     r.set_margin(6, 6, 0, 0);
                     r
                 }),
         )?
-        .label("SRC")
+        .label("SRC (hollow: 95 % interval covers 0, noise)")
         .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 24, y + 6)], BAND.mix(0.75).filled()));
+    // The intervals as whiskers through the middle of each row.
+    chart.draw_series(
+        bars.iter()
+            .enumerate()
+            .filter(|(_, b)| b.src.1.is_finite() && b.src.2.is_finite())
+            .map(|(i, b)| {
+                PathElement::new(
+                    vec![
+                        (clip(b.src.1), SegmentValue::CenterOf(k - 1 - i as i32)),
+                        (clip(b.src.2), SegmentValue::CenterOf(k - 1 - i as i32)),
+                    ],
+                    BLACK.stroke_width(2),
+                )
+            }),
+    )?;
+    chart.draw_series(
+        bars.iter()
+            .enumerate()
+            .filter(|(_, b)| b.rho.1.is_finite() && b.rho.2.is_finite())
+            .map(|(i, b)| {
+                PathElement::new(
+                    vec![
+                        (clip(b.rho.1), SegmentValue::CenterOf(k - 1 - i as i32)),
+                        (clip(b.rho.2), SegmentValue::CenterOf(k - 1 - i as i32)),
+                    ],
+                    MEAN.stroke_width(1),
+                )
+            }),
+    )?;
     chart
         .draw_series(
-            rho.iter()
+            bars.iter()
                 .enumerate()
-                .filter(|(_, v)| v.is_finite())
-                .map(|(i, v)| {
+                .filter(|(_, b)| b.rho.0.is_finite())
+                .map(|(i, b)| {
+                    let style = if holds_zero(b.rho) {
+                        MEAN.stroke_width(2)
+                    } else {
+                        MEAN.filled()
+                    };
                     Circle::new(
-                        (*v, SegmentValue::CenterOf(k - 1 - i as i32)),
+                        (b.rho.0, SegmentValue::CenterOf(k - 1 - i as i32)),
                         6,
-                        MEAN.filled(),
+                        style,
                     )
                 }),
         )?
-        .label("Spearman ρ")
+        .label("Spearman ρ (ring: interval covers 0)")
         .legend(|(x, y)| Circle::new((x + 12, y), 6, MEAN.filled()));
     chart
         .configure_series_labels()
@@ -628,18 +681,17 @@ where
     Ok(())
 }
 
-/// Tornado chart: inputs in rank order (largest first, at the top), SRC bars, ρ dots.
+/// Tornado chart: inputs in rank order (largest first, at the top), SRC bars, ρ dots, their
+/// 95 % intervals as whiskers; a bar or dot whose interval covers 0 is drawn hollow.
 pub fn tornado(
     dir: &Path,
     stem: &str,
     title: &str,
-    names: &[String],
-    src: &[f64],
-    rho: &[f64],
+    bars: &[TornadoBar],
 ) -> Result<(String, String), String> {
-    let h = (140 + 44 * names.len() as u32).max(320);
+    let h = (140 + 44 * bars.len() as u32).max(320);
     both!(dir, stem, (1100, h), |root: &DrawingArea<_, _>| {
-        tornado_chart(root, title, names, src, rho)
+        tornado_chart(root, title, bars)
     })
 }
 

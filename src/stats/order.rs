@@ -159,6 +159,53 @@ pub fn mean_ci(values: &[f64], level: f64) -> (f64, f64, f64, f64) {
     (mean, se, mean - z * se, mean + z * se)
 }
 
+/// Fewest runs for which the 95 % interval of the p-quantile would have a half-width of at
+/// most `rel` · |ξ̂_p|, from the estimator's variance: the sample quantile is asymptotically
+/// normal with variance p(1 − p)/(n f(ξ_p)²) (Bahadur's representation), so the half-width is
+/// z √(p(1 − p)/n) s with s = 1/f(ξ_p) the sparsity. s is estimated from the sorted sample by
+/// the difference quotient (X₍⌈n(p+h)⌉₎ − X₍⌈n(p−h)⌉₎)/(2h) with the Hall–Sheather bandwidth
+/// h = n^(−1/3) z^(2/3) [1.5 φ(Φ⁻¹(p))²/(2 Φ⁻¹(p)² + 1)]^(1/3) (P. Hall and S. J. Sheather, "On
+/// the distribution of a studentized quantile", *Journal of the Royal Statistical Society B*
+/// 50, 381–391, 1988), one-sided at the sample's ends. The answer is at least the fewest runs
+/// for which the distribution-free interval of [`percentile_ranks`] is closed on both sides
+/// (72 for the p95 at 95 %): below that no run count gives the interval the report prints.
+/// None for fewer than 10 values, a zero quantile or a non-finite value.
+pub fn runs_for_quantile_precision(sorted: &[f64], p: f64, rel: f64, level: f64) -> Option<usize> {
+    let n = sorted.len();
+    if n < 10
+        || rel.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+        || sorted.iter().any(|x| !x.is_finite())
+    {
+        return None;
+    }
+    let q = crate::stats::percentile_sorted(sorted, p);
+    if q == 0.0 {
+        return None;
+    }
+    let z = two_sided_z(level);
+    let zp = super::normal::quantile(p);
+    let h = (n as f64).powf(-1.0 / 3.0)
+        * z.powf(2.0 / 3.0)
+        * (1.5 * super::normal::pdf(zp).powi(2) / (2.0 * zp * zp + 1.0)).powf(1.0 / 3.0);
+    let rank = |f: f64| ((n as f64 * f).ceil() as usize).clamp(1, n);
+    let (lo, hi) = (rank(p - h), rank(p + h));
+    let (plo, phi) = ((lo as f64) / n as f64, (hi as f64) / n as f64);
+    let sparsity = (sorted[hi - 1] - sorted[lo - 1]) / (phi - plo).max(1.0 / n as f64);
+    let needed = (z * sparsity / (rel * q.abs())).powi(2) * p * (1.0 - p);
+    Some((needed.ceil() as usize).max(min_runs_for_closed_interval(p, level)))
+}
+
+/// Fewest runs whose order-statistic interval of the p-quantile ([`percentile_ranks`]) has both
+/// ends.
+pub fn min_runs_for_closed_interval(p: f64, level: f64) -> usize {
+    (1..100_000)
+        .find(|&n| {
+            let r = percentile_ranks(n, p, level);
+            r.lower.is_some() && r.upper.is_some()
+        })
+        .unwrap_or(100_000)
+}
+
 /// Runs for a confidence interval of half-width `target`, given `half_width` now from `n` runs:
 /// every interval here (mean, percentile, proportion) narrows as 1/√n, so
 /// N = n (half_width/target)², rounded up.

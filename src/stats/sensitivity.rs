@@ -3,7 +3,26 @@
 //! coefficients (SRC, linear), with the regression's R² saying how far the linear picture
 //! holds. For independent inputs and a linear model y = Σ bᵢ xᵢ, SRCᵢ = bᵢ σᵢ/σ_y and
 //! Σ SRCᵢ² = R² (Saltelli et al., *Global Sensitivity Analysis: The Primer*, 2008, §1.2.5).
+//!
+//! **How sure.** Both measures come with 95 % intervals, analytic (deterministic, no
+//! resampling):
+//! - ρ: Fisher's z = atanh ρ is nearly normal with variance 1.06/(n − 3) for Spearman's ρ
+//!   (E. C. Fieller, H. O. Hartley and E. S. Pearson, "Tests for rank correlation
+//!   coefficients. I", *Biometrika* 44, 470–481, 1957), so tanh(z ± 1.96 √(1.06/(n − 3))).
+//! - SRC: the coefficient ± 1.96 SE with the heteroskedasticity-consistent HC3 covariance
+//!   (X'X)⁻¹ X' diag(eᵢ²/(1 − hᵢᵢ)²) X (X'X)⁻¹ (J. G. MacKinnon and H. White, "Some
+//!   heteroskedasticity-consistent covariance matrix estimators with improved finite sample
+//!   properties", *Journal of Econometrics* 29, 305–325, 1985). An output that is not linear
+//!   in its inputs leaves residuals that depend on the inputs; the sandwich stays valid for
+//!   the best linear fit, where the textbook σ²(X'X)⁻¹ does not. The spread of the sample
+//!   standard deviations that standardise x and y is neglected (second order at the study
+//!   sizes used here).
+//!
+//! An input whose intervals both cover 0 is not distinguishable from noise at this number of
+//! runs ([`Sensitivity::is_noise`]).
 
+use super::estimate::LEVEL;
+use super::normal::two_sided_z;
 use nalgebra::{DMatrix, DVector};
 
 /// Ranks 1…n, ties given their average rank.
@@ -70,6 +89,23 @@ fn standardise(v: &[f64]) -> Option<Vec<f64>> {
 /// values) and R². Least squares on z-scores through nalgebra's SVD (robust to nearly
 /// collinear inputs); a constant input gets NaN. None if y is constant or n ≤ inputs + 1.
 pub fn src(inputs: &[Vec<f64>], y: &[f64]) -> Option<(Vec<f64>, f64)> {
+    src_with_se(inputs, y).map(|f| (f.coef, f.r2))
+}
+
+/// A regression of [`src_with_se`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SrcFit {
+    pub coef: Vec<f64>,
+    /// HC3 standard error of each coefficient (NaN for a constant input, +∞ for one the
+    /// others determine).
+    pub se: Vec<f64>,
+    pub r2: f64,
+}
+
+/// [`src`] with each coefficient's HC3 standard error (module notes). From the SVD
+/// X = U Σ Vᵀ: (XᵀX)⁻¹Xᵀ = V Σ⁻¹ Uᵀ, the leverages hᵢᵢ = Σₖ Uᵢₖ², so the covariance is
+/// V Σ⁻¹ (Uᵀ diag(wᵢ) U) Σ⁻¹ Vᵀ with wᵢ = eᵢ²/(1 − hᵢᵢ)².
+pub fn src_with_se(inputs: &[Vec<f64>], y: &[f64]) -> Option<SrcFit> {
     let n = y.len();
     let zy = standardise(y)?;
     let cols: Vec<Option<Vec<f64>>> = inputs.iter().map(|c| standardise(c)).collect();
@@ -77,21 +113,75 @@ pub fn src(inputs: &[Vec<f64>], y: &[f64]) -> Option<(Vec<f64>, f64)> {
     if n <= used.len() + 1 {
         return None;
     }
-    let x = DMatrix::from_fn(n, used.len(), |i, j| cols[used[j]].as_ref().unwrap()[i]);
+    let p = used.len();
+    let x = DMatrix::from_fn(n, p, |i, j| cols[used[j]].as_ref().unwrap()[i]);
     let b = DVector::from_vec(zy.clone());
+    let svd = x.clone().svd(true, true);
     let beta = if used.is_empty() {
         DVector::zeros(0)
     } else {
-        x.clone().svd(true, true).solve(&b, 1e-12).ok()?
+        svd.solve(&b, 1e-12).ok()?
     };
     let resid = &b - &x * &beta;
     let ss_res = resid.norm_squared();
     let ss_tot = zy.iter().map(|v| v * v).sum::<f64>();
-    let mut out = vec![f64::NAN; inputs.len()];
+    let mut coef = vec![f64::NAN; inputs.len()];
+    let mut se = vec![f64::NAN; inputs.len()];
     for (k, &j) in used.iter().enumerate() {
-        out[j] = beta[k];
+        coef[j] = beta[k];
     }
-    Some((out, 1.0 - ss_res / ss_tot))
+    if p > 0 {
+        let (u, vt) = (svd.u.as_ref()?, svd.v_t.as_ref()?);
+        let sv = &svd.singular_values;
+        // The directions the solve drops (σ ≤ 1e-12, its tolerance) leave their coefficients undetermined.
+        let kept: Vec<usize> = (0..sv.len()).filter(|&k| sv[k] > 1e-12).collect();
+        let mut meat = DMatrix::<f64>::zeros(kept.len(), kept.len());
+        for i in 0..n {
+            let h: f64 = kept.iter().map(|&k| u[(i, k)] * u[(i, k)]).sum();
+            let w = (resid[i] / (1.0 - h).max(1e-12)).powi(2);
+            for (a, &ka) in kept.iter().enumerate() {
+                let ua = u[(i, ka)] * w;
+                for (c, &kc) in kept.iter().enumerate() {
+                    meat[(a, c)] += ua * u[(i, kc)];
+                }
+            }
+        }
+        for (k, &j) in used.iter().enumerate() {
+            // Coefficient k = Σ_a V[k, a] (Uᵀb)_a / σ_a: its variance the quadratic form of
+            // g_a = V[k, a]/σ_a with the meat.
+            let g: Vec<f64> = kept.iter().map(|&a| vt[(a, k)] / sv[a]).collect();
+            let mut var = 0.0;
+            for a in 0..kept.len() {
+                for c in 0..kept.len() {
+                    var += g[a] * meat[(a, c)] * g[c];
+                }
+            }
+            let dropped = (0..sv.len())
+                .filter(|a| !kept.contains(a))
+                .any(|a| vt[(a, k)].abs() > 1e-9);
+            se[j] = if dropped {
+                f64::INFINITY
+            } else {
+                var.max(0.0).sqrt()
+            };
+        }
+    }
+    Some(SrcFit {
+        coef,
+        se,
+        r2: 1.0 - ss_res / ss_tot,
+    })
+}
+
+/// The 95 % Fisher-z interval of Spearman's ρ from n pairs (module notes); NaN for n ≤ 3 or an
+/// undefined ρ. |ρ| = 1 gives [ρ, ρ].
+pub fn spearman_interval(rho: f64, n: usize) -> (f64, f64) {
+    if !rho.is_finite() || n <= 3 {
+        return (f64::NAN, f64::NAN);
+    }
+    let z = rho.clamp(-1.0, 1.0).atanh();
+    let half = two_sided_z(LEVEL) * (1.06 / (n as f64 - 3.0)).sqrt();
+    ((z - half).tanh(), (z + half).tanh())
 }
 
 /// One input's sensitivity measures for one output.
@@ -99,9 +189,41 @@ pub fn src(inputs: &[Vec<f64>], y: &[f64]) -> Option<(Vec<f64>, f64)> {
 pub struct Sensitivity {
     pub input: String,
     pub spearman: f64,
+    /// 95 % interval of ρ ([`spearman_interval`]).
+    pub spearman_ci: (f64, f64),
     pub src: f64,
+    /// 95 % interval of SRC: ± 1.96 HC3 standard errors.
+    pub src_ci: (f64, f64),
     /// 1 = largest effect (tornado order).
     pub rank: usize,
+}
+
+/// Whether a 95 % interval holds 0 (an undefined one does not count).
+pub fn covers_zero(ci: (f64, f64)) -> bool {
+    ci.0 <= 0.0 && 0.0 <= ci.1
+}
+
+impl Sensitivity {
+    /// Neither measure's interval excludes 0 (those that are defined): at this number of runs
+    /// the input's effect is not distinguishable from noise.
+    pub fn is_noise(&self) -> bool {
+        is_noise(self.src_ci, self.spearman_ci)
+    }
+}
+
+/// [`Sensitivity::is_noise`] from the two intervals: every defined one covers 0 (and at least
+/// one is defined).
+pub fn is_noise(src_ci: (f64, f64), spearman_ci: (f64, f64)) -> bool {
+    let defined: Vec<(f64, f64)> = [src_ci, spearman_ci]
+        .into_iter()
+        .filter(|c| c.0.is_finite() || c.1.is_finite())
+        .collect();
+    !defined.is_empty()
+        && defined.into_iter().all(|c| {
+            let lo = if c.0.is_nan() { f64::NEG_INFINITY } else { c.0 };
+            let hi = if c.1.is_nan() { f64::INFINITY } else { c.1 };
+            covers_zero((lo, hi))
+        })
 }
 
 /// Spearman and SRC of `y` against every input, in tornado order: by |SRC| (the linear share
@@ -119,18 +241,33 @@ pub fn analyse_ranked(
     input_ranks: &[Vec<f64>],
     y: &[f64],
 ) -> (Vec<Sensitivity>, f64) {
-    let (coef, r2) = src(inputs, y).unwrap_or((vec![f64::NAN; inputs.len()], f64::NAN));
+    let fit = src_with_se(inputs, y).unwrap_or(SrcFit {
+        coef: vec![f64::NAN; inputs.len()],
+        se: vec![f64::NAN; inputs.len()],
+        r2: f64::NAN,
+    });
+    let z = two_sided_z(LEVEL);
+    let n = y.len();
     // The output's ranks, once for every input.
     let y_ranks = ranks(y);
     let mut rows: Vec<Sensitivity> = names
         .iter()
         .zip(input_ranks)
-        .zip(coef)
-        .map(|((name, x_ranks), c)| Sensitivity {
-            input: name.clone(),
-            spearman: pearson(x_ranks, &y_ranks),
-            src: c,
-            rank: 0,
+        .zip(fit.coef.iter().zip(&fit.se))
+        .map(|((name, x_ranks), (c, se))| {
+            let rho = pearson(x_ranks, &y_ranks);
+            Sensitivity {
+                input: name.clone(),
+                spearman: rho,
+                spearman_ci: spearman_interval(rho, n),
+                src: *c,
+                src_ci: if c.is_finite() {
+                    (c - z * se, c + z * se)
+                } else {
+                    (f64::NAN, f64::NAN)
+                },
+                rank: 0,
+            }
         })
         .collect();
     let key = |s: &Sensitivity| {
@@ -150,7 +287,7 @@ pub fn analyse_ranked(
     for (i, r) in rows.iter_mut().enumerate() {
         r.rank = i + 1;
     }
-    (rows, r2)
+    (rows, fit.r2)
 }
 
 #[cfg(test)]
