@@ -64,13 +64,24 @@ pub fn clopper_pearson(k: u64, n: u64, level: f64) -> (f64, f64) {
     (lower, upper)
 }
 
-/// Wilson score interval with normal quantile z (1.959964 for 95 %).
+/// Wilson score interval with normal quantile z (1.959964 for 95 %). Its bound at 0 passes
+/// (lower) or n passes (upper) is exactly 0 or 1; computed, it rounds off by an ulp.
 pub fn wilson(k: u64, n: u64, z: f64) -> (f64, f64) {
     let (nf, p) = (n as f64, k as f64 / n as f64);
     let denom = 1.0 + z * z / nf;
     let centre = (p + z * z / (2.0 * nf)) / denom;
     let half = z * (p * (1.0 - p) / nf + z * z / (4.0 * nf * nf)).sqrt() / denom;
-    ((centre - half).max(0.0), (centre + half).min(1.0))
+    let lo = if k == 0 {
+        0.0
+    } else {
+        (centre - half).max(0.0)
+    };
+    let hi = if k == n {
+        1.0
+    } else {
+        (centre + half).min(1.0)
+    };
+    (lo, hi)
 }
 
 #[cfg(test)]

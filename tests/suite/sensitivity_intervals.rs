@@ -61,15 +61,39 @@ fn src_and_spearman_intervals_cover_the_truth_about_95_percent_of_the_time() {
     );
     // x2 has no effect: marked noise unless an interval excludes 0 by chance (≤ ~10 %).
     assert!(rate(noise) > 0.88, "{}", rate(noise));
-    // ρ's true value is the mean over the studies to within its Monte Carlo error; the
-    // Fisher-z intervals hold it about 95 % of the time.
+    // ρ's true value is the mean over the studies to within its Monte Carlo error. The
+    // Fisher-z variance 1.06/(n − 3) is that of a bivariate normal: with the spread of y
+    // growing with |x₁| the intervals hold ρ less often (about 90 %), which the docs say.
     let rho_true = rho1.iter().map(|r| r.0).sum::<f64>() / studies as f64;
     let covered = rho1
         .iter()
         .filter(|(_, ci)| ci.0 <= rho_true && rho_true <= ci.1)
         .count();
-    eprintln!("rho {rho_true}, coverage {}", rate(covered));
-    assert!((0.92..=0.985).contains(&rate(covered)), "{}", rate(covered));
+    eprintln!(
+        "heteroskedastic: rho {rho_true}, coverage {}",
+        rate(covered)
+    );
+    assert!((0.85..=0.985).contains(&rate(covered)), "{}", rate(covered));
+    // Bivariate normal (y = 0.5 x₁ + ε): Pearson r = 0.5/√1.25, Spearman's ρ =
+    // (6/π) asin(r/2) = 0.4303; the intervals hold it about 95 % of the time.
+    let r = 0.5 / 1.25_f64.sqrt();
+    let rho_normal = 6.0 / std::f64::consts::PI * (r / 2.0).asin();
+    let std = Normal::new(0.0, 1.0).unwrap();
+    let covered = (0..studies)
+        .filter(|s| {
+            let mut rng = ChaCha8Rng::seed_from_u64(5000 + s);
+            let x1: Vec<f64> = (0..200).map(|_| std.sample(&mut rng)).collect();
+            let y: Vec<f64> = x1.iter().map(|x| 0.5 * x + std.sample(&mut rng)).collect();
+            let (rows, _) = analyse(&["x1".to_string()], &[x1], &y);
+            let ci = rows[0].spearman_ci;
+            ci.0 <= rho_normal && rho_normal <= ci.1
+        })
+        .count();
+    eprintln!(
+        "bivariate normal: rho {rho_normal}, coverage {}",
+        rate(covered)
+    );
+    assert!((0.92..=0.98).contains(&rate(covered)), "{}", rate(covered));
 }
 
 #[test]

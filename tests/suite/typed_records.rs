@@ -217,7 +217,9 @@ fn pass_flag_columns_are_boolean_by_role_and_run_prints_their_probability_not_a_
         );
         assert!(!stdout.contains(&format!("  {f}: mean")), "{stdout}");
     }
-    // The manifest's schema says bool, and compare reads the Boolean columns.
+    // The manifest's schema says bool, and compare reads the Boolean columns as proportions:
+    // a study against itself (paired, no discordant pair) has Δ 0, and 30 of 30 passes leave
+    // p in Wilson's [0.8865, 1], so Newcombe's interval is ±0.1135, not [0, 0].
     let pass_all = &m["tables"]["runs.parquet"]["columns"]
         .as_array()
         .unwrap()
@@ -228,7 +230,7 @@ fn pass_flag_columns_are_boolean_by_role_and_run_prints_their_probability_not_a_
     let o = gyromc(&["compare", out.to_str().unwrap(), out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&o.stdout)
-        .contains("| `pass_all` | 30 | 1.000 | 1.000 | 0 | [0, 0] |"));
+        .contains("| `pass_all` | 30 | 1.000 [0.8865, 1.000] | 1.000 [0.8865, 1.000] | 0 | [-0.1135, 0.1135] | McNemar exact (0 / 0) | 1.000 |"));
 }
 
 fn kv_metadata(path: &std::path::Path) -> BTreeMap<String, String> {
