@@ -138,6 +138,17 @@ fn boot_interval(mut boot: Vec<f64>) -> (f64, f64) {
     )
 }
 
+/// The KS test of two sorted samples, except when both take one and the same value (a
+/// distance run of 0 on a vessel at rest): then D = 0 and no test (NaN p), which the Holm
+/// adjustment does not count.
+fn ks_or_nothing(sa: &[f64], sb: &[f64]) -> (f64, f64) {
+    let one_value = |s: &[f64]| s.first().is_some_and(|f| Some(f) == s.last());
+    if one_value(sa) && one_value(sb) && sa[0] == sb[0] {
+        return (0.0, f64::NAN);
+    }
+    ks_two_sample(sa, sb)
+}
+
 /// Compares two independent samples of one quantity (B − A): Welch interval of the mean
 /// difference, per-side bootstrap of the p95 difference. `seed` keys the bootstrap stream.
 pub fn compare_samples(quantity: &str, a: &[f64], b: &[f64], seed: u64) -> Comparison {
@@ -166,7 +177,7 @@ pub fn compare_samples(quantity: &str, a: &[f64], b: &[f64], seed: u64) -> Compa
         }
     }
     let (blo, bhi) = boot_interval(boot);
-    let (ks_d, ks_p) = ks_two_sample(&sa, &sb);
+    let (ks_d, ks_p) = ks_or_nothing(&sa, &sb);
     Comparison {
         quantity: quantity.to_string(),
         design: Design::Unpaired,
@@ -216,7 +227,7 @@ pub fn compare_paired(quantity: &str, pairs: &[(f64, f64)], seed: u64) -> Compar
         }
     }
     let (blo, bhi) = boot_interval(boot);
-    let (ks_d, ks_p) = ks_two_sample(&sa, &sb);
+    let (ks_d, ks_p) = ks_or_nothing(&sa, &sb);
     Comparison {
         quantity: quantity.to_string(),
         design: Design::Paired,
@@ -462,7 +473,7 @@ impl CompareResult {
             .collect();
         let mut blocks = vec![
             Block::Heading(1, "gyromc compare".into()),
-            Block::Paragraph(format!("A = `{}`, B = `{}`. Differences are B − A over the runs that succeeded; an interval excluding 0, or an adjusted p below 0.05, marks a difference larger than sampling error. \"—\": too few runs for an interval.", self.a.display(), self.b.display())),
+            Block::Paragraph(format!("A = `{}`, B = `{}`. Differences are B − A over the runs that succeeded; an interval excluding 0, or an adjusted p below 0.05, marks a difference larger than sampling error. \"—\": too few runs for an interval, or (KS p) a quantity that takes one and the same value in both studies, so nothing to test.", self.a.display(), self.b.display())),
             Block::Paragraph(format!("Design: {}.", self.design_reason)),
         ];
         if self.tests > 1 {

@@ -198,6 +198,22 @@ fn compare_binary_shows_pass_flags_as_proportions_with_newcombe_intervals_and_a_
             assert!(ph >= p, "{j}: {p} {ph}");
         }
     }
+    // A quantity with one and the same value in both (a vessel at rest: distance run 0) has
+    // no KS test, and the adjustment counts only the tests made.
+    let cmp = gyromc::report::compare::compare_dirs(&a, &b).unwrap();
+    let dist = cmp
+        .rows
+        .iter()
+        .find(|r| r.quantity == "distance_run_nmi")
+        .unwrap();
+    assert!(dist.ks_p.is_nan() && dist.ks_p_holm.is_nan(), "{dist:?}");
+    let made = cmp.rows.iter().filter(|r| r.ks_p.is_finite()).count() + cmp.proportions.len();
+    assert_eq!(cmp.tests, made);
+    assert!(made < cmp.rows.len() + cmp.proportions.len());
+    assert!(
+        md.contains(&format!("**{made} quantities tested at once**")),
+        "{md}"
+    );
     // The envelope and CEP over time: one row per (metric, time) both studies output.
     let times = ParquetReader::new(std::fs::File::open(out.join("compare_times.parquet")).unwrap())
         .finish()
