@@ -20,7 +20,8 @@ fn cdf(n: u64, k: u64, p: f64, ln_fact: &[f64]) -> f64 {
         .min(1.0)
 }
 
-fn ln_factorials(n: u64) -> Vec<f64> {
+/// Log factorials 0!…n!.
+pub(super) fn ln_factorials(n: u64) -> Vec<f64> {
     let mut v = Vec::with_capacity(n as usize + 1);
     let mut acc = 0.0;
     v.push(0.0);

@@ -15,19 +15,7 @@
 //!   Medicine* 17, 2635–2650, 1998), and McNemar's exact test: under p_A = p_B the discordant
 //!   pairs split Binomial(f + g, ½).
 
-use super::binomial::wilson;
-
-/// Log factorials 0!…n!.
-fn ln_factorials(n: u64) -> Vec<f64> {
-    let mut v = Vec::with_capacity(n as usize + 1);
-    let mut acc = 0.0;
-    v.push(0.0);
-    for i in 1..=n {
-        acc += (i as f64).ln();
-        v.push(acc);
-    }
-    v
-}
+use super::binomial::{ln_factorials, wilson};
 
 fn ln_choose(lf: &[f64], n: u64, k: u64) -> f64 {
     lf[n as usize] - lf[k as usize] - lf[(n - k) as usize]
