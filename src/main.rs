@@ -1,10 +1,11 @@
-//! The `gyromc` command line: parse arguments, call the library (`gyromc::app`), print what it
-//! returns, map its one outcome to one exit code (0 success, 1 failed runs beyond the allowance
-//! or an I/O error, 2 bad command line or config, 3 a `[[check]]` of the study violated, 130
-//! stopped by a signal, resumable).
+//! The `gyromc` command line: parse arguments, call the library (`gyromc::app`), print the text
+//! it gathers, and exit with `app::exit_code` of its result (0 success; 1 failed runs beyond
+//! the allowance, an I/O error or threads that would not start; 2 bad command line or config;
+//! 3 a `[[check]]` violated, in a study or any cell of a sweep; 130 stopped by a signal,
+//! resumable).
 
 use clap::{Parser, Subcommand};
-use gyromc::app::{self, Outcome, Printed};
+use gyromc::app::{self, CommandError, ConsoleText};
 use gyromc::design::Loaded;
 use gyromc::shard::ShardSpec;
 use gyromc::study::Overrides;
@@ -122,6 +123,11 @@ enum Command {
         /// and record it in manifest.json (`numerical_error`). A study only, not a sweep or shard.
         #[arg(long, value_name = "RUNS")]
         verify_step: Option<usize>,
+        /// Also write the checks and pass probabilities as a JUnit XML report (for CI
+        /// dashboards): one testcase per check, failed where the exit code fails. Not with
+        /// --shard (a shard has no tables: give it to `gyromc merge`).
+        #[arg(long, value_name = "FILE")]
+        junit: Option<PathBuf>,
     },
     /// Merge the shards in a results directory (OUT/shards/) into the study's tables.
     Merge {
@@ -133,6 +139,9 @@ enum Command {
         /// Replace another study's results in DIR.
         #[arg(long)]
         force: bool,
+        /// Also write the checks and pass probabilities as a JUnit XML report (see `run`).
+        #[arg(long, value_name = "FILE")]
+        junit: Option<PathBuf>,
     },
     /// Validate a study file and print what it resolves to; runs nothing, writes nothing.
     Check {
@@ -199,13 +208,9 @@ impl StudyArgs {
 
 /// Writes what a command printed. A closed stdout or stderr (`gyromc run … | head -1`) ends
 /// the output quietly, like other Unix tools; the exit code still tells the outcome.
-fn emit(printed: &Printed) {
-    let _ = std::io::stdout()
-        .lock()
-        .write_all(printed.stdout.as_bytes());
-    let _ = std::io::stderr()
-        .lock()
-        .write_all(printed.stderr.as_bytes());
+fn emit(text: &ConsoleText) {
+    let _ = std::io::stdout().lock().write_all(text.stdout.as_bytes());
+    let _ = std::io::stderr().lock().write_all(text.stderr.as_bytes());
 }
 
 /// `study.step_s = "auto"`: the step chosen and set ([`app::choose_step`]), its line printed
@@ -213,26 +218,35 @@ fn emit(printed: &Printed) {
 fn choose_step_now(
     study: &mut gyromc::study::Study,
 ) -> Option<gyromc::verify::auto_step::StepChoice> {
-    let mut p = Printed::default();
-    let choice = app::choose_step(study, &mut p);
-    emit(&p);
+    let mut text = ConsoleText::default();
+    let choice = app::choose_step(study, &mut text);
+    emit(&text);
     choice
-}
-
-fn finish((outcome, printed): (Outcome, Printed)) -> ExitCode {
-    emit(&printed);
-    ExitCode::from(outcome.exit_code())
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let mut text = ConsoleText::default();
+    let result = command(cli.command, &mut text);
+    if let Err(e) = &result {
+        text.err(e.message());
+    }
+    emit(&text);
+    ExitCode::from(app::exit_code(&result))
+}
+
+/// Runs one command, its text gathered into `text`.
+fn command(command: Command, text: &mut ConsoleText) -> Result<(), CommandError> {
     let loaded = |args: &StudyArgs| app::load(&args.config, &args.overrides());
-    match cli.command {
-        Command::Check { study } => match app::load_any(&study.config, &study.overrides()) {
-            Ok(Loaded::Study(s)) => finish((Outcome::Success, app::describe(&s))),
-            Ok(Loaded::Design(d)) => finish((Outcome::Success, app::describe_design(&d))),
-            Err(e) => finish(e),
-        },
+    match command {
+        Command::Check { study } => {
+            let described = match app::load_any(&study.config, &study.overrides())? {
+                Loaded::Study(s) => app::describe(&s),
+                Loaded::Design(d) => app::describe_design(&d),
+            };
+            text.append(described);
+            Ok(())
+        }
         Command::Report {
             results,
             format,
@@ -243,28 +257,32 @@ fn main() -> ExitCode {
                 rel_half_width,
                 pass_half_width,
             };
-            finish(app::report(&results, &opts, format.is_some()))
+            app::report(&results, &opts, format.is_some(), text)
         }
-        Command::Compare { a, b, out } => finish(app::compare(&a, &b, out.as_ref())),
-        Command::Merge { dir, config, force } => finish(app::merge(&dir, config.as_deref(), force)),
-        Command::Bench { study, threads } => match loaded(&study) {
-            Ok(mut s) => {
-                choose_step_now(&mut s);
-                let runs = study.runs.unwrap_or(s.runs);
-                finish(app::bench(&s, runs, &threads))
+        Command::Compare { a, b, out } => app::compare(&a, &b, out.as_ref(), text),
+        Command::Merge {
+            dir,
+            config,
+            force,
+            junit,
+        } => app::merge(&dir, config.as_deref(), force, junit.as_deref(), text),
+        Command::Bench { study, threads } => {
+            let mut s = loaded(&study)?;
+            choose_step_now(&mut s);
+            let runs = study.runs.unwrap_or(s.runs);
+            app::bench(&s, runs, &threads, text)
+        }
+        Command::VerifyStep { study, sample } => {
+            let mut s = loaded(&study)?;
+            choose_step_now(&mut s);
+            let runs = study.runs.unwrap_or(sample);
+            let v = gyromc::verify::verify_step(&mut s, runs);
+            text.stdout.push_str(&v.render(&s));
+            match v.converged() {
+                true => Ok(()),
+                false => Err(CommandError::NotConverged),
             }
-            Err(e) => finish(e),
-        },
-        Command::VerifyStep { study, sample } => match loaded(&study) {
-            Ok(mut s) => {
-                choose_step_now(&mut s);
-                let runs = study.runs.unwrap_or(sample);
-                let v = gyromc::verify::verify_step(&mut s, runs);
-                print!("{}", v.render(&s));
-                ExitCode::from(if v.converged() { 0 } else { 3 })
-            }
-            Err(e) => finish(e),
-        },
+        }
         Command::Run {
             study,
             out,
@@ -275,88 +293,69 @@ fn main() -> ExitCode {
             shard,
             resume,
             verify_step,
-        } => match app::load_any(&study.config, &study.overrides()) {
-            Ok(Loaded::Study(_)) if verify_step.is_some() && shard.is_some() => finish((
-                Outcome::BadInput,
-                app::Printed::error(
+            junit,
+        } => {
+            let mut loaded = app::load_any(&study.config, &study.overrides())?;
+            let bad = |why: &str| Err(CommandError::BadInput(why.into()));
+            match (&loaded, verify_step, shard) {
+                (Loaded::Study(_), Some(_), Some(_)) => return bad(
                     "--verify-step needs the whole study's tables: use it without --shard, or run `gyromc verify-step` on the config",
                 ),
-            )),
-            Ok(Loaded::Study(mut s)) => {
-                if strict {
-                    app::make_strict(&mut s);
-                }
-                let choice = choose_step_now(&mut s);
-                let out = out.unwrap_or_else(|| PathBuf::from("results").join(&s.name));
-                let stop = stop_on_signals();
-                let opts = app::RunOptions {
-                    threads,
-                    force,
-                    shard,
-                    resume,
-                    stop: &stop,
-                    resume_command: resume_command(&study, &out, shard, strict, threads),
-                };
-                let runs = shard.map_or(s.runs, |sh| sh.range(s.runs).len());
-                let bar = progress_bar(&s.name, runs, quiet);
-                let result = app::run(&s, &out, &opts, &|| bar.inc(1));
-                bar.finish_and_clear();
-                let (outcome, mut p) = result;
-                let ran = matches!(outcome, app::Outcome::Success | app::Outcome::CheckViolated);
-                // The numerical error beside the statistics: from --verify-step's runs, else
-                // from the automatic step's pilot (a shard has no tables to set it beside).
-                let recorded = match (verify_step, &choice, shard) {
-                    _ if !ran || shard.is_some() => None,
-                    (Some(n), _, _) => Some(app::verify_run(&mut s, &out, n, choice.as_ref())),
-                    (None, Some(c), _) => {
-                        Some(app::record_numerical_error(&out, &c.verification, Some(c)))
-                    }
-                    (None, None, _) => None,
-                };
-                match recorded {
-                    Some((v_outcome, v)) => {
-                        p.stdout.push_str(&v.stdout);
-                        p.stderr.push_str(&v.stderr);
-                        let failed = matches!(v_outcome, app::Outcome::Failed);
-                        finish((if failed { v_outcome } else { outcome }, p))
-                    }
-                    None => finish((outcome, p)),
-                }
-            }
-            Ok(Loaded::Design(_)) if verify_step.is_some() => finish((
-                Outcome::BadInput,
-                app::Printed::error(
+                (Loaded::Design(_), Some(_), _) => return bad(
                     "--verify-step verifies a study, not a sweep: run `gyromc verify-step` on the sweep file (its first cell) or on a study",
                 ),
-            )),
-            Ok(Loaded::Design(mut d)) => {
-                if strict {
-                    d.studies.iter_mut().for_each(app::make_strict);
-                }
-                emit(&app::choose_cell_steps(&mut d.studies));
-                let name = d.studies[0].name.clone();
-                let out = out.unwrap_or_else(|| PathBuf::from("results").join(&name));
-                let stop = stop_on_signals();
-                let opts = app::RunOptions {
-                    threads,
-                    force,
-                    shard,
-                    resume,
-                    stop: &stop,
-                    resume_command: resume_command(&study, &out, shard, strict, threads),
-                };
-                let runs: usize = d
-                    .studies
-                    .iter()
-                    .map(|s| shard.map_or(s.runs, |sh| sh.range(s.runs).len()))
-                    .sum();
-                let bar = progress_bar(&name, runs, quiet);
-                let result = app::run_design(&d, &out, &opts, &|| bar.inc(1));
-                bar.finish_and_clear();
-                finish(result)
+                (_, _, Some(_)) if junit.is_some() => return bad(
+                    "--junit needs the tables, which a shard does not write: give it to `gyromc merge` once all shards are done",
+                ),
+                _ => {}
             }
-            Err(e) => finish(e),
-        },
+            // --strict and the automatic step before anything else: the step line comes first.
+            let choice = match &mut loaded {
+                Loaded::Study(s) => {
+                    if strict {
+                        app::make_strict(s);
+                    }
+                    choose_step_now(s)
+                }
+                Loaded::Design(d) => {
+                    if strict {
+                        d.studies.iter_mut().for_each(app::make_strict);
+                    }
+                    emit(&app::choose_cell_steps(&mut d.studies));
+                    None
+                }
+            };
+            let (name, runs) = match &loaded {
+                Loaded::Study(s) => (&s.name, vec![s.runs]),
+                Loaded::Design(d) => (
+                    &d.studies[0].name,
+                    d.studies.iter().map(|s| s.runs).collect(),
+                ),
+            };
+            let out = out.unwrap_or_else(|| PathBuf::from("results").join(name));
+            let runs: usize = runs
+                .iter()
+                .map(|&r| shard.map_or(r, |sh| sh.range(r).len()))
+                .sum();
+            let bar = progress_bar(name, runs, quiet);
+            let stop = stop_on_signals();
+            let opts = app::RunOptions {
+                threads,
+                force,
+                shard,
+                resume,
+                stop: &stop,
+                resume_command: resume_command(&study, &out, shard, strict, threads),
+                verify_step,
+                junit,
+            };
+            let result = match &mut loaded {
+                Loaded::Study(s) => app::run(s, &out, &opts, choice.as_ref(), &|| bar.inc(1), text),
+                Loaded::Design(d) => app::run_design(d, &out, &opts, &|| bar.inc(1), text),
+            };
+            bar.finish_and_clear();
+            result
+        }
     }
 }
 

@@ -234,6 +234,9 @@ pub enum ShardError {
     Output(#[from] OutputError),
     #[error("{path}: {detail}")]
     Corrupt { path: PathBuf, detail: String },
+    /// The machine would not start the worker threads: not bad input (exit 1).
+    #[error("{0}")]
+    Threads(String),
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ShardError + '_ {
@@ -675,7 +678,7 @@ pub fn run_shard(
         true
     };
     let ran = runner::run_chunk_list(study, &todo, threads, stop, &write_chunk, on_run_done)
-        .map_err(|e| ShardError::Refused(format!("cannot start {threads} threads: {e}")))?;
+        .map_err(|e| ShardError::Threads(format!("cannot start {threads} threads: {e}")))?;
     if let Some(e) = failed.into_inner().unwrap() {
         return Err(e);
     }

@@ -13,6 +13,7 @@ pub mod spec;
 pub mod sweep;
 
 use crate::analysis::{per_run_ids, StudyData};
+use crate::checks::CheckResult;
 use crate::config::{ConfigError, ReadContext, Section};
 use crate::output::manifest::Quantities;
 use crate::output::tables::nullable;
@@ -199,6 +200,8 @@ pub struct DesignWritten {
     pub pass_all: Vec<Option<[f64; 3]>>,
     pub allocation: Vec<AllocationRow>,
     pub failed: usize,
+    /// Each cell's `[[check]]` results (the gates a sweep's exit code follows).
+    pub checks: Vec<Vec<CheckResult>>,
 }
 
 /// The coordinate columns a sweep adds to every table: `cell`, then one per variable named by
@@ -273,6 +276,7 @@ pub fn write_design(
     let mut per_cell = Vec::new();
     let mut cell_rows: Vec<cells::CellRow> = Vec::new();
     let mut verdicts = Vec::new();
+    let mut cell_gates = Vec::new();
     let mut quantities = Quantities::default();
     for ((study, (data, _)), c) in design.studies.iter().zip(runs).zip(&design.cells) {
         let t = output::study_tables(study, data, dir)?;
@@ -287,6 +291,7 @@ pub fn write_design(
         let q = CellQuantities::of(&view, data);
         let stats = cell_statistics(&q);
         let checks = cell_checks(&t.checks);
+        cell_gates.push(t.checks);
         verdicts.push(design.specification.as_ref().map(|spec| {
             let values = &q
                 .columns
@@ -386,6 +391,7 @@ pub fn write_design(
         pass_all,
         allocation,
         failed: failures.len(),
+        checks: cell_gates,
     })
 }
 

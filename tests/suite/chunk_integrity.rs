@@ -8,7 +8,7 @@
 
 use crate::common::{gyromc, tmp};
 use crate::shards::assert_same_tables;
-use gyromc::app::{self, Outcome, RunOptions};
+use gyromc::app::{self, ConsoleText, RunOptions};
 use gyromc::shard::ShardSpec;
 use gyromc::study::{load_study, Overrides, Study};
 use rand::{Rng, SeedableRng};
@@ -42,7 +42,7 @@ fn load(config: &Path, runs: usize) -> Study {
 }
 
 /// `gyromc run` in this process (threads 2, quiet).
-fn run(study: &Study, out: &Path, shard: Option<ShardSpec>, resume: bool) -> (Outcome, String) {
+fn run(study: &mut Study, out: &Path, shard: Option<ShardSpec>, resume: bool) -> (u8, String) {
     let stop = AtomicBool::new(false);
     let opts = RunOptions {
         threads: 2,
@@ -51,9 +51,25 @@ fn run(study: &Study, out: &Path, shard: Option<ShardSpec>, resume: bool) -> (Ou
         resume,
         stop: &stop,
         resume_command: String::new(),
+        verify_step: None,
+        junit: None,
     };
-    let (o, p) = app::run(study, out, &opts, &|| {});
-    (o, p.stderr)
+    let mut text = ConsoleText::default();
+    let result = app::run(study, out, &opts, None, &|| {}, &mut text);
+    if let Err(e) = &result {
+        text.err(e.message());
+    }
+    (app::exit_code(&result), text.stderr)
+}
+
+/// `gyromc merge DIR` in this process: its exit code and stderr.
+fn merge(out: &Path) -> (u8, String) {
+    let mut text = ConsoleText::default();
+    let result = app::merge(out, None, false, None, &mut text);
+    if let Err(e) = &result {
+        text.err(e.message());
+    }
+    (app::exit_code(&result), text.stderr)
 }
 
 fn chunk_files(shard: &Path) -> Vec<PathBuf> {
@@ -80,15 +96,15 @@ fn flip(path: &Path, at: usize, bit: u8) {
 fn a_flipped_bit_in_a_chunk_is_refused_by_merge_and_recomputed_by_resume() {
     let dir = tmp("integrity_flip");
     let config = short_smoke(&dir);
-    let study = load(&config, 40);
+    let mut study = load(&config, 40);
     let whole = dir.join("whole");
-    assert_eq!(run(&study, &whole, None, false).0, Outcome::Success);
+    assert_eq!(run(&mut study, &whole, None, false).0, 0);
 
     // merge: refused, naming the chunk and the command that recomputes it.
     let out = dir.join("sharded");
     for i in 0..2 {
         let spec = ShardSpec { index: i, count: 2 };
-        assert_eq!(run(&study, &out, Some(spec), false).0, Outcome::Success);
+        assert_eq!(run(&mut study, &out, Some(spec), false).0, 0);
     }
     let chunks = chunk_files(&out.join("shards/shard-1-of-2"));
     let victim = &chunks[1];
@@ -129,18 +145,15 @@ fn a_flipped_bit_in_a_chunk_is_refused_by_merge_and_recomputed_by_resume() {
 
     // run --resume of a whole study: the damaged chunk is run again, the others kept.
     let out = dir.join("resumed");
-    assert_eq!(
-        run(&study, &out, Some(ShardSpec::WHOLE), false).0,
-        Outcome::Success
-    );
+    assert_eq!(run(&mut study, &out, Some(ShardSpec::WHOLE), false).0, 0);
     let chunks = chunk_files(&out.join("shards/shard-0-of-1"));
     assert_eq!(chunks.len(), 5);
     // 64 bytes zeroed at offset 4000, the second reproducer.
     let mut b = std::fs::read(&chunks[2]).unwrap();
     b[4000..4064].fill(0);
     std::fs::write(&chunks[2], b).unwrap();
-    let (o, e) = run(&study, &out, None, true);
-    assert_eq!(o, Outcome::Success, "{e}");
+    let (o, e) = run(&mut study, &out, None, true);
+    assert_eq!(o, 0, "{e}");
     assert!(e.contains("4 of 5 chunks kept, 1 run"), "{e}");
     assert_same_tables(&whole, &out);
 }
@@ -205,13 +218,13 @@ fn damage(bytes: &[u8], how: Damage, rng: &mut impl Rng) -> Vec<u8> {
 fn random_damage_to_chunks_and_manifests_is_refused_or_resumed_never_merged_silently() {
     let dir = tmp("integrity_faults");
     let config = short_smoke(&dir);
-    let study = load(&config, 32);
+    let mut study = load(&config, 32);
     let whole = dir.join("whole");
-    assert_eq!(run(&study, &whole, None, false).0, Outcome::Success);
+    assert_eq!(run(&mut study, &whole, None, false).0, 0);
     let out = dir.join("sharded");
     let specs = [0, 1].map(|index| ShardSpec { index, count: 2 });
     for spec in specs {
-        assert_eq!(run(&study, &out, Some(spec), false).0, Outcome::Success);
+        assert_eq!(run(&mut study, &out, Some(spec), false).0, 0);
     }
     // Every file a merge reads: 2 chunks and a manifest per shard.
     let mut targets: Vec<(ShardSpec, PathBuf)> = Vec::new();
@@ -236,25 +249,20 @@ fn random_damage_to_chunks_and_manifests_is_refused_or_resumed_never_merged_sile
         let damaged = damage(&pristine[t], how, &mut rng);
         std::fs::write(path, &damaged).unwrap();
         let what = format!("trial {trial}: {how:?} of {}", path.display());
-        let (o, p) = app::merge(&out, None, false);
-        if o == Outcome::Success {
+        let (o, stderr) = merge(&out);
+        if o == 0 {
             // Accepted: only if the damage did not change what the study's tables say.
             assert_same_tables(&whole, &out);
             merged += 1;
         } else {
-            assert!(p.stderr.contains(s(path)), "{what}: {}", p.stderr);
+            assert!(stderr.contains(s(path)), "{what}: {stderr}");
             refused += 1;
         }
         if trial % 20 == 0 {
-            let (o, e) = run(&study, &out, Some(*spec), true);
-            assert_eq!(o, Outcome::Success, "{what}: resume: {e}");
-            let (o, p) = app::merge(&out, None, false);
-            assert_eq!(
-                o,
-                Outcome::Success,
-                "{what}: merge after resume: {}",
-                p.stderr
-            );
+            let (o, e) = run(&mut study, &out, Some(*spec), true);
+            assert_eq!(o, 0, "{what}: resume: {e}");
+            let (o, stderr) = merge(&out);
+            assert_eq!(o, 0, "{what}: merge after resume: {stderr}");
             assert_same_tables(&whole, &out);
             resumed += 1;
         }
