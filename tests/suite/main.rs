@@ -24,6 +24,7 @@ mod fuzz_loader;
 mod golden_tables;
 mod gyrocompass_closed_forms;
 mod input_refusals;
+mod junit_report;
 mod ishlinsky_closed_forms;
 mod kernel_allocations;
 mod lanes_equal_runs;
