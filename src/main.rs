@@ -265,7 +265,12 @@ fn command(command: Command, text: &mut ConsoleText) -> Result<(), CommandError>
             config,
             force,
             junit,
-        } => app::merge(&dir, config.as_deref(), force, junit.as_deref(), text),
+        } => {
+            if let Some(path) = &junit {
+                check_junit_path(path)?;
+            }
+            app::merge(&dir, config.as_deref(), force, junit.as_deref(), text)
+        }
         Command::Bench { study, threads } => {
             let mut s = loaded(&study)?;
             choose_step_now(&mut s);
@@ -295,6 +300,9 @@ fn command(command: Command, text: &mut ConsoleText) -> Result<(), CommandError>
             verify_step,
             junit,
         } => {
+            if let Some(path) = &junit {
+                check_junit_path(path)?;
+            }
             let mut loaded = app::load_any(&study.config, &study.overrides())?;
             let bad = |why: &str| Err(CommandError::BadInput(why.into()));
             match (&loaded, verify_step, shard) {
@@ -356,6 +364,26 @@ fn command(command: Command, text: &mut ConsoleText) -> Result<(), CommandError>
             bar.finish_and_clear();
             result
         }
+    }
+}
+
+/// Refuses (exit 2, before anything runs) a `--junit` path the report could not be written
+/// to once the tables are: a directory, or a file in a folder that does not exist.
+fn check_junit_path(path: &std::path::Path) -> Result<(), CommandError> {
+    let refuse = |why: String| {
+        Err(CommandError::BadInput(format!(
+            "--junit {}: {why}",
+            path.display()
+        )))
+    };
+    if path.is_dir() {
+        return refuse("is a directory; expected a file name (e.g. junit.xml)".into());
+    }
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() && !dir.is_dir() => {
+            refuse(format!("no folder {} to write it into", dir.display()))
+        }
+        _ => Ok(()),
     }
 }
 

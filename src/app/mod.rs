@@ -2,7 +2,7 @@
 //! `Result<_, CommandError>`: the binary parses arguments, prints the text and exits with
 //! [`exit_code`] of the result. The parts a command is made of live beside it: the pipeline
 //! from finished runs to results ([`pipeline`]), the memory and disk checks ([`resources`]),
-//! taking the results directory ([`out_dir`]), what a finished run prints ([`headline`]) and
+//! taking the results directory (`out_dir`), what a finished run prints ([`headline`]) and
 //! the JUnit report ([`junit`]).
 
 mod console;

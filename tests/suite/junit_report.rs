@@ -70,22 +70,25 @@ fn junit_of_smoke_checks_has_one_testcase_per_check_failing_where_checks_parquet
         junit.to_str().unwrap(),
     ]);
     // At 16 runs abs_tol95_95 (which needs 59) is NaN: that check fails, exit 3.
-    assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let checks = read_parquet(&out.join("checks.parquet"));
-    let names: Vec<String> = checks
-        .column("name")
-        .unwrap()
-        .str()
-        .unwrap()
-        .into_no_null_iter()
-        .map(String::from)
+    let name_column = checks.column("name").unwrap().str().unwrap().clone();
+    let names: Vec<String> = (0..checks.height())
+        .map(|i| name_column.get(i).unwrap().to_string())
         .collect();
-    let gate: Vec<bool> = checks
+    let gate_column = checks
         .column("gate_passed")
         .unwrap()
         .bool()
         .unwrap()
-        .into_no_null_iter()
+        .clone();
+    let gate: Vec<bool> = (0..checks.height())
+        .map(|i| gate_column.get(i).unwrap())
         .collect();
     let Some(report) = parse_junit(&junit) else {
         return;
@@ -120,7 +123,10 @@ fn junit_of_smoke_checks_has_one_testcase_per_check_failing_where_checks_parquet
         .find(|c| c["classname"] == "smoke_checks.runs")
         .expect("runs testcase");
     assert!(runs["failure"].is_null());
-    assert!(runs["out"].as_str().unwrap().starts_with("0 of 16 runs failed"));
+    assert!(runs["out"]
+        .as_str()
+        .unwrap()
+        .starts_with("0 of 16 runs failed"));
 }
 
 /// smoke.toml with a `[sweep]` over the pendulosity tolerance and one check whose limit is
