@@ -227,7 +227,10 @@ fn choose_step_now(
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let mut text = ConsoleText::default();
-    let result = command(cli.command, &mut text);
+    // A bad GYROMC_KERNEL is bad input, refused before any work.
+    let result = gyromc::simd::dispatch::path_from_env()
+        .map_err(|e| CommandError::BadInput(e.to_string()))
+        .and_then(|_| command(cli.command, &mut text));
     if let Err(e) = &result {
         text.err(e.message());
     }

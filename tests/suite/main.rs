@@ -27,6 +27,7 @@ mod input_refusals;
 mod ishlinsky_closed_forms;
 mod junit_report;
 mod kernel_allocations;
+mod kernel_paths;
 mod lanes_equal_runs;
 mod layering;
 mod navstats_intervals;
