@@ -40,6 +40,9 @@ pub enum ShardError {
     Output(#[from] OutputError),
     #[error("{path}: {detail}")]
     Corrupt { path: PathBuf, detail: String },
+    /// The machine would not start the worker threads: not bad input (exit 1).
+    #[error("{0}")]
+    Threads(String),
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ShardError + '_ {

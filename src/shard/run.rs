@@ -130,7 +130,7 @@ pub fn run_shard(
         true
     };
     let ran = runner::run_chunk_list(study, &todo, threads, stop, &write_chunk, on_run_done)
-        .map_err(|e| ShardError::Refused(format!("cannot start {threads} threads: {e}")))?;
+        .map_err(|e| ShardError::Threads(format!("cannot start {threads} threads: {e}")))?;
     if let Some(e) = failed.into_inner().unwrap() {
         return Err(e);
     }
