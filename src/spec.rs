@@ -1,7 +1,8 @@
 //! What a run must meet: a per-run quantity against a limit. A study's `[[specification]]`
 //! entries each become a `pass_<name>` column of `runs.parquet` (true when the run meets it),
 //! whose pass probability the summary gives with its Clopper–Pearson interval; a sweep's
-//! `[sweep.specification]` uses the same limits (`design::spec`).
+//! `[sweep.specification]` uses the same limits (`design::spec`) and, with a limit, becomes
+//! the same `pass_<name>` column in every cell.
 //!
 //! ```toml
 //! [[specification]]
@@ -88,6 +89,26 @@ pub fn read_limit(s: &Section) -> Result<SpecLimit, ConfigError> {
     }
 }
 
+/// Reads a specification's `name` (None when absent): up to 64 lower-case letters, digits
+/// and `_`, since its verdict is the column `pass_<name>`.
+pub fn read_name(s: &Section) -> Result<Option<String>, ConfigError> {
+    let Some(name) = s.opt_str("name")? else {
+        return Ok(None);
+    };
+    if name.is_empty()
+        || name.len() > 64
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+    {
+        return Err(s.error(
+            "name",
+            format!("expected up to 64 lower-case letters, digits and _ (the column is pass_<name>), got \"{name}\""),
+        ));
+    }
+    Ok(Some(name.to_string()))
+}
+
 /// Reads a specification's `quantity` (a per-run quantity, resolved later).
 pub fn read_quantity(s: &Section) -> Result<String, ConfigError> {
     Ok(s.opt_str("quantity")?
@@ -124,26 +145,12 @@ impl StudySpecification {
 pub fn read_specifications(root: &Section) -> Result<Vec<StudySpecification>, ConfigError> {
     let mut out: Vec<StudySpecification> = Vec::new();
     for (i, s) in root.array_of_sections("specification")?.iter().enumerate() {
-        let name = s
-            .opt_str("name")?
-            .ok_or_else(|| {
-                s.error(
-                    "name",
-                    "missing; expected a name of letters, digits and _ (the column is pass_<name>)",
-                )
-            })?
-            .to_string();
-        if name.is_empty()
-            || name.len() > 64
-            || !name
-                .chars()
-                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
-        {
-            return Err(s.error(
+        let name = read_name(s)?.ok_or_else(|| {
+            s.error(
                 "name",
-                format!("expected up to 64 lower-case letters, digits and _ (the column is pass_<name>), got \"{name}\""),
-            ));
-        }
+                "missing; expected a name of letters, digits and _ (the column is pass_<name>)",
+            )
+        })?;
         if let Some(j) = out.iter().position(|o| o.name == name) {
             return Err(s.error(
                 "name",

@@ -225,6 +225,7 @@ mod tests {
 
     fn spec() -> Specification {
         Specification {
+            name: "x".into(),
             quantity: "pass_x".into(),
             limit: SpecLimit::Flag,
             required_probability: 0.95,
@@ -270,6 +271,7 @@ mod tests {
     #[test]
     fn cell_verdict_counts_passes_and_failed_runs_as_failures() {
         let s = Specification {
+            name: "e".into(),
             quantity: "e".into(),
             limit: SpecLimit::AbsBelow(1.5),
             required_probability: 0.9,

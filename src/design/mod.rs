@@ -153,7 +153,11 @@ fn parse_text(
                     file: file.to_path_buf(),
                     key: "sweep.specification.quantity".into(),
                     reason: format!(
-                        "expected a per-run quantity of this system ({}), got \"{}\"",
+                        "{}expected a per-run quantity of this system ({}), got \"{}\"",
+                        ids.iter()
+                            .find(|m| crate::config::is_near(&m.name, &spec.quantity))
+                            .map(|m| format!("did you mean \"{}\"? ", m.name))
+                            .unwrap_or_default(),
                         ids.iter().map(|m| format!("\"{}\"", m.name)).collect::<Vec<_>>().join(", "),
                         spec.quantity
                     ),
@@ -171,6 +175,18 @@ fn parse_text(
                 })
             }
             Some(_) => {}
+        }
+        // With a limit, each cell's study judges it as a `[[specification]]`: its rows of
+        // runs.parquet carry `pass_<name>`, and its summary the pass probability.
+        if let Some(cell_spec) = spec.for_cells() {
+            for study in &mut studies {
+                crate::spec::resolve_specifications(
+                    std::slice::from_ref(&cell_spec),
+                    &per_run_ids(&study.view()),
+                    file,
+                )?;
+                study.specifications.push(cell_spec.clone());
+            }
         }
     }
     Ok(Loaded::Design(Design {

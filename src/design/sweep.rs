@@ -398,14 +398,17 @@ pub fn set_string(
     };
     let mut table = root;
     if let Some(parent) = parent {
-        for seg in parent.split('.') {
-            table = match table.get_mut(seg) {
+        let segs: Vec<&str> = parent.split('.').collect();
+        for (i, seg) in segs.iter().enumerate() {
+            if !matches!(table.get(*seg), Some(Value::Table(_))) {
+                return Err(format!(
+                    "{}the study file has no table \"{parent}\" (of \"{path}\"): a string level is set at a key of a table (such as compass.design)",
+                    did_you_mean(table.keys().map(String::as_str), seg, &segs[..i])
+                ));
+            }
+            table = match table.get_mut(*seg) {
                 Some(Value::Table(t)) => t,
-                _ => {
-                    return Err(format!(
-                        "the study file has no table \"{parent}\" (of \"{path}\"): a string level is set at a key of a table (such as compass.design)"
-                    ))
-                }
+                _ => unreachable!("checked just above"),
             };
         }
     }
@@ -416,7 +419,8 @@ pub fn set_string(
             v.type_str()
         )),
         None => Err(format!(
-            "the study file has no key \"{path}\" (a swept key must be written in the file: write the first level there)"
+            "{}the study file has no key \"{path}\" (a swept key must be written in the file: write the first level there)",
+            did_you_mean(table.keys().map(String::as_str), key, &parent.map(|p| p.split('.').collect::<Vec<_>>()).unwrap_or_default())
         )),
     }
 }
@@ -452,6 +456,20 @@ pub fn take_from_design(root: &mut Table, path: &str, file: &Path) {
             }
         }
     }
+}
+
+/// "did you mean \"compass.pendulosity_n_m\"? " when a key of the table at `prefix` is near
+/// the mistyped `key` (as for every other config key), else "".
+fn did_you_mean<'k>(keys: impl Iterator<Item = &'k str>, key: &str, prefix: &[&str]) -> String {
+    let keys: Vec<&str> = keys.collect();
+    keys.iter()
+        .find(|k| crate::config::is_near(k, key))
+        .map(|k| {
+            let mut full: Vec<&str> = prefix.to_vec();
+            full.push(k);
+            format!("did you mean \"{}\"? ", full.join("."))
+        })
+        .unwrap_or_default()
 }
 
 /// Where a parameter given as a table keeps its value: the key a sweep of the parameter
@@ -521,7 +539,10 @@ pub fn set_path(root: &mut Table, path: &str, level: f64) -> Result<Option<f64>,
                 None if WIDTH_KEYS.contains(&key) => Err(format!(
                     "the study file gives no \"{key}\" at \"{path}\"; write the parameter with its width first"
                 )),
-                None => Err(format!("the study file has no key \"{path}\" (a swept key must be written in the file)")),
+                None => Err(format!(
+                    "{}the study file has no key \"{path}\" (a swept key must be written in the file)",
+                    did_you_mean(table.keys().map(String::as_str).chain(WIDTH_KEYS), key, &segs[..i])
+                )),
             };
         }
         // A width of a parameter written as a plain number.
@@ -542,12 +563,14 @@ pub fn set_path(root: &mut Table, path: &str, level: f64) -> Result<Option<f64>,
                 return Ok(None);
             }
         }
-        let next = table.get_mut(key).ok_or_else(|| {
-            format!(
-                "the study file has no key \"{}\" (of \"{path}\")",
+        if !table.contains_key(key) {
+            return Err(format!(
+                "{}the study file has no key \"{}\" (of \"{path}\")",
+                did_you_mean(table.keys().map(String::as_str), key, &segs[..i]),
                 segs[..=i].join(".")
-            )
-        })?;
+            ));
+        }
+        let next = table.get_mut(key).expect("checked just above");
         table = match (next, index) {
             (Value::Table(t), None) => t,
             (Value::Array(a), Some(n)) => {

@@ -79,6 +79,8 @@ fn a424() -> ComplianceConfig {
         dynamic_window_start_h: 0.0,
         dynamic_error_max_deg: None,
         dynamic_error_max_deg_sec_lat: None,
+        settle_window_written: false,
+        dynamic_window_written: false,
     }
 }
 
@@ -93,7 +95,6 @@ fn sec_phi_limits_pass_at_high_latitude_what_they_fail_at_the_equator() {
             "settled_time_h",
             "settle_point_error_deg",
             "settle_point_rms_deg",
-            "dynamic_error_max_deg",
             "pass_settle_time",
             "pass_settle_point_error",
             "pass_settle_point_rms",
@@ -104,8 +105,52 @@ fn sec_phi_limits_pass_at_high_latitude_what_they_fail_at_the_equator() {
     let at_60n = evaluate(&a424(), &e, DT, 60f64.to_radians());
     // Readings 30 min = 3 samples apart: the third is sample 6, at 1 h.
     assert_eq!(at_equator[0], 1.0);
-    assert_eq!(at_equator[4..], [1.0, 0.0, 1.0, 0.0]); // 1.2 > 0.75
-    assert_eq!(at_60n[4..], [1.0, 1.0, 1.0, 1.0]); // 1.2 ≤ 0.75 · 2
+    assert_eq!(at_equator[3..], [1.0, 0.0, 1.0, 0.0]); // 1.2 > 0.75
+    assert_eq!(at_60n[3..], [1.0, 1.0, 1.0, 1.0]); // 1.2 ≤ 0.75 · 2
+}
+
+/// Each standard judges only its own criteria: A.424's settling test has no dynamic-error
+/// criterion, so no `dynamic_error_max_deg` (the switch-on transient) is computed; an A.821
+/// turn judges the dynamic error alone, so no settle quantities; writing a window asks for its
+/// quantity without a limit.
+#[test]
+fn compliance_columns_are_those_of_the_criteria_given_a424_without_dynamic_error() {
+    use gyromc::systems::marine::compliance::column_names;
+    let a424 = a424();
+    assert!(!column_names(&a424).iter().any(|c| c.contains("dynamic")));
+    let e = vec![1.2; 40];
+    assert_eq!(
+        evaluate(&a424, &e, DT, 0.0).len(),
+        column_names(&a424).len()
+    );
+    let turn = ComplianceConfig {
+        settle_time_max_h: None,
+        settle_point_error_max_deg_sec_lat: None,
+        settle_point_rms_max_deg_sec_lat: None,
+        dynamic_error_max_deg: Some(3.0),
+        ..a424.clone()
+    };
+    assert_eq!(
+        column_names(&turn),
+        ["dynamic_error_max_deg", "pass_dynamic_error", "pass_all"]
+    );
+    // Largest |error| 5° against 3°: fails.
+    let mut e = vec![0.5; 40];
+    e[20] = -5.0;
+    assert_eq!(evaluate(&turn, &e, DT, 0.0), [5.0, 0.0, 0.0]);
+    let asked = ComplianceConfig {
+        dynamic_window_written: true,
+        ..a424.clone()
+    };
+    assert_eq!(
+        column_names(&asked)[..4],
+        [
+            "settled_time_h",
+            "settle_point_error_deg",
+            "settle_point_rms_deg",
+            "dynamic_error_max_deg"
+        ]
+    );
 }
 
 #[test]

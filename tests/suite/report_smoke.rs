@@ -251,6 +251,34 @@ fn pass_probabilities_are_printed_by_run_and_tabled_by_report() {
     }
 }
 
+/// A.424 has no dynamic-error criterion: neither the run's printout nor the report shows the
+/// switch-on transient as a quantity, criterion or figure.
+#[test]
+fn a424_printout_and_report_show_only_a424_criteria_no_dynamic_error() {
+    let dir = tmp("report_a424_criteria");
+    let out = dir.join("a424");
+    let o = gyromc(&[
+        "run",
+        "configs/compliance_a424_settling.toml",
+        "--runs",
+        "12",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("settle_point_error_deg: mean"), "{stdout}");
+    assert!(!stdout.contains("dynamic"), "{stdout}");
+    let runs = read(&out.join("runs.parquet"));
+    assert!(runs.column("settle_point_rms_deg").is_ok());
+    assert!(runs.column("dynamic_error_max_deg").is_err());
+    let o = gyromc(&["report", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(!md.contains("dynamic"), "{md}");
+    assert!(md.contains("`pass_settle_point_rms`"));
+}
+
 #[test]
 fn report_on_a_missing_directory_names_it_and_exits_1() {
     let o = gyromc(&["report", "results/no_such_study_here"]);

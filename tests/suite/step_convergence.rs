@@ -103,7 +103,6 @@ fn damping_cutout_studies_switch_at_located_instants_and_are_within_1e_3_deg_at_
             "heading_error_final_deg",
             "heading_error_max_abs_deg",
             "dynamic_error_max_deg",
-            "settle_point_error_deg",
         ] {
             assert_within(&v, name, 1e-4);
         }

@@ -11,6 +11,13 @@ use serde::Serialize;
 /// Type-approval criteria evaluated on each run's heading-error series (`[compliance]`; IMO
 /// A.424(XI)/ISO 8728, IMO A.821(19), ISO 22090-1). Each limit that is
 /// given becomes a `pass_*` column; limits "sec_lat" are multiplied by sec φ of the start.
+///
+/// Each standard judges its own criteria: a quantity is computed only when a criterion of its
+/// group is given or its window is written — the settle quantities (`settled_time_h`,
+/// `settle_point_error_deg`, `settle_point_rms_deg`) for a settle-time, settle-point or RMS
+/// limit or `settle_search_start_h`; `dynamic_error_max_deg` for a dynamic limit or
+/// `dynamic_window_start_h`. An A.424 settling test so has no dynamic error (its switch-on
+/// transient is no criterion of A.424), an A.821 turn no settle point.
 #[derive(Debug, Clone, Serialize)]
 pub struct ComplianceConfig {
     /// Settling is looked for from this time on (after a change of condition; default 0).
@@ -28,6 +35,31 @@ pub struct ComplianceConfig {
     pub dynamic_window_start_h: f64,
     pub dynamic_error_max_deg: Option<f64>,
     pub dynamic_error_max_deg_sec_lat: Option<f64>,
+    /// Whether the file writes `settle_search_start_h` (asks for the settle quantities
+    /// without a limit on them).
+    #[serde(skip)]
+    pub settle_window_written: bool,
+    /// Whether the file writes `dynamic_window_start_h` (asks for the dynamic error without a
+    /// limit on it).
+    #[serde(skip)]
+    pub dynamic_window_written: bool,
+}
+
+impl ComplianceConfig {
+    /// Whether the settle quantities are computed (see the type's documentation).
+    pub fn settle_quantities(&self) -> bool {
+        self.settle_window_written
+            || self.settle_time_max_h.is_some()
+            || self.settle_point_error_max_deg_sec_lat.is_some()
+            || self.settle_point_rms_max_deg_sec_lat.is_some()
+    }
+
+    /// Whether `dynamic_error_max_deg` is computed.
+    pub fn dynamic_quantity(&self) -> bool {
+        self.dynamic_window_written
+            || self.dynamic_error_max_deg.is_some()
+            || self.dynamic_error_max_deg_sec_lat.is_some()
+    }
 }
 
 /// `[compliance]`: which type-approval criteria to evaluate per run.
@@ -72,6 +104,8 @@ pub(crate) fn read_compliance(
         )?,
         dynamic_error_max_deg: opt("dynamic_error_max_deg")?,
         dynamic_error_max_deg_sec_lat: opt("dynamic_error_max_deg_sec_lat")?,
+        settle_window_written: c.has("settle_search_start_h"),
+        dynamic_window_written: c.has("dynamic_window_start_h"),
     };
     for (key, minutes) in [
         (
@@ -150,21 +184,31 @@ pub fn dynamic_error_max_deg(errors_deg: &[f64], dt_s: f64, from_s: f64) -> f64 
         .fold(0.0, |m: f64, v| m.max(v.abs()))
 }
 
-/// Per-run columns: the four quantities, then one `pass_*` per configured limit and `pass_all`.
+/// Per-run columns: the quantities computed, then one `pass_*` per configured limit and
+/// `pass_all`.
 pub fn column_names(cfg: &ComplianceConfig) -> Vec<String> {
     columns(cfg).into_iter().map(|m| m.name).collect()
 }
 
-/// The compliance columns of `runs.parquet`: the quantities, then a pass flag per criterion
-/// given and `pass_all`.
+/// The compliance columns of `runs.parquet`: the quantities its criteria judge (see
+/// [`ComplianceConfig`]), then a pass flag per criterion given and `pass_all`.
 pub fn columns(cfg: &ComplianceConfig) -> Vec<MetricId> {
-    let mut v = vec![
-        MetricId::new("settled_time_h", Unit::H, Role::Scalar),
-        // A settle-point error about the mean of readings: small, linear statistics.
-        MetricId::new("settle_point_error_deg", Unit::Deg, Role::Angle),
-        MetricId::new("settle_point_rms_deg", Unit::Deg, Role::AngleMagnitude),
-        MetricId::new("dynamic_error_max_deg", Unit::Deg, Role::AngleMagnitude),
-    ];
+    let mut v = Vec::new();
+    if cfg.settle_quantities() {
+        v.extend([
+            MetricId::new("settled_time_h", Unit::H, Role::Scalar),
+            // A settle-point error about the mean of readings: small, linear statistics.
+            MetricId::new("settle_point_error_deg", Unit::Deg, Role::Angle),
+            MetricId::new("settle_point_rms_deg", Unit::Deg, Role::AngleMagnitude),
+        ]);
+    }
+    if cfg.dynamic_quantity() {
+        v.push(MetricId::new(
+            "dynamic_error_max_deg",
+            Unit::Deg,
+            Role::AngleMagnitude,
+        ));
+    }
     for (name, on) in criteria(cfg) {
         if on {
             v.push(MetricId::new(
@@ -238,7 +282,13 @@ pub fn evaluate(
             .map(|l| sp_rms < l * sec_lat),
         criteria(cfg)[3].1.then_some(dynamic <= dynamic_limit),
     ];
-    let mut v = vec![settled_h, sp_err, sp_rms, dynamic];
+    let mut v = Vec::with_capacity(8);
+    if cfg.settle_quantities() {
+        v.extend([settled_h, sp_err, sp_rms]);
+    }
+    if cfg.dynamic_quantity() {
+        v.push(dynamic);
+    }
     let mut all = true;
     for pass in checks.into_iter().flatten() {
         v.push(if pass { 1.0 } else { 0.0 });
