@@ -101,6 +101,21 @@ pub struct PerTimeTables {
     pub heading: Vec<HeadingRow>,
     /// The times asked for in [`per_time_tables`]' `keep`.
     pub slices: TimeSlices,
+    /// The first [`EXAMPLE_RUNS`] good runs' values at every [`example_stride`]-th output time
+    /// (and the last): (time index, per metric the runs' values), for the report to draw a few
+    /// individual runs over the envelope.
+    pub examples: Vec<(usize, Vec<Vec<f64>>)>,
+}
+
+/// How many individual runs `example_runs.parquet` keeps.
+pub const EXAMPLE_RUNS: usize = 5;
+/// At most this many output times per example run.
+pub const EXAMPLE_TIMES: usize = 200;
+
+/// Every how many output times an example run is kept, so that it has at most
+/// [`EXAMPLE_TIMES`] (plus the last).
+pub fn example_stride(times: usize) -> usize {
+    times.div_ceil(EXAMPLE_TIMES).max(1)
 }
 
 /// Computes every per-time table from the series in one pass, keeping the slices of the
@@ -154,6 +169,17 @@ pub fn per_time_tables_windowed(
             out.ci.extend(ci);
             out.position.extend(position);
             out.heading.extend(heading);
+        }
+        let stride = example_stride(times);
+        for k in w.ks().filter(|k| k % stride == 0 || k + 1 == times) {
+            let per_metric = (0..view.metrics.len())
+                .map(|m| {
+                    let mut c = w.column(m, k);
+                    c.truncate(EXAMPLE_RUNS);
+                    c
+                })
+                .collect();
+            out.examples.push((k, per_metric));
         }
         for &k in keep.iter().filter(|k| w.ks().contains(k)) {
             let per_metric = (0..view.metrics.len()).map(|m| w.column(m, k)).collect();

@@ -135,6 +135,10 @@ pub fn study_tables(
         })?;
     let slices = &per_time.slices;
     put("stats.parquet", tables::stats_frame(&per_time.stats))?;
+    put(
+        "example_runs.parquet",
+        tables::examples_frame(&view, data, &per_time.examples),
+    )?;
     put("stats_ci.parquet", frames::ci_frame(&per_time.ci))?;
     put(
         "position_stats.parquet",

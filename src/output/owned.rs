@@ -18,9 +18,10 @@ pub const MARKER: &str = ".gyromc-owned";
 pub const LOCK: &str = ".gyromc.lock";
 
 /// The tables gyromc writes (as `<name>.parquet`, and by `report --format csv` as `<name>.csv`).
-const TABLES: [&str; 15] = [
+const TABLES: [&str; 16] = [
     "runs",
     "stats",
+    "example_runs",
     "stats_ci",
     "position_stats",
     "heading_stats",

@@ -104,6 +104,47 @@ pub fn stats_frame(rows: &[StatsRow]) -> PolarsResult<DataFrame> {
     DataFrame::new(rows.len(), cols)
 }
 
+/// `example_runs.parquet`: a few individual runs (the first good ones) at a subset of the
+/// output times, as `series.parquet` writes them — `run`, `t_s`, then one column per metric.
+pub fn examples_frame(
+    view: &crate::analysis::View,
+    data: &crate::analysis::StudyData,
+    examples: &[(usize, Vec<Vec<f64>>)],
+) -> PolarsResult<DataFrame> {
+    let runs: Vec<u32> = data
+        .ok_rows()
+        .into_iter()
+        .map(|i| data.rows[i].run as u32)
+        .collect();
+    let (mut run, mut t_s) = (Vec::new(), Vec::new());
+    let mut values: Vec<Vec<f64>> = vec![Vec::new(); view.metrics.len()];
+    // Rows in run order, then time order.
+    let count = examples
+        .first()
+        .map_or(0, |(_, v)| v.first().map_or(0, Vec::len));
+    for j in 0..count {
+        for (k, per_metric) in examples {
+            run.push(runs[j]);
+            t_s.push(view.times_s[*k]);
+            for (m, col) in values.iter_mut().enumerate() {
+                col.push(per_metric[m][j]);
+            }
+        }
+    }
+    let n = run.len();
+    let mut cols = vec![
+        Column::new("run".into(), run),
+        Column::new("t_s".into(), t_s),
+    ];
+    for (id, v) in view.metrics.iter().zip(values) {
+        cols.push(Column::new(
+            id.name.as_str().into(),
+            nullable(v.into_iter()),
+        ));
+    }
+    DataFrame::new(n, cols)
+}
+
 /// Column names, types and (where the column is one quantity) units and roles, for the
 /// manifest and the Parquet metadata.
 pub fn table_info(df: &DataFrame, quantities: &Quantities) -> TableInfo {

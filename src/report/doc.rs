@@ -148,7 +148,9 @@ const STYLE: &str = "body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;max
 table{border-collapse:collapse;font-size:0.85em}th,td{border:1px solid #bbb;padding:3px 7px;text-align:left}td.n{white-space:nowrap;text-align:right}\
 th{background:#eee;white-space:normal;vertical-align:bottom}td:first-child,th:first-child{text-align:left}\
 figure{margin:1em 0 2em}img{max-width:100%;height:auto}\
-figcaption{color:#444;font-size:0.9em;max-width:60em}code{background:#f3f3f3;padding:0 3px}";
+figcaption{color:#444;font-size:0.9em;max-width:60em}code{background:#f3f3f3;padding:0 3px}\
+nav.toc{background:#f6f6f6;border:1px solid #ddd;padding:0.5em 1em;margin:1em 0 2em;font-size:0.9em}\
+nav.toc ul{margin:0.2em 0;padding-left:1.4em}nav.toc ul ul{font-size:0.95em}";
 
 /// The page, with each figure's PNG (read from `base`) inlined.
 pub fn to_html(title: &str, blocks: &[Block], base: &Path) -> String {
@@ -156,11 +158,23 @@ pub fn to_html(title: &str, blocks: &[Block], base: &Path) -> String {
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>\n",
         esc(title)
     );
-    for b in blocks {
+    let ids = anchors(blocks);
+    // The contents go after the title and the summary paragraph under it.
+    let toc_after = blocks
+        .iter()
+        .position(|b| matches!(b, Block::Heading(1, _)))
+        .map(|h| match blocks.get(h + 1) {
+            Some(Block::Paragraph(_)) => h + 1,
+            _ => h,
+        });
+    for (i, b) in blocks.iter().enumerate() {
         match b {
-            Block::Heading(level, t) => {
-                out.push_str(&format!("<h{level}>{}</h{level}>\n", inline(t)))
-            }
+            Block::Heading(level, t) => match &ids[i] {
+                Some(id) => {
+                    out.push_str(&format!("<h{level} id=\"{id}\">{}</h{level}>\n", inline(t)))
+                }
+                None => out.push_str(&format!("<h{level}>{}</h{level}>\n", inline(t))),
+            },
             Block::Paragraph(t) => out.push_str(&format!("<p>{}</p>\n", inline(t))),
             Block::List(items) => {
                 out.push_str("<ul>\n");
@@ -203,8 +217,91 @@ pub fn to_html(title: &str, blocks: &[Block], base: &Path) -> String {
                 ));
             }
         }
+        if Some(i) == toc_after {
+            out.push_str(&contents(blocks, &ids));
+        }
     }
     out.push_str("</body></html>\n");
+    out
+}
+
+/// The anchor of every section heading (levels 2 and 3), from its words ("Key statistics" →
+/// `key-statistics`), made unique with a suffix; None for other blocks.
+pub fn anchors(blocks: &[Block]) -> Vec<Option<String>> {
+    let mut seen: Vec<String> = Vec::new();
+    blocks
+        .iter()
+        .map(|b| match b {
+            Block::Heading(2 | 3, t) => {
+                let mut slug = String::new();
+                for c in t.chars() {
+                    if c.is_alphanumeric() {
+                        slug.extend(c.to_lowercase());
+                    } else if !slug.ends_with('-') && !slug.is_empty() {
+                        slug.push('-');
+                    }
+                }
+                let base = slug.trim_end_matches('-').to_string();
+                let base = if base.is_empty() {
+                    "section".into()
+                } else {
+                    base
+                };
+                let mut id = base.clone();
+                let mut n = 2;
+                while seen.contains(&id) {
+                    id = format!("{base}-{n}");
+                    n += 1;
+                }
+                seen.push(id.clone());
+                Some(id)
+            }
+            _ => None,
+        })
+        .collect()
+}
+
+/// The table of contents: a link to every level-2 section, its level-3 sections nested.
+fn contents(blocks: &[Block], ids: &[Option<String>]) -> String {
+    let mut out = String::from("<nav class=\"toc\"><b>Contents</b>\n<ul>\n");
+    let mut open_sub = false;
+    let mut any = false;
+    for (b, id) in blocks.iter().zip(ids) {
+        let (Block::Heading(level, t), Some(id)) = (b, id) else {
+            continue;
+        };
+        let link = format!("<a href=\"#{id}\">{}</a>", inline(t));
+        match level {
+            2 => {
+                if open_sub {
+                    out.push_str("</ul>");
+                    open_sub = false;
+                }
+                if any {
+                    out.push_str("</li>\n");
+                }
+                out.push_str(&format!("<li>{link}"));
+                any = true;
+            }
+            _ => {
+                if !any {
+                    continue;
+                }
+                if !open_sub {
+                    out.push_str("<ul>");
+                    open_sub = true;
+                }
+                out.push_str(&format!("<li>{link}</li>"));
+            }
+        }
+    }
+    if open_sub {
+        out.push_str("</ul>");
+    }
+    if any {
+        out.push_str("</li>\n");
+    }
+    out.push_str("</ul></nav>\n");
     out
 }
 
@@ -254,5 +351,30 @@ mod tests {
         assert_eq!(num(123456.0), "123456");
         assert_eq!(num(-0.0028), "-0.002800");
         assert_eq!(num(1.5e-7), "1.500e-7");
+    }
+
+    #[test]
+    fn html_has_a_contents_list_after_the_summary_linking_every_section_anchor() {
+        let blocks = vec![
+            Block::Heading(1, "gyromc report: x".into()),
+            Block::Paragraph("Summary.".into()),
+            Block::Heading(2, "Study".into()),
+            Block::Heading(3, "What was simulated".into()),
+            Block::Heading(2, "Key statistics of the per-run quantities".into()),
+            Block::Heading(2, "Study".into()),
+        ];
+        let html = to_html("t", &blocks, Path::new("."));
+        let toc = html.find("<nav class=\"toc\">").expect("contents");
+        assert!(html.find("<p>Summary.</p>").unwrap() < toc);
+        assert!(toc < html.find("<h2 id=\"study\">").unwrap());
+        for id in [
+            "study",
+            "what-was-simulated",
+            "key-statistics-of-the-per-run-quantities",
+            "study-2",
+        ] {
+            assert!(html.contains(&format!("href=\"#{id}\"")), "{id}");
+            assert!(html.contains(&format!("id=\"{id}\"")), "{id}");
+        }
     }
 }

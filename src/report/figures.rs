@@ -80,6 +80,9 @@ pub fn figures(
             .collect();
         let v: Vec<Vec<f64>> = cols.iter().map(pick).collect();
         let (name, unit) = r.split_name(m);
+        let runs = example_runs(r, m);
+        let legs = leg_changes_h(&r.manifest["resolved_config"]);
+        let limits = limits_over_time(r, m);
         let e = plots::Envelope {
             t_h: &t_h,
             mean: &v[0],
@@ -88,7 +91,11 @@ pub fn figures(
             p50: &v[3],
             p95: &v[4],
             p99: &v[5],
+            runs: &runs,
+            leg_changes_h: &legs,
+            limits: &limits,
         };
+        let over = overlay_caption(&runs, &legs, &limits);
         let files = plots::envelope(
             plots_dir,
             &format!("envelope_{m}"),
@@ -101,7 +108,7 @@ pub fn figures(
             figure(
                 files,
                 format!("Line chart of {name} ({unit}) against time in hours"),
-                format!("`{m}` over the runs at every output time: the shaded band holds the middle 90 % (p05–p95), the grey lines p01 and p99, the black line the median and the dashed red line the mean."),
+                format!("`{m}` over the runs at every output time: the shaded band holds the middle 90 % (p05–p95), the grey lines p01 and p99, the black line the median and the dashed red line the mean{over}."),
             ),
         ));
     }
@@ -311,6 +318,138 @@ pub fn judged_limits(r: &Results) -> Vec<(String, Vec<f64>)> {
         .fold(f64::INFINITY, f64::min);
         if dynamic.is_finite() {
             out.push(("dynamic_error_max_deg".into(), vec![dynamic]));
+        }
+    }
+    out
+}
+
+/// The caption's words for what is drawn over an envelope: individual runs, leg changes and
+/// limits (each only when drawn).
+fn overlay_caption(
+    runs: &[(u32, Vec<(f64, f64)>)],
+    legs: &[f64],
+    limits: &[(f64, Vec<f64>)],
+) -> String {
+    let mut parts = Vec::new();
+    if !runs.is_empty() {
+        parts.push(format!(
+            "thin purple lines {} individual runs (`example_runs.parquet`)",
+            runs.len()
+        ));
+    }
+    if !legs.is_empty() {
+        parts.push(format!(
+            "dotted green lines the voyage's leg changes (at {} h)",
+            legs.iter()
+                .map(|t| super::doc::tick(*t))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    for (from, values) in limits {
+        parts.push(format!(
+            "orange lines the limit {} that applies from {} h on",
+            values
+                .iter()
+                .map(|v| super::doc::tick(*v))
+                .collect::<Vec<_>>()
+                .join(" and "),
+            super::doc::tick(*from)
+        ));
+    }
+    match parts.len() {
+        0 => String::new(),
+        _ => format!("; {}", parts.join("; ")),
+    }
+}
+
+/// Each example run's (run, points (t_h, value)) of metric `m`, from `example_runs.parquet`.
+pub fn example_runs(r: &Results, m: &str) -> Vec<(u32, Vec<(f64, f64)>)> {
+    let Some(df) = &r.examples else {
+        return Vec::new();
+    };
+    if df.column(m).is_err() {
+        return Vec::new();
+    }
+    let (run, t, v) = (f64s(df, "run"), f64s(df, "t_s"), f64s(df, m));
+    let mut out: Vec<(u32, Vec<(f64, f64)>)> = Vec::new();
+    for i in 0..df.height() {
+        let (Some(run), Some(t), Some(v)) = (run[i], t[i], v[i]) else {
+            continue;
+        };
+        let run = run as u32;
+        match out.last_mut() {
+            Some((r0, pts)) if *r0 == run => pts.push((t / 3600.0, v)),
+            _ => out.push((run, vec![(t / 3600.0, v)])),
+        }
+    }
+    out
+}
+
+/// The times (h) at which the voyage the file gives changes leg: the end of each given leg
+/// whose duration (and every one before it) is fixed. A random voyage's later legs differ from
+/// run to run and are not marked; a system without a vessel has none.
+pub fn leg_changes_h(config: &serde_json::Value) -> Vec<f64> {
+    let sys = &config["system"];
+    let vessel = if sys["vessel"].is_object() {
+        &sys["vessel"]
+    } else {
+        &sys["marine"]["vessel"]
+    };
+    let mut t = 0.0;
+    let mut out = Vec::new();
+    for leg in vessel["legs"].as_array().into_iter().flatten() {
+        let d = &leg["duration_h"];
+        match (d["dist"].as_str(), d["value"].as_f64()) {
+            (Some("fixed"), Some(h)) => t += h,
+            _ => break,
+        }
+        out.push(t);
+    }
+    out
+}
+
+/// Limits that apply over time to per-time metric `m`, each (from t_h, values): the
+/// `[compliance]` dynamic-error limit on the heading error (± the limit from
+/// `dynamic_window_start_h`), and a `[[specification]]` on a metric's largest |value| after the
+/// settling window (`<name>_max_abs_<unit>` of metric `<name>_<unit>`: ± the limit from the
+/// settling window).
+pub fn limits_over_time(r: &Results, m: &str) -> Vec<(f64, Vec<f64>)> {
+    let c = &r.manifest["resolved_config"];
+    let mut out = Vec::new();
+    let id = r.quantities.metrics.iter().find(|q| q.name == m);
+    let Some(id) = id else {
+        return out;
+    };
+    let unit = id.unit.symbol();
+    let Some(stem) = m.strip_suffix(unit).and_then(|h| h.strip_suffix('_')) else {
+        return out;
+    };
+    let max_abs = format!("{stem}_max_abs_{unit}");
+    let settling_h = c["settling_window_s"].as_f64().unwrap_or(0.0) / 3600.0;
+    for s in c["specifications"].as_array().into_iter().flatten() {
+        if s["quantity"].as_str() == Some(max_abs.as_str()) {
+            if let Some(x) = s["limit"]["below"].as_f64() {
+                out.push((settling_h, vec![-x, x]));
+            }
+        }
+    }
+    // The compliance criteria read the first angle-error metric, the heading error.
+    let first_angle = r
+        .quantities
+        .metrics
+        .iter()
+        .find(|q| q.role == Role::AngleError)
+        .map(|q| q.name.as_str());
+    let k = &c["system"]["compliance"];
+    if k.is_object() && first_angle == Some(m) {
+        if let Some((_, l)) = judged_limits(r)
+            .into_iter()
+            .find(|(q, _)| q == "dynamic_error_max_deg")
+        {
+            let from = k["dynamic_window_start_h"].as_f64().unwrap_or(0.0);
+            let x = l[0];
+            out.push((from, vec![-x, x]));
         }
     }
     out

@@ -35,12 +35,16 @@ pub struct Results {
     pub convergence: DataFrame,
     pub sensitivity: DataFrame,
     pub checks: Option<DataFrame>,
+    /// A few individual runs' series (`example_runs.parquet`; absent from results written
+    /// before gyromc kept them).
+    pub examples: Option<DataFrame>,
 }
 
 /// The table files of a results directory, in the order the report lists them.
-pub const TABLES: [&str; 9] = [
+pub const TABLES: [&str; 10] = [
     "runs.parquet",
     "stats.parquet",
+    "example_runs.parquet",
     "stats_ci.parquet",
     "position_stats.parquet",
     "heading_stats.parquet",
@@ -141,6 +145,12 @@ impl Results {
             Ok::<_, ReportError>(df)
         };
         let checks_path = dir.join("checks.parquet");
+        let optional = |name: &str| -> Result<Option<DataFrame>, ReportError> {
+            match typed.tables.contains_key(name) {
+                true => t(name).map(Some),
+                false => Ok(None),
+            }
+        };
         Ok(Results {
             dir: dir.to_path_buf(),
             manifest,
@@ -158,6 +168,7 @@ impl Results {
             } else {
                 None
             },
+            examples: optional("example_runs.parquet")?,
         })
     }
 
@@ -193,18 +204,20 @@ impl Results {
 
     /// (file name, frame) of every table present.
     pub fn tables(&self) -> Vec<(&'static str, &DataFrame)> {
-        let mut v = vec![
-            (TABLES[0], &self.runs),
-            (TABLES[1], &self.stats),
-            (TABLES[2], &self.stats_ci),
-            (TABLES[3], &self.position),
-            (TABLES[4], &self.heading),
-            (TABLES[5], &self.summary),
-            (TABLES[6], &self.convergence),
-            (TABLES[7], &self.sensitivity),
-        ];
+        let mut v = vec![(TABLES[0], &self.runs), (TABLES[1], &self.stats)];
+        if let Some(e) = &self.examples {
+            v.push((TABLES[2], e));
+        }
+        v.extend([
+            (TABLES[3], &self.stats_ci),
+            (TABLES[4], &self.position),
+            (TABLES[5], &self.heading),
+            (TABLES[6], &self.summary),
+            (TABLES[7], &self.convergence),
+            (TABLES[8], &self.sensitivity),
+        ]);
         if let Some(c) = &self.checks {
-            v.push((TABLES[8], c));
+            v.push((TABLES[9], c));
         }
         v
     }

@@ -7,6 +7,7 @@
 
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::error::Error;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -92,7 +93,7 @@ fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// Per-time statistics of one metric for the envelope plot.
+/// Per-time statistics of one metric for the envelope plot, and what is drawn over them.
 pub struct Envelope<'a> {
     pub t_h: &'a [f64],
     pub mean: &'a [f64],
@@ -101,25 +102,50 @@ pub struct Envelope<'a> {
     pub p50: &'a [f64],
     pub p95: &'a [f64],
     pub p99: &'a [f64],
+    /// A few individual runs, each (run number, points (t_h, value)), drawn as thin lines.
+    pub runs: &'a [(u32, Vec<(f64, f64)>)],
+    /// Times (h) at which the voyage changes leg: dotted vertical lines.
+    pub leg_changes_h: &'a [f64],
+    /// Limits that apply over time, each (from t_h, values): horizontal lines from then on.
+    pub limits: &'a [(f64, Vec<f64>)],
 }
 
-fn band<'a, DB: DrawingBackend + 'a>(
-    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
-    t: &[f64],
-    lo: &[f64],
-    hi: &[f64],
-    color: RGBAColor,
-    label: &str,
+/// Width of the envelope's chart; its legend takes the strip to the right.
+const ENVELOPE_CHART: u32 = 1000;
+/// The strip beside a chart that holds its legend (never over the data).
+const KEY_STRIP: u32 = 330;
+/// Colour of the individual runs' lines.
+const RUN: RGBColor = RGBColor(110, 60, 160);
+/// Colour of the leg-change markers.
+const LEG: RGBColor = RGBColor(60, 140, 60);
+
+/// One entry of a legend drawn beside a chart: a filled box, a line or a dashed line.
+enum Key {
+    Fill(RGBAColor),
+    Line(ShapeStyle),
+    Dashed(ShapeStyle),
+}
+
+/// Draws `entries` as a legend on `key` (a strip beside the chart), from the top.
+fn draw_key<DB: DrawingBackend>(
+    key: &DrawingArea<DB, plotters::coord::Shift>,
+    entries: &[(Key, String)],
 ) -> Res
 where
     DB::ErrorType: 'static,
 {
-    let mut pts: Vec<(f64, f64)> = t.iter().zip(hi).map(|(a, b)| (*a, *b)).collect();
-    pts.extend(t.iter().zip(lo).rev().map(|(a, b)| (*a, *b)));
-    chart
-        .draw_series(std::iter::once(Polygon::new(pts, color.filled())))?
-        .label(label)
-        .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 24, y + 6)], color.filled()));
+    for (i, (k, label)) in entries.iter().enumerate() {
+        let y = 70 + 30 * i as i32;
+        match k {
+            Key::Fill(c) => key.draw(&Rectangle::new([(8, y - 7), (36, y + 7)], c.filled()))?,
+            Key::Line(st) => key.draw(&PathElement::new(vec![(8, y), (36, y)], *st))?,
+            Key::Dashed(st) => {
+                key.draw(&PathElement::new(vec![(8, y), (17, y)], *st))?;
+                key.draw(&PathElement::new(vec![(25, y), (36, y)], *st))?;
+            }
+        }
+        key.draw(&Text::new(label.clone(), (46, y - 9), text(16)))?;
+    }
     Ok(())
 }
 
@@ -171,14 +197,24 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
-    let (y0, y1) = span(e.p01.iter().chain(e.p99).chain(e.mean).copied());
-    // Headroom for the legend above the curves.
-    let y1 = y1 + 0.3 * (y1 - y0);
+    // The chart on the left, its legend in a strip beside it: no legend over the curves.
+    let (root, key) = root.split_horizontally(ENVELOPE_CHART);
+    let limit_values = e.limits.iter().flat_map(|(_, v)| v.iter().copied());
+    let run_values = e.runs.iter().flat_map(|(_, p)| p.iter().map(|q| q.1));
+    let (y0, y1) = span(
+        e.p01
+            .iter()
+            .chain(e.p99)
+            .chain(e.mean)
+            .copied()
+            .chain(run_values)
+            .chain(limit_values),
+    );
     let (x0, x1) = (
         e.t_h.first().copied().unwrap_or(0.0),
         e.t_h.last().copied().unwrap_or(1.0).max(1e-9),
     );
-    let mut chart = ChartBuilder::on(root)
+    let mut chart = ChartBuilder::on(&root)
         .caption(title, text(24))
         .margin(16)
         // Room for the last x tick's label, centred on the right edge.
@@ -196,14 +232,49 @@ where
         .y_label_formatter(&tick)
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
-    band(
-        &mut chart,
-        e.t_h,
-        e.p05,
-        e.p95,
-        BAND.mix(0.30),
-        "p05–p95 of runs",
-    )?;
+    let mut keys: Vec<(Key, String)> = Vec::new();
+    let legs: Vec<f64> = e
+        .leg_changes_h
+        .iter()
+        .copied()
+        .filter(|t| *t > x0 && *t < x1)
+        .collect();
+    // Leg changes first, under everything else: dotted verticals at each change.
+    for t in &legs {
+        chart.draw_series(DashedLineSeries::new(
+            vec![(*t, y0), (*t, y1)],
+            3,
+            5,
+            LEG.stroke_width(2),
+        ))?;
+    }
+    if !legs.is_empty() {
+        keys.push((Key::Dashed(LEG.stroke_width(2)), "leg change".into()));
+    }
+    let color = BAND.mix(0.30);
+    let mut pts: Vec<(f64, f64)> = e.t_h.iter().zip(e.p95).map(|(a, b)| (*a, *b)).collect();
+    pts.extend(e.t_h.iter().zip(e.p05).rev().map(|(a, b)| (*a, *b)));
+    chart.draw_series(std::iter::once(Polygon::new(pts, color.filled())))?;
+    keys.push((Key::Fill(color), "p05–p95 of runs".into()));
+    for (_, p) in e.runs {
+        chart.draw_series(LineSeries::new(
+            p.iter().copied(),
+            RUN.mix(0.6).stroke_width(1),
+        ))?;
+    }
+    if !e.runs.is_empty() {
+        keys.push((
+            Key::Line(RUN.mix(0.6).stroke_width(1)),
+            format!(
+                "runs {}",
+                e.runs
+                    .iter()
+                    .map(|(r, _)| r.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
+    }
     let pts = |v: &[f64]| {
         e.t_h
             .iter()
@@ -212,21 +283,38 @@ where
             .map(|(a, b)| (*a, *b))
             .collect::<Vec<_>>()
     };
-    line(&mut chart, pts(e.p99), P99.stroke_width(2), "p01 and p99")?;
+    chart.draw_series(LineSeries::new(pts(e.p99), P99.stroke_width(2)))?;
     chart.draw_series(LineSeries::new(pts(e.p01), P99.stroke_width(2)))?;
+    keys.push((Key::Line(P99.stroke_width(2)), "p01 and p99".into()));
     // The mean under the median, dashed, so that where they coincide both show.
     let dashed = MEAN.stroke_width(3);
-    chart
-        .draw_series(DashedLineSeries::new(pts(e.mean), 10, 7, dashed))?
-        .label("mean")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 10, y)], dashed));
-    line(
-        &mut chart,
-        pts(e.p50),
-        MEDIAN.stroke_width(2),
-        "median (p50)",
-    )?;
-    legend(&mut chart, SeriesLabelPosition::UpperLeft)
+    chart.draw_series(DashedLineSeries::new(pts(e.mean), 10, 7, dashed))?;
+    keys.push((Key::Dashed(dashed), "mean".into()));
+    chart.draw_series(LineSeries::new(pts(e.p50), MEDIAN.stroke_width(2)))?;
+    keys.push((Key::Line(MEDIAN.stroke_width(2)), "median (p50)".into()));
+    for (from, values) in e.limits {
+        for v in values.iter().filter(|v| v.is_finite()) {
+            chart.draw_series(LineSeries::new(
+                [(from.max(x0), *v), (x1, *v)],
+                LIMIT.stroke_width(2),
+            ))?;
+        }
+    }
+    if let Some((from, values)) = e.limits.first() {
+        keys.push((
+            Key::Line(LIMIT.stroke_width(2)),
+            format!(
+                "limit {} from {} h",
+                values
+                    .iter()
+                    .map(tick)
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                tick(from)
+            ),
+        ));
+    }
+    draw_key(&key, &keys)
 }
 
 /// Error envelope over time: p05–p95 band, p01 and p99, median and (dashed) mean lines.
@@ -237,9 +325,12 @@ pub fn envelope(
     y_desc: &str,
     e: &Envelope,
 ) -> Result<(String, String), String> {
-    both!(dir, stem, SIZE, |root: &DrawingArea<_, _>| envelope_chart(
-        root, title, y_desc, e
-    ))
+    both!(
+        dir,
+        stem,
+        (ENVELOPE_CHART + KEY_STRIP, SIZE.1),
+        |root: &DrawingArea<_, _>| envelope_chart(root, title, y_desc, e)
+    )
 }
 
 fn hist_cdf_chart<DB: DrawingBackend>(
@@ -333,7 +424,7 @@ where
             });
         }
     }
-    legend(&mut h, SeriesLabelPosition::UpperRight)?;
+    legend(&mut h, histogram_key_corner(&counts))?;
 
     let mut c = ChartBuilder::on(&panels[1])
         .margin(14)
@@ -375,7 +466,42 @@ where
             &format!("limit {}: {:.1} % of runs ≤ it", tick(l), 100.0 * passing),
         )?;
     }
-    legend(&mut c, SeriesLabelPosition::LowerRight)
+    legend(
+        &mut c,
+        cdf_key_corner(
+            sorted,
+            x0,
+            x1,
+            3 + limits.iter().filter(|l| l.is_finite()).count(),
+        ),
+    )
+}
+
+/// The upper corner of the histogram whose bars are lower (its top has 20 % headroom above
+/// the tallest bar, the legend's height): the legend does not cover a bar.
+pub fn histogram_key_corner(counts: &[usize]) -> SeriesLabelPosition {
+    let side = (counts.len() * 2).div_ceil(5);
+    let max = |c: &[usize]| c.iter().copied().max().unwrap_or(0);
+    if max(&counts[..side.min(counts.len())]) < max(&counts[counts.len().saturating_sub(side)..]) {
+        SeriesLabelPosition::UpperLeft
+    } else {
+        SeriesLabelPosition::UpperRight
+    }
+}
+
+/// The corner of the CDF panel (lower right or upper left) the empirical CDF crosses least
+/// under a legend of `entries` lines (each about 7 % of the height, the box 55 % of the width).
+pub fn cdf_key_corner(sorted: &[f64], x0: f64, x1: f64, entries: usize) -> SeriesLabelPosition {
+    let n = sorted.len().max(1) as f64;
+    let f = |x: f64| sorted.iter().filter(|v| **v <= x).count() as f64 / n;
+    let (w, h) = (0.55 * (x1 - x0), (0.07 * entries as f64 + 0.05).min(0.9));
+    // The CDF over [a, b] spans [F(a), F(b)]: its overlap with the box's heights [lo, hi].
+    let overlap = |a: f64, b: f64, lo: f64, hi: f64| (f(b).min(hi) - f(a).max(lo)).max(0.0);
+    if overlap(x0, x0 + w, 1.0 - h, 1.0) < overlap(x1 - w, x1, 0.0, h) {
+        SeriesLabelPosition::UpperLeft
+    } else {
+        SeriesLabelPosition::LowerRight
+    }
 }
 
 /// Histogram and empirical CDF side by side of one per-run quantity (sorted, finite), with a
@@ -773,29 +899,34 @@ where
         v.dedup();
     }
     root.fill(&WHITE)?;
+    let (nx, ny) = (xs.len().max(1) as i32, ys.len().max(1) as i32);
+    // One segment per level (an integer range a..b has b − a + 1 segments), each labelled once
+    // at its centre with the level as written.
     let mut chart = ChartBuilder::on(root)
         .margin(20)
         .x_label_area_size(50)
         .y_label_area_size(70)
         .caption("Pass probability by cell (P; lower 95 % bound)", text(22))
-        .build_cartesian_2d(0.0..xs.len() as f64, 0.0..ys.len() as f64)?;
+        .build_cartesian_2d((0..nx - 1).into_segmented(), (0..ny - 1).into_segmented())?;
     let (xl, yl) = (xs.clone(), ys.clone());
     chart
         .configure_mesh()
         .disable_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
-        .x_labels(xs.len() * 2 + 1)
-        .y_labels(ys.len() * 2 + 1)
-        .x_label_formatter(&move |v| level_label(&xl, *v))
-        .y_label_formatter(&move |v| level_label(&yl, *v))
+        .x_labels(xs.len())
+        .y_labels(ys.len())
+        .x_label_formatter(&move |v| level_label(&xl, v))
+        .y_label_formatter(&move |v| level_label(&yl, v))
         .label_style(text(15))
+        .axis_desc_style(text(17))
         .draw()?;
     let req = required.unwrap_or(0.95);
+    let centred = text(16).pos(Pos::new(HPos::Center, VPos::Center));
     for &(x, y, p, lo) in cells {
         let (i, j) = (
-            xs.iter().position(|v| *v == x).unwrap_or(0) as f64,
-            ys.iter().position(|v| *v == y).unwrap_or(0) as f64,
+            xs.iter().position(|v| *v == x).unwrap_or(0) as i32,
+            ys.iter().position(|v| *v == y).unwrap_or(0) as i32,
         );
         // Meets (lower bound ≥ required): blue, deeper with margin; otherwise red.
         let color = if lo >= req {
@@ -809,24 +940,32 @@ where
             let t = ((req - lo) / req.max(1e-9) * 4.0).clamp(0.0, 1.0);
             RGBColor(255, (200.0 - 160.0 * t) as u8, (200.0 - 160.0 * t) as u8)
         };
-        chart.draw_series(std::iter::once(Rectangle::new(
-            [(i + 0.02, j + 0.02), (i + 0.98, j + 0.98)],
+        let mut r = Rectangle::new(
+            [
+                (SegmentValue::Exact(i), SegmentValue::Exact(j)),
+                (SegmentValue::Exact(i + 1), SegmentValue::Exact(j + 1)),
+            ],
             color.filled(),
-        )))?;
+        );
+        r.set_margin(2, 2, 2, 2);
+        chart.draw_series(std::iter::once(r))?;
         chart.draw_series(std::iter::once(Text::new(
             format!("{:.3}; {:.3}", p, lo),
-            (i + 0.25, j + 0.55),
-            text(16),
+            (SegmentValue::CenterOf(i), SegmentValue::CenterOf(j)),
+            centred.clone(),
         )))?;
     }
     Ok(())
 }
 
-/// The level at the middle of band `v` (labels only at band centres).
-fn level_label(levels: &[f64], v: f64) -> String {
-    let i = v.floor();
-    if (v - i - 0.5).abs() > 1e-6 || i < 0.0 || i as usize >= levels.len() {
-        return String::new();
+/// The level of segment `v`, written as an axis tick ("0.5", not "0.5000"); labels only at
+/// segment centres.
+fn level_label(levels: &[f64], v: &SegmentValue<i32>) -> String {
+    match v {
+        SegmentValue::CenterOf(i) => levels
+            .get(*i as usize)
+            .map(|l| super::doc::tick(*l))
+            .unwrap_or_default(),
+        _ => String::new(),
     }
-    super::doc::num(levels[i as usize])
 }

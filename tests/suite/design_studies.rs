@@ -311,6 +311,27 @@ fn sweep_and_sampling_config_errors_name_file_key_and_expectation() {
             "`sweep.variable[0].path`",
             "no key",
         ),
+        // Typos get the key the file writes, as every other config key does.
+        (
+            "[sweep]\n[[sweep.variable]]\npath = \"compass.pendulosty_n_m.tol_pct\"\nlevels = [1.0]\n",
+            "`sweep.variable[0].path`",
+            "did you mean \"compass.pendulosity_n_m\"?",
+        ),
+        (
+            "[sweep]\n[[sweep.variable]]\npath = \"compass.pendulosity_n_m.tol_pcct\"\nlevels = [1.0]\n",
+            "`sweep.variable[0].path`",
+            "did you mean \"compass.pendulosity_n_m.tol_pct\"?",
+        ),
+        (
+            "[sweep]\n[[sweep.variable]]\npath = \"compas.variant\"\nlevels = [\"horizontal_damping\"]\n",
+            "`sweep.variable[0].path`",
+            "did you mean \"compass\"?",
+        ),
+        (
+            "[sweep]\n[[sweep.variable]]\npath = \"compass.pendulosity_n_m.tol_pct\"\nlevels = [1.0]\n[sweep.specification]\nquantity = \"heading_error_max_abs_dg\"\nbelow = 3.0\nrequired_probability = 0.9\n",
+            "`sweep.specification.quantity`",
+            "did you mean \"heading_error_max_abs_deg\"?",
+        ),
         (
             "[sweep]\n[[sweep.variable]]\npath = \"compass.pendulosity_n_m.tol_pct\"\nlevels = []\n",
             "`sweep.variable[0].levels`",
@@ -484,6 +505,90 @@ fn the_shipped_sweep_runs_reports_and_allocates_every_line_of_cells() {
     assert!(out.join("plots/sweep_pass_probability.png").exists());
     // Two swept variables: a heat map too.
     assert!(out.join("plots/sweep_heat_map.png").exists());
+}
+
+/// A `[sweep.specification]` with a limit is judged in every cell as a `[[specification]]`
+/// is: each cell's rows of runs.parquet carry `pass_<name>`, true exactly when the run's
+/// quantity meets the limit, and its count is the cell's verdict in cells.parquet.
+#[test]
+fn sweep_specification_is_each_cells_pass_column_matching_its_limit_run_by_run() {
+    let dir = tmp("design_sweep_spec_column");
+    let cfg = write(
+        &dir,
+        "spec.toml",
+        &format!(
+            "{BASE}\n[sweep]\n[[sweep.variable]]\npath = \"compass.horizontal_damping_n_m_s.tol_pct\"\nlevels = [10.0, 40.0]\n[sweep.specification]\nname = \"tight\"\nquantity = \"heading_error_max_abs_deg\"\nbelow = 1.0\nrequired_probability = 0.9\n"
+        ),
+    );
+    let out = dir.join("out");
+    let o = gyromc(&[
+        "run",
+        &cfg,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--runs",
+        "16",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let runs = read_parquet(&out.join("runs.parquet"));
+    let flags = runs.column("pass_tight").unwrap().bool().unwrap().clone();
+    let pass: Vec<bool> = (0..flags.len()).map(|i| flags.get(i).unwrap()).collect();
+    let q: Vec<f64> = runs
+        .column("heading_error_max_abs_deg")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    let cell: Vec<u32> = runs
+        .column("cell")
+        .unwrap()
+        .u32()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    assert_eq!(pass.len(), 32);
+    for (p, v) in pass.iter().zip(&q) {
+        assert_eq!(*p, *v <= 1.0, "{v}");
+    }
+    let cells = read_parquet(&out.join("cells.parquet"));
+    let passed: Vec<u32> = cells
+        .column("spec.heading_error_max_abs_deg.passed")
+        .unwrap()
+        .u32()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    for (c, n) in passed.iter().enumerate() {
+        let k = pass
+            .iter()
+            .zip(&cell)
+            .filter(|(p, cc)| **p && **cc == c as u32)
+            .count();
+        assert_eq!(*n as usize, k, "cell {c}");
+    }
+    // Without a name the column is pass_specification.
+    let plain = write(
+        &dir,
+        "plain.toml",
+        &format!(
+            "{BASE}\n[sweep]\n[[sweep.variable]]\npath = \"compass.horizontal_damping_n_m_s.tol_pct\"\nlevels = [10.0, 40.0]\n[sweep.specification]\nquantity = \"heading_error_max_abs_deg\"\nbelow = 1.0\nrequired_probability = 0.9\n"
+        ),
+    );
+    let out2 = dir.join("out2");
+    let o = gyromc(&[
+        "run",
+        &plain,
+        "--out",
+        out2.to_str().unwrap(),
+        "--quiet",
+        "--runs",
+        "4",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let runs = read_parquet(&out2.join("runs.parquet"));
+    assert!(runs.column("pass_specification").is_ok());
 }
 
 /// Every table of two results directories of a sweep, compared frame by frame.
