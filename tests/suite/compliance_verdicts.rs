@@ -160,7 +160,9 @@ fn a_compass_that_never_settles_fails_every_settling_criterion() {
         .collect();
     let v = evaluate(&a424(), &e, DT, 0.0);
     assert!(v[0].is_nan() && v[1].is_nan());
-    assert_eq!(v[4..], [0.0, 0.0, 0.0, 0.0]);
+    // A.424's three quantities, then its three criteria and pass_all: every one failed.
+    assert_eq!(v.len(), 7);
+    assert_eq!(v[3..], [0.0, 0.0, 0.0, 0.0]);
 }
 
 #[test]

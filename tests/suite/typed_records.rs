@@ -287,7 +287,7 @@ fn config_hash_is_in_the_manifest_and_every_parquet_file_and_follows_the_study_n
             files += 1;
         }
     }
-    assert_eq!(files, 9);
+    assert_eq!(files, 10);
     // The same file elsewhere, on one thread: the same hash. Another seed: another hash.
     let copy = dir.join("copy.toml");
     std::fs::copy("configs/smoke_checks.toml", &copy).unwrap();
