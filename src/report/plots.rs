@@ -305,11 +305,7 @@ where
             Key::Line(LIMIT.stroke_width(2)),
             format!(
                 "limit {} from {} h",
-                values
-                    .iter()
-                    .map(tick)
-                    .collect::<Vec<_>>()
-                    .join(", "),
+                values.iter().map(tick).collect::<Vec<_>>().join(", "),
                 tick(from)
             ),
         ));
