@@ -3,8 +3,8 @@
 //! validated. A [`Study`] that exists is valid: its specifications and checks are resolved
 //! against its system's quantities.
 
+use crate::analysis::checks::{read_checks, resolve_checks, Check, CheckSpec};
 use crate::analysis::{per_run_ids, VerdictColumn, View};
-use crate::checks::{read_checks, resolve_checks, Check, CheckSpec};
 use crate::config::{resolve_designs, ConfigError, DesignInclude, ReadContext, Section};
 use crate::earth::Earth;
 use crate::grid::{whole_fraction_at_most, AutoStep, StudyGrid, DEFAULT_NOISE_INTERVAL_S};

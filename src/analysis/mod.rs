@@ -7,8 +7,10 @@
 //! [`View`]), so tests can feed it synthetic records; what it computes for a quantity follows
 //! from the quantity's [`Role`].
 
+pub mod checks;
 pub mod data;
 pub mod per_time;
+pub mod results;
 pub mod summary;
 
 use crate::record::{position_pairs, MetricId, PositionPair, Role, Unit};

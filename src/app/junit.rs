@@ -15,8 +15,8 @@
 //!
 //! So the report fails exactly where the exit code does. The file is written atomically.
 
+use crate::analysis::checks::CheckResult;
 use crate::analysis::SummaryRow;
-use crate::checks::CheckResult;
 use crate::design::Design;
 use crate::output;
 use crate::study::Study;

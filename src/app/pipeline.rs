@@ -10,8 +10,8 @@
 use super::console::ConsoleText;
 use super::error::CommandError;
 use super::{headline, junit};
+use crate::analysis::checks::CheckResult;
 use crate::analysis::{StudyData, SummaryRow};
-use crate::checks::CheckResult;
 use crate::design::{self, Design, DesignWritten};
 use crate::output::{self, Computed};
 use crate::record::RunRecord;

@@ -5,8 +5,8 @@
 //! make run i of both cells draw the same random inputs).
 
 use super::sweep::{CellCoords, DesignKind, SweepConfig};
+use crate::analysis::checks::CheckResult;
 use crate::analysis::{per_run_columns, StudyData, View};
-use crate::checks::CheckResult;
 use crate::record::{MetricId, Role};
 use crate::stats::estimate::{Estimate, Sample, Statistic, LEVEL};
 use crate::stats::order::mean_ci;

@@ -12,8 +12,8 @@ pub mod cells;
 pub mod spec;
 pub mod sweep;
 
+use crate::analysis::checks::CheckResult;
 use crate::analysis::{per_run_ids, StudyData};
-use crate::checks::CheckResult;
 use crate::config::{ConfigError, ReadContext, Section};
 use crate::output::manifest::Quantities;
 use crate::output::tables::nullable;

@@ -12,8 +12,8 @@ pub mod space;
 pub mod tables;
 pub mod write;
 
-use crate::analysis::{self, per_run_ids, per_time_tables, StudyData, SummaryRow};
-use crate::checks::{check_times, evaluate_checks, CheckResult};
+use crate::analysis::checks::CheckResult;
+use crate::analysis::{self, per_run_ids, StudyData, SummaryRow};
 use crate::record::{failures_by_kind, RunFailure};
 use crate::runner::StudyRun;
 use crate::study::Study;
@@ -105,15 +105,26 @@ pub struct StudyTables {
     pub checks: Vec<CheckResult>,
 }
 
-/// Computes every table of a finished study (no I/O but reading a spilled series store);
-/// errors name the file in `dir` they are about.
+/// Every table of a finished study: its statistics ([`analysis::results::study_results`])
+/// as frames (no I/O but reading series from the chunk files); errors name the file in `dir`
+/// they are about.
 pub fn study_tables(
     study: &Study,
     data: &StudyData,
     dir: &Path,
 ) -> Result<StudyTables, OutputError> {
     let view = study.view();
-    let quantities = quantities(study);
+    let results = analysis::results::study_results(
+        &view,
+        data,
+        &study.checks,
+        &periodic_inputs(study),
+        study.sampling.saltelli().map(|(n, _)| n),
+    )
+    .map_err(|source| OutputError::Io {
+        path: data.series.path().unwrap_or(dir).to_path_buf(),
+        source,
+    })?;
     let mut frames = Vec::new();
     let mut put = |name: &str, df: PolarsResult<DataFrame>| -> Result<(), OutputError> {
         let df = df.map_err(|source| OutputError::Polars {
@@ -123,17 +134,8 @@ pub fn study_tables(
         frames.push((name.to_string(), df));
         Ok(())
     };
+    let per_time = &results.per_time;
     put("runs.parquet", tables::runs_frame(study, data))?;
-    // One pass over the series gives every per-time table and the slices at the times the
-    // summary (the final time) and the checks read.
-    let mut keep = check_times(&study.checks);
-    keep.extend(view.times_s.len().checked_sub(1));
-    let per_time =
-        per_time_tables(&view, &data.series, &keep).map_err(|source| OutputError::Io {
-            path: data.series.path().unwrap_or(dir).to_path_buf(),
-            source,
-        })?;
-    let slices = &per_time.slices;
     put("stats.parquet", tables::stats_frame(&per_time.stats))?;
     put(
         "example_runs.parquet",
@@ -148,35 +150,26 @@ pub fn study_tables(
         "heading_stats.parquet",
         frames::heading_frame(&per_time.heading),
     )?;
-    let summary = analysis::study_summary(&view, data, slices);
-    put("summary.parquet", frames::summary_frame(&summary))?;
+    put("summary.parquet", frames::summary_frame(&results.summary))?;
     put(
         "convergence.parquet",
-        frames::summary_frame(&analysis::convergence(&view, data, slices)),
+        frames::summary_frame(&results.convergence),
     )?;
     put(
         "sensitivity.parquet",
-        frames::sensitivity_frame(&analysis::sensitivity_table(
-            &view,
-            data,
-            &periodic_inputs(study),
-        )),
+        frames::sensitivity_frame(&results.sensitivity),
     )?;
-    if let Some((n, _)) = study.sampling.saltelli() {
-        put(
-            "sobol_indices.parquet",
-            frames::sobol_frame(&analysis::sobol_table(&view, data, n)),
-        )?;
+    if let Some(sobol) = &results.sobol {
+        put("sobol_indices.parquet", frames::sobol_frame(sobol))?;
     }
-    let checks = evaluate_checks(&view, &study.checks, data, slices);
-    if !checks.is_empty() {
-        put("checks.parquet", checks_frame(&checks))?;
+    if !results.checks.is_empty() {
+        put("checks.parquet", checks_frame(&results.checks))?;
     }
     Ok(StudyTables {
         frames,
-        quantities,
-        summary,
-        checks,
+        quantities: quantities(study),
+        summary: results.summary,
+        checks: results.checks,
     })
 }
 

@@ -5,8 +5,8 @@
 
 use crate::common::{gyromc, tmp};
 
+use gyromc::analysis::checks::{evaluate_checks, resolve_checks, CheckSpec, CheckStatistic, Limit};
 use gyromc::analysis::{convergence, per_time_tables, study_summary, StudyData, View};
-use gyromc::checks::{evaluate_checks, resolve_checks, CheckSpec, CheckStatistic, Limit};
 use gyromc::record::{MetricId, Role, RunFailure, RunRecord, RunSeries, Unit};
 use gyromc::stats::binomial::clopper_pearson;
 use gyromc::study::{parse_study, Overrides};
