@@ -9,7 +9,7 @@
 //! |---|---|---|
 //! | low | `units`, `earth`, `integrate`, `config`, `sampling`, `stats`, `simd`, `grid`, `record`, `spec`, `test_points` | units and conversions, the Earth model, RK4, the path-aware TOML reader, distributions and per-run streams, pure numerics, numbers a block of runs wide (the portable, AVX2 and AVX-512 kernel paths, polynomial sin and cos, counted operations), the time grid, a run's quantities/series/failures, what a run must meet (a per-run quantity against a limit), unit tests' reproducible input points (test builds only) |
 //! | middle | `models`, `trajectory`, `systems` | instrument models, vessel motion and sea state (each with its config schema and reader), the systems under test behind `systems::System` |
-//! | high | `study`, `runner`, `analysis`, `output`, `design`, `shard`, `report`, `app`, `bench`, `verify` | a study from its file, the parallel runner, statistics over runs and the `[[check]]` gates on them, tables and manifest, sweeps of design cells and tolerance allocation, shards and chunk files (merge, resume), report and compare, what a command does and its exit code, the numerical error of the answers (runs at h, h/2, h/4) |
+//! | high | `study`, `runner`, `analysis`, `output`, `sweep`, `shard`, `report`, `app`, `bench`, `verify` | a study from its file, the parallel runner, statistics over runs and the `[[check]]` gates on them, tables and manifest, sweeps of cells over levels and tolerance allocation, shards and chunk files (merge, resume), report and compare, what a command does and its exit code, the numerical error of the answers (runs at h, h/2, h/4) |
 //!
 //! ```text
 //! configs/*.toml ──study::load_study──▶ Study (validated; checks resolved; Params know path and unit)
@@ -66,10 +66,10 @@ pub mod trajectory;
 pub mod analysis;
 pub mod app;
 pub mod bench;
-pub mod design;
 pub mod output;
 pub mod report;
 pub mod runner;
 pub mod shard;
 pub mod study;
+pub mod sweep;
 pub mod verify;

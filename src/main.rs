@@ -6,9 +6,9 @@
 
 use clap::{Parser, Subcommand};
 use gyromc::app::{self, CommandError, ConsoleText};
-use gyromc::design::Loaded;
 use gyromc::shard::ShardSpec;
 use gyromc::study::Overrides;
+use gyromc::sweep::Loaded;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -245,7 +245,7 @@ fn command(command: Command, text: &mut ConsoleText) -> Result<(), CommandError>
         Command::Check { study } => {
             let described = match app::load_any(&study.config, &study.overrides())? {
                 Loaded::Study(s) => app::describe(&s),
-                Loaded::Design(d) => app::describe_design(&d),
+                Loaded::Sweep(d) => app::describe_sweep(&d),
             };
             text.append(described);
             Ok(())
@@ -312,7 +312,7 @@ fn command(command: Command, text: &mut ConsoleText) -> Result<(), CommandError>
                 (Loaded::Study(_), Some(_), Some(_)) => return bad(
                     "--verify-step needs the whole study's tables: use it without --shard, or run `gyromc verify-step` on the config",
                 ),
-                (Loaded::Design(_), Some(_), _) => return bad(
+                (Loaded::Sweep(_), Some(_), _) => return bad(
                     "--verify-step verifies a study, not a sweep: run `gyromc verify-step` on the sweep file (its first cell) or on a study",
                 ),
                 (_, _, Some(_)) if junit.is_some() => return bad(
@@ -328,7 +328,7 @@ fn command(command: Command, text: &mut ConsoleText) -> Result<(), CommandError>
                     }
                     choose_step_now(s)
                 }
-                Loaded::Design(d) => {
+                Loaded::Sweep(d) => {
                     if strict {
                         d.studies.iter_mut().for_each(app::make_strict);
                     }
@@ -338,7 +338,7 @@ fn command(command: Command, text: &mut ConsoleText) -> Result<(), CommandError>
             };
             let (name, runs) = match &loaded {
                 Loaded::Study(s) => (&s.name, vec![s.runs]),
-                Loaded::Design(d) => (
+                Loaded::Sweep(d) => (
                     &d.studies[0].name,
                     d.studies.iter().map(|s| s.runs).collect(),
                 ),
@@ -362,7 +362,7 @@ fn command(command: Command, text: &mut ConsoleText) -> Result<(), CommandError>
             };
             let result = match &mut loaded {
                 Loaded::Study(s) => app::run(s, &out, &opts, choice.as_ref(), &|| bar.inc(1), text),
-                Loaded::Design(d) => app::run_design(d, &out, &opts, &|| bar.inc(1), text),
+                Loaded::Sweep(d) => app::run_sweep(d, &out, &opts, &|| bar.inc(1), text),
             };
             bar.finish_and_clear();
             result

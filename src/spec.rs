@@ -1,7 +1,7 @@
 //! What a run must meet: a per-run quantity against a limit. A study's `[[specification]]`
 //! entries each become a `pass_<name>` column of `runs.parquet` (true when the run meets it),
 //! whose pass probability the summary gives with its Clopper–Pearson interval; a sweep's
-//! `[sweep.specification]` uses the same limits (`design::spec`) and, with a limit, becomes
+//! `[sweep.specification]` uses the same limits (`sweep::spec`) and, with a limit, becomes
 //! the same `pass_<name>` column in every cell.
 //!
 //! ```toml

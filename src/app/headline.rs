@@ -4,11 +4,11 @@
 
 use super::console::ConsoleText;
 use crate::analysis::{RunRow, StudyData, SummaryRow};
-use crate::design::{Design, DesignWritten};
 use crate::output::{Computed, Written};
 use crate::record::failures_by_kind;
 use crate::stats::SampleStats;
 use crate::study::Study;
+use crate::sweep::{Sweep, SweepWritten};
 use std::path::Path;
 
 /// A finished study's lines: runs and failures by kind, headline statistics, specifications,
@@ -62,10 +62,10 @@ pub fn study_lines(
 /// A finished sweep's lines: cells and failures, each cell's verdict (its specification's, or
 /// without one its `pass_all`), the allocation, and any check that fails its gate.
 pub fn sweep_lines(
-    d: &Design,
+    d: &Sweep,
     out: &Path,
     runs: &[(StudyData, Computed)],
-    written: &DesignWritten,
+    written: &SweepWritten,
     con: &mut ConsoleText,
 ) {
     let base = &d.studies[0];

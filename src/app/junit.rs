@@ -17,9 +17,9 @@
 
 use crate::analysis::checks::CheckResult;
 use crate::analysis::SummaryRow;
-use crate::design::Design;
 use crate::output;
 use crate::study::Study;
+use crate::sweep::Sweep;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -187,8 +187,8 @@ pub fn pass_all_case(study: &Study, pass_all: Option<[f64; 3]>) -> Option<TestCa
 
 /// The sweep's specification verdict of one cell as a case (None without a specification).
 pub fn specification_case(
-    d: &Design,
-    verdict: Option<&crate::design::allocation::CellVerdict>,
+    d: &Sweep,
+    verdict: Option<&crate::sweep::allocation::CellVerdict>,
 ) -> Option<TestCase> {
     let (spec, v) = (d.specification.as_ref()?, verdict?);
     let meets = v.lo >= spec.required_probability;

@@ -17,10 +17,10 @@ pub use console::ConsoleText;
 pub use error::{exit_code, CommandError};
 
 use crate::bench;
-use crate::design::{self, Design, Loaded};
 use crate::output;
 use crate::shard::{self, ShardSpec};
 use crate::study::{load_study, Overrides, Study};
+use crate::sweep::{self, Loaded, Sweep};
 use crate::verify::auto_step::StepChoice;
 use crate::verify::StepVerification;
 use pipeline::FinishedRuns;
@@ -34,17 +34,17 @@ pub fn load(config: &Path, overrides: &Overrides) -> Result<Study, CommandError>
 
 /// Loads a study file that may be a sweep (`[sweep]`).
 pub fn load_any(config: &Path, overrides: &Overrides) -> Result<Loaded, CommandError> {
-    Ok(design::load(config, overrides)?)
+    Ok(sweep::load(config, overrides)?)
 }
 
 /// `gyromc check` on a sweep: its cells.
-pub fn describe_design(d: &Design) -> ConsoleText {
+pub fn describe_sweep(d: &Sweep) -> ConsoleText {
     let mut p = describe_swept(&d.studies[0], &d.sweep.variables);
     p.out(format!(
         "  sweep ({}): {} cells × {} runs = {} runs",
         match d.sweep.design {
-            design::sweep::DesignKind::FullFactorial => "full factorial",
-            design::sweep::DesignKind::OneAtATime => "one at a time",
+            sweep::variables::DesignKind::FullFactorial => "full factorial",
+            sweep::variables::DesignKind::OneAtATime => "one at a time",
         },
         d.cells.len(),
         d.studies[0].runs,
@@ -77,7 +77,7 @@ pub fn describe(s: &Study) -> ConsoleText {
 
 /// [`describe`] of a sweep's first cell: a parameter a sweep variable sets shows its levels,
 /// not the first cell's value.
-fn describe_swept(s: &Study, swept: &[design::sweep::Variable]) -> ConsoleText {
+fn describe_swept(s: &Study, swept: &[sweep::variables::Variable]) -> ConsoleText {
     let mut p = ConsoleText::default();
     p.out(format!(
         "{}: study `{}` is valid: {} system, {} runs, {} h, {} steps per run, {}",
@@ -352,8 +352,8 @@ fn run_one_shard(
 /// `gyromc run` on a sweep: every cell's runs as one job, the results with their cells
 /// ([`pipeline`]); a sweep exits like a study: 1 beyond the failed-run allowance of all
 /// cells together, 3 when a `[[check]]` fails in any cell.
-pub fn run_design(
-    d: &Design,
+pub fn run_sweep(
+    d: &Sweep,
     out: &Path,
     opts: &RunOptions,
     on_run_done: &(dyn Fn() + Sync),
@@ -380,7 +380,7 @@ pub fn run_design(
         let cell = format!("cell-{k}");
         let cell_out = output::safe::real_dirs_under(out, &["cells", cell.as_str()])
             .map_err(|e| CommandError::BadInput(e.to_string()))?;
-        debug_assert_eq!(cell_out, design::cell_dir(out, k));
+        debug_assert_eq!(cell_out, sweep::cell_dir(out, k));
         run_checkpointed(study, &cell_out, spec, threads, opts, on_run_done)?;
     }
     if opts.shard.is_some() {
@@ -388,7 +388,7 @@ pub fn run_design(
             "{}: shard {spec} of each of {} cells -> {}",
             d.studies[0].name,
             d.cells.len(),
-            design::cells_dir(out).display()
+            sweep::cells_dir(out).display()
         ));
         con.out(format!(
             "  when all {} shards are done: gyromc merge {}",
@@ -400,7 +400,7 @@ pub fn run_design(
     let shards = (0..d.studies.len())
         .map(|k| {
             Ok(vec![shard::finished_manifest(
-                &design::cell_dir(out, k),
+                &sweep::cell_dir(out, k),
                 spec,
             )?])
         })
@@ -412,11 +412,11 @@ pub fn run_design(
     let results = pipeline::write_results(runs, out, opts.junit.as_deref(), con)?;
     // The tables are written: the checkpoint is no longer needed.
     for k in 0..d.studies.len() {
-        let cell_out = design::cell_dir(out, k);
+        let cell_out = sweep::cell_dir(out, k);
         shard::remove_finished(&cell_out, spec);
         output::safe::remove_dir_if_empty(&cell_out);
     }
-    output::safe::remove_dir_if_empty(&design::cells_dir(out));
+    output::safe::remove_dir_if_empty(&sweep::cells_dir(out));
     results.verdict
 }
 
@@ -528,8 +528,8 @@ pub fn merge(
     junit: Option<&Path>,
     con: &mut ConsoleText,
 ) -> Result<(), CommandError> {
-    if design::cells_dir(dir).is_dir() && !shard::shards_dir(dir).is_dir() {
-        return merge_design(dir, config, force, junit, con);
+    if sweep::cells_dir(dir).is_dir() && !shard::shards_dir(dir).is_dir() {
+        return merge_sweep(dir, config, force, junit, con);
     }
     let set = shard::find_shards(dir)?;
     let first = set.first().clone();
@@ -600,14 +600,14 @@ fn matches_shards(study: &mut Study, hash: &str) -> bool {
 
 /// `gyromc merge DIR` of a sweep: every cell's shards under `DIR/cells/cell-<k>/`, checked
 /// like a study's, then the sweep's results.
-fn merge_design(
+fn merge_sweep(
     dir: &Path,
     config: Option<&Path>,
     force: bool,
     junit: Option<&Path>,
     con: &mut ConsoleText,
 ) -> Result<(), CommandError> {
-    let first = shard::find_shards(&design::cell_dir(dir, 0))?
+    let first = shard::find_shards(&sweep::cell_dir(dir, 0))?
         .first()
         .clone();
     let path = config.map_or_else(|| PathBuf::from(&first.config_file), Path::to_path_buf);
@@ -616,7 +616,7 @@ fn merge_design(
         seed: Some(first.seed),
     };
     let mut d = match load_any(&path, &overrides)? {
-        Loaded::Design(d) => d,
+        Loaded::Sweep(d) => d,
         Loaded::Study(_) => {
             return Err(CommandError::BadInput(format!(
                 "{}: has no [sweep], but {} holds the cells of a sweep",
@@ -629,7 +629,7 @@ fn merge_design(
     con.append(choose_cell_steps(&mut d.studies));
     let mut shards = Vec::with_capacity(d.studies.len());
     for k in 0..d.studies.len() {
-        let set = shard::find_shards(&design::cell_dir(dir, k))?;
+        let set = shard::find_shards(&sweep::cell_dir(dir, k))?;
         let m = set.first();
         if !matches_shards(&mut d.studies[k], &m.config_hash) {
             return Err(CommandError::BadInput(format!(
@@ -645,7 +645,7 @@ fn merge_design(
     con.out(format!(
         "merged the shards of {} cells from {}",
         d.cells.len(),
-        design::cells_dir(dir).display()
+        sweep::cells_dir(dir).display()
     ));
     let runs = FinishedRuns::Sweep {
         design: &d,

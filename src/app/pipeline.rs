@@ -12,11 +12,11 @@ use super::error::CommandError;
 use super::{headline, junit};
 use crate::analysis::checks::CheckResult;
 use crate::analysis::{StudyData, SummaryRow};
-use crate::design::{self, Design, DesignWritten};
 use crate::output::{self, Computed};
 use crate::record::RunRecord;
 use crate::shard::{self, ShardError, ShardManifest};
 use crate::study::Study;
+use crate::sweep::{self, Sweep, SweepWritten};
 use std::path::Path;
 
 /// The finished runs to make results of: a study's, or every cell's of a sweep, each with the
@@ -27,7 +27,7 @@ pub enum FinishedRuns<'a> {
         shards: &'a [ShardManifest],
     },
     Sweep {
-        design: &'a Design,
+        design: &'a Sweep,
         /// One list per cell, in cell order; cell `k`'s chunks are under `cells/cell-<k>/`.
         shards: &'a [Vec<ShardManifest>],
     },
@@ -102,7 +102,7 @@ fn write_study(
 }
 
 fn write_sweep(
-    d: &Design,
+    d: &Sweep,
     shards: &[Vec<ShardManifest>],
     out: &Path,
     junit: Option<&Path>,
@@ -111,7 +111,7 @@ fn write_sweep(
     let cells = d.studies.len();
     let mut runs: Vec<(StudyData, Computed)> = Vec::with_capacity(cells);
     for (k, (study, manifests)) in d.studies.iter().zip(shards).enumerate() {
-        let cell_out = design::cell_dir(out, k);
+        let cell_out = sweep::cell_dir(out, k);
         runs.push(shard::study_data(
             study,
             &cell_out,
@@ -120,7 +120,7 @@ fn write_sweep(
             &mut |_| Ok(()),
         )?);
     }
-    let written = design::write_design(out, d, &runs).map_err(CommandError::Writing)?;
+    let written = sweep::write_sweep(out, d, &runs).map_err(CommandError::Writing)?;
     headline::sweep_lines(d, out, &runs, &written, con);
     if let Some(path) = junit {
         write_junit(path, &d.studies[0].name, &sweep_suites(d, &runs, &written))?;
@@ -146,9 +146,9 @@ fn write_sweep(
 /// specification's, or without one `pass_all`); a cell's failed runs are shown there, not
 /// judged.
 fn sweep_suites(
-    d: &Design,
+    d: &Sweep,
     runs: &[(StudyData, Computed)],
-    written: &DesignWritten,
+    written: &SweepWritten,
 ) -> Vec<junit::TestSuite> {
     let base = &d.studies[0];
     let allowed: usize = d.studies.iter().map(allowed_failures).sum();

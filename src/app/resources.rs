@@ -4,10 +4,10 @@
 //! and what needs less (exit 2), before anything is computed or written.
 
 use super::error::CommandError;
-use crate::design;
 use crate::output;
 use crate::shard::{self, ShardSpec};
 use crate::study::Study;
+use crate::sweep;
 use std::path::Path;
 
 /// Bytes the kernel reports as available (MemAvailable of /proc/meminfo), when known.
@@ -71,7 +71,7 @@ pub fn check_disk_for_run(
             need += s.tables_bytes_estimate();
         }
         let dir = if studies.len() > 1 {
-            design::cell_dir(out, k)
+            sweep::cell_dir(out, k)
         } else {
             out.to_path_buf()
         };

@@ -365,8 +365,8 @@ pub fn build(r: &Results, opts: &ReportOptions, plots_dir: &Path) -> Result<Vec<
     b.push(Block::Paragraph(summary_paragraph(r, &rows)));
     study_section(r, &mut b);
     super::failures::failures_section(r, &mut b);
-    if let Some(t) = super::design::SweepTables::load(&r.dir).map_err(|e| e.to_string())? {
-        b.extend(super::design::sections(r, &t, plots_dir)?);
+    if let Some(t) = super::sweep::SweepTables::load(&r.dir).map_err(|e| e.to_string())? {
+        b.extend(super::sweep::sections(r, &t, plots_dir)?);
         return Ok(b);
     }
     // The figures are drawn first and placed beside the section they illustrate.

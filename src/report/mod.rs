@@ -5,7 +5,6 @@ pub mod compare_proportions;
 pub mod compare_times;
 pub mod compliance;
 pub mod content;
-pub mod design;
 pub mod doc;
 pub mod failures;
 pub mod figures;
@@ -14,6 +13,7 @@ pub mod options;
 pub mod plots;
 pub mod ranking;
 pub mod simulated;
+pub mod sweep;
 
 pub use load::{ReportError, Results};
 pub use options::ReportOptions;

@@ -24,8 +24,8 @@ pub fn study(text: &str) -> Study {
 /// The study of the cell of a shipped sweep over `compass.design` whose design is `design` (the
 /// design file's stem, as the sweep's tables label it).
 pub fn design_cell(config: &Path, design: &str, overrides: &Overrides) -> Study {
-    match gyromc::design::load(config, overrides).unwrap_or_else(|e| panic!("{e}")) {
-        gyromc::design::Loaded::Design(mut d) => {
+    match gyromc::sweep::load(config, overrides).unwrap_or_else(|e| panic!("{e}")) {
+        gyromc::sweep::Loaded::Sweep(mut d) => {
             let want = format!("compass.design = {design}");
             let k = d
                 .cells
@@ -34,7 +34,7 @@ pub fn design_cell(config: &Path, design: &str, overrides: &Overrides) -> Study 
                 .unwrap_or_else(|| panic!("{}: no cell {want}", config.display()));
             d.studies.swap_remove(k)
         }
-        gyromc::design::Loaded::Study(_) => panic!("{}: not a sweep", config.display()),
+        gyromc::sweep::Loaded::Study(_) => panic!("{}: not a sweep", config.display()),
     }
 }
 

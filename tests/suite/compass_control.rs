@@ -342,10 +342,10 @@ fn every_design_is_a_study_no_config_copies_a_designs_compass_table_and_each_sce
     }
     for scenario in SCENARIOS {
         let cells: Vec<String> =
-            match gyromc::design::load(Path::new(scenario), &Overrides::default())
+            match gyromc::sweep::load(Path::new(scenario), &Overrides::default())
                 .unwrap_or_else(|e| panic!("{e}"))
             {
-                gyromc::design::Loaded::Design(d) => {
+                gyromc::sweep::Loaded::Sweep(d) => {
                     // Every cell is its design's [compass] table, resolved: the design's text is
                     // recorded with it.
                     for (c, s) in d.cells.iter().zip(&d.studies) {

@@ -9,7 +9,7 @@ fn every_shipped_config_is_valid() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
             // A study, or a sweep whose every cell is a valid study.
-            gyromc::design::load(&path, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
+            gyromc::sweep::load(&path, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
             n += 1;
         }
     }

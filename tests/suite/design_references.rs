@@ -5,8 +5,8 @@
 //! with the same random streams (common random numbers).
 
 use crate::common::{gyromc, read_parquet, tmp};
-use gyromc::design::{self, Loaded};
 use gyromc::study::{parse_study, Overrides, Study};
+use gyromc::sweep::{self, Loaded};
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -304,11 +304,11 @@ fn a_sweep_over_designs_gives_each_cell_the_rows_of_its_designs_study_with_commo
 #[test]
 fn a_sweep_over_strings_sets_each_string_and_a_numeric_variable_sets_a_key_its_design_writes() {
     let d = designs("design_ref_strings");
-    let load = |name: &str, text: String| match design::load(
+    let load = |name: &str, text: String| match sweep::load(
         &write(&d, name, &text),
         &Overrides::default(),
     ) {
-        Ok(Loaded::Design(x)) => Ok(x),
+        Ok(Loaded::Sweep(x)) => Ok(x),
         Ok(Loaded::Study(_)) => panic!("not a sweep"),
         Err(e) => Err(e.to_string()),
     };

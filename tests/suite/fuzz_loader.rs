@@ -3,7 +3,7 @@
 //! 1e308, -0.0, …), values replaced by the wrong type, lines deleted, duplicated or moved,
 //! random keys inserted, the text truncated, sections swapped, unicode inserted, and
 //! `[sampling]`, `[[check]]`, `[earth]` and `[sweep]` sections appended — is loaded the way
-//! `gyromc check` loads it (`design::parse`, as `app::load_any`) and the way `run`/`bench`
+//! `gyromc check` loads it (`sweep::parse`, as `app::load_any`) and the way `run`/`bench`
 //! load a study (`study::parse_study`, as `app::load`). No case may panic; an error must name
 //! the file; a loaded study goes through what `check` prints (`app::describe`, its memory
 //! estimate) and its manifest serialisation. Nothing is simulated.
@@ -19,8 +19,8 @@
 //! minimal config that triggered it (those of `[sampling]` sizes are in `faults`).
 
 use gyromc::app;
-use gyromc::design::{self, Loaded};
 use gyromc::study::{parse_study, Overrides};
+use gyromc::sweep::{self, Loaded};
 use gyromc::systems::REGISTRY;
 use proptest::prelude::*;
 use proptest::sample::Index;
@@ -674,10 +674,10 @@ fn assert_names_file(e: &gyromc::config::ConfigError, file: &Path, text: &str) {
 /// Loads `text` as `gyromc check` and `gyromc run` do, and what `check` prints of it. Returns
 /// the outcome: 0 a study, 1 a sweep, 2 a TOML syntax error, 3 another config error.
 fn load_checked(text: &str, file: &Path, overrides: &Overrides) -> usize {
-    let outcome = design::parse(text, file, overrides, REGISTRY);
+    let outcome = sweep::parse(text, file, overrides, REGISTRY);
     let k = match &outcome {
         Ok(Loaded::Study(_)) => 0,
-        Ok(Loaded::Design(_)) => 1,
+        Ok(Loaded::Sweep(_)) => 1,
         Err(gyromc::config::ConfigError::Syntax { .. }) => 2,
         Err(_) => 3,
     };
@@ -689,9 +689,9 @@ fn load_checked(text: &str, file: &Path, overrides: &Overrides) -> usize {
             assert!(s.memory_estimate_bytes() >= 0.0);
             serde_json::to_string(&s).expect("the manifest's resolved config serialises");
         }
-        Ok(Loaded::Design(d)) => {
+        Ok(Loaded::Sweep(d)) => {
             assert!(!d.cells.is_empty() && d.cells.len() == d.studies.len());
-            let p = app::describe_design(&d);
+            let p = app::describe_sweep(&d);
             assert!(p.stdout.contains("cells"), "{}", p.stdout);
             serde_json::to_string(&d.sweep).unwrap();
         }
@@ -783,7 +783,7 @@ fn fuzz_loader_mutated_shipped_configs_never_panic() {
 fn fuzz_loader_every_shipped_config_loads_through_the_fuzzed_path() {
     for c in corpus() {
         let file = Path::new(&c.name);
-        design::parse(&c.text, file, &Overrides::default(), REGISTRY)
+        sweep::parse(&c.text, file, &Overrides::default(), REGISTRY)
             .unwrap_or_else(|e| panic!("{e}"));
         load_checked(&c.text, file, &Overrides::default());
     }
@@ -824,7 +824,7 @@ fn check_error(extra: &str, overrides: &Overrides, key: &str) -> String {
     let text = format!("{BASE}{extra}");
     let file = Path::new("fuzz/regression.toml");
     let r = catch_unwind(AssertUnwindSafe(|| {
-        design::parse(&text, file, overrides, REGISTRY)
+        sweep::parse(&text, file, overrides, REGISTRY)
     }));
     let e = match r {
         Err(_) => panic!("the loader panicked on:\n{text}"),
@@ -838,7 +838,7 @@ fn check_error(extra: &str, overrides: &Overrides, key: &str) -> String {
 
 #[test]
 fn fuzz_regression_the_base_study_loads() {
-    design::parse(BASE, Path::new("b.toml"), &Overrides::default(), REGISTRY).unwrap();
+    sweep::parse(BASE, Path::new("b.toml"), &Overrides::default(), REGISTRY).unwrap();
 }
 
 /// Found by the fuzzing: `count = 4294967296` allocated 32 GB of levels (an allocation abort,
@@ -893,8 +893,8 @@ fn fuzz_regression_two_widths_of_one_plain_number_swept_together_are_a_config_er
     // Either alone is a sweep.
     for w in ["std", "tol_pct"] {
         let text = format!("{BASE}[sweep]\n[[sweep.variable]]\npath = \"compass.spin_momentum_n_m_s.{w}\"\nlevels = [0.1, 0.2]\n");
-        match design::parse(&text, Path::new("ok.toml"), &Overrides::default(), REGISTRY) {
-            Ok(Loaded::Design(d)) => assert_eq!(d.cells.len(), 2),
+        match sweep::parse(&text, Path::new("ok.toml"), &Overrides::default(), REGISTRY) {
+            Ok(Loaded::Sweep(d)) => assert_eq!(d.cells.len(), 2),
             other => panic!("{w}: {other:?}"),
         }
     }

@@ -1,4 +1,4 @@
-//! Design studies: a `[sweep]` of design variables over levels, each cell a full Monte Carlo
+//! Sweep studies: a `[sweep]` of design variables over levels, each cell a full Monte Carlo
 //! study of N runs, run as one job on one runner, and the tables that compare the cells.
 //!
 //! **Common random numbers.** Every random number of run i is a function of (seed, stream key,
@@ -10,7 +10,7 @@
 pub mod allocation;
 pub mod cells;
 pub mod spec;
-pub mod sweep;
+pub mod variables;
 
 use crate::analysis::checks::CheckResult;
 use crate::analysis::{per_run_ids, StudyData};
@@ -26,7 +26,7 @@ use cells::{cell_checks, cell_statistics, differences, CellDifference, CellQuant
 use polars::prelude::*;
 use std::collections::BTreeMap;
 use std::path::Path;
-use sweep::{read_sweep, CellCoords, SweepConfig};
+use variables::{read_sweep, CellCoords, SweepConfig};
 
 /// Where a sweep keeps its cells' chunk files while it runs: `out/cells/`.
 pub fn cells_dir(out: &Path) -> std::path::PathBuf {
@@ -43,19 +43,19 @@ pub fn cell_dir(out: &Path, k: usize) -> std::path::PathBuf {
 #[allow(clippy::large_enum_variant)] // one value per command, matched once: a box buys nothing
 pub enum Loaded {
     Study(Study),
-    Design(Design),
+    Sweep(Sweep),
 }
 
 /// A sweep: its variables, its cells and each cell's validated study.
 #[derive(Debug)]
-pub struct Design {
+pub struct Sweep {
     pub sweep: SweepConfig,
     pub cells: Vec<CellCoords>,
     pub studies: Vec<Study>,
     pub specification: Option<Specification>,
 }
 
-impl Design {
+impl Sweep {
     /// Runs per cell × cells.
     pub fn total_runs(&self) -> usize {
         self.studies.iter().map(|s| s.runs).sum()
@@ -190,7 +190,7 @@ fn parse_text(
             }
         }
     }
-    Ok(Loaded::Design(Design {
+    Ok(Loaded::Sweep(Sweep {
         sweep,
         cells,
         studies,
@@ -209,7 +209,7 @@ fn describe(sweep: &SweepConfig, c: &CellCoords) -> String {
 }
 
 /// What a finished sweep wrote, for the command line.
-pub struct DesignWritten {
+pub struct SweepWritten {
     pub verdicts: Vec<Option<CellVerdict>>,
     /// Each cell's `pass_all` probability with its 95 % Clopper–Pearson interval (None for a
     /// system without pass flags): a compliance scenario's verdict per design.
@@ -223,7 +223,7 @@ pub struct DesignWritten {
 /// The coordinate columns a sweep adds to every table: `cell`, then one per variable named by
 /// its path (`<path>.level` when the table already has a column of that name, as runs.parquet
 /// has for a swept parameter that is also sampled).
-fn add_cell_columns(df: &mut DataFrame, design: &Design, c: &CellCoords) -> PolarsResult<()> {
+fn add_cell_columns(df: &mut DataFrame, design: &Sweep, c: &CellCoords) -> PolarsResult<()> {
     let h = df.height();
     df.insert_column(0, Column::new("cell".into(), vec![c.cell as u32; h]))?;
     for (k, (v, x)) in design.sweep.variables.iter().zip(&c.values).enumerate() {
@@ -281,11 +281,11 @@ fn polars_err(dir: &Path, name: &str) -> impl FnOnce(PolarsError) -> OutputError
 /// Writes every table of a finished sweep into `dir` (each with the cell columns), plus
 /// `cells.parquet`, `cell_differences.parquet` and, with a specification, `allocation.parquet`;
 /// the manifest last. `runs` holds each cell's runs and how they were computed.
-pub fn write_design(
+pub fn write_sweep(
     dir: &Path,
-    design: &Design,
+    design: &Sweep,
     runs: &[(StudyData, Computed)],
-) -> Result<DesignWritten, OutputError> {
+) -> Result<SweepWritten, OutputError> {
     let started = std::time::Instant::now();
     output::write::clear_for_tables(dir)?;
     let mut by_table: Vec<(String, Vec<DataFrame>)> = Vec::new();
@@ -402,7 +402,7 @@ pub fn write_design(
             ])
         })
         .collect();
-    Ok(DesignWritten {
+    Ok(SweepWritten {
         verdicts,
         pass_all,
         allocation,
@@ -412,7 +412,7 @@ pub fn write_design(
 }
 
 fn cells_frame(
-    design: &Design,
+    design: &Sweep,
     runs: &[(StudyData, Computed)],
     rows: &[cells::CellRow],
     verdicts: &[Option<CellVerdict>],

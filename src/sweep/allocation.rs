@@ -19,7 +19,7 @@
 //! says how many runs per cell would decide it if the estimate held.
 
 pub use super::spec::{read_specification, SpecLimit, Specification};
-use super::sweep::{CellCoords, SweepConfig};
+use super::variables::{CellCoords, SweepConfig};
 use crate::stats::binomial::clopper_pearson;
 use crate::stats::estimate::LEVEL;
 
@@ -196,7 +196,7 @@ pub fn allocate(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::design::sweep::{DesignKind, Variable};
+    use crate::sweep::variables::{DesignKind, Variable};
 
     fn one_variable(levels: &[f64]) -> (SweepConfig, Vec<CellCoords>) {
         let s = SweepConfig {

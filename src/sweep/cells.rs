@@ -4,7 +4,7 @@
 //! quantity's difference between neighbouring cells, paired run by run: common random numbers
 //! make run i of both cells draw the same random inputs).
 
-use super::sweep::{CellCoords, DesignKind, SweepConfig};
+use super::variables::{CellCoords, DesignKind, SweepConfig};
 use crate::analysis::checks::CheckResult;
 use crate::analysis::{per_run_columns, StudyData, View};
 use crate::record::{MetricId, Role};
