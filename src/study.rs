@@ -4,7 +4,7 @@
 //! against its system's quantities.
 
 use crate::analysis::checks::{read_checks, resolve_checks, Check, CheckSpec};
-use crate::analysis::{per_run_ids, VerdictColumn, View};
+use crate::analysis::{per_run_ids, StudyView, VerdictColumn};
 use crate::config::{resolve_designs, ConfigError, DesignInclude, ReadContext, Section};
 use crate::earth::Earth;
 use crate::grid::{whole_fraction_at_most, AutoStep, StudyGrid, DEFAULT_NOISE_INTERVAL_S};
@@ -92,7 +92,7 @@ impl Study {
     }
 
     /// What the analysis needs to know of this study.
-    pub fn view(&self) -> View {
+    pub fn view(&self) -> StudyView {
         let mut view = self.view_without_verdicts();
         let per_run = per_run_ids(&view);
         view.verdicts = self
@@ -110,8 +110,8 @@ impl Study {
         view
     }
 
-    fn view_without_verdicts(&self) -> View {
-        View {
+    fn view_without_verdicts(&self) -> StudyView {
+        StudyView {
             metrics: self.system.metrics(),
             summaries: self.system.summaries(),
             times_s: self.output_times_s(),

@@ -11,7 +11,8 @@
 //! ```
 
 use crate::analysis::{
-    per_run_columns, per_run_ids, position_value, StudyData, TimeSlices, View, POSITION_STATISTICS,
+    per_run_columns, per_run_ids, position_value, StudyData, StudyView, TimeSlices,
+    POSITION_STATISTICS,
 };
 use crate::config::{ConfigError, Section};
 use crate::grid::StudyGrid;
@@ -229,7 +230,7 @@ fn invalid(file: &Path, key: String, reason: String) -> ConfigError {
 /// role. `file` is the name errors give.
 pub fn resolve_checks(
     specs: Vec<CheckSpec>,
-    view: &View,
+    view: &StudyView,
     grid: &StudyGrid,
     file: &Path,
 ) -> Result<Vec<Check>, ConfigError> {
@@ -414,7 +415,7 @@ pub fn check_times(checks: &[Check]) -> Vec<usize> {
 /// Evaluates every check on a study's runs (checks are resolved against `view`'s study);
 /// `slices` must hold the [`check_times`].
 pub fn evaluate_checks(
-    view: &View,
+    view: &StudyView,
     checks: &[Check],
     data: &StudyData,
     slices: &TimeSlices,

@@ -13,7 +13,7 @@
 //! same values in the same run order as a study held in memory) while memory stays at a few
 //! tens of MB whatever the number of runs.
 
-use super::{derived_ids, DerivedKind, View};
+use super::{derived_ids, DerivedKind, StudyView};
 use crate::record::{RunFailure, RunRecord, RunSeries};
 use crate::stats::position::growth_rate;
 use std::fs::File;
@@ -372,7 +372,7 @@ pub struct StudyData {
 
 impl StudyData {
     /// From records held in memory (the series are copied; nothing is spilled).
-    pub fn from_records(view: &View, records: &[RunRecord]) -> StudyData {
+    pub fn from_records(view: &StudyView, records: &[RunRecord]) -> StudyData {
         let mut b = StudyDataBuilder::new(view, None);
         for r in records {
             b.push(r.clone())
@@ -477,7 +477,7 @@ fn full_length(s: &RunSeries, times: usize) -> bool {
 impl StudyDataBuilder {
     /// `spill`: the file to move the series to once they exceed [`SPILL_ABOVE_BYTES`] (None:
     /// keep them in memory).
-    pub fn new(view: &View, spill: Option<PathBuf>) -> StudyDataBuilder {
+    pub fn new(view: &StudyView, spill: Option<PathBuf>) -> StudyDataBuilder {
         let first_settled = super::first_settled(view);
         StudyDataBuilder {
             metrics: view.metrics.len(),

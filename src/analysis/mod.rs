@@ -4,7 +4,7 @@
 //! sensitivities ([`summary`]). It reads a study's runs as [`StudyData`] (per-run rows plus
 //! the good runs' series, in memory, spilled to a file or read from chunk files) and
 //! quantities' identities (a
-//! [`View`]), so tests can feed it synthetic records; what it computes for a quantity follows
+//! [`StudyView`]), so tests can feed it synthetic records; what it computes for a quantity follows
 //! from the quantity's [`Role`].
 
 pub mod checks;
@@ -25,7 +25,7 @@ pub use summary::*;
 
 /// What the analysis needs to know of a study.
 #[derive(Debug, Clone)]
-pub struct View {
+pub struct StudyView {
     /// The system's per-time metrics, in table order.
     pub metrics: Vec<MetricId>,
     /// The system's per-run summary columns (`runs.parquet`), in order.
@@ -48,7 +48,7 @@ pub struct VerdictColumn {
     pub limit: SpecLimit,
 }
 
-impl View {
+impl StudyView {
     pub fn metric_names(&self) -> Vec<String> {
         self.metrics.iter().map(|m| m.name.clone()).collect()
     }
@@ -64,7 +64,7 @@ impl View {
 /// column) and the least-squares growth rate of the radial error after the settling window
 /// (`<position without unit>_growth_nmi_h`), then the verdict of each `[[specification]]`
 /// (`pass_<name>`). Identities only; [`StudyDataBuilder`] computes the values.
-pub fn derived_ids(view: &View) -> Vec<(MetricId, DerivedKind)> {
+pub fn derived_ids(view: &StudyView) -> Vec<(MetricId, DerivedKind)> {
     let mut out = Vec::new();
     let summary_names: Vec<&str> = view.summaries.iter().map(|m| m.name.as_str()).collect();
     for pair in view.position_pairs() {
@@ -164,19 +164,19 @@ fn without_unit(name: &str, unit: Unit) -> &str {
         .unwrap_or(name)
 }
 
-pub(crate) fn first_settled(view: &View) -> usize {
+pub(crate) fn first_settled(view: &StudyView) -> usize {
     view.times_s
         .iter()
         .position(|t| *t >= view.settling_window_s)
         .unwrap_or(0)
 }
 
-fn growth_times(view: &View) -> usize {
+fn growth_times(view: &StudyView) -> usize {
     view.times_s.len() - first_settled(view)
 }
 
 /// Every per-run quantity's identity: the system's summaries, then the derived ones.
-pub fn per_run_ids(view: &View) -> Vec<MetricId> {
+pub fn per_run_ids(view: &StudyView) -> Vec<MetricId> {
     let mut ids = view.summaries.clone();
     ids.extend(derived_ids(view).into_iter().map(|(id, _)| id));
     ids
@@ -184,7 +184,7 @@ pub fn per_run_ids(view: &View) -> Vec<MetricId> {
 
 /// Every per-run quantity with its values per run (NaN for a failed run): the system's
 /// summaries, then the derived ones (the order of [`per_run_ids`]).
-pub fn per_run_columns(view: &View, data: &StudyData) -> Vec<(MetricId, Vec<f64>)> {
+pub fn per_run_columns(view: &StudyView, data: &StudyData) -> Vec<(MetricId, Vec<f64>)> {
     per_run_ids(view)
         .into_iter()
         .enumerate()

@@ -5,7 +5,7 @@
 //! the tables are exact; memory is one window ([`WINDOW_BYTES`]) whatever the number of runs.
 
 use super::data::{SeriesStore, Window, WINDOW_BYTES};
-use super::View;
+use super::StudyView;
 use crate::record::PositionPair;
 use crate::stats::circular::{circular_stats, sorted_abs_wrapped, wrap_pi};
 use crate::stats::estimate::{Estimate, LEVEL};
@@ -121,7 +121,7 @@ pub fn example_stride(times: usize) -> usize {
 /// Computes every per-time table from the series in one pass, keeping the slices of the
 /// output times in `keep` (indices; those beyond the grid are ignored).
 pub fn per_time_tables(
-    view: &View,
+    view: &StudyView,
     series: &SeriesStore,
     keep: &[usize],
 ) -> std::io::Result<PerTimeTables> {
@@ -131,7 +131,7 @@ pub fn per_time_tables(
 /// [`per_time_tables`] reading windows of about `window_bytes` (the tables do not depend on
 /// it; tests use small windows to cross many window boundaries).
 pub fn per_time_tables_windowed(
-    view: &View,
+    view: &StudyView,
     series: &SeriesStore,
     keep: &[usize],
     window_bytes: usize,
@@ -193,7 +193,7 @@ pub fn per_time_tables_windowed(
 type TimeRows = (Vec<StatsRow>, Vec<CiRow>, Vec<PositionRow>, Vec<HeadingRow>);
 
 fn time_rows(
-    view: &View,
+    view: &StudyView,
     w: &Window,
     k: usize,
     pairs: &[(PositionPair, Option<usize>)],

@@ -8,7 +8,7 @@
 use super::checks::{check_times, evaluate_checks, Check, CheckResult};
 use super::{
     convergence, per_time_tables, sensitivity_table, sobol_table, study_summary, PerTimeTables,
-    SensitivityRow, SobolRow, StudyData, SummaryRow, View,
+    SensitivityRow, SobolRow, StudyData, StudyView, SummaryRow,
 };
 
 /// A finished study's statistics.
@@ -27,7 +27,7 @@ pub struct StudyResults {
 /// `saltelli_base_runs` the base sample of a Saltelli plan. Fails only when series read from
 /// the chunk files cannot be read.
 pub fn study_results(
-    view: &View,
+    view: &StudyView,
     data: &StudyData,
     checks: &[Check],
     periodic_inputs: &[String],

@@ -2,7 +2,7 @@
 //! statistics with intervals, pass probabilities, final-time position statistics),
 //! `convergence.parquet` (key statistics over the first N runs) and `sensitivity.parquet`.
 
-use super::{per_run_columns, StudyData, TimeSlices, View};
+use super::{per_run_columns, StudyData, StudyView, TimeSlices};
 use crate::record::{MetricId, Role, Unit};
 use crate::sampling::dist::Dist;
 use crate::stats::estimate::{Estimate, Sample, Statistic};
@@ -106,7 +106,7 @@ fn sample_of(id: &MetricId, values: &[f64]) -> Sample {
 /// The per-study summary: every per-run quantity's statistics (pass columns as probabilities
 /// with Clopper–Pearson intervals), then the position statistics at the final time (from
 /// `slices`, which must hold the final time).
-pub fn study_summary(view: &View, data: &StudyData, slices: &TimeSlices) -> Vec<SummaryRow> {
+pub fn study_summary(view: &StudyView, data: &StudyData, slices: &TimeSlices) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
     for (id, values) in per_run_columns(view, data) {
         let sample = sample_of(&id, &values);
@@ -162,7 +162,7 @@ pub fn convergence_counts(n: usize) -> Vec<usize> {
 /// Key statistics over the first N good runs (run order is random order) for growing N: the
 /// mean and p95 of every per-run quantity, pass probabilities, and final-time CEP and R95
 /// (from `slices`, which must hold the final time).
-pub fn convergence(view: &View, data: &StudyData, slices: &TimeSlices) -> Vec<SummaryRow> {
+pub fn convergence(view: &StudyView, data: &StudyData, slices: &TimeSlices) -> Vec<SummaryRow> {
     let ok_idx = data.ok_rows();
     let cols = per_run_columns(view, data);
     let mut rows = Vec::new();
@@ -271,7 +271,7 @@ pub fn is_periodic_input(path: &str, dist: &Dist) -> bool {
 /// regressors, sin and cos of the angle in degrees: a linear term in an angle that wraps at
 /// 360° would rank a harmless full-circle input by the artefact of where the circle is cut.
 pub fn sensitivity_table(
-    view: &View,
+    view: &StudyView,
     data: &StudyData,
     periodic: &[String],
 ) -> Vec<SensitivityRow> {
@@ -389,7 +389,7 @@ pub struct SobolRow {
 /// First-order and total Sobol indices of every per-run quantity (pass verdicts excepted) on
 /// every sampled input, from a Saltelli design of base `n` over the view's `d` inputs (runs in
 /// blocks A, B, A_B⁽¹⁾ … A_B⁽ᵈ⁾). Estimators: `stats::sobol::sobol_from_outputs`.
-pub fn sobol_table(view: &View, data: &StudyData, n: usize) -> Vec<SobolRow> {
+pub fn sobol_table(view: &StudyView, data: &StudyData, n: usize) -> Vec<SobolRow> {
     let d = view.inputs.len();
     let mut rows = Vec::new();
     if d == 0 || n == 0 || data.runs() != n * (d + 2) {

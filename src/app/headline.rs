@@ -4,7 +4,7 @@
 
 use super::console::ConsoleText;
 use crate::analysis::{RunRow, StudyData, SummaryRow};
-use crate::output::{Computed, Written};
+use crate::output::{Computation, Written};
 use crate::record::failures_by_kind;
 use crate::stats::SampleStats;
 use crate::study::Study;
@@ -17,7 +17,7 @@ pub fn study_lines(
     study: &Study,
     out: &Path,
     data: &StudyData,
-    computed: Computed,
+    computed: Computation,
     written: &Written,
     con: &mut ConsoleText,
 ) {
@@ -64,7 +64,7 @@ pub fn study_lines(
 pub fn sweep_lines(
     d: &Sweep,
     out: &Path,
-    runs: &[(StudyData, Computed)],
+    runs: &[(StudyData, Computation)],
     written: &SweepWritten,
     con: &mut ConsoleText,
 ) {

@@ -12,7 +12,7 @@ use super::error::CommandError;
 use super::{headline, junit};
 use crate::analysis::checks::CheckResult;
 use crate::analysis::{StudyData, SummaryRow};
-use crate::output::{self, Computed};
+use crate::output::{self, Computation};
 use crate::record::RunRecord;
 use crate::shard::{self, ShardError, ShardManifest};
 use crate::study::Study;
@@ -109,7 +109,7 @@ fn write_sweep(
     con: &mut ConsoleText,
 ) -> Result<Results, CommandError> {
     let cells = d.studies.len();
-    let mut runs: Vec<(StudyData, Computed)> = Vec::with_capacity(cells);
+    let mut runs: Vec<(StudyData, Computation)> = Vec::with_capacity(cells);
     for (k, (study, manifests)) in d.studies.iter().zip(shards).enumerate() {
         let cell_out = sweep::cell_dir(out, k);
         runs.push(shard::study_data(
@@ -147,7 +147,7 @@ fn write_sweep(
 /// judged.
 fn sweep_suites(
     d: &Sweep,
-    runs: &[(StudyData, Computed)],
+    runs: &[(StudyData, Computation)],
     written: &SweepWritten,
 ) -> Vec<junit::TestSuite> {
     let base = &d.studies[0];

@@ -266,15 +266,15 @@ pub fn write_frames(
 /// How a finished study was computed: threads, computing time, and the time taken to read
 /// its chunk files back (0 for runs held in memory); writing excluded.
 #[derive(Debug, Clone, Copy)]
-pub struct Computed {
+pub struct Computation {
     pub threads: usize,
     pub wall_s: f64,
     pub read_s: f64,
 }
 
-impl Computed {
-    pub fn of(run: &StudyRun) -> Computed {
-        Computed {
+impl Computation {
+    pub fn of(run: &StudyRun) -> Computation {
+        Computation {
             threads: run.threads,
             wall_s: run.wall_s,
             read_s: 0.0,
@@ -286,7 +286,7 @@ impl Computed {
 pub fn manifest(
     study: &Study,
     failures: &[&RunFailure],
-    computed: Computed,
+    computed: Computation,
     quantities: Quantities,
     tables: BTreeMap<String, TableInfo>,
 ) -> Manifest {
@@ -329,7 +329,7 @@ pub fn write_study(
     dir: &Path,
     study: &Study,
     data: &StudyData,
-    computed: Computed,
+    computed: Computation,
     series: Option<series::SeriesWriter>,
 ) -> Result<Written, OutputError> {
     let started = std::time::Instant::now();
@@ -371,5 +371,5 @@ pub fn write_study(
 /// [`write_study`] of runs held in memory ([`runner::run_study`](crate::runner::run_study)).
 pub fn write_records(dir: &Path, study: &Study, run: &StudyRun) -> Result<Written, OutputError> {
     let data = StudyData::from_records(&study.view(), &run.records);
-    write_study(dir, study, &data, Computed::of(run), None)
+    write_study(dir, study, &data, Computation::of(run), None)
 }

@@ -107,7 +107,7 @@ pub fn stats_frame(rows: &[StatsRow]) -> PolarsResult<DataFrame> {
 /// `example_runs.parquet`: a few individual runs (the first good ones) at a subset of the
 /// output times, as `series.parquet` writes them — `run`, `t_s`, then one column per metric.
 pub fn examples_frame(
-    view: &crate::analysis::View,
+    view: &crate::analysis::StudyView,
     data: &crate::analysis::StudyData,
     examples: &[(usize, Vec<Vec<f64>>)],
 ) -> PolarsResult<DataFrame> {

@@ -22,7 +22,7 @@ const P99: RGBColor = RGBColor(120, 120, 120);
 /// A limit a quantity is judged against.
 const LIMIT: RGBColor = RGBColor(230, 120, 0);
 
-type Res = Result<(), Box<dyn Error>>;
+type PlotResult = Result<(), Box<dyn Error>>;
 
 fn register_font() {
     static DONE: OnceLock<()> = OnceLock::new();
@@ -130,7 +130,7 @@ enum Key {
 fn draw_key<DB: DrawingBackend>(
     key: &DrawingArea<DB, plotters::coord::Shift>,
     entries: &[(Key, String)],
-) -> Res
+) -> PlotResult
 where
     DB::ErrorType: 'static,
 {
@@ -154,7 +154,7 @@ fn line<'a, DB: DrawingBackend + 'a>(
     pts: Vec<(f64, f64)>,
     style: ShapeStyle,
     label: &str,
-) -> Res
+) -> PlotResult
 where
     DB::ErrorType: 'static,
 {
@@ -173,7 +173,7 @@ fn tick(v: &f64) -> String {
 fn legend<'a, DB: DrawingBackend + 'a>(
     chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     pos: SeriesLabelPosition,
-) -> Res
+) -> PlotResult
 where
     DB::ErrorType: 'static,
 {
@@ -192,7 +192,7 @@ fn envelope_chart<DB: DrawingBackend>(
     title: &str,
     y_desc: &str,
     e: &Envelope,
-) -> Res
+) -> PlotResult
 where
     DB::ErrorType: 'static,
 {
@@ -335,7 +335,7 @@ fn hist_cdf_chart<DB: DrawingBackend>(
     x_desc: &str,
     sorted: &[f64],
     limits: &[f64],
-) -> Res
+) -> PlotResult
 where
     DB::ErrorType: 'static,
 {
@@ -536,7 +536,7 @@ fn scatter_chart<DB: DrawingBackend>(
     north: &[f64],
     east: &[f64],
     o: &ScatterOverlay,
-) -> Res
+) -> PlotResult
 where
     DB::ErrorType: 'static,
 {
@@ -679,7 +679,7 @@ fn tornado_chart<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     bars: &[TornadoBar],
-) -> Res
+) -> PlotResult
 where
     DB::ErrorType: 'static,
 {
@@ -843,7 +843,7 @@ fn level_chart<DB: DrawingBackend>(
     x_label: &str,
     series: &[LevelSeries],
     required: Option<f64>,
-) -> Res
+) -> PlotResult
 where
     DB::ErrorType: 'static,
 {
@@ -936,7 +936,7 @@ fn heat_map_chart<DB: DrawingBackend>(
     y_label: &str,
     cells: &[(f64, f64, f64, f64)],
     required: Option<f64>,
-) -> Res
+) -> PlotResult
 where
     DB::ErrorType: 'static,
 {

@@ -12,9 +12,9 @@ const MAGIC: &[u8; 8] = b"GYROMCK2";
 const MAGIC_V1: &[u8; 8] = b"GYROMCK1";
 const END: &[u8; 8] = b"GYROMEND";
 
-struct Enc(Vec<u8>);
+struct ChunkEncoder(Vec<u8>);
 
-impl Enc {
+impl ChunkEncoder {
     fn u8(&mut self, v: u8) {
         self.0.push(v);
     }
@@ -33,12 +33,12 @@ impl Enc {
     }
 }
 
-struct Dec<'a> {
+struct ChunkDecoder<'a> {
     b: &'a [u8],
     at: usize,
 }
 
-impl<'a> Dec<'a> {
+impl<'a> ChunkDecoder<'a> {
     fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
         let end = self
             .at
@@ -78,7 +78,7 @@ impl<'a> Dec<'a> {
 
 /// The bytes of a chunk file holding `records` (the runs `runs`, in order).
 pub fn encode_chunk(hash: &str, seed: u64, runs: &Range<usize>, records: &[RunRecord]) -> Vec<u8> {
-    let mut e = Enc(Vec::with_capacity(64 + records.len() * 1024));
+    let mut e = ChunkEncoder(Vec::with_capacity(64 + records.len() * 1024));
     e.0.extend_from_slice(MAGIC);
     e.bytes(hash.as_bytes());
     e.u64(seed);
@@ -147,7 +147,7 @@ pub fn decode_chunk_located(
         return Err("checksum mismatch: the file is damaged (a changed byte, or cut short)".into());
     }
     let bytes = body;
-    let mut d = Dec { b: bytes, at: 0 };
+    let mut d = ChunkDecoder { b: bytes, at: 0 };
     d.take(8)?;
     let h = d.bytes()?;
     if h != hash.as_bytes() {

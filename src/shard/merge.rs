@@ -8,7 +8,7 @@ use super::{
 };
 use crate::analysis::data::{spill_above_bytes, ChunkSeries};
 use crate::analysis::{StudyData, StudyDataBuilder};
-use crate::output::{self, Computed};
+use crate::output::{self, Computation};
 use crate::record::RunRecord;
 use crate::study::Study;
 use std::collections::BTreeMap;
@@ -244,7 +244,7 @@ pub fn study_data(
     manifests: &[ShardManifest],
     stores: usize,
     each_chunk: &mut dyn FnMut(&[RunRecord]) -> Result<(), ShardError>,
-) -> Result<(StudyData, Computed), ShardError> {
+) -> Result<(StudyData, Computation), ShardError> {
     let started = std::time::Instant::now();
     for m in manifests {
         check_chunks(out, m)?;
@@ -264,7 +264,7 @@ pub fn study_data(
         })?;
     }
     let data = data.finish().map_err(io(out))?;
-    let computed = Computed {
+    let computed = Computation {
         threads: manifests.iter().map(|m| m.threads).max().unwrap_or(1),
         wall_s: manifests.iter().map(|m| m.wall_time_s).sum(),
         read_s: started.elapsed().as_secs_f64(),

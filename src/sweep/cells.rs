@@ -6,7 +6,7 @@
 
 use super::variables::{CellCoords, DesignKind, SweepConfig};
 use crate::analysis::checks::CheckResult;
-use crate::analysis::{per_run_columns, StudyData, View};
+use crate::analysis::{per_run_columns, StudyData, StudyView};
 use crate::record::{MetricId, Role};
 use crate::stats::estimate::{Estimate, Sample, Statistic, LEVEL};
 use crate::stats::order::mean_ci;
@@ -17,7 +17,7 @@ pub struct CellQuantities {
 }
 
 impl CellQuantities {
-    pub fn of(view: &View, data: &StudyData) -> CellQuantities {
+    pub fn of(view: &StudyView, data: &StudyData) -> CellQuantities {
         CellQuantities {
             columns: per_run_columns(view, data),
         }

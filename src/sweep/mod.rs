@@ -17,7 +17,7 @@ use crate::analysis::{per_run_ids, StudyData};
 use crate::config::{ConfigError, ReadContext, Section};
 use crate::output::manifest::Quantities;
 use crate::output::tables::nullable;
-use crate::output::{self, Computed, OutputError};
+use crate::output::{self, Computation, OutputError};
 use crate::record::RunFailure;
 use crate::study::{parse_study_table, Overrides, Study};
 use crate::systems::{SystemKind, REGISTRY};
@@ -284,7 +284,7 @@ fn polars_err(dir: &Path, name: &str) -> impl FnOnce(PolarsError) -> OutputError
 pub fn write_sweep(
     dir: &Path,
     design: &Sweep,
-    runs: &[(StudyData, Computed)],
+    runs: &[(StudyData, Computation)],
 ) -> Result<SweepWritten, OutputError> {
     let started = std::time::Instant::now();
     output::write::clear_for_tables(dir)?;
@@ -363,7 +363,7 @@ pub fn write_sweep(
         .iter()
         .flat_map(|(d, _)| d.failures().map(|(_, f)| f))
         .collect();
-    let computed = Computed {
+    let computed = Computation {
         threads: runs.first().map_or(0, |(_, c)| c.threads),
         wall_s: runs.iter().map(|(_, c)| c.wall_s).sum(),
         read_s: runs.iter().map(|(_, c)| c.read_s).sum(),
@@ -413,7 +413,7 @@ pub fn write_sweep(
 
 fn cells_frame(
     design: &Sweep,
-    runs: &[(StudyData, Computed)],
+    runs: &[(StudyData, Computation)],
     rows: &[cells::CellRow],
     verdicts: &[Option<CellVerdict>],
 ) -> PolarsResult<DataFrame> {

@@ -3,21 +3,21 @@
 //! file goes away with the tables.
 
 use gyromc::analysis::{
-    per_time_tables_windowed, PerTimeTables, StudyData, StudyDataBuilder, View,
+    per_time_tables_windowed, PerTimeTables, StudyData, StudyDataBuilder, StudyView,
 };
 use gyromc::record::{MetricId, Role, RunFailure, RunRecord, RunSeries, Unit};
 use rand::{Rng, SeedableRng};
 
 const TIMES: usize = 37;
 
-fn view() -> View {
+fn view() -> StudyView {
     let north = Role::PositionNorth {
         position: "position_error_nmi".into(),
     };
     let east = Role::PositionEast {
         position: "position_error_nmi".into(),
     };
-    View {
+    StudyView {
         metrics: vec![
             MetricId::new("heading_error_deg", Unit::Deg, Role::AngleError),
             MetricId::new("position_north_nmi", Unit::Nmi, north),
@@ -184,7 +184,7 @@ fn radial_records(runs: usize, off: bool) -> Vec<RunRecord> {
         .collect()
 }
 
-fn radial_view() -> View {
+fn radial_view() -> StudyView {
     let mut v = view();
     v.metrics.push(MetricId::new(
         "position_error_nmi",

@@ -6,7 +6,7 @@
 use crate::common::{gyromc, tmp};
 
 use gyromc::analysis::checks::{evaluate_checks, resolve_checks, CheckSpec, CheckStatistic, Limit};
-use gyromc::analysis::{convergence, per_time_tables, study_summary, StudyData, View};
+use gyromc::analysis::{convergence, per_time_tables, study_summary, StudyData, StudyView};
 use gyromc::record::{MetricId, Role, RunFailure, RunRecord, RunSeries, Unit};
 use gyromc::stats::binomial::clopper_pearson;
 use gyromc::study::{parse_study, Overrides};
@@ -175,8 +175,8 @@ fn synthetic_records() -> Vec<RunRecord> {
     r
 }
 
-fn synthetic_view() -> View {
-    View {
+fn synthetic_view() -> StudyView {
+    StudyView {
         metrics: vec![MetricId::new(
             "heading_error_deg",
             Unit::Deg,

@@ -87,7 +87,7 @@ fn a_full_circle_angle_enters_as_sin_and_cos_and_recovers_src_of_a_cosine_model(
     // y = cos θ + 0.3 x, θ ~ U(0°, 360°), x ~ N(0, 1): σ_y² = 0.5 + 0.09. Linear in θ, the
     // correlation is 0 (cos θ is even about 180°): θ ranks last and R² ≈ 0.09/0.59. As sin and
     // cos, SRC(cos θ) = √0.5/σ_y = 0.921, SRC(x) = 0.3/σ_y = 0.391, SRC(sin θ) = 0, R² = 1.
-    use gyromc::analysis::{is_periodic_input, sensitivity_table, View};
+    use gyromc::analysis::{is_periodic_input, sensitivity_table, StudyView};
     use gyromc::record::{MetricId, Role, RunRecord, RunSeries, Unit};
     use gyromc::sampling::dist::Dist;
     let n = 4000;
@@ -107,7 +107,7 @@ fn a_full_circle_angle_enters_as_sin_and_cos_and_recovers_src_of_a_cosine_model(
             }
         })
         .collect();
-    let view = View {
+    let view = StudyView {
         metrics: vec![],
         summaries: vec![MetricId::new("y_s", Unit::S, Role::Scalar)],
         times_s: vec![],

@@ -1,13 +1,13 @@
 //! Statistics over runs against a small hand-computed case, and their Parquet round trip.
 
-use gyromc::analysis::{per_time_tables, StatsRow, StudyData, View};
+use gyromc::analysis::{per_time_tables, StatsRow, StudyData, StudyView};
 use gyromc::output::tables::stats_frame;
 use gyromc::record::RunFailure;
 use gyromc::record::{RunRecord, RunSeries};
 
 /// `stats.parquet`'s rows of `records` on the marine system's metrics at output times `times_s`.
 fn stats_over_runs(records: &[RunRecord], times_s: &[f64]) -> Vec<StatsRow> {
-    let view = View {
+    let view = StudyView {
         metrics: gyromc::systems::marine::metrics(),
         summaries: vec![],
         times_s: times_s.to_vec(),
