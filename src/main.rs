@@ -277,8 +277,7 @@ fn command(command: Command, text: &mut ConsoleText) -> Result<(), CommandError>
         Command::Bench { study, threads } => {
             let mut s = loaded(&study)?;
             choose_step_now(&mut s);
-            let runs = study.runs.unwrap_or(s.runs);
-            app::bench(&s, runs, &threads, text)
+            app::bench(&s, &threads, text)
         }
         Command::VerifyStep { study, sample } => {
             let mut s = loaded(&study)?;

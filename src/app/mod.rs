@@ -707,14 +707,9 @@ pub fn compare(
     Ok(())
 }
 
-/// `gyromc bench`: throughput of the first `runs` runs on each thread count, and the accuracy of
-/// the step (8 runs against a 10× smaller step).
-pub fn bench(
-    study: &Study,
-    runs: usize,
-    threads: &[usize],
-    con: &mut ConsoleText,
-) -> Result<(), CommandError> {
+/// `gyromc bench`: throughput of the study's runs on each thread count, the accuracy of its step
+/// (8 runs against a 10× smaller step), and where a whole run's time goes.
+pub fn bench(study: &Study, threads: &[usize], con: &mut ConsoleText) -> Result<(), CommandError> {
     // Capped like `run`'s: thousands of OS threads on a few cores measure nothing.
     let mut capped: Vec<usize> = Vec::new();
     for &t in threads {
@@ -724,7 +719,7 @@ pub fn bench(
         }
     }
     let threads = &capped[..];
-    let results = bench::bench_study(study, runs, threads)
+    let results = bench::bench_study(study, study.runs, threads)
         .map_err(|e| CommandError::Threads(e.to_string()))?;
     con.stdout.push_str(&bench::format_results(study, &results));
     if let Some(Ok(rates)) = bench::kernel_flops(study) {
@@ -741,18 +736,12 @@ pub fn bench(
             .stdout
             .push_str(&format!("\naccuracy check not run: {e}\n")),
     }
-    // The study as `gyromc run` would run it at the bench's run count.
-    let overrides = Overrides {
-        runs: Some(runs),
-        seed: Some(study.seed),
-    };
-    match load_study(&study.source, &overrides)
-        .map_err(|e| e.to_string())
-        .and_then(|whole| Ok((bench::phases_median(&whole, threads)?, whole)))
-    {
-        Ok((ph, whole)) => con
+    // The study as `gyromc run` runs it: loaded with the bench's run count and, with
+    // `step_s = "auto"`, at the step chosen for it.
+    match bench::phases_median(study, threads) {
+        Ok(ph) => con
             .stdout
-            .push_str(&bench::format_phases(&whole, threads, &ph)),
+            .push_str(&bench::format_phases(study, threads, &ph)),
         Err(e) => con
             .stdout
             .push_str(&format!("\nphases not measured: {e}\n")),
