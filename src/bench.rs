@@ -293,6 +293,8 @@ pub fn phases(study: &Study, threads: usize) -> Result<crate::output::manifest::
     let dir = std::env::temp_dir().join(format!("gyromc-bench-phases-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let result = (|| {
+        // A fresh folder of the process's own, as `run` prepares `--out` before the shards.
+        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         let stop = std::sync::atomic::AtomicBool::new(false);
         let spec = ShardSpec::WHOLE;
         shard::run_shard(study, &dir, spec, threads, false, &stop, &|| {})

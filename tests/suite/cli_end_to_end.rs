@@ -213,6 +213,13 @@ fn check_validates_without_writing_and_bench_reports_throughput() {
                 || text.contains("of one core's FP64 peak")),
         "{text}"
     );
+    // The phases of a whole run are measured, not skipped with an error.
+    assert!(
+        text.contains("phases of a whole run of 4 runs")
+            && text.contains("| statistics + write |")
+            && !text.contains("phases not measured"),
+        "{text}"
+    );
 }
 
 #[test]
