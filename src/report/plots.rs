@@ -684,6 +684,9 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
+    // The chart above, its legend in a strip below it: no legend over the bottom rows.
+    let height = root.dim_in_pixel().1 as i32;
+    let (root, key) = root.split_vertically(height - TORNADO_KEY_STRIP);
     let k = bars.len().max(1) as i32;
     let m = bars
         .iter()
@@ -693,7 +696,7 @@ where
         .fold(0.0, f64::max)
         .clamp(0.05, 1.0)
         * 1.1;
-    let mut chart = ChartBuilder::on(root)
+    let mut chart = ChartBuilder::on(&root)
         .caption(title, text(22))
         .margin(16)
         .x_label_area_size(56)
@@ -793,15 +796,28 @@ where
         )?
         .label("Spearman ρ (ring: interval covers 0)")
         .legend(|(x, y)| Circle::new((x + 12, y), 6, MEAN.filled()));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(text(17))
-        .draw()?;
+    // The two keys side by side, under the x axis's label.
+    let y = TORNADO_KEY_STRIP / 2;
+    key.draw(&Rectangle::new(
+        [(40, y - 7), (68, y + 7)],
+        BAND.mix(0.75).filled(),
+    ))?;
+    key.draw(&Text::new(
+        "SRC (hollow: 95 % interval covers 0, noise)",
+        (78, y - 9),
+        text(16),
+    ))?;
+    key.draw(&Circle::new((560, y), 6, MEAN.filled()))?;
+    key.draw(&Text::new(
+        "Spearman ρ (ring: interval covers 0)",
+        (576, y - 9),
+        text(16),
+    ))?;
     Ok(())
 }
+
+/// Height of the strip under a tornado chart that holds its legend (px).
+const TORNADO_KEY_STRIP: i32 = 36;
 
 /// Tornado chart: inputs in rank order (largest first, at the top), SRC bars, ρ dots, their
 /// 95 % intervals as whiskers; a bar or dot whose interval covers 0 is drawn hollow.
