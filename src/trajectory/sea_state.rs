@@ -9,7 +9,9 @@
 //! Euler (angular acceleration) and centripetal terms together, computed exactly from the
 //! analytic angle, rate and acceleration of each axis.
 
-use nalgebra::{Matrix3, Vector3};
+use crate::simd::fast_trig;
+use crate::simd::lanes::{Angle, Real};
+use nalgebra::Vector3;
 
 /// One harmonic of an attitude angle: amplitude sin(ω t + phase).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -27,15 +29,13 @@ pub struct AxisMotion {
 
 impl AxisMotion {
     #[inline]
-    fn at(&self, t_s: f64) -> (f64, f64, f64) {
-        let (mut a, mut r, mut acc) = (0.0, 0.0, 0.0);
-        for h in &self.harmonics {
-            let (s, c) = (h.omega_rad_s * t_s + h.phase_rad).sin_cos();
-            a += h.amplitude_rad * s;
-            r += h.amplitude_rad * h.omega_rad_s * c;
-            acc -= h.amplitude_rad * h.omega_rad_s * h.omega_rad_s * s;
-        }
-        (a, r, acc)
+    fn at(&self, t_s: f64) -> AxisAt<f64> {
+        axis_at(
+            self.harmonics
+                .iter()
+                .map(|h| (h.amplitude_rad, h.omega_rad_s, h.phase_rad)),
+            t_s,
+        )
     }
 
     /// Shortest period of the axis's harmonics (s), for choosing the integration step.
@@ -48,17 +48,159 @@ impl AxisMotion {
     }
 }
 
-/// The seaway's effect at the compass at one instant.
+/// Angle, rate and acceleration of one axis at one instant (one per run of a block).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct SeaMotion {
-    /// Yaw of the hull about its course (adds to the ship's head).
-    pub yaw_rad: f64,
+pub struct AxisAt<T> {
+    pub angle_rad: T,
+    pub rate_rad_s: T,
+    pub acc_rad_s2: T,
+}
+
+/// Σ a sin(ω t + φ) over the harmonics (a, ω, φ), with its first two time derivatives. sin and
+/// cos by [`fast_trig::sin_cos`] (the polynomial in vector registers for a block; libm beyond
+/// its range), so a block of runs and one run compute the same bits.
+#[inline(always)]
+pub fn axis_at<T: Real>(harmonics: impl Iterator<Item = (T, T, T)>, t_s: T) -> AxisAt<T> {
+    let zero = T::splat(0.0);
+    let (mut a, mut r, mut acc) = (zero, zero, zero);
+    for (amplitude, omega, phase) in harmonics {
+        let sc = fast_trig::sin_cos(omega * t_s + phase);
+        let amp_omega = amplitude * omega;
+        a = a + amplitude * sc.sin;
+        r = r + amp_omega * sc.cos;
+        acc = acc - amp_omega * omega * sc.sin;
+    }
+    AxisAt {
+        angle_rad: a,
+        rate_rad_s: r,
+        acc_rad_s2: acc,
+    }
+}
+
+/// The seaway's effect at the compass at one instant (one per run of a block).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SeaMotion<T = f64> {
+    /// Yaw of the hull about its course (adds to the ship's head), as its sine and cosine.
+    pub yaw: Angle<T>,
     /// Its rate.
-    pub yaw_rate_rad_s: f64,
+    pub yaw_rate_rad_s: T,
     /// Acceleration of the compass in the level course frame (forward, starboard, down).
-    pub accel_forward_m_s2: f64,
-    pub accel_starboard_m_s2: f64,
-    pub accel_down_m_s2: f64,
+    pub accel_forward_m_s2: T,
+    pub accel_starboard_m_s2: T,
+    pub accel_down_m_s2: T,
+}
+
+/// An elementary rotation by θ about one FRD axis, which turns the plane of the other two
+/// components (p, q) as (p, q) → (p cos θ − q sin θ, p sin θ + q cos θ): about x (p, q) =
+/// (y, z), about y (z, x), about z (x, y) (the matrices of Guo 1985 §1-3), with the angle's
+/// rate θ̇ and acceleration θ̈. It applies R, Ṙ = θ̇ R′ and R̈ = θ̈ R′ + θ̇² R″ to a vector, where
+/// R′ turns the plane by θ + 90° and R″ = −R on it (both zero on the axis).
+#[derive(Clone, Copy)]
+struct AxisTurn<T> {
+    angle: Angle<T>,
+    rate: T,
+    acc: T,
+    p: usize,
+    q: usize,
+}
+
+impl<T: Real> AxisTurn<T> {
+    #[inline(always)]
+    fn new(at: &AxisAt<T>, p: usize, q: usize) -> Self {
+        AxisTurn {
+            angle: fast_trig::sin_cos(at.angle_rad),
+            rate: at.rate_rad_s,
+            acc: at.acc_rad_s2,
+            p,
+            q,
+        }
+    }
+
+    /// (R v on the plane, R′ v on the plane).
+    #[inline(always)]
+    fn plane(&self, v: &[T; 3]) -> ([T; 2], [T; 2]) {
+        let (s, c) = (self.angle.sin, self.angle.cos);
+        let (vp, vq) = (v[self.p], v[self.q]);
+        let turned = [c * vp - s * vq, s * vp + c * vq];
+        ([turned[0], turned[1]], [-turned[1], turned[0]])
+    }
+
+    /// R v.
+    #[inline(always)]
+    fn rotate(&self, v: &[T; 3]) -> [T; 3] {
+        let (turned, _) = self.plane(v);
+        let mut out = *v;
+        out[self.p] = turned[0];
+        out[self.q] = turned[1];
+        out
+    }
+
+    /// Ṙ v.
+    #[inline(always)]
+    fn rate_of(&self, v: &[T; 3]) -> [T; 3] {
+        let (_, d) = self.plane(v);
+        let mut out = [T::splat(0.0); 3];
+        out[self.p] = d[0] * self.rate;
+        out[self.q] = d[1] * self.rate;
+        out
+    }
+
+    /// R̈ v.
+    #[inline(always)]
+    fn acc_of(&self, v: &[T; 3]) -> [T; 3] {
+        let (turned, d) = self.plane(v);
+        let rate2 = self.rate * self.rate;
+        let mut out = [T::splat(0.0); 3];
+        out[self.p] = d[0] * self.acc - turned[0] * rate2;
+        out[self.q] = d[1] * self.acc - turned[1] * rate2;
+        out
+    }
+}
+
+#[inline(always)]
+fn add3<T: Real>(a: [T; 3], b: [T; 3]) -> [T; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+#[inline(always)]
+fn twice3<T: Real>(a: [T; 3]) -> [T; 3] {
+    [a[0] * 2.0, a[1] * 2.0, a[2] * 2.0]
+}
+
+/// The seaway's motion at the compass from the three axes' angles, rates and accelerations and
+/// the lever arm r (FRD, m): the hull's attitude R = Z Y X (yaw, pitch, roll) moves the compass
+/// to R r, so its acceleration is R̈ r, by the product rule
+/// R̈ r = Z̈ (Y X r) + Z (Ÿ X r + Y Ẍ r + 2 Ẏ Ẋ r) + 2 Ż (Ẏ X r + Y Ẋ r),
+/// each term an elementary rotation (or its derivative) applied to a vector, right to left.
+#[inline(always)]
+pub fn sea_motion_at<T: Real>(
+    roll: &AxisAt<T>,
+    pitch: &AxisAt<T>,
+    yaw: &AxisAt<T>,
+    lever_arm_frd_m: &[T; 3],
+) -> SeaMotion<T> {
+    let x = AxisTurn::new(roll, 1, 2);
+    let y = AxisTurn::new(pitch, 2, 0);
+    let z = AxisTurn::new(yaw, 0, 1);
+    let r = lever_arm_frd_m;
+    let (xr, xr_dot, xr_ddot) = (x.rotate(r), x.rate_of(r), x.acc_of(r));
+    let yxr = y.rotate(&xr);
+    let second = add3(
+        add3(y.acc_of(&xr), y.rotate(&xr_ddot)),
+        twice3(y.rate_of(&xr_dot)),
+    );
+    let first = add3(y.rate_of(&xr), y.rotate(&xr_dot));
+    let a = add3(
+        add3(z.acc_of(&yxr), z.rotate(&second)),
+        twice3(z.rate_of(&first)),
+    );
+    SeaMotion {
+        yaw: z.angle,
+        yaw_rate_rad_s: yaw.rate_rad_s,
+        accel_forward_m_s2: a[0],
+        accel_starboard_m_s2: a[1],
+        accel_down_m_s2: a[2],
+    }
 }
 
 /// Roll, pitch and yaw with the compass's lever arm.
@@ -71,60 +213,15 @@ pub struct SeaState {
     pub lever_arm_frd_m: Vector3<f64>,
 }
 
-/// R(θ) about one axis, dR/dθ and d²R/dθ² for an elementary rotation.
-fn rotation_x(a: f64) -> [Matrix3<f64>; 3] {
-    let (s, c) = a.sin_cos();
-    [
-        Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c),
-        Matrix3::new(0.0, 0.0, 0.0, 0.0, -s, -c, 0.0, c, -s),
-        Matrix3::new(0.0, 0.0, 0.0, 0.0, -c, s, 0.0, -s, -c),
-    ]
-}
-
-fn rotation_y(a: f64) -> [Matrix3<f64>; 3] {
-    let (s, c) = a.sin_cos();
-    [
-        Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c),
-        Matrix3::new(-s, 0.0, c, 0.0, 0.0, 0.0, -c, 0.0, -s),
-        Matrix3::new(-c, 0.0, -s, 0.0, 0.0, 0.0, s, 0.0, -c),
-    ]
-}
-
-fn rotation_z(a: f64) -> [Matrix3<f64>; 3] {
-    let (s, c) = a.sin_cos();
-    [
-        Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0),
-        Matrix3::new(-s, -c, 0.0, c, -s, 0.0, 0.0, 0.0, 0.0),
-        Matrix3::new(-c, s, 0.0, -s, -c, 0.0, 0.0, 0.0, 0.0),
-    ]
-}
-
-/// (R, Ṙ, R̈) of one axis from the elementary matrices and the angle's rate and acceleration.
-fn with_rates(m: [Matrix3<f64>; 3], rate: f64, acc: f64) -> [Matrix3<f64>; 3] {
-    [m[0], m[1] * rate, m[2] * (rate * rate) + m[1] * acc]
-}
-
 impl SeaState {
     pub fn at(&self, t_s: f64) -> SeaMotion {
-        let (roll, roll_rate, roll_acc) = self.roll.at(t_s);
-        let (pitch, pitch_rate, pitch_acc) = self.pitch.at(t_s);
-        let (yaw, yaw_rate, yaw_acc) = self.yaw.at(t_s);
-        let x = with_rates(rotation_x(roll), roll_rate, roll_acc);
-        let y = with_rates(rotation_y(pitch), pitch_rate, pitch_acc);
-        let z = with_rates(rotation_z(yaw), yaw_rate, yaw_acc);
-        // R̈ of R = Z Y X by the product rule.
-        let r_ddot = z[2] * y[0] * x[0]
-            + z[0] * y[2] * x[0]
-            + z[0] * y[0] * x[2]
-            + (z[1] * y[1] * x[0] + z[1] * y[0] * x[1] + z[0] * y[1] * x[1]) * 2.0;
-        let a = r_ddot * self.lever_arm_frd_m;
-        SeaMotion {
-            yaw_rad: yaw,
-            yaw_rate_rad_s: yaw_rate,
-            accel_forward_m_s2: a[0],
-            accel_starboard_m_s2: a[1],
-            accel_down_m_s2: a[2],
-        }
+        let r = &self.lever_arm_frd_m;
+        sea_motion_at(
+            &self.roll.at(t_s),
+            &self.pitch.at(t_s),
+            &self.yaw.at(t_s),
+            &[r[0], r[1], r[2]],
+        )
     }
 
     /// Shortest period of any harmonic (s).
@@ -191,9 +288,13 @@ mod tests {
             lever_arm_frd_m: Vector3::new(5.0, -2.0, -12.0),
         };
         let pos = |t: f64| {
-            let r = rotation_z(sea.yaw.at(t).0)[0]
-                * rotation_y(sea.pitch.at(t).0)[0]
-                * rotation_x(sea.roll.at(t).0)[0];
+            // nalgebra's rotations (right-handed about each axis) as the independent oracle.
+            let about = |axis: Vector3<f64>, a: f64| {
+                nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), a)
+            };
+            let r = about(Vector3::z(), sea.yaw.at(t).angle_rad)
+                * about(Vector3::y(), sea.pitch.at(t).angle_rad)
+                * about(Vector3::x(), sea.roll.at(t).angle_rad);
             r * sea.lever_arm_frd_m
         };
         for t in [0.3, 2.0, 7.7] {
@@ -206,6 +307,8 @@ mod tests {
                 m.accel_down_m_s2,
             );
             assert!((a - fd).norm() < 1e-4 * fd.norm().max(1.0), "{a} vs {fd}");
+            let yaw = sea.yaw.at(t).angle_rad;
+            assert!((m.yaw.sin - yaw.sin()).abs() < 1e-15 && (m.yaw.cos - yaw.cos()).abs() < 1e-15);
         }
     }
 

@@ -31,6 +31,7 @@ use crate::record::{RunFailure, RunSeries};
 use crate::simd::fast_trig::sin_cos;
 use crate::simd::lanes::{advance_angle, angle_near, cos_near, sin_cos_near, Angle, Real, LANES};
 use crate::systems::marine::{compliance, MarineConfig};
+use crate::trajectory::sea_state::{axis_at, sea_motion_at, AxisMotion, SeaMotion, SeaState};
 use crate::units::{wrap_rad_pi, M_PER_NMI, RAD_PER_DEG};
 
 /// Steps between exact anchors (sin/cos of the slow angles by polynomial); in between, each
@@ -441,7 +442,7 @@ fn record_outputs<T: Real>(
     x: &State<T>,
     t_s: f64,
     cursors: &mut [usize],
-    cache: &mut MotionCache<T>,
+    cache: &mut MotionCache<'_, T>,
     si: &StepInputs<T>,
     failed: &[Option<RunFailure>],
     metrics: &mut [Vec<Vec<f64>>],
@@ -460,21 +461,117 @@ fn record_outputs<T: Real>(
     }
 }
 
-/// The block's motion at the last time asked, and until when it stays the same.
-struct MotionCache<T> {
+/// A block's seaways side by side: each harmonic's amplitude, ω and phase and the lever arm
+/// as one value per lane, so the seaway's motion (the only part of the time-only motion that
+/// changes at every stage in a seaway) is computed for the whole block in vector registers by
+/// the same operations [`SeaState::at`](crate::trajectory::sea_state::SeaState::at) does for
+/// one run, giving each lane the bits of a lone run.
+struct SeaLanes<T> {
+    roll: Vec<(T, T, T)>,
+    pitch: Vec<(T, T, T)>,
+    yaw: Vec<(T, T, T)>,
+    lever_arm_frd_m: [T; 3],
+}
+
+impl<T: Real> SeaLanes<T> {
+    /// The block's seaways, when every lane has one with the same number of harmonics per axis
+    /// (one config: every lane has one, or none).
+    fn of(systems: &[DrawnRun]) -> Option<Self> {
+        systems[0].sea.as_ref()?;
+        let seas: Vec<&SeaState> = systems[..T::N]
+            .iter()
+            .map(|s| s.sea.as_ref().expect("one config: every lane in a seaway"))
+            .collect();
+        let axis = |pick: fn(&SeaState) -> &AxisMotion| -> Option<Vec<(T, T, T)>> {
+            let n = pick(seas[0]).harmonics.len();
+            assert!(
+                seas.iter().all(|s| pick(s).harmonics.len() == n),
+                "one config: the same harmonics in every lane"
+            );
+            Some(
+                (0..n)
+                    .map(|j| {
+                        let h = |i: usize| pick(seas[i]).harmonics[j];
+                        (
+                            T::from_fn(|i| h(i).amplitude_rad),
+                            T::from_fn(|i| h(i).omega_rad_s),
+                            T::from_fn(|i| h(i).phase_rad),
+                        )
+                    })
+                    .collect(),
+            )
+        };
+        Some(SeaLanes {
+            roll: axis(|s| &s.roll)?,
+            pitch: axis(|s| &s.pitch)?,
+            yaw: axis(|s| &s.yaw)?,
+            lever_arm_frd_m: std::array::from_fn(|k| T::from_fn(|i| seas[i].lever_arm_frd_m[k])),
+        })
+    }
+
+    /// Every lane's seaway motion at its time `t_s`.
+    #[inline(always)]
+    fn at(&self, t_s: T) -> SeaMotion<T> {
+        let axis = |h: &[(T, T, T)]| axis_at(h.iter().copied(), t_s);
+        sea_motion_at(
+            &axis(&self.roll),
+            &axis(&self.pitch),
+            &axis(&self.yaw),
+            &self.lever_arm_frd_m,
+        )
+    }
+}
+
+impl<T: Real> Motion<T> {
+    /// The hull's motion (`self`, calm water) with the seaway's added: the lever-arm
+    /// acceleration resolved from the course frame into north and east through the course, the
+    /// vertical one taken from the specific force, and the hull yawed about its course. The
+    /// same operations for one run (`T = f64`) and a block.
+    #[inline(always)]
+    pub(super) fn with_sea(self, sea: &SeaMotion<T>) -> Motion<T> {
+        let c = self.true_heading;
+        let mut m = self;
+        m.ground.a_north_m_s2 = m.ground.a_north_m_s2
+            + (sea.accel_forward_m_s2 * c.cos - sea.accel_starboard_m_s2 * c.sin);
+        m.ground.a_east_m_s2 = m.ground.a_east_m_s2
+            + (sea.accel_forward_m_s2 * c.sin + sea.accel_starboard_m_s2 * c.cos);
+        m.f_up_m_s2 = m.f_up_m_s2 - sea.accel_down_m_s2;
+        // sin and cos of course + yaw by the angle-sum rule (exactly the course's when the
+        // seaway has no yaw: sin 0 = 0, cos 0 = 1).
+        m.true_heading = Angle {
+            sin: c.sin * sea.yaw.cos + c.cos * sea.yaw.sin,
+            cos: c.cos * sea.yaw.cos - c.sin * sea.yaw.sin,
+        };
+        m.heading_rate_rad_s = m.heading_rate_rad_s + sea.yaw_rate_rad_s;
+        m
+    }
+}
+
+/// The block's motion at the last time asked, and until when it stays the same. In a seaway
+/// the hull's part is kept while it is steady and only the seaway's is computed per stage.
+struct MotionCache<'a, T> {
     t_s: f64,
     /// Every lane's motion is the same from `t_s` until this time (exclusive): −∞ when some
     /// lane is manoeuvring or in a seaway.
     steady_until_s: f64,
     motion: Option<Motion<T>>,
+    sea: Option<&'a SeaLanes<T>>,
+    /// The hull's calm-water motion at `hull_t_s`, the same until `hull_steady_until_s`.
+    hull: Option<Motion<T>>,
+    hull_t_s: f64,
+    hull_steady_until_s: f64,
 }
 
-impl<T: Real> MotionCache<T> {
-    fn new() -> Self {
+impl<'a, T: Real> MotionCache<'a, T> {
+    fn new(sea: Option<&'a SeaLanes<T>>) -> Self {
         MotionCache {
             t_s: f64::NAN,
             steady_until_s: f64::NEG_INFINITY,
             motion: None,
+            sea,
+            hull: None,
+            hull_t_s: f64::NAN,
+            hull_steady_until_s: f64::NEG_INFINITY,
         }
     }
 
@@ -490,41 +587,70 @@ impl<T: Real> MotionCache<T> {
     /// Every lane's motion at `t_s`, kept.
     #[inline(never)]
     fn refresh(&mut self, systems: &[DrawnRun], t_s: f64, cursors: &mut [usize]) -> Motion<T> {
-        {
-            {
-                let mut steady = f64::INFINITY;
-                let per: [Motion<f64>; LANES] = std::array::from_fn(|i| {
-                    if i < T::N {
-                        let (m, until) = systems[i].motion_steady(t_s, false, &mut cursors[i]);
-                        steady = steady.min(until);
-                        m
-                    } else {
-                        Motion::default()
-                    }
-                });
-                let m = gather_motion(&per);
-                self.t_s = t_s;
+        let m = match self.sea {
+            None => {
+                let (m, steady) = hull_per_lane(systems, &[t_s; LANES], &[false; LANES], cursors);
                 self.steady_until_s = steady;
-                self.motion = Some(m);
                 m
             }
-        }
+            Some(sea) => {
+                let hull_fresh =
+                    t_s == self.hull_t_s || (t_s > self.hull_t_s && t_s < self.hull_steady_until_s);
+                let hull = match (self.hull, hull_fresh) {
+                    (Some(h), true) => h,
+                    _ => {
+                        let (h, steady) =
+                            hull_per_lane(systems, &[t_s; LANES], &[false; LANES], cursors);
+                        (self.hull, self.hull_t_s, self.hull_steady_until_s) =
+                            (Some(h), t_s, steady);
+                        h
+                    }
+                };
+                self.steady_until_s = f64::NEG_INFINITY;
+                hull.with_sea(&sea.at(T::splat(t_s)))
+            }
+        };
+        self.t_s = t_s;
+        self.motion = Some(m);
+        m
     }
 }
 
+/// Every lane's calm-water motion at its own time (`left`: the limit from below, at a
+/// breakpoint the step ends on), and until when all of them stay the same.
+#[inline(always)]
+fn hull_per_lane<T: Real>(
+    systems: &[DrawnRun],
+    times_s: &[f64; LANES],
+    left: &[bool; LANES],
+    cursors: &mut [usize],
+) -> (Motion<T>, f64) {
+    let mut steady = f64::INFINITY;
+    let per: [Motion<f64>; LANES] = std::array::from_fn(|i| {
+        if i < T::N {
+            let (m, until) = systems[i].hull_motion(times_s[i], left[i], &mut cursors[i]);
+            steady = steady.min(until);
+            m
+        } else {
+            Motion::default()
+        }
+    });
+    (gather_motion(&per), steady)
+}
+
 /// The block's right-hand side over one step (its inputs held).
-struct BlockRhs<'a, T> {
+struct BlockRhs<'a, 'c, T> {
     systems: &'a [DrawnRun],
     earth: &'a crate::earth::Earth,
     compass: &'a CompassParams<T>,
-    cache: &'a mut MotionCache<T>,
+    cache: &'a mut MotionCache<'c, T>,
     cursors: &'a mut [usize],
     inputs: &'a StepInputs<T>,
     /// [`heading_error_versine`] at the step's start, set by the first stage.
     start_versine: T,
 }
 
-impl<T: Real> Rhs<T, N_STATE> for BlockRhs<'_, T> {
+impl<T: Real> Rhs<T, N_STATE> for BlockRhs<'_, '_, T> {
     #[inline(always)]
     fn rhs(&mut self, t: f64, x: &State<T>) -> State<T> {
         let mo = self.cache.at(self.systems, t, self.cursors);
@@ -543,21 +669,20 @@ impl<T: Real> Rhs<T, N_STATE> for BlockRhs<'_, T> {
 }
 
 /// Every lane's motion at its own time (`left`: the limit from below, at a breakpoint the step
-/// ends on). Not cached: only the steps split at a breakpoint ask for it.
+/// ends on), the seaway's added. Not cached: only the steps split at a breakpoint ask for it.
 #[inline(always)]
 fn motion_per_lane<T: Real>(
     systems: &[DrawnRun],
+    sea: Option<&SeaLanes<T>>,
     times_s: &[f64; LANES],
     left: &[bool; LANES],
     cursors: &mut [usize],
 ) -> Motion<T> {
-    let mut per = [Motion::default(); LANES];
-    for i in 0..T::N {
-        per[i] = systems[i]
-            .motion_steady(times_s[i], left[i], &mut cursors[i])
-            .0;
+    let (hull, _) = hull_per_lane(systems, times_s, left, cursors);
+    match sea {
+        None => hull,
+        Some(sea) => hull.with_sea(&sea.at(T::from_fn(|i| times_s[i]))),
     }
-    gather_motion(&per)
 }
 
 /// One sub-step of a step split at breakpoints: RK4 in each lane from `t0_s[i]` over `h_s[i]`
@@ -576,6 +701,7 @@ fn rk4_substep<T: Real, const ACTIVE: u32>(
     t1_s: &[f64; LANES],
     left: &[bool; LANES],
     systems: &[DrawnRun],
+    sea: Option<&SeaLanes<T>>,
     earth: &crate::earth::Earth,
     compass: &CompassParams<T>,
     cursors: &mut [usize],
@@ -587,7 +713,7 @@ fn rk4_substep<T: Real, const ACTIVE: u32>(
     let sixth = T::from_fn(|i| h_s[i] / 6.0);
     let right = [false; LANES];
     let mid_s: [f64; LANES] = std::array::from_fn(|i| t0_s[i] + 0.5 * h_s[i]);
-    let mo = motion_per_lane::<T>(systems, t0_s, &right, cursors);
+    let mo = motion_per_lane::<T>(systems, sea, t0_s, &right, cursors);
     let e = eval_angles(
         earth,
         compass,
@@ -602,7 +728,7 @@ fn rk4_substep<T: Real, const ACTIVE: u32>(
     for i in (0..N_STATE).filter(|&i| on(i)) {
         y[i] = k1[i].mul_add(half, x[i]);
     }
-    let mo = motion_per_lane::<T>(systems, &mid_s, &right, cursors);
+    let mo = motion_per_lane::<T>(systems, sea, &mid_s, &right, cursors);
     let k2 = eval_with(earth, compass, &mo, &y, inputs).dx;
     for i in (0..N_STATE).filter(|&i| on(i)) {
         y[i] = k2[i].mul_add(half, x[i]);
@@ -611,7 +737,7 @@ fn rk4_substep<T: Real, const ACTIVE: u32>(
     for i in (0..N_STATE).filter(|&i| on(i)) {
         y[i] = k3[i].mul_add(full, x[i]);
     }
-    let mo = motion_per_lane::<T>(systems, t1_s, left, cursors);
+    let mo = motion_per_lane::<T>(systems, sea, t1_s, left, cursors);
     let k4 = eval_with(earth, compass, &mo, &y, inputs).dx;
     for i in (0..N_STATE).filter(|&i| on(i)) {
         let slope = (k2[i] + k3[i]).mul_add(T::splat(2.0), k1[i] + k4[i]);
@@ -667,6 +793,7 @@ fn cutout_crossings<T: Real, const ACTIVE: u32>(
     switches: &mut [CutoutSwitch],
     hold_s: &[f64],
     systems: &[DrawnRun],
+    sea: Option<&SeaLanes<T>>,
     earth: &crate::earth::Earth,
     compass: &CompassParams<T>,
     cursors: &mut [usize],
@@ -688,7 +815,7 @@ fn cutout_crossings<T: Real, const ACTIVE: u32>(
         let mut y = *x_before;
         let t1: [f64; LANES] = std::array::from_fn(|i| t0_s[i] + tau[i]);
         rk4_substep::<T, ACTIVE>(
-            &mut y, t0_s, tau, &t1, &right, systems, earth, compass, cursors, inputs,
+            &mut y, t0_s, tau, &t1, &right, systems, sea, earth, compass, cursors, inputs,
         );
         (y, t1)
     };
@@ -718,7 +845,7 @@ fn cutout_crossings<T: Real, const ACTIVE: u32>(
             }
         });
         let (y, t1) = trial(&tau, cursors);
-        let mo = motion_per_lane::<T>(systems, &t1, &right, cursors);
+        let mo = motion_per_lane::<T>(systems, sea, &t1, &right, cursors);
         let g = excess_at(cp, &eval_with(earth, compass, &mo, &y, inputs), &mo);
         for i in (0..n).filter(|&i| open[i]) {
             let gc = g.lane(i);
@@ -950,7 +1077,8 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
     let r_nmi = earth.radius_m / M_PER_NMI;
     let mut x: State<T> = std::array::from_fn(|k| T::from_fn(|i| x0[i][k]));
     let mut cursors = vec![0usize; n];
-    let mut cache = MotionCache::<T>::new();
+    let sea = SeaLanes::<T>::of(&systems);
+    let mut cache = MotionCache::<T>::new(sea.as_ref());
     let mut failed: Vec<Option<RunFailure>> = (0..n).map(|_| None).collect();
     let mut si = StepInputs::new(&x, sensors_now(setups), lat_err);
     // (A function call, not a closure: see `speed_error_xy` in models::gyrocompass.)
@@ -1090,6 +1218,7 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
                         &mut switches,
                         &hold_s,
                         &systems,
+                        sea.as_ref(),
                         &earth,
                         &compass,
                         &mut cursors,
@@ -1157,7 +1286,8 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
                     let mut round_excess = start_excess;
                     if let (Some(cp), false) = (&compass.cutout, first_round) {
                         let right = [false; LANES];
-                        let mo = motion_per_lane::<T>(&systems, &t0, &right, &mut cursors);
+                        let mo =
+                            motion_per_lane::<T>(&systems, sea.as_ref(), &t0, &right, &mut cursors);
                         let at = StageAngles::at_anchors(&inputs);
                         let g = excess_at(
                             cp,
@@ -1178,6 +1308,7 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
                         &t1,
                         &left,
                         &systems,
+                        sea.as_ref(),
                         &earth,
                         &compass,
                         &mut cursors,
@@ -1197,7 +1328,8 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
                     }
                     let mut back = [None; LANES];
                     if let Some(cp) = &compass.cutout {
-                        let mo = motion_per_lane::<T>(&systems, &t1, &left, &mut cursors);
+                        let mo =
+                            motion_per_lane::<T>(&systems, sea.as_ref(), &t1, &left, &mut cursors);
                         let g = excess_at(cp, &eval_with(&earth, &compass, &mo, &x, &inputs), &mo);
                         let moved: [bool; LANES] = std::array::from_fn(|i| {
                             h_l[i] > 0.0 && put_backs[i] < MAX_SWITCHINGS_PER_STEP
@@ -1213,6 +1345,7 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
                             &mut switches,
                             &hold_s,
                             &systems,
+                            sea.as_ref(),
                             &earth,
                             &compass,
                             &mut cursors,

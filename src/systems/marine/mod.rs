@@ -132,46 +132,39 @@ impl DrawnRun {
     /// breakpoint (a step's last stage there).
     #[inline]
     fn motion_steady(&self, t_s: f64, left: bool, cursor: &mut usize) -> (Motion<f64>, f64) {
+        let (hull, steady_until_s) = self.hull_motion(t_s, left, cursor);
+        match &self.sea {
+            Some(sea) => (hull.with_sea(&sea.at(t_s)), f64::NEG_INFINITY),
+            None => (hull, steady_until_s),
+        }
+    }
+
+    /// The time-only motion at `t_s` in calm water (the hull's and its ground motion with the
+    /// current), and until when it stays the same (see [`DrawnRun::motion_steady`]).
+    #[inline]
+    fn hull_motion(&self, t_s: f64, left: bool, cursor: &mut usize) -> (Motion<f64>, f64) {
         let hull = if left {
             self.profile.at_left(t_s, cursor)
         } else {
             self.profile.at(t_s, cursor)
         };
         let g = ground_motion(&hull, self.current_north_m_s, self.current_east_m_s);
-        // A seaway adds the lever-arm acceleration (resolved from the course frame into north
-        // and east through the course) and yaws the hull about its course.
-        let (mut a_north, mut a_east, mut f_up, mut true_heading, mut heading_rate) = (
-            g.a_north_m_s2,
-            g.a_east_m_s2,
-            self.earth.gravity_m_s2,
-            hull.heading,
-            hull.heading_rate_rad_s,
-        );
-        let steady_until_s = match &self.sea {
-            Some(sea) => {
-                let m = sea.at(t_s);
-                let c = hull.heading;
-                a_north += m.accel_forward_m_s2 * c.cos - m.accel_starboard_m_s2 * c.sin;
-                a_east += m.accel_forward_m_s2 * c.sin + m.accel_starboard_m_s2 * c.cos;
-                f_up -= m.accel_down_m_s2;
-                true_heading = Dir::of(hull.heading_rad + m.yaw_rad);
-                heading_rate += m.yaw_rate_rad_s;
-                f64::NEG_INFINITY
-            }
+        let steady_until_s = if left {
             // The limit from below at a breakpoint is not the motion that follows it.
-            None if left => f64::NEG_INFINITY,
-            None => self.profile.steady_until_s(t_s, *cursor),
+            f64::NEG_INFINITY
+        } else {
+            self.profile.steady_until_s(t_s, *cursor)
         };
         let (v_n, v_e) = (g.v_north_m_s, g.v_east_m_s);
         let motion = Motion {
             speed_m_s: hull.speed_m_s,
-            ground: GroundRates::new(&self.earth, v_n, v_e, a_north, a_east),
-            f_up_m_s2: f_up,
+            ground: GroundRates::new(&self.earth, v_n, v_e, g.a_north_m_s2, g.a_east_m_s2),
+            f_up_m_s2: self.earth.gravity_m_s2,
             true_heading: Angle {
-                sin: true_heading.sin,
-                cos: true_heading.cos,
+                sin: hull.heading.sin,
+                cos: hull.heading.cos,
             },
-            heading_rate_rad_s: heading_rate,
+            heading_rate_rad_s: hull.heading_rate_rad_s,
             v_north_over_r_rad_s: v_n / self.earth.radius_m,
             ground_speed_m_s: (v_n * v_n + v_e * v_e).sqrt(),
         };
