@@ -172,16 +172,16 @@ fn twice3<T: Real>(a: [T; 3]) -> [T; 3] {
 /// to R r, so its acceleration is R̈ r, by the product rule
 /// R̈ r = Z̈ (Y X r) + Z (Ÿ X r + Y Ẍ r + 2 Ẏ Ẋ r) + 2 Ż (Ẏ X r + Y Ẋ r),
 /// each term an elementary rotation (or its derivative) applied to a vector, right to left.
+/// `yaw` None: a seaway without yaw.
 #[inline(always)]
 pub fn sea_motion_at<T: Real>(
     roll: &AxisAt<T>,
     pitch: &AxisAt<T>,
-    yaw: &AxisAt<T>,
+    yaw: Option<&AxisAt<T>>,
     lever_arm_frd_m: &[T; 3],
 ) -> SeaMotion<T> {
     let x = AxisTurn::new(roll, 1, 2);
     let y = AxisTurn::new(pitch, 2, 0);
-    let z = AxisTurn::new(yaw, 0, 1);
     let r = lever_arm_frd_m;
     let (xr, xr_dot, xr_ddot) = (x.rotate(r), x.rate_of(r), x.acc_of(r));
     let yxr = y.rotate(&xr);
@@ -189,14 +189,29 @@ pub fn sea_motion_at<T: Real>(
         add3(y.acc_of(&xr), y.rotate(&xr_ddot)),
         twice3(y.rate_of(&xr_dot)),
     );
-    let first = add3(y.rate_of(&xr), y.rotate(&xr_dot));
-    let a = add3(
-        add3(z.acc_of(&yxr), z.rotate(&second)),
-        twice3(z.rate_of(&first)),
-    );
+    // Without yaw (Z = I, Ż = Z̈ = 0) the sum is its middle term: the same values as the
+    // rotation by sin 0 = 0, cos 0 = 1 gives, without its sine and cosine.
+    let (a, yaw_angle) = match yaw {
+        None => (
+            second,
+            Angle {
+                sin: T::splat(0.0),
+                cos: T::splat(1.0),
+            },
+        ),
+        Some(yaw) => {
+            let z = AxisTurn::new(yaw, 0, 1);
+            let first = add3(y.rate_of(&xr), y.rotate(&xr_dot));
+            let a = add3(
+                add3(z.acc_of(&yxr), z.rotate(&second)),
+                twice3(z.rate_of(&first)),
+            );
+            (a, z.angle)
+        }
+    };
     SeaMotion {
-        yaw: z.angle,
-        yaw_rate_rad_s: yaw.rate_rad_s,
+        yaw: yaw_angle,
+        yaw_rate_rad_s: yaw.map_or(T::splat(0.0), |y| y.rate_rad_s),
         accel_forward_m_s2: a[0],
         accel_starboard_m_s2: a[1],
         accel_down_m_s2: a[2],
@@ -219,7 +234,9 @@ impl SeaState {
         sea_motion_at(
             &self.roll.at(t_s),
             &self.pitch.at(t_s),
-            &self.yaw.at(t_s),
+            (!self.yaw.harmonics.is_empty())
+                .then(|| self.yaw.at(t_s))
+                .as_ref(),
             &[r[0], r[1], r[2]],
         )
     }
