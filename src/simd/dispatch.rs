@@ -221,6 +221,64 @@ fn on_avx512<K: PerPath>(_proof: Avx512, body: K) -> K::Output {
     unsafe { compiled(body) }
 }
 
+/// Work a hot loop calls out of line (kept out of the loop so that the loop stays small), to be
+/// compiled for the process's kernel path by [`at_path_width`]; `run` is `#[inline(always)]`
+/// so that it is compiled inside the path's copy.
+pub trait AtWidth {
+    type Output;
+    fn run(self) -> Self::Output;
+}
+
+/// `f` compiled for the process's kernel path and run: out-of-line work that would otherwise be
+/// compiled for the build's baseline and run at its width. The same bits on every path
+/// (module docs).
+#[inline]
+pub fn at_path_width<F: AtWidth>(f: F) -> F::Output {
+    match kernel_path() {
+        KernelPath::Portable => f.run(),
+        KernelPath::Avx2 => with_avx2(
+            Avx2::detect().expect("the AVX2 path on a CPU without it"),
+            f,
+        ),
+        KernelPath::Avx512 => with_avx512(
+            Avx512::detect().expect("the AVX-512 path on a CPU without it"),
+            f,
+        ),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn with_avx2<F: AtWidth>(_proof: Avx2, f: F) -> F::Output {
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn compiled<F: AtWidth>(f: F) -> F::Output {
+        f.run()
+    }
+    // SAFETY: the token proves the CPU has AVX2 and FMA, the features `compiled` is built for.
+    unsafe { compiled(f) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn with_avx512<F: AtWidth>(_proof: Avx512, f: F) -> F::Output {
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+    unsafe fn compiled<F: AtWidth>(f: F) -> F::Output {
+        f.run()
+    }
+    // SAFETY: the token proves the CPU has every feature `compiled` is built for.
+    unsafe { compiled(f) }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn with_avx2<F: AtWidth>(_proof: Avx2, f: F) -> F::Output {
+    f.run()
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn with_avx512<F: AtWidth>(_proof: Avx512, f: F) -> F::Output {
+    f.run()
+}
+
 // Elsewhere no token can be made (`detect` returns None), so these are never called.
 #[cfg(not(target_arch = "x86_64"))]
 fn on_avx2<K: PerPath>(_proof: Avx2, body: K) -> K::Output {

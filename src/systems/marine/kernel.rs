@@ -516,9 +516,23 @@ impl<T: Real> SeaLanes<T> {
         sea_motion_at(
             &axis(&self.roll),
             &axis(&self.pitch),
-            &axis(&self.yaw),
+            (!self.yaw.is_empty()).then(|| axis(&self.yaw)).as_ref(),
             &self.lever_arm_frd_m,
         )
+    }
+}
+
+/// Every lane's seaway motion at `t_s`, as out-of-line work compiled for the kernel path.
+struct SeaAt<'a, T> {
+    sea: &'a SeaLanes<T>,
+    t_s: T,
+}
+
+impl<T: Real> crate::simd::dispatch::AtWidth for SeaAt<'_, T> {
+    type Output = SeaMotion<T>;
+    #[inline(always)]
+    fn run(self) -> SeaMotion<T> {
+        self.sea.at(self.t_s)
     }
 }
 
@@ -607,7 +621,11 @@ impl<'a, T: Real> MotionCache<'a, T> {
                     }
                 };
                 self.steady_until_s = f64::NEG_INFINITY;
-                hull.with_sea(&sea.at(T::splat(t_s)))
+                // The seaway's part at the kernel path's width: this function is out of the
+                // kernel's loop, so it would otherwise run at the baseline's.
+                let t = T::splat(t_s);
+                let sea_now = crate::simd::dispatch::at_path_width(SeaAt { sea, t_s: t });
+                hull.with_sea(&sea_now)
             }
         };
         self.t_s = t_s;
