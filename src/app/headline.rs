@@ -126,6 +126,35 @@ pub fn sweep_lines(
                 a.variable, a.status, a.explanation
             ));
         }
+        if let (Some(res), false) = (spec.resolution, written.refined.is_empty()) {
+            let runs: usize = written
+                .refined
+                .iter()
+                .map(|r| r.refinement.runs_search + r.refinement.runs_confirmation)
+                .sum();
+            con.out(format!(
+                "  refined allocation (resolution {res}; {runs} runs beyond the grid's {}):",
+                d.total_runs()
+            ));
+            for r in &written.refined {
+                let on = if r.fixed.is_empty() {
+                    String::new()
+                } else {
+                    format!(" at {}", r.fixed)
+                };
+                let x = &r.refinement;
+                con.out(format!(
+                    "    {}{on}: {} [{} … {}] — {} (search {} runs, confirmation {})",
+                    r.variable,
+                    x.status,
+                    x.bracket[0],
+                    x.bracket[1],
+                    crate::sweep::refine::statement(x, spec.required_probability, res),
+                    x.runs_search,
+                    x.runs_confirmation
+                ));
+            }
+        }
     }
     let failing: Vec<String> =
         d.cells

@@ -408,6 +408,7 @@ pub fn run_sweep(
     let runs = FinishedRuns::Sweep {
         design: d,
         shards: &shards,
+        threads,
     };
     let results = pipeline::write_results(runs, out, opts.junit.as_deref(), con)?;
     // The tables are written: the checkpoint is no longer needed.
@@ -647,9 +648,11 @@ fn merge_sweep(
         d.cells.len(),
         sweep::cells_dir(dir).display()
     ));
+    // A merge's refinement (if the file asks for one) runs on all cores.
     let runs = FinishedRuns::Sweep {
         design: &d,
         shards: &shards,
+        threads: 0,
     };
     pipeline::write_results(runs, dir, junit, con)?.verdict
 }

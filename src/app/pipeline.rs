@@ -30,6 +30,8 @@ pub enum FinishedRuns<'a> {
         design: &'a Sweep,
         /// One list per cell, in cell order; cell `k`'s chunks are under `cells/cell-<k>/`.
         shards: &'a [Vec<ShardManifest>],
+        /// Threads for a refinement's runs (`[sweep.specification] resolution`; 0 = all cores).
+        threads: usize,
     },
 }
 
@@ -53,7 +55,11 @@ pub fn write_results(
 ) -> Result<Results, CommandError> {
     match runs {
         FinishedRuns::Study { study, shards } => write_study(study, shards, out, junit, con),
-        FinishedRuns::Sweep { design, shards } => write_sweep(design, shards, out, junit, con),
+        FinishedRuns::Sweep {
+            design,
+            shards,
+            threads,
+        } => write_sweep(design, shards, threads, out, junit, con),
     }
 }
 
@@ -104,6 +110,7 @@ fn write_study(
 fn write_sweep(
     d: &Sweep,
     shards: &[Vec<ShardManifest>],
+    threads: usize,
     out: &Path,
     junit: Option<&Path>,
     con: &mut ConsoleText,
@@ -120,7 +127,12 @@ fn write_sweep(
             &mut |_| Ok(()),
         )?);
     }
-    let written = sweep::write_sweep(out, d, &runs).map_err(CommandError::Writing)?;
+    // A refinement's levels and runs beyond the grid's (nothing without a resolution).
+    let refined = sweep::refine(d, &runs, threads).map_err(|e| match e {
+        sweep::refine_runs::RefineError::Config(c) => CommandError::Config(c),
+        sweep::refine_runs::RefineError::Threads(t) => CommandError::Threads(t),
+    })?;
+    let written = sweep::write_sweep(out, d, &runs, refined).map_err(CommandError::Writing)?;
     headline::sweep_lines(d, out, &runs, &written, con);
     if let Some(path) = junit {
         write_junit(path, &d.studies[0].name, &sweep_suites(d, &runs, &written))?;

@@ -65,6 +65,51 @@ pub fn clopper_pearson(k: u64, n: u64, level: f64) -> (f64, f64) {
     (lower, upper)
 }
 
+/// The one-sided lower Clopper–Pearson bound at tail probability `tail`: the p at which
+/// P(X ≥ k | p) = `tail` for X ~ Binomial(n, p) (0 for k = 0) — [`clopper_pearson`]'s lower
+/// bound at `level = 1 − 2 tail`. Summed over the upper tail k…n in log space, it costs
+/// O(n − k) per evaluation instead of O(k): for a pass probability near 1 at tens of
+/// thousands of runs (a sequential search) a small part of the full sum.
+pub fn clopper_pearson_lower(k: u64, n: u64, tail: f64) -> f64 {
+    assert!(k <= n && n > 0, "need 0 ≤ k ≤ n, n > 0");
+    if k == 0 {
+        return 0.0;
+    }
+    // ln pmf(j − 1) − ln pmf(j) = ln(j / (n − j + 1)) + ln((1 − p)/p): the first part does not
+    // depend on p, computed once for j = n … k + 1.
+    let steps: Vec<f64> = (k + 1..=n)
+        .rev()
+        .map(|j| (j as f64).ln() - ((n - j + 1) as f64).ln())
+        .collect();
+    // P(X ≥ k | p) = Σ_{j=k}^{n} pmf(j), from pmf(n) = pⁿ down, as a log-sum-exp.
+    let upper_tail = |p: f64| -> f64 {
+        let odds = (1.0 - p).ln() - p.ln();
+        let mut term = n as f64 * p.ln();
+        let (mut top, mut sum) = (term, 1.0_f64);
+        for s in &steps {
+            term += s + odds;
+            if term > top {
+                sum = sum * (top - term).exp() + 1.0;
+                top = term;
+            } else {
+                sum += (term - top).exp();
+            }
+        }
+        (top + sum.ln()).exp().min(1.0)
+    };
+    // P(X ≥ k | p) increases with p.
+    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+    for _ in 0..64 {
+        let mid = 0.5 * (lo + hi);
+        if upper_tail(mid) < tail {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 /// Wilson score interval with normal quantile z (1.959964 for 95 %). Its bound at 0 passes
 /// (lower) or n passes (upper) is exactly 0 or 1; computed, it rounds off by an ulp.
 pub fn wilson(k: u64, n: u64, z: f64) -> (f64, f64) {
@@ -108,6 +153,23 @@ mod tests {
             (lo - 0.887_165).abs() < 1e-5 && (hi - 0.983_568).abs() < 1e-5,
             "{lo} {hi}"
         );
+    }
+
+    #[test]
+    fn clopper_pearson_lower_equals_the_two_sided_intervals_lower_end_at_twice_the_tail() {
+        // Oracle: the full-sum interval's lower end at level 1 − 2·tail solves the same
+        // equation P(X ≥ k | p) = tail; the tail sum must agree to 1e-9.
+        for (k, n) in [(1, 1), (1, 10), (5, 10), (95, 100), (970, 1000), (1000, 1000), (3800, 4000)] {
+            for tail in [0.025, 0.05] {
+                let full = clopper_pearson(k, n, 1.0 - 2.0 * tail).0;
+                let fast = clopper_pearson_lower(k, n, tail);
+                assert!((full - fast).abs() < 1e-9, "k {k} n {n} tail {tail}: {full} vs {fast}");
+            }
+        }
+        assert_eq!(clopper_pearson_lower(0, 50, 0.05), 0.0);
+        // n of n: the bound is tail^(1/n) exactly.
+        let b = clopper_pearson_lower(200, 200, 0.05);
+        assert!((b - 0.05_f64.powf(1.0 / 200.0)).abs() < 1e-12, "{b}");
     }
 
     #[test]

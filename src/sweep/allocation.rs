@@ -90,6 +90,44 @@ pub struct AllocationRow {
     pub explanation: String,
 }
 
+/// The lines of variable `j`: groups of cells equal in every other coordinate (one at a time:
+/// the cells varying j), each in ascending order of j's level.
+pub fn lines(cells: &[CellCoords], j: usize) -> Vec<Vec<usize>> {
+    let mut lines: Vec<Vec<usize>> = Vec::new();
+    for c in cells {
+        if c.varied.is_some() && c.varied != Some(j) {
+            continue;
+        }
+        let same = |a: &CellCoords, b: &CellCoords| {
+            a.values
+                .iter()
+                .zip(&b.values)
+                .enumerate()
+                .all(|(k, (x, y))| k == j || x == y || (x.is_nan() && y.is_nan()))
+        };
+        match lines.iter_mut().find(|l| same(&cells[l[0]], c)) {
+            Some(l) => l.push(c.cell),
+            None => lines.push(vec![c.cell]),
+        }
+    }
+    for line in &mut lines {
+        line.sort_by(|a, b| cells[*a].values[j].total_cmp(&cells[*b].values[j]));
+    }
+    lines
+}
+
+/// "a = 1, b = 2": the other variables' values on a line of variable `j` (empty for one).
+pub fn fixed_label(sweep: &SweepConfig, cells: &[CellCoords], line: &[usize], j: usize) -> String {
+    sweep
+        .variables
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| *k != j)
+        .map(|(k, o)| format!("{} = {}", o.path, o.label(cells[line[0]].values[k])))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// The allocation of every variable along every line of cells.
 pub fn allocate(
     spec: &Specification,
@@ -104,35 +142,8 @@ pub fn allocate(
         if v.is_categorical() {
             continue;
         }
-        // Lines: groups of cells equal in every other coordinate (one-at-a-time: the cells
-        // varying j).
-        let mut lines: Vec<Vec<usize>> = Vec::new();
-        for c in cells {
-            if c.varied.is_some() && c.varied != Some(j) {
-                continue;
-            }
-            let same = |a: &CellCoords, b: &CellCoords| {
-                a.values
-                    .iter()
-                    .zip(&b.values)
-                    .enumerate()
-                    .all(|(k, (x, y))| k == j || x == y || (x.is_nan() && y.is_nan()))
-            };
-            match lines.iter_mut().find(|l| same(&cells[l[0]], c)) {
-                Some(l) => l.push(c.cell),
-                None => lines.push(vec![c.cell]),
-            }
-        }
-        for mut line in lines {
-            line.sort_by(|a, b| cells[*a].values[j].total_cmp(&cells[*b].values[j]));
-            let fixed = sweep
-                .variables
-                .iter()
-                .enumerate()
-                .filter(|(k, _)| *k != j)
-                .map(|(k, o)| format!("{} = {}", o.path, o.label(cells[line[0]].values[k])))
-                .collect::<Vec<_>>()
-                .join(", ");
+        for line in lines(cells, j) {
+            let fixed = fixed_label(sweep, cells, &line, j);
             let levels: Vec<f64> = line.iter().map(|c| cells[*c].values[j]).collect();
             let lb: Vec<f64> = line.iter().map(|c| verdicts[*c].lo).collect();
             let first_fail = lb.iter().position(|l| *l < req);
@@ -229,6 +240,9 @@ mod tests {
             quantity: "pass_x".into(),
             limit: SpecLimit::Flag,
             required_probability: 0.95,
+            resolution: None,
+            run_budget: None,
+            confirmation_runs: None,
         }
     }
 
@@ -275,6 +289,9 @@ mod tests {
             quantity: "e".into(),
             limit: SpecLimit::AbsBelow(1.5),
             required_probability: 0.9,
+            resolution: None,
+            run_budget: None,
+            confirmation_runs: None,
         };
         let v = cell_verdict(&s, &[0.2, -1.4, 1.6, f64::NAN, -2.0, 1.5]);
         assert_eq!((v.passed, v.runs), (3, 6));

@@ -9,6 +9,8 @@
 
 pub mod allocation;
 pub mod cells;
+pub mod refine;
+pub mod refine_runs;
 pub mod spec;
 pub mod variables;
 
@@ -53,9 +55,32 @@ pub struct Sweep {
     pub cells: Vec<CellCoords>,
     pub studies: Vec<Study>,
     pub specification: Option<Specification>,
+    /// What the cells were read from (a refinement reads cells at new levels from it).
+    pub source: CellSource,
 }
 
 impl Sweep {
+    /// The study at coordinates `values` (a cell between the grid's levels), with the
+    /// specification judged in it as in every cell; `like` is the grid cell it stands beside
+    /// (its index names it in errors, its one-at-a-time variable is kept).
+    pub fn study_at(&self, values: &[f64], like: &CellCoords) -> Result<Study, ConfigError> {
+        let c = CellCoords {
+            cell: like.cell,
+            values: values.to_vec(),
+            varied: like.varied,
+        };
+        let mut study = self.source.study(&self.sweep, &c)?;
+        if let Some(cell_spec) = self.specification.as_ref().and_then(|s| s.for_cells()) {
+            crate::spec::resolve_specifications(
+                std::slice::from_ref(&cell_spec),
+                &per_run_ids(&study.view()),
+                &self.sweep.file,
+            )?;
+            study.specifications.push(cell_spec);
+        }
+        Ok(study)
+    }
+
     /// Runs per cell × cells.
     pub fn total_runs(&self) -> usize {
         self.studies.iter().map(|s| s.runs).sum()
@@ -102,49 +127,14 @@ fn parse_text(
         return parse_study_table(table, file, overrides, registry).map(Loaded::Study);
     };
     let cells = sweep.cells();
+    let source = CellSource {
+        table,
+        overrides: overrides.clone(),
+        registry: registry.to_vec(),
+    };
     let mut studies = Vec::with_capacity(cells.len());
     for c in &cells {
-        let t = sweep
-            .cell_table(&table, c)
-            .map_err(|(k, reason)| ConfigError::Invalid {
-                file: file.to_path_buf(),
-                key: format!("sweep.variable[{k}].path"),
-                reason: format!(
-                    "in sweep cell {} ({}): {reason}",
-                    c.cell,
-                    describe(&sweep, c)
-                ),
-            })?;
-        let in_cell = |reason: String| {
-            format!(
-                "in sweep cell {} ({}): {reason}",
-                c.cell,
-                describe(&sweep, c)
-            )
-        };
-        let study = parse_study_table(t, file, overrides, registry).map_err(|e| match e {
-            ConfigError::Invalid { file, key, reason } => ConfigError::Invalid {
-                file,
-                key,
-                reason: in_cell(reason),
-            },
-            // An error in a design file the cell names (located in that file).
-            ConfigError::Located {
-                file,
-                line,
-                column,
-                key,
-                reason,
-            } => ConfigError::Located {
-                file,
-                line,
-                column,
-                key,
-                reason: in_cell(reason),
-            },
-            other => other,
-        })?;
-        studies.push(study);
+        studies.push(source.study(&sweep, c)?);
     }
     if let Some(spec) = &specification {
         let ids = per_run_ids(&studies[0].view());
@@ -190,12 +180,79 @@ fn parse_text(
             }
         }
     }
+    if let Some(spec) = &specification {
+        refine_runs::check_refinable(spec, &studies, file)?;
+    }
     Ok(Loaded::Sweep(Sweep {
         sweep,
         cells,
         studies,
         specification,
+        source,
     }))
+}
+
+/// What a cell's study is read from: the study file's table, the command line's overrides and
+/// the systems it may name — kept so that a refinement can read a cell at a level between the
+/// grid's.
+pub struct CellSource {
+    table: toml::Table,
+    overrides: Overrides,
+    registry: Vec<SystemKind>,
+}
+
+impl std::fmt::Debug for CellSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CellSource").finish_non_exhaustive()
+    }
+}
+
+impl CellSource {
+    /// The study of cell `c`: the study file with the cell's levels set, read and validated
+    /// like any study (an error names the cell).
+    fn study(&self, sweep: &SweepConfig, c: &CellCoords) -> Result<Study, ConfigError> {
+        let file = sweep.file.as_path();
+        let t = sweep
+            .cell_table(&self.table, c)
+            .map_err(|(k, reason)| ConfigError::Invalid {
+                file: file.to_path_buf(),
+                key: format!("sweep.variable[{k}].path"),
+                reason: format!(
+                    "in sweep cell {} ({}): {reason}",
+                    c.cell,
+                    describe(sweep, c)
+                ),
+            })?;
+        let in_cell = |reason: String| {
+            format!(
+                "in sweep cell {} ({}): {reason}",
+                c.cell,
+                describe(sweep, c)
+            )
+        };
+        parse_study_table(t, file, &self.overrides, &self.registry).map_err(|e| match e {
+            ConfigError::Invalid { file, key, reason } => ConfigError::Invalid {
+                file,
+                key,
+                reason: in_cell(reason),
+            },
+            // An error in a design file the cell names (located in that file).
+            ConfigError::Located {
+                file,
+                line,
+                column,
+                key,
+                reason,
+            } => ConfigError::Located {
+                file,
+                line,
+                column,
+                key,
+                reason: in_cell(reason),
+            },
+            other => other,
+        })
+    }
 }
 
 fn describe(sweep: &SweepConfig, c: &CellCoords) -> String {
@@ -208,6 +265,39 @@ fn describe(sweep: &SweepConfig, c: &CellCoords) -> String {
         .join(", ")
 }
 
+/// The refined allocation, one row per line (with `resolution`).
+pub const REFINED_TABLE: &str = "allocation_refined.parquet";
+/// Every look of a refinement: level, stage, runs, passes, bound.
+pub const LOOKS_TABLE: &str = "refinement_looks.parquet";
+
+/// The refinement of a finished grid (`[sweep.specification] resolution`; nothing without
+/// one): each line's levels between the grid's and runs beyond them, on `threads` threads.
+pub fn refine(
+    d: &Sweep,
+    runs: &[(StudyData, Computation)],
+    threads: usize,
+) -> Result<Vec<refine_runs::LineResult>, refine_runs::RefineError> {
+    let Some(spec) = d.specification.as_ref().filter(|s| s.resolution.is_some()) else {
+        return Ok(Vec::new());
+    };
+    let grid: Vec<Vec<bool>> = d
+        .studies
+        .iter()
+        .zip(runs)
+        .map(|(study, (data, _))| {
+            let q = CellQuantities::of(&study.view(), data);
+            let values = &q
+                .columns
+                .iter()
+                .find(|(id, _)| id.name == spec.quantity)
+                .expect("specification quantity checked at load")
+                .1;
+            refine_runs::pass_flags(spec, values)
+        })
+        .collect();
+    refine_runs::refine_sweep(d, spec, &grid, threads)
+}
+
 /// What a finished sweep wrote, for the command line.
 pub struct SweepWritten {
     pub verdicts: Vec<Option<CellVerdict>>,
@@ -215,6 +305,8 @@ pub struct SweepWritten {
     /// system without pass flags): a compliance scenario's verdict per design.
     pub pass_all: Vec<Option<[f64; 3]>>,
     pub allocation: Vec<AllocationRow>,
+    /// The refined allocation per line (`resolution`; empty without one).
+    pub refined: Vec<refine_runs::LineResult>,
     pub failed: usize,
     /// Each cell's `[[check]]` results (the gates a sweep's exit code follows).
     pub checks: Vec<Vec<CheckResult>>,
@@ -285,6 +377,7 @@ pub fn write_sweep(
     dir: &Path,
     design: &Sweep,
     runs: &[(StudyData, Computation)],
+    refined: Vec<refine_runs::LineResult>,
 ) -> Result<SweepWritten, OutputError> {
     let started = std::time::Instant::now();
     output::write::clear_for_tables(dir)?;
@@ -351,6 +444,23 @@ pub fn write_sweep(
     } else {
         let _ = output::safe::remove_name(&dir.join("allocation.parquet"));
     }
+    let refining = design
+        .specification
+        .as_ref()
+        .is_some_and(|s| s.resolution.is_some());
+    for (name, frame) in [
+        (REFINED_TABLE, refined_frame as fn(&Sweep, &[refine_runs::LineResult]) -> _),
+        (LOOKS_TABLE, looks_frame),
+    ] {
+        if refining {
+            frames.push((
+                name.into(),
+                frame(design, &refined).map_err(polars_err(dir, name))?,
+            ));
+        } else {
+            let _ = output::safe::remove_name(&dir.join(name));
+        }
+    }
     let base = &design.studies[0];
     let mut metadata = output::provenance(base, &quantities);
     metadata.push((
@@ -370,6 +480,10 @@ pub fn write_sweep(
     };
     let mut manifest = output::manifest(base, &failures, computed, quantities, tables);
     manifest.runs = design.total_runs();
+    let refined_runs: usize = refined
+        .iter()
+        .map(|r| r.refinement.runs_search + r.refinement.runs_confirmation)
+        .sum();
     manifest.wall_time_s = computed.wall_s + computed.read_s + started.elapsed().as_secs_f64();
     manifest.sweep = Some(serde_json::json!({
         "design": design.sweep.design,
@@ -378,6 +492,11 @@ pub fn write_sweep(
         "runs_per_cell": base.runs,
         "specification": design.specification,
     }));
+    if refining {
+        if let Some(sweep) = manifest.sweep.as_mut() {
+            sweep["refinement_runs"] = serde_json::json!(refined_runs);
+        }
+    }
     // The design files the cells name (`compass.design` swept or written): each cell's, with
     // its text, since the manifest's resolved config is the first cell's.
     if design.studies.iter().any(|s| !s.designs.is_empty()) {
@@ -406,6 +525,7 @@ pub fn write_sweep(
         verdicts,
         pass_all,
         allocation,
+        refined,
         failed: failures.len(),
         checks: cell_gates,
     })
@@ -576,6 +696,116 @@ fn allocation_frame(a: &[AllocationRow]) -> PolarsResult<DataFrame> {
             Column::new(
                 "explanation".into(),
                 a.iter().map(|r| r.explanation.as_str()).collect::<Vec<_>>(),
+            ),
+        ],
+    )
+}
+
+fn refined_frame(d: &Sweep, rows: &[refine_runs::LineResult]) -> PolarsResult<DataFrame> {
+    let spec = d.specification.as_ref().expect("a refinement has a specification");
+    let (req, res) = (spec.required_probability, spec.resolution.unwrap_or(f64::NAN));
+    let r = |f: fn(&refine::LineRefinement) -> f64| {
+        nullable(rows.iter().map(move |x| f(&x.refinement)))
+    };
+    let u = |f: fn(&refine::LineRefinement) -> usize| {
+        rows.iter()
+            .map(|x| f(&x.refinement) as u64)
+            .collect::<Vec<_>>()
+    };
+    DataFrame::new(
+        rows.len(),
+        vec![
+            Column::new(
+                "variable".into(),
+                rows.iter().map(|x| x.variable.as_str()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "fixed".into(),
+                rows.iter().map(|x| x.fixed.as_str()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "status".into(),
+                rows.iter().map(|x| x.refinement.status).collect::<Vec<_>>(),
+            ),
+            Column::new("level".into(), r(|x| x.level)),
+            Column::new("bracket_lo".into(), r(|x| x.bracket[0])),
+            Column::new("bracket_hi".into(), r(|x| x.bracket[1])),
+            Column::new("search_estimate".into(), r(|x| x.estimate)),
+            Column::new("confirmation_threshold".into(), r(|x| x.threshold)),
+            Column::new("runs_search".into(), u(|x| x.runs_search)),
+            Column::new("runs_confirmation".into(), u(|x| x.runs_confirmation)),
+            Column::new(
+                "confirmation_first_run".into(),
+                u(|x| x.confirmation_range.start),
+            ),
+            Column::new(
+                "confirmation_runs_per_level".into(),
+                u(|x| x.confirmation_range.len()),
+            ),
+            Column::new(
+                "statement".into(),
+                rows.iter()
+                    .map(|x| refine::statement(&x.refinement, req, res))
+                    .collect::<Vec<_>>(),
+            ),
+        ],
+    )
+}
+
+fn looks_frame(_: &Sweep, rows: &[refine_runs::LineResult]) -> PolarsResult<DataFrame> {
+    let looks: Vec<(&refine_runs::LineResult, &refine::Look)> = rows
+        .iter()
+        .flat_map(|x| x.refinement.looks.iter().map(move |l| (x, l)))
+        .collect();
+    DataFrame::new(
+        looks.len(),
+        vec![
+            Column::new(
+                "variable".into(),
+                looks.iter().map(|(x, _)| x.variable.as_str()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "fixed".into(),
+                looks.iter().map(|(x, _)| x.fixed.as_str()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "look".into(),
+                (0..looks.len() as u32).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "stage".into(),
+                looks.iter().map(|(_, l)| l.stage.name()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "level".into(),
+                looks.iter().map(|(_, l)| l.level).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "first_run".into(),
+                looks.iter().map(|(_, l)| l.first_run as u64).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "runs".into(),
+                looks.iter().map(|(_, l)| l.runs as u64).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "passed".into(),
+                looks.iter().map(|(_, l)| l.passed as u64).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "probability".into(),
+                looks
+                    .iter()
+                    .map(|(_, l)| l.passed as f64 / l.runs.max(1) as f64)
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "lower_one_sided_95".into(),
+                looks.iter().map(|(_, l)| l.lower).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "meets".into(),
+                looks.iter().map(|(_, l)| l.meets).collect::<Vec<_>>(),
             ),
         ],
     )

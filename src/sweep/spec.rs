@@ -17,7 +17,22 @@ pub struct Specification {
     pub quantity: String,
     pub limit: SpecLimit,
     pub required_probability: f64,
+    /// `resolution`: refine the allocation to a bracket this wide, in the swept variable's
+    /// unit (`super::refine`). Absent from the manifest without it, so the config hash of a
+    /// sweep without it is unchanged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resolution: Option<f64>,
+    /// `run_budget`: most runs of the whole sweep, the grid's included (default ten times the
+    /// grid's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub run_budget: Option<u64>,
+    /// `confirmation_runs`: runs per confirmation level (default from the budget).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub confirmation_runs: Option<u64>,
 }
+
+/// The run budget of a refinement that gives none: this many times the grid's runs.
+pub const DEFAULT_BUDGET_FACTOR: u64 = 10;
 
 /// The name of a `[sweep.specification]` that gives none.
 pub const DEFAULT_NAME: &str = "specification";
@@ -49,11 +64,39 @@ pub fn read_specification(sweep: &Section) -> Result<Option<Specification>, Conf
     let quantity = crate::spec::read_quantity(&s)?;
     let limit = crate::spec::read_limit(&s)?;
     let required_probability = s.f64_in("required_probability", None, Domain::open(0.0, 1.0))?;
+    let resolution = match s.opt_f64("resolution")? {
+        Some(r) if r <= 0.0 => {
+            return Err(s.error(
+                "resolution",
+                format!("expected a width > 0 in the swept variable's unit, got {r}"),
+            ))
+        }
+        r => r,
+    };
+    let run_budget = s.opt_u64("run_budget")?;
+    let confirmation_runs = s.opt_u64("confirmation_runs")?;
+    for (key, given) in [
+        ("run_budget", run_budget.is_some()),
+        ("confirmation_runs", confirmation_runs.is_some()),
+    ] {
+        if given && resolution.is_none() {
+            return Err(s.error(
+                key,
+                "applies to a refinement: give `resolution` too (the bracket's width in the swept variable's unit)",
+            ));
+        }
+    }
+    if confirmation_runs == Some(0) {
+        return Err(s.error("confirmation_runs", "expected a whole number ≥ 1, got 0"));
+    }
     s.finish()?;
     Ok(Some(Specification {
         name,
         quantity,
         limit,
         required_probability,
+        resolution,
+        run_budget,
+        confirmation_runs,
     }))
 }

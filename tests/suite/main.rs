@@ -46,6 +46,7 @@ mod shards;
 mod specifications;
 mod statistics_hand_computed;
 mod step_convergence;
+mod sweep_refinement;
 mod theodolite_closed_forms;
 mod theodolite_config;
 mod theodolite_observation;
