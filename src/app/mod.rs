@@ -67,6 +67,12 @@ pub fn describe_sweep(d: &Sweep) -> ConsoleText {
             "  specification: {} {}, required pass probability {}",
             s.quantity, s.limit, s.required_probability
         ));
+        if let Some(r) = s.resolution {
+            p.out(format!(
+                "  refinement: each line's largest level meeting it bracketed within {r}, in at most {} runs (the grid's included; the refined levels' runs are held in memory one level at a time)",
+                s.budget_runs(d.total_runs())
+            ));
+        }
     }
     p
 }

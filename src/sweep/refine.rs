@@ -37,7 +37,7 @@ use std::ops::Range;
 pub const CONFIDENCE: f64 = 0.95;
 
 /// How many confirmation levels the search leaves budget for when it decides how far to go.
-const CONFIRMATION_LEVELS_RESERVED: usize = 5;
+const CONFIRMATION_LEVELS_RESERVED: usize = 8;
 
 /// Standard errors between the search's estimate x̂ and the confirmation's first level.
 const START_STANDARD_ERRORS: f64 = 1.5;
@@ -467,7 +467,7 @@ mod tests {
             required: 0.95,
             resolution: 0.25,
             budget_runs: 27_000,
-            confirmation_runs: 4000,
+            confirmation_runs: 2000,
         }
     }
 
@@ -488,9 +488,9 @@ mod tests {
         let r = run_one(7, linear, &[5.0, 20.0, 40.0], &s);
         assert_eq!(r.status, "refined", "{r:?}");
         assert!((r.bracket[1] - r.bracket[0] - s.resolution).abs() < 1e-9);
-        // Confirmed on m = 4000 runs, the level needs p ≳ t = 0.9557 (x ≤ 8.86): below
-        // x* = 10, and within two points of it.
-        assert!(r.level < 10.0 && r.level > 8.0, "{}", r.level);
+        // Confirmed on m = 2000 runs, the level needs p ≳ t = 0.9585 (x ≤ 8.3): below
+        // x* = 10, and within two and a half points of it.
+        assert!(r.level < 10.0 && r.level > 7.5, "{}", r.level);
         assert!(r.runs_search + r.runs_confirmation <= s.budget_runs);
         // Common random numbers: every search look reads runs from 0, the confirmation looks
         // the m runs just past them.
@@ -506,17 +506,50 @@ mod tests {
             .looks
             .iter()
             .filter(|l| l.stage == Stage::Confirmation)
-            .all(|l| l.first_run == last_search && l.runs == 4000));
+            .all(|l| l.first_run == last_search && l.runs == s.confirmation_runs));
+    }
+
+    /// P(X ≥ k) for X ~ Binomial(n, p), summed exactly (pmf by its ratio recursion from
+    /// pmf(n) = pⁿ down, in log space): the oracle of the coverage studies.
+    fn upper_tail_exact(k: usize, n: usize, p: f64) -> f64 {
+        let mut ln_pmf = n as f64 * p.ln();
+        let mut sum = 0.0;
+        for j in (k..=n).rev() {
+            sum += ln_pmf.exp();
+            // pmf(j − 1) = pmf(j) · j / (n − j + 1) · (1 − p)/p
+            ln_pmf += (j as f64).ln() - ((n - j + 1) as f64).ln() + (1.0 - p).ln() - p.ln();
+        }
+        sum
+    }
+
+    /// A coverage study: `reps` repetitions of the whole procedure (grid, search, confirmation)
+    /// on the closed form `p`; the fraction whose claim is true (no claim is true), and the
+    /// fraction that tested a level beyond x* in confirmation.
+    fn coverage(p: fn(f64) -> f64, x_star: f64, grid: &[f64], s: &Settings, reps: u64) -> (f64, f64) {
+        let (mut covered, mut beyond) = (0usize, 0usize);
+        for rep in 0..reps {
+            let r = run_one(1000 + rep, p, grid, s);
+            covered += usize::from(r.level.is_nan() || r.level <= x_star);
+            beyond += usize::from(
+                r.looks
+                    .iter()
+                    .any(|l| l.stage == Stage::Confirmation && l.level > x_star),
+            );
+        }
+        (covered as f64 / reps as f64, beyond as f64 / reps as f64)
     }
 
     #[test]
-    fn refined_allocation_covers_the_closed_form_answer_in_95_percent_of_1000_repetitions() {
-        // The statement "p(L) ≥ 0.95" is true for the closed form `step` when L ≤ 10. The
-        // lattice (step 1 from the grid level 5) tests 11, where p = 0.9499, in most
-        // repetitions: there a test at 95 % passes by chance up to 5 % of the time, so the
-        // coverage is close to its bound. Fixed-sequence testing gives ≥ 95 %; 1000
-        // repetitions estimate it with a standard error √(0.95·0.05/1000) = 0.0069, so a valid
-        // procedure falls below 0.93 (3 standard errors) with probability < 0.2 %.
+    fn refined_allocation_coverage_matches_the_exact_binomial_tail_and_is_at_least_95_percent_on_a_step() {
+        // Closed form `step`: p = 0.99 up to x* = 10, 0.9499 beyond, so the statement
+        // "p(L) ≥ 0.95" is true exactly when L ≤ 10. The lattice (step 1 from the grid level
+        // 5) tests 11 as its first level beyond x* in most repetitions; with common random
+        // numbers every level beyond has the same m confirmation flags, so a false claim
+        // happens exactly when that first test passes: probability q = P(X ≥ k_t), X ~
+        // Binomial(m, 0.9499), k_t = t·m (the levels up to 10, at 0.99, pass with probability
+        // 1 − 1e-20). The expected coverage is 1 − q × (fraction testing beyond x*), since
+        // whether it tests beyond is decided by the search on other runs. 1000 repetitions: the
+        // simulated coverage within 3 standard errors of that, and at least 0.95.
         let s = Settings {
             required: 0.95,
             resolution: 1.0,
@@ -524,26 +557,39 @@ mod tests {
             confirmation_runs: 1000,
         };
         let reps = 1000;
-        let (mut covered, mut claimed, mut tested_beyond) = (0, 0, 0);
-        for rep in 0..reps {
-            let r = run_one(1000 + rep, step, &[5.0, 12.0, 20.0], &s);
-            if r.level.is_nan() || step(r.level) >= 0.95 {
-                covered += 1;
-            }
-            claimed += usize::from(r.level.is_finite());
-            tested_beyond += usize::from(
-                r.looks
-                    .iter()
-                    .any(|l| l.stage == Stage::Confirmation && step(l.level) < 0.95),
-            );
-        }
-        let coverage = covered as f64 / reps as f64;
-        eprintln!("coverage {coverage}, claims {claimed}, tested beyond x* {tested_beyond}");
-        assert!(coverage >= 0.93, "coverage {coverage}");
-        // The study is sharp: most repetitions reach a level where a false claim can happen,
-        // and most make a claim.
-        assert!(tested_beyond as f64 >= 0.5 * reps as f64, "{tested_beyond}");
-        assert!(claimed as f64 >= 0.9 * reps as f64, "claims {claimed}");
+        let (cov, beyond) = coverage(step, 10.0, &[5.0, 12.0, 20.0], &s, reps);
+        let k_t = (threshold(0.95, 1000) * 1000.0).round() as usize;
+        let q = upper_tail_exact(k_t, 1000, 0.9499);
+        let expected = 1.0 - q * beyond;
+        let se = (expected * (1.0 - expected) / reps as f64).sqrt();
+        eprintln!("step: coverage {cov}, expected {expected:.4} (q {q:.4}, tested beyond x* {beyond})");
+        // Sharp: most repetitions reach a level where a false claim can happen, and there
+        // the false-claim probability is near the 5 % the test allows.
+        assert!(beyond >= 0.5, "tested beyond x* in {beyond}");
+        assert!(q > 0.02 && q <= 0.05, "q {q}");
+        assert!((cov - expected).abs() <= 3.0 * se, "coverage {cov} vs exact {expected} ± {se}");
+        assert!(cov >= 0.95, "coverage {cov}");
+    }
+
+    #[test]
+    fn refined_allocation_covers_the_linear_closed_form_in_at_least_95_percent_of_500_repetitions() {
+        // Closed form `linear`: p(x) = 1 − 0.005 x meets 0.95 up to x* = 10 exactly. At the
+        // resolution 0.25 the lattice holds 10 and 10.25 (p = 0.94875): a false claim needs
+        // 10.25's bound to reach 0.95 on m = 2000 fresh runs, at most P(X ≥ k_t), X ~
+        // Binomial(2000, 0.94875) (larger levels are less likely still). The procedure
+        // as the engine runs it on the shipped sweep: resolution 0.25, a line's share 27 000,
+        // m = 2000.
+        let s = settings();
+        let reps = 500;
+        let (cov, beyond) = coverage(linear, 10.0, &[5.0, 20.0, 40.0], &s, reps);
+        let m = s.confirmation_runs;
+        let k_t = (threshold(0.95, m) * m as f64).round() as usize;
+        let bound = 1.0 - upper_tail_exact(k_t, m, linear(10.25));
+        eprintln!("linear: coverage {cov}, tested beyond x* {beyond}, exact bound {bound:.4}");
+        // Smooth and conservative: the confirmation's threshold t ≈ 0.9585 sits above 0.95,
+        // so few repetitions test beyond x* at all; the coverage is near 1.
+        assert!(bound >= 0.95, "{bound}");
+        assert!(cov >= 0.95, "coverage {cov}");
     }
 
     #[test]

@@ -42,6 +42,12 @@ fn default_name() -> String {
 }
 
 impl Specification {
+    /// The refinement's budget: `run_budget`, or ten times the grid's runs.
+    pub fn budget_runs(&self, grid_runs: usize) -> usize {
+        self.run_budget
+            .map_or(DEFAULT_BUDGET_FACTOR as usize * grid_runs, |b| b as usize)
+    }
+
     /// The specification as each cell's study takes it (None for a pass flag, which is
     /// already a column of its own).
     pub fn for_cells(&self) -> Option<crate::spec::StudySpecification> {
