@@ -155,6 +155,37 @@ pub fn sweep_lines(
                 ));
             }
         }
+        if !written.frontier.is_empty() {
+            con.out(format!(
+                "  feasible frontier (the largest combinations meeting it; {}):",
+                crate::sweep::FRONTIER_TABLE
+            ));
+            for p in &written.frontier {
+                let at: Vec<String> = d
+                    .sweep
+                    .variables
+                    .iter()
+                    .zip(&p.values)
+                    .filter(|(v, _)| !v.is_categorical())
+                    .map(|(v, x)| format!("{} = {}", v.path, v.label(*x)))
+                    .collect();
+                let group = match p.group.is_empty() {
+                    true => String::new(),
+                    false => format!("{}: ", p.group),
+                };
+                let cost = match p.cost.is_finite() {
+                    true => format!(", cost {}", p.cost),
+                    false => String::new(),
+                };
+                con.out(format!(
+                    "    {group}{} ({}, lower bound {:.4}{cost}){}",
+                    at.join(", "),
+                    p.source,
+                    p.lower,
+                    if p.cheapest { "  cheapest" } else { "" }
+                ));
+            }
+        }
     }
     let failing: Vec<String> =
         d.cells

@@ -217,6 +217,7 @@ mod tests {
                 levels: levels.to_vec(),
                 as_written: None,
                 strings: None,
+                cost_per_unit: None,
             }],
             file: std::path::PathBuf::new(),
         };

@@ -8,7 +8,9 @@
 //! neighbouring-cell differences in `cell_differences.parquet` are therefore paired run by run.
 
 pub mod allocation;
+mod answer_tables;
 pub mod cells;
+pub mod frontier;
 pub mod refine;
 pub mod refine_runs;
 pub mod spec;
@@ -181,7 +183,7 @@ fn parse_text(
         }
     }
     if let Some(spec) = &specification {
-        refine_runs::check_refinable(spec, &studies, file)?;
+        refine_runs::check_refinable(spec, &sweep.variables, &studies, file)?;
     }
     Ok(Loaded::Sweep(Sweep {
         sweep,
@@ -269,6 +271,8 @@ fn describe(sweep: &SweepConfig, c: &CellCoords) -> String {
 pub const REFINED_TABLE: &str = "allocation_refined.parquet";
 /// Every look of a refinement: level, stage, runs, passes, bound.
 pub const LOOKS_TABLE: &str = "refinement_looks.parquet";
+/// The feasible frontier (two or more numeric variables of a full factorial, a specification).
+pub const FRONTIER_TABLE: &str = "frontier.parquet";
 
 /// The refinement of a finished grid (`[sweep.specification] resolution`; nothing without
 /// one): each line's levels between the grid's and runs beyond them, on `threads` threads.
@@ -307,6 +311,8 @@ pub struct SweepWritten {
     pub allocation: Vec<AllocationRow>,
     /// The refined allocation per line (`resolution`; empty without one).
     pub refined: Vec<refine_runs::LineResult>,
+    /// The feasible frontier (empty without one: see [`frontier::applies`]).
+    pub frontier: Vec<frontier::FrontierPoint>,
     pub failed: usize,
     /// Each cell's `[[check]]` results (the gates a sweep's exit code follows).
     pub checks: Vec<Vec<CheckResult>>,
@@ -449,8 +455,11 @@ pub fn write_sweep(
         .as_ref()
         .is_some_and(|s| s.resolution.is_some());
     for (name, frame) in [
-        (REFINED_TABLE, refined_frame as fn(&Sweep, &[refine_runs::LineResult]) -> _),
-        (LOOKS_TABLE, looks_frame),
+        (
+            REFINED_TABLE,
+            answer_tables::refined_frame as fn(&Sweep, &[refine_runs::LineResult]) -> _,
+        ),
+        (LOOKS_TABLE, answer_tables::looks_frame),
     ] {
         if refining {
             frames.push((
@@ -460,6 +469,22 @@ pub fn write_sweep(
         } else {
             let _ = output::safe::remove_name(&dir.join(name));
         }
+    }
+    let frontier = match &design.specification {
+        Some(spec) if frontier::applies(&design.sweep) => {
+            let v: Vec<CellVerdict> = verdicts.iter().map(|v| v.expect("one per cell")).collect();
+            frontier::frontier(spec, &design.sweep, &design.cells, &v, &refined)
+        }
+        _ => Vec::new(),
+    };
+    if design.specification.is_some() && frontier::applies(&design.sweep) {
+        frames.push((
+            FRONTIER_TABLE.into(),
+            answer_tables::frontier_frame(design, &frontier)
+                .map_err(polars_err(dir, FRONTIER_TABLE))?,
+        ));
+    } else {
+        let _ = output::safe::remove_name(&dir.join(FRONTIER_TABLE));
     }
     let base = &design.studies[0];
     let mut metadata = output::provenance(base, &quantities);
@@ -526,6 +551,7 @@ pub fn write_sweep(
         pass_all,
         allocation,
         refined,
+        frontier,
         failed: failures.len(),
         checks: cell_gates,
     })
@@ -696,116 +722,6 @@ fn allocation_frame(a: &[AllocationRow]) -> PolarsResult<DataFrame> {
             Column::new(
                 "explanation".into(),
                 a.iter().map(|r| r.explanation.as_str()).collect::<Vec<_>>(),
-            ),
-        ],
-    )
-}
-
-fn refined_frame(d: &Sweep, rows: &[refine_runs::LineResult]) -> PolarsResult<DataFrame> {
-    let spec = d.specification.as_ref().expect("a refinement has a specification");
-    let (req, res) = (spec.required_probability, spec.resolution.unwrap_or(f64::NAN));
-    let r = |f: fn(&refine::LineRefinement) -> f64| {
-        nullable(rows.iter().map(move |x| f(&x.refinement)))
-    };
-    let u = |f: fn(&refine::LineRefinement) -> usize| {
-        rows.iter()
-            .map(|x| f(&x.refinement) as u64)
-            .collect::<Vec<_>>()
-    };
-    DataFrame::new(
-        rows.len(),
-        vec![
-            Column::new(
-                "variable".into(),
-                rows.iter().map(|x| x.variable.as_str()).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "fixed".into(),
-                rows.iter().map(|x| x.fixed.as_str()).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "status".into(),
-                rows.iter().map(|x| x.refinement.status).collect::<Vec<_>>(),
-            ),
-            Column::new("level".into(), r(|x| x.level)),
-            Column::new("bracket_lo".into(), r(|x| x.bracket[0])),
-            Column::new("bracket_hi".into(), r(|x| x.bracket[1])),
-            Column::new("search_estimate".into(), r(|x| x.estimate)),
-            Column::new("confirmation_threshold".into(), r(|x| x.threshold)),
-            Column::new("runs_search".into(), u(|x| x.runs_search)),
-            Column::new("runs_confirmation".into(), u(|x| x.runs_confirmation)),
-            Column::new(
-                "confirmation_first_run".into(),
-                u(|x| x.confirmation_range.start),
-            ),
-            Column::new(
-                "confirmation_runs_per_level".into(),
-                u(|x| x.confirmation_range.len()),
-            ),
-            Column::new(
-                "statement".into(),
-                rows.iter()
-                    .map(|x| refine::statement(&x.refinement, req, res))
-                    .collect::<Vec<_>>(),
-            ),
-        ],
-    )
-}
-
-fn looks_frame(_: &Sweep, rows: &[refine_runs::LineResult]) -> PolarsResult<DataFrame> {
-    let looks: Vec<(&refine_runs::LineResult, &refine::Look)> = rows
-        .iter()
-        .flat_map(|x| x.refinement.looks.iter().map(move |l| (x, l)))
-        .collect();
-    DataFrame::new(
-        looks.len(),
-        vec![
-            Column::new(
-                "variable".into(),
-                looks.iter().map(|(x, _)| x.variable.as_str()).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "fixed".into(),
-                looks.iter().map(|(x, _)| x.fixed.as_str()).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "look".into(),
-                (0..looks.len() as u32).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "stage".into(),
-                looks.iter().map(|(_, l)| l.stage.name()).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "level".into(),
-                looks.iter().map(|(_, l)| l.level).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "first_run".into(),
-                looks.iter().map(|(_, l)| l.first_run as u64).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "runs".into(),
-                looks.iter().map(|(_, l)| l.runs as u64).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "passed".into(),
-                looks.iter().map(|(_, l)| l.passed as u64).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "probability".into(),
-                looks
-                    .iter()
-                    .map(|(_, l)| l.passed as f64 / l.runs.max(1) as f64)
-                    .collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "lower_one_sided_95".into(),
-                looks.iter().map(|(_, l)| l.lower).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "meets".into(),
-                looks.iter().map(|(_, l)| l.meets).collect::<Vec<_>>(),
             ),
         ],
     )

@@ -6,8 +6,10 @@
 //! times the grid's). What is left after the grid is split evenly over the lines whose grid
 //! straddles the confirmation threshold (a line where every level or none reaches it has
 //! nothing to bracket and spends nothing); what a line leaves unspent goes to the lines after
-//! it. The confirmation runs m default to an eighth of a line's share, in whole multiples of
-//! the grid's runs per cell (at least one multiple).
+//! it. The confirmation runs m default to a twelfth of a line's share, in whole multiples of
+//! the grid's runs per cell (at least one multiple): the confirmation climbs a lattice from a
+//! start a few steps below the search's estimate, so it needs room for about eight levels
+//! (fewer runs per level raise the threshold t a little, but a bracket needs the level that fails).
 //!
 //! **Exactness.** A level's runs are the same run indices as the grid's cells use, so run i
 //! draws the same random inputs at every level (common random numbers) and a refined grid
@@ -17,7 +19,6 @@
 use super::allocation::{fixed_label, lines, Specification};
 use super::cells::CellQuantities;
 use super::refine::{refine_line, threshold, LineRefinement, Settings};
-use super::spec::DEFAULT_BUDGET_FACTOR;
 use super::Sweep;
 use crate::analysis::StudyData;
 use crate::config::ConfigError;
@@ -33,6 +34,10 @@ const BLOCK_RUNS: usize = 2000;
 #[derive(Debug, Clone)]
 pub struct LineResult {
     pub variable: String,
+    /// The variable's index in the sweep.
+    pub variable_index: usize,
+    /// A cell of the line (its other coordinates are the line's).
+    pub line_cell: usize,
     /// The other variables' levels on the line ("a = 1"; empty for one variable).
     pub fixed: String,
     pub refinement: LineRefinement,
@@ -52,6 +57,7 @@ pub enum RefineError {
 /// Carlo, an automatic step, no numeric variable, a budget below the grid's runs.
 pub fn check_refinable(
     spec: &Specification,
+    variables: &[super::variables::Variable],
     studies: &[Study],
     file: &Path,
 ) -> Result<(), ConfigError> {
@@ -63,6 +69,12 @@ pub fn check_refinable(
         key: format!("sweep.specification.{key}"),
         reason,
     };
+    if variables.iter().all(|v| v.is_categorical()) {
+        return Err(invalid(
+            "resolution",
+            "a refinement adds levels between a numeric variable's: every swept variable here takes strings (designs), which have no levels between".into(),
+        ));
+    }
     for s in studies {
         if s.sampling.method != Method::MonteCarlo {
             let name = Method::ALL
@@ -110,9 +122,7 @@ pub fn refine_sweep(
     };
     let per_cell = d.studies[0].runs;
     let grid_runs = d.total_runs();
-    let budget = spec
-        .run_budget
-        .map_or(DEFAULT_BUDGET_FACTOR as usize * grid_runs, |b| b as usize);
+    let budget = spec.budget_runs(grid_runs);
     let left = budget.saturating_sub(grid_runs);
     let mut all: Vec<(usize, Vec<usize>)> = Vec::new();
     for (j, v) in d.sweep.variables.iter().enumerate() {
@@ -128,7 +138,7 @@ pub fn refine_sweep(
     };
     let confirmation = |share: usize| {
         spec.confirmation_runs.map_or_else(
-            || (share / 8 / per_cell.max(1)).max(1) * per_cell,
+            || (share / 12 / per_cell.max(1)).max(1) * per_cell,
             |m| m as usize,
         )
     };
@@ -182,6 +192,8 @@ pub fn refine_sweep(
         remaining -= refinement.runs_search + refinement.runs_confirmation;
         out.push(LineResult {
             variable: d.sweep.variables[j].path.clone(),
+            variable_index: j,
+            line_cell: line[0],
             fixed: fixed_label(&d.sweep, &d.cells, &line, j),
             refinement,
         });

@@ -57,6 +57,12 @@ pub struct Variable {
     /// The levels of a variable over strings, as written (None for a numeric variable).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub strings: Option<Vec<String>>,
+    /// `cost_per_unit`: what one unit of the level below its largest costs (tightening a
+    /// tolerance by a point), for the frontier's cheapest combination (`super::frontier`).
+    /// Absent from the manifest without it, so the config hash of a sweep without it is
+    /// unchanged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cost_per_unit: Option<f64>,
 }
 
 impl Variable {
@@ -264,12 +270,28 @@ pub fn read_sweep(
                 ),
             )
         })?;
+        let cost_per_unit = match v.opt_f64("cost_per_unit")? {
+            Some(c) if strings.is_some() => {
+                return Err(v.error(
+                    "cost_per_unit",
+                    format!("applies to a numeric variable (a cost per unit of its level): \"{path}\" takes strings, got {c}"),
+                ))
+            }
+            Some(c) if !(c.is_finite() && c >= 0.0) => {
+                return Err(v.error(
+                    "cost_per_unit",
+                    format!("expected a cost ≥ 0 per unit of the level below its largest, got {c}"),
+                ))
+            }
+            c => c,
+        };
         v.finish()?;
         variables.push(Variable {
             path,
             levels,
             as_written,
             strings,
+            cost_per_unit,
         });
     }
     if variables.is_empty() {
@@ -633,12 +655,14 @@ mod tests {
                     levels: vec![1.0, 2.0],
                     as_written: None,
                     strings: None,
+                    cost_per_unit: None,
                 },
                 Variable {
                     path: "b".into(),
                     levels: vec![10.0, 20.0, 30.0],
                     as_written: None,
                     strings: None,
+                    cost_per_unit: None,
                 },
             ],
             file: PathBuf::new(),
@@ -655,12 +679,14 @@ mod tests {
                     levels: vec![1.0, 2.0],
                     as_written: Some(1.5),
                     strings: None,
+                    cost_per_unit: None,
                 },
                 Variable {
                     path: "b".into(),
                     levels: vec![10.0],
                     as_written: Some(15.0),
                     strings: None,
+                    cost_per_unit: None,
                 },
             ],
             file: PathBuf::new(),
