@@ -932,7 +932,8 @@ where
 
 /// A sweep of two variables as a heat map: one cell per (x level, y level), coloured by the
 /// pass probability (white at the required probability's lower neighbour, blue for pass,
-/// red below the requirement) and labelled with P and its lower 95 % bound.
+/// red below the requirement) and labelled with P and its lower 95 % bound; with a
+/// `frontier` (its (x, y) combinations), the feasible frontier drawn over it.
 pub fn pass_probability_heat_map(
     dir: &Path,
     stem: &str,
@@ -940,10 +941,42 @@ pub fn pass_probability_heat_map(
     y_label: &str,
     cells: &[(f64, f64, f64, f64)],
     required: Option<f64>,
+    frontier: &[(f64, f64)],
 ) -> Result<(String, String), String> {
     both!(dir, stem, SIZE, |root: &DrawingArea<_, _>| {
-        heat_map_chart(root, x_label, y_label, cells, required)
+        heat_map_chart(root, x_label, y_label, cells, required, frontier)
     })
+}
+
+/// Where `v` sits on an axis of segments, one per level in `levels` (ascending), centre of
+/// segment k at k: linear between the neighbouring levels' centres (a refined level between
+/// the grid's), clamped to the outer centres.
+pub fn level_position(levels: &[f64], v: f64) -> f64 {
+    match levels.iter().position(|l| *l >= v) {
+        None => levels.len().saturating_sub(1) as f64,
+        Some(0) => 0.0,
+        Some(k) => {
+            let (a, b) = (levels[k - 1], levels[k]);
+            (k - 1) as f64 + (v - a) / (b - a)
+        }
+    }
+}
+
+/// The corners of the staircase that bounds the union of the boxes below and left of each
+/// point (the region a monotone pass probability makes feasible, given the points): the
+/// points in ascending x (descending y, as frontier points are), with the inner corner
+/// (xₖ, yₖ₊₁) between each pair.
+pub fn frontier_staircase(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut p = points.to_vec();
+    p.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out = Vec::new();
+    for (k, &(x, y)) in p.iter().enumerate() {
+        out.push((x, y));
+        if let Some(&(_, y_next)) = p.get(k + 1) {
+            out.push((x, y_next));
+        }
+    }
+    out
 }
 
 fn heat_map_chart<DB: DrawingBackend>(
@@ -952,6 +985,7 @@ fn heat_map_chart<DB: DrawingBackend>(
     y_label: &str,
     cells: &[(f64, f64, f64, f64)],
     required: Option<f64>,
+    frontier: &[(f64, f64)],
 ) -> PlotResult
 where
     DB::ErrorType: 'static,
@@ -1019,6 +1053,22 @@ where
             centred.clone(),
         )))?;
     }
+    if !frontier.is_empty() {
+        // In the plotting area's pixels: segment k spans [k, k + 1)·width/n, so a position p
+        // (centre of segment k at k) sits at (p + 0.5)·width/n; y grows upwards.
+        let area = chart.plotting_area().strip_coord_spec();
+        let (w, h) = area.dim_in_pixel();
+        let px = |(x, y): (f64, f64)| -> (i32, i32) {
+            let fx = (level_position(&xs, x) + 0.5) / nx as f64;
+            let fy = (level_position(&ys, y) + 0.5) / ny as f64;
+            ((fx * w as f64).round() as i32, ((1.0 - fy) * h as f64).round() as i32)
+        };
+        let line: Vec<(i32, i32)> = frontier_staircase(frontier).into_iter().map(px).collect();
+        area.draw(&PathElement::new(line, BLACK.stroke_width(3)))?;
+        for p in frontier {
+            area.draw(&Circle::new(px(*p), 6, BLACK.filled()))?;
+        }
+    }
     Ok(())
 }
 
@@ -1031,5 +1081,33 @@ fn level_label(levels: &[f64], v: &SegmentValue<i32>) -> String {
             .map(|l| super::doc::tick(*l))
             .unwrap_or_default(),
         _ => String::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn level_position_is_linear_between_the_neighbouring_levels_centres() {
+        // Levels 5, 10, 20 at centres 0, 1, 2: 14.25 is 42.5 % of the way from 10 to 20.
+        let levels = [5.0, 10.0, 20.0];
+        assert_eq!(level_position(&levels, 5.0), 0.0);
+        assert_eq!(level_position(&levels, 10.0), 1.0);
+        assert!((level_position(&levels, 14.25) - 1.425).abs() < 1e-12);
+        assert_eq!(level_position(&levels, 2.0), 0.0);
+        assert_eq!(level_position(&levels, 40.0), 2.0);
+    }
+
+    #[test]
+    fn frontier_staircase_bounds_the_union_of_the_points_lower_left_boxes() {
+        // Points (1, 3), (2, 2), (3, 1) (given out of order): the union of [·, x] × [·, y] has
+        // the outer corners at the points and the inner corners (1, 2), (2, 1).
+        let s = frontier_staircase(&[(2.0, 2.0), (3.0, 1.0), (1.0, 3.0)]);
+        assert_eq!(
+            s,
+            vec![(1.0, 3.0), (1.0, 2.0), (2.0, 2.0), (2.0, 1.0), (3.0, 1.0)]
+        );
+        assert_eq!(frontier_staircase(&[(1.0, 1.0)]), vec![(1.0, 1.0)]);
     }
 }

@@ -14,6 +14,10 @@ pub struct SweepTables {
     pub cells: polars::prelude::DataFrame,
     pub allocation: Option<polars::prelude::DataFrame>,
     pub differences: polars::prelude::DataFrame,
+    /// `allocation_refined.parquet` (a specification with `resolution`).
+    pub refined: Option<polars::prelude::DataFrame>,
+    /// `frontier.parquet` (two numeric variables or more, a specification).
+    pub frontier: Option<polars::prelude::DataFrame>,
 }
 
 impl SweepTables {
@@ -21,15 +25,19 @@ impl SweepTables {
         if !dir.join("cells.parquet").exists() {
             return Ok(None);
         }
-        let allocation = dir.join("allocation.parquet");
+        let optional = |name: &str| -> Result<Option<polars::prelude::DataFrame>, ReportError> {
+            let path = dir.join(name);
+            match path.exists() {
+                true => read_parquet(&path).map(Some),
+                false => Ok(None),
+            }
+        };
         Ok(Some(SweepTables {
             cells: read_parquet(&dir.join("cells.parquet"))?,
-            allocation: if allocation.exists() {
-                Some(read_parquet(&allocation)?)
-            } else {
-                None
-            },
+            allocation: optional("allocation.parquet")?,
             differences: read_parquet(&dir.join("cell_differences.parquet"))?,
+            refined: optional(crate::sweep::REFINED_TABLE)?,
+            frontier: optional(crate::sweep::FRONTIER_TABLE)?,
         }))
     }
 }
@@ -143,6 +151,102 @@ pub fn sections(r: &Results, t: &SweepTables, plots_dir: &Path) -> Result<Vec<Bl
         });
     }
 
+    if let Some(a) = &t.refined {
+        b.push(Block::Heading(2, "Refined allocation".into()));
+        b.push(Block::Paragraph(format!(
+            "Each line's largest level meeting P ≥ {} to the requested resolution: levels added between the grid's (a search on the grid's runs, common random numbers), then confirmed on fresh runs the search never used, tested upwards and stopping at the first that fails (fixed-sequence testing, one-sided 95 % Clopper–Pearson). The bracket is the last level confirmed and the first that failed.",
+            required.map_or("—".into(), num)
+        )));
+        let (var, fixed, status, level, blo, bhi, rs, rc) = (
+            strs(a, "variable"),
+            strs(a, "fixed"),
+            strs(a, "status"),
+            f64s(a, "level"),
+            f64s(a, "bracket_lo"),
+            f64s(a, "bracket_hi"),
+            f64s(a, "runs_search"),
+            f64s(a, "runs_confirmation"),
+        );
+        let runs = |x: Option<f64>| x.map_or("—".into(), |r| format!("{r:.0}"));
+        b.push(Block::Table {
+            header: [
+                "variable",
+                "other variables",
+                "largest level confirmed",
+                "bracket",
+                "status",
+                "runs (search + confirmation)",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows: (0..a.height())
+                .map(|i| {
+                    vec![
+                        format!("`{}`", var[i]),
+                        fixed[i].clone(),
+                        num(level[i].unwrap_or(f64::NAN)),
+                        interval(blo[i], bhi[i]),
+                        status[i].replace('_', " "),
+                        format!("{} + {}", runs(rs[i]), runs(rc[i])),
+                    ]
+                })
+                .collect(),
+        });
+    }
+
+    if let Some(f) = &t.frontier {
+        b.push(Block::Heading(2, "Feasible frontier".into()));
+        b.push(Block::Paragraph(
+            "The largest level combinations that meet the specification: feasible combinations (a cell whose lower 95 % bound meets the requirement, or a line's confirmed refined level) that no other feasible combination matches or exceeds in every variable. Each row's bound is its own 95 % statement; the frontier as a whole is not a simultaneous one.".into(),
+        ));
+        let mut header = vec!["group".to_string()];
+        header.extend(variables.iter().map(|v| format!("`{v}`")));
+        header.extend(["source", "P", "lower 95 %", "cost", "cheapest"].map(String::from));
+        let group = strs(f, "group");
+        let values: Vec<Vec<String>> = variables
+            .iter()
+            .map(|v| match f.column(v).map(|c| c.dtype().is_string()) {
+                Ok(true) => strs(f, v),
+                _ => f64s(f, v)
+                    .into_iter()
+                    .map(|x| num(x.unwrap_or(f64::NAN)))
+                    .collect(),
+            })
+            .collect();
+        let (source, prob, lower, cost) = (
+            strs(f, "source"),
+            f64s(f, "probability"),
+            f64s(f, "lower_95"),
+            f64s(f, "cost"),
+        );
+        let cheapest: Vec<bool> = f
+            .column("cheapest")
+            .ok()
+            .and_then(|c| c.bool().ok().cloned())
+            .map(|c| (0..c.len()).map(|i| c.get(i) == Some(true)).collect())
+            .unwrap_or_else(|| vec![false; f.height()]);
+        b.push(Block::Table {
+            header,
+            rows: (0..f.height())
+                .map(|i| {
+                    let mut row = vec![match group[i].is_empty() {
+                        true => "—".into(),
+                        false => group[i].clone(),
+                    }];
+                    row.extend(values.iter().map(|c| c[i].clone()));
+                    row.extend([
+                        source[i].clone(),
+                        num(prob[i].unwrap_or(f64::NAN)),
+                        num(lower[i].unwrap_or(f64::NAN)),
+                        cost[i].map_or("—".into(), num),
+                        if cheapest[i] { "yes" } else { "" }.into(),
+                    ]);
+                    row
+                })
+                .collect(),
+        });
+    }
+
     if let Some(q) = &quantity {
         let d = &t.differences;
         let (qq, ca, cb, var, diff, dlo, dhi) = (
@@ -237,6 +341,14 @@ pub fn sections(r: &Results, t: &SweepTables, plots_dir: &Path) -> Result<Vec<Bl
                         )
                     })
                     .collect();
+                // The frontier over the map (two numeric variables: one group).
+                let frontier: Vec<(f64, f64)> = t.frontier.as_ref().map_or(Vec::new(), |f| {
+                    f64s(f, &variables[0])
+                        .into_iter()
+                        .zip(f64s(f, &variables[1]))
+                        .filter_map(|(x, y)| Some((x?, y?)))
+                        .collect()
+                });
                 let heat = plots::pass_probability_heat_map(
                     plots_dir,
                     "sweep_heat_map",
@@ -244,13 +356,18 @@ pub fn sections(r: &Results, t: &SweepTables, plots_dir: &Path) -> Result<Vec<Bl
                     &variables[1],
                     &cells,
                     required,
+                    &frontier,
                 )?;
                 b.push(Block::Figure {
                     png: format!("plots/{}", heat.0),
                     svg: format!("plots/{}", heat.1),
                     alt: format!("Heat map of the pass probability of {q} over {} and {}", variables[0], variables[1]),
                     caption: format!(
-                        "P(`{q}` passes) and its lower 95 % bound in every cell; blue cells meet the requirement with 95 % confidence, red ones do not."
+                        "P(`{q}` passes) and its lower 95 % bound in every cell; blue cells meet the requirement with 95 % confidence, red ones do not.{}",
+                        match frontier.is_empty() {
+                            true => "",
+                            false => " Black: the feasible frontier (dots: its combinations, a refined level placed between the grid's levels in proportion; the staircase bounds what they make feasible).",
+                        }
                     ),
                 });
             }
