@@ -315,6 +315,54 @@ pub fn refine_line<E>(
     Ok(out)
 }
 
+/// Continues the confirmation of a line whose budget ended before a level failed
+/// (`budget_spent` with levels tested) with `extra_runs` more: the same lattice upwards from
+/// the next untested level, on the same fresh runs, stopping at the first that fails. The
+/// sequence was fixed before the confirmation's runs were drawn, and a false claim still needs
+/// the first level below the requirement in it to pass its own test; where the sequence is cut
+/// (here, later) only removes or adds claims after it, so the statement stays valid. The runs
+/// it spent.
+pub fn extend_confirmation<E>(
+    r: &mut LineRefinement,
+    s: &Settings,
+    extra_runs: usize,
+    passes: &mut PassSource<E>,
+) -> Result<usize, E> {
+    let tested: Vec<f64> = r
+        .looks
+        .iter()
+        .filter(|l| l.stage == Stage::Confirmation)
+        .map(|l| l.level)
+        .collect();
+    if r.status != "budget_spent" || tested.is_empty() {
+        return Ok(0);
+    }
+    let m = r.confirmation_range.len();
+    let start = tested[0];
+    let mut spent = 0usize;
+    for j in tested.len().. {
+        if spent + m > extra_runs {
+            break;
+        }
+        let x = tidy(start + j as f64 * s.resolution, s.resolution);
+        let flags = passes(x, r.confirmation_range.clone())?;
+        spent += m;
+        let l = confirmation_look(x, r.confirmation_range.start, &flags, s.required);
+        let meets = l.meets;
+        r.looks.push(l);
+        if meets {
+            r.level = x;
+            r.bracket[0] = x;
+        } else {
+            r.bracket[1] = x;
+            r.status = "refined";
+            break;
+        }
+    }
+    r.runs_confirmation += spent;
+    Ok(spent)
+}
+
 /// A lattice level without the rounding of its sum (10 + 3 · 0.1 is 10.3, not
 /// 10.300000000000001): rounded to a millionth of the step.
 fn tidy(x: f64, step: f64) -> f64 {
@@ -590,6 +638,44 @@ mod tests {
         // so few repetitions test beyond x* at all; the coverage is near 1.
         assert!(bound >= 0.95, "{bound}");
         assert!(cov >= 0.95, "coverage {cov}");
+    }
+
+    #[test]
+    fn extended_confirmation_continues_the_same_lattice_on_the_same_runs_to_the_bracket() {
+        // A line cut short (budget for the search and three confirmation levels), then given
+        // the runs to go on: the levels continue the lattice one resolution apart on the same
+        // fresh runs, and end bracketed within the resolution, as one run with the whole
+        // budget does when its search goes the same way.
+        let short = Settings {
+            budget_runs: 6000 + 3 * 2000,
+            ..settings()
+        };
+        let mut model = Bernoulli::new(7, linear);
+        let grid: Vec<(f64, Vec<bool>)> = [5.0, 20.0, 40.0]
+            .iter()
+            .map(|x| (*x, model.passes(*x, 0..1000)))
+            .collect();
+        let mut source = |x: f64, r: Range<usize>| Ok::<_, ()>(model.passes(x, r));
+        let mut r = refine_line(&grid, &short, &mut source).unwrap();
+        assert_eq!(r.status, "budget_spent", "{r:?}");
+        let before = r.looks.len();
+        let spent = extend_confirmation(&mut r, &short, 40_000, &mut source).unwrap();
+        assert_eq!(r.status, "refined", "{r:?}");
+        assert!((r.bracket[1] - r.bracket[0] - short.resolution).abs() < 1e-9);
+        let conf: Vec<&Look> = r
+            .looks
+            .iter()
+            .filter(|l| l.stage == Stage::Confirmation)
+            .collect();
+        for (k, l) in conf.iter().enumerate() {
+            assert!((l.level - (conf[0].level + k as f64 * short.resolution)).abs() < 1e-9);
+            assert_eq!((l.first_run, l.runs), (r.confirmation_range.start, 2000));
+            // Every level before the last passed; the last failed.
+            assert_eq!(l.meets, k + 1 < conf.len());
+        }
+        assert_eq!(spent, (r.looks.len() - before) * 2000);
+        // Nothing more to do on a bracketed line.
+        assert_eq!(extend_confirmation(&mut r, &short, 40_000, &mut source), Ok(0));
     }
 
     #[test]

@@ -6,7 +6,8 @@
 //! times the grid's). What is left after the grid is split evenly over the lines whose grid
 //! straddles the confirmation threshold (a line where every level or none reaches it has
 //! nothing to bracket and spends nothing); what a line leaves unspent goes to the lines after
-//! it. The confirmation runs m default to a twelfth of a line's share, in whole multiples of
+//! it, and what is left at the end continues the confirmations the budget cut short
+//! ([`super::refine::extend_confirmation`]). The confirmation runs m default to a twelfth of a line's share, in whole multiples of
 //! the grid's runs per cell (at least one multiple): the confirmation climbs a lattice from a
 //! start a few steps below the search's estimate, so it needs room for about eight levels
 //! (fewer runs per level raise the threshold t a little, but a bracket needs the level that fails).
@@ -18,7 +19,7 @@
 
 use super::allocation::{fixed_label, lines, Specification};
 use super::cells::CellQuantities;
-use super::refine::{refine_line, threshold, LineRefinement, Settings};
+use super::refine::{extend_confirmation, refine_line, threshold, LineRefinement, Settings};
 use super::Sweep;
 use crate::analysis::StudyData;
 use crate::config::ConfigError;
@@ -157,7 +158,8 @@ pub fn refine_sweep(
     let t = threshold(spec.required_probability, m);
     let mut straddling_left = all.iter().filter(|(_, l)| straddles(l, t)).count();
     let mut remaining = left;
-    let mut out = Vec::new();
+    let mut out: Vec<LineResult> = Vec::new();
+    let mut lines_settings: Vec<Settings> = Vec::new();
     for (j, line) in all {
         let share = match straddles(&line, t) {
             true => remaining / straddling_left.max(1),
@@ -190,6 +192,7 @@ pub fn refine_sweep(
         };
         let refinement = refine_line(&levels, &settings, &mut source)?;
         remaining -= refinement.runs_search + refinement.runs_confirmation;
+        lines_settings.push(settings);
         out.push(LineResult {
             variable: d.sweep.variables[j].path.clone(),
             variable_index: j,
@@ -197,6 +200,20 @@ pub fn refine_sweep(
             fixed: fixed_label(&d.sweep, &d.cells, &line, j),
             refinement,
         });
+    }
+    // What the lines left unspent goes on with the confirmations the budget cut short, in
+    // line order (each continues its own fixed sequence: see `refine::extend_confirmation`).
+    for (r, settings) in out.iter_mut().zip(&lines_settings) {
+        if remaining < m {
+            break;
+        }
+        let (j, like) = (r.variable_index, &d.cells[r.line_cell]);
+        let mut source = |x: f64, runs: Range<usize>| -> Result<Vec<bool>, RefineError> {
+            let mut values = like.values.clone();
+            values[j] = x;
+            level_passes(&d.study_at(&values, like)?, spec, runs, threads)
+        };
+        remaining -= extend_confirmation(&mut r.refinement, settings, remaining, &mut source)?;
     }
     Ok(out)
 }
