@@ -126,6 +126,66 @@ pub fn sweep_lines(
                 a.variable, a.status, a.explanation
             ));
         }
+        if let (Some(res), false) = (spec.resolution, written.refined.is_empty()) {
+            let runs: usize = written
+                .refined
+                .iter()
+                .map(|r| r.refinement.runs_search + r.refinement.runs_confirmation)
+                .sum();
+            con.out(format!(
+                "  refined allocation (resolution {res}; {runs} runs beyond the grid's {}):",
+                d.total_runs()
+            ));
+            for r in &written.refined {
+                let on = if r.fixed.is_empty() {
+                    String::new()
+                } else {
+                    format!(" at {}", r.fixed)
+                };
+                let x = &r.refinement;
+                con.out(format!(
+                    "    {}{on}: {} [{} … {}] — {} (search {} runs, confirmation {})",
+                    r.variable,
+                    x.status,
+                    x.bracket[0],
+                    x.bracket[1],
+                    crate::sweep::refine::statement(x, spec.required_probability, res),
+                    x.runs_search,
+                    x.runs_confirmation
+                ));
+            }
+        }
+        if !written.frontier.is_empty() {
+            con.out(format!(
+                "  feasible frontier (the largest combinations meeting it; {}):",
+                crate::sweep::FRONTIER_TABLE
+            ));
+            for p in &written.frontier {
+                let at: Vec<String> = d
+                    .sweep
+                    .variables
+                    .iter()
+                    .zip(&p.values)
+                    .filter(|(v, _)| !v.is_categorical())
+                    .map(|(v, x)| format!("{} = {}", v.path, v.label(*x)))
+                    .collect();
+                let group = match p.group.is_empty() {
+                    true => String::new(),
+                    false => format!("{}: ", p.group),
+                };
+                let cost = match p.cost.is_finite() {
+                    true => format!(", cost {}", p.cost),
+                    false => String::new(),
+                };
+                con.out(format!(
+                    "    {group}{} ({}, lower bound {:.4}{cost}){}",
+                    at.join(", "),
+                    p.source,
+                    p.lower,
+                    if p.cheapest { "  cheapest" } else { "" }
+                ));
+            }
+        }
     }
     let failing: Vec<String> =
         d.cells

@@ -67,6 +67,12 @@ pub fn describe_sweep(d: &Sweep) -> ConsoleText {
             "  specification: {} {}, required pass probability {}",
             s.quantity, s.limit, s.required_probability
         ));
+        if let Some(r) = s.resolution {
+            p.out(format!(
+                "  refinement: each line's largest level meeting it bracketed within {r}, in at most {} runs (the grid's included; the refined levels' runs are held in memory one level at a time)",
+                s.budget_runs(d.total_runs())
+            ));
+        }
     }
     p
 }
@@ -408,6 +414,7 @@ pub fn run_sweep(
     let runs = FinishedRuns::Sweep {
         design: d,
         shards: &shards,
+        threads,
     };
     let results = pipeline::write_results(runs, out, opts.junit.as_deref(), con)?;
     // The tables are written: the checkpoint is no longer needed.
@@ -647,9 +654,11 @@ fn merge_sweep(
         d.cells.len(),
         sweep::cells_dir(dir).display()
     ));
+    // A merge's refinement (if the file asks for one) runs on all cores.
     let runs = FinishedRuns::Sweep {
         design: &d,
         shards: &shards,
+        threads: 0,
     };
     pipeline::write_results(runs, dir, junit, con)?.verdict
 }
