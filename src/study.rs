@@ -39,6 +39,14 @@ pub struct Study {
     /// `series.parquet` (None: no per-run series, the default).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series_interval_s: Option<f64>,
+    /// `study.stats_interval_s`: the per-time tables (`stats`, `stats_ci`, `position_stats`,
+    /// `heading_stats`, `example_runs`, checks at a time) on every `stats_interval_s`, a whole
+    /// multiple of the output interval (None: every output time, the default). The per-run
+    /// quantities keep the output grid and every step; only the series the tables need are
+    /// kept while the study runs. Absent from the manifest when unset, so the config hash of
+    /// a study without it is unchanged.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stats_interval_s: Option<f64>,
     /// The system under test and its own sections.
     #[serde(serialize_with = "serialize_system")]
     pub system: Box<dyn System>,
@@ -91,6 +99,20 @@ impl Study {
             .collect()
     }
 
+    /// Every how many output times the per-time tables take one (1 unless
+    /// `study.stats_interval_s` is set).
+    pub fn stats_stride(&self) -> usize {
+        self.stats_interval_s.map_or(1, |every| {
+            (every / self.grid.output_interval_s).round().max(1.0) as usize
+        })
+    }
+
+    /// Output times the per-time tables are taken at: t = 0, Δs, 2Δs, …, duration
+    /// (Δs = `study.stats_interval_s`, the output interval by default).
+    pub fn stats_times_s(&self) -> Vec<f64> {
+        crate::analysis::every_nth(&self.output_times_s(), self.stats_stride())
+    }
+
     /// What the analysis needs to know of this study.
     pub fn view(&self) -> StudyView {
         let mut view = self.view_without_verdicts();
@@ -114,7 +136,8 @@ impl Study {
         StudyView {
             metrics: self.system.metrics(),
             summaries: self.system.summaries(),
-            times_s: self.output_times_s(),
+            times_s: self.stats_times_s(),
+            output_times_s: self.output_times_s(),
             settling_window_s: self.grid.settling_window_s,
             inputs: self
                 .sampled_params()
@@ -138,9 +161,10 @@ pub const MAX_OUTPUTS_PER_RUN: f64 = 1e7;
 pub const MAX_LHS_STRATA: f64 = 2.5e8;
 
 impl Study {
-    /// Bytes of one run's series on the output grid: what its chunk file holds of it.
+    /// Bytes of one run's series at the times of the per-time tables
+    /// ([`Study::stats_times_s`]): what its chunk file holds of it.
     pub fn series_bytes_per_run(&self) -> f64 {
-        self.system.metrics().len() as f64 * self.grid.output_count() as f64 * 8.0
+        self.system.metrics().len() as f64 * self.stats_times_s().len() as f64 * 8.0
     }
 
     /// Memory `gyromc run` / `gyromc merge` need, in bytes. The series stream through chunk
@@ -161,7 +185,7 @@ impl Study {
         let series = self.series_bytes_per_run();
         let held = (spill_above_bytes() as f64).min(self.runs as f64 * series);
         let metrics = self.system.metrics().len() as f64;
-        let per_time_rows = self.grid.output_count() as f64 * metrics * 600.0;
+        let per_time_rows = self.stats_times_s().len() as f64 * metrics * 600.0;
         held + WINDOW_BYTES as f64 + 2.0 * GROUP_RUNS as f64 * series + per_time_rows + 40e6
     }
 
@@ -180,13 +204,15 @@ impl Study {
         self.runs as f64 * self.chunk_bytes_per_run() + self.tables_bytes_estimate()
     }
 
-    /// Bytes of one run's record in its chunk file: the series, the drawn values and
-    /// summaries with their counts, and a share of the file's header and of the filesystem's
-    /// last partly used block (4 kB per file of 8 runs).
+    /// Bytes of one run's record in its chunk file: the series at the tables' times, the
+    /// drawn values and per-run quantities with their counts, and a share of the file's header
+    /// and of the filesystem's last partly used block (4 kB per file).
     pub fn chunk_bytes_per_run(&self) -> f64 {
-        let values = self.params.len() + self.system.summaries().len();
-        let counts = 4 + self.system.metrics().len();
-        self.series_bytes_per_run() + 8.0 * (values + counts) as f64 + 1.0 + 520.0
+        let values = self.params.len() + per_run_ids(&self.view_without_verdicts()).len();
+        let values = values + self.specifications.len();
+        let counts = 3;
+        let chunk_runs = crate::analysis::data::chunk_runs_for(self.runs) as f64;
+        self.series_bytes_per_run() + 8.0 * (values + counts) as f64 + 1.0 + 4160.0 / chunk_runs
     }
 
     /// Bytes of the tables a run or a merge writes (`runs.parquet` and the per-time tables,
@@ -195,7 +221,7 @@ impl Study {
     pub fn tables_bytes_estimate(&self) -> f64 {
         let per_run = 8.0 * (self.params.len() + 2 * self.system.summaries().len() + 8) as f64;
         let metrics = self.system.metrics().len() as f64;
-        let per_time = self.grid.output_count() as f64 * metrics * 600.0;
+        let per_time = self.stats_times_s().len() as f64 * metrics * 600.0;
         let series = self.series_interval_s.map_or(0.0, |every| {
             let rows = (self.grid.duration_s / every).floor() + 1.0;
             rows * (12.0 + 8.0 * metrics)
@@ -376,6 +402,16 @@ fn read_study(
             ));
         }
     }
+    let stats_interval_s = read_stats_interval(&s, output_interval_s, duration_s)?;
+    if let (Some(series), Some(stats)) = (series_interval_s, stats_interval_s) {
+        let ratio = series / stats;
+        if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) {
+            return Err(s.error(
+                "series_interval_s",
+                format!("expected a whole multiple of stats_interval_s = {stats} s (only the series at those times are kept while the study runs), got {series} s"),
+            ));
+        }
+    }
     let names: Vec<&str> = registry.iter().map(|k| k.name).collect();
     let system_kind = s.choice("system", &names, Some(0))?;
     let ratio = output_interval_s / step_s;
@@ -472,6 +508,7 @@ fn read_study(
             auto_step,
             max_failed_fraction,
             series_interval_s,
+            stats_interval_s,
             system,
             checks: Vec::new(),
             specifications: Vec::new(),
@@ -481,6 +518,29 @@ fn read_study(
         },
         check_specs,
     ))
+}
+
+/// `study.stats_interval_s`: a whole multiple of the output interval that divides the
+/// duration (so the final time is a statistics time); None when the file does not set it.
+fn read_stats_interval(
+    s: &Section,
+    output_interval_s: f64,
+    duration_s: f64,
+) -> Result<Option<f64>, ConfigError> {
+    let Some(every) = s.opt_f64("stats_interval_s")? else {
+        return Ok(None);
+    };
+    let whole = |x: f64| x >= 1.0 - 1e-9 && (x - x.round()).abs() <= 1e-9 * x.max(1.0);
+    if !(every.is_finite() && whole(every / output_interval_s) && whole(duration_s / every)) {
+        return Err(s.error(
+            "stats_interval_s",
+            format!(
+                "expected a whole multiple of output_interval_s = {output_interval_s} s that divides duration_h = {} h ({duration_s} s), got {every} s",
+                duration_s / S_PER_H
+            ),
+        ));
+    }
+    Ok(Some(every))
 }
 
 /// Default `study.auto_step_runs`: runs 0..16 decide the automatic step.

@@ -244,11 +244,27 @@ pub fn resolve_checks(
         let is_position_stat = matches!(c.statistic, CheckStatistic::Position(_));
         let (target, id) = match c.time_s {
             Some(t) => {
-                let steps = t / grid.output_interval_s;
+                // Indices into the tables' times (every stride-th output time).
+                let stride = view.stats_stride();
+                let interval_s = grid.output_interval_s * stride as f64;
+                let steps = t / interval_s;
                 if t > grid.duration_s * (1.0 + 1e-12) || (steps - steps.round()).abs() > 1e-6 {
-                    return Err(invalid(file, format!("{}.time_h", c.key), format!(
-                        "expected an output time: a multiple of output_interval_s = {} s up to duration_h = {} h, got {} h",
-                        grid.output_interval_s, grid.duration_s / 3600.0, t / 3600.0)));
+                    let expected = if stride > 1 {
+                        format!(
+                            "a statistics time: a multiple of stats_interval_s = {interval_s} s"
+                        )
+                    } else {
+                        format!("an output time: a multiple of output_interval_s = {interval_s} s")
+                    };
+                    return Err(invalid(
+                        file,
+                        format!("{}.time_h", c.key),
+                        format!(
+                            "expected {expected} up to duration_h = {} h, got {} h",
+                            grid.duration_s / 3600.0,
+                            t / 3600.0
+                        ),
+                    ));
                 }
                 let time = steps.round() as usize;
                 if is_position_stat {

@@ -6,9 +6,11 @@
 //! the kernel or from chunk files, and are dropped once taken apart. A study whose series fit
 //! in [`SPILL_ABOVE_BYTES`] keeps them in memory, in groups of [`GROUP_RUNS`] runs laid out
 //! time-major (`[time][metric][run]`); a larger one read from chunk files keeps only where
-//! each chunk file holds its runs' series ([`ChunkSeries`]) and reads a window of output times
-//! straight from the chunk files, so the series are on disk once (the chunk files, the
-//! checkpoint) instead of twice. Records pushed without a chunk file are spilled to a file
+//! each chunk file holds its runs' series ([`ChunkSeries`], time-major there too) and reads a
+//! window of times straight from the chunk files, one read per file, so the series are on
+//! disk once (the chunk files, the checkpoint) instead of twice. A record is condensed first
+//! ([`RunCondenser`]): its per-run quantities computed from the series at every output time,
+//! its series kept only at the times of the per-time tables (`study.stats_interval_s`). Records pushed without a chunk file are spilled to a file
 //! beside the results beyond the limit. Either way every per-time statistic stays exact (the
 //! same values in the same run order as a study held in memory) while memory stays at a few
 //! tens of MB whatever the number of runs.
@@ -41,6 +43,24 @@ pub fn spill_above_bytes() -> usize {
 pub const WINDOW_BYTES: usize = 32 << 20;
 /// Name of the spill file in a results directory (removed when the tables are written).
 pub const SPILL_FILE: &str = ".gyromc-series.spill";
+
+/// Runs per chunk the runner hands a thread and a chunk file holds at least (the runner's
+/// `CHUNK_RUNS`: one block of the lane kernel).
+const BASE_CHUNK_RUNS: usize = 8;
+/// Chunk files a study of many runs is cut into, about: beyond it the chunks grow instead.
+const CHUNK_FILES: usize = 2048;
+/// Most runs of a chunk, in units of [`BASE_CHUNK_RUNS`].
+const MAX_CHUNK_FACTOR: usize = 32;
+
+/// Runs per chunk file of a study of `runs` runs: 8 up to 16 384 runs, then a whole multiple
+/// of 8 so that the study has about [`CHUNK_FILES`] chunk files (at most 256 runs a chunk). A
+/// window of the tables' times costs one read per chunk file, so fewer, larger files keep the
+/// statistics' reads from growing with the square of the runs; a chunk of 256 runs is a few
+/// seconds of work lost to a kill. The tables do not depend on it (records are taken in run
+/// order); every shard of a study cuts the same way.
+pub fn chunk_runs_for(runs: usize) -> usize {
+    BASE_CHUNK_RUNS * (runs / (BASE_CHUNK_RUNS * CHUNK_FILES)).clamp(1, MAX_CHUNK_FACTOR)
+}
 
 /// One run as the tables need it.
 #[derive(Debug, Clone, PartialEq)]
@@ -91,40 +111,35 @@ enum Backing {
     Chunks(Vec<ChunkSeries>),
 }
 
-/// Where a chunk file holds the series of its good runs: one group of the store. The series
-/// are run-major there (`[run][metric][time]`, little-endian f64), so a window of output
-/// times is one read of `times` values per run and metric.
+/// Where a chunk file holds the series of its good runs: one group of the store. The file
+/// keeps them time-major (`[time][metric][run of chunk]`, little-endian f64) from byte
+/// `offset` on, laid out like a group in memory, so a window of times is one read per chunk
+/// file whatever the number of runs in it.
 #[derive(Debug, Clone)]
 pub struct ChunkSeries {
     pub path: PathBuf,
-    /// Byte offset of the first value (output time 0) of metric m of the chunk's j-th good
-    /// run at `[j * metrics + m]`.
-    pub starts: Vec<u64>,
+    /// Byte offset of the first value (time 0, metric 0, the chunk's first good run).
+    pub offset: u64,
+    /// The chunk's good runs.
+    pub runs: usize,
 }
 
 impl ChunkSeries {
-    /// Output times `k0..k0 + times` of the chunk's series into `piece`, laid out like a
-    /// group in memory (`[time][metric][run of chunk]`).
+    /// Times `k0..k0 + times` of the chunk's series into `piece` (`times · metrics · runs`
+    /// values), laid out like a group in memory (`[time][metric][run of chunk]`).
     fn read_window(&self, metrics: usize, k0: usize, piece: &mut [f64]) -> std::io::Result<()> {
         use std::os::unix::fs::FileExt;
         let context = |e: std::io::Error| {
             std::io::Error::new(e.kind(), format!("{}: {e}", self.path.display()))
         };
-        let runs = self.starts.len() / metrics.max(1);
-        if runs == 0 {
+        if self.runs == 0 || piece.is_empty() {
             return Ok(());
         }
-        let times = piece.len() / (metrics * runs);
+        let at = self.offset + 8 * (k0 * metrics * self.runs) as u64;
         let f = File::open(&self.path).map_err(context)?;
-        let mut raw = vec![0u8; times * 8];
-        for (i, &start) in self.starts.iter().enumerate() {
-            let (j, m) = (i / metrics, i % metrics);
-            f.read_exact_at(&mut raw, start + 8 * k0 as u64)
-                .map_err(context)?;
-            for (k, b) in raw.chunks_exact(8).enumerate() {
-                piece[(k * metrics + m) * runs + j] =
-                    f64::from_le_bytes(b.try_into().expect("8 bytes"));
-            }
+        f.read_exact_at(as_bytes_mut(piece), at).map_err(context)?;
+        for x in piece.iter_mut() {
+            *x = f64::from_bits(u64::from_le(x.to_bits()));
         }
         Ok(())
     }
@@ -235,9 +250,9 @@ impl SeriesStore {
     }
 
     /// Output times per window so that a window takes about `budget_bytes` (at least one).
-    /// A window read from chunk files costs one read per run and metric, so it takes up to
-    /// the in-memory limit instead: the memory a study just under the limit holds anyway
-    /// (on the 24-h tolerance study at 20 000 runs, 7 windows instead of 28).
+    /// A window read from chunk files costs one read per chunk file, so it takes up to the
+    /// in-memory limit instead: the memory a study just under the limit holds anyway (fewer
+    /// windows, fewer reads).
     pub fn window_times(&self, budget_bytes: usize) -> usize {
         let budget_bytes = if self.in_chunk_files() {
             budget_bytes.max(spill_above_bytes())
@@ -431,10 +446,9 @@ fn transpose(series: &[RunSeries], metrics: usize, k0: usize, block: &mut [f64])
 }
 
 /// Which metric of the runs seen so far is a position pair's radial error √(N² + E²) bit for
-/// bit at every time: the per-time position statistics then take that metric's sorted values
-/// instead of checking it again at each time. Checked while the growth rate's radial errors
-/// (libm's hypot after the settling window) are at hand; before the window by
-/// [`super::is_radial`].
+/// bit at every time of the tables: the per-time position statistics then take that metric's
+/// sorted values instead of checking it again at each time. Before the settling window the
+/// test is [`super::is_radial`], from it on libm's hypot bit for bit.
 #[derive(Debug, Clone, Copy)]
 struct RadialCheck {
     north: usize,
@@ -452,13 +466,99 @@ enum RadialMetric {
     Not,
 }
 
+/// Turns a run's record as the kernel gives it (series at every output time) into the record
+/// the chunk files keep and the tables read: the summary extended by the per-run quantities
+/// derived from the series ([`derived_ids`]: final values, growth rates over every output
+/// time after the settling window, verdicts), so it holds every [`super::per_run_ids`] value,
+/// and the series only at the tables' times ([`StudyView::times_s`], every `stride`-th output
+/// time). The per-run quantities therefore do not depend on `study.stats_interval_s`.
+#[derive(Debug, Clone)]
+pub struct RunCondenser {
+    derived: Vec<DerivedKind>,
+    /// Output times of a run's series.
+    times: usize,
+    first_settled: usize,
+    /// Hours of the output times from the settled one on (the growth rate's abscissae).
+    t_h: Vec<f64>,
+    stride: usize,
+}
+
+impl RunCondenser {
+    pub fn new(view: &StudyView) -> RunCondenser {
+        let first_settled = super::first_settled(view);
+        RunCondenser {
+            derived: derived_ids(view).into_iter().map(|(_, k)| k).collect(),
+            times: view.output_times_s.len(),
+            first_settled,
+            t_h: view.output_times_s[first_settled..]
+                .iter()
+                .map(|t| t / 3600.0)
+                .collect(),
+            stride: view.stats_stride(),
+        }
+    }
+
+    /// The record the chunk files keep (see [`RunCondenser`]); a failed run's is unchanged.
+    pub fn condense(&self, record: RunRecord) -> RunRecord {
+        let RunRecord {
+            run,
+            drawn,
+            outcome,
+        } = record;
+        let outcome = outcome.map(|s| {
+            let mut summary = s.summary.clone();
+            for kind in &self.derived {
+                let v = self.derived_value(kind, &s, &summary);
+                summary.push(v);
+            }
+            let metrics = if self.stride == 1 {
+                s.metrics
+            } else {
+                s.metrics
+                    .iter()
+                    .map(|m| super::every_nth(m, self.stride))
+                    .collect()
+            };
+            RunSeries { metrics, summary }
+        });
+        RunRecord {
+            run,
+            drawn,
+            outcome,
+        }
+    }
+
+    /// Derived per-run quantity `kind` of one run's series at every output time. `before`
+    /// holds the run's per-run quantities so far (a verdict judges one of them).
+    fn derived_value(&self, kind: &DerivedKind, s: &RunSeries, before: &[f64]) -> f64 {
+        match kind {
+            DerivedKind::Final(m) => s.metrics[*m][self.times - 1],
+            DerivedKind::Verdict { quantity, limit } => {
+                if limit.passes(before[*quantity]) {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            DerivedKind::Growth(pair) => {
+                let (north, east) = (&s.metrics[pair.north], &s.metrics[pair.east]);
+                let r: Vec<f64> = (self.first_settled..self.times)
+                    .map(|k| north[k].hypot(east[k]))
+                    .collect();
+                growth_rate(&self.t_h, &r)
+            }
+        }
+    }
+}
+
 /// Builds [`StudyData`] from records pushed in run order.
 pub struct StudyDataBuilder {
     metrics: usize,
+    /// Times of the tables: what a condensed record's series hold.
     times: usize,
-    derived: Vec<DerivedKind>,
+    condenser: RunCondenser,
+    /// The first of the tables' times from the settling window on.
     first_settled: usize,
-    t_h: Vec<f64>,
     rows: Vec<RunRow>,
     pending: Vec<RunSeries>,
     store: SeriesStore,
@@ -468,30 +568,40 @@ pub struct StudyDataBuilder {
     spill_above_bytes: usize,
 }
 
-/// Whether a record's series all hold `times` values (what a window read from a chunk file
-/// assumes).
-fn full_length(s: &RunSeries, times: usize) -> bool {
-    s.metrics.iter().all(|m| m.len() == times)
+/// Whether a record's series are `metrics` series of `times` values each (what a window
+/// read from a chunk file assumes).
+fn full_length(s: &RunSeries, metrics: usize, times: usize) -> bool {
+    s.metrics.len() == metrics && s.metrics.iter().all(|m| m.len() == times)
 }
 
 impl StudyDataBuilder {
     /// `spill`: the file to move the series to once they exceed [`SPILL_ABOVE_BYTES`] (None:
     /// keep them in memory).
     pub fn new(view: &StudyView, spill: Option<PathBuf>) -> StudyDataBuilder {
-        let first_settled = super::first_settled(view);
+        let radial = derived_ids(view)
+            .into_iter()
+            .filter_map(|(_, k)| match k {
+                DerivedKind::Growth(p) => Some(RadialCheck {
+                    north: p.north,
+                    east: p.east,
+                    metric: RadialMetric::Unknown,
+                }),
+                _ => None,
+            })
+            .collect();
         StudyDataBuilder {
             metrics: view.metrics.len(),
             times: view.times_s.len(),
-            derived: derived_ids(view).into_iter().map(|(_, k)| k).collect(),
-            first_settled,
-            t_h: view.times_s[first_settled..]
+            condenser: RunCondenser::new(view),
+            first_settled: view
+                .times_s
                 .iter()
-                .map(|t| t / 3600.0)
-                .collect(),
+                .position(|t| *t >= view.settling_window_s)
+                .unwrap_or(0),
             rows: Vec::new(),
             pending: Vec::with_capacity(GROUP_RUNS),
             store: SeriesStore::empty(view.metrics.len(), view.times_s.len()),
-            radial: Vec::new(),
+            radial,
             spill,
             spill_above_bytes: spill_above_bytes(),
         }
@@ -510,8 +620,14 @@ impl StudyDataBuilder {
         self
     }
 
-    /// Takes one record apart (records must come in run order).
+    /// Takes one record as the kernel gives it apart (records must come in run order).
     pub fn push(&mut self, record: RunRecord) -> std::io::Result<()> {
+        let record = self.condenser.condense(record);
+        self.push_condensed(record)
+    }
+
+    /// Takes one record as [`RunCondenser::condense`] gives it apart.
+    fn push_condensed(&mut self, record: RunRecord) -> std::io::Result<()> {
         assert!(
             !self.store.in_chunk_files(),
             "a store of chunk files takes chunks"
@@ -525,37 +641,39 @@ impl StudyDataBuilder {
         Ok(())
     }
 
-    /// Takes a chunk file's records apart (chunks must come in run order); `chunk` says where
-    /// the file holds the good runs' series. A store not of chunk files takes the records
-    /// as [`StudyDataBuilder::push`] does.
+    /// Takes a chunk file's records apart (chunks must come in run order; records as
+    /// [`RunCondenser::condense`] gives them); `chunk` says where the file holds the good
+    /// runs' series. A store not of chunk files takes the records as they are.
     pub fn push_chunk(
         &mut self,
         records: Vec<RunRecord>,
         chunk: ChunkSeries,
     ) -> std::io::Result<()> {
+        let bad = |what: String| std::io::Error::new(std::io::ErrorKind::InvalidData, what);
+        let quantities = self.condenser.derived.len();
+        for r in &records {
+            if let Ok(s) = &r.outcome {
+                if !full_length(s, self.metrics, self.times) {
+                    return Err(bad(format!(
+                        "run {}: its series are not {} metrics of {} times",
+                        r.run, self.metrics, self.times
+                    )));
+                }
+                if s.summary.len() < quantities {
+                    return Err(bad(format!("run {}: per-run quantities missing", r.run)));
+                }
+            }
+        }
         if !self.store.in_chunk_files() {
-            return records.into_iter().try_for_each(|r| self.push(r));
+            return records.into_iter().try_for_each(|r| self.push_condensed(r));
         }
         let mut good = 0;
         for r in records {
-            if let Some(s) = self.take_apart(r) {
-                if s.metrics.len() != self.metrics || !full_length(&s, self.times) {
-                    return Err(std::io::Error::new(
-                        std::io::ErrorKind::InvalidData,
-                        format!(
-                            "a run's series do not have {} metrics of {} output times",
-                            self.metrics, self.times
-                        ),
-                    ));
-                }
+            if self.take_apart(r).is_some() {
                 good += 1;
             }
         }
-        assert_eq!(
-            chunk.starts.len(),
-            good * self.metrics,
-            "one start per series"
-        );
+        assert_eq!(chunk.runs, good, "the chunk's series are its good runs'");
         if good > 0 {
             self.store.group_runs.push(good);
             if let Backing::Chunks(chunks) = &mut self.store.backing {
@@ -565,8 +683,7 @@ impl StudyDataBuilder {
         Ok(())
     }
 
-    /// Keeps a record's row (its per-run quantities computed from its series) and hands back
-    /// its series if it succeeded.
+    /// Keeps a condensed record's row and hands back its series if it succeeded.
     fn take_apart(&mut self, record: RunRecord) -> Option<RunSeries> {
         let RunRecord {
             run,
@@ -575,12 +692,15 @@ impl StudyDataBuilder {
         } = record;
         let (outcome, series) = match outcome {
             Ok(s) => {
-                let mut values = s.summary.clone();
-                for i in 0..self.derived.len() {
-                    let v = self.derived_value(i, &s, &values);
-                    values.push(v);
-                }
-                (Ok(values), Some(s))
+                self.check_radial(&s);
+                let RunSeries { metrics, summary } = s;
+                (
+                    Ok(summary),
+                    Some(RunSeries {
+                        metrics,
+                        summary: Vec::new(),
+                    }),
+                )
             }
             Err(e) => (Err(e), None),
         };
@@ -592,66 +712,34 @@ impl StudyDataBuilder {
         series
     }
 
-    /// Derived per-run quantity `i` of one run's series (see [`derived_ids`]). A growth rate
-    /// takes the radial error after the settling window; the same values, and the roots
-    /// before it, tell which metric is that radial error (see [`RadialCheck`]).
-    /// `before` holds the run's per-run quantities so far (a verdict judges one of them).
-    fn derived_value(&mut self, i: usize, s: &RunSeries, before: &[f64]) -> f64 {
-        match &self.derived[i] {
-            DerivedKind::Final(m) => s.metrics[*m][self.times - 1],
-            DerivedKind::Verdict { quantity, limit } => {
-                if limit.passes(before[*quantity]) {
-                    1.0
-                } else {
-                    0.0
-                }
-            }
-            DerivedKind::Growth(pair) => {
-                let (north, east) = (&s.metrics[pair.north], &s.metrics[pair.east]);
-                let r: Vec<f64> = (self.first_settled..self.times)
-                    .map(|k| north[k].hypot(east[k]))
-                    .collect();
-                let (pn, pe) = (pair.north, pair.east);
-                let at = match self
-                    .radial
-                    .iter()
-                    .position(|c| (c.north, c.east) == (pn, pe))
-                {
-                    Some(at) => at,
-                    None => {
-                        self.radial.push(RadialCheck {
-                            north: pn,
-                            east: pe,
-                            metric: RadialMetric::Unknown,
-                        });
-                        self.radial.len() - 1
-                    }
-                };
-                let first_settled = self.first_settled;
-                let is = |m: usize| {
-                    let v = &s.metrics[m];
-                    v.len() == north.len()
-                        && super::is_radial(
-                            &v[..first_settled],
-                            &north[..first_settled],
-                            &east[..first_settled],
-                        )
-                        && v[first_settled..]
-                            .iter()
-                            .zip(&r)
-                            .all(|(a, b)| a.to_bits() == b.to_bits())
-                };
-                let check = &mut self.radial[at];
-                check.metric = match check.metric {
-                    RadialMetric::Unknown => match (0..s.metrics.len()).find(|&m| is(m)) {
-                        Some(m) => RadialMetric::Is(m),
-                        None => RadialMetric::Not,
-                    },
-                    RadialMetric::Is(m) if !is(m) => RadialMetric::Not,
-                    kept => kept,
-                };
-                growth_rate(&self.t_h, &r)
-            }
+    /// Updates which metric is each growth pair's radial error (see [`RadialCheck`]) with one
+    /// run's series at the tables' times.
+    fn check_radial(&mut self, s: &RunSeries) {
+        let first_settled = self.first_settled;
+        for check in &mut self.radial {
+            let (north, east) = (&s.metrics[check.north], &s.metrics[check.east]);
+            let is = |m: usize| {
+                let v = &s.metrics[m];
+                v.len() == north.len()
+                    && super::is_radial(
+                        &v[..first_settled],
+                        &north[..first_settled],
+                        &east[..first_settled],
+                    )
+                    && v[first_settled..]
+                        .iter()
+                        .zip(&north[first_settled..])
+                        .zip(&east[first_settled..])
+                        .all(|((a, n), e)| a.to_bits() == n.hypot(*e).to_bits())
+            };
+            check.metric = match check.metric {
+                RadialMetric::Unknown => match (0..s.metrics.len()).find(|&m| is(m)) {
+                    Some(m) => RadialMetric::Is(m),
+                    None => RadialMetric::Not,
+                },
+                RadialMetric::Is(m) if !is(m) => RadialMetric::Not,
+                kept => kept,
+            };
         }
     }
 

@@ -30,7 +30,12 @@ pub struct StudyView {
     pub metrics: Vec<MetricId>,
     /// The system's per-run summary columns (`runs.parquet`), in order.
     pub summaries: Vec<MetricId>,
+    /// The times of the per-time tables: every output time, or every `study.stats_interval_s`
+    /// (a whole multiple of the output interval; the final time is one).
     pub times_s: Vec<f64>,
+    /// Every output time: the per-run quantities derived from the series (final values,
+    /// growth rates) take them all, whatever the tables' times.
+    pub output_times_s: Vec<f64>,
     pub settling_window_s: f64,
     /// Sampled inputs: (config path with unit, index into `RunRecord::drawn`).
     pub inputs: Vec<(String, usize)>,
@@ -51,6 +56,14 @@ pub struct VerdictColumn {
 impl StudyView {
     pub fn metric_names(&self) -> Vec<String> {
         self.metrics.iter().map(|m| m.name.clone()).collect()
+    }
+
+    /// Every how many output times the per-time tables take one ([`StudyView::times_s`]).
+    pub fn stats_stride(&self) -> usize {
+        match (self.output_times_s.len(), self.times_s.len()) {
+            (outputs, times) if times > 1 && outputs > times => (outputs - 1) / (times - 1),
+            _ => 1,
+        }
     }
 
     /// The horizontal position errors among the metrics.
@@ -80,7 +93,7 @@ pub fn derived_ids(view: &StudyView) -> Vec<(MetricId, DerivedKind)> {
                 without_unit(&metric.name, metric.unit),
                 metric.unit.symbol()
             );
-            if !summary_names.contains(&name.as_str()) && !view.times_s.is_empty() {
+            if !summary_names.contains(&name.as_str()) && !view.output_times_s.is_empty() {
                 let position = final_label.clone();
                 let role = if north {
                     Role::PositionNorth { position }
@@ -164,15 +177,21 @@ fn without_unit(name: &str, unit: Unit) -> &str {
         .unwrap_or(name)
 }
 
+/// The first output time (index into [`StudyView::output_times_s`]) of the settled part.
 pub(crate) fn first_settled(view: &StudyView) -> usize {
-    view.times_s
+    view.output_times_s
         .iter()
         .position(|t| *t >= view.settling_window_s)
         .unwrap_or(0)
 }
 
 fn growth_times(view: &StudyView) -> usize {
-    view.times_s.len() - first_settled(view)
+    view.output_times_s.len() - first_settled(view)
+}
+
+/// Every `stride`-th value of `v` from the first (the statistics times of the output times).
+pub fn every_nth<T: Copy>(v: &[T], stride: usize) -> Vec<T> {
+    v.iter().copied().step_by(stride.max(1)).collect()
 }
 
 /// Every per-run quantity's identity: the system's summaries, then the derived ones.

@@ -82,7 +82,7 @@ pub fn check_disk_for_run(
         out,
         need,
         &doing,
-        "free some space, choose an --out on a larger filesystem, run fewer runs (--runs), or run it as shards (--shard I/N) on machines with their own disks",
+        "free some space, choose an --out on a larger filesystem, run fewer runs (--runs), take the per-time statistics at a coarser interval (study.stats_interval_s, a whole multiple of output_interval_s; the per-run quantities keep every output time), or run it as shards (--shard I/N) on machines with their own disks",
     )
     .map_err(CommandError::BadInput)
 }

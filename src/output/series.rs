@@ -1,5 +1,6 @@
 //! `series.parquet`, for users who plot individual runs: every good run's metrics at the output
-//! times that are whole multiples of `study.series_interval_s` (off unless that key is set).
+//! times that are whole multiples of `study.series_interval_s` (off unless that key is set; a
+//! whole multiple of `study.stats_interval_s` when that is set).
 //! One row per (run, time): `run` (u32), `t_s`, then one column per metric (unit last in its
 //! name), rows in run order then time order. Written while the records stream from the chunk
 //! files, a row group per [`ROW_GROUP_ROWS`] rows, so memory stays bounded; the file sits
@@ -66,8 +67,11 @@ impl SeriesWriter {
         let Some(every_s) = study.series_interval_s else {
             return Ok(None);
         };
-        let times_s = study.output_times_s();
-        let stride = (every_s / study.grid.output_interval_s).round().max(1.0) as usize;
+        // The records hold their series at the tables' times (`study.stats_interval_s`, of
+        // which `series_interval_s` is a whole multiple): indices into those.
+        let times_s = study.stats_times_s();
+        let every_stats_s = study.grid.output_interval_s * study.stats_stride() as f64;
+        let stride = (every_s / every_stats_s).round().max(1.0) as usize;
         let ks: Vec<usize> = (0..times_s.len()).step_by(stride).collect();
         let names = study.system.metric_names();
         let mut units: std::collections::BTreeMap<String, &str> = study
@@ -117,7 +121,8 @@ impl SeriesWriter {
         }))
     }
 
-    /// Adds a block of records (in run order); failed runs have no series and no rows.
+    /// Adds a block of records (in run order, as the chunk files keep them: series at the
+    /// tables' times); failed runs have no series and no rows.
     pub fn add(&mut self, records: &[RunRecord]) -> Result<(), OutputError> {
         for r in records {
             let Ok(s) = &r.outcome else { continue };

@@ -1,5 +1,8 @@
 //! The chunk file's binary format: every record of a chunk bit for bit, framed by a header
-//! and an end mark, closed by a CRC-32 (module docs of [`crate::shard`]).
+//! and an end mark, closed by a CRC-32 (module docs of [`crate::shard`]). The records come
+//! first (run, drawn values, status, per-run quantities or the failure), then the good runs'
+//! series in one block laid out time-major (`[time][metric][run]`), so the tables read a
+//! window of times from a chunk file in one read.
 
 use super::{io, ShardError, ShardManifest};
 use crate::analysis::data::ChunkSeries;
@@ -7,9 +10,12 @@ use crate::record::{FailureKind, RunFailure, RunRecord, RunSeries};
 use std::ops::Range;
 use std::path::Path;
 
-const MAGIC: &[u8; 8] = b"GYROMCK2";
+const MAGIC: &[u8; 8] = b"GYROMCK3";
 /// The magic of the first format, which had no checksum: recognised to say so.
 const MAGIC_V1: &[u8; 8] = b"GYROMCK1";
+/// The magic of the second format (series run-major, beside each record): recognised to say
+/// so.
+const MAGIC_V2: &[u8; 8] = b"GYROMCK2";
 const END: &[u8; 8] = b"GYROMEND";
 
 struct ChunkEncoder(Vec<u8>);
@@ -76,9 +82,26 @@ impl<'a> ChunkDecoder<'a> {
     }
 }
 
-/// The bytes of a chunk file holding `records` (the runs `runs`, in order).
+/// The bytes of a chunk file holding `records` (the runs `runs`, in order). The good runs'
+/// series must share one grid: as many metrics of as many values each (what a study's kernel
+/// gives; panics otherwise).
 pub fn encode_chunk(hash: &str, seed: u64, runs: &Range<usize>, records: &[RunRecord]) -> Vec<u8> {
-    let mut e = ChunkEncoder(Vec::with_capacity(64 + records.len() * 1024));
+    let good: Vec<&RunSeries> = records
+        .iter()
+        .filter_map(|r| r.outcome.as_ref().ok())
+        .collect();
+    let metrics = good.first().map_or(0, |s| s.metrics.len());
+    let times = good
+        .first()
+        .and_then(|s| s.metrics.first())
+        .map_or(0, Vec::len);
+    assert!(
+        good.iter()
+            .all(|s| s.metrics.len() == metrics && s.metrics.iter().all(|m| m.len() == times)),
+        "a chunk's series share one grid"
+    );
+    let series_bytes = 8 * metrics * times * good.len();
+    let mut e = ChunkEncoder(Vec::with_capacity(96 + records.len() * 1024 + series_bytes));
     e.0.extend_from_slice(MAGIC);
     e.bytes(hash.as_bytes());
     e.u64(seed);
@@ -92,10 +115,6 @@ pub fn encode_chunk(hash: &str, seed: u64, runs: &Range<usize>, records: &[RunRe
             Ok(s) => {
                 e.u8(0);
                 e.f64s(&s.summary);
-                e.u64(s.metrics.len() as u64);
-                for m in &s.metrics {
-                    e.f64s(m);
-                }
             }
             Err(f) => {
                 e.u8(1);
@@ -105,6 +124,16 @@ pub fn encode_chunk(hash: &str, seed: u64, runs: &Range<usize>, records: &[RunRe
                     .expect("a known kind");
                 e.u8(kind as u8);
                 e.bytes(f.detail.as_bytes());
+            }
+        }
+    }
+    e.u64(metrics as u64);
+    e.u64(times as u64);
+    e.u64(good.len() as u64);
+    for k in 0..times {
+        for m in 0..metrics {
+            for s in &good {
+                e.0.extend_from_slice(&s.metrics[m][k].to_bits().to_le_bytes());
             }
         }
     }
@@ -124,16 +153,19 @@ pub fn decode_chunk(
     decode_chunk_located(bytes, hash, seed, runs).map(|(records, _)| records)
 }
 
-/// [`decode_chunk`] with where the bytes hold each good run's series: the offset of the first
-/// value of every metric, run after run ([`ChunkSeries::starts`]).
+/// [`decode_chunk`] with where the bytes hold the good runs' series: the byte offset of the
+/// time-major block ([`ChunkSeries::offset`]).
 pub fn decode_chunk_located(
     bytes: &[u8],
     hash: &str,
     seed: u64,
     runs: &Range<usize>,
-) -> Result<(Vec<RunRecord>, Vec<u64>), String> {
+) -> Result<(Vec<RunRecord>, u64), String> {
     if bytes.starts_with(MAGIC_V1) {
         return Err("a chunk file of an earlier gyromc format, without a checksum".into());
+    }
+    if bytes.starts_with(MAGIC_V2) {
+        return Err("a chunk file of an earlier gyromc format (series beside each run)".into());
     }
     if !bytes.starts_with(MAGIC) {
         return Err("not a gyromc chunk file (no header)".into());
@@ -168,7 +200,6 @@ pub fn decode_chunk_located(
         return Err(format!("{n} records for {} runs", runs.len()));
     }
     let mut out = Vec::with_capacity(n);
-    let mut starts = Vec::new();
     for i in runs.clone() {
         let run = d.u64()? as usize;
         if run != i {
@@ -176,18 +207,10 @@ pub fn decode_chunk_located(
         }
         let drawn = d.f64s()?;
         let outcome = match d.u8()? {
-            0 => {
-                let summary = d.f64s()?;
-                let m = d.len(8)?;
-                let metrics = (0..m)
-                    .map(|_| {
-                        // The values follow their count.
-                        starts.push(d.at as u64 + 8);
-                        d.f64s()
-                    })
-                    .collect::<Result<Vec<_>, _>>()?;
-                Ok(RunSeries { metrics, summary })
-            }
+            0 => Ok(RunSeries {
+                metrics: Vec::new(),
+                summary: d.f64s()?,
+            }),
             1 => {
                 let kind = *FailureKind::ALL
                     .get(d.u8()? as usize)
@@ -203,10 +226,41 @@ pub fn decode_chunk_located(
             outcome,
         });
     }
+    let (metrics, times, good) = (d.u64()? as usize, d.u64()? as usize, d.u64()? as usize);
+    if good != out.iter().filter(|r| r.outcome.is_ok()).count() {
+        return Err(format!(
+            "series of {good} runs for another number of good runs"
+        ));
+    }
+    let values = metrics
+        .checked_mul(times)
+        .and_then(|v| v.checked_mul(good))
+        .filter(|v| v.saturating_mul(8) <= bytes.len() - d.at)
+        .ok_or("series beyond the file")?;
+    let offset = d.at as u64;
+    let block = d.take(8 * values)?;
+    let value = |i: usize| {
+        f64::from_bits(u64::from_le_bytes(
+            block[8 * i..8 * i + 8].try_into().expect("8 bytes"),
+        ))
+    };
+    let mut j = 0;
+    for r in &mut out {
+        if let Ok(s) = &mut r.outcome {
+            s.metrics = (0..metrics)
+                .map(|m| {
+                    (0..times)
+                        .map(|k| value((k * metrics + m) * good + j))
+                        .collect()
+                })
+                .collect();
+            j += 1;
+        }
+    }
     if d.take(8)? != END || d.at != bytes.len() {
         return Err("no end mark".into());
     }
-    Ok((out, starts))
+    Ok((out, offset))
 }
 
 pub(super) fn read_chunk(
@@ -224,7 +278,7 @@ pub(super) fn read_chunk_located(
     runs: &Range<usize>,
 ) -> Result<(Vec<RunRecord>, ChunkSeries), ShardError> {
     let bytes = std::fs::read(path).map_err(io(path))?;
-    let (records, starts) =
+    let (records, offset) =
         decode_chunk_located(&bytes, &m.config_hash, m.seed, runs).map_err(|detail| {
             ShardError::Corrupt {
                 path: path.to_path_buf(),
@@ -233,7 +287,8 @@ pub(super) fn read_chunk_located(
         })?;
     let chunk = ChunkSeries {
         path: path.to_path_buf(),
-        starts,
+        offset,
+        runs: records.iter().filter(|r| r.outcome.is_ok()).count(),
     };
     Ok((records, chunk))
 }

@@ -2,8 +2,9 @@
 //! complete, its checksum; read, written, and the command that finishes the shard.
 
 use super::{io, shard_dir, ShardError, ShardSpec};
+use crate::analysis::data::chunk_runs_for;
 use crate::output;
-use crate::runner::{self, CHUNK_RUNS};
+use crate::runner;
 use crate::study::Study;
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
@@ -61,7 +62,7 @@ impl ShardManifest {
             shard_count: spec.count,
             run_start: range.start,
             run_end: range.end,
-            chunk_runs: CHUNK_RUNS,
+            chunk_runs: chunk_runs_for(study.runs),
             complete: false,
             chunks_done: Vec::new(),
             runs_failed: None,
@@ -187,4 +188,24 @@ pub fn finished_manifest(out: &Path, spec: ShardSpec) -> Result<ShardManifest, S
         path: dir.join("manifest.json"),
         detail: "shard manifest vanished".into(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::analysis::data::chunk_runs_for;
+    use crate::runner::CHUNK_RUNS;
+
+    /// Small studies are cut into the runner's chunks; large ones into whole multiples of them,
+    /// about 2 048 files, at most 32× as long.
+    #[test]
+    fn chunks_are_the_runners_up_to_16384_runs_then_grow_to_about_2048_files() {
+        assert_eq!(chunk_runs_for(1), CHUNK_RUNS);
+        assert_eq!(chunk_runs_for(16_383), CHUNK_RUNS);
+        assert_eq!(chunk_runs_for(100_000), 6 * CHUNK_RUNS);
+        assert_eq!(chunk_runs_for(1_000_000), 32 * CHUNK_RUNS);
+        for runs in [20_000_usize, 100_000, 300_000, 500_000] {
+            let files = runs.div_ceil(chunk_runs_for(runs));
+            assert!((2048..4096).contains(&files), "{runs} runs: {files} files");
+        }
+    }
 }

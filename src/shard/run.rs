@@ -7,6 +7,7 @@ use super::{
     chunk_path, encode_chunk, io, is_chunk_name, read_manifest, ShardError, ShardManifest,
     ShardSpec,
 };
+use crate::analysis::data::RunCondenser;
 use crate::output;
 use crate::record::RunRecord;
 use crate::runner;
@@ -119,9 +120,13 @@ pub fn run_shard(
     }
     let failed = Mutex::new(None::<ShardError>);
     let runs_failed = AtomicUsize::new(kept_failed);
+    // Each run's per-run quantities are computed here, from its series at every output time,
+    // and only the series the per-time tables read are kept (`study.stats_interval_s`).
+    let condenser = RunCondenser::new(&study.view());
     let write_chunk = |c: Range<usize>, records: Vec<RunRecord>| {
         let f = records.iter().filter(|r| r.outcome.is_err()).count();
         runs_failed.fetch_add(f, Ordering::SeqCst);
+        let records: Vec<RunRecord> = records.into_iter().map(|r| condenser.condense(r)).collect();
         let bytes = encode_chunk(&manifest.config_hash, manifest.seed, &c, &records);
         if let Err(e) = output::write::write_bytes_unsynced(&chunk_path(&dir, &c), &bytes) {
             failed.lock().unwrap().get_or_insert(e.into());

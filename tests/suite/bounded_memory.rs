@@ -25,6 +25,7 @@ fn view() -> StudyView {
         ],
         summaries: vec![MetricId::new("final_deg", Unit::Deg, Role::Angle)],
         times_s: (0..TIMES).map(|k| 60.0 * k as f64).collect(),
+        output_times_s: (0..TIMES).map(|k| 60.0 * k as f64).collect(),
         settling_window_s: 600.0,
         inputs: vec![],
         verdicts: Vec::new(),

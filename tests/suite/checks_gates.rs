@@ -187,6 +187,7 @@ fn synthetic_view() -> StudyView {
             MetricId::new("pass_heading", Unit::Flag, Role::PassFlag),
         ],
         times_s: vec![0.0, 60.0],
+        output_times_s: vec![0.0, 60.0],
         settling_window_s: 0.0,
         inputs: vec![("compass.x".into(), 0)],
         verdicts: Vec::new(),

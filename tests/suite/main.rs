@@ -45,6 +45,7 @@ mod series_table;
 mod shards;
 mod specifications;
 mod statistics_hand_computed;
+mod stats_interval;
 mod step_convergence;
 mod theodolite_closed_forms;
 mod theodolite_config;

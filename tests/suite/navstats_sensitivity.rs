@@ -111,6 +111,7 @@ fn a_full_circle_angle_enters_as_sin_and_cos_and_recovers_src_of_a_cosine_model(
         metrics: vec![],
         summaries: vec![MetricId::new("y_s", Unit::S, Role::Scalar)],
         times_s: vec![],
+        output_times_s: vec![],
         settling_window_s: 0.0,
         inputs: vec![("current.set_deg".into(), 0), ("log.bias_kn".into(), 1)],
         verdicts: Vec::new(),

@@ -109,7 +109,11 @@ fn chunk_files_hold_every_record_bit_for_bit() {
             run: 5,
             drawn: vec![1.5, f64::NAN, -0.0, f64::from_bits(0x7ff8_dead_beef_0001)],
             outcome: Ok(RunSeries {
-                metrics: vec![vec![0.1, f64::INFINITY, 1e-310], vec![], vec![-3.0]],
+                metrics: vec![
+                    vec![0.1, f64::INFINITY, 1e-310],
+                    vec![-0.0, f64::NAN, 5e300],
+                    vec![-3.0, 1.0, f64::MIN_POSITIVE],
+                ],
                 summary: vec![f64::NEG_INFINITY, 2.0],
             }),
         },

@@ -11,6 +11,7 @@ fn stats_over_runs(records: &[RunRecord], times_s: &[f64]) -> Vec<StatsRow> {
         metrics: gyromc::systems::marine::metrics(),
         summaries: vec![],
         times_s: times_s.to_vec(),
+        output_times_s: times_s.to_vec(),
         settling_window_s: 0.0,
         inputs: vec![],
         verdicts: Vec::new(),
