@@ -173,7 +173,7 @@ impl Study {
     /// and per-run quantities, with their copies in `runs.parquet`'s frame) grow with the runs;
     /// the rest is a bounded working set: the series held, one window, a group of runs being
     /// transposed, and the per-time tables. Measured on the 24-h tolerance study: 139 MB peak
-    /// at 2 000 runs, 181 MB at 20 000 runs (a window read from the chunk files takes up to
+    /// at 2 000 runs, 281 MB at 20 000 runs (a window read from the chunk files takes up to
     /// the in-memory limit).
     pub fn memory_estimate_bytes(&self) -> f64 {
         self.memory_working_bytes() + self.memory_rows_bytes()
