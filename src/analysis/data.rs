@@ -44,16 +44,16 @@ pub const WINDOW_BYTES: usize = 32 << 20;
 /// Name of the spill file in a results directory (removed when the tables are written).
 pub const SPILL_FILE: &str = ".gyromc-series.spill";
 
-/// Runs per chunk the runner hands a thread and a chunk file holds at least (the runner's
-/// `CHUNK_RUNS`: one block of the lane kernel).
-const BASE_CHUNK_RUNS: usize = 8;
+/// Runs per chunk the runner hands a thread and a chunk file holds at least (one block of the
+/// lane kernel).
+const BASE_CHUNK_RUNS: usize = crate::runner::CHUNK_RUNS;
 /// Chunk files a study of many runs is cut into, about: beyond it the chunks grow instead.
 const CHUNK_FILES: usize = 2048;
 /// Most runs of a chunk, in units of [`BASE_CHUNK_RUNS`].
 const MAX_CHUNK_FACTOR: usize = 32;
 
 /// Runs per chunk file of a study of `runs` runs: 8 up to 16 384 runs, then a whole multiple
-/// of 8 so that the study has about [`CHUNK_FILES`] chunk files (at most 256 runs a chunk). A
+/// of 8 so that the study has about 2 048 chunk files (at most 256 runs a chunk). A
 /// window of the tables' times costs one read per chunk file, so fewer, larger files keep the
 /// statistics' reads from growing with the square of the runs; a chunk of 256 runs is a few
 /// seconds of work lost to a kill. The tables do not depend on it (records are taken in run
