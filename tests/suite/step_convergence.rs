@@ -425,8 +425,7 @@ fn auto_step_starts_at_the_longest_step_the_swing_and_sea_periods_admit_at_8_ste
     let shipped = std::fs::read_to_string(path).unwrap();
     let with_step = |step: &str| {
         shipped
-            .replace("step_s = 0.075", &format!("step_s = {step}"))
-            .replace("noise_interval_s = 0.075", "noise_interval_s = 0.6")
+            .replace("step_s = \"auto\"", &format!("step_s = {step}\nnoise_interval_s = 0.6"))
     };
     let s = gyromc::study::parse_study(
         &with_step("\"auto\"\nauto_step_largest_s = 0.6"),
