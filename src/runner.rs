@@ -24,8 +24,9 @@ pub fn simulate_run(study: &Study, run: usize) -> RunRecord {
 }
 
 /// Runs handed to a thread at a time: large enough to amortise scheduling, small enough to
-/// balance 2 cores on a short smoke study.
-pub const CHUNK_RUNS: usize = 8;
+/// balance 2 cores on a short smoke study (the least runs a chunk file holds, defined beside
+/// the chunk files' layout).
+pub const CHUNK_RUNS: usize = crate::analysis::data::BASE_CHUNK_RUNS;
 
 /// The runs `runs` of a study as one block of records, in run order: the unit of work the
 /// runner hands to a thread, and the shape in which records leave the kernel (a batched

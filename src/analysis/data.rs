@@ -44,9 +44,9 @@ pub const WINDOW_BYTES: usize = 32 << 20;
 /// Name of the spill file in a results directory (removed when the tables are written).
 pub const SPILL_FILE: &str = ".gyromc-series.spill";
 
-/// Runs per chunk the runner hands a thread and a chunk file holds at least (one block of the
-/// lane kernel).
-const BASE_CHUNK_RUNS: usize = crate::runner::CHUNK_RUNS;
+/// Runs per chunk the runner hands a thread (`runner::CHUNK_RUNS`) and a chunk file holds at
+/// least (one block of the lane kernel).
+pub const BASE_CHUNK_RUNS: usize = 8;
 /// Chunk files a study of many runs is cut into, about: beyond it the chunks grow instead.
 const CHUNK_FILES: usize = 2048;
 /// Most runs of a chunk, in units of [`BASE_CHUNK_RUNS`].
