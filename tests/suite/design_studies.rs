@@ -600,6 +600,7 @@ fn same_tables(a: &Path, b: &Path) {
         "cells.parquet",
         "cell_differences.parquet",
         "allocation.parquet",
+        "frontier.parquet",
     ] {
         let (x, y) = (read_parquet(&a.join(t)), read_parquet(&b.join(t)));
         assert!(

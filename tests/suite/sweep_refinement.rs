@@ -134,9 +134,10 @@ fn col_str(df: &DataFrame, name: &str) -> Vec<String> {
 #[test]
 fn refined_run_brackets_within_the_resolution_on_fresh_confirmation_runs_for_any_thread_count() {
     let path = with_specification("refine_run", "resolution = 1.0");
-    let mut tables = Vec::new();
+    let (mut tables, mut outs) = (Vec::new(), Vec::new());
     for threads in ["1", "2"] {
         let out = tmp(&format!("refine_run_out_{threads}"));
+        outs.push(out.clone());
         let o = gyromc(&[
             "run",
             path.to_str().unwrap(),
@@ -212,6 +213,35 @@ fn refined_run_brackets_within_the_resolution_on_fresh_confirmation_runs_for_any
             if level[*k] == hi[i] {
                 assert!(lower[*k] < 0.95, "{}", lower[*k]);
             }
+        }
+    }
+    // The frontier: every row feasible by its own bound, no row dominated by another (at
+    // least as large in both variables), and every confirmed damping level on it or
+    // dominated by a row of it.
+    let f = read_parquet(&outs[0].join("frontier.parquet"));
+    let (fp, fd) = (
+        col_f64(&f, "compass.pendulosity_n_m.tol_pct"),
+        col_f64(&f, damping),
+    );
+    assert!(!fp.is_empty());
+    assert!(col_f64(&f, "lower_95").iter().all(|l| *l >= 0.95));
+    for a in 0..fp.len() {
+        for b in 0..fp.len() {
+            assert!(
+                a == b || !(fp[b] >= fp[a] && fd[b] >= fd[a]),
+                "row {a} dominated by row {b}"
+            );
+        }
+    }
+    for &i in &damping_rows {
+        if lo[i].is_finite() {
+            let p: f64 = fixed[i].rsplit("= ").next().unwrap().parse().unwrap();
+            assert!(
+                (0..fp.len()).any(|k| fp[k] >= p && fd[k] >= lo[i]),
+                "line {}: {} not on the frontier",
+                fixed[i],
+                lo[i]
+            );
         }
     }
 }
