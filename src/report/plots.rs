@@ -1061,11 +1061,13 @@ where
         let px = |(x, y): (f64, f64)| -> (i32, i32) {
             let fx = (level_position(&xs, x) + 0.5) / nx as f64;
             let fy = (level_position(&ys, y) + 0.5) / ny as f64;
-            ((fx * w as f64).round() as i32, ((1.0 - fy) * h as f64).round() as i32)
+            (
+                (fx * w as f64).round() as i32,
+                ((1.0 - fy) * h as f64).round() as i32,
+            )
         };
         // The staircase, closed to the plot's left and bottom edges: the region it bounds.
-        let mut line: Vec<(i32, i32)> =
-            frontier_staircase(frontier).into_iter().map(px).collect();
+        let mut line: Vec<(i32, i32)> = frontier_staircase(frontier).into_iter().map(px).collect();
         if let (Some(&(_, y_first)), Some(&(x_last, _))) = (line.first(), line.last()) {
             line.insert(0, (0, y_first));
             line.push((x_last, h as i32));

@@ -159,11 +159,22 @@ mod tests {
     fn clopper_pearson_lower_equals_the_two_sided_intervals_lower_end_at_twice_the_tail() {
         // Oracle: the full-sum interval's lower end at level 1 − 2·tail solves the same
         // equation P(X ≥ k | p) = tail; the tail sum must agree to 1e-9.
-        for (k, n) in [(1, 1), (1, 10), (5, 10), (95, 100), (970, 1000), (1000, 1000), (3800, 4000)] {
+        for (k, n) in [
+            (1, 1),
+            (1, 10),
+            (5, 10),
+            (95, 100),
+            (970, 1000),
+            (1000, 1000),
+            (3800, 4000),
+        ] {
             for tail in [0.025, 0.05] {
                 let full = clopper_pearson(k, n, 1.0 - 2.0 * tail).0;
                 let fast = clopper_pearson_lower(k, n, tail);
-                assert!((full - fast).abs() < 1e-9, "k {k} n {n} tail {tail}: {full} vs {fast}");
+                assert!(
+                    (full - fast).abs() < 1e-9,
+                    "k {k} n {n} tail {tail}: {full} vs {fast}"
+                );
             }
         }
         assert_eq!(clopper_pearson_lower(0, 50, 0.05), 0.0);

@@ -8,8 +8,14 @@ use crate::output::tables::nullable;
 use polars::prelude::*;
 
 pub fn refined_frame(d: &Sweep, rows: &[refine_runs::LineResult]) -> PolarsResult<DataFrame> {
-    let spec = d.specification.as_ref().expect("a refinement has a specification");
-    let (req, res) = (spec.required_probability, spec.resolution.unwrap_or(f64::NAN));
+    let spec = d
+        .specification
+        .as_ref()
+        .expect("a refinement has a specification");
+    let (req, res) = (
+        spec.required_probability,
+        spec.resolution.unwrap_or(f64::NAN),
+    );
     let r = |f: fn(&refine::LineRefinement) -> f64| {
         nullable(rows.iter().map(move |x| f(&x.refinement)))
     };
@@ -68,19 +74,25 @@ pub fn looks_frame(_: &Sweep, rows: &[refine_runs::LineResult]) -> PolarsResult<
         vec![
             Column::new(
                 "variable".into(),
-                looks.iter().map(|(x, _)| x.variable.as_str()).collect::<Vec<_>>(),
+                looks
+                    .iter()
+                    .map(|(x, _)| x.variable.as_str())
+                    .collect::<Vec<_>>(),
             ),
             Column::new(
                 "fixed".into(),
-                looks.iter().map(|(x, _)| x.fixed.as_str()).collect::<Vec<_>>(),
+                looks
+                    .iter()
+                    .map(|(x, _)| x.fixed.as_str())
+                    .collect::<Vec<_>>(),
             ),
-            Column::new(
-                "look".into(),
-                (0..looks.len() as u32).collect::<Vec<_>>(),
-            ),
+            Column::new("look".into(), (0..looks.len() as u32).collect::<Vec<_>>()),
             Column::new(
                 "stage".into(),
-                looks.iter().map(|(_, l)| l.stage.name()).collect::<Vec<_>>(),
+                looks
+                    .iter()
+                    .map(|(_, l)| l.stage.name())
+                    .collect::<Vec<_>>(),
             ),
             Column::new(
                 "level".into(),
@@ -88,7 +100,10 @@ pub fn looks_frame(_: &Sweep, rows: &[refine_runs::LineResult]) -> PolarsResult<
             ),
             Column::new(
                 "first_run".into(),
-                looks.iter().map(|(_, l)| l.first_run as u64).collect::<Vec<_>>(),
+                looks
+                    .iter()
+                    .map(|(_, l)| l.first_run as u64)
+                    .collect::<Vec<_>>(),
             ),
             Column::new(
                 "runs".into(),
@@ -96,7 +111,10 @@ pub fn looks_frame(_: &Sweep, rows: &[refine_runs::LineResult]) -> PolarsResult<
             ),
             Column::new(
                 "passed".into(),
-                looks.iter().map(|(_, l)| l.passed as u64).collect::<Vec<_>>(),
+                looks
+                    .iter()
+                    .map(|(_, l)| l.passed as u64)
+                    .collect::<Vec<_>>(),
             ),
             Column::new(
                 "probability".into(),
@@ -129,7 +147,9 @@ pub fn frontier_frame(d: &Sweep, rows: &[FrontierPoint]) -> PolarsResult<DataFra
         cols.push(match v.is_categorical() {
             true => Column::new(
                 v.path.as_str().into(),
-                rows.iter().map(|p| v.label(p.values[j])).collect::<Vec<_>>(),
+                rows.iter()
+                    .map(|p| v.label(p.values[j]))
+                    .collect::<Vec<_>>(),
             ),
             false => Column::new(
                 v.path.as_str().into(),

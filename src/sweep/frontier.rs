@@ -223,7 +223,10 @@ mod tests {
     }
 
     /// A 3 × 3 grid whose cell (a, b) is feasible exactly when a + b ≤ 4 (levels 1, 2, 3).
-    fn staircase(cost_a: Option<f64>, cost_b: Option<f64>) -> (SweepConfig, Vec<CellCoords>, Vec<CellVerdict>) {
+    fn staircase(
+        cost_a: Option<f64>,
+        cost_b: Option<f64>,
+    ) -> (SweepConfig, Vec<CellCoords>, Vec<CellVerdict>) {
         let sweep = SweepConfig {
             design: DesignKind::FullFactorial,
             variables: vec![
@@ -258,8 +261,14 @@ mod tests {
         let f = frontier(&spec(), &sweep, &cells, &verdicts, &[]);
         let points: Vec<(f64, f64)> = f.iter().map(|p| (p.values[0], p.values[1])).collect();
         assert_eq!(points, vec![(1.0, 3.0), (2.0, 2.0), (3.0, 1.0)]);
-        assert_eq!(f.iter().map(|p| p.cost).collect::<Vec<_>>(), vec![20.0, 11.0, 2.0]);
-        assert_eq!(f.iter().map(|p| p.cheapest).collect::<Vec<_>>(), vec![false, false, true]);
+        assert_eq!(
+            f.iter().map(|p| p.cost).collect::<Vec<_>>(),
+            vec![20.0, 11.0, 2.0]
+        );
+        assert_eq!(
+            f.iter().map(|p| p.cheapest).collect::<Vec<_>>(),
+            vec![false, false, true]
+        );
         let (sweep, cells, verdicts) = staircase(Some(1.0), Some(10.0));
         let f = frontier(&spec(), &sweep, &cells, &verdicts, &[]);
         assert!(f[0].cheapest && !f[2].cheapest);
@@ -276,10 +285,7 @@ mod tests {
         // counts and bound.
         use crate::sweep::refine::{LineRefinement, Look};
         let (sweep, cells, verdicts) = staircase(None, None);
-        let line_cell = cells
-            .iter()
-            .position(|c| c.values == [2.0, 1.0])
-            .unwrap();
+        let line_cell = cells.iter().position(|c| c.values == [2.0, 1.0]).unwrap();
         let look = Look {
             level: 2.5,
             stage: Stage::Confirmation,
@@ -307,11 +313,17 @@ mod tests {
             },
         };
         let f = frontier(&spec(), &sweep, &cells, &verdicts, &[refined]);
-        let points: Vec<(f64, f64, &str)> =
-            f.iter().map(|p| (p.values[0], p.values[1], p.source)).collect();
+        let points: Vec<(f64, f64, &str)> = f
+            .iter()
+            .map(|p| (p.values[0], p.values[1], p.source))
+            .collect();
         assert_eq!(
             points,
-            vec![(1.0, 3.0, "grid"), (2.0, 2.5, "refined"), (3.0, 1.0, "grid")]
+            vec![
+                (1.0, 3.0, "grid"),
+                (2.0, 2.5, "refined"),
+                (3.0, 1.0, "grid")
+            ]
         );
         assert_eq!((f[1].passed, f[1].runs, f[1].lower), (2900, 3000, 0.961));
     }

@@ -573,7 +573,13 @@ mod tests {
     /// A coverage study: `reps` repetitions of the whole procedure (grid, search, confirmation)
     /// on the closed form `p`; the fraction whose claim is true (no claim is true), and the
     /// fraction that tested a level beyond x* in confirmation.
-    fn coverage(p: fn(f64) -> f64, x_star: f64, grid: &[f64], s: &Settings, reps: u64) -> (f64, f64) {
+    fn coverage(
+        p: fn(f64) -> f64,
+        x_star: f64,
+        grid: &[f64],
+        s: &Settings,
+        reps: u64,
+    ) -> (f64, f64) {
         let (mut covered, mut beyond) = (0usize, 0usize);
         for rep in 0..reps {
             let r = run_one(1000 + rep, p, grid, s);
@@ -588,7 +594,8 @@ mod tests {
     }
 
     #[test]
-    fn refined_allocation_coverage_matches_the_exact_binomial_tail_and_is_at_least_95_percent_on_a_step() {
+    fn refined_allocation_coverage_matches_the_exact_binomial_tail_and_is_at_least_95_percent_on_a_step(
+    ) {
         // Closed form `step`: p = 0.99 up to x* = 10, 0.9499 beyond, so the statement
         // "p(L) ≥ 0.95" is true exactly when L ≤ 10. The lattice (step 1 from the grid level
         // 5) tests 11 as its first level beyond x* in most repetitions; with common random
@@ -610,17 +617,23 @@ mod tests {
         let q = upper_tail_exact(k_t, 1000, 0.9499);
         let expected = 1.0 - q * beyond;
         let se = (expected * (1.0 - expected) / reps as f64).sqrt();
-        eprintln!("step: coverage {cov}, expected {expected:.4} (q {q:.4}, tested beyond x* {beyond})");
+        eprintln!(
+            "step: coverage {cov}, expected {expected:.4} (q {q:.4}, tested beyond x* {beyond})"
+        );
         // Sharp: most repetitions reach a level where a false claim can happen, and there
         // the false-claim probability is near the 5 % the test allows.
         assert!(beyond >= 0.5, "tested beyond x* in {beyond}");
         assert!(q > 0.02 && q <= 0.05, "q {q}");
-        assert!((cov - expected).abs() <= 3.0 * se, "coverage {cov} vs exact {expected} ± {se}");
+        assert!(
+            (cov - expected).abs() <= 3.0 * se,
+            "coverage {cov} vs exact {expected} ± {se}"
+        );
         assert!(cov >= 0.95, "coverage {cov}");
     }
 
     #[test]
-    fn refined_allocation_covers_the_linear_closed_form_in_at_least_95_percent_of_500_repetitions() {
+    fn refined_allocation_covers_the_linear_closed_form_in_at_least_95_percent_of_500_repetitions()
+    {
         // Closed form `linear`: p(x) = 1 − 0.005 x meets 0.95 up to x* = 10 exactly. At the
         // resolution 0.25 the lattice holds 10 and 10.25 (p = 0.94875): a false claim needs
         // 10.25's bound to reach 0.95 on m = 2000 fresh runs, at most P(X ≥ k_t), X ~
@@ -675,7 +688,10 @@ mod tests {
         }
         assert_eq!(spent, (r.looks.len() - before) * 2000);
         // Nothing more to do on a bracketed line.
-        assert_eq!(extend_confirmation(&mut r, &short, 40_000, &mut source), Ok(0));
+        assert_eq!(
+            extend_confirmation(&mut r, &short, 40_000, &mut source),
+            Ok(0)
+        );
     }
 
     #[test]

@@ -131,12 +131,10 @@ pub fn refine_sweep(
             all.extend(lines(&d.cells, j).into_iter().map(|l| (j, l)));
         }
     }
-    let fraction = |k: usize| {
-        grid[k].iter().filter(|p| **p).count() as f64 / grid[k].len().max(1) as f64
-    };
-    let straddles = |line: &[usize], t: f64| {
-        fraction(line[0]) >= t && line.iter().any(|k| fraction(*k) < t)
-    };
+    let fraction =
+        |k: usize| grid[k].iter().filter(|p| **p).count() as f64 / grid[k].len().max(1) as f64;
+    let straddles =
+        |line: &[usize], t: f64| fraction(line[0]) >= t && line.iter().any(|k| fraction(*k) < t);
     let confirmation = |share: usize| {
         spec.confirmation_runs.map_or_else(
             || (share / 12 / per_cell.max(1)).max(1) * per_cell,

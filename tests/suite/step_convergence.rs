@@ -424,8 +424,10 @@ fn auto_step_starts_at_the_longest_step_the_swing_and_sea_periods_admit_at_8_ste
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/compliance_a821_rolling.toml");
     let shipped = std::fs::read_to_string(path).unwrap();
     let with_step = |step: &str| {
-        shipped
-            .replace("step_s = \"auto\"", &format!("step_s = {step}\nnoise_interval_s = 0.6"))
+        shipped.replace(
+            "step_s = \"auto\"",
+            &format!("step_s = {step}\nnoise_interval_s = 0.6"),
+        )
     };
     let s = gyromc::study::parse_study(
         &with_step("\"auto\"\nauto_step_largest_s = 0.6"),

@@ -6,9 +6,9 @@
 //! procedure's unit tests (`sweep::refine`).
 
 use crate::common::{gyromc, read_parquet, tmp};
+use gyromc::study::Overrides;
 use gyromc::sweep::refine_runs::level_passes;
 use gyromc::sweep::{load, Loaded, Sweep};
-use gyromc::study::Overrides;
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -150,7 +150,10 @@ fn refined_run_brackets_within_the_resolution_on_fresh_confirmation_runs_for_any
         ]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let stdout = String::from_utf8_lossy(&o.stdout).to_string();
-        assert!(stdout.contains("refined allocation (resolution 1"), "{stdout}");
+        assert!(
+            stdout.contains("refined allocation (resolution 1"),
+            "{stdout}"
+        );
         let refined = read_parquet(&out.join("allocation_refined.parquet"));
         let looks = read_parquet(&out.join("refinement_looks.parquet"));
         let manifest: serde_json::Value =
@@ -159,7 +162,10 @@ fn refined_run_brackets_within_the_resolution_on_fresh_confirmation_runs_for_any
         tables.push((refined, looks, manifest));
     }
     let (refined, looks, manifest) = &tables[0];
-    assert!(refined.equals_missing(&tables[1].0), "threads change the refinement");
+    assert!(
+        refined.equals_missing(&tables[1].0),
+        "threads change the refinement"
+    );
     assert!(looks.equals_missing(&tables[1].1));
     // Budget: ten times the grid's 12 × 100 runs, the grid's included.
     let spent: u64 = col_u64(refined, "runs_search").iter().sum::<u64>()
@@ -167,7 +173,10 @@ fn refined_run_brackets_within_the_resolution_on_fresh_confirmation_runs_for_any
     assert!(spent + 1200 <= 12_000, "{spent}");
     assert_eq!(manifest["sweep"]["refinement_runs"].as_u64(), Some(spent));
     let status = col_str(refined, "status");
-    let (lo, hi) = (col_f64(refined, "bracket_lo"), col_f64(refined, "bracket_hi"));
+    let (lo, hi) = (
+        col_f64(refined, "bracket_lo"),
+        col_f64(refined, "bracket_hi"),
+    );
     let variable = col_str(refined, "variable");
     let fixed = col_str(refined, "fixed");
     let damping = "compass.vertical_damping_n_m.tol_pct";
@@ -179,10 +188,18 @@ fn refined_run_brackets_within_the_resolution_on_fresh_confirmation_runs_for_any
     for &i in &damping_rows {
         assert_ne!(status[i], "all_levels_meet");
         if status[i] == "refined" {
-            assert!((hi[i] - lo[i] - 1.0).abs() < 1e-9, "row {i}: {} … {}", lo[i], hi[i]);
+            assert!(
+                (hi[i] - lo[i] - 1.0).abs() < 1e-9,
+                "row {i}: {} … {}",
+                lo[i],
+                hi[i]
+            );
         }
     }
-    assert!(damping_rows.iter().any(|i| status[*i] == "refined"), "{status:?}");
+    assert!(
+        damping_rows.iter().any(|i| status[*i] == "refined"),
+        "{status:?}"
+    );
     // Each line's confirmation looks: all on the same runs, past every search look's runs,
     // the claimed level's bound ≥ 0.95 and the failed level's below.
     let (lv, lf) = (col_str(looks, "variable"), col_str(looks, "fixed"));
