@@ -1,4 +1,4 @@
-//! The engine side of a refinement ([`super::refine`]): which lines are refined and with how
+//! The engine side of a refinement ([`mod@super::refine`]): which lines are refined and with how
 //! many runs each, a cell read at each new level, its runs simulated, and the specification's
 //! pass flags handed to the procedure.
 //!
