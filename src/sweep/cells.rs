@@ -17,6 +17,17 @@ pub struct CellQuantities {
 }
 
 impl CellQuantities {
+    /// The per-run values of the column a specification judges (its quantity, checked to be
+    /// one of the cell's columns when the sweep was loaded).
+    pub fn specified(&self, quantity: &str) -> &[f64] {
+        &self
+            .columns
+            .iter()
+            .find(|(id, _)| id.name == quantity)
+            .expect("specification quantity checked at load")
+            .1
+    }
+
     pub fn of(view: &StudyView, data: &StudyData) -> CellQuantities {
         CellQuantities {
             columns: per_run_columns(view, data),

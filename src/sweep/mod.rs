@@ -290,12 +290,7 @@ pub fn refine(
         .zip(runs)
         .map(|(study, (data, _))| {
             let q = CellQuantities::of(&study.view(), data);
-            let values = &q
-                .columns
-                .iter()
-                .find(|(id, _)| id.name == spec.quantity)
-                .expect("specification quantity checked at load")
-                .1;
+            let values = q.specified(&spec.quantity);
             refine_runs::pass_flags(spec, values)
         })
         .collect();
@@ -408,12 +403,7 @@ pub fn write_sweep(
         let checks = cell_checks(&t.checks);
         cell_gates.push(t.checks);
         verdicts.push(design.specification.as_ref().map(|spec| {
-            let values = &q
-                .columns
-                .iter()
-                .find(|(id, _)| id.name == spec.quantity)
-                .expect("specification quantity checked at load")
-                .1;
+            let values = q.specified(&spec.quantity);
             cell_verdict(spec, values)
         }));
         cell_rows.push((stats, checks));

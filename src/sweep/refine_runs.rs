@@ -230,12 +230,7 @@ pub fn level_passes(
             .map_err(|e| RefineError::Threads(e.to_string()))?;
         let data = StudyData::from_records(&view, &ran.records);
         let q = CellQuantities::of(&view, &data);
-        let values = &q
-            .columns
-            .iter()
-            .find(|(id, _)| id.name == spec.quantity)
-            .expect("specification quantity checked at load")
-            .1;
+        let values = q.specified(&spec.quantity);
         out.extend(pass_flags(spec, values));
     }
     Ok(out)
