@@ -325,7 +325,11 @@ fn command(command: Command, text: &mut ConsoleText) -> Result<(), CommandError>
                     if strict {
                         app::make_strict(s);
                     }
-                    choose_step_now(s)
+                    let choice = choose_step_now(s);
+                    if let Some(c) = &choice {
+                        gyromc::verify::auto_step::keep_pilot_runs(s, c);
+                    }
+                    choice
                 }
                 Loaded::Sweep(d) => {
                     if strict {

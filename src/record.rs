@@ -264,6 +264,27 @@ pub struct RunRecord {
     pub outcome: Result<RunSeries, RunFailure>,
 }
 
+/// Runs 0..n of a study already made at `step_s` (the automatic step's pilot at the chosen
+/// step), which the runner takes instead of simulating them again: every record is what
+/// simulating its run at that step gives, bit for bit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KeptRuns {
+    pub step_s: f64,
+    /// Runs 0..records.len(), in run order.
+    pub records: Vec<RunRecord>,
+}
+
+impl KeptRuns {
+    /// The kept records of `runs` at `step_s`: a prefix of the range (empty when the step
+    /// differs or the range starts past the kept runs).
+    pub fn prefix_of(&self, runs: &std::ops::Range<usize>, step_s: f64) -> &[RunRecord] {
+        if step_s != self.step_s || runs.start >= self.records.len() {
+            return &[];
+        }
+        &self.records[runs.start..runs.end.min(self.records.len())]
+    }
+}
+
 /// Failures counted by kind, in [`FailureKind::ALL`] order, kinds with none left out.
 pub fn failures_by_kind<'a>(
     failures: impl IntoIterator<Item = &'a RunFailure>,

@@ -31,8 +31,26 @@ pub const CHUNK_RUNS: usize = crate::analysis::data::BASE_CHUNK_RUNS;
 /// The runs `runs` of a study as one block of records, in run order: the unit of work the
 /// runner hands to a thread, and the shape in which records leave the kernel (a batched
 /// kernel may step the block's runs together; sharding and resume store and reload blocks).
-/// Every record is the same as `simulate_run` gives for its index.
+/// Every record is the same as `simulate_run` gives for its index; runs the study keeps
+/// ([`Study::kept_runs`]: the automatic step's pilot) are taken, not simulated again.
 pub fn simulate_chunk(study: &Study, runs: std::ops::Range<usize>) -> Vec<RunRecord> {
+    let kept = study
+        .kept_runs
+        .as_ref()
+        .map_or(&[][..], |k| k.prefix_of(&runs, study.grid.step_s));
+    if kept.is_empty() {
+        return simulate_fresh(study, runs);
+    }
+    let mut records = kept.to_vec();
+    let rest = runs.start + kept.len()..runs.end;
+    if !rest.is_empty() {
+        records.extend(simulate_fresh(study, rest));
+    }
+    records
+}
+
+/// [`simulate_chunk`] without the kept runs.
+fn simulate_fresh(study: &Study, runs: std::ops::Range<usize>) -> Vec<RunRecord> {
     let mut drawn: Vec<Vec<f64>> = runs
         .clone()
         .map(|_| vec![f64::NAN; study.params.len()])

@@ -66,6 +66,11 @@ pub struct Study {
     /// config hash of a study without any is unchanged.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub designs: Vec<DesignInclude>,
+    /// Runs already made at the study's step (the automatic step's pilot), taken by the
+    /// runner instead of simulating them again; set only by `run`
+    /// ([`crate::verify::auto_step::keep_pilot_runs`]).
+    #[serde(skip)]
+    pub kept_runs: Option<crate::record::KeptRuns>,
 }
 
 #[allow(clippy::borrowed_box)] // serde's `serialize_with` hands over `&` of the field's type
@@ -515,6 +520,7 @@ fn read_study(
             sampling: SamplingPlan::default(),
             params: Vec::new(),
             designs: Vec::new(),
+            kept_runs: None,
         },
         check_specs,
     ))

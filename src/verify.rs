@@ -22,8 +22,10 @@ pub struct QuantityStepError {
     /// max over runs of |q(h) − q(h/2)|, in the column's unit (for a pass flag: runs whose
     /// verdict differs).
     pub max_abs_h_vs_half: f64,
-    /// max over runs of |q(h/2) − q(h/4)|.
-    pub max_abs_half_vs_quarter: f64,
+    /// The second difference the observed order is taken from: max over runs of
+    /// |q(h/2) − q(h/4)| or of |q(2h) − q(h)| ([`OrderFrom`]).
+    pub max_abs_other_pair: f64,
+    pub order_from: OrderFrom,
     /// |p95(h) − p95(h/2)| over the sampled runs (the shift of a headline percentile).
     pub p95_shift: f64,
     /// What this report calls converged for the unit ([`tolerance`]).
@@ -34,7 +36,11 @@ impl QuantityStepError {
     /// log₂ of the fall of the largest difference from one halving to the next (4 for RK4 on a
     /// smooth problem); None when both are at rounding level.
     pub fn observed_order(&self) -> Option<f64> {
-        let (a, b) = (self.max_abs_h_vs_half, self.max_abs_half_vs_quarter);
+        // (the larger difference, the smaller): the coarser pair first.
+        let (a, b) = match self.order_from {
+            OrderFrom::HalfVsQuarter => (self.max_abs_h_vs_half, self.max_abs_other_pair),
+            OrderFrom::DoubleVsH => (self.max_abs_other_pair, self.max_abs_h_vs_half),
+        };
         (b > 0.0 && a > 1e-12 * self.tolerance.max(1.0)).then(|| (a / b).log2())
     }
 
@@ -42,6 +48,34 @@ impl QuantityStepError {
     /// |q(h) − q(h/2)|·16/15 for a fourth-order method; the plain difference is reported.
     pub fn converged(&self) -> bool {
         self.max_abs_h_vs_half <= self.tolerance
+    }
+}
+
+/// Which second pair of steps a [`QuantityStepError`] takes its observed order from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OrderFrom {
+    /// h/2 against h/4: `verify-step`, and a pilot whose first step was accepted.
+    HalfVsQuarter,
+    /// 2h against h: a pilot that rejected 2h already has those runs, so the order costs no
+    /// runs at h/4 (four times the runs at h).
+    DoubleVsH,
+}
+
+impl OrderFrom {
+    /// The pair's name in tables and messages.
+    pub fn label(self) -> &'static str {
+        match self {
+            OrderFrom::HalfVsQuarter => "h/2−h/4",
+            OrderFrom::DoubleVsH => "2h−h",
+        }
+    }
+
+    /// The three steps the runs were made at.
+    pub fn steps(self) -> &'static str {
+        match self {
+            OrderFrom::HalfVsQuarter => "h, h/2, h/4",
+            OrderFrom::DoubleVsH => "2h, h, h/2",
+        }
     }
 }
 
@@ -99,14 +133,50 @@ pub fn simulate_at(study: &mut Study, runs: usize, step_s: f64) -> Vec<RunRecord
 /// (`records` in that order), compared run by run.
 pub fn compare_steps(study: &Study, step_s: f64, records: [&[RunRecord]; 3]) -> StepVerification {
     let [full, half, quarter] = records;
+    compare_pairs(
+        study,
+        step_s,
+        full,
+        half,
+        (OrderFrom::HalfVsQuarter, quarter),
+    )
+}
+
+/// The same as [`compare_steps`] with the order taken from twice the step: `records` at
+/// `2·step_s`, `step_s` and half of it.
+pub fn compare_steps_from_double(
+    study: &Study,
+    step_s: f64,
+    records: [&[RunRecord]; 3],
+) -> StepVerification {
+    let [double, full, half] = records;
+    compare_pairs(study, step_s, full, half, (OrderFrom::DoubleVsH, double))
+}
+
+/// The runs at h and h/2 compared run by run, and the pair `other` names (its third step's
+/// records) for the observed order.
+fn compare_pairs(
+    study: &Study,
+    step_s: f64,
+    full: &[RunRecord],
+    half: &[RunRecord],
+    other: (OrderFrom, &[RunRecord]),
+) -> StepVerification {
+    let (order_from, third) = other;
     let runs = full.len();
     let columns = study.system.summaries();
+    // Each kept run's summaries at h, h/2 and the third step.
     let mut kept: Vec<[&[f64]; 3]> = Vec::with_capacity(runs);
-    for ((a, b), c) in full.iter().zip(half).zip(quarter) {
+    for ((a, b), c) in full.iter().zip(half).zip(third) {
         if let (Ok(a), Ok(b), Ok(c)) = (&a.outcome, &b.outcome, &c.outcome) {
             kept.push([&a.summary, &b.summary, &c.summary]);
         }
     }
+    // The other pair's two members in `kept`'s rows: (h/2, h/4) or (2h, h).
+    let (p, q) = match order_from {
+        OrderFrom::HalfVsQuarter => (1, 2),
+        OrderFrom::DoubleVsH => (2, 0),
+    };
     let quantities = columns
         .iter()
         .enumerate()
@@ -132,14 +202,14 @@ pub fn compare_steps(study: &Study, step_s: f64, records: [&[RunRecord]; 3]) -> 
             let finite = |r: &[&[f64]; 3]| r.iter().all(|s| s[j].is_finite());
             let rows: Vec<&[&[f64]; 3]> = kept.iter().filter(|r| finite(r)).collect();
             let max_abs_h_vs_half = sum_or_max(&mut rows.iter().map(|r| diff(r[0][j], r[1][j])));
-            let max_abs_half_vs_quarter =
-                sum_or_max(&mut rows.iter().map(|r| diff(r[1][j], r[2][j])));
+            let max_abs_other_pair = sum_or_max(&mut rows.iter().map(|r| diff(r[p][j], r[q][j])));
             let p95 = |k: usize| percentile_95(rows.iter().map(|r| r[k][j]).collect());
             QuantityStepError {
                 name: col.name.clone(),
                 unit: col.unit,
                 max_abs_h_vs_half,
-                max_abs_half_vs_quarter,
+                max_abs_other_pair,
+                order_from,
                 p95_shift: (p95(0) - p95(1)).abs(),
                 tolerance: tolerance(col.unit),
             }
@@ -166,6 +236,13 @@ fn percentile_95(mut v: Vec<f64>) -> f64 {
 }
 
 impl StepVerification {
+    /// The pair every quantity's order is taken from (one for the whole verification).
+    pub fn order_from(&self) -> OrderFrom {
+        self.quantities
+            .first()
+            .map_or(OrderFrom::HalfVsQuarter, |q| q.order_from)
+    }
+
     /// True when every quantity is within its tolerance at the study's step.
     pub fn converged(&self) -> bool {
         self.quantities.iter().all(QuantityStepError::converged)
@@ -174,10 +251,11 @@ impl StepVerification {
     /// The table `gyromc verify-step` prints.
     pub fn render(&self, study: &Study) -> String {
         let mut out = format!(
-            "{}: numerical error of the per-run summaries at step_s = {} s ({} runs at h, h/2, h/4, same inputs and noise paths{})\n\n",
+            "{}: numerical error of the per-run summaries at step_s = {} s ({} runs at {}, same inputs and noise paths{})\n\n",
             study.name,
             self.step_s,
             self.runs,
+            self.order_from().steps(),
             if self.runs_failed > 0 {
                 format!("; {} runs failed at some step and are left out", self.runs_failed)
             } else {
@@ -186,7 +264,12 @@ impl StepVerification {
         );
         out.push_str(&format!(
             "{:<44} {:>12} {:>12} {:>7} {:>12} {:>10}  verdict\n",
-            "quantity", "max|h−h/2|", "max|h/2−h/4|", "order", "Δp95", "tolerance"
+            "quantity",
+            "max|h−h/2|",
+            format!("max|{}|", self.order_from().label()),
+            "order",
+            "Δp95",
+            "tolerance"
         ));
         for q in &self.quantities {
             let order = q
@@ -195,13 +278,13 @@ impl StepVerification {
             let (a, b, p) = if q.unit == Unit::Flag {
                 (
                     format!("{} runs", q.max_abs_h_vs_half),
-                    format!("{} runs", q.max_abs_half_vs_quarter),
+                    format!("{} runs", q.max_abs_other_pair),
                     "—".to_string(),
                 )
             } else {
                 (
                     format!("{:.2e}", q.max_abs_h_vs_half),
-                    format!("{:.2e}", q.max_abs_half_vs_quarter),
+                    format!("{:.2e}", q.max_abs_other_pair),
                     format!("{:.2e}", q.p95_shift),
                 )
             };
@@ -297,6 +380,14 @@ pub fn beside_statistics(v: &StepVerification, summary: &[Interval]) -> Vec<Erro
         .collect()
 }
 
+/// The manifest's key for a quantity's second difference.
+fn other_pair_key(order_from: OrderFrom) -> &'static str {
+    match order_from {
+        OrderFrom::HalfVsQuarter => "max_abs_half_vs_quarter",
+        OrderFrom::DoubleVsH => "max_abs_double_vs_h",
+    }
+}
+
 /// What `manifest.json` records as `numerical_error`.
 pub fn manifest_record(v: &StepVerification, beside: &[ErrorBeside]) -> serde_json::Value {
     let quantities: Vec<serde_json::Value> = v
@@ -304,21 +395,25 @@ pub fn manifest_record(v: &StepVerification, beside: &[ErrorBeside]) -> serde_js
         .iter()
         .zip(beside)
         .map(|(q, b)| {
-            serde_json::json!({
+            let mut record = serde_json::json!({
                 "name": q.name,
                 "unit": q.unit.symbol(),
                 "max_abs_h_vs_half": q.max_abs_h_vs_half,
-                "max_abs_half_vs_quarter": q.max_abs_half_vs_quarter,
                 "observed_order": q.observed_order(),
                 "tolerance": q.tolerance,
                 "narrowest_ci95_half_width": b.narrowest_half_width.as_ref().map(|w| w.0),
                 "narrowest_ci95_statistic": b.narrowest_half_width.as_ref().map(|w| w.1.clone()),
                 "negligible": b.negligible(),
-            })
+            });
+            record[other_pair_key(q.order_from)] = q.max_abs_other_pair.into();
+            record
         })
         .collect();
     serde_json::json!({
-        "method": "the first runs again at step_s/2 and step_s/4 with the same inputs and noise paths",
+        "method": match v.order_from() {
+            OrderFrom::HalfVsQuarter => "the first runs again at step_s/2 and step_s/4 with the same inputs and noise paths",
+            OrderFrom::DoubleVsH => "the first runs at 2·step_s, step_s and step_s/2 with the same inputs and noise paths (the automatic step's pilot)",
+        },
         "step_s": v.step_s,
         "runs_sampled": v.runs,
         "runs_failed": v.runs_failed,
@@ -331,8 +426,12 @@ pub fn manifest_record(v: &StepVerification, beside: &[ErrorBeside]) -> serde_js
 pub fn beside_lines(v: &StepVerification, beside: &[ErrorBeside]) -> (Vec<String>, Vec<String>) {
     let loud: Vec<&ErrorBeside> = beside.iter().filter(|b| !b.negligible()).collect();
     let out = vec![format!(
-        "numerical error (runs 0..{} again at step_s/2 and /4): {}",
+        "numerical error (runs 0..{} at {}): {}",
         v.runs,
+        match v.order_from() {
+            OrderFrom::HalfVsQuarter => "step_s, step_s/2 and step_s/4",
+            OrderFrom::DoubleVsH => "2·step_s, step_s and step_s/2",
+        },
         if loud.is_empty() {
             "every quantity within a tenth of its narrowest 95 % interval (manifest.json: numerical_error)".to_string()
         } else {

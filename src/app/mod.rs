@@ -449,6 +449,7 @@ pub fn choose_cell_steps(cells: &mut [Study]) -> ConsoleText {
         let Some(c) = crate::verify::auto_step::choose_step(cell) else {
             return p;
         };
+        crate::verify::auto_step::keep_pilot_runs(cell, &c);
         not_converged += usize::from(!c.converged);
         match chosen.iter_mut().find(|(s, _)| *s == c.chosen_s) {
             Some((_, n)) => *n += 1,

@@ -5,14 +5,17 @@
 //! heading, 1e-3 nmi of position, 0.01″ of a theodolite's azimuth, …) and the same runs fail at
 //! both; otherwise the step is halved and the comparison repeated. RK4's error falls 16× per
 //! halving where the answer is smooth in the step, so |q(h) − q(h/2)| is within 7 % of
-//! |q(h) − q(0)| (Richardson). The pilot's runs at h, h/2 and h/4 are then the study's
-//! numerical-error record, as `gyromc run --verify-step` makes it.
+//! |q(h) − q(0)| (Richardson). The pilot's runs at h and h/2 are then the study's
+//! numerical-error record, as `gyromc run --verify-step` makes it, with the observed order from
+//! runs at 2h: the ones the ladder rejected, or, when its first step was accepted, runs at 2h
+//! made for it (half the cost of the runs at h). Only where 2h is not a step of its own (longer
+//! than the noise interval) is the order taken from runs at h/4, four times the cost.
 //!
 //! Pass flags are reported, not judged: a run whose quantity lies within the tolerance of a
 //! limit may flip at any step, and the quantity itself is judged.
 
-use super::{compare_steps, simulate_at, StepVerification};
-use crate::record::{RunRecord, Unit};
+use super::{compare_steps, compare_steps_from_double, simulate_at, StepVerification};
+use crate::record::{KeptRuns, RunRecord, Unit};
 use crate::study::Study;
 
 /// One step of the ladder as the pilot judged it.
@@ -36,8 +39,21 @@ pub struct StepChoice {
     pub converged: bool,
     pub pilot_runs: usize,
     pub tried: Vec<TriedStep>,
-    /// The pilot's runs at the chosen step, half and a quarter of it.
+    /// The pilot's runs at the chosen step and half of it, with the order from twice the
+    /// step or a quarter of it.
     pub verification: StepVerification,
+    /// The pilot's runs at the chosen step: the study's runs 0..`pilot_runs`.
+    pub at_chosen_step: Vec<RunRecord>,
+}
+
+/// Lets `study` take the pilot's runs at the chosen step as its runs 0..`pilot_runs` instead
+/// of simulating them again (the same bits: the same runs at the same step). For `run` only:
+/// `bench` and `verify-step` simulate every run they time or compare.
+pub fn keep_pilot_runs(study: &mut Study, choice: &StepChoice) {
+    study.kept_runs = Some(KeptRuns {
+        step_s: choice.chosen_s,
+        records: choice.at_chosen_step.clone(),
+    });
 }
 
 /// Chooses the step of a study with `step_s = "auto"` and sets it (`study.grid.step_s`);
@@ -64,14 +80,25 @@ pub fn choose_step(study: &mut Study) -> Option<StepChoice> {
         k += 1;
     }
     let chosen_s = step_at(k);
-    if records.len() < k + 3 {
+    let verification = if k > 0 {
+        compare_steps_from_double(
+            study,
+            chosen_s,
+            [&records[k - 1], &records[k], &records[k + 1]],
+        )
+    } else if double_step_is_a_step_of_its_own(study, chosen_s) {
+        // The ladder's first step was accepted (it was shortened to it for the system's
+        // periods): its double costs an eighth of the runs at h/4 and is still a whole step.
+        let double = simulate_at(study, runs, 2.0 * chosen_s);
+        compare_steps_from_double(study, chosen_s, [&double, &records[0], &records[1]])
+    } else {
         records.push(simulate_at(study, runs, step_at(k + 2)));
-    }
-    let verification = compare_steps(
-        study,
-        chosen_s,
-        [&records[k], &records[k + 1], &records[k + 2]],
-    );
+        compare_steps(
+            study,
+            chosen_s,
+            [&records[k], &records[k + 1], &records[k + 2]],
+        )
+    };
     study.grid.step_s = chosen_s;
     Some(StepChoice {
         chosen_s,
@@ -79,7 +106,19 @@ pub fn choose_step(study: &mut Study) -> Option<StepChoice> {
         pilot_runs: runs,
         tried,
         verification,
+        at_chosen_step: records.swap_remove(k),
     })
+}
+
+/// Whether twice `step_s` is a step the study would take as one: no longer than the noise
+/// interval (steps end on noise knots, so a longer one is split there and its answer is not
+/// that of a longer step) and a whole fraction of the output interval.
+fn double_step_is_a_step_of_its_own(study: &Study, step_s: f64) -> bool {
+    let double_s = 2.0 * step_s;
+    let per_output = study.grid.output_interval_s / double_s;
+    double_s <= study.grid.noise_interval_s * (1.0 + 1e-9)
+        && (per_output - per_output.round()).abs() <= 1e-9 * per_output
+        && per_output.round() >= 1.0
 }
 
 /// Whether the pilot at `step_s` (`at_step`) agrees with it at half the step (`at_half`).

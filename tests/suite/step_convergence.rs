@@ -36,7 +36,7 @@ const ROUNDING_LEVEL: f64 = 1e-7;
 /// Fourth order: the difference falls ≥ 11× per halving, unless both are at rounding level.
 fn assert_fourth_order(v: &StepVerification, name: &str, rounding: f64) {
     let q = quantity(v, name);
-    let (a, b) = (q.max_abs_h_vs_half, q.max_abs_half_vs_quarter);
+    let (a, b) = (q.max_abs_h_vs_half, q.max_abs_other_pair);
     assert!(
         a <= rounding || a >= 11.0 * b,
         "{name}: max|h − h/2| = {a:.3e}, max|h/2 − h/4| = {b:.3e}: ratio {:.1}, expected ≥ 11 (RK4: 16)",
@@ -111,10 +111,10 @@ fn damping_cutout_studies_switch_at_located_instants_and_are_within_1e_3_deg_at_
         // (an extremum: the parabola's third order, ≥ 7×) falls as RK4's does.
         let q = quantity(&v, "dynamic_error_max_deg");
         assert!(
-            q.max_abs_h_vs_half <= 1e-6 || q.max_abs_h_vs_half >= 7.0 * q.max_abs_half_vs_quarter,
+            q.max_abs_h_vs_half <= 1e-6 || q.max_abs_h_vs_half >= 7.0 * q.max_abs_other_pair,
             "{config}: dynamic_error_max_deg {:.3e} then {:.3e}",
             q.max_abs_h_vs_half,
-            q.max_abs_half_vs_quarter
+            q.max_abs_other_pair
         );
     }
 }
@@ -182,7 +182,7 @@ fn gyro_theodolite_reads_the_same_turning_points_at_any_step_azimuth_within_0_01
         // 0.06′ = 1e-3°: a different turning point would move a reversal by tens of arcmin.
         assert_within(&v, &format!("reversal_{k}_arcmin"), 0.06);
         let q = quantity(&v, &format!("reversal_{k}_arcmin"));
-        assert!(q.max_abs_half_vs_quarter <= 0.06, "reversal_{k}: {q:?}");
+        assert!(q.max_abs_other_pair <= 0.06, "reversal_{k}: {q:?}");
     }
     assert_fourth_order(&v, "azimuth_error_arcsec", ROUNDING_LEVEL);
 }
@@ -213,7 +213,7 @@ fn run_verify_step_records_the_numerical_error_beside_the_intervals_in_the_manif
     assert!(o.status.success(), "{stdout}{stderr}");
     assert!(
         stdout.contains(
-            "numerical error (runs 0..4 again at step_s/2 and /4): every quantity within a tenth"
+            "numerical error (runs 0..4 at step_s, step_s/2 and step_s/4): every quantity within a tenth"
         ),
         "{stdout}"
     );
@@ -261,7 +261,8 @@ fn verify_step_warns_when_the_numerical_error_exceeds_a_tenth_of_the_narrowest_i
         name: name.into(),
         unit,
         max_abs_h_vs_half: a,
-        max_abs_half_vs_quarter: a / 16.0,
+        max_abs_other_pair: a / 16.0,
+        order_from: gyromc::verify::OrderFrom::HalfVsQuarter,
         p95_shift: 0.0,
         tolerance: gyromc::verify::tolerance(unit),
     };
@@ -357,7 +358,7 @@ fn auto_step_is_the_longest_step_within_tolerance_of_half_of_it_and_of_a_16x_sho
 ) {
     use gyromc::record::Unit;
     use gyromc::verify::auto_step::choose_step;
-    use gyromc::verify::{compare_steps, simulate_at};
+    use gyromc::verify::{compare_steps, simulate_at, OrderFrom};
     // Noise drawn every minute (the log noise's 60-s correlation time and the 60-s damping lag
     // make a minute's step too long): the ladder starts at 60 s.
     let mut s = smoke_auto("noise_interval_s = 60.0\nauto_step_runs = 8", 8);
@@ -403,8 +404,14 @@ fn auto_step_is_the_longest_step_within_tolerance_of_half_of_it_and_of_a_16x_sho
         "{:?}",
         longer.quantities
     );
-    // The recorded verification is the pilot's h, h/2, h/4.
+    // The recorded verification is the pilot's h and h/2, its order from the rejected 2h:
+    // the same runs as `longer` above, so the same differences bit for bit.
     assert_eq!(c.verification.step_s, h);
+    assert_eq!(c.verification.order_from(), OrderFrom::DoubleVsH);
+    for (q, l) in c.verification.quantities.iter().zip(&longer.quantities) {
+        assert_eq!(q.max_abs_other_pair, l.max_abs_h_vs_half, "{}", q.name);
+        assert_eq!(q.max_abs_h_vs_half, l.max_abs_other_pair, "{}", q.name);
+    }
     assert!(
         c.verification.converged()
             || c.verification
@@ -412,6 +419,63 @@ fn auto_step_is_the_longest_step_within_tolerance_of_half_of_it_and_of_a_16x_sho
                 .iter()
                 .all(|q| q.unit == Unit::Flag || q.converged())
     );
+}
+
+/// The observed order of an accepted first step: from runs at 2h made for it where 2h is a
+/// step of its own (no longer than the noise interval), else from runs at h/4 (a 5-s step at a
+/// 5-s noise interval: 10 s would be split at the knots into the 5-s steps). The oracle is
+/// the same runs compared directly, bit for bit.
+#[test]
+fn auto_step_first_step_accepted_takes_its_order_from_2h_when_2h_is_a_step_else_from_h_over_4() {
+    use gyromc::verify::auto_step::choose_step;
+    use gyromc::verify::{compare_steps, simulate_at, OrderFrom};
+    let mut s = smoke_auto(
+        "noise_interval_s = 60.0\nauto_step_largest_s = 5.0\nauto_step_runs = 4",
+        4,
+    );
+    let c = choose_step(&mut s).expect("a choice");
+    assert_eq!((c.chosen_s, c.tried.len()), (5.0, 1), "{:?}", c.tried);
+    assert_eq!(c.verification.order_from(), OrderFrom::DoubleVsH);
+    let (double, h, half) = (
+        simulate_at(&mut s, 4, 10.0),
+        simulate_at(&mut s, 4, 5.0),
+        simulate_at(&mut s, 4, 2.5),
+    );
+    let direct = compare_steps(&s, 10.0, [&double, &h, &half]);
+    for (q, d) in c.verification.quantities.iter().zip(&direct.quantities) {
+        assert_eq!(q.max_abs_other_pair, d.max_abs_h_vs_half, "{}", q.name);
+        assert_eq!(q.max_abs_h_vs_half, d.max_abs_other_pair, "{}", q.name);
+    }
+    assert_eq!(
+        c.at_chosen_step, h,
+        "the pilot's runs at the chosen step are kept"
+    );
+
+    let mut at_knots = smoke_auto("auto_step_runs = 4", 4);
+    let c = choose_step(&mut at_knots).expect("a choice");
+    assert_eq!(c.chosen_s, 5.0);
+    assert_eq!(c.verification.order_from(), OrderFrom::HalfVsQuarter);
+}
+
+/// `run` takes the pilot's runs at the chosen step as the study's first runs: a chunk over
+/// them gives the records simulating them gives (bit for bit), and the kept records are what
+/// it returns (a marked record comes back marked).
+#[test]
+fn kept_pilot_runs_are_the_study_runs_bit_for_bit_and_are_taken_not_simulated_again() {
+    use gyromc::runner::simulate_chunk;
+    use gyromc::verify::auto_step::{choose_step, keep_pilot_runs};
+    let mut s = smoke_auto("auto_step_runs = 4", 12);
+    let c = choose_step(&mut s).expect("a choice");
+    let fresh = simulate_chunk(&s, 2..10);
+    keep_pilot_runs(&mut s, &c);
+    assert_eq!(simulate_chunk(&s, 2..10), fresh);
+    assert_eq!(simulate_chunk(&s, 0..3), c.at_chosen_step[..3].to_vec());
+    let kept = s.kept_runs.as_mut().unwrap();
+    kept.records[1].drawn[0] = -12345.0;
+    assert_eq!(simulate_chunk(&s, 0..8)[1].drawn[0], -12345.0);
+    // At another step nothing is taken.
+    s.grid.step_s = 2.5;
+    assert_ne!(simulate_chunk(&s, 0..8)[1].drawn[0], -12345.0);
 }
 
 /// The ladder starts at the longest step the system's reader admits. A step given in seconds
