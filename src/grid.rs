@@ -22,10 +22,22 @@ pub struct StudyGrid {
     /// Per-run summaries and growth rates use the series from this time on.
     pub settling_window_s: f64,
     pub earth: Earth,
-    /// The step is chosen by the accuracy it reaches (`step_s = "auto"`): the period checks
-    /// then ask a fifth of the steps per period ([`StudyGrid::steps_per_period_min`]).
+    /// How the step was set, which decides how many steps per period the period checks ask
+    /// ([`StudyGrid::steps_per_period_min`]).
     #[serde(skip)]
-    pub step_by_accuracy: bool,
+    pub step_rule: StepRule,
+}
+
+/// How a study's step was set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum StepRule {
+    /// Given in seconds (`step_s = 5.0`).
+    #[default]
+    Given,
+    /// Chosen by the accuracy it reaches (`step_s = "auto"`).
+    ByAccuracy,
+    /// The automatic step's pilot at twice the chosen step, run only for the observed order.
+    OrderProbe,
 }
 
 /// `study.step_s = "auto"`: the step is the largest of `largest_s`, `largest_s`/2, `largest_s`/4,
@@ -91,12 +103,14 @@ impl StudyGrid {
     /// The fewest steps per period a check asks: `given` (e.g. [`STEPS_PER_SHORTEST_PERIOD`])
     /// for a step given in seconds, a rule of thumb for accuracy; a fifth of it when the step is
     /// chosen by the accuracy it measurably reaches, which leaves the rule only to keep RK4 well
-    /// inside its stability limit (ωh < 2√2 for an undamped oscillator, 2.2 steps per period).
+    /// inside its stability limit (ωh < 2√2 for an undamped oscillator, 2.2 steps per period);
+    /// a tenth of it (still ≥ 4 for the checks' 40) for the pilot's runs at twice the chosen
+    /// step, which only measure the observed order.
     pub fn steps_per_period_min(&self, given: f64) -> f64 {
-        if self.step_by_accuracy {
-            given / 5.0
-        } else {
-            given
+        match self.step_rule {
+            StepRule::Given => given,
+            StepRule::ByAccuracy => given / 5.0,
+            StepRule::OrderProbe => given / 10.0,
         }
     }
 
@@ -245,7 +259,7 @@ mod tests {
             noise_interval_s,
             settling_window_s: 0.0,
             earth: Earth::default(),
-            step_by_accuracy: false,
+            step_rule: StepRule::Given,
         }
     }
 

@@ -7,7 +7,9 @@ use crate::analysis::checks::{read_checks, resolve_checks, Check, CheckSpec};
 use crate::analysis::{per_run_ids, StudyView, VerdictColumn};
 use crate::config::{resolve_designs, ConfigError, DesignInclude, ReadContext, Section};
 use crate::earth::Earth;
-use crate::grid::{whole_fraction_at_most, AutoStep, StudyGrid, DEFAULT_NOISE_INTERVAL_S};
+use crate::grid::{
+    whole_fraction_at_most, AutoStep, StepRule, StudyGrid, DEFAULT_NOISE_INTERVAL_S,
+};
 use crate::sampling::plan::{cholesky, Method};
 use crate::sampling::{Domain, Param, SamplingPlan};
 use crate::spec::{read_specifications, resolve_specifications, StudySpecification};
@@ -495,7 +497,10 @@ fn read_study(
         noise_interval_s,
         settling_window_s,
         earth,
-        step_by_accuracy: auto_step.is_some(),
+        step_rule: match auto_step {
+            Some(_) => StepRule::ByAccuracy,
+            None => StepRule::Given,
+        },
     };
     let system = match &mut auto_step {
         None => (registry[system_kind].read)(root, &grid)?,

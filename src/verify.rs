@@ -425,6 +425,16 @@ pub fn manifest_record(v: &StepVerification, beside: &[ErrorBeside]) -> serde_js
 /// quantity whose numerical error is more than a tenth of its narrowest interval.
 pub fn beside_lines(v: &StepVerification, beside: &[ErrorBeside]) -> (Vec<String>, Vec<String>) {
     let loud: Vec<&ErrorBeside> = beside.iter().filter(|b| !b.negligible()).collect();
+    if v.runs_failed >= v.runs {
+        // Nothing was compared: no statement about the numerical error can be made.
+        return (
+            Vec::new(),
+            vec![format!(
+                "warning: numerical error not measured: every one of runs 0..{} failed at one of the steps compared (manifest.json: numerical_error, runs_failed)",
+                v.runs
+            )],
+        );
+    }
     let out = vec![format!(
         "numerical error (runs 0..{} at {}): {}",
         v.runs,

@@ -8,13 +8,16 @@
 //! |q(h) − q(0)| (Richardson). The pilot's runs at h and h/2 are then the study's
 //! numerical-error record, as `gyromc run --verify-step` makes it, with the observed order from
 //! runs at 2h: the ones the ladder rejected, or, when its first step was accepted, runs at 2h
-//! made for it (half the cost of the runs at h). Only where 2h is not a step of its own (longer
-//! than the noise interval) is the order taken from runs at h/4, four times the cost.
+//! made for it (half the cost of the runs at h, their period checks relaxed to RK4's
+//! stability: [`StepRule::OrderProbe`]). Only where 2h is not a step of its own (longer than
+//! the noise interval) or a run fails there is the order taken from runs at h/4, four times
+//! the cost.
 //!
 //! Pass flags are reported, not judged: a run whose quantity lies within the tolerance of a
 //! limit may flip at any step, and the quantity itself is judged.
 
 use super::{compare_steps, compare_steps_from_double, simulate_at, StepVerification};
+use crate::grid::StepRule;
 use crate::record::{KeptRuns, RunRecord, Unit};
 use crate::study::Study;
 
@@ -86,10 +89,7 @@ pub fn choose_step(study: &mut Study) -> Option<StepChoice> {
             chosen_s,
             [&records[k - 1], &records[k], &records[k + 1]],
         )
-    } else if double_step_is_a_step_of_its_own(study, chosen_s) {
-        // The ladder's first step was accepted (it was shortened to it for the system's
-        // periods): its double costs an eighth of the runs at h/4 and is still a whole step.
-        let double = simulate_at(study, runs, 2.0 * chosen_s);
+    } else if let Some(double) = order_probe(study, runs, chosen_s, &records[0]) {
         compare_steps_from_double(study, chosen_s, [&double, &records[0], &records[1]])
     } else {
         records.push(simulate_at(study, runs, step_at(k + 2)));
@@ -108,6 +108,31 @@ pub fn choose_step(study: &mut Study) -> Option<StepChoice> {
         verification,
         at_chosen_step: records.swap_remove(k),
     })
+}
+
+/// The pilot's runs at twice `step_s` (the ladder's first step, accepted), for the observed
+/// order only: an eighth of the cost of runs at h/4. Their period checks ask half the steps
+/// per period of the ladder's (the ladder's first step was often shortened to it for the
+/// system's periods; 2h stays well inside RK4's stability limit). None where 2h is not a step
+/// of its own, or where a run fails at 2h that did not at h (the order would leave it out).
+fn order_probe(
+    study: &mut Study,
+    runs: usize,
+    step_s: f64,
+    at_step: &[RunRecord],
+) -> Option<Vec<RunRecord>> {
+    if !double_step_is_a_step_of_its_own(study, step_s) {
+        return None;
+    }
+    let rule = study.grid.step_rule;
+    study.grid.step_rule = StepRule::OrderProbe;
+    let double = simulate_at(study, runs, 2.0 * step_s);
+    study.grid.step_rule = rule;
+    let fails_only_at_double = double
+        .iter()
+        .zip(at_step)
+        .any(|(d, h)| d.outcome.is_err() && h.outcome.is_ok());
+    (!fails_only_at_double).then_some(double)
 }
 
 /// Whether twice `step_s` is a step the study would take as one: no longer than the noise

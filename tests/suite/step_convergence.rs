@@ -457,6 +457,44 @@ fn auto_step_first_step_accepted_takes_its_order_from_2h_when_2h_is_a_step_else_
     assert_eq!(c.verification.order_from(), OrderFrom::HalfVsQuarter);
 }
 
+/// The rolling scenario's first step is the longest its 3.6-s swing admits at 8 steps per
+/// period, so the ladder starts there: the order's runs at 2h (5.8 steps per period, inside
+/// RK4's stability limit of 2.2) are made under the order probe's rule (4 steps per period)
+/// and none of them fails, so every pilot run is compared.
+#[test]
+fn auto_step_rolling_pilot_takes_its_order_from_2h_with_every_run_compared() {
+    use gyromc::verify::auto_step::choose_step;
+    use gyromc::verify::OrderFrom;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/compliance_a821_rolling.toml");
+    let text = std::fs::read_to_string(path)
+        .unwrap()
+        .replace("duration_h = 12.0", "duration_h = 1.0")
+        .replace(
+            "dynamic_window_start_h = 6.0",
+            "dynamic_window_start_h = 0.5",
+        )
+        .replace("step_s = \"auto\"", "step_s = \"auto\"\nauto_step_runs = 4");
+    let mut s =
+        gyromc::study::parse_study(&text, Path::new("rolling_1h.toml"), &Overrides::default())
+            .unwrap_or_else(|e| panic!("{e}"));
+    let c = choose_step(&mut s).expect("a choice");
+    assert_eq!((c.chosen_s, c.tried.len()), (0.3125, 1), "{:?}", c.tried);
+    assert_eq!(c.verification.order_from(), OrderFrom::DoubleVsH);
+    assert_eq!((c.verification.runs, c.verification.runs_failed), (4, 0));
+    let q = c
+        .verification
+        .quantities
+        .iter()
+        .find(|q| q.name == "heading_error_final_deg")
+        .unwrap();
+    assert!(
+        q.max_abs_h_vs_half > 0.0 && q.max_abs_other_pair > q.max_abs_h_vs_half,
+        "{q:?}"
+    );
+    // The study's own rule is back: a given 2h would still fail its period check.
+    assert_eq!(s.grid.step_rule, gyromc::grid::StepRule::ByAccuracy);
+}
+
 /// `run` takes the pilot's runs at the chosen step as the study's first runs: a chunk over
 /// them gives the records simulating them gives (bit for bit), and the kept records are what
 /// it returns (a marked record comes back marked).
