@@ -543,8 +543,16 @@ impl<T: Real> Motion<T> {
     /// same operations for one run (`T = f64`) and a block.
     #[inline(always)]
     pub(super) fn with_sea(self, sea: &SeaMotion<T>) -> Motion<T> {
-        let c = self.true_heading;
         let mut m = self;
+        self.with_sea_into(sea, &mut m);
+        m
+    }
+
+    /// [`Motion::with_sea`] written into `m` (the same operations, no copy of the motion).
+    #[inline(always)]
+    pub(super) fn with_sea_into(&self, sea: &SeaMotion<T>, m: &mut Motion<T>) {
+        let c = self.true_heading;
+        *m = *self;
         m.ground.a_north_m_s2 = m.ground.a_north_m_s2
             + (sea.accel_forward_m_s2 * c.cos - sea.accel_starboard_m_s2 * c.sin);
         m.ground.a_east_m_s2 = m.ground.a_east_m_s2
@@ -557,7 +565,6 @@ impl<T: Real> Motion<T> {
             cos: c.cos * sea.yaw.cos - c.sin * sea.yaw.sin,
         };
         m.heading_rate_rad_s = m.heading_rate_rad_s + sea.yaw_rate_rad_s;
-        m
     }
 }
 
@@ -598,39 +605,35 @@ impl<'a, T: Real> MotionCache<'a, T> {
         self.motion.as_ref().expect("just computed")
     }
 
-    /// Every lane's motion at `t_s`, kept.
+    /// Every lane's motion at `t_s`, kept. Written in place and returned by nothing: a block's
+    /// motion is hundreds of bytes, and in a seaway this runs twice a step, where copies of it
+    /// took about 5 % of the study's time.
     #[inline(never)]
-    fn refresh(&mut self, systems: &[DrawnRun], t_s: f64, cursors: &mut [usize]) -> Motion<T> {
-        let m = match self.sea {
+    fn refresh(&mut self, systems: &[DrawnRun], t_s: f64, cursors: &mut [usize]) {
+        match self.sea {
             None => {
                 let (m, steady) = hull_per_lane(systems, &[t_s; LANES], &[false; LANES], cursors);
                 self.steady_until_s = steady;
-                m
+                self.motion = Some(m);
             }
             Some(sea) => {
                 let hull_fresh =
                     t_s == self.hull_t_s || (t_s > self.hull_t_s && t_s < self.hull_steady_until_s);
-                let hull = match (self.hull, hull_fresh) {
-                    (Some(h), true) => h,
-                    _ => {
-                        let (h, steady) =
-                            hull_per_lane(systems, &[t_s; LANES], &[false; LANES], cursors);
-                        (self.hull, self.hull_t_s, self.hull_steady_until_s) =
-                            (Some(h), t_s, steady);
-                        h
-                    }
-                };
+                if !hull_fresh || self.hull.is_none() {
+                    let (h, steady) =
+                        hull_per_lane(systems, &[t_s; LANES], &[false; LANES], cursors);
+                    (self.hull, self.hull_t_s, self.hull_steady_until_s) = (Some(h), t_s, steady);
+                }
                 self.steady_until_s = f64::NEG_INFINITY;
                 // The seaway's part at the kernel path's width: this function is out of the
                 // kernel's loop, so it would otherwise run at the baseline's.
                 let t = T::splat(t_s);
                 let sea_now = crate::simd::dispatch::at_path_width(SeaAt { sea, t_s: t });
-                hull.with_sea(&sea_now)
+                let hull = self.hull.as_ref().expect("just computed");
+                hull.with_sea_into(&sea_now, self.motion.get_or_insert_with(Motion::default));
             }
-        };
+        }
         self.t_s = t_s;
-        self.motion = Some(m);
-        m
     }
 }
 
