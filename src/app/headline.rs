@@ -79,7 +79,7 @@ pub fn sweep_lines(
         runs.first().map_or(0, |(_, c)| c.threads),
         out.display()
     ));
-    if d.specification.is_none() {
+    if d.specifications.is_empty() {
         // Without a specification: each cell's overall verdict (a compliance scenario's
         // pass probability per design).
         for (c, v) in d.cells.iter().zip(&written.pass_all) {
@@ -92,20 +92,42 @@ pub fn sweep_lines(
             }
         }
     }
-    if let Some(spec) = &d.specification {
-        con.out(format!(
-            "  specification: {} {} with P ≥ {} (95 % lower bound)",
-            spec.quantity, spec.limit, spec.required_probability
-        ));
-        for (c, v) in d.cells.iter().zip(&written.verdicts) {
-            if let Some(v) = v {
+    if let Some(spec) = d.joint() {
+        match &d.specifications[..] {
+            [one] => con.out(format!(
+                "  specification: {} {} with P ≥ {} (95 % lower bound)",
+                one.quantity, one.limit, spec.required_probability
+            )),
+            several => {
                 con.out(format!(
-                    "    cell {} ({}): P = {:.4} (95 % CI {:.4} … {:.4}){}",
+                    "  {} specifications, judged together: every one passes in a run, with P ≥ {} (95 % lower bound)",
+                    several.len(),
+                    spec.required_probability
+                ));
+                for s in several {
+                    con.out(format!("    {}: {} {}", s.name, s.quantity, s.limit));
+                }
+            }
+        }
+        for ((c, v), each) in d.cells.iter().zip(&written.verdicts).zip(&written.each) {
+            if let Some(v) = v {
+                let each: Vec<String> = d
+                    .specifications
+                    .iter()
+                    .zip(each)
+                    .map(|(s, e)| format!("{} {:.4}", s.name, e.probability))
+                    .collect();
+                con.out(format!(
+                    "    cell {} ({}): P = {:.4} (95 % CI {:.4} … {:.4}){}{}",
                     c.cell,
                     d.describe_cell(c),
                     v.probability,
                     v.lo,
                     v.hi,
+                    match each.is_empty() {
+                        true => String::new(),
+                        false => format!("; each: {}", each.join(", ")),
+                    },
                     if v.lo >= spec.required_probability {
                         "  meets"
                     } else {
@@ -137,22 +159,7 @@ pub fn sweep_lines(
                 d.total_runs()
             ));
             for r in &written.refined {
-                let on = if r.fixed.is_empty() {
-                    String::new()
-                } else {
-                    format!(" at {}", r.fixed)
-                };
-                let x = &r.refinement;
-                con.out(format!(
-                    "    {}{on}: {} [{} … {}] — {} (search {} runs, confirmation {})",
-                    r.variable,
-                    x.status,
-                    x.bracket[0],
-                    x.bracket[1],
-                    crate::sweep::refine::statement(x, spec.required_probability, res),
-                    x.runs_search,
-                    x.runs_confirmation
-                ));
+                con.out(refined_line(r, spec.required_probability, res));
             }
         }
         if !written.frontier.is_empty() {
@@ -261,4 +268,28 @@ pub fn pass_probabilities(summary: &[SummaryRow]) -> Vec<String> {
             )
         })
         .collect()
+}
+
+/// One line's refined allocation as the console prints it: the status, the bracket and the
+/// statement, with the runs spent. A line whose grid levels all reach the confirmation
+/// threshold, or none does, has nothing between its levels to bracket: it says so and why,
+/// instead of printing an empty bracket.
+pub fn refined_line(r: &crate::sweep::refine_runs::LineResult, required: f64, res: f64) -> String {
+    let on = if r.fixed.is_empty() {
+        String::new()
+    } else {
+        format!(" at {}", r.fixed)
+    };
+    let x = &r.refinement;
+    let statement = crate::sweep::refine::statement(x, required, res);
+    match crate::sweep::refine::no_bracket_reason(x.status) {
+        Some(why) => format!(
+            "    {}{on}: {} — no bracket ({why}): {statement}; no runs beyond the grid's",
+            r.variable, x.status
+        ),
+        None => format!(
+            "    {}{on}: {} [{} … {}] — {statement} (search {} runs, confirmation {})",
+            r.variable, x.status, x.bracket[0], x.bracket[1], x.runs_search, x.runs_confirmation
+        ),
+    }
 }

@@ -190,13 +190,13 @@ pub fn specification_case(
     d: &Sweep,
     verdict: Option<&crate::sweep::allocation::CellVerdict>,
 ) -> Option<TestCase> {
-    let (spec, v) = (d.specification.as_ref()?, verdict?);
+    let (spec, v) = (d.joint()?, verdict?);
     let meets = v.lo >= spec.required_probability;
     Some(TestCase {
         class: format!("{}.sweep_specification", d.studies[0].name),
         name: format!(
             "{} with P ≥ {}",
-            spec.limit.describe(&spec.quantity),
+            d.describe_specifications(),
             spec.required_probability
         ),
         failure: None,

@@ -62,11 +62,23 @@ pub fn describe_sweep(d: &Sweep) -> ConsoleText {
             .sum::<f64>()
             / 1e6
     ));
-    if let Some(s) = &d.specification {
-        p.out(format!(
-            "  specification: {} {}, required pass probability {}",
-            s.quantity, s.limit, s.required_probability
-        ));
+    if let Some(s) = d.joint() {
+        match &d.specifications[..] {
+            [one] => p.out(format!(
+                "  specification: {} {}, required pass probability {}",
+                one.quantity, one.limit, s.required_probability
+            )),
+            several => {
+                p.out(format!(
+                    "  {} specifications, judged together (every one passes in a run), required pass probability {}",
+                    several.len(),
+                    s.required_probability
+                ));
+                for x in several {
+                    p.out(format!("    {}: {} {}", x.name, x.quantity, x.limit));
+                }
+            }
+        }
         if let Some(r) = s.resolution {
             p.out(format!(
                 "  refinement: each line's largest level meeting it bracketed within {r}, in at most {} runs (the grid's included; the refined levels' runs are held in memory one level at a time)",

@@ -336,6 +336,24 @@ impl<'a> Section<'a> {
         }
     }
 
+    /// `[key]` (one table) or `[[key]]` (an array of tables), both read as a list of sections
+    /// (empty when absent): a key that may be given once or several times.
+    pub fn table_or_array_of_sections(&self, key: &str) -> Result<Vec<Section<'a>>, ConfigError> {
+        match self.get(key) {
+            None => Ok(Vec::new()),
+            Some(Value::Table(_)) => Ok(self.opt_section(key)?.into_iter().collect()),
+            Some(Value::Array(_)) => self.array_of_sections(key),
+            Some(v) => Err(self.error(
+                key,
+                format!(
+                    "expected a table ([{0}]) or an array of tables ([[{0}]]), got {1}",
+                    self.key_path(key),
+                    type_name(v)
+                ),
+            )),
+        }
+    }
+
     /// A numeric parameter: a number, or a distribution table in the parameter's unit:
     /// `{ dist = "normal", mean, std }`, `{ dist = "uniform", low, high }`,
     /// `{ dist = "truncated_normal", mean, std, low, high }`, `{ dist = "lognormal", median, sigma_ln }`,

@@ -53,8 +53,14 @@ pub fn sections(r: &Results, t: &SweepTables, plots_dir: &Path) -> Result<Vec<Bl
                 .collect()
         })
         .unwrap_or_default();
-    let spec = &sweep["specification"];
-    let quantity = spec["quantity"].as_str().map(String::from);
+    // One specification: its quantity's columns. Several: the joint verdict's (every
+    // specification passes in a run), `spec.joint.*`.
+    let several = sweep["specifications"].as_array().filter(|a| a.len() > 1);
+    let spec = several.map_or(&sweep["specification"], |a| &a[0]);
+    let quantity = match several {
+        Some(_) => Some(crate::sweep::spec::JOINT.to_string()),
+        None => spec["quantity"].as_str().map(String::from),
+    };
     let required = spec["required_probability"].as_f64();
     let mut b = vec![Block::Heading(2, "Design cells".into())];
     b.push(Block::Paragraph(format!(
@@ -89,7 +95,17 @@ pub fn sections(r: &Results, t: &SweepTables, plots_dir: &Path) -> Result<Vec<Bl
     };
     let meets = strs(&t.cells, "spec.meets");
     if let Some(q) = &quantity {
-        header.push(format!("P(`{q}` passes)"));
+        header.push(match several {
+            Some(a) => format!(
+                "P(every specification passes: {})",
+                a.iter()
+                    .filter_map(|x| x["name"].as_str())
+                    .map(|n| format!("`{n}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            None => format!("P(`{q}` passes)"),
+        });
         header.push("95 % CI".into());
         header.push(format!("meets {}", required.map_or("—".into(), num)));
     }
@@ -185,7 +201,10 @@ pub fn sections(r: &Results, t: &SweepTables, plots_dir: &Path) -> Result<Vec<Bl
                         format!("`{}`", var[i]),
                         fixed[i].clone(),
                         num(level[i].unwrap_or(f64::NAN)),
-                        interval(blo[i], bhi[i]),
+                        match crate::sweep::refine::no_bracket_reason(&status[i]) {
+                            Some(why) => format!("none: {why}"),
+                            None => interval(blo[i], bhi[i]),
+                        },
                         status[i].replace('_', " "),
                         format!("{} + {}", runs(rs[i]), runs(rc[i])),
                     ]

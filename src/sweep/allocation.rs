@@ -18,7 +18,7 @@
 //! requirement but whose lower bound does not is undecided at this number of runs; the row
 //! says how many runs per cell would decide it if the estimate held.
 
-pub use super::spec::{read_specification, SpecLimit, Specification};
+pub use super::spec::{read_specifications, SpecLimit, Specification};
 use super::variables::{CellCoords, SweepConfig};
 use crate::stats::binomial::clopper_pearson;
 use crate::stats::estimate::LEVEL;
@@ -35,8 +35,15 @@ pub struct CellVerdict {
 
 /// Passes among all runs of a cell (a failed run does not pass).
 pub fn cell_verdict(spec: &Specification, values: &[f64]) -> CellVerdict {
-    let passed = values.iter().filter(|v| spec.limit.passes(**v)).count();
-    let runs = values.len();
+    let flags: Vec<bool> = values.iter().map(|v| spec.limit.passes(*v)).collect();
+    verdict_of(&flags)
+}
+
+/// A cell's verdict from its runs' pass flags (one specification's, or the joint flag of
+/// several): passes, the pass fraction and its 95 % Clopper–Pearson interval.
+pub fn verdict_of(flags: &[bool]) -> CellVerdict {
+    let passed = flags.iter().filter(|p| **p).count();
+    let runs = flags.len();
     let (lo, hi) = clopper_pearson(passed as u64, runs as u64, LEVEL);
     CellVerdict {
         passed,
@@ -237,6 +244,7 @@ mod tests {
 
     fn spec() -> Specification {
         Specification {
+            key: "sweep.specification".into(),
             name: "x".into(),
             quantity: "pass_x".into(),
             limit: SpecLimit::Flag,
@@ -286,6 +294,7 @@ mod tests {
     #[test]
     fn cell_verdict_counts_passes_and_failed_runs_as_failures() {
         let s = Specification {
+            key: "sweep.specification".into(),
             name: "e".into(),
             quantity: "e".into(),
             limit: SpecLimit::AbsBelow(1.5),

@@ -8,10 +8,7 @@ use crate::output::tables::nullable;
 use polars::prelude::*;
 
 pub fn refined_frame(d: &Sweep, rows: &[refine_runs::LineResult]) -> PolarsResult<DataFrame> {
-    let spec = d
-        .specification
-        .as_ref()
-        .expect("a refinement has a specification");
+    let spec = d.joint().expect("a refinement has a specification");
     let (req, res) = (
         spec.required_probability,
         spec.resolution.unwrap_or(f64::NAN),

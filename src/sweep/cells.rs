@@ -4,6 +4,7 @@
 //! quantity's difference between neighbouring cells, paired run by run: common random numbers
 //! make run i of both cells draw the same random inputs).
 
+use super::spec::Specification;
 use super::variables::{CellCoords, DesignKind, SweepConfig};
 use crate::analysis::checks::CheckResult;
 use crate::analysis::{per_run_columns, StudyData, StudyView};
@@ -26,6 +27,20 @@ impl CellQuantities {
             .find(|(id, _)| id.name == quantity)
             .expect("specification quantity checked at load")
             .1
+    }
+
+    /// Run by run, whether the run passes every specification of `specs`: one
+    /// specification's own verdict, or the joint flag of several that the allocation, the
+    /// refinement and the frontier judge. A failed run (NaN) passes none.
+    pub fn joint_passes(&self, specs: &[Specification]) -> Vec<bool> {
+        let runs = self.columns.first().map_or(0, |(_, v)| v.len());
+        let mut out = vec![true; runs];
+        for s in specs {
+            for (pass, v) in out.iter_mut().zip(self.specified(&s.quantity)) {
+                *pass &= s.limit.passes(*v);
+            }
+        }
+        out
     }
 
     pub fn of(view: &StudyView, data: &StudyData) -> CellQuantities {

@@ -212,6 +212,7 @@ mod tests {
 
     fn spec() -> Specification {
         Specification {
+            key: "sweep.specification".into(),
             name: "s".into(),
             quantity: "pass_x".into(),
             limit: SpecLimit::Flag,

@@ -25,7 +25,7 @@ use crate::output::{self, Computation, OutputError};
 use crate::record::RunFailure;
 use crate::study::{parse_study_table, Overrides, Study};
 use crate::systems::{SystemKind, REGISTRY};
-use allocation::{allocate, cell_verdict, AllocationRow, CellVerdict, Specification};
+use allocation::{allocate, cell_verdict, verdict_of, AllocationRow, CellVerdict, Specification};
 use cells::{cell_checks, cell_statistics, differences, CellDifference, CellQuantities};
 use polars::prelude::*;
 use std::collections::BTreeMap;
@@ -56,7 +56,9 @@ pub struct Sweep {
     pub sweep: SweepConfig,
     pub cells: Vec<CellCoords>,
     pub studies: Vec<Study>,
-    pub specification: Option<Specification>,
+    /// `[sweep.specification]` (one) or `[[sweep.specification]]` (several, judged together:
+    /// see [`Sweep::joint`]); empty without one.
+    pub specifications: Vec<Specification>,
     /// What the cells were read from (a refinement reads cells at new levels from it).
     pub source: CellSource,
 }
@@ -72,7 +74,7 @@ impl Sweep {
             varied: like.varied,
         };
         let mut study = self.source.study(&self.sweep, &c)?;
-        if let Some(cell_spec) = self.specification.as_ref().and_then(|s| s.for_cells()) {
+        for cell_spec in self.specifications.iter().filter_map(|s| s.for_cells()) {
             crate::spec::resolve_specifications(
                 std::slice::from_ref(&cell_spec),
                 &per_run_ids(&study.view()),
@@ -81,6 +83,28 @@ impl Sweep {
             study.specifications.push(cell_spec);
         }
         Ok(study)
+    }
+
+    /// The settings every specification shares — the required probability and the
+    /// refinement (`resolution`, `run_budget`, `confirmation_runs`) — held by the first
+    /// (None without a specification). With several, the allocation, the refinement and the
+    /// frontier judge the joint flag, "every specification passes in this run"
+    /// ([`cells::CellQuantities::joint_passes`]), against them.
+    pub fn joint(&self) -> Option<&Specification> {
+        self.specifications.first()
+    }
+
+    /// What a run must meet: "settle_point_error_deg |x| ≤ 1.5" for one specification, each
+    /// one's name and limit joined by "and" for several.
+    pub fn describe_specifications(&self) -> String {
+        match &self.specifications[..] {
+            [one] => one.limit.describe(&one.quantity),
+            several => several
+                .iter()
+                .map(|s| format!("{} ({})", s.limit.describe(&s.quantity), s.name))
+                .collect::<Vec<_>>()
+                .join(" and "),
+        }
     }
 
     /// Runs per cell × cells.
@@ -125,7 +149,7 @@ fn parse_text(
     })?;
     let ctx = ReadContext::new(file);
     let root = Section::root(&ctx, &table);
-    let Some((sweep, specification)) = read_sweep(&root, &table)? else {
+    let Some((sweep, specifications)) = read_sweep(&root, &table)? else {
         return parse_study_table(table, file, overrides, registry).map(Loaded::Study);
     };
     let cells = sweep.cells();
@@ -138,13 +162,13 @@ fn parse_text(
     for c in &cells {
         studies.push(source.study(&sweep, c)?);
     }
-    if let Some(spec) = &specification {
+    for spec in &specifications {
         let ids = per_run_ids(&studies[0].view());
         match ids.iter().find(|m| m.name == spec.quantity) {
             None => {
                 return Err(ConfigError::Invalid {
                     file: file.to_path_buf(),
-                    key: "sweep.specification.quantity".into(),
+                    key: format!("{}.quantity", spec.key),
                     reason: format!(
                         "{}expected a per-run quantity of this system ({}), got \"{}\"",
                         ids.iter()
@@ -159,7 +183,7 @@ fn parse_text(
             Some(m) if m.is_pass_flag() != (spec.limit == allocation::SpecLimit::Flag) => {
                 return Err(ConfigError::Invalid {
                     file: file.to_path_buf(),
-                    key: "sweep.specification.quantity".into(),
+                    key: format!("{}.quantity", spec.key),
                     reason: format!(
                         "\"{}\" {}; a pass_* flag takes no limit, any other quantity needs `below`, `above` or `abs_below`",
                         spec.quantity,
@@ -182,14 +206,14 @@ fn parse_text(
             }
         }
     }
-    if let Some(spec) = &specification {
+    if let Some(spec) = specifications.first() {
         refine_runs::check_refinable(spec, &sweep.variables, &studies, file)?;
     }
     Ok(Loaded::Sweep(Sweep {
         sweep,
         cells,
         studies,
-        specification,
+        specifications,
         source,
     }))
 }
@@ -281,7 +305,7 @@ pub fn refine(
     runs: &[(StudyData, Computation)],
     threads: usize,
 ) -> Result<Vec<refine_runs::LineResult>, refine_runs::RefineError> {
-    let Some(spec) = d.specification.as_ref().filter(|s| s.resolution.is_some()) else {
+    let Some(spec) = d.joint().filter(|s| s.resolution.is_some()) else {
         return Ok(Vec::new());
     };
     let grid: Vec<Vec<bool>> = d
@@ -289,9 +313,7 @@ pub fn refine(
         .iter()
         .zip(runs)
         .map(|(study, (data, _))| {
-            let q = CellQuantities::of(&study.view(), data);
-            let values = q.specified(&spec.quantity);
-            refine_runs::pass_flags(spec, values)
+            CellQuantities::of(&study.view(), data).joint_passes(&d.specifications)
         })
         .collect();
     refine_runs::refine_sweep(d, spec, &grid, threads)
@@ -299,7 +321,12 @@ pub fn refine(
 
 /// What a finished sweep wrote, for the command line.
 pub struct SweepWritten {
+    /// Each cell's verdict: its specification's, or with several the joint one (every
+    /// specification passes); None without a specification.
     pub verdicts: Vec<Option<CellVerdict>>,
+    /// With several specifications, each cell's verdict of each (in their order); empty
+    /// lists otherwise.
+    pub each: Vec<Vec<CellVerdict>>,
     /// Each cell's `pass_all` probability with its 95 % Clopper–Pearson interval (None for a
     /// system without pass flags): a compliance scenario's verdict per design.
     pub pass_all: Vec<Option<[f64; 3]>>,
@@ -386,6 +413,7 @@ pub fn write_sweep(
     let mut per_cell = Vec::new();
     let mut cell_rows: Vec<cells::CellRow> = Vec::new();
     let mut verdicts = Vec::new();
+    let mut each = Vec::new();
     let mut cell_gates = Vec::new();
     let mut quantities = Quantities::default();
     for ((study, (data, _)), c) in design.studies.iter().zip(runs).zip(&design.cells) {
@@ -402,10 +430,19 @@ pub fn write_sweep(
         let stats = cell_statistics(&q);
         let checks = cell_checks(&t.checks);
         cell_gates.push(t.checks);
-        verdicts.push(design.specification.as_ref().map(|spec| {
-            let values = q.specified(&spec.quantity);
-            cell_verdict(spec, values)
-        }));
+        verdicts.push(
+            design
+                .joint()
+                .map(|_| verdict_of(&q.joint_passes(&design.specifications))),
+        );
+        each.push(match design.specifications.len() {
+            0 | 1 => Vec::new(),
+            _ => design
+                .specifications
+                .iter()
+                .map(|spec| cell_verdict(spec, q.specified(&spec.quantity)))
+                .collect(),
+        });
         cell_rows.push((stats, checks));
         per_cell.push(q);
         quantities = t.quantities;
@@ -417,7 +454,7 @@ pub fn write_sweep(
     }
     frames.push((
         "cells.parquet".into(),
-        cells_frame(design, runs, &cell_rows, &verdicts)
+        cells_frame(design, runs, &cell_rows, &verdicts, &each)
             .map_err(polars_err(dir, "cells.parquet"))?,
     ));
     let diffs = differences(&design.sweep, &design.cells, &per_cell);
@@ -425,14 +462,14 @@ pub fn write_sweep(
         "cell_differences.parquet".into(),
         differences_frame(&diffs).map_err(polars_err(dir, "cell_differences.parquet"))?,
     ));
-    let allocation = match &design.specification {
+    let allocation = match design.joint() {
         Some(spec) => {
             let v: Vec<CellVerdict> = verdicts.iter().map(|v| v.expect("one per cell")).collect();
             allocate(spec, &design.sweep, &design.cells, &v)
         }
         None => Vec::new(),
     };
-    if design.specification.is_some() {
+    if design.joint().is_some() {
         frames.push((
             "allocation.parquet".into(),
             allocation_frame(&allocation).map_err(polars_err(dir, "allocation.parquet"))?,
@@ -440,10 +477,7 @@ pub fn write_sweep(
     } else {
         let _ = output::safe::remove_name(&dir.join("allocation.parquet"));
     }
-    let refining = design
-        .specification
-        .as_ref()
-        .is_some_and(|s| s.resolution.is_some());
+    let refining = design.joint().is_some_and(|s| s.resolution.is_some());
     for (name, frame) in [
         (
             REFINED_TABLE,
@@ -460,14 +494,14 @@ pub fn write_sweep(
             let _ = output::safe::remove_name(&dir.join(name));
         }
     }
-    let frontier = match &design.specification {
+    let frontier = match design.joint() {
         Some(spec) if frontier::applies(&design.sweep) => {
             let v: Vec<CellVerdict> = verdicts.iter().map(|v| v.expect("one per cell")).collect();
             frontier::frontier(spec, &design.sweep, &design.cells, &v, &refined)
         }
         _ => Vec::new(),
     };
-    if design.specification.is_some() && frontier::applies(&design.sweep) {
+    if design.joint().is_some() && frontier::applies(&design.sweep) {
         frames.push((
             FRONTIER_TABLE.into(),
             answer_tables::frontier_frame(design, &frontier)
@@ -505,8 +539,18 @@ pub fn write_sweep(
         "variables": design.sweep.variables,
         "cells": design.cells,
         "runs_per_cell": base.runs,
-        "specification": design.specification,
+        "specification": match &design.specifications[..] {
+            [one] => Some(one),
+            _ => None,
+        },
     }));
+    // Several specifications: each as written, judged together (the report reads the joint
+    // verdict's columns, `spec.joint.*`).
+    if design.specifications.len() > 1 {
+        if let Some(sweep) = manifest.sweep.as_mut() {
+            sweep["specifications"] = serde_json::json!(design.specifications);
+        }
+    }
     if refining {
         if let Some(sweep) = manifest.sweep.as_mut() {
             sweep["refinement_runs"] = serde_json::json!(refined_runs);
@@ -538,6 +582,7 @@ pub fn write_sweep(
         .collect();
     Ok(SweepWritten {
         verdicts,
+        each,
         pass_all,
         allocation,
         refined,
@@ -552,6 +597,7 @@ fn cells_frame(
     runs: &[(StudyData, Computation)],
     rows: &[cells::CellRow],
     verdicts: &[Option<CellVerdict>],
+    each: &[Vec<CellVerdict>],
 ) -> PolarsResult<DataFrame> {
     let n = design.cells.len();
     let mut cols = vec![Column::new(
@@ -608,30 +654,44 @@ fn cells_frame(
             ));
         }
     }
-    if let (Some(spec), true) = (&design.specification, verdicts.iter().all(|v| v.is_some())) {
+    if let (Some(joint), true) = (design.joint(), verdicts.iter().all(|v| v.is_some())) {
+        // One specification: `spec.<quantity>.*`. Several: `spec.<name>.*` for each, then
+        // `spec.joint.*` for every one passing together, which `spec.meets` judges.
+        let mut judged: Vec<(String, Vec<CellVerdict>)> = Vec::new();
+        if design.specifications.len() > 1 {
+            for (i, s) in design.specifications.iter().enumerate() {
+                judged.push((s.name.clone(), each.iter().map(|e| e[i]).collect()));
+            }
+        }
+        let joint_key = match &design.specifications[..] {
+            [one] => one.quantity.clone(),
+            _ => spec::JOINT.to_string(),
+        };
         let v: Vec<CellVerdict> = verdicts.iter().map(|v| v.unwrap()).collect();
-        let q = &spec.quantity;
-        cols.push(Column::new(
-            format!("spec.{q}.passed").into(),
-            v.iter().map(|x| x.passed as u32).collect::<Vec<_>>(),
-        ));
-        for (suffix, f) in [
-            (
-                "probability",
-                (|x: &CellVerdict| x.probability) as fn(&CellVerdict) -> f64,
-            ),
-            ("probability_lo", |x| x.lo),
-            ("probability_hi", |x| x.hi),
-        ] {
+        judged.push((joint_key, v.clone()));
+        for (q, v) in &judged {
             cols.push(Column::new(
-                format!("spec.{q}.{suffix}").into(),
-                nullable(v.iter().map(f)),
+                format!("spec.{q}.passed").into(),
+                v.iter().map(|x| x.passed as u32).collect::<Vec<_>>(),
             ));
+            for (suffix, f) in [
+                (
+                    "probability",
+                    (|x: &CellVerdict| x.probability) as fn(&CellVerdict) -> f64,
+                ),
+                ("probability_lo", |x| x.lo),
+                ("probability_hi", |x| x.hi),
+            ] {
+                cols.push(Column::new(
+                    format!("spec.{q}.{suffix}").into(),
+                    nullable(v.iter().map(f)),
+                ));
+            }
         }
         cols.push(Column::new(
             "spec.meets".into(),
             v.iter()
-                .map(|x| x.lo >= spec.required_probability)
+                .map(|x| x.lo >= joint.required_probability)
                 .collect::<Vec<_>>(),
         ));
     }

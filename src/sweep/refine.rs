@@ -419,6 +419,17 @@ fn confirmation_look(level: f64, first_run: usize, flags: &[bool], required: f64
     l
 }
 
+/// Why a line has no bracket (None when it has one): every grid level's pass fraction reaches
+/// the confirmation threshold (the largest allowed lies above the grid), or none does (below
+/// it) — either way there are no two levels to bracket between, and nothing is run.
+pub fn no_bracket_reason(status: &str) -> Option<&'static str> {
+    match status {
+        "all_levels_meet" => Some("every level meets the requirement"),
+        "no_level_meets" => Some("no level meets the requirement"),
+        _ => None,
+    }
+}
+
 /// The sentence that states a line's result (what the table's `statement` column holds).
 pub fn statement(r: &LineRefinement, required: f64, resolution: f64) -> String {
     let m = r.confirmation_range.len();

@@ -67,7 +67,7 @@ pub fn check_refinable(
     }
     let invalid = |key: &str, reason: String| ConfigError::Invalid {
         file: file.to_path_buf(),
-        key: format!("sweep.specification.{key}"),
+        key: format!("{}.{key}", spec.key),
         reason,
     };
     if variables.iter().all(|v| v.is_categorical()) {
@@ -106,18 +106,16 @@ pub fn check_refinable(
     Ok(())
 }
 
-/// Each cell's pass flags (run order) for the specification: `values` its quantity per run.
-pub fn pass_flags(spec: &Specification, values: &[f64]) -> Vec<bool> {
-    values.iter().map(|v| spec.limit.passes(*v)).collect()
-}
-
-/// Refines every line of every numeric variable; `grid[k]` is cell k's pass flags.
+/// Refines every line of every numeric variable; `grid[k]` is cell k's pass flags (of every
+/// specification together: [`CellQuantities::joint_passes`]). `spec` carries the settings
+/// (required probability, resolution, budget) all the sweep's specifications share.
 pub fn refine_sweep(
     d: &Sweep,
     spec: &Specification,
     grid: &[Vec<bool>],
     threads: usize,
 ) -> Result<Vec<LineResult>, RefineError> {
+    let specs = &d.specifications;
     let Some(resolution) = spec.resolution else {
         return Ok(Vec::new());
     };
@@ -186,7 +184,7 @@ pub fn refine_sweep(
                     studies.len() - 1
                 }
             };
-            level_passes(&studies[i].1, spec, runs, threads)
+            level_passes(&studies[i].1, specs, runs, threads)
         };
         let refinement = refine_line(&levels, &settings, &mut source)?;
         remaining -= refinement.runs_search + refinement.runs_confirmation;
@@ -209,17 +207,18 @@ pub fn refine_sweep(
         let mut source = |x: f64, runs: Range<usize>| -> Result<Vec<bool>, RefineError> {
             let mut values = like.values.clone();
             values[j] = x;
-            level_passes(&d.study_at(&values, like)?, spec, runs, threads)
+            level_passes(&d.study_at(&values, like)?, specs, runs, threads)
         };
         remaining -= extend_confirmation(&mut r.refinement, settings, remaining, &mut source)?;
     }
     Ok(out)
 }
 
-/// The pass flags of `runs` of `study` (a failed run does not pass).
+/// The pass flags of `runs` of `study`, each run passing when it passes every one of `specs`
+/// (a failed run does not pass).
 pub fn level_passes(
     study: &Study,
-    spec: &Specification,
+    specs: &[Specification],
     runs: Range<usize>,
     threads: usize,
 ) -> Result<Vec<bool>, RefineError> {
@@ -230,8 +229,7 @@ pub fn level_passes(
             .map_err(|e| RefineError::Threads(e.to_string()))?;
         let data = StudyData::from_records(&view, &ran.records);
         let q = CellQuantities::of(&view, &data);
-        let values = q.specified(&spec.quantity);
-        out.extend(pass_flags(spec, values));
+        out.extend(q.joint_passes(specs));
     }
     Ok(out)
 }

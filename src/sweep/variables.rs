@@ -114,11 +114,12 @@ pub struct CellCoords {
     pub varied: Option<usize>,
 }
 
-/// Reads `[sweep]` and its `[sweep.specification]` (None when the study has no sweep).
+/// Reads `[sweep]` and its `[sweep.specification]` or `[[sweep.specification]]` (None when
+/// the study has no sweep).
 pub fn read_sweep(
     root: &Section,
     table: &Table,
-) -> Result<Option<(SweepConfig, Option<super::spec::Specification>)>, ConfigError> {
+) -> Result<Option<(SweepConfig, Vec<super::spec::Specification>)>, ConfigError> {
     let Some(s) = root.opt_section("sweep")? else {
         return Ok(None);
     };
@@ -326,7 +327,7 @@ pub fn read_sweep(
             ));
         }
     }
-    let spec = super::spec::read_specification(&s)?;
+    let spec = super::spec::read_specifications(&s)?;
     s.finish()?;
     Ok(Some((
         SweepConfig {

@@ -48,6 +48,7 @@ mod statistics_hand_computed;
 mod stats_interval;
 mod step_convergence;
 mod sweep_refinement;
+mod sweep_specifications;
 mod theodolite_closed_forms;
 mod theodolite_config;
 mod theodolite_observation;

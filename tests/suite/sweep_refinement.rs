@@ -38,21 +38,21 @@ fn with_specification(name: &str, extra: &str) -> PathBuf {
 #[test]
 fn level_between_grid_levels_repeats_the_grid_cells_runs_and_more_runs_equal_a_fresh_study() {
     let d = sweep_of(Path::new(SHIPPED), 60);
-    let spec = d.specification.clone().unwrap();
+    let specs = d.specifications.clone();
     // Cell 1: pendulosity 0.5 %, damping 10 %. Read again as a refinement reads a level.
     let like = &d.cells[1];
     let again = d.study_at(&like.values, like).unwrap();
-    let refined = level_passes(&again, &spec, 0..120, 1).unwrap();
-    let grid = level_passes(&d.studies[1], &spec, 0..60, 2).unwrap();
+    let refined = level_passes(&again, &specs, 0..120, 1).unwrap();
+    let grid = level_passes(&d.studies[1], &specs, 0..60, 2).unwrap();
     assert_eq!(&refined[..60], &grid[..], "runs 0..60: the grid cell's");
     // Runs 60..120 of the same streams equal those of a fresh sweep of 120 runs per cell.
     let fresh = sweep_of(Path::new(SHIPPED), 120);
-    let fresh_flags = level_passes(&fresh.studies[1], &spec, 0..120, 2).unwrap();
+    let fresh_flags = level_passes(&fresh.studies[1], &specs, 0..120, 2).unwrap();
     assert_eq!(refined, fresh_flags);
     // Not vacuous: the damping level changes the verdict of some run (at 20 % ~15 % fail).
     let mut wide = like.values.clone();
     wide[1] = 20.0;
-    let at20 = level_passes(&d.study_at(&wide, like).unwrap(), &spec, 0..120, 1).unwrap();
+    let at20 = level_passes(&d.study_at(&wide, like).unwrap(), &specs, 0..120, 1).unwrap();
     assert_ne!(at20, refined);
     // And a run that passes at 20 % passes at 10 % (common random numbers: the same draw,
     // scaled by the tolerance).
