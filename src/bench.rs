@@ -297,7 +297,7 @@ pub fn phases(study: &Study, threads: usize) -> Result<crate::output::manifest::
         std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         let stop = std::sync::atomic::AtomicBool::new(false);
         let spec = ShardSpec::WHOLE;
-        shard::run_shard(study, &dir, spec, threads, false, &stop, &|| {})
+        shard::run_shard(study, &dir, spec, threads, false, false, &stop, &|| {})
             .map_err(|e| e.to_string())?;
         let manifest = shard::finished_manifest(&dir, spec).map_err(|e| e.to_string())?;
         let (data, computed) = shard::study_data(study, &dir, &[manifest], 1, &mut |_| Ok(()))

@@ -40,6 +40,7 @@ fn resume_command(
     shard: Option<ShardSpec>,
     strict: bool,
     threads: usize,
+    keep_chunks: bool,
 ) -> String {
     let mut c: Vec<String> = vec![
         gyromc::output::shell::gyromc_binary(),
@@ -62,6 +63,9 @@ fn resume_command(
     }
     if let Some(s) = shard {
         c.extend(["--shard".into(), s.to_string()]);
+    }
+    if keep_chunks {
+        c.push("--keep-chunks".into());
     }
     c.push("--resume".into());
     gyromc::output::shell::command(&c)
@@ -116,8 +120,14 @@ enum Command {
         #[arg(long, value_name = "I/N", value_parser = parse_shard)]
         shard: Option<ShardSpec>,
         /// Continue an interrupted run: keep the chunks already in OUT/shards/, run the rest.
+        /// With --runs N above the earlier run's N₀: a top-up, runs N₀..N of the same streams
+        /// added to the kept ones (plain Monte Carlo; the tables equal a fresh run of N).
         #[arg(long)]
         resume: bool,
+        /// Keep the chunk files once the tables are written (they are removed otherwise), so
+        /// that a later --resume --runs N tops the run up instead of computing it again.
+        #[arg(long)]
+        keep_chunks: bool,
         /// After the tables: run the first RUNS runs again at step_s/2 and step_s/4, warn where
         /// a quantity's numerical error is more than a tenth of its narrowest 95 % interval,
         /// and record it in manifest.json (`numerical_error`). A study only, not a sweep or shard.
@@ -299,6 +309,7 @@ fn command(command: Command, text: &mut ConsoleText) -> Result<(), CommandError>
             strict,
             shard,
             resume,
+            keep_chunks,
             verify_step,
             junit,
         } => {
@@ -354,8 +365,10 @@ fn command(command: Command, text: &mut ConsoleText) -> Result<(), CommandError>
                 force,
                 shard,
                 resume,
+                top_up: study.runs.is_some(),
+                keep_chunks,
                 stop: &stop,
-                resume_command: resume_command(&study, &out, shard, strict, threads),
+                resume_command: resume_command(&study, &out, shard, strict, threads, keep_chunks),
                 verify_step,
                 junit,
             };

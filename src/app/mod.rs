@@ -232,6 +232,12 @@ pub struct RunOptions<'a> {
     pub shard: Option<ShardSpec>,
     /// Keep the valid chunk files of an earlier, unfinished run and run only the others.
     pub resume: bool,
+    /// `--runs` given: a resume may top up an earlier run of fewer runs of the same study
+    /// (runs N₀..N of the same streams; [`crate::shard`]'s top-up).
+    pub top_up: bool,
+    /// `--keep-chunks`: keep the chunk files once the tables are written, so that a later
+    /// `--resume --runs N` tops the run up instead of computing it again.
+    pub keep_chunks: bool,
     /// Set by SIGINT/SIGTERM: stop at a chunk boundary.
     pub stop: &'a AtomicBool,
     /// The command that resumes this run (printed when it is stopped).
@@ -258,6 +264,7 @@ fn run_checkpointed(
         spec,
         threads,
         opts.resume,
+        opts.top_up,
         opts.stop,
         on_run_done,
     )?;
@@ -307,14 +314,20 @@ pub fn run(
                 ran.reused, ran.chunks, ran.ran
             ));
         }
+        if opts.resume && opts.top_up && ran.reused == 0 {
+            con.err(nothing_to_top_up(out, study.runs));
+        }
         let manifest = shard::finished_manifest(out, spec)?;
         let runs = FinishedRuns::Study {
             study: &*study,
             shards: &[manifest],
         };
         let results = pipeline::write_results(runs, out, opts.junit.as_deref(), con)?;
-        // The tables are written: the checkpoint is no longer needed.
-        shard::remove_finished(out, spec);
+        // The tables are written: the checkpoint is no longer needed (unless kept for a
+        // top-up).
+        if !opts.keep_chunks {
+            shard::remove_finished(out, spec);
+        }
         results
     };
     let verified;
@@ -393,13 +406,17 @@ pub fn run_sweep(
     };
     // Every cell's runs go through chunk files under `out/cells/cell-<k>/` (the checkpoint
     // `--resume` continues from), cell after cell, each cell's chunks over all threads.
+    let mut kept = 0;
     for (k, study) in d.studies.iter().enumerate() {
         // The cell's folders must be gyromc's own, not links planted under --out.
         let cell = format!("cell-{k}");
         let cell_out = output::safe::real_dirs_under(out, &["cells", cell.as_str()])
             .map_err(|e| CommandError::BadInput(e.to_string()))?;
         debug_assert_eq!(cell_out, sweep::cell_dir(out, k));
-        run_checkpointed(study, &cell_out, spec, threads, opts, on_run_done)?;
+        kept += run_checkpointed(study, &cell_out, spec, threads, opts, on_run_done)?.reused;
+    }
+    if opts.resume && opts.top_up && kept == 0 {
+        con.err(nothing_to_top_up(out, d.total_runs()));
     }
     if opts.shard.is_some() {
         con.out(format!(
@@ -429,6 +446,9 @@ pub fn run_sweep(
         threads,
     };
     let results = pipeline::write_results(runs, out, opts.junit.as_deref(), con)?;
+    if opts.keep_chunks {
+        return results.verdict;
+    }
     // The tables are written: the checkpoint is no longer needed.
     for k in 0..d.studies.len() {
         let cell_out = sweep::cell_dir(out, k);
@@ -437,6 +457,14 @@ pub fn run_sweep(
     }
     output::safe::remove_dir_if_empty(&sweep::cells_dir(out));
     results.verdict
+}
+
+/// The note of a `--resume --runs N` that found no chunk of an earlier run to keep.
+fn nothing_to_top_up(out: &Path, runs: usize) -> String {
+    format!(
+        "note: --resume --runs: no chunk files of an earlier run in {} to keep (a finished run removes them unless it was run with --keep-chunks): all {runs} runs computed",
+        out.display()
+    )
 }
 
 /// `study.step_s = "auto"`: the step its pilot runs choose ([`crate::verify::auto_step`]),

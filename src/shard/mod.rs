@@ -19,6 +19,7 @@ mod manifest;
 mod merge;
 mod run;
 mod spec;
+mod top_up;
 
 pub use codec::{decode_chunk, decode_chunk_located, encode_chunk};
 pub use layout::{chunk_path, is_chunk_name, remove_finished, shard_dir, shards_dir};

@@ -40,15 +40,19 @@ impl ShardRun {
 }
 
 /// Runs shard `spec` of `study` into `out/shards/shard-I-of-N/`: with `resume`, keeps every
-/// chunk whose file is valid and runs the others; without, starts the shard afresh. Stops at a
-/// chunk boundary when `stop` is set (a signal). Locks the shard's folder while it runs.
-/// `on_run_done` is called once per run done (kept chunks included).
+/// chunk whose file is valid and runs the others; without, starts the shard afresh. With
+/// `top_up` (`--runs` given) a resume may also continue a shard of fewer runs of the same
+/// study (`shard::top_up`). Stops at a chunk boundary when `stop` is set (a signal). Locks
+/// the shard's folder while it runs. `on_run_done` is called once per run done (kept chunks
+/// included).
+#[allow(clippy::too_many_arguments)] // each a separate setting of the one call that runs a shard
 pub fn run_shard(
     study: &Study,
     out: &Path,
     spec: ShardSpec,
     threads: usize,
     resume: bool,
+    top_up: bool,
     stop: &AtomicBool,
     on_run_done: &(dyn Fn() + Sync),
 ) -> Result<ShardRun, ShardError> {
@@ -67,7 +71,12 @@ pub fn run_shard(
     let mut kept_failed = 0;
     match old {
         Some(old) if resume => {
-            if !old.same_study(&manifest) || old.shard_index != manifest.shard_index {
+            let topped_up = top_up && old.runs != manifest.runs;
+            let same = match topped_up {
+                true => super::top_up::continues(study, &old, &manifest, &dir)?,
+                false => old.same_study(&manifest),
+            };
+            if !same || old.shard_index != manifest.shard_index {
                 return Err(ShardError::Refused(format!(
                     "{}: holds chunks of another study or build (config {}, seed {}, gyromc {} commit {}, shard {}); rerun without --resume to replace them",
                     dir.display(),
@@ -80,7 +89,12 @@ pub fn run_shard(
             }
             earlier_wall = old.wall_time_s;
             for (k, c) in manifest.chunks().iter().enumerate() {
-                if let Ok(records) = read_chunk(&chunk_path(&dir, c), &manifest, c) {
+                let path = chunk_path(&dir, c);
+                let records = match topped_up {
+                    true => super::top_up::keep_chunk(&path, &old, &manifest, c),
+                    false => read_chunk(&path, &manifest, c).ok(),
+                };
+                if let Some(records) = records {
                     keep[k] = true;
                     kept_failed += records.iter().filter(|r| r.outcome.is_err()).count();
                 }

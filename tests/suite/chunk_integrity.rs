@@ -49,6 +49,8 @@ fn run(study: &mut Study, out: &Path, shard: Option<ShardSpec>, resume: bool) ->
         force: false,
         shard,
         resume,
+        top_up: false,
+        keep_chunks: false,
         stop: &stop,
         resume_command: String::new(),
         verify_step: None,

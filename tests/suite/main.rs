@@ -52,5 +52,6 @@ mod sweep_specifications;
 mod theodolite_closed_forms;
 mod theodolite_config;
 mod theodolite_observation;
+mod top_up;
 mod typed_records;
 mod what_was_simulated;
