@@ -248,6 +248,20 @@ pub struct RunOptions<'a> {
     pub junit: Option<PathBuf>,
 }
 
+/// With `--resume`: the refusals of a resume or top-up of shard `spec` in `out`, before
+/// anything in `out` is prepared, so that a refused one leaves the earlier run's tables.
+fn check_resume(
+    study: &Study,
+    out: &Path,
+    spec: ShardSpec,
+    opts: &RunOptions,
+) -> Result<(), CommandError> {
+    if opts.resume {
+        shard::check_resume(study, out, spec, opts.top_up)?;
+    }
+    Ok(())
+}
+
 /// Runs shard `spec` of `study` into `out`'s chunk files with the options' resume and stop;
 /// a run stopped before its last chunk is [`CommandError::Interrupted`].
 fn run_checkpointed(
@@ -305,6 +319,7 @@ pub fn run(
     resources::check_memory(&[&*study])?;
     let spec = ShardSpec::WHOLE;
     resources::check_disk_for_run(&[&*study], out, spec, true)?;
+    check_resume(study, out, spec, opts)?;
     let results = {
         let _lock = out_dir::take(study, out, opts.force, &["shards"])?;
         let ran = run_checkpointed(study, out, spec, threads, opts, on_run_done)?;
@@ -354,6 +369,7 @@ fn run_one_shard(
     on_run_done: &(dyn Fn() + Sync),
     con: &mut ConsoleText,
 ) -> Result<(), CommandError> {
+    check_resume(study, out, spec, opts)?;
     // Shards of one study run at once into one directory: each locks only its own folder.
     out_dir::prepare(study, out, opts.force, &["shards"])?;
     let ran = run_checkpointed(study, out, spec, threads, opts, on_run_done)?;
@@ -395,6 +411,9 @@ pub fn run_sweep(
     let spec = opts.shard.unwrap_or(ShardSpec::WHOLE);
     resources::check_disk_for_run(&studies, out, spec, opts.shard.is_none())?;
     let threads = self::threads(opts.threads, con);
+    for (k, study) in d.studies.iter().enumerate() {
+        check_resume(study, &sweep::cell_dir(out, k), spec, opts)?;
+    }
     // A whole sweep takes the directory; shards of one sweep run at once into it, each locking
     // only its own folders.
     let _lock = match opts.shard {

@@ -25,7 +25,7 @@ pub use codec::{decode_chunk, decode_chunk_located, encode_chunk};
 pub use layout::{chunk_path, is_chunk_name, remove_finished, shard_dir, shards_dir};
 pub use manifest::{finished_manifest, read_manifest, resume_command, ShardManifest};
 pub use merge::{check_chunks, find_shards, for_each_chunk, study_data, ShardSet};
-pub use run::{run_shard, ShardRun};
+pub use run::{check_resume, run_shard, ShardRun};
 pub use spec::ShardSpec;
 
 use crate::output::OutputError;

@@ -39,6 +39,53 @@ impl ShardRun {
     }
 }
 
+/// Whether the shard `old` (its folder `dir`) holds chunks `--resume` may continue as
+/// `manifest`'s: Ok(true) for a top-up (`top_up`, fewer runs before), Ok(false) for the same
+/// study, an error naming why not.
+fn resumable(
+    study: &Study,
+    old: &ShardManifest,
+    manifest: &ShardManifest,
+    dir: &Path,
+    top_up: bool,
+) -> Result<bool, ShardError> {
+    let topped_up = top_up && old.runs != manifest.runs;
+    let same = match topped_up {
+        true => super::top_up::continues(study, old, manifest, dir)?,
+        false => old.same_study(manifest),
+    };
+    if !same || old.shard_index != manifest.shard_index {
+        return Err(ShardError::Refused(format!(
+            "{}: holds chunks of another study or build (config {}, seed {}, gyromc {} commit {}, shard {}); rerun without --resume to replace them",
+            dir.display(),
+            old.config_hash,
+            old.seed,
+            old.version,
+            old.git_commit.as_deref().unwrap_or("unknown"),
+            old.spec()
+        )));
+    }
+    Ok(topped_up)
+}
+
+/// The refusals of a `--resume` of shard `spec` into `out` ([`run_shard`]'s), made before
+/// the directory is prepared, so that a refused resume or top-up leaves the earlier run's
+/// tables and manifest where they are. Nothing to check when the shard has no chunks yet.
+pub fn check_resume(
+    study: &Study,
+    out: &Path,
+    spec: ShardSpec,
+    top_up: bool,
+) -> Result<(), ShardError> {
+    let dir = super::shard_dir(out, spec);
+    match read_manifest(&dir).ok().flatten() {
+        Some(old) => {
+            resumable(study, &old, &ShardManifest::new(study, spec), &dir, top_up).map(drop)
+        }
+        None => Ok(()),
+    }
+}
+
 /// Runs shard `spec` of `study` into `out/shards/shard-I-of-N/`: with `resume`, keeps every
 /// chunk whose file is valid and runs the others; without, starts the shard afresh. With
 /// `top_up` (`--runs` given) a resume may also continue a shard of fewer runs of the same
@@ -71,22 +118,7 @@ pub fn run_shard(
     let mut kept_failed = 0;
     match old {
         Some(old) if resume => {
-            let topped_up = top_up && old.runs != manifest.runs;
-            let same = match topped_up {
-                true => super::top_up::continues(study, &old, &manifest, &dir)?,
-                false => old.same_study(&manifest),
-            };
-            if !same || old.shard_index != manifest.shard_index {
-                return Err(ShardError::Refused(format!(
-                    "{}: holds chunks of another study or build (config {}, seed {}, gyromc {} commit {}, shard {}); rerun without --resume to replace them",
-                    dir.display(),
-                    old.config_hash,
-                    old.seed,
-                    old.version,
-                    old.git_commit.as_deref().unwrap_or("unknown"),
-                    old.spec()
-                )));
-            }
+            let topped_up = resumable(study, &old, &manifest, &dir, top_up)?;
             earlier_wall = old.wall_time_s;
             for (k, c) in manifest.chunks().iter().enumerate() {
                 let path = chunk_path(&dir, c);

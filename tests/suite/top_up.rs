@@ -110,6 +110,13 @@ fn study_topped_up_from_200_to_400_runs_equals_a_fresh_run_of_400_keeping_the_ea
         e.contains("holds 200 runs") && e.contains("expected --runs 200 or more"),
         "{e}"
     );
+    // Refused before the directory is touched: the earlier run's tables are still there.
+    for kept in ["manifest.json", "runs.parquet", "summary.parquet"] {
+        assert!(
+            fewer.join(kept).is_file(),
+            "{kept} removed by a refused top-up"
+        );
+    }
     // Without --runs, a config whose runs changed is still another study's chunks.
     let edited = dir.join("edited.toml");
     std::fs::write(&edited, STUDY.replace("runs = 200", "runs = 300")).unwrap();
