@@ -96,6 +96,22 @@ impl Window<'_> {
         out
     }
 
+    /// The first `n` values of [`Window::column`] (all of them when there are fewer good
+    /// runs), without building the whole column: a few runs' values kept for the whole study
+    /// (the example runs) must not hold a column's worth of capacity each.
+    pub fn column_head(&self, m: usize, k: usize, n: usize) -> Vec<f64> {
+        let mut out = Vec::with_capacity(n.min(self.runs));
+        let i = (k - self.k0) * self.metrics + m;
+        for &(g_runs, values) in &self.pieces {
+            let take = (n - out.len()).min(g_runs);
+            if take == 0 {
+                break;
+            }
+            out.extend_from_slice(&values[i * g_runs..i * g_runs + take]);
+        }
+        out
+    }
+
     pub fn ks(&self) -> std::ops::Range<usize> {
         self.k0..self.k0 + self.times
     }
@@ -249,18 +265,17 @@ impl SeriesStore {
         Ok(())
     }
 
+    /// Bytes of one output time of every metric over the good runs (what a window holds per
+    /// time when it is read from a file).
+    pub fn time_bytes(&self) -> usize {
+        self.metrics * self.runs() * 8
+    }
+
     /// Output times per window so that a window takes about `budget_bytes` (at least one).
-    /// A window read from chunk files costs one read per chunk file, so it takes up to the
-    /// in-memory limit instead: the memory a study just under the limit holds anyway (fewer
-    /// windows, fewer reads).
+    /// A window read from the spill file or from chunk files is a copy of that size, whatever
+    /// the number of runs, so peak memory does not grow with the series beyond it.
     pub fn window_times(&self, budget_bytes: usize) -> usize {
-        let budget_bytes = if self.in_chunk_files() {
-            budget_bytes.max(spill_above_bytes())
-        } else {
-            budget_bytes
-        };
-        let per_time = (self.metrics * self.runs() * 8).max(1);
-        (budget_bytes / per_time).clamp(1, self.times.max(1))
+        (budget_bytes / self.time_bytes().max(1)).clamp(1, self.times.max(1))
     }
 
     /// Output times `k0..k1` of every group as one window: the groups' own values when held
@@ -782,5 +797,57 @@ impl StudyDataBuilder {
             rows: std::mem::take(&mut self.rows),
             series: std::mem::replace(&mut self.store, SeriesStore::empty(0, 0)),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn column_head_is_the_columns_first_values_across_groups_with_its_own_capacity() {
+        // Oracle: `Window::column` truncated. Groups of 2, 3 and 4 runs, 2 metrics, times 4..6
+        // of a window starting at time 4; value = 1000·run + 100·metric + time.
+        let (metrics, k0, times, group_runs) = (2, 4, 2, [2usize, 3, 4]);
+        let mut first_run = 0;
+        let groups: Vec<Vec<f64>> = group_runs
+            .iter()
+            .map(|&g| {
+                let mut v = vec![0.0; times * metrics * g];
+                for k in 0..times {
+                    for m in 0..metrics {
+                        for j in 0..g {
+                            v[(k * metrics + m) * g + j] =
+                                (1000 * (first_run + j) + 100 * m + k0 + k) as f64;
+                        }
+                    }
+                }
+                first_run += g;
+                v
+            })
+            .collect();
+        let w = Window {
+            k0,
+            times,
+            metrics,
+            runs: first_run,
+            pieces: group_runs
+                .iter()
+                .copied()
+                .zip(groups.iter().map(|g| &g[..]))
+                .collect(),
+        };
+        for k in w.ks() {
+            for m in 0..metrics {
+                let column = w.column(m, k);
+                assert_eq!(column.len(), 9);
+                assert_eq!(column[8], (8000 + 100 * m + k) as f64);
+                for n in 0..12 {
+                    let head = w.column_head(m, k, n);
+                    assert_eq!(head, column[..n.min(9)], "m {m} k {k} n {n}");
+                    assert!(head.capacity() <= n.max(1), "capacity {}", head.capacity());
+                }
+            }
+        }
     }
 }

@@ -125,7 +125,15 @@ pub fn per_time_tables(
     series: &SeriesStore,
     keep: &[usize],
 ) -> std::io::Result<PerTimeTables> {
-    per_time_tables_windowed(view, series, keep, WINDOW_BYTES)
+    per_time_tables_windowed(view, series, keep, window_budget_bytes(series))
+}
+
+/// Bytes of a window of the per-time pass: [`WINDOW_BYTES`], or one output time per thread
+/// when that is more (a window's times are computed in parallel; fewer times than threads
+/// would leave cores idle). Each time computed holds two copies of its values besides (in
+/// run order and sorted), so the pass peaks near `window + 2 · threads · time_bytes`.
+pub fn window_budget_bytes(series: &SeriesStore) -> usize {
+    WINDOW_BYTES.max(rayon::current_num_threads() * series.time_bytes())
 }
 
 /// [`per_time_tables`] reading windows of about `window_bytes` (the tables do not depend on
@@ -173,11 +181,7 @@ pub fn per_time_tables_windowed(
         let stride = example_stride(times);
         for k in w.ks().filter(|k| k % stride == 0 || k + 1 == times) {
             let per_metric = (0..view.metrics.len())
-                .map(|m| {
-                    let mut c = w.column(m, k);
-                    c.truncate(EXAMPLE_RUNS);
-                    c
-                })
+                .map(|m| w.column_head(m, k, EXAMPLE_RUNS))
                 .collect();
             out.examples.push((k, per_metric));
         }

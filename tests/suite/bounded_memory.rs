@@ -226,3 +226,46 @@ fn radial_metric_found_from_the_records_gives_the_position_rows_of_sorted_hypot(
         }
     }
 }
+
+#[test]
+fn example_runs_are_the_first_good_runs_values_and_hold_no_more_than_them() {
+    // Oracle: the records' own values. A study keeps its example runs to the end, one entry
+    // per example time: each must hold EXAMPLE_RUNS values, not a whole column's capacity
+    // (that grew memory by 4.6 kB a run at 10⁵ runs of the 24-h tolerance study).
+    use gyromc::analysis::per_time::{example_stride, EXAMPLE_RUNS};
+    let recs = records(1000);
+    let good: Vec<&RunSeries> = recs
+        .iter()
+        .filter_map(|r| r.outcome.as_ref().ok())
+        .collect();
+    let dir = crate::common::tmp("bounded_memory_examples");
+    let mut b = StudyDataBuilder::new(&view(), Some(dir.join("series.spill"))).spill_above(0);
+    for r in recs.clone() {
+        b.push(r).unwrap();
+    }
+    let spilled = b.finish().unwrap();
+    for window_bytes in [1, usize::MAX] {
+        let t = tables(&spilled, window_bytes);
+        let stride = example_stride(TIMES);
+        let want_times: Vec<usize> = (0..TIMES)
+            .filter(|k| k % stride == 0 || k + 1 == TIMES)
+            .collect();
+        let got_times: Vec<usize> = t.examples.iter().map(|(k, _)| *k).collect();
+        assert_eq!(got_times, want_times);
+        for (k, per_metric) in &t.examples {
+            for (m, values) in per_metric.iter().enumerate() {
+                let want: Vec<u64> = good[..EXAMPLE_RUNS]
+                    .iter()
+                    .map(|s| s.metrics[m][*k].to_bits())
+                    .collect();
+                let have: Vec<u64> = values.iter().map(|x| x.to_bits()).collect();
+                assert_eq!(have, want, "time {k} metric {m}");
+                assert!(
+                    values.capacity() <= EXAMPLE_RUNS,
+                    "time {k} metric {m}: capacity {} for {EXAMPLE_RUNS} values",
+                    values.capacity()
+                );
+            }
+        }
+    }
+}
