@@ -207,13 +207,16 @@ pub fn per_run_columns(view: &StudyView, data: &StudyData) -> Vec<(MetricId, Vec
     per_run_ids(view)
         .into_iter()
         .enumerate()
-        .map(|(j, id)| {
-            let v = data
-                .rows
-                .iter()
-                .map(|r| r.outcome.as_ref().map_or(f64::NAN, |v| v[j]))
-                .collect();
-            (id, v)
-        })
+        .map(|(j, id)| (id, per_run_column(data, j)))
+        .collect()
+}
+
+/// Per-run quantity `j` (in [`per_run_ids`] order) per run, NaN for a failed run: one of
+/// [`per_run_columns`]. The study-level tables take one column at a time, so their memory is
+/// a column (8 bytes a run), not every quantity's copy of the per-run rows.
+pub fn per_run_column(data: &StudyData, j: usize) -> Vec<f64> {
+    data.rows
+        .iter()
+        .map(|r| r.outcome.as_ref().map_or(f64::NAN, |v| v[j]))
         .collect()
 }

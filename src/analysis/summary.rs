@@ -2,7 +2,7 @@
 //! statistics with intervals, pass probabilities, final-time position statistics),
 //! `convergence.parquet` (key statistics over the first N runs) and `sensitivity.parquet`.
 
-use super::{per_run_columns, StudyData, StudyView, TimeSlices};
+use super::{per_run_column, per_run_ids, StudyData, StudyView, TimeSlices};
 use crate::record::{MetricId, Role, Unit};
 use crate::sampling::dist::Dist;
 use crate::stats::estimate::{Estimate, Sample, Statistic};
@@ -108,8 +108,8 @@ fn sample_of(id: &MetricId, values: &[f64]) -> Sample {
 /// `slices`, which must hold the final time).
 pub fn study_summary(view: &StudyView, data: &StudyData, slices: &TimeSlices) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
-    for (id, values) in per_run_columns(view, data) {
-        let sample = sample_of(&id, &values);
+    for (j, id) in per_run_ids(view).into_iter().enumerate() {
+        let sample = sample_of(&id, &per_run_column(data, j));
         for stat in summary_statistics(&id) {
             let parsed = Statistic::parse(&stat).expect("summary statistics parse");
             if let Some(estimate) = sample.estimate(&parsed) {
@@ -164,14 +164,14 @@ pub fn convergence_counts(n: usize) -> Vec<usize> {
 /// (from `slices`, which must hold the final time).
 pub fn convergence(view: &StudyView, data: &StudyData, slices: &TimeSlices) -> Vec<SummaryRow> {
     let ok_idx = data.ok_rows();
-    let cols = per_run_columns(view, data);
-    let mut rows = Vec::new();
-    let last = view.times_s.len().checked_sub(1);
-    let pairs = view.position_pairs();
-    for n in convergence_counts(ok_idx.len()) {
-        let take = &ok_idx[..n];
-        for (id, values) in &cols {
-            let v: Vec<f64> = take.iter().map(|&i| values[i]).collect();
+    let counts = convergence_counts(ok_idx.len());
+    // Each per-run quantity's rows at every count, one column held at a time; the table lists
+    // them count by count.
+    let mut per_count: Vec<Vec<SummaryRow>> = vec![Vec::new(); counts.len()];
+    for (j, id) in per_run_ids(view).iter().enumerate() {
+        let values = per_run_column(data, j);
+        for (rows, &n) in per_count.iter_mut().zip(&counts) {
+            let v: Vec<f64> = ok_idx[..n].iter().map(|&i| values[i]).collect();
             let sample = sample_of(id, &v);
             let stats: &[&str] = if id.role == Role::PassFlag {
                 &["pass_probability"]
@@ -188,6 +188,12 @@ pub fn convergence(view: &StudyView, data: &StudyData, slices: &TimeSlices) -> V
                 });
             }
         }
+    }
+    let mut rows = Vec::new();
+    let last = view.times_s.len().checked_sub(1);
+    let pairs = view.position_pairs();
+    for (quantities, &n) in per_count.into_iter().zip(&counts) {
+        rows.extend(quantities);
         if let Some(k) = last {
             for pair in &pairs {
                 // The slices hold the good runs in run order: the first n are `take`'s.
@@ -320,59 +326,84 @@ pub fn sensitivity_table(
     let x_all = columns(&all_finite);
     let x_all_ranks: Vec<Vec<f64>> = x_all.iter().map(|x| sensitivity::ranks(x)).collect();
     // Each output's regression is independent of the others': on the thread pool, rows
-    // gathered in output order.
-    let per_output: Vec<Vec<SensitivityRow>> = per_run_columns(view, data)
-        .into_par_iter()
-        .map(|(output, values)| {
-            let mut rows = Vec::new();
-            if output.role == Role::PassFlag {
-                return rows;
-            }
-            // The runs whose inputs and this output are all finite.
-            let keep: Vec<usize> = all_finite
-                .iter()
-                .copied()
-                .filter(|&i| values[i].is_finite())
-                .collect();
-            if keep.len() < 3 {
-                return rows;
-            }
-            let y: Vec<f64> = keep.iter().map(|&i| values[i]).collect();
-            if y.iter().all(|v| *v == y[0]) {
-                return rows;
-            }
-            let (sens, r2) = if keep == all_finite {
-                sensitivity::analyse_ranked(&names, &x_all, &x_all_ranks, &y)
-            } else {
-                sensitivity::analyse(&names, &columns(&keep), &y)
-            };
-            for s in sens {
-                let r = regressors
-                    .iter()
-                    .find(|r| r.0 == s.input)
-                    .expect("a regressor");
-                rows.push(SensitivityRow {
-                    noise: s.is_noise(),
-                    output: output.name.clone(),
-                    parameter: r.1.to_string(),
-                    transform: r.2,
-                    input: s.input,
-                    n: keep.len(),
-                    spearman: s.spearman,
-                    spearman_lo: s.spearman_ci.0,
-                    spearman_hi: s.spearman_ci.1,
-                    src: s.src,
-                    src_lo: s.src_ci.0,
-                    src_hi: s.src_ci.1,
-                    r2,
-                    rank: s.rank,
-                });
-            }
-            rows
-        })
+    // gathered in output order, as many outputs at a time as their working sets allow.
+    // Pass verdicts have nothing to rank.
+    let outputs: Vec<(usize, MetricId)> = per_run_ids(view)
+        .into_iter()
+        .enumerate()
+        .filter(|(_, id)| id.role != Role::PassFlag)
         .collect();
+    let at_once = sensitivity_outputs_at_once(all_finite.len(), regressors.len());
+    let mut per_output: Vec<Vec<SensitivityRow>> = Vec::with_capacity(outputs.len());
+    for group in outputs.chunks(at_once) {
+        per_output.extend(
+            group
+                .par_iter()
+                .map(|(j, output)| {
+                    let values = per_run_column(data, *j);
+                    let mut rows = Vec::new();
+                    // The runs whose inputs and this output are all finite.
+                    let keep: Vec<usize> = all_finite
+                        .iter()
+                        .copied()
+                        .filter(|&i| values[i].is_finite())
+                        .collect();
+                    if keep.len() < 3 {
+                        return rows;
+                    }
+                    let y: Vec<f64> = keep.iter().map(|&i| values[i]).collect();
+                    if y.iter().all(|v| *v == y[0]) {
+                        return rows;
+                    }
+                    let (sens, r2) = if keep == all_finite {
+                        sensitivity::analyse_ranked(&names, &x_all, &x_all_ranks, &y)
+                    } else {
+                        sensitivity::analyse(&names, &columns(&keep), &y)
+                    };
+                    for s in sens {
+                        let r = regressors
+                            .iter()
+                            .find(|r| r.0 == s.input)
+                            .expect("a regressor");
+                        rows.push(SensitivityRow {
+                            noise: s.is_noise(),
+                            output: output.name.clone(),
+                            parameter: r.1.to_string(),
+                            transform: r.2,
+                            input: s.input,
+                            n: keep.len(),
+                            spearman: s.spearman,
+                            spearman_lo: s.spearman_ci.0,
+                            spearman_hi: s.spearman_ci.1,
+                            src: s.src,
+                            src_lo: s.src_ci.0,
+                            src_hi: s.src_ci.1,
+                            r2,
+                            rank: s.rank,
+                        });
+                    }
+                    rows
+                })
+                .collect::<Vec<_>>(),
+        );
+    }
     rows.extend(per_output.into_iter().flatten());
     rows
+}
+
+/// Bytes the outputs' regressions computed at once may hold (beyond the inputs and their
+/// ranks, which they share).
+const SENSITIVITY_WORKING_BYTES: f64 = 256e6;
+
+/// How many outputs' regressions run at once over `runs` runs and `regressors` inputs: one
+/// per thread while their working sets fit in [`SENSITIVITY_WORKING_BYTES`], fewer beyond
+/// (at least one). An output's working set is about `(2 · regressors + 10) · 8` bytes a run:
+/// the design matrix and the SVD's U (`stats::sensitivity::src_with_se`), the output's column,
+/// z-scores, ranks and residuals. The rows do not depend on it.
+pub fn sensitivity_outputs_at_once(runs: usize, regressors: usize) -> usize {
+    let per_output = runs as f64 * (2 * regressors + 10) as f64 * 8.0;
+    let fit = (SENSITIVITY_WORKING_BYTES / per_output.max(1.0)).floor() as usize;
+    fit.clamp(1, rayon::current_num_threads().max(1))
 }
 
 /// One (output, input) row of `sobol_indices.parquet`.
@@ -395,10 +426,11 @@ pub fn sobol_table(view: &StudyView, data: &StudyData, n: usize) -> Vec<SobolRow
     if d == 0 || n == 0 || data.runs() != n * (d + 2) {
         return rows;
     }
-    for (output, values) in per_run_columns(view, data) {
+    for (j, output) in per_run_ids(view).into_iter().enumerate() {
         if output.role == Role::PassFlag {
             continue;
         }
+        let values = per_run_column(data, j);
         let block = |b: usize| &values[b * n..(b + 1) * n];
         let keep: Vec<usize> = (0..n)
             .filter(|&j| (0..d + 2).all(|b| block(b)[j].is_finite()))

@@ -3,7 +3,7 @@
 //! parameter never drawn, the std of one value) are nulls, not NaNs.
 
 use super::manifest::{ColumnInfo, Quantities, TableInfo};
-use crate::analysis::{per_run_columns, StatsRow, StudyData};
+use crate::analysis::{per_run_column, per_run_ids, StatsRow, StudyData};
 use crate::stats::STAT_COLUMNS;
 use crate::study::Study;
 use polars::prelude::*;
@@ -64,7 +64,8 @@ pub fn runs_frame(study: &Study, data: &StudyData) -> PolarsResult<DataFrame> {
     }
     // The system's summaries, then the quantities derived from the series (final north/east
     // errors, growth rates).
-    for (id, values) in per_run_columns(&study.view(), data) {
+    for (j, id) in per_run_ids(&study.view()).into_iter().enumerate() {
+        let values = per_run_column(data, j);
         if id.is_pass_flag() {
             // A verdict is a Boolean column (true = pass), null for a failed run.
             let flags: Vec<Option<bool>> = nullable(values.into_iter())

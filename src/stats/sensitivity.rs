@@ -108,21 +108,33 @@ pub struct SrcFit {
 pub fn src_with_se(inputs: &[Vec<f64>], y: &[f64]) -> Option<SrcFit> {
     let n = y.len();
     let zy = standardise(y)?;
-    let cols: Vec<Option<Vec<f64>>> = inputs.iter().map(|c| standardise(c)).collect();
-    let used: Vec<usize> = (0..cols.len()).filter(|&j| cols[j].is_some()).collect();
+    // The inputs that vary (a constant one has no z-scores and gets NaN).
+    let used: Vec<usize> = (0..inputs.len())
+        .filter(|&j| standardise(&inputs[j]).is_some())
+        .collect();
     if n <= used.len() + 1 {
         return None;
     }
     let p = used.len();
-    let x = DMatrix::from_fn(n, p, |i, j| cols[used[j]].as_ref().unwrap()[i]);
+    // The design matrix of z-scores, built for the SVD (which takes it) and built again for
+    // the residuals, rather than kept and cloned: one n × p matrix beside the SVD's U instead
+    // of three, the same values.
+    let design = || {
+        let mut x = DMatrix::<f64>::zeros(n, p);
+        for (k, &j) in used.iter().enumerate() {
+            let z = standardise(&inputs[j]).expect("a varying input");
+            x.column_mut(k).copy_from_slice(&z);
+        }
+        x
+    };
     let b = DVector::from_vec(zy.clone());
-    let svd = x.clone().svd(true, true);
+    let svd = design().svd(true, true);
     let beta = if used.is_empty() {
         DVector::zeros(0)
     } else {
         svd.solve(&b, 1e-12).ok()?
     };
-    let resid = &b - &x * &beta;
+    let resid = &b - &design() * &beta;
     let ss_res = resid.norm_squared();
     let ss_tot = zy.iter().map(|v| v * v).sum::<f64>();
     let mut coef = vec![f64::NAN; inputs.len()];
