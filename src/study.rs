@@ -152,6 +152,15 @@ impl Study {
 /// Longest study name: it names the results directory, and its files' temporary names add
 /// about 25 characters within the file system's 255.
 pub const MAX_NAME_CHARS: usize = 200;
+/// What a process holds whatever the study (code, the thread pools, polars, buffers): part
+/// of [`Study::memory_estimate_bytes`].
+const MEMORY_BASE_BYTES: f64 = 40e6;
+/// A run's row beyond its values: the row itself, its two allocations' headers and the
+/// rows' vector's spare capacity (measured: about 100 bytes).
+const ROW_OVERHEAD_BYTES: f64 = 110.0;
+/// Bytes per run and per-run value of `runs.parquet`'s frame while it is built and encoded.
+const RUNS_FRAME_BYTES_PER_VALUE: f64 = 16.0;
+
 /// Most RK4 steps a run may take (10⁸ steps is minutes per run on these machines).
 pub const MAX_STEPS_PER_RUN: f64 = 1e8;
 /// Most output times a run may record.
@@ -167,33 +176,65 @@ impl Study {
         self.system.metrics().len() as f64 * self.stats_times_s().len() as f64 * 8.0
     }
 
-    /// Memory `gyromc run` / `gyromc merge` need, in bytes. The series stream through chunk
-    /// files into a store held in memory up to a fixed size (beyond it, read back from the
-    /// chunk files) a window of output times at a time, so only the per-run rows (drawn values
-    /// and per-run quantities, with their copies in `runs.parquet`'s frame) grow with the runs;
-    /// the rest is a bounded working set: the series held, one window, a group of runs being
-    /// transposed, and the per-time tables. Measured on the 24-h tolerance study: 139 MB peak
-    /// at 2 000 runs, 281 MB at 20 000 runs (a window read from the chunk files takes up to
-    /// the in-memory limit).
+    /// Memory `gyromc run` / `gyromc merge` need, in bytes: every run's row (held to the end)
+    /// and the largest working set of the phases that follow one another. Simulating holds a
+    /// few chunks of records; the per-time pass holds the series (in memory up to a fixed
+    /// size, else one window read from the chunk files) and each thread's time in run order
+    /// and sorted; sensitivity holds the inputs with their ranks and each output's regression
+    /// at work; the tables hold `runs.parquet`'s frame while it is encoded. Measured on the
+    /// 24-h tolerance study at 300-s statistics: docs/performance.md, "Memory".
     pub fn memory_estimate_bytes(&self) -> f64 {
         self.memory_working_bytes() + self.memory_rows_bytes()
     }
 
-    /// The bounded part of [`Study::memory_estimate_bytes`] (a sweep's cells share it).
+    /// The part of [`Study::memory_estimate_bytes`] one study holds at a time (a sweep's
+    /// cells share it): a fixed base, the per-time tables' rows and the largest phase.
     pub fn memory_working_bytes(&self) -> f64 {
         use crate::analysis::data::{spill_above_bytes, GROUP_RUNS, WINDOW_BYTES};
+        let runs = self.runs as f64;
+        let threads = rayon::current_num_threads() as f64;
         let series = self.series_bytes_per_run();
-        let held = (spill_above_bytes() as f64).min(self.runs as f64 * series);
         let metrics = self.system.metrics().len() as f64;
+        // One output time of every metric over the runs: what a window holds per time.
+        let time_bytes = runs * metrics * 8.0;
         let per_time_rows = self.stats_times_s().len() as f64 * metrics * 600.0;
-        held + WINDOW_BYTES as f64 + 2.0 * GROUP_RUNS as f64 * series + per_time_rows + 40e6
+        let held = if runs * series <= spill_above_bytes() as f64 {
+            runs * series + 2.0 * GROUP_RUNS as f64 * series
+        } else {
+            (WINDOW_BYTES as f64).max(threads * time_bytes)
+        };
+        let per_time = held + 2.0 * threads * time_bytes;
+        let regressors = self
+            .sampled_params()
+            .iter()
+            .map(|p| {
+                if crate::analysis::is_periodic_input(&p.path, &p.dist) {
+                    2
+                } else {
+                    1
+                }
+            })
+            .sum::<usize>();
+        let at_once = crate::analysis::sensitivity_outputs_at_once(self.runs, regressors) as f64;
+        let regressors = regressors as f64;
+        let sensitivity = runs * 8.0 * (2.0 * regressors + at_once * (2.0 * regressors + 10.0));
+        let frame = runs * RUNS_FRAME_BYTES_PER_VALUE * self.per_run_values() as f64;
+        MEMORY_BASE_BYTES + per_time_rows + per_time.max(sensitivity).max(frame)
     }
 
-    /// The part of [`Study::memory_estimate_bytes`] that grows with the runs: each run's row
-    /// (drawn values and per-run quantities) and its copies in the tables' frames.
+    /// The part of [`Study::memory_estimate_bytes`] that grows with the runs and is held to
+    /// the end: each run's row (drawn values and per-run quantities, 8 bytes each, and the
+    /// row's own framing).
     pub fn memory_rows_bytes(&self) -> f64 {
-        let values = self.params.len() + 2 * self.system.summaries().len() + 4;
-        self.runs as f64 * (3.0 * 8.0 * values as f64 + 200.0)
+        self.runs as f64 * (8.0 * self.per_run_values() as f64 + ROW_OVERHEAD_BYTES)
+    }
+
+    /// Values a run's row holds: one per study parameter (drawn, or NaN) and one per per-run
+    /// quantity (summaries, derived quantities, verdicts).
+    fn per_run_values(&self) -> usize {
+        self.params.len()
+            + per_run_ids(&self.view_without_verdicts()).len()
+            + self.specifications.len()
     }
 
     /// Disk a run takes under its results directory while it runs: every run's chunk file
