@@ -630,7 +630,7 @@ impl<'a, T: Real> MotionCache<'a, T> {
                 let t = T::splat(t_s);
                 let sea_now = crate::simd::dispatch::at_path_width(SeaAt { sea, t_s: t });
                 let hull = self.hull.as_ref().expect("just computed");
-                hull.with_sea_into(&sea_now, self.motion.get_or_insert_with(Motion::default));
+                hull.with_sea_into(&sea_now, self.motion.get_or_insert(*hull));
             }
         }
         self.t_s = t_s;
