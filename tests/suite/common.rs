@@ -206,3 +206,33 @@ pub fn tool_missing(what: &str, why: &str) {
         "{message} (set {REQUIRE_TOOLS_ENV}=1 to make this a failure)"
     );
 }
+
+/// A short marine study (1 h at 10 s; two tolerance parameters, uniform, and a normal initial
+/// error): a few seconds at hundreds of runs. `[study]` carries `name`, `runs` and `seed`.
+pub fn short_marine_study(name: &str, runs: usize, seed: u64) -> String {
+    format!(
+        "\n[study]\nname = \"{name}\"\nruns = {runs}\nseed = {seed}\n{}",
+        SHORT_MARINE_STUDY_REST
+    )
+}
+
+const SHORT_MARINE_STUDY_REST: &str = r#"duration_h = 1.0
+step_s = 10.0
+output_interval_s = 600.0
+
+[compass]
+variant = "horizontal_damping"
+spin_momentum_n_m_s = 5.0
+pendulosity_n_m = { nominal = 0.1493, tol_pct = 2.0 }
+horizontal_damping_n_m_s = { nominal = 96.0, tol_pct = 10.0 }
+damping_lag_s = 60.0
+initial_state = "settled"
+alpha0_deg = { dist = "normal", mean = 0.0, std = 0.5 }
+
+[vessel]
+start_latitude_deg = 45.0
+[[vessel.legs]]
+course_deg = 30.0
+speed_kn = 12.0
+duration_h = 1.0
+"#;

@@ -1,7 +1,7 @@
 //! Design studies: sweeps with common random numbers, correlated tolerances, Latin hypercube
 //! and Sobol designs, and their config errors.
 
-use crate::common::{gyromc, read_parquet, tmp};
+use crate::common::{gyromc, read_parquet, short_marine_study, tmp};
 use gyromc::sampling::Sampler;
 use gyromc::stats::normal;
 use gyromc::study::{parse_study, Overrides, Study};
@@ -9,34 +9,12 @@ use polars::prelude::*;
 use std::path::Path;
 
 /// A short marine study with two tolerance parameters (uniform) and a normal drift.
-const BASE: &str = r#"
-[study]
-name = "design_base"
-runs = 40
-seed = 11
-duration_h = 1.0
-step_s = 10.0
-output_interval_s = 600.0
-
-[compass]
-variant = "horizontal_damping"
-spin_momentum_n_m_s = 5.0
-pendulosity_n_m = { nominal = 0.1493, tol_pct = 2.0 }
-horizontal_damping_n_m_s = { nominal = 96.0, tol_pct = 10.0 }
-damping_lag_s = 60.0
-initial_state = "settled"
-alpha0_deg = { dist = "normal", mean = 0.0, std = 0.5 }
-
-[vessel]
-start_latitude_deg = 45.0
-[[vessel.legs]]
-course_deg = 30.0
-speed_kn = 12.0
-duration_h = 1.0
-"#;
+fn base() -> String {
+    short_marine_study("design_base", 40, 11)
+}
 
 fn study(extra: &str, runs: usize, seed: u64) -> Study {
-    let text = format!("{BASE}\n{extra}");
+    let text = format!("{}\n{extra}", base());
     parse_study(
         &text,
         Path::new("design.toml"),
@@ -238,10 +216,11 @@ fn a_cell_gives_the_rows_of_the_study_with_its_settings_common_random_numbers() 
         &dir,
         "crn.toml",
         &format!(
-            "{BASE}\n[sweep]\n[[sweep.variable]]\npath = \"compass.horizontal_damping_n_m_s.tol_pct\"\nlevels = [10.0, 20.0]\n"
+            "{}\n[sweep]\n[[sweep.variable]]\npath = \"compass.horizontal_damping_n_m_s.tol_pct\"\nlevels = [10.0, 20.0]\n",
+            base()
         ),
     );
-    let plain = write(&dir, "plain.toml", BASE);
+    let plain = write(&dir, "plain.toml", &base());
     let out = dir.join("out");
     let single = dir.join("single");
     for (cfg, out) in [(&cfg, &out), (&plain, &single)] {
@@ -359,7 +338,11 @@ fn sweep_and_sampling_config_errors_name_file_key_and_expectation() {
         ),
     ];
     for (i, (extra, key, reason)) in cases.iter().enumerate() {
-        let cfg = write(&dir, &format!("bad{i}.toml"), &format!("{BASE}\n{extra}"));
+        let cfg = write(
+            &dir,
+            &format!("bad{i}.toml"),
+            &format!("{}\n{extra}", base()),
+        );
         let o = gyromc(&["check", &cfg]);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "case {i}: {err}");
@@ -517,7 +500,8 @@ fn sweep_specification_is_each_cells_pass_column_matching_its_limit_run_by_run()
         &dir,
         "spec.toml",
         &format!(
-            "{BASE}\n[sweep]\n[[sweep.variable]]\npath = \"compass.horizontal_damping_n_m_s.tol_pct\"\nlevels = [10.0, 40.0]\n[sweep.specification]\nname = \"tight\"\nquantity = \"heading_error_max_abs_deg\"\nbelow = 1.0\nrequired_probability = 0.9\n"
+            "{}\n[sweep]\n[[sweep.variable]]\npath = \"compass.horizontal_damping_n_m_s.tol_pct\"\nlevels = [10.0, 40.0]\n[sweep.specification]\nname = \"tight\"\nquantity = \"heading_error_max_abs_deg\"\nbelow = 1.0\nrequired_probability = 0.9\n",
+            base()
         ),
     );
     let out = dir.join("out");
@@ -573,7 +557,8 @@ fn sweep_specification_is_each_cells_pass_column_matching_its_limit_run_by_run()
         &dir,
         "plain.toml",
         &format!(
-            "{BASE}\n[sweep]\n[[sweep.variable]]\npath = \"compass.horizontal_damping_n_m_s.tol_pct\"\nlevels = [10.0, 40.0]\n[sweep.specification]\nquantity = \"heading_error_max_abs_deg\"\nbelow = 1.0\nrequired_probability = 0.9\n"
+            "{}\n[sweep]\n[[sweep.variable]]\npath = \"compass.horizontal_damping_n_m_s.tol_pct\"\nlevels = [10.0, 40.0]\n[sweep.specification]\nquantity = \"heading_error_max_abs_deg\"\nbelow = 1.0\nrequired_probability = 0.9\n",
+            base()
         ),
     );
     let out2 = dir.join("out2");

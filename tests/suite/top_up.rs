@@ -4,35 +4,13 @@
 //! study and for a sweep; the earlier chunks are kept, fewer runs and a plan that changes with
 //! the run count are refused.
 
-use crate::common::{gyromc, read_parquet, tmp};
+use crate::common::{gyromc, read_parquet, short_marine_study, tmp};
 use std::path::Path;
 
 /// A short marine study (a few seconds at 400 runs).
-const STUDY: &str = r#"
-[study]
-name = "top_up"
-runs = 200
-seed = 25
-duration_h = 1.0
-step_s = 10.0
-output_interval_s = 600.0
-
-[compass]
-variant = "horizontal_damping"
-spin_momentum_n_m_s = 5.0
-pendulosity_n_m = { nominal = 0.1493, tol_pct = 2.0 }
-horizontal_damping_n_m_s = { nominal = 96.0, tol_pct = 10.0 }
-damping_lag_s = 60.0
-initial_state = "settled"
-alpha0_deg = { dist = "normal", mean = 0.0, std = 0.5 }
-
-[vessel]
-start_latitude_deg = 45.0
-[[vessel.legs]]
-course_deg = 30.0
-speed_kn = 12.0
-duration_h = 1.0
-"#;
+fn study_text() -> String {
+    short_marine_study("top_up", 200, 25)
+}
 
 fn run(config: &str, out: &Path, runs: usize, extra: &[&str]) -> std::process::Output {
     let runs = runs.to_string();
@@ -74,7 +52,7 @@ fn manifest_runs(out: &Path) -> u64 {
 fn study_topped_up_from_200_to_400_runs_equals_a_fresh_run_of_400_keeping_the_earlier_chunks() {
     let dir = tmp("top_up_study");
     let cfg = dir.join("study.toml");
-    std::fs::write(&cfg, STUDY).unwrap();
+    std::fs::write(&cfg, study_text()).unwrap();
     let cfg = cfg.to_str().unwrap();
     let fresh = dir.join("fresh");
     ok(&run(cfg, &fresh, 400, &[]));
@@ -119,7 +97,7 @@ fn study_topped_up_from_200_to_400_runs_equals_a_fresh_run_of_400_keeping_the_ea
     }
     // Without --runs, a config whose runs changed is still another study's chunks.
     let edited = dir.join("edited.toml");
-    std::fs::write(&edited, STUDY.replace("runs = 200", "runs = 300")).unwrap();
+    std::fs::write(&edited, study_text().replace("runs = 200", "runs = 300")).unwrap();
     let o = gyromc(&[
         "run",
         edited.to_str().unwrap(),
@@ -142,7 +120,10 @@ fn top_up_of_a_latin_hypercube_is_refused_since_its_plan_changes_with_the_run_co
     let cfg = dir.join("lhs.toml");
     std::fs::write(
         &cfg,
-        format!("{STUDY}\n[sampling]\nmethod = \"latin_hypercube\"\n"),
+        format!(
+            "{}\n[sampling]\nmethod = \"latin_hypercube\"\n",
+            study_text()
+        ),
     )
     .unwrap();
     let cfg = cfg.to_str().unwrap();
