@@ -396,7 +396,7 @@ pub fn sensitivity_table(
 const SENSITIVITY_WORKING_BYTES: f64 = 256e6;
 
 /// How many outputs' regressions run at once over `runs` runs and `regressors` inputs: one
-/// per thread while their working sets fit in [`SENSITIVITY_WORKING_BYTES`], fewer beyond
+/// per thread while their working sets fit in `SENSITIVITY_WORKING_BYTES` (256 MB), fewer beyond
 /// (at least one). An output's working set is about `(2 · regressors + 10) · 8` bytes a run:
 /// the design matrix and the SVD's U (`stats::sensitivity::src_with_se`), the output's column,
 /// z-scores, ranks and residuals. The rows do not depend on it.
