@@ -83,13 +83,16 @@ pub fn choose_step(study: &mut Study) -> Option<StepChoice> {
         k += 1;
     }
     let chosen_s = step_at(k);
-    let verification = if k > 0 {
+    let verification = if k > 0 && !fails_only_at_double(&records[k - 1], &records[k]) {
         compare_steps_from_double(
             study,
             chosen_s,
             [&records[k - 1], &records[k], &records[k + 1]],
         )
-    } else if let Some(double) = order_probe(study, runs, chosen_s, &records[0]) {
+    } else if let Some(double) = (k == 0)
+        .then(|| order_probe(study, runs, chosen_s, &records[0]))
+        .flatten()
+    {
         compare_steps_from_double(study, chosen_s, [&double, &records[0], &records[1]])
     } else {
         records.push(simulate_at(study, runs, step_at(k + 2)));
@@ -128,11 +131,16 @@ fn order_probe(
     study.grid.step_rule = StepRule::OrderProbe;
     let double = simulate_at(study, runs, 2.0 * step_s);
     study.grid.step_rule = rule;
-    let fails_only_at_double = double
+    (!fails_only_at_double(&double, at_step)).then_some(double)
+}
+
+/// Some run failed at 2h that did not at h: a comparison over all three steps would leave it
+/// out of h against h/2 too, so the order is taken from h/4 instead.
+fn fails_only_at_double(at_double: &[RunRecord], at_step: &[RunRecord]) -> bool {
+    at_double
         .iter()
         .zip(at_step)
-        .any(|(d, h)| d.outcome.is_err() && h.outcome.is_ok());
-    (!fails_only_at_double).then_some(double)
+        .any(|(d, h)| d.outcome.is_err() && h.outcome.is_ok())
 }
 
 /// Whether twice `step_s` is a step the study would take as one: no longer than the noise
