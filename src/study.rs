@@ -165,7 +165,11 @@ const MEMORY_BASE_BYTES: f64 = 40e6;
 /// A run's row beyond its values: the row itself, its two allocations' headers and the
 /// rows' vector's spare capacity (measured: about 100 bytes).
 const ROW_OVERHEAD_BYTES: f64 = 110.0;
-/// Bytes per run and per-run value of `runs.parquet`'s frame while it is built and encoded.
+/// Runs per batch of `runs.parquet` (`output::write_runs_table`): ~50 MB of frame and
+/// encoding at the tolerance study's 47 values a run; a study of up to this many runs is
+/// written in one batch.
+pub const RUNS_BATCH_ROWS: usize = 65_536;
+/// Bytes per run and per-run value of a `runs.parquet` batch while it is built and encoded.
 const RUNS_FRAME_BYTES_PER_VALUE: f64 = 16.0;
 
 /// Most RK4 steps a run may take (10⁸ steps is minutes per run on these machines).
@@ -188,7 +192,7 @@ impl Study {
     /// few chunks of records; the per-time pass holds the series (in memory up to a fixed
     /// size, else one window read from the chunk files) and each thread's time in run order
     /// and sorted; sensitivity holds the inputs with their ranks and each output's regression
-    /// at work; the tables hold `runs.parquet`'s frame while it is encoded. Measured on the
+    /// at work; the tables hold a batch of `runs.parquet`'s rows while it is encoded. Measured on the
     /// 24-h tolerance study at 300-s statistics: docs/performance.md, "Memory".
     pub fn memory_estimate_bytes(&self) -> f64 {
         self.memory_working_bytes() + self.memory_rows_bytes()
@@ -222,10 +226,14 @@ impl Study {
                 }
             })
             .sum::<usize>();
-        let at_once = crate::analysis::sensitivity_outputs_at_once(self.runs, regressors) as f64;
-        let regressors = regressors as f64;
-        let sensitivity = runs * 8.0 * (2.0 * regressors + at_once * (2.0 * regressors + 10.0));
-        let frame = runs * RUNS_FRAME_BYTES_PER_VALUE * self.per_run_values() as f64;
+        let at_once = crate::analysis::sensitivity_outputs_at_once(self.runs) as f64;
+        // The regressors and their ranks, and each output's working set.
+        let sensitivity = runs
+            * (16.0 * regressors as f64
+                + at_once * crate::analysis::SENSITIVITY_BYTES_PER_RUN_AND_OUTPUT);
+        // `runs.parquet` is encoded a batch of rows at a time.
+        let batch = runs.min(RUNS_BATCH_ROWS as f64);
+        let frame = batch * RUNS_FRAME_BYTES_PER_VALUE * self.per_run_values() as f64;
         MEMORY_BASE_BYTES + per_time_rows + per_time.max(sensitivity).max(frame)
     }
 

@@ -215,8 +215,13 @@ pub fn per_run_columns(view: &StudyView, data: &StudyData) -> Vec<(MetricId, Vec
 /// [`per_run_columns`]. The study-level tables take one column at a time, so their memory is
 /// a column (8 bytes a run), not every quantity's copy of the per-run rows.
 pub fn per_run_column(data: &StudyData, j: usize) -> Vec<f64> {
-    data.rows
-        .iter()
+    per_run_column_of(&data.rows, j)
+}
+
+/// [`per_run_column`] over some of the rows (`runs.parquet` is written a batch of rows at a
+/// time).
+pub fn per_run_column_of(rows: &[RunRow], j: usize) -> Vec<f64> {
+    rows.iter()
         .map(|r| r.outcome.as_ref().map_or(f64::NAN, |v| v[j]))
         .collect()
 }

@@ -313,17 +313,15 @@ pub fn sensitivity_table(
                 .all(|(_, id)| rows_[i].drawn.get(*id).is_some_and(|x| x.is_finite()))
         })
         .collect();
-    let columns = |keep: &[usize]| -> Vec<Vec<f64>> {
-        regressors
-            .iter()
-            .map(|r| {
-                keep.iter()
-                    .map(|&i| value(r, rows_[i].drawn[r.3]))
-                    .collect()
-            })
-            .collect()
-    };
-    let x_all = columns(&all_finite);
+    let x_all: Vec<Vec<f64>> = regressors
+        .iter()
+        .map(|r| {
+            all_finite
+                .iter()
+                .map(|&i| value(r, rows_[i].drawn[r.3]))
+                .collect()
+        })
+        .collect();
     let x_all_ranks: Vec<Vec<f64>> = x_all.iter().map(|x| sensitivity::ranks(x)).collect();
     // Each output's regression is independent of the others': on the thread pool, rows
     // gathered in output order, as many outputs at a time as their working sets allow.
@@ -333,7 +331,7 @@ pub fn sensitivity_table(
         .enumerate()
         .filter(|(_, id)| id.role != Role::PassFlag)
         .collect();
-    let at_once = sensitivity_outputs_at_once(all_finite.len(), regressors.len());
+    let at_once = sensitivity_outputs_at_once(all_finite.len());
     let mut per_output: Vec<Vec<SensitivityRow>> = Vec::with_capacity(outputs.len());
     for group in outputs.chunks(at_once) {
         per_output.extend(
@@ -342,23 +340,23 @@ pub fn sensitivity_table(
                 .map(|(j, output)| {
                     let values = per_run_column(data, *j);
                     let mut rows = Vec::new();
-                    // The runs whose inputs and this output are all finite.
-                    let keep: Vec<usize> = all_finite
-                        .iter()
-                        .copied()
-                        .filter(|&i| values[i].is_finite())
+                    // The runs whose inputs and this output are all finite, as rows of
+                    // `x_all` (positions in `all_finite`).
+                    let keep: Vec<usize> = (0..all_finite.len())
+                        .filter(|&k| values[all_finite[k]].is_finite())
                         .collect();
                     if keep.len() < 3 {
                         return rows;
                     }
-                    let y: Vec<f64> = keep.iter().map(|&i| values[i]).collect();
+                    let y: Vec<f64> = keep.iter().map(|&k| values[all_finite[k]]).collect();
+                    drop(values);
                     if y.iter().all(|v| *v == y[0]) {
                         return rows;
                     }
-                    let (sens, r2) = if keep == all_finite {
+                    let (sens, r2) = if keep.len() == all_finite.len() {
                         sensitivity::analyse_ranked(&names, &x_all, &x_all_ranks, &y)
                     } else {
-                        sensitivity::analyse(&names, &columns(&keep), &y)
+                        sensitivity::analyse_rows(&names, &x_all, &keep, &y)
                     };
                     for s in sens {
                         let r = regressors
@@ -391,17 +389,22 @@ pub fn sensitivity_table(
     rows
 }
 
+/// An output's regression's working set per run ([`sensitivity_outputs_at_once`]).
+pub const SENSITIVITY_BYTES_PER_RUN_AND_OUTPUT: f64 = 80.0;
+
 /// Bytes the outputs' regressions computed at once may hold (beyond the inputs and their
 /// ranks, which they share).
 const SENSITIVITY_WORKING_BYTES: f64 = 256e6;
 
 /// How many outputs' regressions run at once over `runs` runs and `regressors` inputs: one
 /// per thread while their working sets fit in `SENSITIVITY_WORKING_BYTES` (256 MB), fewer beyond
-/// (at least one). An output's working set is about `(2 · regressors + 10) · 8` bytes a run:
-/// the design matrix and the SVD's U (`stats::sensitivity::src_with_se`), the output's column,
-/// z-scores, ranks and residuals. The rows do not depend on it.
-pub fn sensitivity_outputs_at_once(runs: usize, regressors: usize) -> usize {
-    let per_output = runs as f64 * (2 * regressors + 10) as f64 * 8.0;
+/// (at least one). An output's working set is about `10 · 8` bytes a run whatever the number
+/// of regressors (`stats::sensitivity::src_with_se` never forms the design matrix): the
+/// output's column, its z-scores, the rows kept, and its ranks with their sort (an input's
+/// column and ranks as well where some runs did not give the output). The rows do not
+/// depend on it.
+pub fn sensitivity_outputs_at_once(runs: usize) -> usize {
+    let per_output = runs as f64 * SENSITIVITY_BYTES_PER_RUN_AND_OUTPUT;
     let fit = (SENSITIVITY_WORKING_BYTES / per_output.max(1.0)).floor() as usize;
     fit.clamp(1, rayon::current_num_threads().max(1))
 }

@@ -105,9 +105,10 @@ pub struct StudyTables {
     pub checks: Vec<CheckResult>,
 }
 
-/// Every table of a finished study: its statistics ([`analysis::results::study_results`])
-/// as frames (no I/O but reading series from the chunk files); errors name the file in `dir`
-/// they are about.
+/// Every table of a finished study but `runs.parquet` ([`write_runs_table`] writes it a batch
+/// of rows at a time; a sweep, which joins its cells' tables, takes [`tables::runs_frame`]):
+/// its statistics ([`analysis::results::study_results`]) as frames (no I/O but reading series
+/// from the chunk files); errors name the file in `dir` they are about.
 pub fn study_tables(
     study: &Study,
     data: &StudyData,
@@ -135,7 +136,6 @@ pub fn study_tables(
         Ok(())
     };
     let per_time = &results.per_time;
-    put("runs.parquet", tables::runs_frame(study, data))?;
     put("stats.parquet", tables::stats_frame(&per_time.stats))?;
     put(
         "example_runs.parquet",
@@ -241,16 +241,8 @@ pub fn write_frames(
         .map(|(name, df)| {
             let path = dir.join(name.as_str());
             let info = tables::table_info(df, quantities);
-            let units: BTreeMap<&str, &str> = info
-                .columns
-                .iter()
-                .filter_map(|c| c.unit.as_deref().map(|u| (c.name.as_str(), u)))
-                .collect();
             let mut kv = metadata.to_vec();
-            kv.push((
-                "gyromc:column_units".to_string(),
-                serde_json::to_string(&units).expect("units serialise"),
-            ));
+            kv.push(column_units_entry(&info));
             write::write_parquet(&path, df, kv)?;
             Ok((name.clone(), info))
         })
@@ -261,6 +253,55 @@ pub fn write_frames(
         let _ = safe::remove_name(&dir.join("checks.parquet"));
     }
     Ok(tables)
+}
+
+/// The per-run table's file name.
+pub const RUNS_FILE: &str = "runs.parquet";
+
+/// Writes `runs.parquet` ([`tables::runs_frame`]) into `dir`, [`crate::study::RUNS_BATCH_ROWS`] rows at a
+/// time, with the provenance and column units every table carries; returns what the manifest
+/// lists for it.
+pub fn write_runs_table(
+    dir: &Path,
+    study: &Study,
+    data: &StudyData,
+    metadata: &[(String, String)],
+    quantities: &Quantities,
+) -> Result<TableInfo, OutputError> {
+    let path = dir.join(RUNS_FILE);
+    let polars = |source| OutputError::Polars {
+        path: path.clone(),
+        source,
+    };
+    owned::claim(dir, [RUNS_FILE])?;
+    // The columns and their types do not depend on the rows: an empty batch has the schema.
+    let empty = tables::runs_frame_of(study, data, 0..0).map_err(polars)?;
+    let mut info = tables::table_info(&empty, quantities);
+    info.rows = data.rows.len();
+    let mut kv = metadata.to_vec();
+    kv.push(column_units_entry(&info));
+    write::write_parquet_batched(
+        &path,
+        empty.schema(),
+        data.rows.len(),
+        crate::study::RUNS_BATCH_ROWS,
+        kv,
+        |rows| tables::runs_frame_of(study, data, rows),
+    )?;
+    Ok(info)
+}
+
+/// The `gyromc:column_units` key-value entry of a table: its columns' unit symbols.
+fn column_units_entry(info: &TableInfo) -> (String, String) {
+    let units: BTreeMap<&str, &str> = info
+        .columns
+        .iter()
+        .filter_map(|c| c.unit.as_deref().map(|u| (c.name.as_str(), u)))
+        .collect();
+    (
+        "gyromc:column_units".to_string(),
+        serde_json::to_string(&units).expect("units serialise"),
+    )
 }
 
 /// How a finished study was computed: threads, computing time, and the time taken to read
@@ -343,6 +384,10 @@ pub fn write_study(
     let statistics_s = started.elapsed().as_secs_f64();
     let metadata = provenance(study, &quantities);
     let mut tables = write_frames(dir, &mut frames, &metadata, &quantities)?;
+    tables.insert(
+        RUNS_FILE.to_string(),
+        write_runs_table(dir, study, data, &metadata, &quantities)?,
+    );
     if let Some(w) = series {
         tables.insert(series::SERIES_FILE.to_string(), w.finish(&quantities)?);
     }

@@ -3,7 +3,7 @@
 //! parameter never drawn, the std of one value) are nulls, not NaNs.
 
 use super::manifest::{ColumnInfo, Quantities, TableInfo};
-use crate::analysis::{per_run_column, per_run_ids, StatsRow, StudyData};
+use crate::analysis::{per_run_column_of, per_run_ids, StatsRow, StudyData};
 use crate::stats::STAT_COLUMNS;
 use crate::study::Study;
 use polars::prelude::*;
@@ -19,7 +19,17 @@ pub fn nullable(values: impl Iterator<Item = f64>) -> Vec<Option<f64>> {
 /// path with unit), the initial conditions, the per-run summaries, and the quantities derived
 /// from the series (`analysis::derived_ids`).
 pub fn runs_frame(study: &Study, data: &StudyData) -> PolarsResult<DataFrame> {
-    let records = &data.rows;
+    runs_frame_of(study, data, 0..data.rows.len())
+}
+
+/// Rows `rows` of [`runs_frame`], with its columns and types whatever the rows hold (a
+/// batch of a large study's `runs.parquet`).
+pub fn runs_frame_of(
+    study: &Study,
+    data: &StudyData,
+    rows: std::ops::Range<usize>,
+) -> PolarsResult<DataFrame> {
+    let records = &data.rows[rows];
     let mut cols: Vec<Column> = vec![
         Column::new(
             "run".into(),
@@ -65,7 +75,7 @@ pub fn runs_frame(study: &Study, data: &StudyData) -> PolarsResult<DataFrame> {
     // The system's summaries, then the quantities derived from the series (final north/east
     // errors, growth rates).
     for (j, id) in per_run_ids(&study.view()).into_iter().enumerate() {
-        let values = per_run_column(data, j);
+        let values = per_run_column_of(records, j);
         if id.is_pass_flag() {
             // A verdict is a Boolean column (true = pass), null for a failed run.
             let flags: Vec<Option<bool>> = nullable(values.into_iter())

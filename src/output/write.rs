@@ -162,6 +162,43 @@ pub fn write_parquet(
     write_atomic(path, |file| encode_parquet(file, path, df, metadata))
 }
 
+/// [`write_parquet`] of a table of `rows` rows built and encoded `batch_rows` at a time:
+/// `batch(range)` gives those rows as a frame of `schema`. Memory is one batch's frame and its
+/// encoding, not the whole table's (a 10⁶-run `runs.parquet` is ~750 MB as one frame).
+pub fn write_parquet_batched(
+    path: &Path,
+    schema: &Schema,
+    rows: usize,
+    batch_rows: usize,
+    metadata: Vec<(String, String)>,
+    mut batch: impl FnMut(std::ops::Range<usize>) -> PolarsResult<DataFrame>,
+) -> Result<(), OutputError> {
+    write_atomic(path, |file| {
+        let (out, slot) = Recording::new(file);
+        let mut writer = ParquetWriter::new(out)
+            .with_compression(ParquetCompression::Snappy)
+            .with_key_value_metadata(Some(KeyValueMetadata::from_static(metadata)))
+            .batched(schema)
+            .map_err(|source| slot.explain(path, source))?;
+        let mut start = 0;
+        while start < rows {
+            let end = (start + batch_rows.max(1)).min(rows);
+            let df = batch(start..end).map_err(|source| OutputError::Polars {
+                path: path.to_path_buf(),
+                source,
+            })?;
+            writer
+                .write_batch(&df)
+                .map_err(|source| slot.explain(path, source))?;
+            start = end;
+        }
+        writer
+            .finish()
+            .map(|_| ())
+            .map_err(|source| slot.explain(path, source))
+    })
+}
+
 pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), OutputError> {
     write_atomic(path, |file| {
         let text = serde_json::to_string_pretty(value).expect("JSON values serialise");

@@ -418,7 +418,11 @@ pub fn write_sweep(
     let mut quantities = Quantities::default();
     for ((study, (data, _)), c) in design.studies.iter().zip(runs).zip(&design.cells) {
         let t = output::study_tables(study, data, dir)?;
-        for (name, mut df) in t.frames {
+        // A sweep joins its cells' tables, so its runs table is a frame like the others.
+        let runs =
+            output::tables::runs_frame(study, data).map_err(polars_err(dir, output::RUNS_FILE))?;
+        let frames = std::iter::once((output::RUNS_FILE.to_string(), runs)).chain(t.frames);
+        for (name, mut df) in frames {
             add_cell_columns(&mut df, design, c).map_err(polars_err(dir, &name))?;
             match by_table.iter_mut().find(|(n, _)| *n == name) {
                 Some((_, v)) => v.push(df),
