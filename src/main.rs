@@ -336,8 +336,8 @@ fn command(command: Command, text: &mut ConsoleText) -> Result<(), CommandError>
                     if strict {
                         app::make_strict(s);
                     }
-                    let choice = choose_step_now(s);
-                    if let Some(c) = &choice {
+                    let mut choice = choose_step_now(s);
+                    if let Some(c) = &mut choice {
                         gyromc::verify::auto_step::keep_pilot_runs(s, c);
                     }
                     choice
@@ -346,7 +346,10 @@ fn command(command: Command, text: &mut ConsoleText) -> Result<(), CommandError>
                     if strict {
                         d.studies.iter_mut().for_each(app::make_strict);
                     }
-                    emit(&app::choose_cell_steps(&mut d.studies));
+                    emit(&app::choose_cell_steps(
+                        &mut d.studies,
+                        app::PilotRuns::Keep,
+                    ));
                     None
                 }
             };

@@ -93,21 +93,8 @@ pub fn sweep_lines(
         }
     }
     if let Some(spec) = d.joint() {
-        match &d.specifications[..] {
-            [one] => con.out(format!(
-                "  specification: {} {} with P ≥ {} (95 % lower bound)",
-                one.quantity, one.limit, spec.required_probability
-            )),
-            several => {
-                con.out(format!(
-                    "  {} specifications, judged together: every one passes in a run, with P ≥ {} (95 % lower bound)",
-                    several.len(),
-                    spec.required_probability
-                ));
-                for s in several {
-                    con.out(format!("    {}: {} {}", s.name, s.quantity, s.limit));
-                }
-            }
+        for line in sweep_specification_lines(d) {
+            con.out(line);
         }
         for ((c, v), each) in d.cells.iter().zip(&written.verdicts).zip(&written.each) {
             if let Some(v) = v {
@@ -207,6 +194,35 @@ pub fn sweep_lines(
     if !failing.is_empty() {
         con.out("  checks failing their gate:");
         failing.into_iter().for_each(|l| con.out(l));
+    }
+}
+
+/// What a sweep's specifications ask (`run` and `check` print the same): the quantity and
+/// limit of one, or each of several judged together, and the pass probability required of
+/// the 95 % lower bound. Nothing without a specification.
+pub fn sweep_specification_lines(d: &Sweep) -> Vec<String> {
+    let Some(spec) = d.joint() else {
+        return Vec::new();
+    };
+    let required = format!(
+        "pass probability ≥ {} required of the 95 % lower bound",
+        spec.required_probability
+    );
+    match &d.specifications[..] {
+        [one] => vec![format!(
+            "  specification: {} {}; {required}",
+            one.quantity, one.limit
+        )],
+        several => std::iter::once(format!(
+            "  {} specifications, judged together (every one passes in a run); {required}",
+            several.len()
+        ))
+        .chain(
+            several
+                .iter()
+                .map(|s| format!("    {}: {} {}", s.name, s.quantity, s.limit)),
+        )
+        .collect(),
     }
 }
 

@@ -63,21 +63,8 @@ pub fn describe_sweep(d: &Sweep) -> ConsoleText {
             / 1e6
     ));
     if let Some(s) = d.joint() {
-        match &d.specifications[..] {
-            [one] => p.out(format!(
-                "  specification: {} {}, required pass probability {}",
-                one.quantity, one.limit, s.required_probability
-            )),
-            several => {
-                p.out(format!(
-                    "  {} specifications, judged together (every one passes in a run), required pass probability {}",
-                    several.len(),
-                    s.required_probability
-                ));
-                for x in several {
-                    p.out(format!("    {}: {} {}", x.name, x.quantity, x.limit));
-                }
-            }
+        for line in headline::sweep_specification_lines(d) {
+            p.out(line);
         }
         if let Some(r) = s.resolution {
             p.out(format!(
@@ -497,18 +484,29 @@ pub fn choose_step(study: &mut Study, con: &mut ConsoleText) -> Option<StepChoic
     }
     Some(choice)
 }
+/// What [`choose_cell_steps`] does with each cell's pilot runs at its chosen step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PilotRuns {
+    /// The cell takes them as its first runs (`run`).
+    Keep,
+    /// Dropped: the step is all that is wanted (`merge`, whose runs are in the shards).
+    Drop,
+}
+
 /// [`choose_step`] for every cell of a sweep with `step_s = "auto"` (each cell its own pilot:
 /// its levels may need another step), summarised in one line: the steps chosen and how many
 /// cells chose each. Nothing for a sweep whose step is given.
-pub fn choose_cell_steps(cells: &mut [Study]) -> ConsoleText {
+pub fn choose_cell_steps(cells: &mut [Study], pilot_runs: PilotRuns) -> ConsoleText {
     let mut p = ConsoleText::default();
     let mut chosen: Vec<(f64, usize)> = Vec::new();
     let mut not_converged = 0;
     for cell in cells.iter_mut() {
-        let Some(c) = crate::verify::auto_step::choose_step(cell) else {
+        let Some(mut c) = crate::verify::auto_step::choose_step(cell) else {
             return p;
         };
-        crate::verify::auto_step::keep_pilot_runs(cell, &c);
+        if pilot_runs == PilotRuns::Keep {
+            crate::verify::auto_step::keep_pilot_runs(cell, &mut c);
+        }
         not_converged += usize::from(!c.converged);
         match chosen.iter_mut().find(|(s, _)| *s == c.chosen_s) {
             Some((_, n)) => *n += 1,
@@ -693,7 +691,7 @@ fn merge_sweep(
         }
     };
     resources::check_disk_for_merge(&d.studies.iter().collect::<Vec<_>>(), dir)?;
-    con.append(choose_cell_steps(&mut d.studies));
+    con.append(choose_cell_steps(&mut d.studies, PilotRuns::Drop));
     let mut shards = Vec::with_capacity(d.studies.len());
     for k in 0..d.studies.len() {
         let set = shard::find_shards(&sweep::cell_dir(dir, k))?;

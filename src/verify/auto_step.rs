@@ -50,12 +50,13 @@ pub struct StepChoice {
 }
 
 /// Lets `study` take the pilot's runs at the chosen step as its runs 0..`pilot_runs` instead
-/// of simulating them again (the same bits: the same runs at the same step). For `run` only:
-/// `bench` and `verify-step` simulate every run they time or compare.
-pub fn keep_pilot_runs(study: &mut Study, choice: &StepChoice) {
+/// of simulating them again (the same bits: the same runs at the same step); they are moved
+/// out of `choice`, whose `at_chosen_step` is left empty. For `run` only: `bench`,
+/// `verify-step` and `merge` simulate every run they time or compare, or none.
+pub fn keep_pilot_runs(study: &mut Study, choice: &mut StepChoice) {
     study.kept_runs = Some(KeptRuns {
         step_s: choice.chosen_s,
-        records: choice.at_chosen_step.clone(),
+        records: std::mem::take(&mut choice.at_chosen_step),
     });
 }
 
@@ -148,10 +149,8 @@ fn fails_only_at_double(at_double: &[RunRecord], at_step: &[RunRecord]) -> bool 
 /// that of a longer step) and a whole fraction of the output interval.
 fn double_step_is_a_step_of_its_own(study: &Study, step_s: f64) -> bool {
     let double_s = 2.0 * step_s;
-    let per_output = study.grid.output_interval_s / double_s;
     double_s <= study.grid.noise_interval_s * (1.0 + 1e-9)
-        && (per_output - per_output.round()).abs() <= 1e-9 * per_output
-        && per_output.round() >= 1.0
+        && crate::grid::is_whole_multiple(study.grid.output_interval_s / double_s)
 }
 
 /// Whether the pilot at `step_s` (`at_step`) agrees with it at half the step (`at_half`).

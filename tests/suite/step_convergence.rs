@@ -503,11 +503,13 @@ fn kept_pilot_runs_are_the_study_runs_bit_for_bit_and_are_taken_not_simulated_ag
     use gyromc::runner::simulate_chunk;
     use gyromc::verify::auto_step::{choose_step, keep_pilot_runs};
     let mut s = smoke_auto("auto_step_runs = 4", 12);
-    let c = choose_step(&mut s).expect("a choice");
+    let mut c = choose_step(&mut s).expect("a choice");
     let fresh = simulate_chunk(&s, 2..10);
-    keep_pilot_runs(&mut s, &c);
+    let pilot = c.at_chosen_step.clone();
+    keep_pilot_runs(&mut s, &mut c);
+    assert!(c.at_chosen_step.is_empty(), "moved, not copied");
     assert_eq!(simulate_chunk(&s, 2..10), fresh);
-    assert_eq!(simulate_chunk(&s, 0..3), c.at_chosen_step[..3].to_vec());
+    assert_eq!(simulate_chunk(&s, 0..3), pilot[..3].to_vec());
     let kept = s.kept_runs.as_mut().unwrap();
     kept.records[1].drawn[0] = -12345.0;
     assert_eq!(simulate_chunk(&s, 0..8)[1].drawn[0], -12345.0);
