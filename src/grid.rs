@@ -71,6 +71,12 @@ impl AutoStep {
     }
 }
 
+/// Whether `ratio` (of two intervals) is a whole number ≥ 1 up to rounding (1e-9 relative):
+/// an interval a whole multiple of another.
+pub fn is_whole_multiple(ratio: f64) -> bool {
+    ratio.round() >= 1.0 && (ratio - ratio.round()).abs() <= 1e-9 * ratio.max(1.0)
+}
+
 /// The longest whole fraction output_interval_s/m (m = 1, 2, …) that is at most `at_most_s`.
 pub fn whole_fraction_at_most(output_interval_s: f64, at_most_s: f64) -> f64 {
     let m = (output_interval_s / at_most_s * (1.0 - 1e-12))
@@ -241,6 +247,14 @@ mod tests {
             pilot_runs: 16,
         };
         assert_eq!(plan.ladder(), vec![5.0, 2.5, 1.25, 0.625]);
+    }
+
+    #[test]
+    fn whole_multiples_are_whole_numbers_from_one_up_to_rounding() {
+        assert!(is_whole_multiple(1.0) && is_whole_multiple(12.0));
+        assert!(is_whole_multiple(60.0 / (60.0 / 7.0)));
+        assert!(!is_whole_multiple(1.5) && !is_whole_multiple(0.0) && !is_whole_multiple(1e-12));
+        assert!(!is_whole_multiple(0.999) && !is_whole_multiple(f64::NAN));
     }
 
     #[test]

@@ -8,7 +8,8 @@ use crate::analysis::{per_run_ids, StudyView, VerdictColumn};
 use crate::config::{resolve_designs, ConfigError, DesignInclude, ReadContext, Section};
 use crate::earth::Earth;
 use crate::grid::{
-    whole_fraction_at_most, AutoStep, StepRule, StudyGrid, DEFAULT_NOISE_INTERVAL_S,
+    is_whole_multiple, whole_fraction_at_most, AutoStep, StepRule, StudyGrid,
+    DEFAULT_NOISE_INTERVAL_S,
 };
 use crate::sampling::plan::{cholesky, Method};
 use crate::sampling::{Domain, Param, SamplingPlan};
@@ -447,11 +448,7 @@ fn read_study(
         s.f64_in("max_failed_fraction", Some(0.0), Domain::closed(0.0, 1.0))?;
     let series_interval_s = s.opt_f64("series_interval_s")?;
     if let Some(every) = series_interval_s {
-        let ratio = every / output_interval_s;
-        if every <= 0.0
-            || (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0)
-            || every > duration_s
-        {
+        if every <= 0.0 || !is_whole_multiple(every / output_interval_s) || every > duration_s {
             return Err(s.error(
                 "series_interval_s",
                 format!("expected a whole multiple of output_interval_s = {output_interval_s} s up to duration_h = {} h, got {every} s", duration_s / S_PER_H),
@@ -460,8 +457,7 @@ fn read_study(
     }
     let stats_interval_s = read_stats_interval(&s, output_interval_s, duration_s)?;
     if let (Some(series), Some(stats)) = (series_interval_s, stats_interval_s) {
-        let ratio = series / stats;
-        if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) {
+        if !is_whole_multiple(series / stats) {
             return Err(s.error(
                 "series_interval_s",
                 format!("expected a whole multiple of stats_interval_s = {stats} s (only the series at those times are kept while the study runs), got {series} s"),
@@ -470,15 +466,14 @@ fn read_study(
     }
     let names: Vec<&str> = registry.iter().map(|k| k.name).collect();
     let system_kind = s.choice("system", &names, Some(0))?;
-    let ratio = output_interval_s / step_s;
-    if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) || ratio.round() < 1.0 {
+    if !is_whole_multiple(output_interval_s / step_s) {
         return Err(s.error(
             "output_interval_s",
             format!("expected a whole multiple of step_s = {step_s} s, got {output_interval_s} s"),
         ));
     }
     let outputs = duration_s / output_interval_s;
-    if (outputs - outputs.round()).abs() > 1e-9 * outputs.max(1.0) {
+    if !is_whole_multiple(outputs) {
         return Err(s.error(
             "duration_h",
             format!("expected a whole multiple of output_interval_s = {output_interval_s} s, got {duration_s} s"),
@@ -590,8 +585,10 @@ fn read_stats_interval(
     let Some(every) = s.opt_f64("stats_interval_s")? else {
         return Ok(None);
     };
-    let whole = |x: f64| x >= 1.0 - 1e-9 && (x - x.round()).abs() <= 1e-9 * x.max(1.0);
-    if !(every.is_finite() && whole(every / output_interval_s) && whole(duration_s / every)) {
+    if !(every.is_finite()
+        && is_whole_multiple(every / output_interval_s)
+        && is_whole_multiple(duration_s / every))
+    {
         return Err(s.error(
             "stats_interval_s",
             format!(

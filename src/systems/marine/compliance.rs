@@ -114,8 +114,7 @@ pub(crate) fn read_compliance(
         ),
         ("settle_point_interval_min", cfg.settle_point_interval_min),
     ] {
-        let ratio = minutes * 60.0 / grid_output_interval_s;
-        if (ratio - ratio.round()).abs() > 1e-9 || ratio.round() < 1.0 {
+        if !crate::grid::is_whole_multiple(minutes * 60.0 / grid_output_interval_s) {
             return Err(c.error(key, format!("expected a whole multiple of study.output_interval_s = {grid_output_interval_s} s, got {minutes} min")));
         }
     }
