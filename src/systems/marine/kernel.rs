@@ -211,19 +211,23 @@ fn heading_error_versine<T: Real>(e: &Eval<T>) -> T {
 }
 
 /// Each lane's largest 1 − cos(heading error) over the solution: every step start is a sample,
-/// and a sample above both its neighbours (three step starts h apart, neither step split) is
-/// refined to the vertex of the parabola through the three, so a smooth peak between two steps
-/// is found to O(h³) instead of the O(h²) of its nearest sample. Sub-step starts (breakpoints,
-/// where the error has a corner) are samples without refinement.
+/// and a sample above both its neighbours is refined to the largest value of the cubic through
+/// it, its two predecessors and its successor (four step starts h apart, none of the three
+/// steps split), so a smooth peak between two steps is found to O(h⁴), RK4's own order,
+/// instead of the O(h²) of its nearest sample. Where only the step before the peak's is split,
+/// the parabola through the three (O(h³)) refines it. Sub-step starts (breakpoints, where the
+/// error has a corner) are samples without refinement.
 struct PeakTracker<T> {
     largest: T,
-    /// The last two step starts' samples (older first), and whether the step from each began
-    /// was split (then no parabola spans it).
+    /// The last three step starts' samples (oldest first), and whether the step from each
+    /// began was split (then no polynomial spans it).
+    oldest: T,
     older: T,
     newer: T,
+    oldest_split: [bool; LANES],
     older_split: [bool; LANES],
     newer_split: [bool; LANES],
-    /// Step starts seen so far (a parabola needs three).
+    /// Step starts seen so far (a parabola needs three, a cubic four).
     seen: usize,
 }
 
@@ -231,8 +235,10 @@ impl<T: Real> PeakTracker<T> {
     fn new() -> Self {
         PeakTracker {
             largest: T::splat(0.0),
+            oldest: T::splat(0.0),
             older: T::splat(0.0),
             newer: T::splat(0.0),
+            oldest_split: [true; LANES],
             older_split: [true; LANES],
             newer_split: [true; LANES],
             seen: 0,
@@ -258,8 +264,13 @@ impl<T: Real> PeakTracker<T> {
         let fall = (b - *c).abs() - (b - *c);
         if self.seen >= 2 && !(rise + fall).all(|v| v > 0.0) {
             for i in 0..T::N {
-                let (a, b, c) = (a.lane(i), b.lane(i), c.lane(i));
-                if !self.older_split[i] && !self.newer_split[i] && b >= a && b >= c {
+                let (a0, a, b, c) = (self.oldest.lane(i), a.lane(i), b.lane(i), c.lane(i));
+                if self.older_split[i] || self.newer_split[i] || b < a || b < c {
+                    continue;
+                }
+                if self.seen >= 3 && !self.oldest_split[i] {
+                    self.sample(i, cubic_peak(a0, a, b, c));
+                } else {
                     // Vertex of the parabola through (−h, a), (0, b), (h, c).
                     let curvature = 2.0 * b - a - c;
                     if curvature > 0.0 {
@@ -268,12 +279,42 @@ impl<T: Real> PeakTracker<T> {
                 }
             }
         }
+        self.oldest = a;
         self.older = b;
         self.newer = *c;
+        self.oldest_split = self.older_split;
         self.older_split = self.newer_split;
         self.newer_split = *split;
         self.seen += 1;
     }
+}
+
+/// The largest value on [−h, h] of the cubic through (−2h, a0), (−h, a), (0, b), (h, c), with
+/// b ≥ a and b ≥ c (a peak at or beside b): b + c₁s + c₂s² + c₃s³ in s = t/h, its stationary
+/// points from 3c₃s² + 2c₂s + c₁ = 0 (the root formula without cancellation), each taken where
+/// it lies in [−1, 1] and is a maximum.
+fn cubic_peak(a0: f64, a: f64, b: f64, c: f64) -> f64 {
+    let c2 = 0.5 * (a + c) - b;
+    let c3 = (b - a0 + 4.0 * c2 - c + a) / 6.0;
+    let c1 = 0.5 * (c - a) - c3;
+    let p = |s: f64| b + s * (c1 + s * (c2 + s * c3));
+    let mut best = b;
+    let mut consider = |s: f64| {
+        if s.is_finite() && (-1.0..=1.0).contains(&s) && c2 + 3.0 * c3 * s < 0.0 {
+            best = best.max(p(s));
+        }
+    };
+    let disc = c2 * c2 - 3.0 * c1 * c3;
+    if disc >= 0.0 {
+        let q = -(c2 + disc.sqrt().copysign(c2));
+        if q != 0.0 {
+            consider(c1 / q);
+        }
+        if c3 != 0.0 {
+            consider(q / (3.0 * c3));
+        }
+    }
+    best
 }
 
 /// |angle| in degrees from 1 − cos(angle), to ~1e-16/|angle| rad.
@@ -1617,4 +1658,41 @@ pub(super) fn count_flops(
 /// corrector); without one its sin/cos is never computed.
 pub(super) fn uses_latitude_input(p: &CompassParams) -> bool {
     p.variant == CompassVariant::Electric || p.speed_error_correction
+}
+
+#[cfg(test)]
+mod tests {
+    use super::cubic_peak;
+
+    #[test]
+    fn cubic_peak_is_exact_for_a_cubic() {
+        // f(s) = 1 − (s − 0.3)² + 0.2 (s − 0.3)³: its maximum on [−1, 1] is 1 at s = 0.3.
+        let f = |s: f64| 1.0 - (s - 0.3).powi(2) + 0.2 * (s - 0.3).powi(3);
+        let peak = cubic_peak(f(-2.0), f(-1.0), f(0.0), f(1.0));
+        assert!((peak - 1.0).abs() < 1e-14, "{peak}");
+        // A parabola's vertex, and a peak at the sample itself.
+        let g = |s: f64| 2.0 - (s + 0.4).powi(2);
+        assert!((cubic_peak(g(-2.0), g(-1.0), g(0.0), g(1.0)) - 2.0).abs() < 1e-14);
+        let k = |s: f64| -s * s;
+        assert_eq!(cubic_peak(k(-2.0), k(-1.0), k(0.0), k(1.0)), 0.0);
+    }
+
+    #[test]
+    fn cubic_peak_of_a_sampled_sinusoid_converges_at_fourth_order() {
+        // The peak of cos t sampled h apart, the peak 0.3 h after the sample b: the error
+        // should fall ~16× per halving of h (RK4's order), against ~8× for a parabola.
+        let error = |h: f64| {
+            let f = |j: f64| ((j - 0.3) * h).cos();
+            (1.0 - cubic_peak(f(-2.0), f(-1.0), f(0.0), f(1.0))).abs()
+        };
+        for h in [0.4, 0.2, 0.1] {
+            let ratio = error(h) / error(h / 2.0);
+            assert!(
+                ratio > 12.0,
+                "h = {h}: error {} → {}, ratio {ratio}",
+                error(h),
+                error(h / 2.0)
+            );
+        }
+    }
 }
