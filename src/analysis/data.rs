@@ -708,7 +708,13 @@ impl StudyDataBuilder {
         let (outcome, series) = match outcome {
             Ok(s) => {
                 self.check_radial(&s);
-                let RunSeries { metrics, summary } = s;
+                let RunSeries {
+                    metrics,
+                    mut summary,
+                } = s;
+                // Held to the end: no spare capacity (the derived quantities were pushed
+                // onto the system's summaries, which may have doubled it).
+                summary.shrink_to_fit();
                 (
                     Ok(summary),
                     Some(RunSeries {
