@@ -228,9 +228,10 @@ impl Study {
             })
             .sum::<usize>();
         let at_once = crate::analysis::sensitivity_outputs_at_once(self.runs) as f64;
-        // The regressors and their ranks, and each output's working set.
+        // The regressors (8 bytes a run) and their doubled ranks (4), and each output's
+        // working set.
         let sensitivity = runs
-            * (16.0 * regressors as f64
+            * (12.0 * regressors as f64
                 + at_once * crate::analysis::SENSITIVITY_BYTES_PER_RUN_AND_OUTPUT);
         // `runs.parquet` is encoded a batch of rows at a time.
         let batch = runs.min(RUNS_BATCH_ROWS as f64);

@@ -322,7 +322,10 @@ pub fn sensitivity_table(
                 .collect()
         })
         .collect();
-    let x_all_ranks: Vec<Vec<f64>> = x_all.iter().map(|x| sensitivity::ranks(x)).collect();
+    let x_all_ranks: Vec<Vec<u32>> = x_all
+        .iter()
+        .map(|x| sensitivity::doubled_ranks(x))
+        .collect();
     // Each output's regression is independent of the others': on the thread pool, rows
     // gathered in output order, as many outputs at a time as their working sets allow.
     // Pass verdicts have nothing to rank.

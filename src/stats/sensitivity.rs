@@ -51,6 +51,20 @@ pub fn ranks(values: &[f64]) -> Vec<f64> {
     out
 }
 
+/// [`ranks`] doubled: twice each rank, a whole number (ties' average ranks are halves), held in
+/// 4 bytes instead of 8 (a study keeps every input's ranks for all its outputs); exact for
+/// fewer than 2³¹ values.
+pub fn doubled_ranks(values: &[f64]) -> Vec<u32> {
+    assert!(
+        values.len() < 1 << 31,
+        "doubled ranks of 2³¹ values or more"
+    );
+    ranks(values)
+        .into_iter()
+        .map(|r| (2.0 * r) as u32)
+        .collect()
+}
+
 /// Pearson correlation (NaN if either side is constant).
 pub fn pearson(x: &[f64], y: &[f64]) -> f64 {
     let n = x.len() as f64;
@@ -317,20 +331,29 @@ pub fn is_noise(src_ci: (f64, f64), spearman_ci: (f64, f64)) -> bool {
 /// Spearman and SRC of `y` against every input, in tornado order: by |SRC| (the linear share
 /// of variance is SRC²), |ρ| where SRC is undefined, then by name for a stable order.
 pub fn analyse(names: &[String], inputs: &[Vec<f64>], y: &[f64]) -> (Vec<Sensitivity>, f64) {
-    let input_ranks: Vec<Vec<f64>> = inputs.iter().map(|x| ranks(x)).collect();
+    let input_ranks: Vec<Vec<u32>> = inputs.iter().map(|x| doubled_ranks(x)).collect();
     analyse_ranked(names, inputs, &input_ranks, y)
 }
 
-/// [`analyse`] given each input's [`ranks`] (a study ranks its inputs once for all outputs
-/// that every run gave).
+/// [`analyse`] given each input's [`doubled_ranks`] (a study ranks its inputs once for all
+/// outputs that every run gave).
 pub fn analyse_ranked(
     names: &[String],
     inputs: &[Vec<f64>],
-    input_ranks: &[Vec<f64>],
+    input_doubled_ranks: &[Vec<u32>],
     y: &[f64],
 ) -> (Vec<Sensitivity>, f64) {
     let y_ranks = ranks(y);
-    let rhos = input_ranks.iter().map(|x| pearson(x, &y_ranks)).collect();
+    // Each input's ranks again in f64, one input at a time (halving is exact).
+    let mut x_ranks = Vec::with_capacity(y.len());
+    let rhos = input_doubled_ranks
+        .iter()
+        .map(|d| {
+            x_ranks.clear();
+            x_ranks.extend(d.iter().map(|&d| 0.5 * f64::from(d)));
+            pearson(&x_ranks, &y_ranks)
+        })
+        .collect();
     tornado(names, src_with_se(inputs, y), rhos, y.len())
 }
 
@@ -540,6 +563,7 @@ mod tests {
     #[test]
     fn ties_get_average_ranks() {
         assert_eq!(ranks(&[3.0, 1.0, 3.0, 2.0]), vec![3.5, 1.0, 3.5, 2.0]);
+        assert_eq!(doubled_ranks(&[3.0, 1.0, 3.0, 2.0]), vec![7, 2, 7, 4]);
     }
 
     #[test]
