@@ -29,6 +29,7 @@ mod ishlinsky_closed_forms;
 mod junit_report;
 mod kernel_allocations;
 mod kernel_paths;
+mod memory_estimate;
 mod lanes_equal_runs;
 mod layering;
 mod navstats_intervals;
