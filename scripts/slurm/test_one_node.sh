@@ -9,7 +9,10 @@
 #
 # Usage: scripts/slurm/test_one_node.sh [N shards, default 4] [runs, default 96]
 # Environment: GYROMC (binary, default target/release/gyromc; built if missing),
-#              GYROMC_SLURM_CONFIG (study, default configs/smoke.toml).
+#              GYROMC_SLURM_CONFIG (study, default configs/smoke.toml),
+#              GYROMC_SLURM_WAIT_S (longest wait for the merge job, default 600 s),
+#              GYROMC_SLURM_SINGLE (the results directory of a single-process run of the same
+#              study and runs, compared instead of running one here: a large study's).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 repo=$(pwd)
@@ -131,7 +134,7 @@ ids=$(SBATCH_ARGS="--cpus-per-task=1" GYROMC="$gyromc" \
   "$repo/scripts/slurm/submit.sh" "$repo/$config" "$out" "$n" --runs "$runs")
 echo "$ids"
 merge=$(echo "$ids" | sed -n 's/.*merge job \([0-9]*\).*/\1/p')
-for _ in $(seq 600); do
+for _ in $(seq "${GYROMC_SLURM_WAIT_S:-600}"); do
   squeue -h -j "$merge" 2>/dev/null | grep -q . || break
   sleep 1
 done
@@ -142,7 +145,11 @@ test -s "$out/manifest.json" || { echo "FAIL: the merge job wrote no manifest"; 
 test -s "$work/log/gyromc-merge-$merge.out" || { echo "FAIL: merge job $merge left no output"; exit 1; }
 
 echo "== single-process run and comparison"
-"$gyromc" run "$config" --runs "$runs" --out "$single" --quiet
+if [ -n "${GYROMC_SLURM_SINGLE:-}" ]; then
+  ln -s "$(realpath "$GYROMC_SLURM_SINGLE")" "$single"
+else
+  "$gyromc" run "$config" --runs "$runs" --out "$single" --quiet
+fi
 rm -rf "$out/shards"
 python3 scripts/compare_tables.py "$work/single" "$work/sharded"
 echo "== Slurm one-node test ok: $n shards + merge equal one process ($(( $(date +%s) - start )) s)"
