@@ -452,15 +452,30 @@ pub fn beside_lines(v: &StepVerification, beside: &[ErrorBeside]) -> (Vec<String
             )
         }
     )];
+    // A quantity whose difference does not fall with the step is not helped by a smaller one.
+    let advice = |name: &str| {
+        match v
+        .quantities
+        .iter()
+        .find(|q| q.name == name)
+        .and_then(QuantityStepError::observed_order)
+    {
+        Some(order) if order < 1.0 => format!(
+            "it does not fall with the step (observed order {order:.1}), so a smaller step_s does not reduce it (docs/numerics.md, \"Where it is not yet fourth order\")"
+        ),
+        _ => "lower step_s (gyromc verify-step shows the order)".to_string(),
+    }
+    };
     let err = loud
         .iter()
         .map(|b| match &b.narrowest_half_width {
             Some((w, stat)) => format!(
-                "warning: {}: numerical error {:.2e} {} at step_s = {} s is more than a tenth of the 95 % half-width of its {stat} ({w:.2e}): lower step_s (gyromc verify-step shows the order)",
+                "warning: {}: numerical error {:.2e} {} at step_s = {} s is more than a tenth of the 95 % half-width of its {stat} ({w:.2e}): {}",
                 b.name,
                 b.numerical,
                 b.unit.symbol(),
-                v.step_s
+                v.step_s,
+                advice(&b.name)
             ),
             None => format!(
                 "warning: {}: numerical error {:.2e} {} at step_s = {} s is above the tolerance {:.0e}: lower step_s",

@@ -322,6 +322,18 @@ fn verify_step_warns_when_the_numerical_error_exceeds_a_tenth_of_the_narrowest_i
         "{}",
         warnings[0]
     );
+    assert!(warnings[0].ends_with("lower step_s (gyromc verify-step shows the order)"));
+    // A difference that grows at h/2 against h/4 (the tolerance study's knot-limited
+    // heading_error_max_abs_deg): a smaller step is not the advice.
+    let mut v = v;
+    v.quantities[1].max_abs_other_pair = 0.0121;
+    let (_, warnings) = beside_lines(&v, &b);
+    assert!(
+        warnings[0].contains("does not fall with the step (observed order -1.0)")
+            && !warnings[0].contains("lower step_s"),
+        "{}",
+        warnings[0]
+    );
 }
 
 /// The smoke study's text with `step_s = "auto"` and the given `[study]` keys added.
