@@ -124,7 +124,7 @@ pub fn src_with_se(inputs: &[Vec<f64>], y: &[f64]) -> Option<SrcFit> {
     fit(inputs.len(), y, |j, i| inputs[j][i])
 }
 
-/// [`src_with_se`] over the rows `rows` of `inputs` (y[i] belongs to row `rows[i]`), without
+/// [`src_with_se`] over the rows `rows` of `inputs` (`y[i]` belongs to row `rows[i]`), without
 /// copying the columns.
 pub fn src_with_se_rows(inputs: &[Vec<f64>], rows: &[usize], y: &[f64]) -> Option<SrcFit> {
     debug_assert_eq!(rows.len(), y.len());
@@ -357,7 +357,7 @@ pub fn analyse_ranked(
     tornado(names, src_with_se(inputs, y), rhos, y.len())
 }
 
-/// [`analyse`] over the rows `rows` of `inputs` (y[i] belongs to row `rows[i]`: an output
+/// [`analyse`] over the rows `rows` of `inputs` (`y[i]` belongs to row `rows[i]`: an output
 /// some runs did not give), reading the inputs in place; each input is ranked over those rows
 /// in turn, so memory is two columns of them, not a copy of every input and its ranks.
 pub fn analyse_rows(

@@ -8,7 +8,8 @@ use crate::common::{short_marine_study, tmp};
 use std::process::{Command, Stdio};
 
 /// Peak resident set size (bytes) of `gyromc ARGS` and its exit status, from the kernel's
-/// accounting of that one child (`wait4`).
+/// accounting of that one child (`wait4`, which reaps it: `Child::wait` is not called).
+#[allow(clippy::zombie_processes)]
 fn peak_rss_bytes(args: &[&str]) -> (f64, i32) {
     let child = Command::new(env!("CARGO_BIN_EXE_gyromc"))
         .args(args)
