@@ -399,7 +399,7 @@ pub const SENSITIVITY_BYTES_PER_RUN_AND_OUTPUT: f64 = 80.0;
 /// ranks, which they share).
 const SENSITIVITY_WORKING_BYTES: f64 = 256e6;
 
-/// How many outputs' regressions run at once over `runs` runs and `regressors` inputs: one
+/// How many outputs' regressions run at once over `runs` runs: one
 /// per thread while their working sets fit in `SENSITIVITY_WORKING_BYTES` (256 MB), fewer beyond
 /// (at least one). An output's working set is about `10 · 8` bytes a run whatever the number
 /// of regressors (`stats::sensitivity::src_with_se` never forms the design matrix): the

@@ -205,7 +205,7 @@ pub fn sweep_specification_lines(d: &Sweep) -> Vec<String> {
         return Vec::new();
     };
     let required = format!(
-        "pass probability ≥ {} required of the 95 % lower bound",
+        "required: the pass probability's 95 % lower bound ≥ {}",
         spec.required_probability
     );
     match &d.specifications[..] {

@@ -484,6 +484,7 @@ pub fn choose_step(study: &mut Study, con: &mut ConsoleText) -> Option<StepChoic
     }
     Some(choice)
 }
+
 /// What [`choose_cell_steps`] does with each cell's pilot runs at its chosen step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PilotRuns {
