@@ -48,7 +48,7 @@ impl System for MarineGyrocompass {
         grid: &StudyGrid,
         sampler: &mut Sampler,
     ) -> Option<Result<crate::systems::FlopCount, RunFailure>> {
-        let scope = "the lane kernel's arithmetic; the voyage's and the seaway's motion, computed per run in plain f64, not counted";
+        let scope = "the lane kernel's arithmetic, the seaway's motion included (it runs on the lanes); the voyage's motion, computed per run in plain f64, not counted";
         Some(
             super::count_flops(grid, &self.0, sampler)
                 .map(|(counts, _run)| crate::systems::FlopCount { counts, scope }),
