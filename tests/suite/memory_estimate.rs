@@ -7,25 +7,35 @@
 use crate::common::{short_marine_study, tmp};
 use std::process::{Command, Stdio};
 
-/// Peak resident set size (bytes) of `gyromc ARGS` and its exit status, from the kernel's
-/// accounting of that one child (`wait4`, which reaps it: `Child::wait` is not called).
-#[allow(clippy::zombie_processes)]
-fn peak_rss_bytes(args: &[&str]) -> (f64, i32) {
-    let child = Command::new(env!("CARGO_BIN_EXE_gyromc"))
+/// Peak resident set size (bytes) of `gyromc ARGS` and whether it succeeded: the largest
+/// `VmHWM` (the process's own high-water mark) read from /proc every 20 ms until it exits.
+/// Not `wait4`'s ru_maxrss: Linux keeps in it the memory of the address space before `exec`,
+/// which for a child spawned with vfork is this whole test process's.
+fn peak_rss_bytes(args: &[&str]) -> (f64, bool) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gyromc"))
         .args(args)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let pid = child.id() as libc::pid_t;
-    let mut status = 0;
-    // SAFETY: an all-zero rusage is a valid value of the plain C struct; wait4 writes it.
-    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
-    // SAFETY: `pid` is our own child, not yet waited for; the pointers are to live locals.
-    let waited = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
-    assert_eq!(waited, pid, "wait4: {}", std::io::Error::last_os_error());
-    // ru_maxrss is in kilobytes on Linux.
-    (usage.ru_maxrss as f64 * 1024.0, libc::WEXITSTATUS(status))
+    let status = format!("/proc/{}/status", child.id());
+    let mut peak_kb = 0.0f64;
+    loop {
+        if let Ok(text) = std::fs::read_to_string(&status) {
+            if let Some(kb) = text
+                .lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|v| v.parse::<f64>().ok())
+            {
+                peak_kb = peak_kb.max(kb);
+            }
+        }
+        if let Some(exit) = child.try_wait().unwrap() {
+            return (peak_kb * 1024.0, exit.success());
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
 }
 
 /// `gyromc check`'s "needs about X MB of memory" in bytes.
@@ -53,7 +63,7 @@ fn peak_rss_of_a_run_is_within_the_memory_estimate_and_grows_as_it_says() {
     let mut measured = Vec::new();
     for runs in [4_000usize, 40_000] {
         let out = dir.join(format!("out{runs}"));
-        let (rss, code) = peak_rss_bytes(&[
+        let (rss, ok) = peak_rss_bytes(&[
             "run",
             config,
             "--runs",
@@ -64,7 +74,8 @@ fn peak_rss_of_a_run_is_within_the_memory_estimate_and_grows_as_it_says() {
             "--out",
             out.to_str().unwrap(),
         ]);
-        assert_eq!(code, 0, "run of {runs} runs");
+        assert!(ok, "run of {runs} runs");
+        assert!(rss > 0.0, "no VmHWM read for the run of {runs} runs");
         let estimate = estimate_bytes(config, runs);
         // The estimate's base (40 MB) and per-run terms were fitted to the tolerance study;
         // a process is allowed 30 % beyond it (allocator slack, thread stacks).
