@@ -13,7 +13,8 @@
 //! A step that holds a lane's voyage breakpoint or a noise knot is split there, each lane into
 //! its own sub-steps ([`rk4_substep`], the motion's limit from below at a breakpoint), so the
 //! inputs are smooth inside every (sub-)step and RK4 keeps its fourth order; the step starts'
-//! heading errors feed the largest |error| ([`PeakTracker`]).
+//! heading errors feed the largest |error| ([`PeakTracker`], with the left-hand limits where the
+//! reading jumps at a noise knot).
 //! Compiled per vector unit and per set of moving states (`integrate_lanes`).
 
 use super::state_index::*;
@@ -28,6 +29,7 @@ use crate::models::gyrocompass::{
     CutoutParams, CutoutSwitch, SwingParams,
 };
 use crate::record::{RunFailure, RunSeries};
+use super::peaks::{versine_of, versine_to_deg, versine_under, PeakTracker, ReadingParts};
 use crate::simd::fast_trig::sin_cos;
 use crate::simd::lanes::{advance_angle, angle_near, cos_near, sin_cos_near, Angle, Real, LANES};
 use crate::systems::marine::{compliance, MarineConfig};
@@ -181,6 +183,24 @@ pub(super) struct Eval<T> {
     pub dx: State<T>,
     pub rates: CompassRates<T>,
     pub true_heading: Angle<T>,
+    /// The log's reading less its noise (gain·V + bias) and the latitude input's cosine: with
+    /// the rates' raw heading, what the indicated heading is made of ([`Eval::reading_parts`]).
+    pub log_speed_less_noise_m_s: T,
+    pub cos_lat_input: T,
+}
+
+impl<T: Real> Eval<T> {
+    /// The indicated heading's parts at this evaluation, whose log noise is `inputs`'.
+    #[inline(always)]
+    fn reading_parts(&self, inputs: &StepInputs<T>) -> ReadingParts<T> {
+        ReadingParts {
+            heading_raw: self.rates.heading_raw,
+            true_heading: self.true_heading,
+            log_speed_less_noise_m_s: self.log_speed_less_noise_m_s,
+            cos_lat_input: self.cos_lat_input,
+            log_noise_m_s: inputs.log_noise_m_s,
+        }
+    }
 }
 
 impl Eval<f64> {
@@ -205,121 +225,7 @@ fn heading_error_deg<T: Real>(e: &Eval<T>, i: usize) -> f64 {
 /// vector operations per step instead of an atan2 per run.
 #[inline(always)]
 fn heading_error_versine<T: Real>(e: &Eval<T>) -> T {
-    let (ind, tru) = (e.rates.indicated_heading, e.true_heading);
-    let cos_error = ind.cos.mul_add(tru.cos, ind.sin * tru.sin);
-    T::splat(1.0) - cos_error
-}
-
-/// Each lane's largest 1 − cos(heading error) over the solution: every step start is a sample,
-/// and a sample above both its neighbours is refined to the largest value of the cubic through
-/// it, its two predecessors and its successor (four step starts h apart, none of the three
-/// steps split), so a smooth peak between two steps is found to O(h⁴), RK4's own order,
-/// instead of the O(h²) of its nearest sample. Where only the step before the peak's is split,
-/// the parabola through the three (O(h³)) refines it. Sub-step starts (breakpoints, where the
-/// error has a corner) are samples without refinement.
-struct PeakTracker<T> {
-    largest: T,
-    /// The last three step starts' samples (oldest first), and whether the step from each
-    /// began was split (then no polynomial spans it).
-    oldest: T,
-    older: T,
-    newer: T,
-    oldest_split: [bool; LANES],
-    older_split: [bool; LANES],
-    newer_split: [bool; LANES],
-    /// Step starts seen so far (a parabola needs three, a cubic four).
-    seen: usize,
-}
-
-impl<T: Real> PeakTracker<T> {
-    fn new() -> Self {
-        PeakTracker {
-            largest: T::splat(0.0),
-            oldest: T::splat(0.0),
-            older: T::splat(0.0),
-            newer: T::splat(0.0),
-            oldest_split: [true; LANES],
-            older_split: [true; LANES],
-            newer_split: [true; LANES],
-            seen: 0,
-        }
-    }
-
-    /// A sample inside a step (a sub-step's start).
-    #[inline]
-    fn sample(&mut self, lane: usize, v: f64) {
-        let best = self.largest.lane(lane).max(v);
-        self.largest.set_lane(lane, best);
-    }
-
-    /// The sample at a step's start, and which lanes split the step that starts there. Vector
-    /// operations per step; lane by lane only where the previous sample is above both
-    /// neighbours (a peak: a few times per run).
-    #[inline(always)]
-    fn step_start(&mut self, c: &T, split: &[bool; LANES]) {
-        let (a, b) = (self.older, self.newer);
-        self.largest = self.largest.max(*c);
-        // min(b − a, b − c) ≥ 0 where b is a peak of the three.
-        let rise = (b - a).abs() - (b - a);
-        let fall = (b - *c).abs() - (b - *c);
-        if self.seen >= 2 && !(rise + fall).all(|v| v > 0.0) {
-            for i in 0..T::N {
-                let (a0, a, b, c) = (self.oldest.lane(i), a.lane(i), b.lane(i), c.lane(i));
-                if self.older_split[i] || self.newer_split[i] || b < a || b < c {
-                    continue;
-                }
-                if self.seen >= 3 && !self.oldest_split[i] {
-                    self.sample(i, cubic_peak(a0, a, b, c));
-                } else {
-                    // Vertex of the parabola through (−h, a), (0, b), (h, c).
-                    let curvature = 2.0 * b - a - c;
-                    if curvature > 0.0 {
-                        self.sample(i, b + (c - a) * (c - a) / (8.0 * curvature));
-                    }
-                }
-            }
-        }
-        self.oldest = a;
-        self.older = b;
-        self.newer = *c;
-        self.oldest_split = self.older_split;
-        self.older_split = self.newer_split;
-        self.newer_split = *split;
-        self.seen += 1;
-    }
-}
-
-/// The largest value on [−h, h] of the cubic through (−2h, a0), (−h, a), (0, b), (h, c), with
-/// b ≥ a and b ≥ c (a peak at or beside b): b + c₁s + c₂s² + c₃s³ in s = t/h, its stationary
-/// points from 3c₃s² + 2c₂s + c₁ = 0 (the root formula without cancellation), each taken where
-/// it lies in [−1, 1] and is a maximum.
-fn cubic_peak(a0: f64, a: f64, b: f64, c: f64) -> f64 {
-    let c2 = 0.5 * (a + c) - b;
-    let c3 = (b - a0 + 4.0 * c2 - c + a) / 6.0;
-    let c1 = 0.5 * (c - a) - c3;
-    let p = |s: f64| b + s * (c1 + s * (c2 + s * c3));
-    let mut best = b;
-    let mut consider = |s: f64| {
-        if s.is_finite() && (-1.0..=1.0).contains(&s) && c2 + 3.0 * c3 * s < 0.0 {
-            best = best.max(p(s));
-        }
-    };
-    let disc = c2 * c2 - 3.0 * c1 * c3;
-    if disc >= 0.0 {
-        let q = -(c2 + disc.sqrt().copysign(c2));
-        if q != 0.0 {
-            consider(c1 / q);
-        }
-        if c3 != 0.0 {
-            consider(q / (3.0 * c3));
-        }
-    }
-    best
-}
-
-/// |angle| in degrees from 1 − cos(angle), to ~1e-16/|angle| rad.
-fn versine_to_deg(v: f64) -> f64 {
-    2.0 * (0.5 * v.clamp(0.0, 2.0)).sqrt().asin() / RAD_PER_DEG
+    versine_of(e.rates.indicated_heading, e.true_heading)
 }
 
 /// The sin/cos of the slowly moving angles at one evaluation's state.
@@ -417,7 +323,8 @@ fn eval_angles<T: Real>(
     let sec_dr_lat = inv_both * lat.cos;
     let sec_beta = T::splat(1.0) / beta.cos;
     let frame = frame_motion(earth, lat.sin, lat.cos, sec_lat, &mo.ground);
-    let log_speed_m_s = inputs.log_gain * mo.speed_m_s + inputs.log_bias_m_s + inputs.log_noise_m_s;
+    let log_speed_less_noise_m_s = inputs.log_gain * mo.speed_m_s + inputs.log_bias_m_s;
+    let log_speed_m_s = log_speed_less_noise_m_s + inputs.log_noise_m_s;
     let cin = CompassInputs {
         frame,
         heading: mo.true_heading,
@@ -468,6 +375,8 @@ fn eval_angles<T: Real>(
         dx,
         rates,
         true_heading: mo.true_heading,
+        log_speed_less_noise_m_s,
+        cos_lat_input: lat_in.cos,
     }
 }
 
@@ -708,8 +617,10 @@ struct BlockRhs<'a, 'c, T> {
     cache: &'a mut MotionCache<'c, T>,
     cursors: &'a mut [usize],
     inputs: &'a StepInputs<T>,
-    /// [`heading_error_versine`] at the step's start, set by the first stage.
+    /// [`heading_error_versine`] at the step's start and the reading's parts there, set by the
+    /// first stage.
     start_versine: T,
+    start_parts: ReadingParts<T>,
 }
 
 impl<T: Real> Rhs<T, N_STATE> for BlockRhs<'_, '_, T> {
@@ -726,6 +637,7 @@ impl<T: Real> Rhs<T, N_STATE> for BlockRhs<'_, '_, T> {
         let at = StageAngles::at_anchors(self.inputs);
         let e = eval_angles(self.earth, self.compass, mo, x, self.inputs, at);
         self.start_versine = heading_error_versine(&e);
+        self.start_parts = e.reading_parts(self.inputs);
         e.dx
     }
 }
@@ -753,7 +665,7 @@ fn motion_per_lane<T: Real>(
 /// the motion's rates jump there, and the step must integrate the rates before the jump). The
 /// same operations, in the same order, as [`rk4_step_rhs`] with [`BlockRhs`], so a lane whose
 /// sub-step is the whole step gets the bits of an unsplit step. Returns
-/// [`heading_error_versine`] at the sub-step's start.
+/// [`heading_error_versine`] at the sub-step's start and the reading's parts there.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn rk4_substep<T: Real, const ACTIVE: u32>(
@@ -768,7 +680,7 @@ fn rk4_substep<T: Real, const ACTIVE: u32>(
     compass: &CompassParams<T>,
     cursors: &mut [usize],
     inputs: &StepInputs<T>,
-) -> T {
+) -> (T, ReadingParts<T>) {
     let on = |i: usize| ACTIVE & (1 << i) != 0;
     let half = T::from_fn(|i| 0.5 * h_s[i]);
     let full = T::from_fn(|i| h_s[i]);
@@ -785,6 +697,7 @@ fn rk4_substep<T: Real, const ACTIVE: u32>(
         StageAngles::at_anchors(inputs),
     );
     let start_versine = heading_error_versine(&e);
+    let start_parts = e.reading_parts(inputs);
     let k1 = e.dx;
     let mut y = *x;
     for i in (0..N_STATE).filter(|&i| on(i)) {
@@ -805,7 +718,7 @@ fn rk4_substep<T: Real, const ACTIVE: u32>(
         let slope = (k2[i] + k3[i]).mul_add(T::splat(2.0), k1[i] + k4[i]);
         x[i] = slope.mul_add(sixth, x[i]);
     }
-    start_versine
+    (start_versine, start_parts)
 }
 
 /// Switchings of one lane's cut-out located inside one step at most; past them the switch
@@ -1178,8 +1091,13 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
     // The noise interval the sensor processes are at, and each lane's next breakpoint.
     let mut knot_now = 0u64;
     let mut next_breakpoint = vec![0usize; n];
-    // Largest |heading error| over the steps from the settling window on.
-    let mut peaks = PeakTracker::<T>::new();
+    // Largest |heading error| over the steps from the settling window on. An instantaneous
+    // speed-error corrector reading a noisy log makes the reading jump at the knots: then the
+    // left-hand limit at each (sub-)step start is a sample too, the reading's parts under the
+    // noise the last (sub-)step held (`noise_before`, per lane).
+    let jumps = !steady && compass.speed_error_correction && compass.corrector_lag_s.is_none();
+    let mut peaks = PeakTracker::<T>::new(jumps);
+    let mut noise_before = si.log_noise_m_s;
     // The earliest next breakpoint of any lane, and the next noise knot after the step start.
     let earliest_breakpoint = |next: &[usize], switches: &[CutoutSwitch]| {
         (0..n)
@@ -1247,6 +1165,8 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
             let mut done = [true; LANES];
             let mut put_backs = [0u32; LANES];
             let mut start_versine = T::splat(0.0);
+            let mut start_parts = ReadingParts::zero();
+            let step_noise_before = noise_before;
             let mut split_lanes = [false; LANES];
             if split {
                 done[..n].fill(false);
@@ -1260,9 +1180,12 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
                     cursors: &mut cursors,
                     inputs: &si,
                     start_versine: T::splat(0.0),
+                    start_parts: ReadingParts::zero(),
                 };
                 rk4_step_rhs::<_, N_STATE, ACTIVE>(&mut x, t, h, &mut rhs);
                 start_versine = rhs.start_versine;
+                start_parts = rhs.start_parts;
+                noise_before = si.log_noise_m_s;
                 if let Some(cp) = &compass.cutout {
                     // A threshold crossed inside the step: the lane goes back to the crossing
                     // and takes the rest of the step as sub-steps.
@@ -1298,6 +1221,9 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
             if done.iter().any(|d| !d) {
                 // Each round moves every lane not yet at the step's end by one sub-step.
                 let mut first_round = split;
+                // Lanes whose first sub-step ended on a voyage's breakpoint: the next round's
+                // start is a corner, and a peak before it is refined from the step starts.
+                let mut corner_next = [false; LANES];
                 loop {
                     let (mut t0, mut h_l, mut t1) = ([t_end; LANES], [0.0; LANES], [t_end; LANES]);
                     let mut left = [false; LANES];
@@ -1363,7 +1289,7 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
                         inputs.damping_on = damping_of(&switches);
                     }
                     let x_before = x;
-                    let v = rk4_substep::<T, ACTIVE>(
+                    let (v, parts) = rk4_substep::<T, ACTIVE>(
                         &mut x,
                         &t0,
                         &h_l,
@@ -1378,15 +1304,35 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
                     );
                     if first_round {
                         start_versine = v;
+                        start_parts = parts;
                     } else {
                         // Each sub-step start inside the step is a sample of its own (where the
-                        // lane moved: a finished lane's value is the next step's).
+                        // lane moved: a finished lane's value is the next step's), and so is
+                        // its left-hand limit where the reading jumps there.
+                        let v_left = if jumps {
+                            versine_under(&earth, &parts, noise_before)
+                        } else {
+                            v
+                        };
                         for i in (0..n).filter(|&i| h_l[i] > 0.0) {
                             split_lanes[i] = true;
                             if t >= grid.settling_window_s {
-                                peaks.sample(i, v.lane(i));
+                                peaks.sample(i, v.lane(i).max(v_left.lane(i)));
+                                if corner_next[i] {
+                                    peaks.before_corner(
+                                        &earth,
+                                        i,
+                                        (start_versine.lane(i), &start_parts.lane(i)),
+                                        (t0[i] - t) / h,
+                                        (v.lane(i), &parts.lane(i)),
+                                    );
+                                }
                             }
+                            corner_next[i] = false;
                         }
+                    }
+                    for i in (0..n).filter(|&i| h_l[i] > 0.0) {
+                        noise_before.set_lane(i, inputs.log_noise_m_s.lane(i));
                     }
                     let mut back = [None; LANES];
                     if let Some(cp) = &compass.cutout {
@@ -1423,6 +1369,7 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
                             continue;
                         }
                         if left[i] {
+                            corner_next[i] = first_round;
                             next_breakpoint[i] += 1;
                             // A corner of the error at the step's end too: no parabola there.
                             split_lanes[i] = true;
@@ -1439,7 +1386,12 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
                 block_breakpoint_s = earliest_breakpoint(&next_breakpoint, &switches);
             }
             if t >= grid.settling_window_s {
-                peaks.step_start(&start_versine, &split_lanes);
+                let start_left = if jumps {
+                    versine_under(&earth, &start_parts, step_noise_before)
+                } else {
+                    start_versine
+                };
+                peaks.step_start(&earth, &start_versine, &start_left, &start_parts, &split_lanes);
             }
             step += 1;
             let all_ok = state_in_domain::<T, ACTIVE>(&x);
@@ -1658,41 +1610,4 @@ pub(super) fn count_flops(
 /// corrector); without one its sin/cos is never computed.
 pub(super) fn uses_latitude_input(p: &CompassParams) -> bool {
     p.variant == CompassVariant::Electric || p.speed_error_correction
-}
-
-#[cfg(test)]
-mod tests {
-    use super::cubic_peak;
-
-    #[test]
-    fn cubic_peak_is_exact_for_a_cubic() {
-        // f(s) = 1 − (s − 0.3)² + 0.2 (s − 0.3)³: its maximum on [−1, 1] is 1 at s = 0.3.
-        let f = |s: f64| 1.0 - (s - 0.3).powi(2) + 0.2 * (s - 0.3).powi(3);
-        let peak = cubic_peak(f(-2.0), f(-1.0), f(0.0), f(1.0));
-        assert!((peak - 1.0).abs() < 1e-14, "{peak}");
-        // A parabola's vertex, and a peak at the sample itself.
-        let g = |s: f64| 2.0 - (s + 0.4).powi(2);
-        assert!((cubic_peak(g(-2.0), g(-1.0), g(0.0), g(1.0)) - 2.0).abs() < 1e-14);
-        let k = |s: f64| -s * s;
-        assert_eq!(cubic_peak(k(-2.0), k(-1.0), k(0.0), k(1.0)), 0.0);
-    }
-
-    #[test]
-    fn cubic_peak_of_a_sampled_sinusoid_converges_at_fourth_order() {
-        // The peak of cos t sampled h apart, the peak 0.3 h after the sample b: the error
-        // should fall ~16× per halving of h (RK4's order), against ~8× for a parabola.
-        let error = |h: f64| {
-            let f = |j: f64| ((j - 0.3) * h).cos();
-            (1.0 - cubic_peak(f(-2.0), f(-1.0), f(0.0), f(1.0))).abs()
-        };
-        for h in [0.4, 0.2, 0.1] {
-            let ratio = error(h) / error(h / 2.0);
-            assert!(
-                ratio > 12.0,
-                "h = {h}: error {} → {}, ratio {ratio}",
-                error(h),
-                error(h / 2.0)
-            );
-        }
-    }
 }

@@ -18,6 +18,7 @@ use kernel::{eval_with, uses_latitude_input, Eval, Motion, Sensors, StepInputs};
 pub mod compliance;
 pub mod config;
 mod kernel;
+mod peaks;
 mod system;
 
 pub use config::{read_marine, MarineConfig};
