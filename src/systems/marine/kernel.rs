@@ -17,6 +17,7 @@
 //! reading jumps at a noise knot).
 //! Compiled per vector unit and per set of moving states (`integrate_lanes`).
 
+use super::peaks::{versine_of, versine_to_deg, versine_under, PeakTracker, ReadingParts};
 use super::state_index::*;
 use super::{check_state, summarise, DrawnRun, RunSetup, N_METRICS, N_STATE};
 use crate::grid::StudyGrid;
@@ -29,7 +30,6 @@ use crate::models::gyrocompass::{
     CutoutParams, CutoutSwitch, SwingParams,
 };
 use crate::record::{RunFailure, RunSeries};
-use super::peaks::{versine_of, versine_to_deg, versine_under, PeakTracker, ReadingParts};
 use crate::simd::fast_trig::sin_cos;
 use crate::simd::lanes::{advance_angle, angle_near, cos_near, sin_cos_near, Angle, Real, LANES};
 use crate::systems::marine::{compliance, MarineConfig};
@@ -1167,6 +1167,8 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
             let mut start_versine = T::splat(0.0);
             let mut start_parts = ReadingParts::zero();
             let step_noise_before = noise_before;
+            // Each lane's last sub-step start in this step where it is at a voyage's breakpoint.
+            let mut last_corner: [Option<(f64, f64, ReadingParts<f64>)>; LANES] = [None; LANES];
             let mut split_lanes = [false; LANES];
             if split {
                 done[..n].fill(false);
@@ -1221,9 +1223,12 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
             if done.iter().any(|d| !d) {
                 // Each round moves every lane not yet at the step's end by one sub-step.
                 let mut first_round = split;
-                // Lanes whose first sub-step ended on a voyage's breakpoint: the next round's
-                // start is a corner, and a peak before it is refined from the step starts.
+                // Lanes whose last sub-step ended on a voyage's breakpoint (the next round's
+                // start is a corner), and whether that was their first: a peak before the corner
+                // is refined from the step starts before it, one after the last corner of the
+                // step from the step starts after it.
                 let mut corner_next = [false; LANES];
+                let mut first_corner_next = [false; LANES];
                 loop {
                     let (mut t0, mut h_l, mut t1) = ([t_end; LANES], [0.0; LANES], [t_end; LANES]);
                     let mut left = [false; LANES];
@@ -1318,7 +1323,7 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
                             split_lanes[i] = true;
                             if t >= grid.settling_window_s {
                                 peaks.sample(i, v.lane(i).max(v_left.lane(i)));
-                                if corner_next[i] {
+                                if first_corner_next[i] {
                                     peaks.before_corner(
                                         &earth,
                                         i,
@@ -1327,8 +1332,11 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
                                         (v.lane(i), &parts.lane(i)),
                                     );
                                 }
+                                last_corner[i] =
+                                    corner_next[i].then(|| (t0[i], v.lane(i), parts.lane(i)));
                             }
                             corner_next[i] = false;
+                            first_corner_next[i] = false;
                         }
                     }
                     for i in (0..n).filter(|&i| h_l[i] > 0.0) {
@@ -1369,7 +1377,8 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
                             continue;
                         }
                         if left[i] {
-                            corner_next[i] = first_round;
+                            corner_next[i] = true;
+                            first_corner_next[i] = first_round;
                             next_breakpoint[i] += 1;
                             // A corner of the error at the step's end too: no parabola there.
                             split_lanes[i] = true;
@@ -1391,7 +1400,18 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
                 } else {
                     start_versine
                 };
-                peaks.step_start(&earth, &start_versine, &start_left, &start_parts, &split_lanes);
+                peaks.step_start(
+                    &earth,
+                    &start_versine,
+                    &start_left,
+                    &start_parts,
+                    &split_lanes,
+                );
+                for (i, corner) in last_corner.iter().enumerate().take(n) {
+                    if let Some((t_corner, v, parts)) = *corner {
+                        peaks.after_corner(i, (t_end - t_corner) / h, v, parts);
+                    }
+                }
             }
             step += 1;
             let all_ok = state_in_domain::<T, ACTIVE>(&x);

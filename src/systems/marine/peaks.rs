@@ -107,6 +107,22 @@ pub(super) struct PeakTracker<T> {
     parts: [ReadingParts<T>; 3],
     /// Step starts seen so far (a parabola needs three, a cubic four).
     seen: usize,
+    /// Each lane's last corner whose peak after it waits for the step starts after it
+    /// ([`PeakTracker::after_corner`]), and whether any lane has one.
+    corners: [Option<Corner>; LANES],
+    any_corner: bool,
+}
+
+/// A voyage's breakpoint inside a step, the last sub-step start of its step: a peak after it
+/// is refined by the cubic through it and the next three step starts.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Corner {
+    /// (step end − corner)/h, in (0, 1].
+    before_step_end: f64,
+    versine: f64,
+    parts: ReadingParts<f64>,
+    /// Step starts still to come before the cubic can be taken.
+    starts_to_come: u8,
 }
 
 impl<T: Real> PeakTracker<T> {
@@ -123,7 +139,86 @@ impl<T: Real> PeakTracker<T> {
             newer_split: [true; LANES],
             parts: [ReadingParts::zero(); 3],
             seen: 0,
+            corners: [None; LANES],
+            any_corner: false,
         }
+    }
+
+    /// Lane `i`'s step (already given to [`PeakTracker::step_start`]) had its last sub-step
+    /// start at a voyage's breakpoint, a corner of the error, `before_step_end`·h before the
+    /// step's end, with sample `versine` and `parts`: a peak in [corner, step end + h] is
+    /// refined, once the next three step starts are in and the two steps between them were not
+    /// split, by the cubic through the corner and those three (per piece where the reading
+    /// jumps). Without this, a peak just after a turn's end would be found only to O(h²).
+    pub fn after_corner(
+        &mut self,
+        i: usize,
+        before_step_end: f64,
+        versine: f64,
+        parts: ReadingParts<f64>,
+    ) {
+        if before_step_end > 0.0 {
+            self.corners[i] = Some(Corner {
+                before_step_end,
+                versine,
+                parts,
+                starts_to_come: 3,
+            });
+            self.any_corner = true;
+        }
+    }
+
+    /// The peaks after the corners whose third step start after them is `c` (`parts` its
+    /// parts), called before the samples shift.
+    fn peaks_after_corners(&mut self, earth: &Earth, c: &T, parts: &ReadingParts<T>) {
+        let mut any = false;
+        for i in 0..T::N {
+            let Some(mut corner) = self.corners[i] else {
+                continue;
+            };
+            corner.starts_to_come -= 1;
+            if corner.starts_to_come > 0 {
+                self.corners[i] = Some(corner);
+                any = true;
+                continue;
+            }
+            self.corners[i] = None;
+            // The steps from the first and the second step start after the corner.
+            if self.older_split[i] || self.newer_split[i] {
+                continue;
+            }
+            // Reflected in time about the first step start after the corner: the corner is at
+            // +σ, the later step starts at −1 and −2, so the peak is the one before a corner.
+            let sigma = corner.before_step_end;
+            let peak = if self.jumps {
+                let at = [
+                    parts.lane(i),
+                    self.parts[2].lane(i),
+                    self.parts[1].lane(i),
+                    corner.parts,
+                ];
+                // [corner, first start] holds the corner's noise; [first, second] the first's.
+                let (noise_after_first, noise_corner) =
+                    (at[2].log_noise_m_s, corner.parts.log_noise_m_s);
+                let pieces: &[(f64, f64, f64)] = if noise_after_first == noise_corner {
+                    &[(noise_corner, -1.0, sigma)]
+                } else {
+                    &[(noise_after_first, -1.0, 0.0), (noise_corner, 0.0, sigma)]
+                };
+                let mut best = f64::NEG_INFINITY;
+                for &(noise, lo, hi) in pieces {
+                    let v = at.map(|p| versine_under(earth, &p, noise));
+                    let peak = cubic_peak_before_corner_on(v[0], v[1], v[2], sigma, v[3], lo, hi);
+                    best = best.max(peak);
+                }
+                best
+            } else {
+                let (a0, a, b) = (c.lane(i), self.newer.lane(i), self.older.lane(i));
+                cubic_peak_before_corner(a0, a, b, sigma, corner.versine, -1.0)
+            };
+            self.sample(i, peak);
+        }
+        self.any_corner = any;
     }
 
     /// A sample inside a step (a sub-step's start, or the left-hand limit there).
@@ -148,6 +243,9 @@ impl<T: Real> PeakTracker<T> {
     ) {
         let (a, b, b_left) = (self.older, self.newer, self.newer_left);
         self.largest = self.largest.max(*c).max(*left);
+        if self.any_corner {
+            self.peaks_after_corners(earth, c, parts);
+        }
         // min(b_left − a, b − left) ≥ 0 where the piece before b rises into it and the piece
         // after it falls out of it (without jumps: b above both neighbours).
         let rise = (b_left - a).abs() - (b_left - a);
@@ -205,7 +303,12 @@ impl<T: Real> PeakTracker<T> {
             return;
         }
         let peak = if self.jumps {
-            let at = [self.parts[1].lane(i), self.parts[2].lane(i), *start.1, *corner.1];
+            let at = [
+                self.parts[1].lane(i),
+                self.parts[2].lane(i),
+                *start.1,
+                *corner.1,
+            ];
             let (noise_before, noise_after) = (at[1].log_noise_m_s, at[2].log_noise_m_s);
             let pieces: &[(f64, f64, f64)] = if noise_before == noise_after {
                 &[(noise_after, -1.0, s)]
@@ -215,7 +318,9 @@ impl<T: Real> PeakTracker<T> {
             let mut best = f64::NEG_INFINITY;
             for &(noise, lo, hi) in pieces {
                 let v = at.map(|p| versine_under(earth, &p, noise));
-                best = best.max(cubic_peak_before_corner_on(v[0], v[1], v[2], s, v[3], lo, hi));
+                best = best.max(cubic_peak_before_corner_on(
+                    v[0], v[1], v[2], s, v[3], lo, hi,
+                ));
             }
             best
         } else {
@@ -344,7 +449,10 @@ mod tests {
         let peak = cubic_peak(f(-2.0), f(-1.0), f(0.0), f(1.0));
         assert!((peak - 1.0).abs() < 1e-14, "{peak}");
         // On [−1, 0] only, the largest is at the sample itself.
-        assert_eq!(cubic_peak_on(f(-2.0), f(-1.0), f(0.0), f(1.0), -1.0, 0.0), f(0.0));
+        assert_eq!(
+            cubic_peak_on(f(-2.0), f(-1.0), f(0.0), f(1.0), -1.0, 0.0),
+            f(0.0)
+        );
         // A parabola's vertex, and a peak at the sample itself.
         let g = |s: f64| 2.0 - (s + 0.4).powi(2);
         assert!((cubic_peak(g(-2.0), g(-1.0), g(0.0), g(1.0)) - 2.0).abs() < 1e-14);
@@ -389,6 +497,69 @@ mod tests {
                 "h = {h}: error {} → {}, ratio {ratio}",
                 error(h),
                 error(h / 2.0)
+            );
+        }
+    }
+
+    /// The tracker fed as the kernel feeds it over a reading with a corner at `corner_s`: step
+    /// starts h apart, the step holding the corner split there, the corner a sub-step sample.
+    fn tracked_with_corner(f: impl Fn(f64) -> f64, corner_s: f64, h: f64, end_s: f64) -> f64 {
+        let earth = Earth::default();
+        let zero = ReadingParts::<f64>::zero();
+        let mut tracker = PeakTracker::<f64>::new(false);
+        let steps = (end_s / h).round() as usize;
+        for j in 0..=steps {
+            let t = j as f64 * h;
+            let split = t < corner_s && corner_s < t + h;
+            let mut split_lanes = [false; LANES];
+            split_lanes[0] = split;
+            if split {
+                tracker.sample(0, f(corner_s));
+                let s = (corner_s - t) / h;
+                tracker.before_corner(&earth, 0, (f(t), &zero), s, (f(corner_s), &zero));
+            }
+            tracker.step_start(&earth, &f(t), &f(t), &zero, &split_lanes);
+            if split {
+                tracker.after_corner(0, (t + h - corner_s) / h, f(corner_s), zero);
+            }
+        }
+        tracker.largest
+    }
+
+    #[test]
+    fn peaks_beside_a_corner_converge_from_the_samples_on_their_own_side() {
+        // A turn's end at 101.7 s: the error peaks 1.1 s after it (then falls smoothly), or
+        // 0.9 s before it (then falls steeply). Oracle: the peak's value, 1.
+        let omega = std::f64::consts::TAU / 120.0;
+        let corner = 101.7;
+        let after = |t: f64| {
+            if t < corner {
+                (omega * (corner - 1.1 - corner)).cos() + 0.02 * (t - corner)
+            } else {
+                (omega * (t - corner - 1.1)).cos()
+            }
+        };
+        let before = |t: f64| {
+            if t < corner {
+                (omega * (t - corner + 0.9)).cos()
+            } else {
+                (omega * 0.9).cos() - 0.03 * (t - corner)
+            }
+        };
+        for (name, f) in [
+            ("after", &after as &dyn Fn(f64) -> f64),
+            ("before", &before),
+        ] {
+            let errors: Vec<f64> = [4.0, 2.0, 1.0]
+                .iter()
+                .map(|&h| 1.0 - tracked_with_corner(f, corner, h, 200.0))
+                .collect();
+            // The nearest sample alone is ~(ω·1 s)²/2 ≈ 1.4e-3 low; the cubic through the
+            // corner and three samples on its side: ≲ (ωh)⁴/24 ≈ 1e-5 at h = 4 s.
+            assert!(errors[0].abs() < 3e-5, "{name}: {errors:?}");
+            assert!(
+                errors[2].abs() < errors[0].abs() / 11.0 || errors[2].abs() < 1e-12,
+                "{name}: {errors:?}"
             );
         }
     }
@@ -478,9 +649,8 @@ mod tests {
         };
         let end_s = 600.0;
         let sup = versine_to_deg(reading.sup(end_s));
-        let error = |m: usize, jumps: bool| {
-            (versine_to_deg(reading.tracked(end_s, m, jumps)) - sup).abs()
-        };
+        let error =
+            |m: usize, jumps: bool| (versine_to_deg(reading.tracked(end_s, m, jumps)) - sup).abs();
         let per_piece: Vec<f64> = [1, 2, 4, 8].iter().map(|&m| error(m, true)).collect();
         let bridged: Vec<f64> = [1, 2, 4, 8].iter().map(|&m| error(m, false)).collect();
         // Measured: 4.4e-6°, 5.6e-7°, 6.9e-8°, 3.3e-9° per piece (the peak's offset from the
@@ -490,7 +660,10 @@ mod tests {
             assert!(per_piece[k + 1] < per_piece[k] / 6.0, "{per_piece:?}");
         }
         for k in 0..4 {
-            assert!(bridged[k] > 10.0 * per_piece[k], "{per_piece:?} vs {bridged:?}");
+            assert!(
+                bridged[k] > 10.0 * per_piece[k],
+                "{per_piece:?} vs {bridged:?}"
+            );
         }
         assert!(bridged[3] > 1e-5, "{bridged:?}");
     }
