@@ -143,17 +143,22 @@ fn encode_parquet<W: Write>(
     metadata: Vec<(String, String)>,
 ) -> Result<(), OutputError> {
     let (out, slot) = Recording::new(out);
-    ParquetWriter::new(out)
-        .with_compression(ParquetCompression::Snappy)
-        .with_key_value_metadata(Some(KeyValueMetadata::from_static(metadata)))
+    table_writer(out, metadata)
         .finish(df)
         .map(|_| ())
         .map_err(|source| slot.explain(path, source))
 }
 
-/// Writes `df` as Parquet with file-level key-value metadata `metadata`, Snappy-compressed:
+/// The tables' Parquet writer, with file-level key-value metadata `metadata`, Snappy-compressed:
 /// the codec every Parquet reader has, and on the tolerance study's tables (2 MB) a third
 /// faster to write than zstd for files 7 % larger.
+fn table_writer<W: Write>(out: W, metadata: Vec<(String, String)>) -> ParquetWriter<W> {
+    ParquetWriter::new(out)
+        .with_compression(ParquetCompression::Snappy)
+        .with_key_value_metadata(Some(KeyValueMetadata::from_static(metadata)))
+}
+
+/// Writes `df` as Parquet ([`table_writer`]).
 pub fn write_parquet(
     path: &Path,
     df: &mut DataFrame,
@@ -175,9 +180,7 @@ pub fn write_parquet_batched(
 ) -> Result<(), OutputError> {
     write_atomic(path, |file| {
         let (out, slot) = Recording::new(file);
-        let mut writer = ParquetWriter::new(out)
-            .with_compression(ParquetCompression::Snappy)
-            .with_key_value_metadata(Some(KeyValueMetadata::from_static(metadata)))
+        let mut writer = table_writer(out, metadata)
             .batched(schema)
             .map_err(|source| slot.explain(path, source))?;
         let mut start = 0;
