@@ -117,7 +117,9 @@ fn a_block_of_runs_is_its_runs_one_by_one() {
 /// the count is per step (10× the steps on the same output grid: the same count per step to
 /// within the amortised per-output records); and it sees the structure of the right-hand
 /// side: the speed-error corrector takes one square root per RK4 stage (4 per step, plus the
-/// records' evaluations at output times), a study without it none.
+/// records' evaluations at output times), and one more per step from the settling window on
+/// where it reads the noisy log (the reading's left-hand limit at each noise knot: 14 of the
+/// tolerance study's 24 h, 0.58 a step); a study without it none.
 #[test]
 fn flop_count_is_the_kernels_arithmetic_per_step() {
     use gyromc::sampling::Sampler;
@@ -131,7 +133,7 @@ fn flop_count_is_the_kernels_arithmetic_per_step() {
     };
     for (cfg, sqrt_per_step) in [
         ("configs/bench_linear.toml", 0.0..=0.0),
-        ("configs/tolerance_study.toml", 4.0..=4.2),
+        ("configs/tolerance_study.toml", 4.55..=4.75),
     ] {
         let study = load_study(Path::new(cfg), &Overrides::default()).unwrap();
         let (coarse, run) = per_step(&study);
