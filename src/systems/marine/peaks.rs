@@ -197,21 +197,11 @@ impl<T: Real> PeakTracker<T> {
                     self.parts[1].lane(i),
                     corner.parts,
                 ];
-                // [corner, first start] holds the corner's noise; [first, second] the first's.
-                let (noise_after_first, noise_corner) =
-                    (at[2].log_noise_m_s, corner.parts.log_noise_m_s);
-                let pieces: &[(f64, f64, f64)] = if noise_after_first == noise_corner {
-                    &[(noise_corner, -1.0, sigma)]
-                } else {
-                    &[(noise_after_first, -1.0, 0.0), (noise_corner, 0.0, sigma)]
-                };
-                let mut best = f64::NEG_INFINITY;
-                for &(noise, lo, hi) in pieces {
-                    let v = at.map(|p| versine_under(earth, &p, noise));
-                    let peak = cubic_peak_before_corner_on(v[0], v[1], v[2], sigma, v[3], lo, hi);
-                    best = best.max(peak);
-                }
-                best
+                // [first, second start] holds the first's noise; [corner, first] the corner's.
+                let noises = (at[2].log_noise_m_s, corner.parts.log_noise_m_s);
+                largest_over_pieces(earth, &at, noises, -1.0, sigma, |v, lo, hi| {
+                    cubic_peak_before_corner_on(v[0], v[1], v[2], sigma, v[3], lo, hi)
+                })
             } else {
                 let (a0, a, b) = (c.lane(i), self.newer.lane(i), self.older.lane(i));
                 cubic_peak_before_corner(a0, a, b, sigma, corner.versine, -1.0)
@@ -309,20 +299,10 @@ impl<T: Real> PeakTracker<T> {
                 *start.1,
                 *corner.1,
             ];
-            let (noise_before, noise_after) = (at[1].log_noise_m_s, at[2].log_noise_m_s);
-            let pieces: &[(f64, f64, f64)] = if noise_before == noise_after {
-                &[(noise_after, -1.0, s)]
-            } else {
-                &[(noise_before, -1.0, 0.0), (noise_after, 0.0, s)]
-            };
-            let mut best = f64::NEG_INFINITY;
-            for &(noise, lo, hi) in pieces {
-                let v = at.map(|p| versine_under(earth, &p, noise));
-                best = best.max(cubic_peak_before_corner_on(
-                    v[0], v[1], v[2], s, v[3], lo, hi,
-                ));
-            }
-            best
+            let noises = (at[1].log_noise_m_s, at[2].log_noise_m_s);
+            largest_over_pieces(earth, &at, noises, -1.0, s, |v, lo, hi| {
+                cubic_peak_before_corner_on(v[0], v[1], v[2], s, v[3], lo, hi)
+            })
         } else {
             let (a0, a) = (self.older.lane(i), self.newer.lane(i));
             cubic_peak_before_corner(a0, a, start.0, s, corner.0, -1.0)
@@ -340,23 +320,33 @@ impl<T: Real> PeakTracker<T> {
             self.parts[2].lane(i),
             next.lane(i),
         ];
-        let (noise_before, noise_after) = (at[1].log_noise_m_s, at[2].log_noise_m_s);
-        let pieces: &[(f64, f64, f64)] = if noise_before == noise_after {
-            &[(noise_after, -1.0, 1.0)]
-        } else {
-            &[(noise_before, -1.0, 0.0), (noise_after, 0.0, 1.0)]
-        };
-        let mut best = f64::NEG_INFINITY;
-        for &(noise, lo, hi) in pieces {
-            let v = at.map(|p| versine_under(earth, &p, noise));
-            let peak = if cubic {
+        let noises = (at[1].log_noise_m_s, at[2].log_noise_m_s);
+        largest_over_pieces(earth, &at, noises, -1.0, 1.0, |v, lo, hi| {
+            if cubic {
                 cubic_peak_on(v[0], v[1], v[2], v[3], lo, hi)
             } else {
                 parabola_peak_on(v[1], v[2], v[3], lo, hi)
-            };
-            best = best.max(peak);
-        }
-        best
+            }
+        })
+    }
+}
+
+/// The largest reading on [lo·h, hi·h] (lo ≤ 0 ≤ hi) by `peak(values, lo, hi)` of the readings
+/// at the four samples `at` under one held noise, per piece: noise `noises.0` on [lo·h, 0] and
+/// `noises.1` on [0, hi·h] (a knot at 0), or one piece where they are the same.
+fn largest_over_pieces(
+    earth: &Earth,
+    at: &[ReadingParts<f64>; 4],
+    noises: (f64, f64),
+    lo: f64,
+    hi: f64,
+    peak: impl Fn(&[f64; 4], f64, f64) -> f64,
+) -> f64 {
+    let under = |noise: f64| at.map(|p| versine_under(earth, &p, noise));
+    if noises.0 == noises.1 {
+        peak(&under(noises.1), lo, hi)
+    } else {
+        peak(&under(noises.0), lo, 0.0).max(peak(&under(noises.1), 0.0, hi))
     }
 }
 
