@@ -158,7 +158,7 @@ fn table_writer<W: Write>(out: W, metadata: Vec<(String, String)>) -> ParquetWri
         .with_key_value_metadata(Some(KeyValueMetadata::from_static(metadata)))
 }
 
-/// Writes `df` as Parquet ([`table_writer`]).
+/// Writes `df` as Parquet: Snappy-compressed, with file-level key-value metadata `metadata`.
 pub fn write_parquet(
     path: &Path,
     df: &mut DataFrame,
