@@ -86,9 +86,11 @@ pub(super) fn versine_of<T: Real>(ind: Angle<T>, tru: Angle<T>) -> T {
 /// steps split): a smooth peak between two steps is found to O(h⁴), RK4's own order, instead
 /// of the O(h²) of its nearest sample. Where only the step before the peak's is split, the
 /// parabola through the three (O(h³)) refines it. Sub-step starts (breakpoints, where the error
-/// has a corner) are samples without refinement. Where the reading jumps at knots, each
-/// piece's polynomial is through the reading under that piece's noise, recomputed at the four
-/// step starts from their [`ReadingParts`], and its largest value is taken on that piece only.
+/// has a corner) are samples, and a peak beside one is refined from the samples on its own
+/// side ([`PeakTracker::before_corner`], [`PeakTracker::after_corner`]). Where the reading
+/// jumps at knots, each piece's polynomial is through the reading under that piece's noise,
+/// recomputed at the four step starts from their [`ReadingParts`], and its largest value is
+/// taken on that piece only.
 pub(super) struct PeakTracker<T> {
     pub largest: T,
     /// Whether the reading jumps at the noise knots (an instantaneous corrector reading a
