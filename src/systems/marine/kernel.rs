@@ -1324,13 +1324,13 @@ fn integrate_states<const ACTIVE: u32, T: Real>(
                             if t >= grid.settling_window_s {
                                 peaks.sample(i, v.lane(i).max(v_left.lane(i)));
                                 if first_corner_next[i] {
-                                    peaks.before_corner(
-                                        &earth,
-                                        i,
-                                        (start_versine.lane(i), &start_parts.lane(i)),
-                                        (t0[i] - t) / h,
-                                        (v.lane(i), &parts.lane(i)),
-                                    );
+                                    let start = (start_versine.lane(i), &start_parts.lane(i));
+                                    let corner = (v.lane(i), &parts.lane(i));
+                                    let s = (t0[i] - t) / h;
+                                    peaks.before_corner(&earth, i, start, s, corner);
+                                    peaks.between_corners(&earth, i, start, s, corner);
+                                } else if !corner_next[i] {
+                                    peaks.inside_piece(i);
                                 }
                                 last_corner[i] =
                                     corner_next[i].then(|| (t0[i], v.lane(i), parts.lane(i)));

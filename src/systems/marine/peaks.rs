@@ -30,6 +30,16 @@ pub(super) struct ReadingParts<T> {
     pub log_noise_m_s: T,
 }
 
+impl ReadingParts<f64> {
+    const ZERO: ReadingParts<f64> = ReadingParts {
+        heading_raw: Angle { sin: 0.0, cos: 0.0 },
+        true_heading: Angle { sin: 0.0, cos: 0.0 },
+        log_speed_less_noise_m_s: 0.0,
+        cos_lat_input: 0.0,
+        log_noise_m_s: 0.0,
+    };
+}
+
 impl<T: Real> ReadingParts<T> {
     pub fn zero() -> Self {
         let zero = T::splat(0.0);
@@ -113,6 +123,38 @@ pub(super) struct PeakTracker<T> {
     /// ([`PeakTracker::after_corner`]), and whether any lane has one.
     corners: [Option<Corner>; LANES],
     any_corner: bool,
+    /// Each lane's samples since its last corner while they are too few for the refinements
+    /// beside a corner ([`PeakTracker::between_corners`]), and whether any lane has some.
+    pieces: [Piece; LANES],
+    any_piece: bool,
+}
+
+/// The start of a piece between two corners: the corner and at most one step start after it,
+/// at their positions on the tracker's count of step starts (in steps).
+#[derive(Debug, Clone, Copy)]
+struct Piece {
+    at_steps: [f64; 2],
+    versine: [f64; 2],
+    parts: [ReadingParts<f64>; 2],
+    /// Samples held; 0: no piece (before the first corner, past a non-corner sub-step start,
+    /// or long enough for the other refinements).
+    len: usize,
+}
+
+impl Piece {
+    const NONE: Piece = Piece {
+        at_steps: [0.0; 2],
+        versine: [0.0; 2],
+        parts: [ReadingParts::ZERO; 2],
+        len: 0,
+    };
+
+    fn push(&mut self, at_steps: f64, versine: f64, parts: ReadingParts<f64>) {
+        self.at_steps[self.len] = at_steps;
+        self.versine[self.len] = versine;
+        self.parts[self.len] = parts;
+        self.len += 1;
+    }
 }
 
 /// A voyage's breakpoint inside a step, the last sub-step start of its step: a peak after it
@@ -143,6 +185,8 @@ impl<T: Real> PeakTracker<T> {
             seen: 0,
             corners: [None; LANES],
             any_corner: false,
+            pieces: [Piece::NONE; LANES],
+            any_piece: false,
         }
     }
 
@@ -168,6 +212,79 @@ impl<T: Real> PeakTracker<T> {
             });
             self.any_corner = true;
         }
+        // The corner is `before_step_end` steps before the step start to come (number `seen`).
+        self.pieces[i] = Piece::NONE;
+        if before_step_end > 0.0 {
+            self.pieces[i].push(self.seen as f64 - before_step_end, versine, parts);
+            self.any_piece = true;
+        }
+    }
+
+    /// Lane `i`'s sample inside a step that is not at a voyage's breakpoint (a knot off the
+    /// step grid, a cut-out's switching): no polynomial of [`PeakTracker::between_corners`]
+    /// spans it.
+    pub fn inside_piece(&mut self, i: usize) {
+        self.pieces[i].len = 0;
+    }
+
+    /// The step start `c` (`parts` its parts) is a sample of each lane's open piece; a piece
+    /// with a step start already is long enough for the refinements beside its corners.
+    fn extend_pieces(&mut self, c: &T, parts: &ReadingParts<T>) {
+        let mut any = false;
+        for (i, piece) in self.pieces.iter_mut().enumerate().take(T::N) {
+            match piece.len {
+                0 => continue,
+                1 => piece.push(self.seen as f64, c.lane(i), parts.lane(i)),
+                _ => piece.len = 0,
+            }
+            any |= piece.len > 0;
+        }
+        self.any_piece = any;
+    }
+
+    /// Lane `i`'s step from `start` (not yet given to [`PeakTracker::step_start`]) is split at
+    /// its first voyage breakpoint `corner`, s·h after `start`, less than three step starts after
+    /// the lane's previous corner. Neither refinement beside a corner has the samples for a peak
+    /// on the piece between the two, so it is refined by the polynomial through all of them:
+    /// the previous corner, the one or two step starts, and this corner (a parabola, O(h³), or a
+    /// cubic, O(h⁴)), per piece of held noise where the reading jumps. A turn's end followed
+    /// within seconds by the next manoeuvre's start otherwise leaves a peak found to O(h²).
+    pub fn between_corners(
+        &mut self,
+        earth: &Earth,
+        i: usize,
+        start: (f64, &ReadingParts<f64>),
+        s: f64,
+        corner: (f64, &ReadingParts<f64>),
+    ) {
+        let piece = std::mem::replace(&mut self.pieces[i], Piece::NONE);
+        if piece.len == 0 || s <= 0.0 {
+            return;
+        }
+        let m = piece.len + 2;
+        let mut at = [0.0; 4];
+        let mut versine = [0.0; 4];
+        let mut parts = [ReadingParts::ZERO; 4];
+        at[..piece.len].copy_from_slice(&piece.at_steps[..piece.len]);
+        versine[..piece.len].copy_from_slice(&piece.versine[..piece.len]);
+        parts[..piece.len].copy_from_slice(&piece.parts[..piece.len]);
+        let here = self.seen as f64;
+        (at[m - 2], versine[m - 2], parts[m - 2]) = (here, start.0, *start.1);
+        (at[m - 1], versine[m - 1], parts[m - 1]) = (here + s, corner.0, *corner.1);
+        let mut best = f64::MIN;
+        for k in 0..m - 1 {
+            // The reading on [at_k, at_k+1] is under the noise held from at_k.
+            let values = if self.jumps {
+                let noise = parts[k].log_noise_m_s;
+                parts.map(|p| versine_under(earth, &p, noise))
+            } else {
+                versine
+            };
+            let from_k = at.map(|x| x - at[k]);
+            let c = poly_through(&from_k[..m], &values[..m]);
+            best = best.max(cubic_max_on(c[0], c[1], c[2], c[3], 0.0, from_k[k + 1]));
+        }
+        self.sample(i, best);
     }
 
     /// The peaks after the corners whose third step start after them is `c` (`parts` its
@@ -237,6 +354,9 @@ impl<T: Real> PeakTracker<T> {
         self.largest = self.largest.max(*c).max(*left);
         if self.any_corner {
             self.peaks_after_corners(earth, c, parts);
+        }
+        if self.any_piece {
+            self.extend_pieces(c, parts);
         }
         // min(b_left − a, b − left) ≥ 0 where the piece before b rises into it and the piece
         // after it falls out of it (without jumps: b above both neighbours).
@@ -350,6 +470,29 @@ fn largest_over_pieces(
     } else {
         peak(&under(noises.0), lo, 0.0).max(peak(&under(noises.1), 0.0, hi))
     }
+}
+
+/// The coefficients c₀ … c₃ (about 0) of the polynomial of degree < m through the m ≤ 4
+/// points (x_k, y_k): Newton's divided differences, expanded.
+fn poly_through(x: &[f64], y: &[f64]) -> [f64; 4] {
+    let m = x.len();
+    let mut d = [0.0; 4];
+    d[..m].copy_from_slice(y);
+    for j in 1..m {
+        for k in (j..m).rev() {
+            d[k] = (d[k] - d[k - 1]) / (x[k] - x[k - j]);
+        }
+    }
+    // d₀ + (x − x₀)(d₁ + (x − x₁)(d₂ + (x − x₂)d₃)), from the inside out.
+    let mut c = [0.0; 4];
+    c[0] = d[m - 1];
+    for k in (0..m - 1).rev() {
+        for j in (1..4).rev() {
+            c[j] = c[j - 1] - x[k] * c[j];
+        }
+        c[0] = d[k] - x[k] * c[0];
+    }
+    c
 }
 
 /// The largest value on [−h, h] of the cubic through (−2h, a0), (−h, a), (0, b), (h, c), with
@@ -493,26 +636,35 @@ mod tests {
         }
     }
 
-    /// The tracker fed as the kernel feeds it over a reading with a corner at `corner_s`: step
-    /// starts h apart, the step holding the corner split there, the corner a sub-step sample.
-    fn tracked_with_corner(f: impl Fn(f64) -> f64, corner_s: f64, h: f64, end_s: f64) -> f64 {
+    /// The tracker fed as the kernel feeds it over a reading with corners at `corners_s`
+    /// (ascending): step starts h apart, a step holding corners split there, each corner a
+    /// sub-step sample.
+    fn tracked_with_corners(f: impl Fn(f64) -> f64, corners_s: &[f64], h: f64, end_s: f64) -> f64 {
         let earth = Earth::default();
         let zero = ReadingParts::<f64>::zero();
         let mut tracker = PeakTracker::<f64>::new(false);
         let steps = (end_s / h).round() as usize;
         for j in 0..=steps {
             let t = j as f64 * h;
-            let split = t < corner_s && corner_s < t + h;
+            let inside: Vec<f64> = corners_s
+                .iter()
+                .copied()
+                .filter(|&c| t < c && c < t + h)
+                .collect();
             let mut split_lanes = [false; LANES];
-            split_lanes[0] = split;
-            if split {
-                tracker.sample(0, f(corner_s));
-                let s = (corner_s - t) / h;
-                tracker.before_corner(&earth, 0, (f(t), &zero), s, (f(corner_s), &zero));
+            split_lanes[0] = !inside.is_empty();
+            for (k, &corner) in inside.iter().enumerate() {
+                tracker.sample(0, f(corner));
+                if k == 0 {
+                    let s = (corner - t) / h;
+                    let (start, at) = ((f(t), &zero), (f(corner), &zero));
+                    tracker.before_corner(&earth, 0, start, s, at);
+                    tracker.between_corners(&earth, 0, start, s, at);
+                }
             }
             tracker.step_start(&earth, &f(t), &f(t), &zero, &split_lanes);
-            if split {
-                tracker.after_corner(0, (t + h - corner_s) / h, f(corner_s), zero);
+            if let Some(&last) = inside.last() {
+                tracker.after_corner(0, (t + h - last) / h, f(last), zero);
             }
         }
         tracker.largest
@@ -544,7 +696,7 @@ mod tests {
         ] {
             let errors: Vec<f64> = [4.0, 2.0, 1.0]
                 .iter()
-                .map(|&h| 1.0 - tracked_with_corner(f, corner, h, 200.0))
+                .map(|&h| 1.0 - tracked_with_corners(f, &[corner], h, 200.0))
                 .collect();
             // The nearest sample alone is ~(ω·1 s)²/2 ≈ 1.4e-3 low; the cubic through the
             // corner and three samples on its side: ≲ (ωh)⁴/24 ≈ 1e-5 at h = 4 s.
@@ -553,6 +705,34 @@ mod tests {
                 errors[2].abs() < errors[0].abs() / 11.0 || errors[2].abs() < 1e-12,
                 "{name}: {errors:?}"
             );
+        }
+    }
+
+    #[test]
+    fn peak_between_two_close_corners_converges_from_the_samples_between_them() {
+        // A turn's end at 101.7 s and the next manoeuvre's start 6.2 s later; the error peaks
+        // 1.1 s after the first corner, rising into it before and falling after the second.
+        // At h = 4 s (one step start between them) and 3 s (two) neither refinement beside
+        // a corner applies. Oracle: the peak's value, 1.
+        let omega = std::f64::consts::TAU / 120.0;
+        let (c1, c2) = (101.7, 107.9);
+        let f = |t: f64| {
+            if t < c1 {
+                (omega * 1.1).cos() + 0.02 * (t - c1)
+            } else if t <= c2 {
+                (omega * (t - c1 - 1.1)).cos()
+            } else {
+                (omega * (c2 - c1 - 1.1)).cos() - 0.03 * (t - c2)
+            }
+        };
+        let errors: Vec<f64> = [4.0, 3.0]
+            .iter()
+            .map(|&h| 1.0 - tracked_with_corners(f, &[c1, c2], h, 200.0))
+            .collect();
+        // Measured: 1.1e-5 (the parabola, h = 4 s) and 3.1e-6 (the cubic, h = 3 s); without
+        // this refinement 1.7e-3 and 8.8e-4, the nearest samples' 1 − cos(ω·Δt).
+        for e in &errors {
+            assert!(e.abs() < 2e-5, "{errors:?}");
         }
     }
 
