@@ -97,7 +97,9 @@ pub(super) fn versine_of<T: Real>(ind: Angle<T>, tru: Angle<T>) -> T {
 /// of the O(h²) of its nearest sample. Where only the step before the peak's is split, the
 /// parabola through the three (O(h³)) refines it. Sub-step starts (breakpoints, where the error
 /// has a corner) are samples, and a peak beside one is refined from the samples on its own
-/// side ([`PeakTracker::before_corner`], [`PeakTracker::after_corner`]). Where the reading
+/// side ([`PeakTracker::before_corner`], [`PeakTracker::after_corner`]), or, between two
+/// breakpoints too close for either, from all the samples between them
+/// ([`PeakTracker::between_corners`]). Where the reading
 /// jumps at knots, each piece's polynomial is through the reading under that piece's noise,
 /// recomputed at the four step starts from their [`ReadingParts`], and its largest value is
 /// taken on that piece only.
