@@ -339,10 +339,14 @@ fn chunk_files(dir: &Path) -> usize {
 
 #[test]
 fn a_run_killed_at_random_moments_resumes_to_identical_tables() {
-    // Large enough that most kills (0–900 ms) land while the batched kernel is running.
+    // Large enough that most kills land while the batched kernel is running; they are spread
+    // over the uninterrupted run's own duration (5–95 % of it), on a fast machine as on a slow
+    // one.
     let runs: usize = 1500;
     let chunks = runs.div_ceil(gyromc::runner::CHUNK_RUNS);
+    let started = std::time::Instant::now();
     let whole = reference("shards_kill", runs);
+    let whole_ms = started.elapsed().as_millis() as u64;
     let seed: u64 = std::env::var("GYROMC_KILL_SEED")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -358,7 +362,7 @@ fn a_run_killed_at_random_moments_resumes_to_identical_tables() {
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
-        let ms = rng.random_range(0..900u64);
+        let ms = rng.random_range(whole_ms / 20..=whole_ms * 19 / 20);
         std::thread::sleep(Duration::from_millis(ms));
         let _ = child.kill(); // SIGKILL
         let status = child.wait().unwrap();
@@ -367,7 +371,7 @@ fn a_run_killed_at_random_moments_resumes_to_identical_tables() {
         let has_manifest = shard.join("manifest.json").exists();
         // Never a partial file under a final name: every chunk file present decodes (resume
         // would keep it), so "kept" below must equal the count of files.
-        eprintln!("trial {trial}: killed at {ms} ms ({status}), {files} chunk files");
+        eprintln!("trial {trial}: killed at {ms} of {whole_ms} ms ({status}), {files} chunk files");
         let mut args = run_args(s(&out), &r);
         args.push("--resume");
         let text = ok(&gyromc(&args));

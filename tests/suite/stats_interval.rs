@@ -251,7 +251,24 @@ fn a_run_with_a_statistics_interval_killed_at_random_moments_resumes_to_identica
     let dir = tmp("stats_interval_kill");
     let cfg = smoke_with(&dir, "stats_interval_s = 600.0");
     let whole = dir.join("whole");
+    let started = std::time::Instant::now();
     run(&cfg, &whole, "1200", true);
+    // The kills are spread over the uninterrupted run's own duration (5–95 % of it), so most
+    // land mid-run on a fast machine as on a slow one.
+    let whole_ms = started.elapsed().as_millis() as u64;
+    let same_tables = |out: &Path, what: &str| {
+        for e in std::fs::read_dir(&whole).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "parquet") {
+                let name = p.file_name().unwrap().to_string_lossy().into_owned();
+                assert_same_table(
+                    &read_parquet(&p),
+                    &read_parquet(&out.join(&name)),
+                    &format!("{what}: {name}"),
+                );
+            }
+        }
+    };
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(26);
     let mut resumed = 0;
     for trial in 0..5 {
@@ -272,32 +289,28 @@ fn a_run_with_a_statistics_interval_killed_at_random_moments_resumes_to_identica
             .stderr(std::process::Stdio::null())
             .spawn()
             .unwrap();
-        let ms = rng.random_range(50..1500u64);
+        let ms = rng.random_range(whole_ms / 20..=whole_ms * 19 / 20);
         std::thread::sleep(std::time::Duration::from_millis(ms));
         let _ = child.kill(); // SIGKILL
         let killed = !child.wait().unwrap().success();
-        assert_eq!(
-            out.join("manifest.json").exists(),
-            !killed,
-            "trial {trial}: only a finished run has a manifest"
+        // The manifest is the last file of the tables: a run that ended by itself has one, and
+        // one killed after it (removing its chunk files, or exiting) has every table complete.
+        let has_manifest = out.join("manifest.json").exists();
+        assert!(
+            killed || has_manifest,
+            "trial {trial}: a finished run has a manifest"
         );
+        let what = format!("trial {trial} (killed at {ms} of {whole_ms} ms)");
+        if has_manifest {
+            same_tables(&out, &format!("{what}, before resuming"));
+        }
         let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_gyromc"));
         c.args(args)
             .arg("--resume")
             .env("GYROMC_SPILL_ABOVE_MB", "0");
         ok(&c.output().unwrap());
-        resumed += usize::from(killed);
-        for e in std::fs::read_dir(&whole).unwrap() {
-            let p = e.unwrap().path();
-            if p.extension().is_some_and(|x| x == "parquet") {
-                let name = p.file_name().unwrap().to_string_lossy().into_owned();
-                assert_same_table(
-                    &read_parquet(&p),
-                    &read_parquet(&out.join(&name)),
-                    &format!("trial {trial} (killed at {ms} ms): {name}"),
-                );
-            }
-        }
+        resumed += usize::from(!has_manifest);
+        same_tables(&out, &what);
     }
     assert!(
         resumed >= 2,
