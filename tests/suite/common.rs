@@ -153,6 +153,13 @@ pub fn tmp(name: &str) -> PathBuf {
     d
 }
 
+/// A moment to kill a run at, in ms after its start: drawn over 5–95 % of `whole_ms`, the
+/// uninterrupted run's own duration, so most kills land mid-run on a fast machine as on a slow
+/// one.
+pub fn kill_moment_ms(rng: &mut impl rand::Rng, whole_ms: u64) -> u64 {
+    rng.random_range(whole_ms / 20..=whole_ms * 19 / 20)
+}
+
 /// Runs the real `gyromc` binary.
 pub fn gyromc(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_gyromc"))

@@ -5,14 +5,14 @@
 //! gives the uninterrupted run's tables, re-running only the chunks without a file; SIGINT and
 //! SIGTERM stop at a chunk boundary and print the resume command.
 
-use crate::common::{gyromc, read_parquet, tmp};
+use crate::common::{gyromc, kill_moment_ms, read_parquet, tmp};
 use gyromc::output::tables::runs_frame;
 use gyromc::record::{FailureKind, RunFailure, RunRecord, RunSeries};
 use gyromc::runner::run_study;
 use gyromc::shard::{decode_chunk, encode_chunk, ShardSpec};
 use gyromc::study::{load_study, Overrides};
 use polars::prelude::*;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -339,9 +339,7 @@ fn chunk_files(dir: &Path) -> usize {
 
 #[test]
 fn a_run_killed_at_random_moments_resumes_to_identical_tables() {
-    // Large enough that most kills land while the batched kernel is running; they are spread
-    // over the uninterrupted run's own duration (5–95 % of it), on a fast machine as on a slow
-    // one.
+    // Large enough that most kills land while the batched kernel is running.
     let runs: usize = 1500;
     let chunks = runs.div_ceil(gyromc::runner::CHUNK_RUNS);
     let started = std::time::Instant::now();
@@ -362,7 +360,7 @@ fn a_run_killed_at_random_moments_resumes_to_identical_tables() {
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
-        let ms = rng.random_range(whole_ms / 20..=whole_ms * 19 / 20);
+        let ms = kill_moment_ms(&mut rng, whole_ms);
         std::thread::sleep(Duration::from_millis(ms));
         let _ = child.kill(); // SIGKILL
         let status = child.wait().unwrap();

@@ -4,8 +4,8 @@
 //! bit for bit, and its per-time tables' rows at the coarser times bit for bit — and the chunk
 //! files' size, which must shrink with the series they keep.
 
-use crate::common::{gyromc, read_parquet, tmp};
-use crate::shards::assert_same_table;
+use crate::common::{gyromc, kill_moment_ms, read_parquet, tmp};
+use crate::shards::{assert_same_table, assert_same_tables};
 use gyromc::study::{load_study, parse_study, Overrides};
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
@@ -247,28 +247,13 @@ fn a_run_with_a_statistics_interval_killed_at_random_moments_resumes_to_identica
     // a SIGKILL anywhere (in the kernel, writing a chunk, reading them back for the tables)
     // and `--resume` give the uninterrupted run's tables bit for bit, read from the chunk
     // files (no series held in memory).
-    use rand::{Rng, SeedableRng};
+    use rand::SeedableRng;
     let dir = tmp("stats_interval_kill");
     let cfg = smoke_with(&dir, "stats_interval_s = 600.0");
     let whole = dir.join("whole");
     let started = std::time::Instant::now();
     run(&cfg, &whole, "1200", true);
-    // The kills are spread over the uninterrupted run's own duration (5–95 % of it), so most
-    // land mid-run on a fast machine as on a slow one.
     let whole_ms = started.elapsed().as_millis() as u64;
-    let same_tables = |out: &Path, what: &str| {
-        for e in std::fs::read_dir(&whole).unwrap() {
-            let p = e.unwrap().path();
-            if p.extension().is_some_and(|x| x == "parquet") {
-                let name = p.file_name().unwrap().to_string_lossy().into_owned();
-                assert_same_table(
-                    &read_parquet(&p),
-                    &read_parquet(&out.join(&name)),
-                    &format!("{what}: {name}"),
-                );
-            }
-        }
-    };
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(26);
     let mut resumed = 0;
     for trial in 0..5 {
@@ -289,7 +274,7 @@ fn a_run_with_a_statistics_interval_killed_at_random_moments_resumes_to_identica
             .stderr(std::process::Stdio::null())
             .spawn()
             .unwrap();
-        let ms = rng.random_range(whole_ms / 20..=whole_ms * 19 / 20);
+        let ms = kill_moment_ms(&mut rng, whole_ms);
         std::thread::sleep(std::time::Duration::from_millis(ms));
         let _ = child.kill(); // SIGKILL
         let killed = !child.wait().unwrap().success();
@@ -300,9 +285,9 @@ fn a_run_with_a_statistics_interval_killed_at_random_moments_resumes_to_identica
             killed || has_manifest,
             "trial {trial}: a finished run has a manifest"
         );
-        let what = format!("trial {trial} (killed at {ms} of {whole_ms} ms)");
+        eprintln!("trial {trial}: killed at {ms} of {whole_ms} ms, manifest: {has_manifest}");
         if has_manifest {
-            same_tables(&out, &format!("{what}, before resuming"));
+            assert_same_tables(&whole, &out);
         }
         let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_gyromc"));
         c.args(args)
@@ -310,7 +295,7 @@ fn a_run_with_a_statistics_interval_killed_at_random_moments_resumes_to_identica
             .env("GYROMC_SPILL_ABOVE_MB", "0");
         ok(&c.output().unwrap());
         resumed += usize::from(!has_manifest);
-        same_tables(&out, &what);
+        assert_same_tables(&whole, &out);
     }
     assert!(
         resumed >= 2,
